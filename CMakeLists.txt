@@ -1,0 +1,88 @@
+cmake_minimum_required(VERSION 3.20)
+
+# The version lives in include/qmcgi/common.h alone; read it from there.
+file(STRINGS include/qmcgi/common.h _qmc_version_lines
+     REGEX "^#define QMC_VERSION_(MAJOR|MINOR|PATCH) [0-9]+$")
+foreach(_line IN LISTS _qmc_version_lines)
+  string(REGEX MATCH "QMC_VERSION_([A-Z]+) ([0-9]+)" _ "${_line}")
+  set(_qmc_${CMAKE_MATCH_1} ${CMAKE_MATCH_2})
+endforeach()
+
+project(qmcgi
+  VERSION ${_qmc_MAJOR}.${_qmc_MINOR}.${_qmc_PATCH}
+  DESCRIPTION "Quasi-Monte Carlo global illumination library"
+  LANGUAGES C)
+
+# ABI version of the shared object, separate from the product version:
+# bumped only when the ABI breaks.
+set(QMCGI_SOVERSION 0)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+
+include(GNUInstallDirs)
+
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(_qmc_top ON)
+else()
+  set(_qmc_top OFF)
+endif()
+
+option(QMCGI_BUILD_SHARED "Build the shared library" ON)
+option(QMCGI_BUILD_STATIC "Build the static library" ON)
+option(QMCGI_BUILD_TESTS "Build the cmocka tests" ${_qmc_top})
+option(QMCGI_BUILD_EXAMPLES "Build the example programs" ${_qmc_top})
+option(QMCGI_BUILD_BENCHMARKS "Build the benchmarks (need peer libraries)" ${_qmc_top})
+option(QMCGI_WERROR "Treat warnings as errors (-Wall -Wextra -Wpedantic -Werror)" OFF)
+option(QMCGI_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(NOT QMCGI_BUILD_SHARED AND NOT QMCGI_BUILD_STATIC)
+  message(FATAL_ERROR "qmcgi: enable QMCGI_BUILD_SHARED or QMCGI_BUILD_STATIC")
+endif()
+
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  add_compile_options(-Wall -Wextra -Wpedantic)
+  if(QMCGI_WERROR)
+    add_compile_options(-Werror)
+  endif()
+  if(QMCGI_SANITIZE)
+    add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                        -fno-omit-frame-pointer)
+    add_link_options(-fsanitize=address,undefined)
+  endif()
+endif()
+
+add_subdirectory(lib)
+
+if(QMCGI_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+
+if(QMCGI_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(QMCGI_BUILD_BENCHMARKS)
+  add_subdirectory(tests/bench)
+endif()
+
+# ---- install: headers, pkg-config, CMake package --------------------------
+install(DIRECTORY include/qmcgi DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+        FILES_MATCHING PATTERN "*.h")
+install(FILES LICENSE THIRD-PARTY-NOTICES.md
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/qmcgi)
+
+include(CMakePackageConfigHelpers)
+set(_qmc_cmakedir ${CMAKE_INSTALL_LIBDIR}/cmake/qmcgi)
+install(EXPORT qmcgiTargets NAMESPACE qmcgi:: DESTINATION ${_qmc_cmakedir})
+configure_package_config_file(cmake/qmcgiConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/qmcgiConfig.cmake
+  INSTALL_DESTINATION ${_qmc_cmakedir})
+write_basic_package_version_file(
+  ${CMAKE_CURRENT_BINARY_DIR}/qmcgiConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/qmcgiConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/qmcgiConfigVersion.cmake
+        DESTINATION ${_qmc_cmakedir})

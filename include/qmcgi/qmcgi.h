@@ -1,0 +1,12 @@
+/*
+ * libqmcgi umbrella header: includes every module's header.
+ * A program that uses one module may include that header alone.
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#ifndef QMCGI_QMCGI_H
+#define QMCGI_QMCGI_H
+
+#include "qmcgi/common.h"
+
+#endif /* QMCGI_QMCGI_H */

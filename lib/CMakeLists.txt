@@ -1,0 +1,72 @@
+# Every module is one folder under lib/ (DESIGN.md section 2); its .c files
+# are compiled into the one library.
+file(GLOB _qmc_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.c)
+
+# One set of objects, compiled once (position-independent, hidden
+# visibility), linked into both the shared and the static library.
+add_library(qmcgi_objects OBJECT ${_qmc_sources})
+set_target_properties(qmcgi_objects PROPERTIES
+  POSITION_INDEPENDENT_CODE ON
+  C_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON)
+target_compile_definitions(qmcgi_objects PRIVATE QMC_BUILDING_SHARED)
+target_include_directories(qmcgi_objects
+  PUBLIC  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+find_library(QMCGI_LIBM m)
+set(_qmc_targets)
+
+if(QMCGI_BUILD_SHARED)
+  add_library(qmcgi_shared SHARED $<TARGET_OBJECTS:qmcgi_objects>)
+  set_target_properties(qmcgi_shared PROPERTIES
+    OUTPUT_NAME qmcgi
+    EXPORT_NAME shared
+    VERSION ${PROJECT_VERSION}
+    SOVERSION ${QMCGI_SOVERSION}
+    C_VISIBILITY_PRESET hidden)
+  target_include_directories(qmcgi_shared PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_compile_definitions(qmcgi_shared INTERFACE QMC_USING_SHARED)
+  if(QMCGI_LIBM)
+    target_link_libraries(qmcgi_shared PRIVATE m)
+  endif()
+  add_library(qmcgi::shared ALIAS qmcgi_shared)
+  list(APPEND _qmc_targets qmcgi_shared)
+endif()
+
+if(QMCGI_BUILD_STATIC)
+  add_library(qmcgi_static STATIC $<TARGET_OBJECTS:qmcgi_objects>)
+  set_target_properties(qmcgi_static PROPERTIES
+    OUTPUT_NAME qmcgi
+    EXPORT_NAME static)
+  target_include_directories(qmcgi_static PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  if(QMCGI_LIBM)
+    target_link_libraries(qmcgi_static PUBLIC m)
+  endif()
+  add_library(qmcgi::static ALIAS qmcgi_static)
+  list(APPEND _qmc_targets qmcgi_static)
+endif()
+
+if(TARGET qmcgi_shared)
+  add_library(qmcgi::qmcgi ALIAS qmcgi_shared)
+else()
+  add_library(qmcgi::qmcgi ALIAS qmcgi_static)
+endif()
+
+install(TARGETS ${_qmc_targets} EXPORT qmcgiTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+# The .pc file locates the prefix from its own place, so that an install
+# moved (or made with cmake --install --prefix) stays usable.
+file(RELATIVE_PATH QMCGI_PC_TO_PREFIX
+     /qmc_root/${CMAKE_INSTALL_LIBDIR}/pkgconfig /qmc_root)
+configure_file(qmcgi.pc.in ${PROJECT_BINARY_DIR}/qmcgi.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/qmcgi.pc
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

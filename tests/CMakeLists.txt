@@ -1,0 +1,34 @@
+# One cmocka binary per module: tests/test_<module>.c -> test_<module>.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+
+file(GLOB _qmc_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
+foreach(_src IN LISTS _qmc_test_sources)
+  get_filename_component(_name ${_src} NAME_WE)
+  add_executable(${_name} ${_src})
+  # Tests link the static library so they may also reach private helpers.
+  target_link_libraries(${_name} PRIVATE qmcgi_static PkgConfig::CMOCKA)
+  target_include_directories(${_name} PRIVATE ${PROJECT_SOURCE_DIR}/lib
+                                              ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${_name} PRIVATE
+    QMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    QMC_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+  add_test(NAME ${_name} COMMAND ${_name})
+  set_tests_properties(${_name} PROPERTIES TIMEOUT 600)
+endforeach()
+
+# Only qmc_* symbols may leave the shared library.
+if(TARGET qmcgi_shared)
+  find_program(QMCGI_NM NAMES nm)
+  add_test(NAME exported_symbols
+    COMMAND ${CMAKE_COMMAND} -DNM=${QMCGI_NM} -DLIB=$<TARGET_FILE:qmcgi_shared>
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/check_exports.cmake)
+endif()
+
+# Install to a temporary prefix and build an example against it, with
+# pkg-config and with find_package(qmcgi): packaging proven, not assumed.
+add_test(NAME install_and_link
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh
+          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_C_COMPILER}
+          "${CMAKE_C_FLAGS}" $<IF:$<BOOL:${QMCGI_SANITIZE}>,-fsanitize=address$<SEMICOLON>-fsanitize=undefined,>)
+set_tests_properties(install_and_link PROPERTIES TIMEOUT 600)
