@@ -34,6 +34,8 @@ option(QMCGI_BUILD_STATIC "Build the static library" ON)
 option(QMCGI_BUILD_TESTS "Build the cmocka tests" ${_qmc_top})
 option(QMCGI_BUILD_EXAMPLES "Build the example programs" ${_qmc_top})
 option(QMCGI_BUILD_BENCHMARKS "Build the benchmarks (need peer libraries)" ${_qmc_top})
+set(QMCGI_MODULES "all" CACHE STRING
+  "Modules to build (folders of lib/, ;-separated), or all; common is always built")
 option(QMCGI_WERROR "Treat warnings as errors (-Wall -Wextra -Wpedantic -Werror)" OFF)
 option(QMCGI_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
@@ -52,6 +54,19 @@ if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
     add_link_options(-fsanitize=address,undefined)
   endif()
 endif()
+
+# The modules present under lib/, filtered by QMCGI_MODULES.
+file(GLOB _qmc_module_dirs LIST_DIRECTORIES true RELATIVE ${PROJECT_SOURCE_DIR}/lib
+     CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/lib/*)
+set(QMCGI_BUILT_MODULES common)
+foreach(_m IN LISTS _qmc_module_dirs)
+  if(IS_DIRECTORY ${PROJECT_SOURCE_DIR}/lib/${_m} AND NOT _m STREQUAL "common")
+    if(QMCGI_MODULES STREQUAL "all" OR _m IN_LIST QMCGI_MODULES)
+      list(APPEND QMCGI_BUILT_MODULES ${_m})
+    endif()
+  endif()
+endforeach()
+message(STATUS "qmcgi modules: ${QMCGI_BUILT_MODULES}")
 
 add_subdirectory(lib)
 

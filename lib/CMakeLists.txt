@@ -1,6 +1,10 @@
 # Every module is one folder under lib/ (DESIGN.md section 2); its .c files
 # are compiled into the one library.
-file(GLOB _qmc_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.c)
+set(_qmc_sources)
+foreach(_m IN LISTS QMCGI_BUILT_MODULES)
+  file(GLOB _s CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${_m}/*.c)
+  list(APPEND _qmc_sources ${_s})
+endforeach()
 
 # One set of objects, compiled once (position-independent, hidden
 # visibility), linked into both the shared and the static library.
