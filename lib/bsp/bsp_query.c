@@ -1,0 +1,390 @@
+/*
+ * Queries on a built kd-tree: front-to-back traversal with an explicit
+ * stack (Havran's recursive ray traversal made iterative) and the
+ * watertight ray/triangle test of Woop, Benthin & Wald, "Watertight
+ * ray/triangle intersection" (JCGT 2013).
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#include <math.h>
+#include <string.h>
+
+#include "bsp/bsp_internal.h"
+
+/* Relative slack of the plane decisions: a child is skipped only when the
+ * ray clearly misses it, so float rounding of the plane distances never
+ * skips a cell the exact ray enters (about 8 ulps). */
+#define SLACK 1e-6f
+
+typedef struct rayx {
+    float org[3];
+    float dir[3];
+    float inv[3];
+    int kx, ky, kz;
+    float sx, sy, sz;
+} rayx;
+
+static int ray_setup(const qmc_ray *r, rayx *x)
+{
+    for (int k = 0; k < 3; k++) {
+        if (!isfinite(r->org[k]) || !isfinite(r->dir[k]))
+            return 0;
+        x->org[k] = r->org[k];
+        x->dir[k] = r->dir[k];
+        x->inv[k] = 1.0f / r->dir[k];
+    }
+    if (isnan(r->tnear) || isnan(r->tfar) || !(r->tnear <= r->tfar) ||
+        r->tnear == INFINITY)
+        return 0;
+    float ax = fabsf(r->dir[0]), ay = fabsf(r->dir[1]), az = fabsf(r->dir[2]);
+    int kz = ax >= ay ? (ax >= az ? 0 : 2) : (ay >= az ? 1 : 2);
+    float dz = r->dir[kz];
+    if (dz == 0.0f)
+        return 0;
+    int kx = (kz + 1) % 3, ky = (kx + 1) % 3;
+    if (dz < 0.0f) { /* keep the winding */
+        int s = kx;
+        kx = ky;
+        ky = s;
+    }
+    x->kx = kx;
+    x->ky = ky;
+    x->kz = kz;
+    x->sx = r->dir[kx] / dz;
+    x->sy = r->dir[ky] / dz;
+    x->sz = 1.0f / dz;
+    return 1;
+}
+
+/* Clip the ray's [tnear, tfar] to the root box. 0 = misses the box. */
+static int clip_root(const qmc_bsp *t, const rayx *x, float tnear, float tfar,
+                     float *t0, float *t1)
+{
+    float lo = tnear, hi = tfar;
+    for (int k = 0; k < 3; k++) {
+        if (x->dir[k] == 0.0f) {
+            if (x->org[k] < t->bmin[k] || x->org[k] > t->bmax[k])
+                return 0;
+            continue;
+        }
+        float ta = (t->bmin[k] - x->org[k]) * x->inv[k];
+        float tb = (t->bmax[k] - x->org[k]) * x->inv[k];
+        float a = fminf(ta, tb), b = fmaxf(ta, tb);
+        a -= SLACK * fabsf(a);
+        b += SLACK * fabsf(b);
+        lo = fmaxf(lo, a);
+        hi = fminf(hi, b);
+    }
+    if (!(lo <= hi))
+        return 0;
+    *t0 = lo;
+    *t1 = hi;
+    return 1;
+}
+
+static inline void tri_get(const qmc_bsp *t, uint32_t prim, const float **a,
+                           const float **b, const float **c)
+{
+    if (t->verts9) {
+        const float *p = t->verts9 + 9 * (size_t)prim;
+        *a = p;
+        *b = p + 3;
+        *c = p + 6;
+    } else {
+        const uint32_t *ix = t->tri + 3 * (size_t)prim;
+        *a = t->xyz + 3 * (size_t)ix[0];
+        *b = t->xyz + 3 * (size_t)ix[1];
+        *c = t->xyz + 3 * (size_t)ix[2];
+    }
+}
+
+/* Watertight test. On a hit with tmin <= t <= tmax returns 1 and t, u, v
+ * (weights of the second and third vertex). */
+static inline int tri_test(const rayx *x, const float *a, const float *b,
+                           const float *c, float tmin, float tmax, float *tt,
+                           float *uu, float *vv)
+{
+    const int kx = x->kx, ky = x->ky, kz = x->kz;
+    float A[3], B[3], C[3];
+    for (int k = 0; k < 3; k++) {
+        A[k] = a[k] - x->org[k];
+        B[k] = b[k] - x->org[k];
+        C[k] = c[k] - x->org[k];
+    }
+    float ax = A[kx] - x->sx * A[kz], ay = A[ky] - x->sy * A[kz];
+    float bx = B[kx] - x->sx * B[kz], by = B[ky] - x->sy * B[kz];
+    float cx = C[kx] - x->sx * C[kz], cy = C[ky] - x->sy * C[kz];
+    float U = cx * by - cy * bx;
+    float V = ax * cy - ay * cx;
+    float W = bx * ay - by * ax;
+    if (U == 0.0f || V == 0.0f || W == 0.0f) {
+        /* on an edge in float: decide in double, exactly for these
+         * products, so that neighbours agree */
+        U = (float)((double)cx * by - (double)cy * bx);
+        V = (float)((double)ax * cy - (double)ay * cx);
+        W = (float)((double)bx * ay - (double)by * ax);
+    }
+    if ((U < 0.0f || V < 0.0f || W < 0.0f) &&
+        (U > 0.0f || V > 0.0f || W > 0.0f))
+        return 0;
+    float det = U + V + W;
+    if (det == 0.0f)
+        return 0;
+    float az = x->sz * A[kz], bz = x->sz * B[kz], cz = x->sz * C[kz];
+    float T = U * az + V * bz + W * cz;
+    float rcp = 1.0f / det;
+    float t = T * rcp;
+    if (!(t >= tmin && t <= tmax))
+        return 0;
+    *tt = t;
+    *uu = V * rcp;
+    *vv = W * rcp;
+    return 1;
+}
+
+typedef struct stack_entry {
+    uint32_t node;
+    float t0, t1;
+} stack_entry;
+
+int qmc_bsp_intersect(const qmc_bsp *t, const qmc_ray *r, qmc_hit *h)
+{
+    if (h)
+        h->prim = QMC_NO_HIT;
+    if (!t || !r || !h)
+        return 0;
+    rayx x;
+    float t0, t1;
+    if (t->stats.references == 0 || !ray_setup(r, &x) ||
+        !clip_root(t, &x, r->tnear, r->tfar, &t0, &t1))
+        return 0;
+
+    const qmc__bsp_node *nodes = t->nodes;
+    const uint32_t *refs = t->refs;
+    const float tnear = r->tnear;
+    stack_entry stack[QMC_BSP_MAX_DEPTH + 2];
+    int sp = 0;
+    uint32_t node = 0;
+    float best_t = r->tfar, best_u = 0.0f, best_v = 0.0f;
+    uint32_t best = QMC_NO_HIT;
+
+    for (;;) {
+        qmc__bsp_node nd = nodes[node];
+        while ((nd.word & 3u) != QMC__BSP_LEAF) {
+            unsigned k = nd.word & 3u;
+            uint32_t c = nd.word >> 2;
+            float split = nd.u.split;
+            float o = x.org[k], d = x.dir[k];
+            if (d == 0.0f) {
+                if (o < split) {
+                    node = c;
+                } else if (o > split) {
+                    node = c + 1;
+                } else {
+                    stack[sp].node = c + 1;
+                    stack[sp].t0 = t0;
+                    stack[sp].t1 = t1;
+                    sp++;
+                    node = c;
+                }
+            } else {
+                uint32_t nearc = c + (d < 0.0f), farc = c + (d > 0.0f);
+                float tp = (split - o) * x.inv[k];
+                if (tp > t1 + SLACK * fabsf(t1)) {
+                    node = nearc;
+                } else if (tp < t0 - SLACK * fabsf(t0)) {
+                    node = farc;
+                } else {
+                    float m = fminf(fmaxf(tp, t0), t1);
+                    stack[sp].node = farc;
+                    stack[sp].t0 = m;
+                    stack[sp].t1 = t1;
+                    sp++;
+                    node = nearc;
+                    t1 = m;
+                }
+            }
+            nd = nodes[node];
+        }
+        uint32_t n = nd.word >> 2;
+        const uint32_t *ref = refs + nd.u.first;
+        for (uint32_t i = 0; i < n; i++) {
+            uint32_t q = ref[i];
+            const float *a, *b, *c;
+            tri_get(t, q, &a, &b, &c);
+            float tt, uu, vv;
+            if (tri_test(&x, a, b, c, tnear, best_t, &tt, &uu, &vv) &&
+                (tt < best_t || q < best)) {
+                best_t = tt;
+                best_u = uu;
+                best_v = vv;
+                best = q;
+            }
+        }
+        /* pop the next cell; cells further than the best hit are done */
+        if (sp == 0)
+            break;
+        sp--;
+        if (best != QMC_NO_HIT &&
+            stack[sp].t0 - SLACK * fabsf(stack[sp].t0) > best_t)
+            break;
+        node = stack[sp].node;
+        t0 = stack[sp].t0;
+        t1 = stack[sp].t1;
+    }
+    if (best == QMC_NO_HIT)
+        return 0;
+    const float *a, *b, *c;
+    tri_get(t, best, &a, &b, &c);
+    double e1[3], e2[3];
+    for (int k = 0; k < 3; k++) {
+        e1[k] = (double)b[k] - a[k];
+        e2[k] = (double)c[k] - a[k];
+    }
+    double ng[3] = {e1[1] * e2[2] - e1[2] * e2[1],
+                    e1[2] * e2[0] - e1[0] * e2[2],
+                    e1[0] * e2[1] - e1[1] * e2[0]};
+    double len = sqrt(ng[0] * ng[0] + ng[1] * ng[1] + ng[2] * ng[2]);
+    double il = len > 0.0 ? 1.0 / len : 0.0;
+    h->t = best_t;
+    h->u = best_u;
+    h->v = best_v;
+    h->ng[0] = (float)(ng[0] * il);
+    h->ng[1] = (float)(ng[1] * il);
+    h->ng[2] = (float)(ng[2] * il);
+    h->prim = best;
+    return 1;
+}
+
+int qmc_bsp_occluded(const qmc_bsp *t, const qmc_ray *r)
+{
+    if (!t || !r)
+        return 0;
+    rayx x;
+    float t0, t1;
+    if (t->stats.references == 0 || !ray_setup(r, &x) ||
+        !clip_root(t, &x, r->tnear, r->tfar, &t0, &t1))
+        return 0;
+
+    const qmc__bsp_node *nodes = t->nodes;
+    const uint32_t *refs = t->refs;
+    const float tnear = r->tnear, tfar = r->tfar;
+    stack_entry stack[QMC_BSP_MAX_DEPTH + 2];
+    int sp = 0;
+    uint32_t node = 0;
+
+    for (;;) {
+        qmc__bsp_node nd = nodes[node];
+        while ((nd.word & 3u) != QMC__BSP_LEAF) {
+            unsigned k = nd.word & 3u;
+            uint32_t c = nd.word >> 2;
+            float split = nd.u.split;
+            float o = x.org[k], d = x.dir[k];
+            if (d == 0.0f) {
+                if (o < split) {
+                    node = c;
+                } else if (o > split) {
+                    node = c + 1;
+                } else {
+                    stack[sp].node = c + 1;
+                    stack[sp].t0 = t0;
+                    stack[sp].t1 = t1;
+                    sp++;
+                    node = c;
+                }
+            } else {
+                uint32_t nearc = c + (d < 0.0f), farc = c + (d > 0.0f);
+                float tp = (split - o) * x.inv[k];
+                if (tp > t1 + SLACK * fabsf(t1)) {
+                    node = nearc;
+                } else if (tp < t0 - SLACK * fabsf(t0)) {
+                    node = farc;
+                } else {
+                    float m = fminf(fmaxf(tp, t0), t1);
+                    stack[sp].node = farc;
+                    stack[sp].t0 = m;
+                    stack[sp].t1 = t1;
+                    sp++;
+                    node = nearc;
+                    t1 = m;
+                }
+            }
+            nd = nodes[node];
+        }
+        uint32_t n = nd.word >> 2;
+        const uint32_t *ref = refs + nd.u.first;
+        for (uint32_t i = 0; i < n; i++) {
+            const float *a, *b, *c;
+            tri_get(t, ref[i], &a, &b, &c);
+            float tt, uu, vv;
+            if (tri_test(&x, a, b, c, tnear, tfar, &tt, &uu, &vv))
+                return 1;
+        }
+        if (sp == 0)
+            return 0;
+        sp--;
+        node = stack[sp].node;
+        t0 = stack[sp].t0;
+        t1 = stack[sp].t1;
+    }
+}
+
+size_t qmc_bsp_intersect_stream(const qmc_bsp *t, const qmc_ray *rays,
+                                size_t n, qmc_hit *hits)
+{
+    if (!t || !rays || !hits)
+        return 0;
+    size_t count = 0;
+    for (size_t i = 0; i < n; i++)
+        count += (size_t)qmc_bsp_intersect(t, rays + i, hits + i);
+    return count;
+}
+
+size_t qmc_bsp_occluded_stream(const qmc_bsp *t, const qmc_ray *rays,
+                               size_t n, unsigned char *occluded)
+{
+    if (!t || !rays || !occluded)
+        return 0;
+    size_t count = 0;
+    for (size_t i = 0; i < n; i++) {
+        occluded[i] = (unsigned char)qmc_bsp_occluded(t, rays + i);
+        count += occluded[i];
+    }
+    return count;
+}
+
+qmc_status qmc_bsp_hit_point(const qmc_bsp *t, const qmc_hit *h, float p[3])
+{
+    if (!t || !h || !p || h->prim == QMC_NO_HIT || h->prim >= t->ntris ||
+        !isfinite(h->u) || !isfinite(h->v))
+        return QMC_ERR_INVALID_ARG;
+    const float *a, *b, *c;
+    tri_get(t, h->prim, &a, &b, &c);
+    double u = h->u, v = h->v, w = 1.0 - u - v;
+    for (int k = 0; k < 3; k++)
+        p[k] = (float)(w * a[k] + u * b[k] + v * c[k]);
+    return QMC_OK;
+}
+
+void qmc_ray_offset(const float p[3], const float n[3], float out[3])
+{
+    const float origin = 1.0f / 32.0f;
+    const float float_scale = 1.0f / 65536.0f;
+    const float int_scale = 256.0f;
+    float res[3];
+    for (int k = 0; k < 3; k++) {
+        float nk = isfinite(n[k]) ? fmaxf(-1.0f, fminf(1.0f, n[k])) : 0.0f;
+        if (fabsf(p[k]) < origin || !isfinite(p[k])) {
+            res[k] = p[k] + float_scale * nk;
+            continue;
+        }
+        int32_t of = (int32_t)(int_scale * nk);
+        uint32_t bits;
+        memcpy(&bits, &p[k], sizeof bits);
+        bits += (uint32_t)(p[k] < 0.0f ? -of : of);
+        float f;
+        memcpy(&f, &bits, sizeof f);
+        res[k] = isfinite(f) ? f : p[k];
+    }
+    memcpy(out, res, sizeof res);
+}
