@@ -1,6 +1,7 @@
 # One cmocka binary per module: tests/test_<module>.c -> test_<module>.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+find_package(Threads REQUIRED)
 
 file(GLOB _qmc_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 foreach(_src IN LISTS _qmc_test_sources)
@@ -11,7 +12,7 @@ foreach(_src IN LISTS _qmc_test_sources)
   endif()
   add_executable(${_name} ${_src})
   # Tests link the static library so they may also reach private helpers.
-  target_link_libraries(${_name} PRIVATE qmcgi_static PkgConfig::CMOCKA)
+  target_link_libraries(${_name} PRIVATE qmcgi_static PkgConfig::CMOCKA Threads::Threads)
   target_include_directories(${_name} PRIVATE ${PROJECT_SOURCE_DIR}/lib
                                               ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${_name} PRIVATE

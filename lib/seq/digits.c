@@ -1,0 +1,530 @@
+/*
+ * Sequences built from base-b digits: the radical inverse, Halton,
+ * Hammersley and Faure, with their scramblings.
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#include <math.h>
+
+#include "seq/seq_internal.h"
+
+/* ---- primes ------------------------------------------------------------ */
+
+static int is_prime(uint32_t n)
+{
+    if (n < 2)
+        return 0;
+    for (uint32_t d = 2; d <= n / d; d++)
+        if (n % d == 0)
+            return 0;
+    return 1;
+}
+
+uint32_t qmc__next_prime(uint32_t n)
+{
+    while (!is_prime(n))
+        n++;
+    return n;
+}
+
+uint32_t qmc__prime(unsigned n)
+{
+    /* The 1024th prime is 8161: a small sieve, built on each call, is
+     * cheap next to a sequence's set-up and keeps no global state. */
+    enum { LIMIT = 8192 };
+    unsigned char composite[LIMIT] = {0};
+    unsigned count = 0;
+    for (uint32_t p = 2; p < LIMIT; p++) {
+        if (composite[p])
+            continue;
+        if (count++ == n)
+            return p;
+        for (uint32_t q = p * p; q < LIMIT; q += p)
+            composite[q] = 1;
+    }
+    return 0;
+}
+
+/* ---- hashed digit permutations ----------------------------------------
+ * A bijection of [0, 2^bits) made of steps that are each invertible
+ * (xor with a key, multiply by an odd number, xorshift right), walked
+ * until it lands below the base: a permutation of 0..base-1 chosen by key.
+ */
+static uint32_t permute_bits(uint32_t a, uint32_t bits, uint64_t key)
+{
+    uint32_t mask = bits >= 32 ? 0xffffffffu : (1u << bits) - 1u;
+    uint32_t shift = bits / 2 + 1;
+    for (int r = 0; r < 3; r++) {
+        uint64_t k = qmc__mix64(key + (uint64_t)r * 0x9e3779b97f4a7c15ULL);
+        a = (a ^ (uint32_t)k) & mask;
+        a = (a * ((uint32_t)(k >> 32) | 1u)) & mask;
+        a ^= a >> shift;
+    }
+    return a;
+}
+
+static uint32_t permute_in_base(uint32_t digit, uint32_t base, uint32_t bits,
+                                uint64_t key)
+{
+    do
+        digit = permute_bits(digit, bits, key);
+    while (digit >= base);
+    return digit;
+}
+
+uint32_t qmc__permute_digit(const qmc__digit_dim *dd, uint32_t k,
+                            uint32_t digit)
+{
+    return permute_in_base(digit, dd->base, dd->perm_bits,
+                           qmc__hash3(dd->key, k, 0));
+}
+
+/* Owen: the permutation of digit k depends on digits 0..k-1 through the
+ * running prefix hash h. */
+static uint64_t owen_next_prefix(uint64_t h, uint32_t digit)
+{
+    return qmc__mix64(h ^ (0x2545f4914f6cdd1dULL * ((uint64_t)digit + 1)));
+}
+
+static void permuted_digits(const qmc__digit_dim *dd, qmc_scramble scramble,
+                            const uint32_t *digits, uint32_t *out)
+{
+    uint32_t P = dd->ndigits;
+    if (scramble == QMC_SCRAMBLE_NONE) {
+        memcpy(out, digits, P * sizeof *out);
+    } else if (scramble == QMC_SCRAMBLE_DIGIT_PERMUTATION) {
+        for (uint32_t k = 0; k < P; k++)
+            out[k] = qmc__permute_digit(dd, k, digits[k]);
+    } else {
+        uint64_t h = dd->key;
+        for (uint32_t k = 0; k < P; k++) {
+            out[k] = permute_in_base(digits[k], dd->base, dd->perm_bits, h);
+            h = owen_next_prefix(h, digits[k]);
+        }
+    }
+}
+
+static double tail_of_permuted(const qmc__digit_dim *dd, const uint32_t *pd)
+{
+    double t = 0.0;
+    for (uint32_t k = dd->ndigits; k-- > dd->nlow;)
+        t = (t + (double)pd[k]) / (double)dd->base;
+    return t;
+}
+
+double qmc__digits_tail(const qmc__digit_dim *dd, qmc_scramble scramble,
+                        const uint32_t *digits)
+{
+    uint32_t pd[QMC__MAX_DIGITS];
+    permuted_digits(dd, scramble, digits, pd);
+    return tail_of_permuted(dd, pd);
+}
+
+double qmc__digits_value(const qmc__digit_dim *dd, qmc_scramble scramble,
+                         const uint32_t *digits)
+{
+    uint32_t pd[QMC__MAX_DIGITS];
+    permuted_digits(dd, scramble, digits, pd);
+    uint64_t R = 0;
+    for (uint32_t k = 0; k < dd->nlow; k++)
+        R = R * dd->base + pd[k];
+    return qmc__assemble(R, tail_of_permuted(dd, pd), dd->bK);
+}
+
+void qmc__digits_of(const qmc__digit_dim *dd, uint64_t n, uint32_t *digits)
+{
+    uint32_t k = 0;
+    while (n && k < dd->ndigits) {
+        uint64_t r;
+        n = qmc__divmod(&dd->div, n, &r);
+        digits[k++] = (uint32_t)r;
+    }
+    while (k < dd->ndigits)
+        digits[k++] = 0;
+}
+
+void qmc__digit_dim_init(qmc__digit_dim *dd, uint32_t base, uint64_t key,
+                         qmc_scramble scramble)
+{
+    memset(dd, 0, sizeof *dd);
+    dd->base = base;
+    dd->key = key;
+    dd->div = qmc__divider_make(base);
+    uint32_t P = 0;
+    for (uint64_t n = UINT64_MAX; n; n /= base)
+        P++;
+    dd->ndigits = P;
+    uint32_t K = 0;
+    uint64_t bK = 1;
+    while (bK <= (UINT64_C(1) << 53) / base) {
+        bK *= base;
+        K++;
+    }
+    dd->nlow = K;
+    dd->bK_int = bK;
+    dd->bK = (double)bK;
+    uint64_t w = bK;
+    for (uint32_t k = 0; k < K; k++) {
+        w /= base;
+        dd->weight[k] = w;
+    }
+    uint32_t bits = 1;
+    while (bits < 32 && (UINT64_C(1) << bits) < base)
+        bits++;
+    dd->perm_bits = bits;
+    uint32_t zeros[QMC__MAX_DIGITS] = {0};
+    dd->tail0 = scramble == QMC_SCRAMBLE_OWEN
+                    ? 0.0 /* depends on all digits: never used */
+                    : qmc__digits_tail(dd, scramble, zeros);
+}
+
+/* ---- radical inverse ---------------------------------------------------- */
+
+qmc_status qmc_radical_inverse_checked(unsigned base, uint64_t i,
+                                       double *out)
+{
+    if (base < 2 || !out)
+        return QMC_ERR_INVALID_ARG;
+    qmc__digit_dim dd;
+    qmc__digit_dim_init(&dd, base, 0, QMC_SCRAMBLE_NONE);
+    uint32_t digits[QMC__MAX_DIGITS];
+    qmc__digits_of(&dd, i, digits);
+    *out = qmc__digits_value(&dd, QMC_SCRAMBLE_NONE, digits);
+    return QMC_OK;
+}
+
+double qmc_radical_inverse(unsigned base, uint64_t i)
+{
+    double v;
+    if (qmc_radical_inverse_checked(base, i, &v) != QMC_OK)
+        return NAN;
+    return v;
+}
+
+/* ---- Halton and Hammersley ---------------------------------------------
+ * Coordinates first_digit_coord.. are radical inverses in the primes
+ * 2, 3, 5, ...; Hammersley's coordinate 0 is i/N.
+ *
+ * The cursor keeps, per coordinate, the digits of the index, the integer
+ * R and the tail t of the assembly formula, so that a step costs one digit
+ * increment (rarely a carry) and one division.
+ */
+typedef struct halton_cursor {
+    uint64_t *R;
+    double *t;
+    uint32_t *digits; /* QMC__MAX_DIGITS per coordinate */
+} halton_cursor;
+
+static unsigned digit_coords(const qmc_seq *s)
+{
+    return s->dims - s->first_digit_coord;
+}
+
+static double halton_coord(const qmc_seq *s, const qmc__digit_dim *dd,
+                           uint64_t i)
+{
+    uint32_t digits[QMC__MAX_DIGITS];
+    qmc__digits_of(dd, i, digits);
+    if (s->scramble == QMC_SCRAMBLE_OWEN)
+        return qmc__digits_value(dd, s->scramble, digits);
+    uint64_t R = 0;
+    if (s->scramble == QMC_SCRAMBLE_NONE) {
+        for (uint32_t k = 0; k < dd->nlow; k++)
+            R = R * dd->base + digits[k];
+    } else {
+        for (uint32_t k = 0; k < dd->nlow; k++)
+            R = R * dd->base + qmc__permute_digit(dd, k, digits[k]);
+    }
+    double t = i < dd->bK_int ? dd->tail0
+                              : qmc__digits_tail(dd, s->scramble, digits);
+    return qmc__assemble(R, t, dd->bK);
+}
+
+static void hammersley_first(const qmc_seq *s, uint64_t i, double *x)
+{
+    if (s->first_digit_coord)
+        x[0] = (double)i / (double)s->point_count;
+}
+
+static void halton_point(const qmc_seq *s, uint64_t i, double *x)
+{
+    hammersley_first(s, i, x);
+    unsigned n = digit_coords(s);
+    double *y = x + s->first_digit_coord;
+    for (unsigned j = 0; j < n; j++)
+        y[j] = halton_coord(s, &s->dd[j], i);
+}
+
+static size_t halton_cursor_bytes(const qmc_seq *s)
+{
+    size_t n = digit_coords(s);
+    return sizeof(halton_cursor) +
+           n * (sizeof(uint64_t) + sizeof(double) +
+                QMC__MAX_DIGITS * sizeof(uint32_t));
+}
+
+static halton_cursor halton_cursor_view(const qmc_seq *s, void *c)
+{
+    size_t n = digit_coords(s);
+    unsigned char *p = (unsigned char *)c + sizeof(halton_cursor);
+    halton_cursor v;
+    v.R = (uint64_t *)(void *)p;
+    v.t = (double *)(void *)(p + n * sizeof(uint64_t));
+    v.digits = (uint32_t *)(void *)(p + n * (sizeof(uint64_t) + sizeof(double)));
+    return v;
+}
+
+static void halton_cursor_seek(const qmc_seq *s, void *c, uint64_t i)
+{
+    halton_cursor v = halton_cursor_view(s, c);
+    unsigned n = digit_coords(s);
+    for (unsigned j = 0; j < n; j++) {
+        const qmc__digit_dim *dd = &s->dd[j];
+        uint32_t *digits = v.digits + (size_t)j * QMC__MAX_DIGITS;
+        qmc__digits_of(dd, i, digits);
+        uint64_t R = 0;
+        for (uint32_t k = 0; k < dd->nlow; k++)
+            R = R * dd->base + (s->scramble == QMC_SCRAMBLE_NONE
+                                    ? digits[k]
+                                    : qmc__permute_digit(dd, k, digits[k]));
+        v.R[j] = R;
+        v.t[j] = i < dd->bK_int ? dd->tail0
+                                : qmc__digits_tail(dd, s->scramble, digits);
+    }
+}
+
+/* Add one to the digits of coordinate j, keeping R and t in step. */
+static void halton_increment(const qmc_seq *s, halton_cursor *v, unsigned j)
+{
+    const qmc__digit_dim *dd = &s->dd[j];
+    uint32_t *digits = v->digits + (size_t)j * QMC__MAX_DIGITS;
+    const uint32_t b = dd->base;
+    int high_changed = 0;
+    for (uint32_t k = 0; k < dd->ndigits; k++) {
+        uint32_t old = digits[k];
+        uint32_t next = old + 1 == b ? 0 : old + 1;
+        digits[k] = next;
+        if (k < dd->nlow) {
+            if (s->scramble == QMC_SCRAMBLE_NONE)
+                v->R[j] += next ? dd->weight[k] : -(uint64_t)(b - 1) * dd->weight[k];
+            else
+                v->R[j] += ((uint64_t)qmc__permute_digit(dd, k, next) -
+                            qmc__permute_digit(dd, k, old)) * dd->weight[k];
+        } else {
+            high_changed = 1;
+        }
+        if (next)
+            break;
+    }
+    if (high_changed)
+        v->t[j] = qmc__digits_tail(dd, s->scramble, digits);
+}
+
+static void halton_cursor_next(const qmc_seq *s, void *c, uint64_t i,
+                               int advance, double *x)
+{
+    halton_cursor v = halton_cursor_view(s, c);
+    unsigned n = digit_coords(s);
+    double *y = x + s->first_digit_coord;
+    hammersley_first(s, i, x);
+    if (s->scramble == QMC_SCRAMBLE_OWEN) {
+        for (unsigned j = 0; j < n; j++) {
+            y[j] = qmc__digits_value(&s->dd[j], s->scramble,
+                                     v.digits + (size_t)j * QMC__MAX_DIGITS);
+            if (advance)
+                halton_increment(s, &v, j);
+        }
+        return;
+    }
+    for (unsigned j = 0; j < n; j++)
+        y[j] = qmc__assemble(v.R[j], v.t[j], s->dd[j].bK);
+    if (!advance)
+        return;
+    if (s->scramble == QMC_SCRAMBLE_NONE) {
+        /* the common step: digit 0 grows without a carry */
+        for (unsigned j = 0; j < n; j++) {
+            uint32_t *d0 = v.digits + (size_t)j * QMC__MAX_DIGITS;
+            if (*d0 + 1 < s->dd[j].base) {
+                (*d0)++;
+                v.R[j] += s->dd[j].weight[0];
+            } else {
+                halton_increment(s, &v, j);
+            }
+        }
+    } else {
+        for (unsigned j = 0; j < n; j++)
+            halton_increment(s, &v, j);
+    }
+}
+
+static const qmc__seq_ops halton_ops = {
+    halton_point, halton_cursor_bytes, halton_cursor_seek, halton_cursor_next};
+
+qmc_status qmc__halton_init(qmc_seq *s)
+{
+    if (s->kind == QMC_SEQ_HAMMERSLEY) {
+        if (s->point_count < 1 || s->point_count > (UINT64_C(1) << 53))
+            return QMC_ERR_INVALID_ARG;
+        s->first_digit_coord = 1;
+        s->max_index = s->point_count - 1;
+    } else {
+        s->first_digit_coord = 0;
+        s->max_index = UINT64_MAX;
+    }
+    unsigned n = digit_coords(s);
+    if (n) {
+        s->dd = qmc__calloc(&s->alloc, n, sizeof *s->dd);
+        if (!s->dd)
+            return QMC_ERR_OUT_OF_MEMORY;
+    }
+    for (unsigned j = 0; j < n; j++)
+        qmc__digit_dim_init(&s->dd[j], qmc__prime(j),
+                            qmc__hash3(s->seed, j, 0x4a4c54), s->scramble);
+    s->ops = &halton_ops;
+    return QMC_OK;
+}
+
+/* ---- Faure ---------------------------------------------------------------
+ * Coordinate j has digits y = C_j a (mod b), a the digits of the index and
+ * C_j = P^j, P the upper-triangular Pascal matrix: C_j(k,l) =
+ * binom(k,l) j^(k-l) mod b, the entry mapping a_k to y_l (l <= k).
+ * Moving from i to i+1 changes digits a_0..a_c by +1 (mod b) each (the
+ * carried digits go from b-1 to 0), so the cursor adds columns 0..c.
+ */
+typedef struct faure_cursor {
+    uint32_t a[QMC__MAX_DIGITS];
+    /* followed by dims x QMC__MAX_DIGITS digits y */
+} faure_cursor;
+
+static const uint32_t *faure_matrix(const qmc_seq *s, unsigned j)
+{
+    size_t P = s->dd[0].ndigits;
+    return s->faure_c + (size_t)j * P * P;
+}
+
+static void faure_apply(const qmc_seq *s, unsigned j, const uint32_t *a,
+                        uint32_t used, uint32_t *y)
+{
+    const qmc__digit_dim *dd = &s->dd[j];
+    const uint32_t P = dd->ndigits, b = dd->base;
+    const uint32_t *C = faure_matrix(s, j);
+    for (uint32_t l = 0; l < P; l++) {
+        uint64_t sum = 0;
+        for (uint32_t k = l; k < used; k++)
+            sum += (uint64_t)C[k * P + l] * a[k];
+        y[l] = (uint32_t)(sum % b);
+    }
+}
+
+static uint32_t used_digits(const uint32_t *a, uint32_t P)
+{
+    while (P && a[P - 1] == 0)
+        P--;
+    return P;
+}
+
+static void faure_point(const qmc_seq *s, uint64_t i, double *x)
+{
+    uint32_t a[QMC__MAX_DIGITS], y[QMC__MAX_DIGITS];
+    qmc__digits_of(&s->dd[0], i, a);
+    uint32_t used = used_digits(a, s->dd[0].ndigits);
+    for (unsigned j = 0; j < s->dims; j++) {
+        faure_apply(s, j, a, used, y);
+        x[j] = qmc__digits_value(&s->dd[j], s->scramble, y);
+    }
+}
+
+static size_t faure_cursor_bytes(const qmc_seq *s)
+{
+    return sizeof(faure_cursor) +
+           (size_t)s->dims * QMC__MAX_DIGITS * sizeof(uint32_t);
+}
+
+static uint32_t *faure_y(void *c, unsigned j)
+{
+    return (uint32_t *)(void *)((unsigned char *)c + sizeof(faure_cursor)) +
+           (size_t)j * QMC__MAX_DIGITS;
+}
+
+static void faure_cursor_seek(const qmc_seq *s, void *c, uint64_t i)
+{
+    faure_cursor *fc = c;
+    qmc__digits_of(&s->dd[0], i, fc->a);
+    uint32_t used = used_digits(fc->a, s->dd[0].ndigits);
+    for (unsigned j = 0; j < s->dims; j++)
+        faure_apply(s, j, fc->a, used, faure_y(c, j));
+}
+
+static void faure_cursor_next(const qmc_seq *s, void *c, uint64_t i,
+                              int advance, double *x)
+{
+    (void)i;
+    faure_cursor *fc = c;
+    const uint32_t P = s->dd[0].ndigits, b = s->dd[0].base;
+    for (unsigned j = 0; j < s->dims; j++)
+        x[j] = qmc__digits_value(&s->dd[j], s->scramble, faure_y(c, j));
+    if (!advance)
+        return;
+    uint32_t top = 0; /* digits 0..top change */
+    while (top < P && fc->a[top] == b - 1)
+        fc->a[top++] = 0;
+    if (top < P)
+        fc->a[top]++;
+    else
+        top = P - 1;
+    for (unsigned j = 0; j < s->dims; j++) {
+        const uint32_t *C = faure_matrix(s, j);
+        uint32_t *y = faure_y(c, j);
+        for (uint32_t l = 0; l <= top; l++) {
+            uint64_t sum = y[l];
+            for (uint32_t k = l; k <= top; k++)
+                sum += C[k * P + l];
+            y[l] = (uint32_t)(sum % b);
+        }
+    }
+}
+
+static const qmc__seq_ops faure_ops = {faure_point, faure_cursor_bytes,
+                                       faure_cursor_seek, faure_cursor_next};
+
+qmc_status qmc__faure_init(qmc_seq *s)
+{
+    uint32_t b = qmc__next_prime(s->dims < 2 ? 2 : s->dims);
+    s->dd = qmc__calloc(&s->alloc, s->dims, sizeof *s->dd);
+    if (!s->dd)
+        return QMC_ERR_OUT_OF_MEMORY;
+    for (unsigned j = 0; j < s->dims; j++)
+        qmc__digit_dim_init(&s->dd[j], b, qmc__hash3(s->seed, j, 0x464155),
+                            s->scramble);
+    const uint32_t P = s->dd[0].ndigits;
+    s->faure_c = qmc__calloc(&s->alloc, (size_t)s->dims * P * P,
+                             sizeof *s->faure_c);
+    if (!s->faure_c)
+        return QMC_ERR_OUT_OF_MEMORY;
+    /* binom(k,l) mod b by Pascal's rule, once; then each C_j */
+    uint32_t *tmp = qmc__calloc(&s->alloc, (size_t)P * P, sizeof *tmp);
+    if (!tmp)
+        return QMC_ERR_OUT_OF_MEMORY;
+    for (uint32_t k = 0; k < P; k++)
+        for (uint32_t l = 0; l <= k; l++)
+            tmp[k * P + l] = (l == 0 || l == k)
+                                 ? 1
+                                 : (tmp[(k - 1) * P + l - 1] +
+                                    tmp[(k - 1) * P + l]) % b;
+    for (unsigned j = 0; j < s->dims; j++) {
+        uint32_t *C = s->faure_c + (size_t)j * P * P;
+        uint32_t pw[QMC__MAX_DIGITS]; /* j^e mod b */
+        pw[0] = 1;
+        for (uint32_t e = 1; e < P; e++)
+            pw[e] = (uint32_t)((uint64_t)pw[e - 1] * (j % b) % b);
+        for (uint32_t k = 0; k < P; k++)
+            for (uint32_t l = 0; l < P; l++)
+                C[k * P + l] =
+                    l <= k ? (uint32_t)((uint64_t)tmp[k * P + l] * pw[k - l] % b)
+                           : 0;
+    }
+    qmc__free(&s->alloc, tmp);
+    s->max_index = UINT64_MAX;
+    s->ops = &faure_ops;
+    return QMC_OK;
+}

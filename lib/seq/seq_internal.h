@@ -1,0 +1,161 @@
+/*
+ * Private parts of the sequence module.
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#ifndef QMCGI_SEQ_INTERNAL_H
+#define QMCGI_SEQ_INTERNAL_H
+
+#include <stdint.h>
+#include <string.h>
+
+#include "common/internal.h"
+#include "qmcgi/seq.h"
+
+#define QMC__SEQ_MAX_DIMS_DIGITS 1024u  /* Halton, Hammersley, Faure      */
+#define QMC__SEQ_MAX_DIMS_MC 65536u     /* drand48, EICG                  */
+#define QMC__ONE_MINUS_EPS 0x1.fffffffffffffp-1
+
+/* ---- 64-bit multiply, high half ---------------------------------------- */
+#if defined(__SIZEOF_INT128__)
+__extension__ typedef unsigned __int128 qmc__u128;
+static inline uint64_t qmc__mulhi64(uint64_t a, uint64_t b)
+{
+    return (uint64_t)(((qmc__u128)a * b) >> 64);
+}
+#else
+static inline uint64_t qmc__mulhi64(uint64_t a, uint64_t b)
+{
+    uint64_t a0 = (uint32_t)a, a1 = a >> 32, b0 = (uint32_t)b, b1 = b >> 32;
+    uint64_t p00 = a0 * b0, p01 = a0 * b1, p10 = a1 * b0, p11 = a1 * b1;
+    uint64_t mid = (p00 >> 32) + (uint32_t)p01 + (uint32_t)p10;
+    return p11 + (p01 >> 32) + (p10 >> 32) + (mid >> 32);
+}
+#endif
+
+/* Division by a run-time constant d >= 2 without a divide instruction:
+ * m = floor((2^64-1)/d) underestimates n/d by less than 1, so one
+ * correction step gives the exact quotient for every 64-bit n. */
+typedef struct qmc__divider {
+    uint64_t d, m;
+} qmc__divider;
+
+static inline qmc__divider qmc__divider_make(uint64_t d)
+{
+    qmc__divider v = {d, UINT64_MAX / d};
+    return v;
+}
+
+static inline uint64_t qmc__divmod(const qmc__divider *v, uint64_t n,
+                                   uint64_t *rem)
+{
+    uint64_t q = qmc__mulhi64(n, v->m);
+    uint64_t r = n - q * v->d;
+    if (r >= v->d) {
+        q++;
+        r -= v->d;
+    }
+    *rem = r;
+    return q;
+}
+
+/* ---- coordinates made of base-b digits (Halton, Hammersley, Faure) ----
+ *
+ * A coordinate with digits d_0, d_1, ... (d_0 weighs 1/b) is assembled as
+ *     (R + t) / b^K,   R = sum_{k<K} d_k b^(K-1-k)  (an exact integer),
+ *                      t = sum_{k>=K} d_k b^(K-1-k) (< 1, Horner in double),
+ * where b^K <= 2^53 is the largest such power. For indices below b^K this
+ * is one correctly rounded division, so unscrambled values are the doubles
+ * nearest to the exact radical inverses. The result is clamped below 1.
+ * Scrambling replaces d_k by a permutation of it.
+ */
+#define QMC__MAX_DIGITS 64
+
+typedef struct qmc__digit_dim {
+    uint32_t base;
+    uint32_t ndigits;   /* P: base-b digits of UINT64_MAX                  */
+    uint32_t nlow;      /* K                                               */
+    uint32_t perm_bits; /* bits of the permutation domain 2^bits >= base   */
+    uint64_t bK_int;    /* b^K                                             */
+    double bK;          /* b^K, exact                                      */
+    double tail0;       /* t when all digits >= K are 0 (after scrambling) */
+    uint64_t key;       /* scrambling key of this coordinate               */
+    qmc__divider div;
+    uint64_t weight[QMC__MAX_DIGITS]; /* b^(K-1-k) for k < K               */
+} qmc__digit_dim;
+
+void qmc__digit_dim_init(qmc__digit_dim *dd, uint32_t base, uint64_t key,
+                         qmc_scramble scramble);
+/* The digits of n (all ndigits of them, leading zeros included). */
+void qmc__digits_of(const qmc__digit_dim *dd, uint64_t n, uint32_t *digits);
+/* Permuted digit k (digit-permutation scrambling). */
+uint32_t qmc__permute_digit(const qmc__digit_dim *dd, uint32_t k,
+                            uint32_t digit);
+/* Assemble a coordinate from all its digits, applying the scramble. */
+double qmc__digits_value(const qmc__digit_dim *dd, qmc_scramble scramble,
+                         const uint32_t *digits);
+/* The tail t of the assembly formula for the given digits (k >= K). */
+double qmc__digits_tail(const qmc__digit_dim *dd, qmc_scramble scramble,
+                        const uint32_t *digits);
+
+static inline double qmc__assemble(uint64_t R, double t, double bK)
+{
+    double v = ((double)R + t) / bK;
+    return v < QMC__ONE_MINUS_EPS ? v : QMC__ONE_MINUS_EPS;
+}
+
+/* ---- the handle -------------------------------------------------------- */
+typedef struct qmc__seq_ops {
+    /* point i (index already checked) */
+    void (*point)(const qmc_seq *s, uint64_t i, double *x);
+    /* bytes of a cursor */
+    size_t (*cursor_bytes)(const qmc_seq *s);
+    /* set a cursor to point i */
+    void (*cursor_seek)(const qmc_seq *s, void *cursor, uint64_t i);
+    /* write point i (the cursor's) to x; then, if advance, move to i+1 */
+    void (*cursor_next)(const qmc_seq *s, void *cursor, uint64_t i,
+                        int advance, double *x);
+} qmc__seq_ops;
+
+struct qmc_seq {
+    qmc__alloc alloc;
+    const qmc__seq_ops *ops;
+    qmc_seq_kind kind;
+    qmc_scramble scramble;
+    unsigned dims;
+    uint64_t seed;
+    uint64_t max_index;
+
+    /* Halton, Hammersley, Faure: coordinates first_digit_coord.. dims-1 */
+    qmc__digit_dim *dd;
+    unsigned first_digit_coord;
+    uint64_t point_count; /* Hammersley's N */
+    double inv_count;
+    uint32_t *faure_c;    /* dims matrices P x P: C_j(k,l) at [j][k][l]  */
+
+    /* Sobol' */
+    uint64_t *sobol_dir;  /* 64 x dims, [bit][dim]                       */
+    uint64_t *sobol_key;  /* per dim: XOR mask or Owen seed              */
+
+    /* EICG */
+    uint64_t *eicg_a, *eicg_b;
+
+    /* the cursor of qmc_seq_next */
+    void *cursor;
+    uint64_t cursor_index;
+    int cursor_done;
+};
+
+/* Per-kind set-up, called by qmc_seq_create after the common fields. */
+qmc_status qmc__halton_init(qmc_seq *s);
+qmc_status qmc__faure_init(qmc_seq *s);
+qmc_status qmc__sobol_init(qmc_seq *s);
+qmc_status qmc__drand48_init(qmc_seq *s);
+qmc_status qmc__eicg_init(qmc_seq *s);
+
+/* The n-th prime (n >= 0: 2, 3, 5, ...) for n < QMC__SEQ_MAX_DIMS_DIGITS. */
+uint32_t qmc__prime(unsigned n);
+/* The smallest prime >= n (n >= 1). */
+uint32_t qmc__next_prime(uint32_t n);
+
+#endif

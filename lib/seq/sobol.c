@@ -1,0 +1,181 @@
+/*
+ * Sobol' sequence: 64-bit direction numbers from Joe and Kuo's table,
+ * Gray-code order, digital shift and hash-based Owen scrambling.
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#include "seq/seq_internal.h"
+#include "seq/sobol_table.h"
+
+/* 52 bits of x as a double in [0,1), exactly: the top 52 bits become the
+ * mantissa of a number in [1,2), and subtracting 1 is exact. */
+static inline double bits_to_unit(uint64_t x)
+{
+    uint64_t b = (x >> 12) | UINT64_C(0x3ff0000000000000);
+    double y;
+    memcpy(&y, &b, sizeof y);
+    return y - 1.0;
+}
+
+static inline uint64_t reverse_bits(uint64_t x)
+{
+    x = ((x >> 1) & UINT64_C(0x5555555555555555)) |
+        ((x & UINT64_C(0x5555555555555555)) << 1);
+    x = ((x >> 2) & UINT64_C(0x3333333333333333)) |
+        ((x & UINT64_C(0x3333333333333333)) << 2);
+    x = ((x >> 4) & UINT64_C(0x0f0f0f0f0f0f0f0f)) |
+        ((x & UINT64_C(0x0f0f0f0f0f0f0f0f)) << 4);
+    x = ((x >> 8) & UINT64_C(0x00ff00ff00ff00ff)) |
+        ((x & UINT64_C(0x00ff00ff00ff00ff)) << 8);
+    x = ((x >> 16) & UINT64_C(0x0000ffff0000ffff)) |
+        ((x & UINT64_C(0x0000ffff0000ffff)) << 16);
+    return (x >> 32) | (x << 32);
+}
+
+/* Nested uniform (Owen) scrambling in base 2, after Burley (2020): on the
+ * bit-reversed value, every step changes bit k only as a function of the
+ * bits below it (adding, multiplying by an odd number, xor with a product
+ * by an even number), which in the original order means: each digit is
+ * flipped or not according to all the digits before it. */
+static inline uint64_t owen_scramble(uint64_t x, uint64_t seed)
+{
+    uint64_t r = reverse_bits(x);
+    r ^= r * UINT64_C(0x9e3779b97f4a7c14);
+    r += seed;
+    r *= qmc__mix64(seed) | 1;
+    r ^= r * UINT64_C(0xbf58476d1ce4e5b8);
+    r ^= r * UINT64_C(0x94d049bb133111ea);
+    return reverse_bits(r);
+}
+
+static inline double sobol_output(const qmc_seq *s, unsigned d, uint64_t v)
+{
+    switch (s->scramble) {
+    case QMC_SCRAMBLE_NONE: break;
+    case QMC_SCRAMBLE_DIGIT_PERMUTATION: v ^= s->sobol_key[d]; break;
+    case QMC_SCRAMBLE_OWEN: v = owen_scramble(v, s->sobol_key[d]); break;
+    }
+    return bits_to_unit(v);
+}
+
+static void write_point(const qmc_seq *s, const uint64_t *v, unsigned first,
+                        unsigned n, double *x)
+{
+    if (s->scramble == QMC_SCRAMBLE_NONE) {
+        for (unsigned d = 0; d < n; d++)
+            x[d] = bits_to_unit(v[d]);
+    } else {
+        for (unsigned d = 0; d < n; d++)
+            x[d] = sobol_output(s, first + d, v[d]);
+    }
+}
+
+static void sobol_point(const qmc_seq *s, uint64_t i, double *x)
+{
+    enum { CHUNK = 256 };
+    uint64_t v[CHUNK];
+    const uint64_t g = i ^ (i >> 1);
+    for (unsigned first = 0; first < s->dims; first += CHUNK) {
+        unsigned n = s->dims - first < CHUNK ? s->dims - first : CHUNK;
+        memset(v, 0, n * sizeof *v);
+        for (uint64_t bits = g; bits; bits &= bits - 1) {
+            const uint64_t *row = s->sobol_dir +
+                                  (size_t)__builtin_ctzll(bits) * s->dims +
+                                  first;
+            for (unsigned d = 0; d < n; d++)
+                v[d] ^= row[d];
+        }
+        write_point(s, v, first, n, x + first);
+    }
+}
+
+static size_t sobol_cursor_bytes(const qmc_seq *s)
+{
+    return (size_t)s->dims * sizeof(uint64_t);
+}
+
+static void sobol_cursor_seek(const qmc_seq *s, void *c, uint64_t i)
+{
+    uint64_t *v = c;
+    const uint64_t g = i ^ (i >> 1);
+    memset(v, 0, s->dims * sizeof *v);
+    for (uint64_t bits = g; bits; bits &= bits - 1) {
+        const uint64_t *row =
+            s->sobol_dir + (size_t)__builtin_ctzll(bits) * s->dims;
+        for (unsigned d = 0; d < s->dims; d++)
+            v[d] ^= row[d];
+    }
+}
+
+/* Gray code: point i+1 differs from point i by the direction numbers of
+ * the lowest set bit of i+1. */
+static void sobol_cursor_next(const qmc_seq *s, void *c, uint64_t i,
+                              int advance, double *x)
+{
+    uint64_t *restrict v = c;
+    const unsigned n = s->dims;
+    if (!advance) {
+        write_point(s, v, 0, n, x);
+        return;
+    }
+    const uint64_t *restrict row =
+        s->sobol_dir + (size_t)__builtin_ctzll(i + 1) * n;
+    if (s->scramble == QMC_SCRAMBLE_NONE) {
+        for (unsigned d = 0; d < n; d++) {
+            x[d] = bits_to_unit(v[d]);
+            v[d] ^= row[d];
+        }
+    } else {
+        for (unsigned d = 0; d < n; d++) {
+            x[d] = sobol_output(s, d, v[d]);
+            v[d] ^= row[d];
+        }
+    }
+}
+
+static const qmc__seq_ops sobol_ops = {sobol_point, sobol_cursor_bytes,
+                                       sobol_cursor_seek, sobol_cursor_next};
+
+/* Direction numbers v_1..v_64 of one dimension, v_k = m_k 2^(64-k), the
+ * m_k beyond the table's from the recurrence of the primitive polynomial
+ * x^s + a_1 x^(s-1) + ... + a_(s-1) x + 1. */
+static void direction_numbers(unsigned dim, const uint32_t *m, uint64_t *v)
+{
+    unsigned s = qmc__sobol_degree[dim];
+    uint32_t a = qmc__sobol_poly[dim];
+    if (s == 0) {
+        for (unsigned k = 1; k <= 64; k++)
+            v[k - 1] = UINT64_C(1) << (64 - k);
+        return;
+    }
+    for (unsigned k = 1; k <= s; k++)
+        v[k - 1] = (uint64_t)m[k - 1] << (64 - k);
+    for (unsigned k = s + 1; k <= 64; k++) {
+        uint64_t x = v[k - s - 1] ^ (v[k - s - 1] >> s);
+        for (unsigned j = 1; j < s; j++)
+            if ((a >> (s - 1 - j)) & 1u)
+                x ^= v[k - j - 1];
+        v[k - 1] = x;
+    }
+}
+
+qmc_status qmc__sobol_init(qmc_seq *s)
+{
+    s->sobol_dir = qmc__calloc(&s->alloc, (size_t)64 * s->dims,
+                               sizeof *s->sobol_dir);
+    s->sobol_key = qmc__calloc(&s->alloc, s->dims, sizeof *s->sobol_key);
+    if (!s->sobol_dir || !s->sobol_key)
+        return QMC_ERR_OUT_OF_MEMORY;
+    const uint32_t *m = qmc__sobol_m;
+    for (unsigned d = 0; d < s->dims; d++) {
+        uint64_t v[64];
+        direction_numbers(d, m, v);
+        m += qmc__sobol_degree[d];
+        for (unsigned k = 0; k < 64; k++)
+            s->sobol_dir[(size_t)k * s->dims + d] = v[k];
+        s->sobol_key[d] = qmc__hash3(s->seed, d, 0x534f42);
+    }
+    s->max_index = UINT64_MAX;
+    s->ops = &sobol_ops;
+    return QMC_OK;
+}
