@@ -8,5 +8,6 @@
 #define QMCGI_QMCGI_H
 
 #include "qmcgi/common.h"
+#include "qmcgi/seq.h"
 
 #endif /* QMCGI_QMCGI_H */

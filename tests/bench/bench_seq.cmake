@@ -1,0 +1,10 @@
+# bench_seq: sequence throughput against GSL's gsl_qrng (libgsl-dev).
+if(PKG_CONFIG_FOUND)
+  pkg_check_modules(QMC_GSL IMPORTED_TARGET gsl)
+endif()
+if(QMC_GSL_FOUND)
+  add_executable(bench_seq ${CMAKE_CURRENT_LIST_DIR}/bench_seq.c)
+  target_link_libraries(bench_seq PRIVATE qmcgi_static PkgConfig::QMC_GSL)
+else()
+  message(STATUS "bench_seq skipped: GSL (libgsl-dev) not found")
+endif()
