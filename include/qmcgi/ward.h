@@ -29,6 +29,7 @@
 #define QMCGI_WARD_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 #include "qmcgi/common.h"
 
@@ -178,6 +179,21 @@ QMC_API double qmc_ward_pdf(const qmc_ward *b, const double wo[3],
 QMC_API qmc_status qmc_ward_albedo(const qmc_ward *b, const double wo[3],
                                    const double *u, size_t n, size_t stride,
                                    double out[3]);
+
+/* Largest point count of qmc_ward_albedo_sobol(): 2^32. */
+#define QMC_WARD_ALBEDO_MAX_POINTS 4294967296ULL
+
+/* Directional albedo as qmc_ward_albedo(), integrated with the first n
+ * points (point 0 the origin, Gray-code order, unscrambled) of the first
+ * two dimensions of the Sobol' sequence, generated inside: the same points
+ * as seq.h's QMC_SEQ_SOBOL, without depending on that module. A power of
+ * two n gives a (0,m,2)-net, the best case for the QMC error. Allocates
+ * nothing. Errors: QMC_ERR_INVALID_ARG (NULL, n = 0 or
+ * n > QMC_WARD_ALBEDO_MAX_POINTS, non-finite wo); out is then zeroed.
+ * Const, reentrant, thread-safe. */
+QMC_API qmc_status qmc_ward_albedo_sobol(const qmc_ward *b,
+                                         const double wo[3], uint64_t n,
+                                         double out[3]);
 
 /* ------------------------------------------------------------------------
  * Shading frame helper: an orthonormal basis from a normal without a

@@ -15,6 +15,7 @@
  * SPDX-License-Identifier: MIT
  */
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "common/internal.h"
@@ -371,6 +372,38 @@ qmc_status qmc_ward_sample(const qmc_ward *b, const double wo[3],
     return QMC_OK;
 }
 
+/* Closed-form specular weight of the point (u0, u1), 0 when rejected. */
+static double albedo_point(const qmc_ward *b, const double wo[3], double u0,
+                           double u1)
+{
+    double h[3], cos_h, e, wi[3];
+    if (!sample_half(b->alpha2, u0, u1, h, &cos_h, &e))
+        return 0.0;
+    double d = reflect(wo, h, wi);
+    if (!(d > 0.0) || !(wi[2] >= QMC_WARD_COS_MIN))
+        return 0.0;
+    return closed_weight(b->params.variant, d, cos_h, wi[2], wo[2]);
+}
+
+/* Kahan-compensated running sum. */
+typedef struct ksum {
+    double sum, comp;
+} ksum;
+
+static void ksum_add(ksum *k, double w)
+{
+    double y = w - k->comp;
+    double t = k->sum + y;
+    k->comp = (t - k->sum) - y;
+    k->sum = t;
+}
+
+static void albedo_finish(const qmc_ward *b, double spec, double out[3])
+{
+    for (int c = 0; c < 3; c++)
+        out[c] = b->params.rho_d[c] + b->params.rho_s[c] * spec;
+}
+
 qmc_status qmc_ward_albedo(const qmc_ward *b, const double wo[3],
                            const double *u, size_t n, size_t stride,
                            double out[3])
@@ -386,34 +419,56 @@ qmc_status qmc_ward_albedo(const qmc_ward *b, const double wo[3],
         if (!(x[0] >= 0.0 && x[0] <= 1.0) || !(x[1] >= 0.0 && x[1] <= 1.0))
             return QMC_ERR_INVALID_ARG;
     }
-    const qmc_ward_params *p = &b->params;
-    double co = wo[2];
-    if (!(co >= QMC_WARD_COS_MIN))
+    if (!(wo[2] >= QMC_WARD_COS_MIN))
         return QMC_OK;
-    double spec = 0.0;
-    if (b->mirror) {
-        spec = 1.0;
-    } else {
-        /* Kahan-compensated mean of the closed-form weights */
-        double sum = 0.0, comp = 0.0;
-        for (size_t k = 0; k < n; k++) {
-            const double *x = u + k * stride;
-            double h[3], cos_h, e, wi[3];
-            double w = 0.0;
-            if (sample_half(b->alpha2, x[0], x[1], h, &cos_h, &e)) {
-                double d = reflect(wo, h, wi);
-                if (d > 0.0 && wi[2] >= QMC_WARD_COS_MIN)
-                    w = closed_weight(p->variant, d, cos_h, wi[2], co);
-            }
-            double y = w - comp;
-            double t = sum + y;
-            comp = (t - sum) - y;
-            sum = t;
-        }
-        spec = sum / (double)n;
+    double spec = 1.0; /* mirror: all of rho_s */
+    if (!b->mirror) {
+        ksum k = {0.0, 0.0};
+        for (size_t i = 0; i < n; i++)
+            ksum_add(&k, albedo_point(b, wo, u[i * stride], u[i * stride + 1]));
+        spec = k.sum / (double)n;
     }
-    for (int c = 0; c < 3; c++)
-        out[c] = p->rho_d[c] + p->rho_s[c] * spec;
+    albedo_finish(b, spec, out);
+    return QMC_OK;
+}
+
+/* Point i (Gray-code order) of the first two dimensions of Sobol': the
+ * van der Corput sequence in base 2 and the dimension of the primitive
+ * polynomial x + 1 (all m_k = 1), whose direction numbers are v_0 = 2^31,
+ * v_{k+1} = v_k ^ (v_k >> 1). Exact in double (32 bits). */
+static void sobol2(uint32_t i, double *x, double *y)
+{
+    uint32_t g = i ^ (i >> 1), a = 0, c = 0, v = 0x80000000u;
+    for (int k = 0; g; k++, g >>= 1, v ^= v >> 1)
+        if (g & 1u) {
+            a |= 0x80000000u >> k;
+            c ^= v;
+        }
+    *x = (double)a * 0x1p-32;
+    *y = (double)c * 0x1p-32;
+}
+
+qmc_status qmc_ward_albedo_sobol(const qmc_ward *b, const double wo[3],
+                                 uint64_t n, double out[3])
+{
+    if (out)
+        out[0] = out[1] = out[2] = 0.0;
+    if (!b || !wo || !out || n == 0 || n > QMC_WARD_ALBEDO_MAX_POINTS ||
+        !finite3(wo))
+        return QMC_ERR_INVALID_ARG;
+    if (!(wo[2] >= QMC_WARD_COS_MIN))
+        return QMC_OK;
+    double spec = 1.0;
+    if (!b->mirror) {
+        ksum k = {0.0, 0.0};
+        for (uint64_t i = 0; i < n; i++) {
+            double x, y;
+            sobol2((uint32_t)i, &x, &y);
+            ksum_add(&k, albedo_point(b, wo, x, y));
+        }
+        spec = k.sum / (double)n;
+    }
+    albedo_finish(b, spec, out);
     return QMC_OK;
 }
 
