@@ -156,7 +156,7 @@ void qmc__digit_dim_init(qmc__digit_dim *dd, uint32_t base, uint64_t key,
     dd->ndigits = P;
     uint32_t K = 0;
     uint64_t bK = 1;
-    while (bK <= (UINT64_C(1) << 53) / base) {
+    while (bK <= (UINT64_C(1) << 52) / base) {
         bK *= base;
         K++;
     }
@@ -207,12 +207,16 @@ double qmc_radical_inverse(unsigned base, uint64_t i)
  *
  * The cursor keeps, per coordinate, the digits of the index, the integer
  * R and the tail t of the assembly formula, so that a step costs one digit
- * increment (rarely a carry) and one division.
+ * increment (rarely a carry) and one division. Unscrambled, digit 0 is
+ * read off R (it is b-1 when R >= (b-1) b^(K-1)) and digits[.][0] is not
+ * kept up to date, so that the common step is one pass over plain arrays;
+ * scrambled, digits[] holds every digit.
  */
 typedef struct halton_cursor {
     uint64_t *R;
     double *t;
     uint32_t *digits; /* QMC__MAX_DIGITS per coordinate */
+    int64_t *wrapped; /* per coordinate: digit 0 wrapped in this step */
 } halton_cursor;
 
 static unsigned digit_coords(const qmc_seq *s)
@@ -220,9 +224,37 @@ static unsigned digit_coords(const qmc_seq *s)
     return s->dims - s->first_digit_coord;
 }
 
+/* R of an unscrambled coordinate for i < b^K: digits taken c at a time
+ * through the table when there is one; base 2 by reversing the bits. */
+static uint64_t unscrambled_R(const qmc__digit_dim *dd, uint64_t n)
+{
+    const uint32_t K = dd->nlow;
+    if (dd->base == 2)
+        return qmc__reverse_bits64(n) >> (64 - K);
+    uint64_t R = 0;
+    uint32_t k = 0;
+    if (dd->chunk) {
+        const uint32_t c = dd->chunk;
+        while (n && k + c <= K) {
+            uint64_t r;
+            n = qmc__divmod(&dd->chunk_div, n, &r);
+            R += (uint64_t)dd->chunk_rev[r] * dd->weight[k + c - 1];
+            k += c;
+        }
+    }
+    while (n) {
+        uint64_t r;
+        n = qmc__divmod(&dd->div, n, &r);
+        R += r * dd->weight[k++];
+    }
+    return R;
+}
+
 static double halton_coord(const qmc_seq *s, const qmc__digit_dim *dd,
                            uint64_t i)
 {
+    if (s->scramble == QMC_SCRAMBLE_NONE && i < dd->bK_int)
+        return qmc__assemble(unscrambled_R(dd, i), 0.0, dd->bK);
     uint32_t digits[QMC__MAX_DIGITS];
     qmc__digits_of(dd, i, digits);
     if (s->scramble == QMC_SCRAMBLE_OWEN)
@@ -260,7 +292,7 @@ static size_t halton_cursor_bytes(const qmc_seq *s)
     size_t n = digit_coords(s);
     return sizeof(halton_cursor) +
            n * (sizeof(uint64_t) + sizeof(double) +
-                QMC__MAX_DIGITS * sizeof(uint32_t));
+                QMC__MAX_DIGITS * sizeof(uint32_t) + sizeof(int64_t));
 }
 
 static halton_cursor halton_cursor_view(const qmc_seq *s, void *c)
@@ -269,47 +301,60 @@ static halton_cursor halton_cursor_view(const qmc_seq *s, void *c)
     unsigned char *p = (unsigned char *)c + sizeof(halton_cursor);
     halton_cursor v;
     v.R = (uint64_t *)(void *)p;
-    v.t = (double *)(void *)(p + n * sizeof(uint64_t));
-    v.digits = (uint32_t *)(void *)(p + n * (sizeof(uint64_t) + sizeof(double)));
+    p += n * sizeof(uint64_t);
+    v.t = (double *)(void *)p;
+    p += n * sizeof(double);
+    v.wrapped = (int64_t *)(void *)p;
+    p += n * sizeof(int64_t);
+    v.digits = (uint32_t *)(void *)p;
     return v;
+}
+
+static void halton_seek_coord(const qmc_seq *s, halton_cursor *v, unsigned j,
+                              uint64_t i)
+{
+    const qmc__digit_dim *dd = &s->dd[j];
+    uint32_t *digits = v->digits + (size_t)j * QMC__MAX_DIGITS;
+    qmc__digits_of(dd, i, digits);
+    uint64_t R = 0;
+    for (uint32_t k = 0; k < dd->nlow; k++)
+        R = R * dd->base + (s->scramble == QMC_SCRAMBLE_NONE
+                                ? digits[k]
+                                : qmc__permute_digit(dd, k, digits[k]));
+    v->R[j] = R;
+    v->t[j] = i < dd->bK_int ? dd->tail0
+                             : qmc__digits_tail(dd, s->scramble, digits);
 }
 
 static void halton_cursor_seek(const qmc_seq *s, void *c, uint64_t i)
 {
     halton_cursor v = halton_cursor_view(s, c);
     unsigned n = digit_coords(s);
-    for (unsigned j = 0; j < n; j++) {
-        const qmc__digit_dim *dd = &s->dd[j];
-        uint32_t *digits = v.digits + (size_t)j * QMC__MAX_DIGITS;
-        qmc__digits_of(dd, i, digits);
-        uint64_t R = 0;
-        for (uint32_t k = 0; k < dd->nlow; k++)
-            R = R * dd->base + (s->scramble == QMC_SCRAMBLE_NONE
-                                    ? digits[k]
-                                    : qmc__permute_digit(dd, k, digits[k]));
-        v.R[j] = R;
-        v.t[j] = i < dd->bK_int ? dd->tail0
-                                : qmc__digits_tail(dd, s->scramble, digits);
-    }
+    for (unsigned j = 0; j < n; j++)
+        halton_seek_coord(s, &v, j, i);
 }
 
-/* Add one to the digits of coordinate j, keeping R and t in step. */
-static void halton_increment(const qmc_seq *s, halton_cursor *v, unsigned j)
+/* Add one to the digits k0.. of coordinate j (digits below k0 have just
+ * wrapped to 0, or k0 = 0), keeping R and t in step. */
+static void halton_increment_from(const qmc_seq *s, halton_cursor *v,
+                                  unsigned j, uint32_t k0)
 {
     const qmc__digit_dim *dd = &s->dd[j];
     uint32_t *digits = v->digits + (size_t)j * QMC__MAX_DIGITS;
     const uint32_t b = dd->base;
     int high_changed = 0;
-    for (uint32_t k = 0; k < dd->ndigits; k++) {
+    for (uint32_t k = k0; k < dd->ndigits; k++) {
         uint32_t old = digits[k];
         uint32_t next = old + 1 == b ? 0 : old + 1;
         digits[k] = next;
         if (k < dd->nlow) {
             if (s->scramble == QMC_SCRAMBLE_NONE)
-                v->R[j] += next ? dd->weight[k] : -(uint64_t)(b - 1) * dd->weight[k];
+                v->R[j] += next ? dd->weight[k]
+                                : -(uint64_t)(b - 1) * dd->weight[k];
             else
                 v->R[j] += ((uint64_t)qmc__permute_digit(dd, k, next) -
-                            qmc__permute_digit(dd, k, old)) * dd->weight[k];
+                            qmc__permute_digit(dd, k, old)) *
+                           dd->weight[k];
         } else {
             high_changed = 1;
         }
@@ -319,6 +364,68 @@ static void halton_increment(const qmc_seq *s, halton_cursor *v, unsigned j)
     if (high_changed)
         v->t[j] = qmc__digits_tail(dd, s->scramble, digits);
 }
+
+/* The unscrambled step for all coordinates: write the point, add one to
+ * digit 0, and carry for the few coordinates whose digit 0 wraps. The
+ * value RN(a / b^K) is one division, or, with a fused multiply-add, the
+ * product by the rounded reciprocal y and Markstein's correction
+ * q + (a - b^K q) y, which is the same correctly rounded quotient when y
+ * is RN(1/b^K) and q is within one ulp (Markstein 1990). */
+static inline __attribute__((always_inline)) void
+halton_step_body(const qmc_seq *s, void *cursor, uint64_t i,
+                 double *restrict y, int use_fma)
+{
+    halton_cursor v = halton_cursor_view(s, cursor);
+    const unsigned n = digit_coords(s);
+    uint64_t *restrict R = v.R;
+    const double *restrict t = v.t;
+    int64_t *restrict wrapped = v.wrapped;
+    const double *restrict bK = s->halton_bK;
+    const double *restrict inv = s->halton_inv_bK;
+    const uint64_t *restrict w0 = s->halton_w0;
+    const uint64_t *restrict wrap = s->halton_wrap;
+    for (unsigned j = 0; j < n; j++) {
+        /* R < 2^52: the signed compare vectorises */
+        int64_t r = (int64_t)R[j];
+        double a = qmc__u52_to_double(R[j]) + t[j];
+        double x;
+        if (use_fma) {
+            double q = a * inv[j];
+            x = fma(fma(-q, bK[j], a), inv[j], q);
+        } else {
+            x = a / bK[j];
+        }
+        y[j] = x < QMC__ONE_MINUS_EPS ? x : QMC__ONE_MINUS_EPS;
+        wrapped[j] = r >= (int64_t)wrap[j];
+        R[j] = (uint64_t)r + w0[j];
+    }
+    /* Coordinate 0 is base 2, which wraps every other step: below 2^52
+     * (= b^K) its R is the index with its bits reversed. */
+    if (i + 1 < s->halton_bK_int[0])
+        R[0] = qmc__reverse_bits64(i + 1) >> 12;
+    else
+        halton_seek_coord(s, &v, 0, i + 1);
+    for (unsigned j = 1; j < n; j++) {
+        if (wrapped[j]) {
+            R[j] -= s->halton_bK_int[j];
+            halton_increment_from(s, &v, j, 1);
+        }
+    }
+}
+
+static void halton_step_generic(const qmc_seq *s, void *cursor, uint64_t i,
+                                double *y)
+{
+    halton_step_body(s, cursor, i, y, 0);
+}
+
+#if QMC__X86_DISPATCH
+__attribute__((target("avx2,fma"))) static void
+halton_step_avx2(const qmc_seq *s, void *cursor, uint64_t i, double *y)
+{
+    halton_step_body(s, cursor, i, y, 1);
+}
+#endif
 
 static void halton_cursor_next(const qmc_seq *s, void *c, uint64_t i,
                                int advance, double *x)
@@ -332,33 +439,84 @@ static void halton_cursor_next(const qmc_seq *s, void *c, uint64_t i,
             y[j] = qmc__digits_value(&s->dd[j], s->scramble,
                                      v.digits + (size_t)j * QMC__MAX_DIGITS);
             if (advance)
-                halton_increment(s, &v, j);
+                halton_increment_from(s, &v, j, 0);
         }
+        return;
+    }
+    if (s->scramble == QMC_SCRAMBLE_NONE && advance) {
+        s->halton_step(s, c, i, y);
         return;
     }
     for (unsigned j = 0; j < n; j++)
         y[j] = qmc__assemble(v.R[j], v.t[j], s->dd[j].bK);
-    if (!advance)
-        return;
-    if (s->scramble == QMC_SCRAMBLE_NONE) {
-        /* the common step: digit 0 grows without a carry */
-        for (unsigned j = 0; j < n; j++) {
-            uint32_t *d0 = v.digits + (size_t)j * QMC__MAX_DIGITS;
-            if (*d0 + 1 < s->dd[j].base) {
-                (*d0)++;
-                v.R[j] += s->dd[j].weight[0];
-            } else {
-                halton_increment(s, &v, j);
-            }
-        }
-    } else {
+    if (advance)
         for (unsigned j = 0; j < n; j++)
-            halton_increment(s, &v, j);
-    }
+            halton_increment_from(s, &v, j, 0);
 }
 
 static const qmc__seq_ops halton_ops = {
     halton_point, halton_cursor_bytes, halton_cursor_seek, halton_cursor_next};
+
+/* The largest c with b^c <= QMC__CHUNK_TABLE_MAX, or 0 when c < 2 (a table
+ * of single digits saves nothing); base 2 reverses bits instead. */
+static uint32_t chunk_digits(uint32_t b, uint64_t *size)
+{
+    uint32_t c = 0;
+    uint64_t p = 1;
+    while (p * b <= QMC__CHUNK_TABLE_MAX) {
+        p *= b;
+        c++;
+    }
+    *size = p;
+    return b > 2 && c >= 2 ? c : 0;
+}
+
+/* One block: the hot fields side by side, then the chunk tables. */
+static qmc_status halton_tables(qmc_seq *s, unsigned n)
+{
+    size_t table = 0;
+    for (unsigned j = 0; j < n; j++) {
+        uint64_t size;
+        if (chunk_digits(s->dd[j].base, &size))
+            table += size;
+    }
+    size_t hot = n * (2 * sizeof(double) + 3 * sizeof(uint64_t));
+    unsigned char *p = qmc__malloc(&s->alloc, hot + table * sizeof(uint16_t));
+    if (!p)
+        return QMC_ERR_OUT_OF_MEMORY;
+    s->halton_mem = p;
+    s->halton_bK = (double *)(void *)p;
+    s->halton_inv_bK = s->halton_bK + n;
+    s->halton_w0 = (uint64_t *)(void *)(s->halton_inv_bK + n);
+    s->halton_wrap = s->halton_w0 + n;
+    s->halton_bK_int = s->halton_wrap + n;
+    uint16_t *rev = (uint16_t *)(void *)(p + hot);
+    for (unsigned j = 0; j < n; j++) {
+        qmc__digit_dim *dd = &s->dd[j];
+        s->halton_bK[j] = dd->bK;
+        s->halton_inv_bK[j] = 1.0 / dd->bK;
+        s->halton_w0[j] = dd->weight[0];
+        s->halton_wrap[j] = (uint64_t)(dd->base - 1) * dd->weight[0];
+        s->halton_bK_int[j] = dd->bK_int;
+        uint64_t size;
+        uint32_t c = chunk_digits(dd->base, &size);
+        if (!c || s->scramble != QMC_SCRAMBLE_NONE)
+            continue;
+        dd->chunk = c;
+        dd->chunk_div = qmc__divider_make(size);
+        dd->chunk_rev = rev;
+        for (uint64_t m = 0; m < size; m++) {
+            uint64_t r = 0, q = m;
+            for (uint32_t k = 0; k < c; k++) {
+                r = r * dd->base + q % dd->base;
+                q /= dd->base;
+            }
+            rev[m] = (uint16_t)r;
+        }
+        rev += size;
+    }
+    return QMC_OK;
+}
 
 qmc_status qmc__halton_init(qmc_seq *s)
 {
@@ -381,7 +539,12 @@ qmc_status qmc__halton_init(qmc_seq *s)
         qmc__digit_dim_init(&s->dd[j], qmc__prime(j),
                             qmc__hash3(s->seed, j, 0x4a4c54), s->scramble);
     s->ops = &halton_ops;
-    return QMC_OK;
+    s->halton_step = halton_step_generic;
+#if QMC__X86_DISPATCH
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))
+        s->halton_step = halton_step_avx2;
+#endif
+    return n ? halton_tables(s, n) : QMC_OK;
 }
 
 /* ---- Faure ---------------------------------------------------------------

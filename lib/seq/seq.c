@@ -102,6 +102,7 @@ void qmc_seq_destroy(qmc_seq *s)
         return;
     qmc__alloc a = s->alloc;
     qmc__free(&a, s->dd);
+    qmc__free(&a, s->halton_mem);
     qmc__free(&a, s->faure_c);
     qmc__free(&a, s->sobol_dir);
     qmc__free(&a, s->sobol_key);

@@ -64,10 +64,14 @@ static inline uint64_t qmc__divmod(const qmc__divider *v, uint64_t n,
  * A coordinate with digits d_0, d_1, ... (d_0 weighs 1/b) is assembled as
  *     (R + t) / b^K,   R = sum_{k<K} d_k b^(K-1-k)  (an exact integer),
  *                      t = sum_{k>=K} d_k b^(K-1-k) (< 1, Horner in double),
- * where b^K <= 2^53 is the largest such power. For indices below b^K this
+ * where b^K <= 2^52 is the largest such power. For indices below b^K this
  * is one correctly rounded division, so unscrambled values are the doubles
  * nearest to the exact radical inverses. The result is clamped below 1.
- * Scrambling replaces d_k by a permutation of it.
+ * Scrambling replaces d_k by a permutation of it. R < 2^52 converts to
+ * double with two vectorisable operations (qmc__u52_to_double).
+ *
+ * Unscrambled random access reads c digits at a time (b^c <= 4096) from a
+ * table of their mirrored values, when c >= 2.
  */
 #define QMC__MAX_DIGITS 64
 
@@ -81,8 +85,21 @@ typedef struct qmc__digit_dim {
     double tail0;       /* t when all digits >= K are 0 (after scrambling) */
     uint64_t key;       /* scrambling key of this coordinate               */
     qmc__divider div;
+    uint32_t chunk;            /* c digits per table lookup, 0 = no table */
+    qmc__divider chunk_div;    /* division by b^c                         */
+    const uint16_t *chunk_rev; /* b^c entries: c digits of n, mirrored    */
     uint64_t weight[QMC__MAX_DIGITS]; /* b^(K-1-k) for k < K               */
 } qmc__digit_dim;
+
+#define QMC__CHUNK_TABLE_MAX 4096u
+
+/* x86-64 with GCC or Clang: hot loops get an AVX2+FMA variant chosen at
+ * run time; elsewhere the portable loop is the only one. */
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define QMC__X86_DISPATCH 1
+#else
+#define QMC__X86_DISPATCH 0
+#endif
 
 void qmc__digit_dim_init(qmc__digit_dim *dd, uint32_t base, uint64_t key,
                          qmc_scramble scramble);
@@ -98,9 +115,33 @@ double qmc__digits_value(const qmc__digit_dim *dd, qmc_scramble scramble,
 double qmc__digits_tail(const qmc__digit_dim *dd, qmc_scramble scramble,
                         const uint32_t *digits);
 
+/* R < 2^52 as a double, exactly: R becomes the mantissa of 2^52 + R. */
+static inline double qmc__u52_to_double(uint64_t R)
+{
+    uint64_t b = R | UINT64_C(0x4330000000000000);
+    double y;
+    memcpy(&y, &b, sizeof y);
+    return y - 0x1p52;
+}
+
+static inline uint64_t qmc__reverse_bits64(uint64_t x)
+{
+    x = ((x >> 1) & UINT64_C(0x5555555555555555)) |
+        ((x & UINT64_C(0x5555555555555555)) << 1);
+    x = ((x >> 2) & UINT64_C(0x3333333333333333)) |
+        ((x & UINT64_C(0x3333333333333333)) << 2);
+    x = ((x >> 4) & UINT64_C(0x0f0f0f0f0f0f0f0f)) |
+        ((x & UINT64_C(0x0f0f0f0f0f0f0f0f)) << 4);
+    x = ((x >> 8) & UINT64_C(0x00ff00ff00ff00ff)) |
+        ((x & UINT64_C(0x00ff00ff00ff00ff)) << 8);
+    x = ((x >> 16) & UINT64_C(0x0000ffff0000ffff)) |
+        ((x & UINT64_C(0x0000ffff0000ffff)) << 16);
+    return (x >> 32) | (x << 32);
+}
+
 static inline double qmc__assemble(uint64_t R, double t, double bK)
 {
-    double v = ((double)R + t) / bK;
+    double v = (qmc__u52_to_double(R) + t) / bK;
     return v < QMC__ONE_MINUS_EPS ? v : QMC__ONE_MINUS_EPS;
 }
 
@@ -128,6 +169,16 @@ struct qmc_seq {
 
     /* Halton, Hammersley, Faure: coordinates first_digit_coord.. dims-1 */
     qmc__digit_dim *dd;
+    /* Halton, Hammersley: the hot fields of dd[] side by side, so that the
+     * cursor's loops run over plain arrays; and the chunk tables */
+    void *halton_mem;
+    double *halton_bK, *halton_inv_bK; /* b^K and its rounded reciprocal */
+    uint64_t *halton_w0;     /* b^(K-1), the weight of digit 0           */
+    uint64_t *halton_wrap;   /* (b-1) b^(K-1): R at or above it wraps    */
+    uint64_t *halton_bK_int; /* b^K                                      */
+    /* the unscrambled cursor step, chosen for the CPU at creation */
+    void (*halton_step)(const struct qmc_seq *s, void *cursor, uint64_t i,
+                        double *y);
     unsigned first_digit_coord;
     uint64_t point_count; /* Hammersley's N */
     double inv_count;

@@ -17,21 +17,6 @@ static inline double bits_to_unit(uint64_t x)
     return y - 1.0;
 }
 
-static inline uint64_t reverse_bits(uint64_t x)
-{
-    x = ((x >> 1) & UINT64_C(0x5555555555555555)) |
-        ((x & UINT64_C(0x5555555555555555)) << 1);
-    x = ((x >> 2) & UINT64_C(0x3333333333333333)) |
-        ((x & UINT64_C(0x3333333333333333)) << 2);
-    x = ((x >> 4) & UINT64_C(0x0f0f0f0f0f0f0f0f)) |
-        ((x & UINT64_C(0x0f0f0f0f0f0f0f0f)) << 4);
-    x = ((x >> 8) & UINT64_C(0x00ff00ff00ff00ff)) |
-        ((x & UINT64_C(0x00ff00ff00ff00ff)) << 8);
-    x = ((x >> 16) & UINT64_C(0x0000ffff0000ffff)) |
-        ((x & UINT64_C(0x0000ffff0000ffff)) << 16);
-    return (x >> 32) | (x << 32);
-}
-
 /* Nested uniform (Owen) scrambling in base 2, after Burley (2020): on the
  * bit-reversed value, every step changes bit k only as a function of the
  * bits below it (adding, multiplying by an odd number, xor with a product
@@ -39,13 +24,13 @@ static inline uint64_t reverse_bits(uint64_t x)
  * flipped or not according to all the digits before it. */
 static inline uint64_t owen_scramble(uint64_t x, uint64_t seed)
 {
-    uint64_t r = reverse_bits(x);
+    uint64_t r = qmc__reverse_bits64(x);
     r ^= r * UINT64_C(0x9e3779b97f4a7c14);
     r += seed;
     r *= qmc__mix64(seed) | 1;
     r ^= r * UINT64_C(0xbf58476d1ce4e5b8);
     r ^= r * UINT64_C(0x94d049bb133111ea);
-    return reverse_bits(r);
+    return qmc__reverse_bits64(r);
 }
 
 static inline double sobol_output(const qmc_seq *s, unsigned d, uint64_t v)
