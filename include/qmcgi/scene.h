@@ -1,0 +1,295 @@
+/*
+ * libqmcgi: quasi-Monte Carlo global illumination.
+ *
+ * scene.h: the scene of the radiance equation. The surface S as triangles
+ * in one vertex/index array (the ray caster's input), grouped into surface
+ * elements A_k (one polygon = one element), the materials (Ward's rho_d,
+ * rho_s, alpha as RGB, emission L0, sides, transmission), the emitters with
+ * their power, bounds, and a loader for Greg Ward's Materials and Geometry
+ * Format (MGF 2.0) with file:line:column errors.
+ *
+ * Units and colour (see docs/scene.md):
+ * - Lengths are metres (MGF's unit). Geometry is stored in float.
+ * - Colours are linear RGB in the primaries of qmc_scene_options.primaries
+ *   (default: the nominal CRT primaries of the MGF specification,
+ *   R(.640,.330) G(.290,.600) B(.150,.060), equal-energy white (1/3,1/3)),
+ *   scaled so that the CIE Y of an RGB triple is its photometric value:
+ *   a grey of reflectance r is (r, r, r).
+ * - Emission is the Lambertian radiance L0 of the surface, photometric
+ *   (cd/m^2 = lm m^-2 sr^-1); MGF's `ed` (lm/m^2) becomes ed/pi.
+ *
+ * Life cycle: qmc_scene_create, any number of qmc_scene_add_material and
+ * qmc_scene_add_triangles / qmc_scene_add_polygon, then qmc_scene_finish.
+ * After finish the scene is read-only and every const accessor is
+ * reentrant and safe to call from many threads at once. qmc_scene_load_mgf
+ * returns a finished scene.
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#ifndef QMCGI_SCENE_H
+#define QMCGI_SCENE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "qmcgi/common.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct qmc_scene qmc_scene;
+
+/* Called for every warning, synchronously, from the thread that loads or
+ * builds the scene. The record is only valid during the call. */
+typedef void (*qmc_scene_warning_fn)(void *user, const qmc_error_info *w);
+
+/* Options of qmc_scene_create and the MGF loaders. Fill with
+ * qmc_scene_options_default(). */
+typedef struct qmc_scene_options {
+    size_t struct_size;
+    const qmc_allocator *allocator; /* NULL = malloc/free                   */
+    /* Warnings: every warning is counted; the first max_warnings are kept
+     * in the scene (qmc_scene_warning), and each one is passed to `warning`
+     * when it is not NULL. Default 64. */
+    qmc_scene_warning_fn warning;
+    void *warning_user;
+    size_t max_warnings;
+    /* Chromaticities x,y of the R, G, B primaries and of white, in this
+     * order. Default: MGF nominal primaries with equal-energy white. */
+    double primaries[8];
+    /* Tessellation of curved MGF primitives: divisions per quarter circle
+     * (default 5, as mgflib's mg_nqcdivs; 1..1024). When tolerance > 0 it
+     * takes precedence: each primitive gets the smallest number of
+     * divisions (at least 1, at most 1024 per quarter) whose chords stay
+     * within `tolerance` metres of the true surface. */
+    unsigned quarter_divisions;
+    double tolerance;
+    /* MGF: unknown entities are an error (QMC_ERR_PARSE) instead of a
+     * warning. Default 0. */
+    int strict;
+    /* MGF: deepest include nesting (default 64). */
+    unsigned max_include_depth;
+} qmc_scene_options;
+
+/* Fill *opt with the defaults. NULL is a no-op. Thread-safe. */
+QMC_API void qmc_scene_options_default(qmc_scene_options *opt);
+
+/* A material. Fill with qmc_material_default() (a two-sided black
+ * absorber, MGF's default material), then set what you need. */
+typedef struct qmc_material {
+    size_t struct_size;
+    double rho_d[3];    /* Lambertian reflectance, RGB, each in [0,1]       */
+    double rho_s[3];    /* specular reflectance (Ward lobe), RGB            */
+    double alpha;       /* Ward RMS slope of the reflection lobe, >= 0      */
+    double tau_d[3];    /* Lambertian transmittance, RGB                    */
+    double tau_s[3];    /* specular transmittance, RGB                      */
+    double alpha_t;     /* RMS slope of the transmission lobe, >= 0         */
+    double emission[3]; /* Lambertian radiance L0, RGB, cd/m^2, >= 0        */
+    int sides;          /* 1: one-sided (front only), 2: two-sided          */
+    double ior_n;       /* complex index of refraction n + i k (n > 0)      */
+    double ior_k;
+    /* Name: copied by qmc_scene_add_material (NULL = unnamed); in records
+     * returned by the scene it points into the scene (NULL if unnamed). */
+    const char *name;
+} qmc_material;
+
+/* Fill *m with MGF's default material. NULL is a no-op. Thread-safe. */
+QMC_API void qmc_material_default(qmc_material *m);
+
+/* Create an empty scene to be filled through the API. *out = NULL on
+ * failure. Errors: QMC_ERR_INVALID_ARG (out NULL, bad options),
+ * QMC_ERR_OUT_OF_MEMORY. The caller owns the scene (qmc_scene_destroy). */
+QMC_API qmc_status qmc_scene_create(qmc_scene **out,
+                                    const qmc_scene_options *opt);
+
+/* Free the scene and everything it owns. NULL is a no-op. */
+QMC_API void qmc_scene_destroy(qmc_scene *s);
+
+/* Add a copy of *m; its index (0, 1, ...) is written to *id (may be NULL).
+ * The same validation as the loader: every value finite, reflectances and
+ * transmittances in [0,1], alpha >= 0, emission >= 0, sides 1 or 2,
+ * ior_n > 0, ior_k >= 0, else QMC_ERR_INVALID_ARG. A material whose
+ * rho_d + rho_s + tau_d + tau_s exceeds 1 in some channel is accepted,
+ * scaled down to sum 1 in that channel, and a warning is recorded.
+ * Errors: QMC_ERR_INVALID_ARG, QMC_ERR_STATE (scene finished),
+ * QMC_ERR_OUT_OF_MEMORY. Not thread-safe on one scene. */
+QMC_API qmc_status qmc_scene_add_material(qmc_scene *s, const qmc_material *m,
+                                          uint32_t *id);
+
+/* Add a triangle mesh with one material. xyz: nverts * 3 floats;
+ * normals: NULL or nverts * 3 floats of shading normals (need not be unit;
+ * 0,0,0 = none); tri: ntris * 3 indices into this call's vertices,
+ * counter-clockwise seen from the front. element: NULL (every triangle is
+ * its own surface element) or ntris local group numbers: triangles with
+ * equal numbers form one element (numbers need not be contiguous).
+ * Triangles of zero area are dropped (and warned about). The data are
+ * copied. Errors: QMC_ERR_INVALID_ARG (NULL arrays with non-zero counts,
+ * index out of range, NaN/Inf coordinate, unknown material),
+ * QMC_ERR_RANGE (more than 2^32-2 vertices or triangles in the scene),
+ * QMC_ERR_STATE, QMC_ERR_OUT_OF_MEMORY. On failure the scene is unchanged.
+ * Not thread-safe on one scene. */
+QMC_API qmc_status qmc_scene_add_triangles(qmc_scene *s, uint32_t material,
+                                           const float *xyz,
+                                           const float *normals, size_t nverts,
+                                           const uint32_t *tri, size_t ntris,
+                                           const uint32_t *element);
+
+/* Add one planar polygon (n >= 3 vertices of xyz, counter-clockwise seen
+ * from the front, convex or concave, optional normals) as ONE element,
+ * triangulated by ear clipping. holes: NULL, or nholes loops given as
+ * hole_counts[h] vertices each, following the outer loop in xyz (and in
+ * normals): each hole clockwise seen from the front. n counts the outer
+ * loop only. A polygon of zero area is dropped with a warning and gives
+ * QMC_OK. Errors as qmc_scene_add_triangles. */
+QMC_API qmc_status qmc_scene_add_polygon(qmc_scene *s, uint32_t material,
+                                         const float *xyz,
+                                         const float *normals, size_t n,
+                                         const size_t *hole_counts,
+                                         size_t nholes);
+
+/* Seal the scene: compute element areas and normals, bounds, emitters,
+ * the info record. Errors: QMC_ERR_STATE (already finished),
+ * QMC_ERR_OUT_OF_MEMORY (the scene stays unfinished and may be retried).
+ * Not thread-safe on one scene. */
+QMC_API qmc_status qmc_scene_finish(qmc_scene *s);
+
+/* What a finished scene holds and what its materials call for. */
+typedef struct qmc_scene_info {
+    size_t struct_size;
+    size_t vertex_count;
+    size_t triangle_count;
+    size_t element_count;
+    size_t material_count;
+    size_t emitter_count;   /* elements with non-zero emission            */
+    size_t warning_count;   /* all warnings, also those not kept          */
+    double total_area;      /* sum of element areas, m^2                  */
+    double emitted_flux;    /* total luminous flux of the emitters, lm    */
+    int has_diffuse;        /* some element has rho_d > 0                 */
+    int has_specular;       /* some element has rho_s > 0 (glossy/mirror) */
+    int has_transmission;   /* some element has tau_d or tau_s > 0        */
+    int has_emitters;
+    int has_shading_normals;/* some vertex has a shading normal           */
+    int closed;             /* every edge is shared by exactly two
+                               triangles of opposite orientation (edges
+                               matched by exact vertex position)          */
+    float bounds_min[3], bounds_max[3]; /* 0 for an empty scene           */
+} qmc_scene_info;
+
+/* Fill *info (set info->struct_size first, or 0 for the full struct).
+ * Errors: QMC_ERR_INVALID_ARG, QMC_ERR_STATE (not finished). Thread-safe. */
+QMC_API qmc_status qmc_scene_get_info(const qmc_scene *s, qmc_scene_info *info);
+
+/* Geometry arrays, owned by the scene, valid until it is destroyed (and,
+ * before qmc_scene_finish, until the next add call). NULL scene gives
+ * NULL / 0. Thread-safe after finish. */
+QMC_API const float *qmc_scene_vertices(const qmc_scene *s, size_t *count);
+/* Shading normals per vertex (0,0,0 where none), as given (not unit). */
+QMC_API const float *qmc_scene_normals(const qmc_scene *s, size_t *count);
+QMC_API const uint32_t *qmc_scene_triangles(const qmc_scene *s, size_t *count);
+/* Element id of every triangle (triangle_count entries). */
+QMC_API const uint32_t *qmc_scene_triangle_elements(const qmc_scene *s,
+                                                    size_t *count);
+
+/* One surface element A_k. Its triangles are first_triangle ..
+ * first_triangle + triangle_count - 1 (they are contiguous). */
+typedef struct qmc_scene_element {
+    uint32_t material;
+    uint32_t first_triangle;
+    uint32_t triangle_count;
+    double area;      /* m^2, > 0                                    */
+    float normal[3];  /* unit, area-weighted, right-hand rule        */
+} qmc_scene_element;
+
+/* Element k, or NULL when k is out of range. Owned by the scene.
+ * Thread-safe after finish. */
+QMC_API const qmc_scene_element *qmc_scene_element_get(const qmc_scene *s,
+                                                       size_t k);
+/* Material i, or NULL. Owned by the scene. Thread-safe after finish. */
+QMC_API const qmc_material *qmc_scene_material_get(const qmc_scene *s,
+                                                   size_t i);
+
+/* An emitter: one emitting element. flux is luminous, lm: pi * area *
+ * Y(emission) per emitting side; power is flux * sides as RGB lm-weighted
+ * (pi * area * emission * sides). Two-sided emitters emit on both faces. */
+typedef struct qmc_scene_emitter {
+    uint32_t element;
+    int sides;
+    double area;
+    double flux_per_side; /* lm */
+    double power[3];      /* pi * area * emission * sides */
+} qmc_scene_emitter;
+
+/* Emitter i, or NULL. Thread-safe after finish. */
+QMC_API const qmc_scene_emitter *qmc_scene_emitter_get(const qmc_scene *s,
+                                                       size_t i);
+QMC_API size_t qmc_scene_emitter_count(const qmc_scene *s);
+
+/* Warnings kept in the scene (at most max_warnings; warning_count in the
+ * info counts all). qmc_scene_warning returns NULL past the end. Owned by
+ * the scene. Thread-safe after finish. */
+QMC_API size_t qmc_scene_warning_kept(const qmc_scene *s);
+QMC_API const qmc_error_info *qmc_scene_warning(const qmc_scene *s, size_t i);
+
+/* ------------------------------------------------------------------------
+ * MGF 2.0 loader. All 29 entities; see docs/scene.md for the support table.
+ * On success *out is a finished scene the caller owns. On failure *out is
+ * NULL, nothing is leaked, and err (may be NULL) names file, line and
+ * column (1-based) and says what was expected. Errors: QMC_ERR_INVALID_ARG
+ * (NULL out/path, bad options), QMC_ERR_IO (a file, or an include, cannot
+ * be read), QMC_ERR_PARSE (malformed content, undefined name, include
+ * cycle, too deep nesting, line over 4096 bytes, unbalanced xf/o),
+ * QMC_ERR_OUT_OF_MEMORY. Thread-safe (no global state).
+ * ---------------------------------------------------------------------- */
+QMC_API qmc_status qmc_scene_load_mgf(qmc_scene **out, const char *path,
+                                      qmc_error_info *err);
+QMC_API qmc_status qmc_scene_load_mgf_opt(qmc_scene **out, const char *path,
+                                          const qmc_scene_options *opt,
+                                          qmc_error_info *err);
+/* Load from memory: text[0..len-1] (need not be NUL-terminated). `name` is
+ * used in messages and as the base for relative includes (NULL: "<memory>",
+ * includes relative to the current directory). */
+QMC_API qmc_status qmc_scene_load_mgf_mem(qmc_scene **out, const char *text,
+                                          size_t len, const char *name,
+                                          const qmc_scene_options *opt,
+                                          qmc_error_info *err);
+
+/* ------------------------------------------------------------------------
+ * Colour helpers (the loader's own conversions, exposed for checking).
+ * ---------------------------------------------------------------------- */
+
+/* CIE 1931 2-degree chromaticity and relative luminance of a spectrum of n
+ * evenly spaced samples from lo to hi nm (n >= 2, lo < hi), zero outside
+ * and clipped to 380..780 nm, integrated on a 1 nm grid against the
+ * 10 nm CIE table (linearly interpolated). *Y is the ybar-weighted mean
+ * value over 380..780 nm relative to an equal-energy spectrum of value 1.
+ * Errors: QMC_ERR_INVALID_ARG (bad sizes, NaN), QMC_ERR_NUMERIC (X+Y+Z
+ * not positive). Thread-safe. */
+QMC_API qmc_status qmc_spectrum_to_xy(const double *samples, size_t n,
+                                      double lo, double hi, double *x,
+                                      double *y, double *Y);
+/* Chromaticity of a black body at T kelvin (1000 <= T <= 1e6). */
+QMC_API qmc_status qmc_cct_to_xy(double T, double *x, double *y);
+/* RGB (in the primaries of opt, NULL = default) of chromaticity x,y at
+ * luminance Y. Errors: QMC_ERR_INVALID_ARG (y <= 0, x+y > 1, NaN, bad
+ * primaries). Thread-safe. */
+QMC_API qmc_status qmc_xy_to_rgb(double x, double y, double Y,
+                                 const qmc_scene_options *opt, double rgb[3]);
+
+/* ------------------------------------------------------------------------
+ * The unit-cube furnace of the paper's Table 1: six inward-facing faces of
+ * [0,1]^3, each an n x n grid of square elements, one material with
+ * rho_d = rho (grey) and emission L0 (grey). With rho = L0 = 1/2 the exact
+ * radiance is L0 / (1 - rho) = 1 everywhere. Errors: QMC_ERR_INVALID_ARG
+ * (n = 0 or n > 4096, rho outside [0,1), L0 < 0 or not finite),
+ * QMC_ERR_OUT_OF_MEMORY. Returns a finished scene. Thread-safe.
+ * ---------------------------------------------------------------------- */
+QMC_API qmc_status qmc_scene_make_furnace(qmc_scene **out, unsigned n,
+                                          double rho, double L0,
+                                          const qmc_scene_options *opt);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* QMCGI_SCENE_H */

@@ -1,0 +1,746 @@
+/*
+ * The scene data structure and its programmatic API.
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "scene/scene_internal.h"
+
+#define QMC__MAX_INDEX 0xFFFFFFFEu
+
+void qmc_scene_options_default(qmc_scene_options *opt)
+{
+    if (!opt)
+        return;
+    memset(opt, 0, sizeof *opt);
+    opt->struct_size = sizeof *opt;
+    opt->max_warnings = 64;
+    static const double prim[8] = {0.640, 0.330, 0.290, 0.600,
+                                   0.150, 0.060, 1.0 / 3.0, 1.0 / 3.0};
+    memcpy(opt->primaries, prim, sizeof prim);
+    opt->quarter_divisions = 5;
+    opt->tolerance = 0.0;
+    opt->strict = 0;
+    opt->max_include_depth = 64;
+}
+
+void qmc_material_default(qmc_material *m)
+{
+    if (!m)
+        return;
+    memset(m, 0, sizeof *m);
+    m->struct_size = sizeof *m;
+    m->sides = 2;
+    m->ior_n = 1.0;
+    m->ior_k = 0.0;
+}
+
+int qmc__grow(const qmc__alloc *a, void **data, size_t *cap, size_t need,
+              size_t elem, size_t used)
+{
+    if (need <= *cap)
+        return 0;
+    size_t nc = *cap ? *cap : 16;
+    while (nc < need) {
+        if (nc > SIZE_MAX / 2)
+            return -1;
+        nc *= 2;
+    }
+    if (nc > SIZE_MAX / elem)
+        return -1;
+    void *p = qmc__malloc(a, nc * elem);
+    if (!p)
+        return -1;
+    if (*data && used)
+        memcpy(p, *data, used * elem);
+    qmc__free(a, *data);
+    *data = p;
+    *cap = nc;
+    return 0;
+}
+
+static int options_valid(const qmc_scene_options *o)
+{
+    for (int i = 0; i < 8; i++)
+        if (!isfinite(o->primaries[i]))
+            return 0;
+    double m[3][3];
+    if (qmc__rgb_matrix(o->primaries, m))
+        return 0;
+    if (o->quarter_divisions < 1 || o->quarter_divisions > 1024)
+        return 0;
+    if (!(o->tolerance >= 0.0) || !isfinite(o->tolerance))
+        return 0;
+    if (o->max_include_depth < 1)
+        return 0;
+    return 1;
+}
+
+qmc_status qmc_scene_create(qmc_scene **out, const qmc_scene_options *opt)
+{
+    if (!out)
+        return QMC_ERR_INVALID_ARG;
+    *out = NULL;
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    qmc_status st = qmc__options_copy(&o, sizeof o, opt);
+    if (st != QMC_OK)
+        return st;
+    if (!options_valid(&o))
+        return QMC_ERR_INVALID_ARG;
+    qmc__alloc a;
+    st = qmc__alloc_init(&a, o.allocator);
+    if (st != QMC_OK)
+        return st;
+    qmc_scene *s = qmc__calloc(&a, 1, sizeof *s);
+    if (!s)
+        return QMC_ERR_OUT_OF_MEMORY;
+    s->alloc = a;
+    s->opt = o;
+    s->opt.allocator = NULL; /* copied into alloc; the pointer may dangle */
+    *out = s;
+    return QMC_OK;
+}
+
+void qmc_scene_destroy(qmc_scene *s)
+{
+    if (!s)
+        return;
+    qmc__alloc a = s->alloc;
+    qmc__free(&a, s->xyz);
+    qmc__free(&a, s->nrm);
+    qmc__free(&a, s->tri);
+    qmc__free(&a, s->tri_elem);
+    qmc__free(&a, s->elem);
+    for (size_t i = 0; i < s->nm; i++)
+        qmc__free(&a, (void *)s->mat[i].name);
+    qmc__free(&a, s->mat);
+    qmc__free(&a, s->emit);
+    qmc__free(&a, s->warn);
+    qmc__free(&a, s->scratch_tri);
+    qmc__free(&a, s->scratch);
+    qmc__free(&a, s);
+}
+
+void qmc__scene_warn_at(qmc_scene *s, const char *file, unsigned long line,
+                        unsigned long col, const char *fmt, va_list ap)
+{
+    s->nwarn_total++;
+    qmc_error_info w;
+    memset(&w, 0, sizeof w);
+    w.status = QMC_OK;
+    if (file) {
+        size_t n = strlen(file);
+        if (n >= sizeof w.file)
+            n = sizeof w.file - 1;
+        memcpy(w.file, file, n);
+    }
+    w.line = line;
+    w.column = col;
+    vsnprintf(w.message, sizeof w.message, fmt, ap);
+    if (s->nwarn_kept < s->opt.max_warnings &&
+        qmc__grow(&s->alloc, (void **)&s->warn, &s->cap_warn,
+                  s->nwarn_kept + 1, sizeof *s->warn, s->nwarn_kept) == 0)
+        s->warn[s->nwarn_kept++] = w;
+    if (s->opt.warning)
+        s->opt.warning(s->opt.warning_user, &w);
+}
+
+void qmc__scene_warn(qmc_scene *s, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    qmc__scene_warn_at(s, s->loc_file, s->loc_line, s->loc_col, fmt, ap);
+    va_end(ap);
+}
+
+static int in01(double v) { return isfinite(v) && v >= 0.0 && v <= 1.0; }
+
+qmc_status qmc_scene_add_material(qmc_scene *s, const qmc_material *min,
+                                  uint32_t *id)
+{
+    if (!s || !min)
+        return QMC_ERR_INVALID_ARG;
+    if (s->finished)
+        return QMC_ERR_STATE;
+    qmc_material m;
+    qmc_material_default(&m);
+    qmc_status st = qmc__options_copy(&m, sizeof m, min);
+    if (st != QMC_OK)
+        return st;
+    for (int c = 0; c < 3; c++) {
+        if (!in01(m.rho_d[c]) || !in01(m.rho_s[c]) || !in01(m.tau_d[c]) ||
+            !in01(m.tau_s[c]))
+            return QMC_ERR_INVALID_ARG;
+        if (!isfinite(m.emission[c]) || m.emission[c] < 0.0)
+            return QMC_ERR_INVALID_ARG;
+    }
+    if (!isfinite(m.alpha) || m.alpha < 0.0 || !isfinite(m.alpha_t) ||
+        m.alpha_t < 0.0)
+        return QMC_ERR_INVALID_ARG;
+    if (m.sides != 1 && m.sides != 2)
+        return QMC_ERR_INVALID_ARG;
+    if (!isfinite(m.ior_n) || m.ior_n <= 0.0 || !isfinite(m.ior_k) ||
+        m.ior_k < 0.0)
+        return QMC_ERR_INVALID_ARG;
+    if (s->nm >= QMC__MAX_INDEX)
+        return QMC_ERR_RANGE;
+    if (qmc__grow(&s->alloc, (void **)&s->mat, &s->cap_m, s->nm + 1,
+                  sizeof *s->mat, s->nm))
+        return QMC_ERR_OUT_OF_MEMORY;
+    char *name = NULL;
+    if (m.name) {
+        size_t len = strlen(m.name);
+        name = qmc__malloc(&s->alloc, len + 1);
+        if (!name)
+            return QMC_ERR_OUT_OF_MEMORY;
+        memcpy(name, m.name, len + 1);
+    }
+    int clamped = 0;
+    for (int c = 0; c < 3; c++) {
+        double sum = m.rho_d[c] + m.rho_s[c] + m.tau_d[c] + m.tau_s[c];
+        if (sum > 1.0) {
+            double k = 1.0 / sum;
+            m.rho_d[c] *= k;
+            m.rho_s[c] *= k;
+            m.tau_d[c] *= k;
+            m.tau_s[c] *= k;
+            clamped = 1;
+        }
+    }
+    if (clamped)
+        qmc__scene_warn(s,
+                        "material '%s': reflectance + transmittance exceeds "
+                        "1; scaled down to 1 (energy conservation)",
+                        m.name ? m.name : "(unnamed)");
+    m.name = name;
+    m.struct_size = sizeof m;
+    s->mat[s->nm] = m;
+    if (id)
+        *id = (uint32_t)s->nm;
+    s->nm++;
+    return QMC_OK;
+}
+
+static void cross3(const double a[3], const double b[3], double c[3])
+{
+    c[0] = a[1] * b[2] - a[2] * b[1];
+    c[1] = a[2] * b[0] - a[0] * b[2];
+    c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* Area vector (twice the area, along the normal) of a stored triangle. */
+static void tri_cross(const float *xyz, const uint32_t *t, double c[3])
+{
+    double e1[3], e2[3];
+    for (int k = 0; k < 3; k++) {
+        e1[k] = (double)xyz[3 * t[1] + k] - (double)xyz[3 * t[0] + k];
+        e2[k] = (double)xyz[3 * t[2] + k] - (double)xyz[3 * t[0] + k];
+    }
+    cross3(e1, e2, c);
+}
+
+/* Reserve room for nv more vertices and nt more triangles. */
+static qmc_status reserve(qmc_scene *s, size_t nv, size_t nt, size_t ne)
+{
+    if (nv > QMC__MAX_INDEX - s->nv || nt > QMC__MAX_INDEX - s->nt ||
+        ne > QMC__MAX_INDEX - s->ne)
+        return QMC_ERR_RANGE;
+    size_t cv = s->cap_v, ct = s->cap_t;
+    if (qmc__grow(&s->alloc, (void **)&s->xyz, &cv, s->nv + nv,
+                  3 * sizeof(float), s->nv))
+        return QMC_ERR_OUT_OF_MEMORY;
+    cv = s->cap_v;
+    if (qmc__grow(&s->alloc, (void **)&s->nrm, &cv, s->nv + nv,
+                  3 * sizeof(float), s->nv))
+        return QMC_ERR_OUT_OF_MEMORY;
+    s->cap_v = cv;
+    if (qmc__grow(&s->alloc, (void **)&s->tri, &ct, s->nt + nt,
+                  3 * sizeof(uint32_t), s->nt))
+        return QMC_ERR_OUT_OF_MEMORY;
+    ct = s->cap_t;
+    if (qmc__grow(&s->alloc, (void **)&s->tri_elem, &ct, s->nt + nt,
+                  sizeof(uint32_t), s->nt))
+        return QMC_ERR_OUT_OF_MEMORY;
+    s->cap_t = ct;
+    if (qmc__grow(&s->alloc, (void **)&s->elem, &s->cap_e, s->ne + ne,
+                  sizeof *s->elem, s->ne))
+        return QMC_ERR_OUT_OF_MEMORY;
+    return QMC_OK;
+}
+
+/* Note: reserve() grows xyz first with a copy of cap_v; when the first
+ * grow succeeds and the second fails, xyz is bigger than cap_v says,
+ * which is harmless (cap_v stays the smaller, true-for-both value). */
+
+static int float_ok(double v) { return isfinite(v) && fabs(v) <= 3.0e38; }
+
+/* Append a finished element from the triangles [t0, s->nt). */
+static void close_element(qmc_scene *s, uint32_t material, size_t t0)
+{
+    double n[3] = {0, 0, 0};
+    double area = 0.0;
+    for (size_t t = t0; t < s->nt; t++) {
+        double c[3];
+        tri_cross(s->xyz, s->tri + 3 * t, c);
+        n[0] += c[0];
+        n[1] += c[1];
+        n[2] += c[2];
+        area += 0.5 * sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+        s->tri_elem[t] = (uint32_t)s->ne;
+    }
+    double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    qmc_scene_element *e = &s->elem[s->ne++];
+    e->material = material;
+    e->first_triangle = (uint32_t)t0;
+    e->triangle_count = (uint32_t)(s->nt - t0);
+    e->area = area;
+    for (int k = 0; k < 3; k++)
+        e->normal[k] = len > 0.0 ? (float)(n[k] / len) : 0.0f;
+}
+
+qmc_status qmc__scene_add_face(qmc_scene *s, uint32_t material,
+                               const double *pts, const double *nrm,
+                               size_t n, const size_t *hole_counts,
+                               size_t nholes)
+{
+    size_t total = n;
+    for (size_t h = 0; h < nholes; h++) {
+        if (hole_counts[h] > SIZE_MAX / 4 - total)
+            return QMC_ERR_RANGE;
+        total += hole_counts[h];
+    }
+    for (size_t i = 0; i < 3 * total; i++)
+        if (!float_ok(pts[i]) || (nrm && !float_ok(nrm[i])))
+            return QMC_ERR_INVALID_ARG;
+    size_t maxt = total + 2 * nholes;
+    if (maxt > SIZE_MAX / (3 * sizeof(uint32_t)))
+        return QMC_ERR_RANGE;
+    if (qmc__grow(&s->alloc, (void **)&s->scratch_tri, &s->cap_scratch_tri,
+                  3 * maxt, sizeof(uint32_t), 0))
+        return QMC_ERR_OUT_OF_MEMORY;
+    qmc_status st = reserve(s, total, maxt, 1);
+    if (st != QMC_OK)
+        return st;
+    size_t ntri = 0;
+    st = qmc__triangulate(s, pts, n, hole_counts, nholes, s->scratch_tri,
+                          &ntri);
+    if (st != QMC_OK)
+        return st;
+    size_t v0 = s->nv, t0 = s->nt;
+    for (size_t i = 0; i < total; i++) {
+        for (int k = 0; k < 3; k++) {
+            s->xyz[3 * (v0 + i) + k] = (float)pts[3 * i + k];
+            s->nrm[3 * (v0 + i) + k] = nrm ? (float)nrm[3 * i + k] : 0.0f;
+        }
+    }
+    size_t kept = 0;
+    for (size_t t = 0; t < ntri; t++) {
+        uint32_t tt[3];
+        for (int k = 0; k < 3; k++)
+            tt[k] = (uint32_t)(v0 + s->scratch_tri[3 * t + k]);
+        double c[3];
+        tri_cross(s->xyz, tt, c);
+        if (c[0] == 0.0 && c[1] == 0.0 && c[2] == 0.0)
+            continue;
+        memcpy(s->tri + 3 * (t0 + kept), tt, sizeof tt);
+        kept++;
+    }
+    if (kept == 0) {
+        qmc__scene_warn(s, "polygon of zero area dropped");
+        return QMC_OK;
+    }
+    s->nv += total;
+    s->nt += kept;
+    close_element(s, material, t0);
+    return QMC_OK;
+}
+
+qmc_status qmc_scene_add_polygon(qmc_scene *s, uint32_t material,
+                                 const float *xyz, const float *normals,
+                                 size_t n, const size_t *hole_counts,
+                                 size_t nholes)
+{
+    if (!s || !xyz || n < 3 || (nholes && !hole_counts))
+        return QMC_ERR_INVALID_ARG;
+    if (s->finished)
+        return QMC_ERR_STATE;
+    if (material >= s->nm)
+        return QMC_ERR_INVALID_ARG;
+    size_t total = n;
+    for (size_t h = 0; h < nholes; h++) {
+        if (hole_counts[h] < 3)
+            return QMC_ERR_INVALID_ARG;
+        if (hole_counts[h] > SIZE_MAX / 64 - total)
+            return QMC_ERR_RANGE;
+        total += hole_counts[h];
+    }
+    if (total > SIZE_MAX / 64)
+        return QMC_ERR_RANGE;
+    double *p = qmc__malloc(&s->alloc, total * 6 * sizeof(double));
+    if (!p)
+        return QMC_ERR_OUT_OF_MEMORY;
+    double *q = p + 3 * total;
+    for (size_t i = 0; i < 3 * total; i++) {
+        p[i] = xyz[i];
+        q[i] = normals ? normals[i] : 0.0;
+    }
+    qmc_status st = qmc__scene_add_face(s, material, p, normals ? q : NULL, n,
+                                        hole_counts, nholes);
+    qmc__free(&s->alloc, p);
+    return st;
+}
+
+typedef struct {
+    uint32_t key, tri;
+} elem_sort;
+
+static int cmp_elem_sort(const void *a, const void *b)
+{
+    const elem_sort *x = a, *y = b;
+    if (x->key != y->key)
+        return x->key < y->key ? -1 : 1;
+    return x->tri < y->tri ? -1 : x->tri > y->tri;
+}
+
+qmc_status qmc_scene_add_triangles(qmc_scene *s, uint32_t material,
+                                   const float *xyz, const float *normals,
+                                   size_t nverts, const uint32_t *tri,
+                                   size_t ntris, const uint32_t *element)
+{
+    if (!s)
+        return QMC_ERR_INVALID_ARG;
+    if (s->finished)
+        return QMC_ERR_STATE;
+    if ((nverts && !xyz) || (ntris && !tri) || material >= s->nm)
+        return QMC_ERR_INVALID_ARG;
+    for (size_t i = 0; i < 3 * nverts; i++)
+        if (!float_ok(xyz[i]) || (normals && !float_ok(normals[i])))
+            return QMC_ERR_INVALID_ARG;
+    for (size_t i = 0; i < 3 * ntris; i++)
+        if (tri[i] >= nverts)
+            return QMC_ERR_INVALID_ARG;
+    if (ntris == 0)
+        return QMC_OK;
+    if (ntris > SIZE_MAX / sizeof(elem_sort))
+        return QMC_ERR_RANGE;
+    qmc_status st = reserve(s, nverts, ntris, ntris);
+    if (st != QMC_OK)
+        return st;
+    elem_sort *order = qmc__malloc(&s->alloc, ntris * sizeof *order);
+    if (!order)
+        return QMC_ERR_OUT_OF_MEMORY;
+    for (size_t t = 0; t < ntris; t++) {
+        order[t].key = element ? element[t] : (uint32_t)t;
+        order[t].tri = (uint32_t)t;
+    }
+    if (element)
+        qsort(order, ntris, sizeof *order, cmp_elem_sort);
+    size_t v0 = s->nv;
+    memcpy(s->xyz + 3 * v0, xyz, 3 * nverts * sizeof(float));
+    if (normals)
+        memcpy(s->nrm + 3 * v0, normals, 3 * nverts * sizeof(float));
+    else
+        memset(s->nrm + 3 * v0, 0, 3 * nverts * sizeof(float));
+    s->nv += nverts;
+    size_t dropped = 0;
+    for (size_t i = 0; i < ntris;) {
+        size_t j = i;
+        size_t t0 = s->nt;
+        while (j < ntris && order[j].key == order[i].key) {
+            uint32_t tt[3];
+            for (int k = 0; k < 3; k++)
+                tt[k] = (uint32_t)(v0 + tri[3 * (size_t)order[j].tri + k]);
+            double c[3];
+            tri_cross(s->xyz, tt, c);
+            if (c[0] == 0.0 && c[1] == 0.0 && c[2] == 0.0) {
+                dropped++;
+            } else {
+                memcpy(s->tri + 3 * s->nt, tt, sizeof tt);
+                s->nt++;
+            }
+            j++;
+        }
+        if (s->nt > t0)
+            close_element(s, material, t0);
+        i = j;
+    }
+    qmc__free(&s->alloc, order);
+    if (dropped)
+        qmc__scene_warn(s, "%zu triangle(s) of zero area dropped", dropped);
+    return QMC_OK;
+}
+
+/* ---- finish: bounds, emitters, info, closedness ---------------------- */
+
+typedef struct {
+    uint32_t a, b; /* welded vertex ids, a < b */
+    int dir;       /* +1 if the triangle walks a->b, -1 if b->a */
+} edge_rec;
+
+static int cmp_edge(const void *x, const void *y)
+{
+    const edge_rec *p = x, *q = y;
+    if (p->a != q->a)
+        return p->a < q->a ? -1 : 1;
+    if (p->b != q->b)
+        return p->b < q->b ? -1 : 1;
+    return (p->dir > q->dir) - (p->dir < q->dir);
+}
+
+static uint64_t hash_pos(const float *p)
+{
+    uint32_t u[3];
+    memcpy(u, p, sizeof u);
+    for (int k = 0; k < 3; k++)
+        if ((u[k] & 0x7fffffffu) == 0)
+            u[k] = 0; /* -0 == +0 */
+    return qmc__hash3(u[0], u[1], u[2]);
+}
+
+static int pos_eq(const float *p, const float *q)
+{
+    return p[0] == q[0] && p[1] == q[1] && p[2] == q[2];
+}
+
+/* -1 on OOM, else 0/1. */
+static int compute_closed(qmc_scene *s)
+{
+    if (s->nt == 0)
+        return 0;
+    size_t cap = 16;
+    while (cap < 2 * s->nv)
+        cap *= 2;
+    uint32_t *table = qmc__malloc(&s->alloc, cap * sizeof *table);
+    uint32_t *weld = qmc__malloc(&s->alloc, s->nv * sizeof *weld);
+    edge_rec *e = NULL;
+    if (s->nt <= SIZE_MAX / (3 * sizeof *e))
+        e = qmc__malloc(&s->alloc, 3 * s->nt * sizeof *e);
+    int result = -1;
+    if (!table || !weld || !e)
+        goto done;
+    memset(table, 0xff, cap * sizeof *table);
+    for (size_t v = 0; v < s->nv; v++) {
+        const float *p = s->xyz + 3 * v;
+        size_t h = (size_t)hash_pos(p) & (cap - 1);
+        for (;;) {
+            if (table[h] == 0xffffffffu) {
+                table[h] = (uint32_t)v;
+                weld[v] = (uint32_t)v;
+                break;
+            }
+            if (pos_eq(s->xyz + 3 * (size_t)table[h], p)) {
+                weld[v] = table[h];
+                break;
+            }
+            h = (h + 1) & (cap - 1);
+        }
+    }
+    for (size_t t = 0; t < s->nt; t++) {
+        for (int k = 0; k < 3; k++) {
+            uint32_t a = weld[s->tri[3 * t + k]];
+            uint32_t b = weld[s->tri[3 * t + (k + 1) % 3]];
+            edge_rec *r = &e[3 * t + k];
+            if (a < b) {
+                r->a = a, r->b = b, r->dir = 1;
+            } else {
+                r->a = b, r->b = a, r->dir = -1;
+            }
+        }
+    }
+    qsort(e, 3 * s->nt, sizeof *e, cmp_edge);
+    result = 1;
+    for (size_t i = 0; i < 3 * s->nt;) {
+        size_t j = i;
+        while (j < 3 * s->nt && e[j].a == e[i].a && e[j].b == e[i].b)
+            j++;
+        if (j - i != 2 || e[i].dir == e[i + 1].dir || e[i].a == e[i].b) {
+            result = 0;
+            break;
+        }
+        i = j;
+    }
+done:
+    qmc__free(&s->alloc, table);
+    qmc__free(&s->alloc, weld);
+    qmc__free(&s->alloc, e);
+    return result;
+}
+
+static double luminance(const qmc_scene *s, const double rgb[3])
+{
+    /* Y of an RGB triple: the middle row of the RGB->XYZ matrix, which is
+     * the inverse of the XYZ->RGB one. */
+    double m[3][3];
+    qmc__rgb_matrix(s->opt.primaries, m);
+    /* invert m (3x3) */
+    double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+                 m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                 m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    double inv1[3];
+    inv1[0] = -(m[1][0] * m[2][2] - m[1][2] * m[2][0]) / det;
+    inv1[1] = (m[0][0] * m[2][2] - m[0][2] * m[2][0]) / det;
+    inv1[2] = -(m[0][0] * m[1][2] - m[0][2] * m[1][0]) / det;
+    return inv1[0] * rgb[0] + inv1[1] * rgb[1] + inv1[2] * rgb[2];
+}
+
+qmc_status qmc_scene_finish(qmc_scene *s)
+{
+    if (!s)
+        return QMC_ERR_INVALID_ARG;
+    if (s->finished)
+        return QMC_ERR_STATE;
+    qmc_scene_info info;
+    memset(&info, 0, sizeof info);
+    info.struct_size = sizeof info;
+    size_t nemit = 0;
+    for (size_t k = 0; k < s->ne; k++) {
+        const qmc_material *m = &s->mat[s->elem[k].material];
+        if (m->emission[0] > 0 || m->emission[1] > 0 || m->emission[2] > 0)
+            nemit++;
+    }
+    qmc_scene_emitter *em = NULL;
+    if (nemit) {
+        em = qmc__calloc(&s->alloc, nemit, sizeof *em);
+        if (!em)
+            return QMC_ERR_OUT_OF_MEMORY;
+    }
+    int closed = compute_closed(s);
+    if (closed < 0) {
+        qmc__free(&s->alloc, em);
+        return QMC_ERR_OUT_OF_MEMORY;
+    }
+    size_t ie = 0;
+    for (size_t k = 0; k < s->ne; k++) {
+        const qmc_scene_element *e = &s->elem[k];
+        const qmc_material *m = &s->mat[e->material];
+        info.total_area += e->area;
+        for (int c = 0; c < 3; c++) {
+            if (m->rho_d[c] > 0)
+                info.has_diffuse = 1;
+            if (m->rho_s[c] > 0)
+                info.has_specular = 1;
+            if (m->tau_d[c] > 0 || m->tau_s[c] > 0)
+                info.has_transmission = 1;
+        }
+        if (m->emission[0] > 0 || m->emission[1] > 0 || m->emission[2] > 0) {
+            qmc_scene_emitter *r = &em[ie++];
+            r->element = (uint32_t)k;
+            r->sides = m->sides;
+            r->area = e->area;
+            r->flux_per_side = 3.14159265358979323846 * e->area *
+                               luminance(s, m->emission);
+            for (int c = 0; c < 3; c++)
+                r->power[c] = 3.14159265358979323846 * e->area *
+                              m->emission[c] * m->sides;
+            info.emitted_flux += r->flux_per_side * m->sides;
+        }
+    }
+    for (size_t v = 0; v < s->nv; v++) {
+        const float *p = s->xyz + 3 * v;
+        const float *n = s->nrm + 3 * v;
+        if (n[0] != 0 || n[1] != 0 || n[2] != 0)
+            info.has_shading_normals = 1;
+        for (int k = 0; k < 3; k++) {
+            if (v == 0 || p[k] < info.bounds_min[k])
+                info.bounds_min[k] = p[k];
+            if (v == 0 || p[k] > info.bounds_max[k])
+                info.bounds_max[k] = p[k];
+        }
+    }
+    info.vertex_count = s->nv;
+    info.triangle_count = s->nt;
+    info.element_count = s->ne;
+    info.material_count = s->nm;
+    info.emitter_count = nemit;
+    info.has_emitters = nemit > 0;
+    info.closed = closed;
+    s->emit = em;
+    s->nemit = nemit;
+    s->info = info;
+    s->finished = 1;
+    qmc__free(&s->alloc, s->scratch_tri);
+    qmc__free(&s->alloc, s->scratch);
+    s->scratch_tri = NULL;
+    s->scratch = NULL;
+    s->cap_scratch_tri = s->cap_scratch = 0;
+    return QMC_OK;
+}
+
+qmc_status qmc_scene_get_info(const qmc_scene *s, qmc_scene_info *info)
+{
+    if (!s || !info)
+        return QMC_ERR_INVALID_ARG;
+    if (!s->finished)
+        return QMC_ERR_STATE;
+    size_t want = info->struct_size ? info->struct_size : sizeof *info;
+    if (want > sizeof *info || want < sizeof(size_t) * 2)
+        return QMC_ERR_INVALID_ARG;
+    qmc_scene_info full = s->info;
+    full.warning_count = s->nwarn_total;
+    full.struct_size = want;
+    memcpy(info, &full, want);
+    return QMC_OK;
+}
+
+const float *qmc_scene_vertices(const qmc_scene *s, size_t *count)
+{
+    if (count)
+        *count = s ? s->nv : 0;
+    return s ? s->xyz : NULL;
+}
+
+const float *qmc_scene_normals(const qmc_scene *s, size_t *count)
+{
+    if (count)
+        *count = s ? s->nv : 0;
+    return s ? s->nrm : NULL;
+}
+
+const uint32_t *qmc_scene_triangles(const qmc_scene *s, size_t *count)
+{
+    if (count)
+        *count = s ? s->nt : 0;
+    return s ? s->tri : NULL;
+}
+
+const uint32_t *qmc_scene_triangle_elements(const qmc_scene *s, size_t *count)
+{
+    if (count)
+        *count = s ? s->nt : 0;
+    return s ? s->tri_elem : NULL;
+}
+
+const qmc_scene_element *qmc_scene_element_get(const qmc_scene *s, size_t k)
+{
+    return s && k < s->ne ? &s->elem[k] : NULL;
+}
+
+const qmc_material *qmc_scene_material_get(const qmc_scene *s, size_t i)
+{
+    return s && i < s->nm ? &s->mat[i] : NULL;
+}
+
+const qmc_scene_emitter *qmc_scene_emitter_get(const qmc_scene *s, size_t i)
+{
+    return s && i < s->nemit ? &s->emit[i] : NULL;
+}
+
+size_t qmc_scene_emitter_count(const qmc_scene *s)
+{
+    return s ? s->nemit : 0;
+}
+
+size_t qmc_scene_warning_kept(const qmc_scene *s)
+{
+    return s ? s->nwarn_kept : 0;
+}
+
+const qmc_error_info *qmc_scene_warning(const qmc_scene *s, size_t i)
+{
+    return s && i < s->nwarn_kept ? &s->warn[i] : NULL;
+}

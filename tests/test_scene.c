@@ -1,0 +1,1775 @@
+/* Tests of the scene module against independent references: the polygon,
+ * emitter and flux counts that Greg Ward's reference parser (mgflib) gives
+ * for the shared scenes (listed in their README), areas and normals worked
+ * out in closed form for every MGF entity, published CIE chromaticities
+ * and the published sRGB matrix, and brute-force counts made here from the
+ * files' text. */
+#define _DEFAULT_SOURCE /* mkdtemp */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "qmc_test.h"
+#include "qmcgi/scene.h"
+
+#define PI 3.14159265358979323846
+
+/* ---- helpers ------------------------------------------------------------ */
+
+static qmc_status load_text(qmc_scene **s, const char *text,
+                            const qmc_scene_options *opt, qmc_error_info *err)
+{
+    return qmc_scene_load_mgf_mem(s, text, strlen(text), "t.mgf", opt, err);
+}
+
+/* Load text that must succeed. */
+static qmc_scene *load_ok(const char *text, const qmc_scene_options *opt)
+{
+    qmc_scene *s = NULL;
+    qmc_error_info e;
+    qmc_status st = load_text(&s, text, opt, &e);
+    if (st != QMC_OK) {
+        char b[600];
+        qmc_error_format(&e, b, sizeof b);
+        print_error("load failed: %s\n", b);
+    }
+    assert_int_equal(st, QMC_OK);
+    assert_non_null(s);
+    return s;
+}
+
+static qmc_scene_info info_of(const qmc_scene *s)
+{
+    qmc_scene_info in;
+    memset(&in, 0, sizeof in);
+    in.struct_size = sizeof in;
+    assert_int_equal(qmc_scene_get_info(s, &in), QMC_OK);
+    return in;
+}
+
+/* Load text that must fail with `status` at line:col, the message
+ * containing `word`. */
+static void load_fails(const char *text, qmc_status status,
+                       unsigned long line, unsigned long col, const char *word)
+{
+    qmc_scene *s = (qmc_scene *)&s; /* must be set to NULL */
+    qmc_error_info e;
+    qmc_status st = load_text(&s, text, NULL, &e);
+    char b[600];
+    qmc_error_format(&e, b, sizeof b);
+    if (st != status || e.line != line || e.column != col ||
+        !strstr(e.message, word))
+        print_error("for:\n%s\ngot status %d, '%s'; expected %d at %lu:%lu "
+                    "with '%s'\n",
+                    text, (int)st, b, (int)status, line, col, word);
+    assert_int_equal(st, status);
+    assert_null(s);
+    assert_int_equal(e.status, status);
+    assert_string_equal(e.file, "t.mgf");
+    assert_int_equal(e.line, line);
+    assert_int_equal(e.column, col);
+    assert_non_null(strstr(e.message, word));
+    /* the formatted message leads with file:line:column */
+    char want[64];
+    snprintf(want, sizeof want, "t.mgf:%lu:%lu: ", line, col);
+    assert_true(strncmp(b, want, strlen(want)) == 0);
+}
+
+static void tri_area_normal(const qmc_scene *s, size_t t, double *area,
+                            double n[3])
+{
+    const float *v = qmc_scene_vertices(s, NULL);
+    const uint32_t *tr = qmc_scene_triangles(s, NULL);
+    const float *a = v + 3 * tr[3 * t], *b = v + 3 * tr[3 * t + 1],
+                *c = v + 3 * tr[3 * t + 2];
+    double e1[3], e2[3];
+    for (int k = 0; k < 3; k++) {
+        e1[k] = (double)b[k] - a[k];
+        e2[k] = (double)c[k] - a[k];
+    }
+    double x[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                   e1[0] * e2[1] - e1[1] * e2[0]};
+    double l = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+    *area = 0.5 * l;
+    for (int k = 0; k < 3; k++)
+        n[k] = l > 0 ? x[k] / l : 0;
+}
+
+/* Sum of triangle areas, recomputed from the arrays. */
+static double triangle_area_sum(const qmc_scene *s)
+{
+    size_t nt;
+    qmc_scene_triangles(s, &nt);
+    double sum = 0;
+    for (size_t t = 0; t < nt; t++) {
+        double a, n[3];
+        tri_area_normal(s, t, &a, n);
+        sum += a;
+    }
+    return sum;
+}
+
+/* Signed volume enclosed by the triangles (divergence theorem): positive
+ * when they face outward. */
+static double signed_volume(const qmc_scene *s)
+{
+    size_t nt;
+    const float *v = qmc_scene_vertices(s, NULL);
+    const uint32_t *tr = qmc_scene_triangles(s, &nt);
+    double vol = 0;
+    for (size_t t = 0; t < nt; t++) {
+        const float *a = v + 3 * tr[3 * t], *b = v + 3 * tr[3 * t + 1],
+                    *c = v + 3 * tr[3 * t + 2];
+        vol += ((double)a[0] * ((double)b[1] * c[2] - (double)b[2] * c[1]) -
+                (double)a[1] * ((double)b[0] * c[2] - (double)b[2] * c[0]) +
+                (double)a[2] * ((double)b[0] * c[1] - (double)b[1] * c[0])) /
+               6.0;
+    }
+    return vol;
+}
+
+/* Centroid of element k (area-weighted over its triangles). */
+static void element_centroid(const qmc_scene *s, size_t k, double c[3])
+{
+    const qmc_scene_element *e = qmc_scene_element_get(s, k);
+    const float *v = qmc_scene_vertices(s, NULL);
+    const uint32_t *tr = qmc_scene_triangles(s, NULL);
+    double w = 0;
+    c[0] = c[1] = c[2] = 0;
+    for (uint32_t t = e->first_triangle;
+         t < e->first_triangle + e->triangle_count; t++) {
+        double a, n[3];
+        tri_area_normal(s, t, &a, n);
+        for (int j = 0; j < 3; j++)
+            c[j] += a *
+                    ((double)v[3 * tr[3 * t] + j] + v[3 * tr[3 * t + 1] + j] +
+                     v[3 * tr[3 * t + 2] + j]) /
+                    3.0;
+        w += a;
+    }
+    for (int j = 0; j < 3; j++)
+        c[j] /= w;
+}
+
+static double dot3(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+/* Luminance Y of an RGB triple in the default primaries: the published
+ * closed form of the RGB->XYZ middle row, worked out here from the MGF
+ * primaries R(.64,.33) G(.29,.60) B(.15,.06), white (1/3,1/3). */
+static double lum_default(const double rgb[3])
+{
+    /* solve P S = W for the white scale S, Y row = S (y's are 1) */
+    double P[3][3] = {{.64 / .33, .29 / .60, .15 / .06},
+                      {1, 1, 1},
+                      {.03 / .33, .11 / .60, .79 / .06}};
+    double W[3] = {1, 1, 1};
+    /* Cramer's rule */
+    double det = P[0][0] * (P[1][1] * P[2][2] - P[1][2] * P[2][1]) -
+                 P[0][1] * (P[1][0] * P[2][2] - P[1][2] * P[2][0]) +
+                 P[0][2] * (P[1][0] * P[2][1] - P[1][1] * P[2][0]);
+    double S[3];
+    for (int c = 0; c < 3; c++) {
+        double M[3][3];
+        memcpy(M, P, sizeof M);
+        for (int r = 0; r < 3; r++)
+            M[r][c] = W[r];
+        S[c] = (M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1]) -
+                M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0]) +
+                M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0])) /
+               det;
+    }
+    return S[0] * rgb[0] + S[1] * rgb[1] + S[2] * rgb[2];
+}
+
+/* ---- the shared scenes ---------------------------------------------------- */
+
+typedef struct {
+    const char *path;
+    size_t polygons; /* mgflib, 5 divisions per quarter circle */
+    size_t emitters; /* emitting polygons, worked out from the README */
+    double flux;     /* one side, lm (README) */
+    double flux_tol; /* relative */
+    int specular, transmission;
+} shared_scene;
+
+static const shared_scene shared[] = {
+    /* 1 quad, 38.7 klm */
+    {"cornell/cbox.mgf", 17, 1, 38.7e3, 0.002, 0, 0},
+    /* 2 tubes, one cyl each = 4 * 5 quads */
+    {"radiance/examp1.mgf", 206, 40, 8.7e3, 0.01, 1, 0},
+    {"radiance/blinds20c.mgf", 66, 0, 0, 0, 1, 0},
+    {"renderpark/cube.mgf", 66, 2, 2.0e5, 1e-6, 1, 0},
+    {"renderpark/corridor.mgf", 707, 57, 2.28e6, 0.005, 1, 0},
+    /* 5 spheres of 2 * 5 bands of 4 * 5 quads */
+    {"renderpark/soda.mgf", 77251, 1000, 1.6e3, 0.01, 1, 1},
+    /* 2 faces + 1 sphere */
+    {"renderpark/office3/office.mgf", 18579, 202, 16.7e3, 0.01, 1, 1},
+    {"renderpark/hospital/main.mgf", 15834, 44, 13.5e3, 0.01, 1, 0},
+};
+
+static int shared_dir_present(void)
+{
+    char p[1024];
+    snprintf(p, sizeof p, "%s/scenes/README.md", QMC_SHARED_DIR);
+    return access(p, R_OK) == 0;
+}
+
+static void shared_scenes_match_mgflib_counts(void **state)
+{
+    (void)state;
+    if (!shared_dir_present())
+        skip();
+    for (size_t i = 0; i < sizeof shared / sizeof shared[0]; i++) {
+        const shared_scene *r = &shared[i];
+        char p[1024];
+        snprintf(p, sizeof p, "%s/scenes/%s", QMC_SHARED_DIR, r->path);
+        qmc_scene *s = NULL;
+        qmc_error_info e;
+        qmc_status st = qmc_scene_load_mgf(&s, p, &e);
+        if (st != QMC_OK) {
+            char b[600];
+            qmc_error_format(&e, b, sizeof b);
+            print_error("%s\n", b);
+        }
+        assert_int_equal(st, QMC_OK);
+        qmc_scene_info in = info_of(s);
+        if (in.element_count != r->polygons || in.emitter_count != r->emitters)
+            print_error("%s: %zu elements, %zu emitters\n", r->path,
+                        in.element_count, in.emitter_count);
+        assert_int_equal(in.element_count, r->polygons);
+        assert_int_equal(in.emitter_count, r->emitters);
+        assert_int_equal(qmc_scene_emitter_count(s), r->emitters);
+        /* every element has 1 or 2 triangles (MGF primitives become
+         * quads and triangles), except faces with more vertices */
+        assert_true(in.triangle_count >= in.element_count);
+        double flux = 0, flux_sides = 0;
+        for (size_t k = 0; k < in.emitter_count; k++) {
+            const qmc_scene_emitter *em = qmc_scene_emitter_get(s, k);
+            flux += em->flux_per_side;
+            flux_sides += em->flux_per_side * em->sides;
+            const qmc_scene_element *el = qmc_scene_element_get(s, em->element);
+            assert_true(em->area == el->area);
+        }
+        if (r->flux > 0)
+            assert_true(fabs(flux - r->flux) <= r->flux_tol * r->flux + 50);
+        assert_true(fabs(flux_sides - in.emitted_flux) <=
+                    1e-9 * in.emitted_flux);
+        assert_int_equal(in.has_specular, r->specular);
+        assert_int_equal(in.has_transmission, r->transmission);
+        assert_int_equal(in.has_emitters, r->emitters > 0);
+        assert_true(in.has_diffuse);
+        /* element areas add up to the triangles' */
+        double ta = triangle_area_sum(s);
+        assert_true(fabs(ta - in.total_area) <= 1e-6 * ta);
+        qmc_scene_destroy(s);
+    }
+}
+
+/* Count faces and their triangles straight from the text of a file that
+ * has only v/p/f geometry and no includes (cbox, cube). */
+static void count_faces(const char *path, size_t *faces, size_t *tris,
+                        size_t *mats)
+{
+    FILE *f = fopen(path, "r");
+    assert_non_null(f);
+    char line[8192];
+    *faces = *tris = *mats = 0;
+    while (fgets(line, sizeof line, f)) {
+        char *p = line;
+        while (*p == ' ' || *p == '\t')
+            p++;
+        if (p[0] == 'f' && (p[1] == ' ' || p[1] == '\t')) {
+            size_t words = 0;
+            for (char *q = strtok(p, " \t\r\n"); q; q = strtok(NULL, " \t\r\n"))
+                words++;
+            (*faces)++;
+            *tris += words - 3;
+        } else if (p[0] == 'm' && p[1] == ' ' && strstr(p, " =")) {
+            (*mats)++;
+        }
+    }
+    fclose(f);
+}
+
+static void simple_scenes_match_their_text(void **state)
+{
+    (void)state;
+    if (!shared_dir_present())
+        skip();
+    const char *files[] = {"cornell/cbox.mgf", "renderpark/cube.mgf"};
+    for (int i = 0; i < 2; i++) {
+        char p[1024];
+        snprintf(p, sizeof p, "%s/scenes/%s", QMC_SHARED_DIR, files[i]);
+        size_t faces, tris, mats;
+        count_faces(p, &faces, &tris, &mats);
+        qmc_scene *s = NULL;
+        assert_int_equal(qmc_scene_load_mgf(&s, p, NULL), QMC_OK);
+        qmc_scene_info in = info_of(s);
+        assert_int_equal(in.element_count, faces);
+        assert_int_equal(in.triangle_count, tris);
+        assert_int_equal(in.material_count, mats); /* each used once */
+        qmc_scene_destroy(s);
+    }
+}
+
+/* The Cornell box: published geometry and the spectra's CIE values. */
+static void cornell_box_values(void **state)
+{
+    (void)state;
+    if (!shared_dir_present())
+        skip();
+    char p[1024];
+    snprintf(p, sizeof p, "%s/scenes/cornell/cbox.mgf", QMC_SHARED_DIR);
+    qmc_scene *s = NULL;
+    assert_int_equal(qmc_scene_load_mgf(&s, p, NULL), QMC_OK);
+    qmc_scene_info in = info_of(s);
+    /* the box spans x 0..556 mm, y 0..548.8 mm, z 0..559.2 mm */
+    assert_float_equal(in.bounds_min[0], 0.0, 1e-6);
+    assert_float_equal(in.bounds_max[0], 0.556, 1e-6);
+    assert_float_equal(in.bounds_max[1], 0.5488, 1e-6);
+    assert_float_equal(in.bounds_max[2], 0.5592, 1e-6);
+    /* the light: 130 x 105 mm, facing -y, one-sided */
+    const qmc_scene_emitter *em = qmc_scene_emitter_get(s, 0);
+    assert_non_null(em);
+    assert_float_equal(em->area, 0.130 * 0.105, 1e-9);
+    assert_int_equal(em->sides, 1);
+    const qmc_scene_element *el = qmc_scene_element_get(s, em->element);
+    assert_float_equal(el->normal[1], -1.0, 1e-6);
+    assert_float_equal(em->flux_per_side, 2835000 * 0.130 * 0.105, 1.0);
+    /* the floor faces up, walls face inward */
+    const qmc_scene_element *floor = qmc_scene_element_get(s, 0);
+    assert_float_equal(floor->normal[1], 1.0, 1e-6);
+    /* materials: Y of rho_d is the file's rd; xy of the colour as
+     * integrated from the CIE table (shared notes: white .3336 .3342,
+     * green .3155 .4881, red .5475 .3294) */
+    static const struct {
+        const char *name;
+        double Y, x, y;
+    } ref[] = {{"cb_white", .7363, .3336, .3342},
+               {"cb_green", .2979, .3155, .4881},
+               {"cb_red", .1555, .5475, .3294}};
+    for (size_t i = 0; i < 3; i++) {
+        const qmc_material *m = NULL;
+        for (size_t j = 0; j < in.material_count; j++)
+            if (qmc_scene_material_get(s, j)->name &&
+                !strcmp(qmc_scene_material_get(s, j)->name, ref[i].name))
+                m = qmc_scene_material_get(s, j);
+        assert_non_null(m);
+        assert_float_equal(lum_default(m->rho_d), ref[i].Y, 1e-9);
+        double rgb[3];
+        assert_int_equal(qmc_xy_to_rgb(ref[i].x, ref[i].y, ref[i].Y, NULL, rgb),
+                         QMC_OK);
+        for (int c = 0; c < 3; c++)
+            assert_float_equal(m->rho_d[c], rgb[c], 3e-3);
+    }
+    qmc_scene_destroy(s);
+}
+
+/* ---- colour ---------------------------------------------------------------- */
+
+static void colour_published_values(void **state)
+{
+    (void)state;
+    double x, y, Y;
+    /* equal-energy white is (1/3, 1/3), Y = 1 */
+    double flat[2] = {1, 1};
+    assert_int_equal(qmc_spectrum_to_xy(flat, 2, 380, 780, &x, &y, &Y), QMC_OK);
+    assert_float_equal(x, 1.0 / 3, 2e-4);
+    assert_float_equal(y, 1.0 / 3, 2e-4);
+    assert_float_equal(Y, 1.0, 1e-12);
+    /* Planckian locus (CIE 15): 2856 K = illuminant A (.44757, .40745),
+     * 6500 K (.3135, .3237) */
+    assert_int_equal(qmc_cct_to_xy(2856, &x, &y), QMC_OK);
+    assert_float_equal(x, .44757, 1e-3);
+    assert_float_equal(y, .40745, 1e-3);
+    assert_int_equal(qmc_cct_to_xy(6500, &x, &y), QMC_OK);
+    assert_float_equal(x, .3135, 1e-3);
+    assert_float_equal(y, .3237, 1e-3);
+    /* Cornell light spectrum: x .436, y .418 (shared notes) */
+    double light[4] = {0, 8, 15.6, 18.4};
+    assert_int_equal(qmc_spectrum_to_xy(light, 4, 400, 700, &x, &y, NULL),
+                     QMC_OK);
+    assert_float_equal(x, .436, 2e-3);
+    assert_float_equal(y, .418, 2e-3);
+    /* a monochromatic line at 550 nm lies on the spectral locus:
+     * CIE 1931 (.30160, .69230) */
+    double line[3] = {0, 1, 0};
+    assert_int_equal(qmc_spectrum_to_xy(line, 3, 549, 551, &x, &y, NULL),
+                     QMC_OK);
+    assert_float_equal(x, .30160, 2e-3);
+    assert_float_equal(y, .69230, 2e-3);
+
+    /* default primaries: white maps to grey, each primary to one channel */
+    double rgb[3];
+    assert_int_equal(qmc_xy_to_rgb(1.0 / 3, 1.0 / 3, 0.5, NULL, rgb), QMC_OK);
+    for (int c = 0; c < 3; c++)
+        assert_float_equal(rgb[c], 0.5, 1e-12);
+    assert_int_equal(qmc_xy_to_rgb(.64, .33, 1, NULL, rgb), QMC_OK);
+    assert_float_equal(rgb[1], 0, 1e-12);
+    assert_float_equal(rgb[2], 0, 1e-12);
+    assert_float_equal(lum_default(rgb), 1.0, 1e-12);
+    assert_int_equal(qmc_xy_to_rgb(.15, .06, 1, NULL, rgb), QMC_OK);
+    assert_float_equal(rgb[0], 0, 1e-12);
+    assert_float_equal(rgb[1], 0, 1e-12);
+
+    /* sRGB primaries with D65: the published XYZ->RGB matrix (IEC
+     * 61966-2-1) row 0 = 3.2406 -1.5372 -0.4986 */
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    double srgb[8] = {.64, .33, .30, .60, .15, .06, .3127, .3290};
+    memcpy(o.primaries, srgb, sizeof srgb);
+    static const double M[3][3] = {{3.2406, -1.5372, -0.4986},
+                                   {-0.9689, 1.8758, 0.0415},
+                                   {0.0557, -0.2040, 1.0570}};
+    double xy[3][2] = {{.25, .4}, {.5, .3}, {.3127, .3290}};
+    for (int i = 0; i < 3; i++) {
+        double X = xy[i][0] / xy[i][1], Z = (1 - xy[i][0] - xy[i][1]) / xy[i][1];
+        assert_int_equal(qmc_xy_to_rgb(xy[i][0], xy[i][1], 1, &o, rgb), QMC_OK);
+        for (int r = 0; r < 3; r++)
+            assert_float_equal(rgb[r], M[r][0] * X + M[r][1] + M[r][2] * Z,
+                               2e-3);
+    }
+    /* D65 white in sRGB is (1,1,1) */
+    assert_int_equal(qmc_xy_to_rgb(.3127, .3290, 1, &o, rgb), QMC_OK);
+    for (int c = 0; c < 3; c++)
+        assert_float_equal(rgb[c], 1, 1e-9);
+
+    /* bad input */
+    assert_int_equal(qmc_xy_to_rgb(NAN, .3, 1, NULL, rgb), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_xy_to_rgb(.5, 0, 1, NULL, rgb), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_xy_to_rgb(.7, .4, 1, NULL, rgb), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_cct_to_xy(999, &x, &y), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_cct_to_xy(INFINITY, &x, &y), QMC_ERR_INVALID_ARG);
+    double bad[2] = {1, NAN};
+    assert_int_equal(qmc_spectrum_to_xy(bad, 2, 380, 780, &x, &y, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_spectrum_to_xy(flat, 1, 380, 780, &x, &y, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_spectrum_to_xy(flat, 2, 780, 380, &x, &y, NULL),
+                     QMC_ERR_INVALID_ARG);
+    double zero[2] = {0, 0};
+    assert_int_equal(qmc_spectrum_to_xy(zero, 2, 380, 780, &x, &y, NULL),
+                     QMC_ERR_NUMERIC);
+    /* outside the visible range only */
+    assert_int_equal(qmc_spectrum_to_xy(flat, 2, 800, 900, &x, &y, NULL),
+                     QMC_ERR_NUMERIC);
+}
+
+static const qmc_material *mat_named(const qmc_scene *s, const char *name)
+{
+    for (size_t j = 0; qmc_scene_material_get(s, j); j++) {
+        const qmc_material *m = qmc_scene_material_get(s, j);
+        if (m->name && !strcmp(m->name, name))
+            return m;
+    }
+    return NULL;
+}
+
+#define QUAD "v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n p 1 1 0\n" \
+             "v d =\n p 0 1 0\n"
+
+static void colour_entities_in_materials(void **state)
+{
+    (void)state;
+    qmc_scene *s = load_ok(
+        QUAD
+        "c red =\n cxy .64 .33\nc green =\n cxy .29 .60\n"
+        "c warm =\n cct 2856\n"
+        "c mix =\n cmix 1 red 3 green\n"
+        "c s1 =\n cspec 400 700 1 2 3 4\n"
+        "c s2 =\n cspec 380 780 5 1\n"
+        "c smix =\n cmix 2 s1 1 s2\n"
+        "m mred =\n c red\n rd .1\nf a b c d\n"
+        "m mwarm =\n c warm\n rd .4\nf a b c d\n"
+        "m mmix =\n c mix\n rd .3\nf a b c d\n"
+        "m msmix =\n c smix\n rd .2\nf a b c d\n"
+        "m mgrey =\n c\n rd .6\nf a b c d\n",
+        NULL);
+    double rgb[3], x, y;
+    const qmc_material *m = mat_named(s, "mred");
+    assert_non_null(m);
+    /* the red primary: only the R channel, Y = .5 */
+    assert_float_equal(m->rho_d[1], 0, 1e-12);
+    assert_float_equal(m->rho_d[2], 0, 1e-12);
+    assert_float_equal(lum_default(m->rho_d), .1, 1e-12);
+    m = mat_named(s, "mwarm");
+    assert_int_equal(qmc_cct_to_xy(2856, &x, &y), QMC_OK);
+    assert_int_equal(qmc_xy_to_rgb(x, y, .4, NULL, rgb), QMC_OK);
+    for (int c = 0; c < 3; c++)
+        assert_float_equal(m->rho_d[c], rgb[c], 1e-9);
+    /* xy mix, weights are luminances: XYZ = 1 * red/Y + 3 * green/Y */
+    double X = .64 / .33 + 3 * .29 / .60, Yt = 4,
+           Z = (1 - .64 - .33) / .33 + 3 * (1 - .29 - .60) / .60;
+    m = mat_named(s, "mmix");
+    assert_int_equal(qmc_xy_to_rgb(X / (X + Yt + Z), Yt / (X + Yt + Z), .3,
+                                   NULL, rgb),
+                     QMC_OK);
+    for (int c = 0; c < 3; c++)
+        assert_float_equal(m->rho_d[c], rgb[c], 1e-9);
+    /* in RGB the mix is 1 part pure red + 3 parts pure green by
+     * luminance: B = 0 */
+    assert_float_equal(m->rho_d[2], 0, 1e-9);
+    /* spectral mix = the spectrum 2 s1/Y(s1) + s2/Y(s2), built here on a
+     * 1 nm grid */
+    double sp1[4] = {1, 2, 3, 4}, sp2[2] = {5, 1}, Y1, Y2, d;
+    assert_int_equal(qmc_spectrum_to_xy(sp1, 4, 400, 700, &x, &y, &Y1), QMC_OK);
+    assert_int_equal(qmc_spectrum_to_xy(sp2, 2, 380, 780, &x, &y, &Y2), QMC_OK);
+    double sum[401];
+    for (int l = 380; l <= 780; l++) {
+        double a = 0;
+        if (l >= 400 && l <= 700) {
+            double t = (l - 400) / 100.0;
+            int i = (int)t;
+            if (i > 2)
+                i = 2;
+            a = sp1[i] + (t - i) * (sp1[i + 1] - sp1[i]);
+        }
+        double b = 5 + (l - 380) * (1 - 5) / 400.0;
+        sum[l - 380] = 2 * a / Y1 + b / Y2;
+    }
+    assert_int_equal(qmc_spectrum_to_xy(sum, 401, 380, 780, &x, &y, &d), QMC_OK);
+    assert_float_equal(d, 3.0, 1e-9); /* luminances add */
+    m = mat_named(s, "msmix");
+    assert_int_equal(qmc_xy_to_rgb(x, y, .2, NULL, rgb), QMC_OK);
+    for (int c = 0; c < 3; c++)
+        assert_float_equal(m->rho_d[c], rgb[c], 1e-9);
+    /* the unnamed colour is neutral: grey */
+    m = mat_named(s, "mgrey");
+    for (int c = 0; c < 3; c++)
+        assert_float_equal(m->rho_d[c], .6, 1e-12);
+    qmc_scene_destroy(s);
+
+    /* a basis spectrum (no positive luminance) or cxy with y = 0 used as
+     * a colour: warning, neutral white */
+    s = load_ok(QUAD "c b =\n cspec 400 700 -1 -2\nc z =\n cxy .4 0\n"
+                     "m m1 =\n c b\n rd .5\nf a b c d\n"
+                     "m m2 =\n c z\n ed 100\nf a b c d\n",
+                NULL);
+    assert_int_equal(info_of(s).warning_count, 2);
+    assert_non_null(strstr(qmc_scene_warning(s, 0)->message, "luminance"));
+    assert_int_equal(qmc_scene_warning(s, 0)->line, 15);
+    m = mat_named(s, "m1");
+    for (int c = 0; c < 3; c++)
+        assert_float_equal(m->rho_d[c], .5, 1e-12);
+    qmc_scene_destroy(s);
+}
+
+/* ---- materials --------------------------------------------------------- */
+
+static void material_fields(void **state)
+{
+    (void)state;
+    qmc_scene *s = load_ok(QUAD "m glass =\n sides 1\n td .1\n ts .5 .02\n"
+                                " rs .04 0\n ir 1.5 0\nf a b c d\n"
+                                "m metal =\n rs .9 .1\n ir .2 3.1\n"
+                                "f a b c d\n"
+                                "m lamp =\n ed 314.159265358979\n rd .2\n"
+                                "f a b c d\n",
+                           NULL);
+    qmc_scene_info in = info_of(s);
+    assert_int_equal(in.material_count, 3);
+    assert_true(in.has_transmission && in.has_specular && in.has_diffuse &&
+                in.has_emitters);
+    const qmc_material *g = mat_named(s, "glass");
+    assert_int_equal(g->sides, 1);
+    for (int c = 0; c < 3; c++) {
+        assert_float_equal(g->tau_d[c], .1, 1e-12);
+        assert_float_equal(g->tau_s[c], .5, 1e-12);
+        assert_float_equal(g->rho_s[c], .04, 1e-12);
+        assert_float_equal(g->rho_d[c], 0, 0);
+    }
+    assert_float_equal(g->alpha_t, .02, 0);
+    assert_float_equal(g->alpha, 0, 0);
+    assert_float_equal(g->ior_n, 1.5, 0);
+    assert_float_equal(g->ior_k, 0, 0);
+    const qmc_material *me = mat_named(s, "metal");
+    assert_float_equal(me->alpha, .1, 0);
+    assert_float_equal(me->ior_k, 3.1, 0);
+    assert_int_equal(me->sides, 2);
+    const qmc_material *l = mat_named(s, "lamp");
+    /* L0 = ed / pi (Lambertian), grey */
+    for (int c = 0; c < 3; c++)
+        assert_float_equal(l->emission[c], 100.0, 1e-9);
+    const qmc_scene_emitter *em = qmc_scene_emitter_get(s, 0);
+    assert_int_equal(em->sides, 2);
+    assert_float_equal(em->flux_per_side, 314.159265358979, 1e-6);
+    assert_float_equal(in.emitted_flux, 2 * 314.159265358979, 1e-6);
+    for (int c = 0; c < 3; c++)
+        assert_float_equal(em->power[c], 2 * 314.159265358979, 1e-6);
+    qmc_scene_destroy(s);
+
+    /* non-physical: rd + rs > 1 is scaled down and warned about */
+    s = load_ok(QUAD "m hot =\n rd .8\n rs .4 .05\nf a b c d\n", NULL);
+    const qmc_material *h = mat_named(s, "hot");
+    for (int c = 0; c < 3; c++) {
+        assert_float_equal(h->rho_d[c], .8 / 1.2, 1e-12);
+        assert_float_equal(h->rho_s[c], .4 / 1.2, 1e-12);
+    }
+    assert_true(info_of(s).warning_count >= 1);
+    assert_non_null(strstr(qmc_scene_warning(s, 0)->message, "physical"));
+    qmc_scene_destroy(s);
+}
+
+/* MGF's context rules: snapshots, reselection, templates, defaults. */
+static void context_rules(void **state)
+{
+    (void)state;
+    qmc_scene *s = load_ok(
+        QUAD "m x =\n rd .5\nf a b c d\n"
+             /* editing x later does not change the face already read */
+             " rd .25\nf a b c d\n"
+             /* moving a vertex does not move faces already read */
+             "v a\n p 0 0 5\nf a b c d\n"
+             /* template copy, then reselect */
+             "m y = x\n rs .1 0\nm x\nf a b c d\nm y\nf a b c d\n"
+             /* unnamed material: default black, resets each time */
+             "m\n rd .9\nm\nf a b c d\n",
+        NULL);
+    qmc_scene_info in = info_of(s);
+    assert_int_equal(in.element_count, 6);
+    const qmc_scene_element *e0 = qmc_scene_element_get(s, 0),
+                            *e1 = qmc_scene_element_get(s, 1),
+                            *e2 = qmc_scene_element_get(s, 2),
+                            *e3 = qmc_scene_element_get(s, 3),
+                            *e4 = qmc_scene_element_get(s, 4),
+                            *e5 = qmc_scene_element_get(s, 5);
+    assert_float_equal(qmc_scene_material_get(s, e0->material)->rho_d[0], .5,
+                       1e-12);
+    assert_float_equal(qmc_scene_material_get(s, e1->material)->rho_d[0], .25,
+                       1e-12);
+    assert_float_equal(e0->area, 1, 1e-12);
+    /* element 2 uses a moved to z = 5: area of the skew quad > 1 */
+    assert_true(e2->area > 2);
+    assert_float_equal(qmc_scene_material_get(s, e3->material)->rho_s[0], 0,
+                       0);
+    const qmc_material *my = qmc_scene_material_get(s, e4->material);
+    assert_float_equal(my->rho_s[0], .1, 1e-12);
+    assert_float_equal(my->rho_d[0], .25, 1e-12);
+    const qmc_material *un = qmc_scene_material_get(s, e5->material);
+    assert_float_equal(un->rho_d[0], 0, 0);
+    assert_int_equal(un->sides, 2);
+    assert_null(un->name);
+    /* the same material snapshot is shared */
+    assert_int_equal(e1->material, e3->material);
+    qmc_scene_destroy(s);
+}
+
+/* ---- faces --------------------------------------------------------------- */
+
+static void face_square_and_concave(void **state)
+{
+    (void)state;
+    qmc_scene *s = load_ok(QUAD "f a b c d\n", NULL);
+    qmc_scene_info in = info_of(s);
+    assert_int_equal(in.vertex_count, 4);
+    assert_int_equal(in.triangle_count, 2);
+    assert_int_equal(in.element_count, 1);
+    const qmc_scene_element *e = qmc_scene_element_get(s, 0);
+    assert_float_equal(e->area, 1, 1e-12);
+    assert_float_equal(e->normal[2], 1, 1e-7);
+    assert_int_equal(in.has_shading_normals, 0);
+    assert_int_equal(in.closed, 0);
+    assert_null(qmc_scene_element_get(s, 1));
+    qmc_scene_destroy(s);
+
+    /* clockwise: the normal points down */
+    s = load_ok(QUAD "f d c b a\n", NULL);
+    assert_float_equal(qmc_scene_element_get(s, 0)->normal[2], -1, 1e-7);
+    qmc_scene_destroy(s);
+
+    /* concave: an L of area 3 and a comb of area 5 on the y-z plane */
+    s = load_ok("v p0 =\n p 0 0 0\nv p1 =\n p 2 0 0\nv p2 =\n p 2 1 0\n"
+                "v p3 =\n p 1 1 0\nv p4 =\n p 1 2 0\nv p5 =\n p 0 2 0\n"
+                "f p0 p1 p2 p3 p4 p5\n"
+                "v q0 =\n p 5 0 0\nv q1 =\n p 5 5 0\nv q2 =\n p 5 5 1\n"
+                "v q3 =\n p 5 4 1\nv q4 =\n p 5 4 3\nv q5 =\n p 5 3 3\n"
+                "v q6 =\n p 5 3 1\nv q7 =\n p 5 2 1\nv q8 =\n p 5 2 3\n"
+                "v q9 =\n p 5 1 3\nv qa =\n p 5 1 1\nv qb =\n p 5 0 1\n"
+                "f q0 q1 q2 q3 q4 q5 q6 q7 q8 q9 qa qb\n",
+                NULL);
+    in = info_of(s);
+    assert_int_equal(in.element_count, 2);
+    assert_int_equal(in.triangle_count, 4 + 10);
+    assert_float_equal(qmc_scene_element_get(s, 0)->area, 3, 1e-12);
+    assert_float_equal(qmc_scene_element_get(s, 1)->area, 9, 1e-9);
+    assert_float_equal(qmc_scene_element_get(s, 1)->normal[0], 1, 1e-7);
+    /* every triangle faces the element's way: none folded over */
+    for (size_t t = 0; t < in.triangle_count; t++) {
+        double a, n[3];
+        tri_area_normal(s, t, &a, n);
+        const qmc_scene_element *el =
+            qmc_scene_element_get(s, qmc_scene_triangle_elements(s, NULL)[t]);
+        double en[3] = {el->normal[0], el->normal[1], el->normal[2]};
+        assert_true(dot3(n, en) > 0.999);
+    }
+    assert_float_equal(triangle_area_sum(s), 3 + 9, 1e-9);
+    qmc_scene_destroy(s);
+}
+
+static void face_with_holes(void **state)
+{
+    (void)state;
+    /* 4 x 4 square with two 1 x 1 holes (clockwise), given by fh */
+    qmc_scene *s = load_ok(
+        "v o0 =\n p 0 0 0\nv o1 =\n p 4 0 0\nv o2 =\n p 4 4 0\n"
+        "v o3 =\n p 0 4 0\n"
+        "v h0 =\n p 1 1 0\nv h1 =\n p 1 2 0\nv h2 =\n p 2 2 0\n"
+        "v h3 =\n p 2 1 0\n"
+        "v k0 =\n p 2.5 2.5 0\nv k1 =\n p 2.5 3.5 0\nv k2 =\n p 3.5 3.5 0\n"
+        "v k3 =\n p 3.5 2.5 0\n"
+        "fh o0 o1 o2 o3 - h0 h1 h2 h3 - k0 k1 k2 k3\n"
+        /* the same hole given counter-clockwise is accepted too */
+        "xf -t 10 0 0\nfh o0 o1 o2 o3 - h3 h2 h1 h0\nxf\n",
+        NULL);
+    qmc_scene_info in = info_of(s);
+    assert_int_equal(in.element_count, 2);
+    assert_float_equal(qmc_scene_element_get(s, 0)->area, 14, 1e-9);
+    assert_float_equal(qmc_scene_element_get(s, 1)->area, 15, 1e-9);
+    assert_float_equal(triangle_area_sum(s), 29, 1e-9);
+    /* 12 vertices, 2 holes: 12 + 2 * 2 - 2 triangles */
+    assert_int_equal(qmc_scene_element_get(s, 0)->triangle_count, 14);
+    const float *v = qmc_scene_vertices(s, NULL);
+    const uint32_t *tr = qmc_scene_triangles(s, NULL);
+    for (size_t t = 0; t < in.triangle_count; t++) {
+        double a, n[3];
+        tri_area_normal(s, t, &a, n);
+        assert_true(n[2] > 0.999);
+        /* no triangle centroid inside a hole */
+        double cx = 0, cy = 0;
+        for (int k = 0; k < 3; k++) {
+            cx += v[3 * tr[3 * t + k]] / 3.0;
+            cy += v[3 * tr[3 * t + k] + 1] / 3.0;
+        }
+        if (cx < 10) {
+            assert_false(cx > 1 && cx < 2 && cy > 1 && cy < 2);
+            assert_false(cx > 2.5 && cx < 3.5 && cy > 2.5 && cy < 3.5);
+        } else {
+            assert_false(cx > 11 && cx < 12 && cy > 1 && cy < 2);
+        }
+    }
+    qmc_scene_destroy(s);
+}
+
+static void vertex_normals_are_kept(void **state)
+{
+    (void)state;
+    qmc_scene *s = load_ok("v a =\n p 0 0 0\n n 0 0 2\nv b =\n p 1 0 0\n"
+                           " n 0 0 1\nv c =\n p 0 1 0\n n 0 1 1\n"
+                           "f a b c\nv d =\n p 0 0 1\nf a b d\n",
+                           NULL);
+    qmc_scene_info in = info_of(s);
+    assert_int_equal(in.has_shading_normals, 1);
+    size_t nv;
+    const float *n = qmc_scene_normals(s, &nv);
+    assert_int_equal(nv, 6);
+    /* first face: all three have normals, unit after the loader */
+    assert_float_equal(n[2], 1, 1e-7);
+    assert_float_equal(n[7], 0.70710678, 1e-6);
+    assert_float_equal(n[8], 0.70710678, 1e-6);
+    /* second face: d has none, so the face has none */
+    for (int i = 9; i < 18; i++)
+        assert_float_equal(n[i], 0, 0);
+    qmc_scene_destroy(s);
+}
+
+/* ---- curved primitives ------------------------------------------------- */
+
+/* Closed-form area of an mgflib-style cone band: nseg isosceles
+ * trapezoids between circles of radii r1, r2, distance h apart. */
+static double band_area(double r1, double r2, double h, unsigned nseg)
+{
+    double hs = sin(PI / nseg), hc = cos(PI / nseg);
+    double slant = sqrt(h * h + (r1 - r2) * hc * (r1 - r2) * hc);
+    return nseg * (r1 + r2) * hs * slant;
+}
+
+static void sphere(void **state)
+{
+    (void)state;
+    qmc_scene *s = load_ok("v c =\n p 1 2 3\nsph c 2\n", NULL);
+    qmc_scene_info in = info_of(s);
+    assert_int_equal(in.element_count, 2 * 5 * 4 * 5);
+    /* the tessellated area, band by band */
+    double area = 0;
+    for (int i = 0; i < 10; i++) {
+        double t1 = PI * i / 10, t2 = PI * (i + 1) / 10;
+        area += band_area(2 * sin(t1), 2 * sin(t2), 2 * (cos(t1) - cos(t2)), 20);
+    }
+    assert_float_equal(in.total_area, area, 1e-5 * area);
+    assert_true(in.total_area < 4 * PI * 4 && in.total_area > 0.97 * 4 * PI * 4);
+    /* vertices on the sphere, elements face outward, volume positive */
+    size_t nv;
+    const float *v = qmc_scene_vertices(s, &nv);
+    for (size_t i = 0; i < nv; i++) {
+        double d = sqrt(pow(v[3 * i] - 1, 2) + pow(v[3 * i + 1] - 2, 2) +
+                        pow(v[3 * i + 2] - 3, 2));
+        assert_float_equal(d, 2, 1e-5);
+    }
+    double c0[3] = {1, 2, 3};
+    for (size_t k = 0; k < in.element_count; k++) {
+        double c[3];
+        element_centroid(s, k, c);
+        const qmc_scene_element *e = qmc_scene_element_get(s, k);
+        double d[3] = {c[0] - c0[0], c[1] - c0[1], c[2] - c0[2]};
+        double n[3] = {e->normal[0], e->normal[1], e->normal[2]};
+        assert_true(dot3(d, n) > 0);
+    }
+    assert_true(signed_volume(s) > 0.9 * 4.0 / 3 * PI * 8);
+    assert_int_equal(in.has_shading_normals, 1);
+    assert_int_equal(in.closed, 1);
+    qmc_scene_destroy(s);
+
+    /* inward sphere */
+    s = load_ok("v c =\n p 0 0 0\nsph c -1\n", NULL);
+    assert_true(signed_volume(s) < -0.9 * 4.0 / 3 * PI);
+    const float *n = qmc_scene_normals(s, NULL);
+    const float *v0 = qmc_scene_vertices(s, NULL);
+    assert_true(n[0] * v0[0] + n[1] * v0[1] + n[2] * v0[2] < 0);
+    qmc_scene_destroy(s);
+
+    /* tolerance: r = 1, 1 cm: 2 acos(.99) per chord -> 6 per quarter */
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    o.tolerance = 0.01;
+    s = load_ok("v c =\n p 0 0 0\nsph c 1\n", &o);
+    in = info_of(s);
+    assert_int_equal(in.element_count, 2 * 6 * 4 * 6);
+    qmc_scene_destroy(s);
+    /* the same under a scale of 10: the tolerance is in world units */
+    s = load_ok("xf -s 10\nv c =\n p 0 0 0\nsph c .1\nxf\n", &o);
+    assert_int_equal(info_of(s).element_count, 2 * 6 * 4 * 6);
+    qmc_scene_destroy(s);
+    o.tolerance = 0;
+    o.quarter_divisions = 2;
+    s = load_ok("v c =\n p 0 0 0\nsph c 1\n", &o);
+    assert_int_equal(info_of(s).element_count, 2 * 2 * 4 * 2);
+    qmc_scene_destroy(s);
+}
+
+static void cylinder_cone_ring(void **state)
+{
+    (void)state;
+    qmc_scene *s = load_ok("v a =\n p 0 0 0\nv b =\n p 0 0 2\n"
+                           "cyl a 1 b\n"
+                           "cone a 1 b .5\n"
+                           "cone a -1 b -.5\n"
+                           "cone a 1 b 0\n",
+                           NULL);
+    qmc_scene_info in = info_of(s);
+    assert_int_equal(in.element_count, 4 * 20);
+    double cyl = 0, cone = 0, cone_in = 0, apex = 0;
+    for (size_t k = 0; k < 80; k++) {
+        const qmc_scene_element *e = qmc_scene_element_get(s, k);
+        double c[3];
+        element_centroid(s, k, c);
+        double rad = c[0] * e->normal[0] + c[1] * e->normal[1];
+        if (k < 20)
+            cyl += e->area, assert_true(rad > 0);
+        else if (k < 40)
+            cone += e->area, assert_true(rad > 0 && e->normal[2] > 0);
+        else if (k < 60)
+            cone_in += e->area, assert_true(rad < 0 && e->normal[2] < 0);
+        else
+            apex += e->area;
+    }
+    assert_float_equal(cyl, band_area(1, 1, 2, 20), 1e-5);
+    assert_float_equal(cyl, 20 * 2 * sin(PI / 20) * 2, 1e-5);
+    assert_float_equal(cone, band_area(1, .5, 2, 20), 1e-5);
+    assert_float_equal(cone_in, cone, 1e-5);
+    assert_float_equal(apex, band_area(1, 0, 2, 20), 1e-5);
+    qmc_scene_destroy(s);
+
+    s = load_ok("v c =\n p 0 0 1\n n 0 0 3\nring c .5 1\nring c 0 2\n", NULL);
+    in = info_of(s);
+    assert_int_equal(in.element_count, 40);
+    double ann = 0, disc = 0;
+    for (size_t k = 0; k < 40; k++) {
+        const qmc_scene_element *e = qmc_scene_element_get(s, k);
+        assert_float_equal(e->normal[2], 1, 1e-6);
+        *(k < 20 ? &ann : &disc) += e->area;
+    }
+    assert_float_equal(ann, 20 * 0.5 * sin(2 * PI / 20) * (1 - .25), 1e-5);
+    assert_float_equal(disc, 20 * 0.5 * sin(2 * PI / 20) * 4, 1e-5);
+    assert_float_equal(in.bounds_min[2], 1, 0);
+    assert_float_equal(in.bounds_max[2], 1, 0);
+    qmc_scene_destroy(s);
+
+    /* the specification's example: ring at (5,-10,0) facing -z */
+    s = load_ok("xf -t 5 0 0\nv v1 =\n p 0 10 0\n n 0 0 1\nxf -rx 180\n"
+                "ring v1 0 1\nxf\nxf\n",
+                NULL);
+    in = info_of(s);
+    assert_float_equal((in.bounds_min[0] + in.bounds_max[0]) / 2, 5, 1e-5);
+    assert_float_equal((in.bounds_min[1] + in.bounds_max[1]) / 2, -10, 1e-5);
+    assert_float_equal(in.bounds_max[2], 0, 1e-5);
+    assert_float_equal(qmc_scene_element_get(s, 0)->normal[2], -1, 1e-6);
+    qmc_scene_destroy(s);
+}
+
+static void torus(void **state)
+{
+    (void)state;
+    /* rmin 1, rmax 3: tube radius 1 around a circle of radius 2 */
+    qmc_scene *s = load_ok("v c =\n p 0 0 0\n n 0 0 1\ntorus c 1 3\n", NULL);
+    qmc_scene_info in = info_of(s);
+    assert_int_equal(in.element_count, 20 * 20);
+    size_t nv;
+    const float *v = qmc_scene_vertices(s, &nv);
+    for (size_t i = 0; i < nv; i++) {
+        double rho = hypot(v[3 * i], v[3 * i + 1]);
+        assert_float_equal(pow(rho - 2, 2) + pow(v[3 * i + 2], 2), 1, 1e-5);
+    }
+    double exact = 4 * PI * PI * 2 * 1;
+    assert_true(in.total_area < exact && in.total_area > 0.97 * exact);
+    assert_true(signed_volume(s) > 0.95 * 2 * PI * PI * 2);
+    assert_int_equal(in.closed, 1);
+    assert_float_equal(in.bounds_max[0], 3, 1e-5);
+    assert_float_equal(in.bounds_max[2], 1, 1e-5);
+    qmc_scene_destroy(s);
+    s = load_ok("v c =\n p 0 0 0\n n 0 0 1\ntorus c -1 -3\n", NULL);
+    assert_true(signed_volume(s) < -0.95 * 2 * PI * PI * 2);
+    qmc_scene_destroy(s);
+}
+
+static void prism(void **state)
+{
+    (void)state;
+    /* base counter-clockwise seen from +z: extruded towards -z */
+    qmc_scene *s = load_ok(QUAD "prism a b c d 2\n", NULL);
+    qmc_scene_info in = info_of(s);
+    assert_int_equal(in.element_count, 6);
+    assert_float_equal(in.total_area, 2 * 1 + 4 * 2, 1e-9);
+    assert_float_equal(signed_volume(s), 2, 1e-6);
+    assert_float_equal(in.bounds_min[2], -2, 0);
+    assert_float_equal(in.bounds_max[2], 0, 0);
+    assert_int_equal(in.closed, 1);
+    qmc_scene_destroy(s);
+    /* negative length: extruded towards +z, every face inward */
+    s = load_ok(QUAD "prism a b c d -2\n", NULL);
+    in = info_of(s);
+    assert_float_equal(signed_volume(s), -2, 1e-6);
+    assert_float_equal(in.bounds_min[2], 0, 0);
+    assert_float_equal(in.bounds_max[2], 2, 0);
+    assert_int_equal(in.closed, 1);
+    for (size_t k = 0; k < 6; k++) {
+        double c[3];
+        element_centroid(s, k, c);
+        const qmc_scene_element *e = qmc_scene_element_get(s, k);
+        double d[3] = {c[0] - .5, c[1] - .5, c[2] - 1};
+        double n[3] = {e->normal[0], e->normal[1], e->normal[2]};
+        assert_true(dot3(d, n) < 0);
+    }
+    qmc_scene_destroy(s);
+    /* a triangle prism under mirroring stays outward */
+    s = load_ok("xf -mx\nv a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n p 0 1 0\n"
+                "prism a b c 1\nxf\n",
+                NULL);
+    assert_float_equal(signed_volume(s), 0.5, 1e-6);
+    assert_float_equal(info_of(s).bounds_min[0], -1, 0);
+    qmc_scene_destroy(s);
+}
+
+/* ---- transforms, arrays, objects ------------------------------------- */
+
+static void transforms(void **state)
+{
+    (void)state;
+    /* left to right within one xf: translate, then rotate about z */
+    qmc_scene *s = load_ok("v a =\n p 0 0 0\nv b =\n p .1 0 0\nv c =\n"
+                           " p 0 .1 0\n"
+                           "xf -t 1 0 0 -rz 90\nf a b c\nxf\n"
+                           "xf -rz 90\nxf -t 1 0 0\nf a b c\nxf\nxf\n"
+                           "xf -i 3 -t 1 0 0\nf a b c\nxf\n"
+                           "xf -s 2 -rx 90\nf a b c\nxf\n"
+                           "xf -my\nf a b c\nxf\n",
+                           NULL);
+    /* the centroid (1/30, 1/30, 0) of the face, transformed by hand */
+    const double t = 1.0 / 30;
+    const double want[5][3] = {
+        {-t, 1 + t, 0},    /* translate, then rotate: (x,y) -> (-y,x) */
+        {-t, 1 + t, 0},    /* nested: the inner transform first */
+        {3 + t, t, 0},     /* -i 3 */
+        {2 * t, 0, 2 * t}, /* scale, then (x,y,z) -> (x,-z,y) */
+        {t, -t, 0}};       /* mirror */
+    for (size_t k = 0; k < 5; k++) {
+        double c[3];
+        element_centroid(s, k, c);
+        for (int j = 0; j < 3; j++)
+            assert_float_equal(c[j], want[k][j], 1e-6);
+    }
+    /* scale then rotate: normal +z -> -y; area x 4 */
+    const qmc_scene_element *e = qmc_scene_element_get(s, 3);
+    assert_float_equal(e->area, 4 * 0.005, 1e-9);
+    assert_float_equal(e->normal[1], -1, 1e-6);
+    /* the mirror keeps the right-hand rule: normal +z still, the face
+     * mirrored into y < 0 */
+    e = qmc_scene_element_get(s, 4);
+    assert_float_equal(e->normal[2], 1, 1e-6);
+    qmc_scene_destroy(s);
+    /* a mirror flips a one-sided surface's vertex order, not its side:
+     * its normal is the mirrored one */
+    s = load_ok("v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n p 0 0 1\n"
+                "f a b c\nxf -my\nf a b c\nxf\n",
+                NULL);
+    assert_float_equal(qmc_scene_element_get(s, 0)->normal[1], -1, 1e-6);
+    assert_float_equal(qmc_scene_element_get(s, 1)->normal[1], 1, 1e-6);
+    qmc_scene_destroy(s);
+}
+
+static void arrays_replay(void **state)
+{
+    (void)state;
+    /* 3 x 4 grid, then moved; the body redefines its vertex each time */
+    qmc_scene *s = load_ok("xf -a 3 -t 1 0 0 -a 4 -t 0 1 0 -i 1 -t 15 30 45\n"
+                           "v a =\n p 0 0 0\nv b =\n p .5 0 0\nv c =\n"
+                           " p 0 .5 0\nf a b c\nxf\n",
+                           NULL);
+    qmc_scene_info in = info_of(s);
+    assert_int_equal(in.element_count, 12);
+    int seen[3][4] = {{0}};
+    for (size_t k = 0; k < 12; k++) {
+        const qmc_scene_element *e = qmc_scene_element_get(s, k);
+        double p[3];
+        element_centroid(s, k, p);
+        p[0] -= 1.0 / 6, p[1] -= 1.0 / 6;
+        assert_float_equal(e->area, 0.125, 1e-9);
+        int i = (int)lround(p[0] - 15), j = (int)lround(p[1] - 30);
+        assert_float_equal(p[0], 15 + i, 1e-5);
+        assert_float_equal(p[1], 30 + j, 1e-5);
+        assert_true(i >= 0 && i < 3 && j >= 0 && j < 4);
+        assert_float_equal(p[2], 45, 1e-5);
+        seen[i][j]++;
+    }
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 4; j++)
+            assert_int_equal(seen[i][j], 1);
+    qmc_scene_destroy(s);
+
+    /* nested arrays, a translation before the array, material edits
+     * replayed */
+    s = load_ok("v a =\n p 0 0 0\nv b =\n p .5 0 0\nv c =\n p 0 .5 0\n"
+                "xf -t -10 0 0 -a 5 -t 2 0 0\nxf -a 2 -mz\nf a b c\nxf\nxf\n"
+                "xf -a 1000\nxf\n",
+                NULL);
+    in = info_of(s);
+    assert_int_equal(in.element_count, 10);
+    assert_float_equal(in.bounds_min[0], -10, 1e-6);
+    assert_float_equal(in.bounds_max[0], -10 + 8 + .5, 1e-6);
+    qmc_scene_destroy(s);
+
+    /* the Venetian blind: 33 slats of two faces */
+    if (shared_dir_present()) {
+        char p[1024];
+        snprintf(p, sizeof p, "%s/scenes/radiance/blinds20c.mgf",
+                 QMC_SHARED_DIR);
+        assert_int_equal(qmc_scene_load_mgf(&s, p, NULL), QMC_OK);
+        in = info_of(s);
+        assert_int_equal(in.element_count, 66);
+        /* slats are .03 apart in y */
+        assert_true(in.bounds_max[1] - in.bounds_min[1] > 32 * .03);
+        qmc_scene_destroy(s);
+    }
+}
+
+static void objects_and_unknowns(void **state)
+{
+    (void)state;
+    qmc_scene *s = load_ok(QUAD "o room\no wall\nf a b c d\no\no\n"
+                                "#reception\nfoo 1 2 3\n"
+                                "ies lamp.ies -m 2 -t 0 0 1\n# comment\n",
+                           NULL);
+    qmc_scene_info in = info_of(s);
+    assert_int_equal(in.element_count, 1);
+    assert_int_equal(in.warning_count, 3);
+    const qmc_error_info *w = qmc_scene_warning(s, 0);
+    assert_non_null(strstr(w->message, "#reception"));
+    assert_int_equal(w->line, 14);
+    assert_int_equal(w->column, 1);
+    assert_non_null(strstr(qmc_scene_warning(s, 1)->message, "foo"));
+    assert_non_null(strstr(qmc_scene_warning(s, 2)->message, "ies"));
+    assert_null(qmc_scene_warning(s, 3));
+    assert_int_equal(qmc_scene_warning_kept(s), 3);
+    qmc_scene_destroy(s);
+    /* strict mode: an unknown entity is an error */
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    o.strict = 1;
+    qmc_error_info e;
+    assert_int_equal(load_text(&s, "\n  foo 1\n", &o, &e), QMC_ERR_PARSE);
+    assert_int_equal(e.line, 2);
+    assert_int_equal(e.column, 3);
+    /* max_warnings bounds what is kept, not what is counted; the
+     * callback sees every one */
+    o.strict = 0;
+    o.max_warnings = 2;
+    s = load_ok("aa\nbb\nzz\ndd\n", &o);
+    assert_int_equal(info_of(s).warning_count, 4);
+    assert_int_equal(qmc_scene_warning_kept(s), 2);
+    qmc_scene_destroy(s);
+}
+
+static int warn_calls;
+static void count_warning(void *user, const qmc_error_info *w)
+{
+    (void)w;
+    (*(int *)user)++;
+    warn_calls++;
+}
+
+static void warning_callback(void **state)
+{
+    (void)state;
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    int n = 0;
+    o.warning = count_warning;
+    o.warning_user = &n;
+    o.max_warnings = 0;
+    qmc_scene *s = load_ok("aa\nbb\nzz\n", &o);
+    assert_int_equal(n, 3);
+    assert_int_equal(qmc_scene_warning_kept(s), 0);
+    qmc_scene_destroy(s);
+}
+
+/* ---- lexical details ------------------------------------------------------ */
+
+static void lexical(void **state)
+{
+    (void)state;
+    /* CR, CRLF line ends, tabs, continuation lines */
+    qmc_scene *s =
+        load_ok("v a =\r p 0 0 0\r\nv b =\n\tp 1 \\\n 0 0\nv c =\n p 0 1 0\n"
+                "f a \\\r\n b c\n",
+                NULL);
+    assert_int_equal(info_of(s).element_count, 1);
+    qmc_scene_destroy(s);
+    /* an error after a continuation names the physical line and column */
+    load_fails("v a =\n p 0 0 0\nf a \\\n  b c\n", QMC_ERR_PARSE, 4, 3,
+               "undefined vertex 'b'");
+    /* a line of exactly 4096 bytes is fine, 4097 is not */
+    char *big = malloc(5000);
+    memset(big, ' ', 5000);
+    memcpy(big, "# ", 2);
+    big[4096] = '\n';
+    big[4097] = 0;
+    s = load_ok(big, NULL);
+    qmc_scene_destroy(s);
+    memcpy(big, "v a =\n", 6);
+    memset(big + 6, ' ', 4990);
+    memcpy(big + 6, "# ", 2);
+    big[6 + 4097] = '\n';
+    big[6 + 4098] = 0;
+    load_fails(big, QMC_ERR_PARSE, 2, 1, "longer than 4096");
+    free(big);
+}
+
+static void empty_and_degenerate(void **state)
+{
+    (void)state;
+    const char *empties[] = {"", "\n\n", "# nothing\n", "   \t\n\\\n",
+                             "v a =\n p 0 0 0\n"};
+    for (size_t i = 0; i < sizeof empties / sizeof empties[0]; i++) {
+        qmc_scene *s = load_ok(empties[i], NULL);
+        qmc_scene_info in = info_of(s);
+        assert_int_equal(in.triangle_count, 0);
+        assert_int_equal(in.element_count, 0);
+        assert_int_equal(in.vertex_count, 0);
+        assert_int_equal(in.closed, 0);
+        assert_int_equal(in.has_emitters, 0);
+        assert_float_equal(in.total_area, 0, 0);
+        for (int k = 0; k < 3; k++)
+            assert_float_equal(in.bounds_min[k], 0, 0);
+        size_t n = 1;
+        qmc_scene_triangles(s, &n);
+        assert_int_equal(n, 0);
+        qmc_scene_destroy(s);
+    }
+    /* zero-length buffer, NULL text */
+    qmc_scene *s = NULL;
+    assert_int_equal(qmc_scene_load_mgf_mem(&s, NULL, 0, NULL, NULL, NULL),
+                     QMC_OK);
+    assert_int_equal(info_of(s).element_count, 0);
+    qmc_scene_destroy(s);
+    /* degenerate faces (collinear, repeated vertex) are dropped with a
+     * warning */
+    s = load_ok("v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n p 2 0 0\n"
+                "f a b c\nf a a b\n",
+                NULL);
+    assert_int_equal(info_of(s).element_count, 0);
+    assert_int_equal(info_of(s).warning_count, 2);
+    qmc_scene_destroy(s);
+}
+
+static void numbers_nan_inf_huge(void **state)
+{
+    (void)state;
+    load_fails("v a =\n p nan 0 0\n", QMC_ERR_PARSE, 2, 4, "expected a number");
+    load_fails("v a =\n p 0 inf 0\n", QMC_ERR_PARSE, 2, 6, "expected a number");
+    load_fails("v a =\n p 0 0 1e400\n", QMC_ERR_PARSE, 2, 8, "expected a number");
+    load_fails("v a =\n p 0x10 0 0\n", QMC_ERR_PARSE, 2, 4, "expected a number");
+    load_fails("v a =\n p 1..2 0 0\n", QMC_ERR_PARSE, 2, 4, "expected a number");
+    load_fails("v a =\n p 1 2\n", QMC_ERR_PARSE, 2, 7, "too few arguments");
+    /* finite in double, too big for float */
+    load_fails("v a =\n p 1e39 0 0\nv b =\n p 0 1 0\nv c =\n p 1 1 0\n"
+               "f a b c\n",
+               QMC_ERR_PARSE, 7, 1, "single precision");
+    load_fails("v a =\n p 1e20 0 0\nv b =\n p 0 1 0\nv c =\n p 1 1 0\n"
+               "xf -s 1e20\nf a b c\nxf\n",
+               QMC_ERR_PARSE, 8, 1, "single precision");
+    /* underflow to 0 is fine, as are huge but representable values */
+    qmc_scene *s = load_ok("v a =\n p 1e-400 0 0\nv b =\n p 1e30 0 0\nv c =\n"
+                           " p 0 1e30 0\nf a b c\n",
+                           NULL);
+    assert_float_equal(info_of(s).total_area, 0.5e60, 1e54);
+    qmc_scene_destroy(s);
+    /* absurd array sizes are refused before any work */
+    load_fails("xf -a 100000 -a 100000\nxf\n", QMC_ERR_PARSE, 1, 4,
+               "instances");
+    load_fails("xf -a 99999999999\nxf\n", QMC_ERR_PARSE, 1, 7, "integer");
+    load_fails("xf -i 1.5 -t 0 0 0\nxf\n", QMC_ERR_PARSE, 1, 7, "integer");
+    load_fails("v c =\n p 0 0 0\nsph c 1e-400\n", QMC_ERR_PARSE, 3, 7, "radius");
+}
+
+/* ---- errors: one per class, with file:line:column ---------------------- */
+
+static void errors_have_locations(void **state)
+{
+    (void)state;
+    load_fails("f a b c\n", QMC_ERR_PARSE, 1, 3, "undefined vertex 'a'");
+    load_fails(QUAD "f a b\n", QMC_ERR_PARSE, 9, 6, "at least 3");
+    load_fails(QUAD "fh a b c - d\n", QMC_ERR_PARSE, 9, 12, "at least 3");
+    load_fails("m x\n", QMC_ERR_PARSE, 1, 3, "undefined material 'x'");
+    load_fails("c x =\nc y = z\n", QMC_ERR_PARSE, 2, 7, "undefined colour");
+    load_fails("m x y\n", QMC_ERR_PARSE, 1, 5, "expected '='");
+    load_fails("v 1a =\n", QMC_ERR_PARSE, 1, 3, "vertex name");
+    load_fails("c\n cxy .8 .3\n", QMC_ERR_PARSE, 2, 6, "chromaticity");
+    load_fails("cmix 1 nosuch\n", QMC_ERR_PARSE, 1, 8, "undefined colour");
+    load_fails("cmix 1\n", QMC_ERR_PARSE, 1, 7, "pairs");
+    load_fails("cct 500\n", QMC_ERR_PARSE, 1, 5, "temperature");
+    load_fails("cspec 700 400 1 1\n", QMC_ERR_PARSE, 1, 11, "lmin < lmax");
+    load_fails("m\n rd 1.5\n", QMC_ERR_PARSE, 2, 5, "[0, 1]");
+    load_fails("m\n rs .5\n", QMC_ERR_PARSE, 2, 7, "too few");
+    load_fails("m\n rs .5 -1\n", QMC_ERR_PARSE, 2, 8, "roughness");
+    load_fails("m\n ed -1\n", QMC_ERR_PARSE, 2, 5, "emittance");
+    load_fails("m\n sides 3\n", QMC_ERR_PARSE, 2, 8, "sides");
+    load_fails("m\n ir 0 0\n", QMC_ERR_PARSE, 2, 5, "refractive");
+    load_fails("m\n td .5 .5\n", QMC_ERR_PARSE, 2, 8, "too many");
+    load_fails("v c =\nsph c 0\n", QMC_ERR_PARSE, 2, 7, "radius is 0");
+    load_fails("v c =\nring c 0 1\n", QMC_ERR_PARSE, 2, 6, "no normal");
+    load_fails("v c =\n n 0 0 1\nring c 1 .5\n", QMC_ERR_PARSE, 3, 8, "rmin");
+    load_fails("v c =\n n 0 0 1\ntorus c 1 -3\n", QMC_ERR_PARSE, 3, 9, "rmin");
+    load_fails("v a =\nv b =\n p 0 0 1\ncone a 1 b -1\n", QMC_ERR_PARSE, 4,
+               8, "mixed sign");
+    load_fails("v a =\ncyl a 1 a\n", QMC_ERR_PARSE, 2, 9, "zero length");
+    load_fails(QUAD "prism a b c d 0\n", QMC_ERR_PARSE, 9, 15, "length is 0");
+    load_fails("v a =\nv b =\nv c =\nprism a b c 1\n", QMC_ERR_PARSE, 4, 7,
+               "zero area");
+    load_fails("xf -q\n", QMC_ERR_PARSE, 1, 4, "unknown transform option");
+    load_fails("xf 1 2 3\n", QMC_ERR_PARSE, 1, 4, "transform option");
+    load_fails("xf -t 1 2\n", QMC_ERR_PARSE, 1, 10, "translation");
+    load_fails("xf -s 0\nxf\n", QMC_ERR_PARSE, 1, 7, "must not be 0");
+    load_fails("xf -a 0\nxf\n", QMC_ERR_PARSE, 1, 7, ">= 1");
+    load_fails("xf\n", QMC_ERR_PARSE, 1, 1, "without a matching xf");
+    load_fails("\n  xf -t 1 0 0\n", QMC_ERR_PARSE, 2, 3, "not closed");
+    load_fails("o\n", QMC_ERR_PARSE, 1, 1, "without a matching o");
+    load_fails("o a b\n", QMC_ERR_PARSE, 1, 5, "too many");
+    load_fails("ies\n", QMC_ERR_PARSE, 1, 4, "too few");
+    load_fails("ies x.ies -m\n", QMC_ERR_PARSE, 1, 13, "multiplier");
+    load_fails("# a\nv a =\n p 0 0\x01 0\n", QMC_ERR_PARSE, 3, 6,
+               "expected a number");
+}
+
+static void nul_byte(void **state)
+{
+    (void)state;
+    const char text[] = "# a\n\n   p 0 \0 0\n";
+    qmc_scene *s = NULL;
+    qmc_error_info e;
+    assert_int_equal(qmc_scene_load_mgf_mem(&s, text, sizeof text - 1, "n.mgf",
+                                            NULL, &e),
+                     QMC_ERR_PARSE);
+    assert_null(s);
+    assert_int_equal(e.line, 3);
+    assert_int_equal(e.column, 8);
+    assert_non_null(strstr(e.message, "NUL"));
+}
+
+/* ---- includes --------------------------------------------------------------- */
+
+static void write_file(const char *dir, const char *name, const char *text)
+{
+    char p[1024];
+    snprintf(p, sizeof p, "%s/%s", dir, name);
+    FILE *f = fopen(p, "wb");
+    assert_non_null(f);
+    fputs(text, f);
+    fclose(f);
+}
+
+static void includes(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/qmc_scene_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char sub[1100];
+    snprintf(sub, sizeof sub, "%s/sub", dir);
+    assert_int_equal(mkdir(sub, 0700), 0);
+    /* tri.mgf (in dir) defines vertices and one face; sub/part.mgf
+     * includes ../tri.mgf relative to itself, twice as an array */
+    write_file(dir, "tri.mgf",
+               "v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n p 0 1 0\n"
+               "f a b c\nm inc =\n rd .3\n");
+    write_file(sub, "part.mgf", "i ../tri.mgf -a 2 -t 0 0 1\n");
+    write_file(dir, "main.mgf",
+               "m base =\n rd .5\n"
+               "i sub/part.mgf -t 10 0 0\n"
+               /* names defined in an include persist: c, inc */
+               "f a b c\nm inc\nf a b c\n");
+    char p[1200];
+    snprintf(p, sizeof p, "%s/main.mgf", dir);
+    qmc_scene *s = NULL;
+    qmc_error_info e;
+    assert_int_equal(qmc_scene_load_mgf(&s, p, &e), QMC_OK);
+    qmc_scene_info in = info_of(s);
+    assert_int_equal(in.element_count, 4);
+    /* the two included copies at x + 10, z = 0 and z = 1 */
+    const float *v = qmc_scene_vertices(s, NULL);
+    const uint32_t *tr = qmc_scene_triangles(s, NULL);
+    float z[2];
+    for (int k = 0; k < 2; k++) {
+        const float *q = v + 3 * tr[3 * qmc_scene_element_get(s, (size_t)k)
+                                            ->first_triangle];
+        assert_float_equal(q[0], 10, 1e-6);
+        z[k] = q[2];
+    }
+    assert_float_equal(z[0] + z[1], 1, 1e-6);
+    assert_float_equal(fabs(z[0] - z[1]), 1, 1e-6);
+    /* after the include: untransformed, the includer's material carried
+     * into the include and back out */
+    const float *q =
+        v + 3 * tr[3 * qmc_scene_element_get(s, 2)->first_triangle];
+    assert_float_equal(q[0], 0, 0);
+    const qmc_material *m0 =
+        qmc_scene_material_get(s, qmc_scene_element_get(s, 0)->material);
+    const qmc_material *m3 =
+        qmc_scene_material_get(s, qmc_scene_element_get(s, 3)->material);
+    assert_string_equal(m0->name, "base");
+    assert_string_equal(m3->name, "inc");
+    qmc_scene_destroy(s);
+
+    /* a missing include: I/O error located at the include's path */
+    write_file(dir, "miss.mgf", "# x\n  i nothere.mgf\n");
+    snprintf(p, sizeof p, "%s/miss.mgf", dir);
+    assert_int_equal(qmc_scene_load_mgf(&s, p, &e), QMC_ERR_IO);
+    assert_null(s);
+    assert_int_equal(e.line, 2);
+    assert_int_equal(e.column, 5);
+    assert_non_null(strstr(e.file, "miss.mgf"));
+    assert_non_null(strstr(e.message, "nothere.mgf"));
+    /* a missing top-level file */
+    snprintf(p, sizeof p, "%s/none.mgf", dir);
+    assert_int_equal(qmc_scene_load_mgf(&s, p, &e), QMC_ERR_IO);
+    assert_null(s);
+    /* an include cycle a -> b -> a, reported in b */
+    write_file(dir, "ca.mgf", "i cb.mgf\n");
+    write_file(dir, "cb.mgf", "\n\ni ./ca.mgf\n");
+    snprintf(p, sizeof p, "%s/ca.mgf", dir);
+    assert_int_equal(qmc_scene_load_mgf(&s, p, &e), QMC_ERR_PARSE);
+    assert_non_null(strstr(e.file, "cb.mgf"));
+    assert_int_equal(e.line, 3);
+    assert_int_equal(e.column, 3);
+    assert_non_null(strstr(e.message, "cycle"));
+    assert_non_null(strstr(e.message, "included from ca.mgf:1"));
+    /* an error inside an include names the included file */
+    write_file(dir, "bad.mgf", "v a =\n p 1 2 zz\n");
+    write_file(dir, "top.mgf", "i bad.mgf\n");
+    snprintf(p, sizeof p, "%s/top.mgf", dir);
+    assert_int_equal(qmc_scene_load_mgf(&s, p, &e), QMC_ERR_PARSE);
+    assert_non_null(strstr(e.file, "bad.mgf"));
+    assert_int_equal(e.line, 2);
+    assert_int_equal(e.column, 8);
+    /* an xf left open in an include is an error in the include; an xf
+     * closed in the includer that it did not open is an error too */
+    write_file(dir, "open.mgf", "xf -t 1 0 0\n");
+    write_file(dir, "top2.mgf", "i open.mgf\nxf\n");
+    snprintf(p, sizeof p, "%s/top2.mgf", dir);
+    assert_int_equal(qmc_scene_load_mgf(&s, p, &e), QMC_ERR_PARSE);
+    assert_non_null(strstr(e.file, "open.mgf"));
+    assert_int_equal(e.line, 1);
+    /* nesting deeper than the option allows */
+    write_file(dir, "d1.mgf", "i d2.mgf\n");
+    write_file(dir, "d2.mgf", "i d3.mgf\n");
+    write_file(dir, "d3.mgf", "# end\n");
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    o.max_include_depth = 2;
+    snprintf(p, sizeof p, "%s/d1.mgf", dir);
+    assert_int_equal(qmc_scene_load_mgf_opt(&s, p, &o, &e), QMC_ERR_PARSE);
+    assert_non_null(strstr(e.message, "deep"));
+    o.max_include_depth = 3;
+    assert_int_equal(qmc_scene_load_mgf_opt(&s, p, &o, &e), QMC_OK);
+    qmc_scene_destroy(s);
+    /* a directory as include */
+    write_file(dir, "dir.mgf", "i sub\n");
+    snprintf(p, sizeof p, "%s/dir.mgf", dir);
+    qmc_status st = qmc_scene_load_mgf(&s, p, &e);
+    assert_true(st == QMC_ERR_IO || st == QMC_OK);
+    qmc_scene_destroy(s);
+
+    const char *names[] = {"tri.mgf",  "sub/part.mgf", "main.mgf", "miss.mgf",
+                           "ca.mgf",   "cb.mgf",       "bad.mgf",  "top.mgf",
+                           "open.mgf", "top2.mgf",     "d1.mgf",   "d2.mgf",
+                           "d3.mgf",   "dir.mgf"};
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
+        snprintf(p, sizeof p, "%s/%s", dir, names[i]);
+        remove(p);
+    }
+    rmdir(sub);
+    rmdir(dir);
+}
+
+/* ---- programmatic building ------------------------------------------------ */
+
+static void programmatic(void **state)
+{
+    (void)state;
+    qmc_scene *s = NULL;
+    assert_int_equal(qmc_scene_create(&s, NULL), QMC_OK);
+    qmc_material m;
+    qmc_material_default(&m);
+    m.rho_d[0] = m.rho_d[1] = m.rho_d[2] = .5;
+    m.name = "grey";
+    uint32_t id = 99;
+    assert_int_equal(qmc_scene_add_material(s, &m, &id), QMC_OK);
+    assert_int_equal(id, 0);
+    m.emission[0] = 10;
+    m.name = NULL;
+    assert_int_equal(qmc_scene_add_material(s, &m, &id), QMC_OK);
+    assert_int_equal(id, 1);
+    /* two unit squares as two elements (group numbers 7 and 3), plus a
+     * degenerate triangle */
+    float xyz[] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 2, 0, 0, 2, 1, 0};
+    uint32_t tri[] = {0, 1, 2, 0, 2, 3, 1, 4, 5, 1, 5, 2, 0, 0, 1};
+    uint32_t grp[] = {7, 7, 3, 3, 5};
+    assert_int_equal(qmc_scene_add_triangles(s, 0, xyz, NULL, 6, tri, 5, grp),
+                     QMC_OK);
+    /* a square with a hole, emitting */
+    float poly[] = {0, 0, 1, 4, 0, 1, 4, 4, 1, 0, 4, 1,
+                    1, 1, 1, 1, 2, 1, 2, 2, 1, 2, 1, 1};
+    size_t hc[] = {4};
+    assert_int_equal(qmc_scene_add_polygon(s, 1, poly, NULL, 4, hc, 1), QMC_OK);
+    assert_int_equal(qmc_scene_get_info(s, &(qmc_scene_info){0}),
+                     QMC_ERR_STATE);
+    assert_int_equal(qmc_scene_finish(s), QMC_OK);
+    assert_int_equal(qmc_scene_finish(s), QMC_ERR_STATE);
+    qmc_scene_info in = info_of(s);
+    assert_int_equal(in.element_count, 3);
+    assert_int_equal(in.triangle_count, 4 + 8);
+    assert_int_equal(in.material_count, 2);
+    assert_int_equal(in.warning_count, 1); /* the degenerate triangle */
+    assert_int_equal(in.emitter_count, 1);
+    assert_float_equal(in.total_area, 2 + 15, 1e-9);
+    /* elements are ordered by group number */
+    const uint32_t *te = qmc_scene_triangle_elements(s, NULL);
+    assert_int_equal(te[0], 0);
+    assert_int_equal(te[1], 0);
+    const qmc_scene_element *e = qmc_scene_element_get(s, 0);
+    assert_int_equal(e->triangle_count, 2);
+    double c[3];
+    element_centroid(s, 0, c);
+    assert_float_equal(c[0], 1.5, 1e-9); /* group 3 = the second square */
+    const qmc_scene_emitter *em = qmc_scene_emitter_get(s, 0);
+    assert_int_equal(em->element, 2);
+    assert_float_equal(em->area, 15, 1e-9);
+    assert_float_equal(em->power[0], PI * 15 * 10 * 2, 1e-6);
+    assert_float_equal(em->power[1], 0, 0);
+    assert_string_equal(qmc_scene_material_get(s, 0)->name, "grey");
+    assert_null(qmc_scene_material_get(s, 2));
+    assert_null(qmc_scene_emitter_get(s, 1));
+    /* finished: read-only */
+    assert_int_equal(qmc_scene_add_material(s, &m, NULL), QMC_ERR_STATE);
+    assert_int_equal(qmc_scene_add_triangles(s, 0, xyz, NULL, 6, tri, 1, NULL),
+                     QMC_ERR_STATE);
+    assert_int_equal(qmc_scene_add_polygon(s, 0, poly, NULL, 4, NULL, 0),
+                     QMC_ERR_STATE);
+    /* a smaller info struct gets its prefix */
+    qmc_scene_info small;
+    memset(&small, 0xab, sizeof small);
+    small.struct_size = offsetof(qmc_scene_info, element_count);
+    assert_int_equal(qmc_scene_get_info(s, &small), QMC_OK);
+    assert_int_equal(small.triangle_count, 12);
+    assert_int_equal(small.struct_size, offsetof(qmc_scene_info, element_count));
+    small.struct_size = sizeof small + 8;
+    assert_int_equal(qmc_scene_get_info(s, &small), QMC_ERR_INVALID_ARG);
+    qmc_scene_destroy(s);
+}
+
+static void programmatic_validation(void **state)
+{
+    (void)state;
+    qmc_scene *s = NULL;
+    assert_int_equal(qmc_scene_create(NULL, NULL), QMC_ERR_INVALID_ARG);
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    o.quarter_divisions = 0;
+    assert_int_equal(qmc_scene_create(&s, &o), QMC_ERR_INVALID_ARG);
+    assert_null(s);
+    qmc_scene_options_default(&o);
+    o.tolerance = NAN;
+    assert_int_equal(qmc_scene_create(&s, &o), QMC_ERR_INVALID_ARG);
+    qmc_scene_options_default(&o);
+    o.primaries[1] = 0; /* red y = 0 */
+    assert_int_equal(qmc_scene_create(&s, &o), QMC_ERR_INVALID_ARG);
+    qmc_scene_options_default(&o);
+    o.struct_size = sizeof o + 1;
+    assert_int_equal(qmc_scene_create(&s, &o), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_scene_load_mgf_mem(&s, "", 0, NULL, &o, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_null(s);
+    assert_int_equal(qmc_scene_load_mgf(&s, NULL, NULL), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_scene_load_mgf(NULL, "x", NULL), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_scene_load_mgf_mem(&s, NULL, 3, NULL, NULL, NULL),
+                     QMC_ERR_INVALID_ARG);
+
+    assert_int_equal(qmc_scene_create(&s, NULL), QMC_OK);
+    qmc_material m;
+    qmc_material_default(&m);
+    const qmc_material good = m;
+    m.rho_d[1] = 1.5;
+    assert_int_equal(qmc_scene_add_material(s, &m, NULL), QMC_ERR_INVALID_ARG);
+    m = good;
+    m.alpha = NAN;
+    assert_int_equal(qmc_scene_add_material(s, &m, NULL), QMC_ERR_INVALID_ARG);
+    m = good;
+    m.emission[2] = INFINITY;
+    assert_int_equal(qmc_scene_add_material(s, &m, NULL), QMC_ERR_INVALID_ARG);
+    m = good;
+    m.sides = 0;
+    assert_int_equal(qmc_scene_add_material(s, &m, NULL), QMC_ERR_INVALID_ARG);
+    m = good;
+    m.ior_n = 0;
+    assert_int_equal(qmc_scene_add_material(s, &m, NULL), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_scene_add_material(s, NULL, NULL), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_scene_add_material(NULL, &good, NULL),
+                     QMC_ERR_INVALID_ARG);
+    /* clamped with a warning */
+    m = good;
+    m.rho_d[0] = .7;
+    m.rho_s[0] = .7;
+    assert_int_equal(qmc_scene_add_material(s, &m, NULL), QMC_OK);
+    assert_int_equal(qmc_scene_add_material(s, &good, NULL), QMC_OK);
+    float xyz[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    uint32_t tri[3] = {0, 1, 2};
+    assert_int_equal(qmc_scene_add_triangles(s, 2, xyz, NULL, 3, tri, 1, NULL),
+                     QMC_ERR_INVALID_ARG); /* unknown material */
+    tri[2] = 3;
+    assert_int_equal(qmc_scene_add_triangles(s, 0, xyz, NULL, 3, tri, 1, NULL),
+                     QMC_ERR_INVALID_ARG); /* index out of range */
+    tri[2] = 2;
+    xyz[4] = NAN;
+    assert_int_equal(qmc_scene_add_triangles(s, 0, xyz, NULL, 3, tri, 1, NULL),
+                     QMC_ERR_INVALID_ARG);
+    xyz[4] = INFINITY;
+    assert_int_equal(qmc_scene_add_polygon(s, 0, xyz, NULL, 3, NULL, 0),
+                     QMC_ERR_INVALID_ARG);
+    xyz[4] = 1;
+    float nrm[9] = {0, 0, NAN};
+    assert_int_equal(qmc_scene_add_triangles(s, 0, xyz, nrm, 3, tri, 1, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_scene_add_triangles(s, 0, NULL, NULL, 3, tri, 1, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_scene_add_polygon(s, 0, xyz, NULL, 2, NULL, 0),
+                     QMC_ERR_INVALID_ARG);
+    size_t hc[1] = {2};
+    assert_int_equal(qmc_scene_add_polygon(s, 0, xyz, NULL, 3, hc, 1),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_scene_add_polygon(s, 0, xyz, NULL, 3, NULL, 1),
+                     QMC_ERR_INVALID_ARG);
+    /* nothing was added by the failed calls */
+    size_t n;
+    qmc_scene_vertices(s, &n);
+    assert_int_equal(n, 0);
+    assert_int_equal(qmc_scene_add_triangles(s, 0, xyz, nrm, 0, NULL, 0, NULL),
+                     QMC_OK);
+    assert_int_equal(qmc_scene_add_triangles(s, 0, xyz, NULL, 3, tri, 1, NULL),
+                     QMC_OK);
+    assert_int_equal(qmc_scene_finish(s), QMC_OK);
+    qmc_scene_info in = info_of(s);
+    assert_int_equal(in.warning_count, 1);
+    const qmc_material *c = qmc_scene_material_get(s, 0);
+    assert_float_equal(c->rho_d[0], .5, 1e-12);
+    assert_float_equal(c->rho_s[0], .5, 1e-12);
+    qmc_scene_destroy(s);
+    qmc_scene_destroy(NULL);
+    assert_null(qmc_scene_vertices(NULL, &n));
+    assert_int_equal(n, 0);
+    assert_null(qmc_scene_element_get(NULL, 0));
+    assert_int_equal(qmc_scene_emitter_count(NULL), 0);
+    assert_int_equal(qmc_scene_get_info(NULL, &in), QMC_ERR_INVALID_ARG);
+}
+
+/* ---- allocation failures ------------------------------------------------ */
+
+static const char *rich_scene =
+    "c r =\n cxy .5 .3\nc s =\n cspec 400 700 1 2 3\nc mx =\n cmix 1 r 1 s\n"
+    "m a =\n c mx\n rd .5\n rs .1 .05\n"
+    "m l =\n ed 100\n sides 1\n"
+    "v p0 =\n p 0 0 0\n n 0 0 1\nv p1 =\n p 1 0 0\nv p2 =\n p 1 1 0\n"
+    "v p3 =\n p 0 1 0\nv h0 =\n p .2 .2 0\nv h1 =\n p .2 .4 0\n"
+    "v h2 =\n p .4 .4 0\n"
+    "m a\nfh p0 p1 p2 p3 - h0 h1 h2\n"
+    "xf -a 3 -t 2 0 0\no box\nprism p0 p1 p2 p3 1\no\nxf\n"
+    "m l\nsph p0 .5\nring p0 .1 .2\ncyl p0 .1 p1\ntorus p0 .1 .3\n"
+    "unknown entity here\n";
+
+static void allocation_failures_are_clean(void **state)
+{
+    (void)state;
+    qmc_test_alloc t = {0, 0, 0};
+    qmc_allocator hooks = qmc_test_allocator(&t);
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    o.allocator = &hooks;
+    o.quarter_divisions = 2;
+    qmc_scene *s = NULL;
+    qmc_error_info e;
+    assert_int_equal(load_text(&s, rich_scene, &o, &e), QMC_OK);
+    qmc_scene_info ref = info_of(s);
+    qmc_scene_destroy(s);
+    assert_int_equal(t.live, 0);
+    long calls = t.calls;
+    assert_true(calls > 10);
+    for (long n = 1; n <= calls + 1; n++) {
+        qmc_test_alloc f = {0, 0, n};
+        qmc_allocator fh = qmc_test_allocator(&f);
+        o.allocator = &fh;
+        s = (qmc_scene *)&s;
+        qmc_status st = load_text(&s, rich_scene, &o, &e);
+        if (st == QMC_OK) {
+            /* only the warning store may fail without failing the load */
+            qmc_scene_info in = info_of(s);
+            assert_int_equal(in.element_count, ref.element_count);
+            assert_int_equal(in.triangle_count, ref.triangle_count);
+            qmc_scene_destroy(s);
+        } else {
+            assert_int_equal(st, QMC_ERR_OUT_OF_MEMORY);
+            assert_int_equal(e.status, QMC_ERR_OUT_OF_MEMORY);
+            assert_null(s);
+        }
+        assert_int_equal(f.live, 0);
+        if (n == 1)
+            assert_int_equal(st, QMC_ERR_OUT_OF_MEMORY);
+    }
+
+    /* the programmatic path: every call either works or reports OOM and
+     * leaves the scene usable */
+    for (long n = 1; n < 40; n++) {
+        qmc_test_alloc f = {0, 0, n};
+        qmc_allocator fh = qmc_test_allocator(&f);
+        o.allocator = &fh;
+        s = NULL;
+        qmc_status st = qmc_scene_create(&s, &o);
+        if (st != QMC_OK) {
+            assert_int_equal(st, QMC_ERR_OUT_OF_MEMORY);
+            assert_null(s);
+            assert_int_equal(f.live, 0);
+            continue;
+        }
+        qmc_material m;
+        qmc_material_default(&m);
+        m.name = "x";
+        uint32_t id = 0;
+        st = qmc_scene_add_material(s, &m, &id);
+        if (st == QMC_OK) {
+            float xyz[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+            uint32_t tri[6] = {0, 1, 2, 0, 2, 3};
+            st = qmc_scene_add_triangles(s, id, xyz, NULL, 4, tri, 2, NULL);
+            if (st == QMC_OK)
+                st = qmc_scene_add_polygon(s, id, xyz, NULL, 4, NULL, 0);
+            qmc_status fs = qmc_scene_finish(s);
+            if (fs == QMC_ERR_OUT_OF_MEMORY) {
+                f.fail_at = 0; /* retry succeeds */
+                assert_int_equal(qmc_scene_finish(s), QMC_OK);
+            } else {
+                assert_int_equal(fs, QMC_OK);
+            }
+        }
+        assert_true(st == QMC_OK || st == QMC_ERR_OUT_OF_MEMORY);
+        qmc_scene_destroy(s);
+        assert_int_equal(f.live, 0);
+    }
+}
+
+/* ---- garbage never crashes ------------------------------------------------- */
+
+static void garbage_inputs(void **state)
+{
+    (void)state;
+    /* every prefix of a rich scene, and single-byte mutations of it, load
+     * or fail cleanly (the sanitizers watch) */
+    size_t len = strlen(rich_scene);
+    char *buf = malloc(len + 1);
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    o.quarter_divisions = 1;
+    for (size_t n = 0; n <= len; n += 3) {
+        qmc_scene *s = NULL;
+        qmc_error_info e;
+        qmc_status st = qmc_scene_load_mgf_mem(&s, rich_scene, n, "p", &o, &e);
+        assert_true(st == QMC_OK || st == QMC_ERR_PARSE);
+        if (st != QMC_OK)
+            assert_true(e.line >= 1);
+        qmc_scene_destroy(s);
+    }
+    const char subst[] = {' ', '\n', '-', '0', '\\', 'x', '\0', '#', '='};
+    for (size_t i = 0; i < len; i += 2) {
+        memcpy(buf, rich_scene, len + 1);
+        buf[i] = subst[i % sizeof subst];
+        qmc_scene *s = NULL;
+        qmc_status st = qmc_scene_load_mgf_mem(&s, buf, len, "m", &o, NULL);
+        assert_true(st == QMC_OK || st == QMC_ERR_PARSE);
+        qmc_scene_destroy(s);
+    }
+    free(buf);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(shared_scenes_match_mgflib_counts),
+        cmocka_unit_test(simple_scenes_match_their_text),
+        cmocka_unit_test(cornell_box_values),
+        cmocka_unit_test(colour_published_values),
+        cmocka_unit_test(colour_entities_in_materials),
+        cmocka_unit_test(material_fields),
+        cmocka_unit_test(context_rules),
+        cmocka_unit_test(face_square_and_concave),
+        cmocka_unit_test(face_with_holes),
+        cmocka_unit_test(vertex_normals_are_kept),
+        cmocka_unit_test(sphere),
+        cmocka_unit_test(cylinder_cone_ring),
+        cmocka_unit_test(torus),
+        cmocka_unit_test(prism),
+        cmocka_unit_test(transforms),
+        cmocka_unit_test(arrays_replay),
+        cmocka_unit_test(objects_and_unknowns),
+        cmocka_unit_test(warning_callback),
+        cmocka_unit_test(lexical),
+        cmocka_unit_test(empty_and_degenerate),
+        cmocka_unit_test(numbers_nan_inf_huge),
+        cmocka_unit_test(errors_have_locations),
+        cmocka_unit_test(nul_byte),
+        cmocka_unit_test(includes),
+        cmocka_unit_test(programmatic),
+        cmocka_unit_test(programmatic_validation),
+        cmocka_unit_test(allocation_failures_are_clean),
+        cmocka_unit_test(garbage_inputs),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
