@@ -161,43 +161,48 @@ static int half_tan2(const double wi[3], const double wo[3], double *t2,
     return 1;
 }
 
+/* The terms both the lobe and its density need: e = exp(-tan^2/alpha^2),
+ * tan^2 theta_h and Hz. Returns 0 when the lobe is 0 there (a direction
+ * at or below the horizon, or e below 1e-304). */
+typedef struct lobe_terms {
+    double e, t2, hz;
+} lobe_terms;
+
+static int lobe_terms_of(const qmc_ward *b, const double wi[3],
+                         const double wo[3], lobe_terms *t)
+{
+    if (!half_tan2(wi, wo, &t->t2, &t->hz))
+        return 0;
+    double x = t->t2 / b->alpha2;
+    if (!(x <= QMC__WARD_EXP_MAX))
+        return 0;
+    t->e = exp(-x);
+    return 1;
+}
+
 /* f_s / rho_s of the variant. */
 static double lobe_value(const qmc_ward *b, const double wi[3],
-                         const double wo[3])
+                         const double wo[3], const lobe_terms *t)
 {
-    double t2, hz;
-    if (!half_tan2(wi, wo, &t2, &hz))
-        return 0.0;
-    double x = t2 / b->alpha2;
-    if (!(x <= QMC__WARD_EXP_MAX))
-        return 0.0;
-    double e = exp(-x);
     double a2 = b->alpha2;
     switch (b->params.variant) {
     case QMC_WARD_ORIGINAL:
-        return e / (4.0 * QMC__WARD_PI * a2 * sqrt(wi[2]) * sqrt(wo[2]));
+        return t->e / (4.0 * QMC__WARD_PI * a2 * sqrt(wi[2]) * sqrt(wo[2]));
     case QMC_WARD_DUER:
-        return e / (4.0 * QMC__WARD_PI * a2 * wi[2] * wo[2]);
+        return t->e / (4.0 * QMC__WARD_PI * a2 * wi[2] * wo[2]);
     case QMC_WARD_BALANCED:
     default:
         /* (H.H) e / (pi a2 Hz^4) = (1 + tan^2) e / (pi a2 Hz^2) */
-        return (1.0 + t2) * e / (QMC__WARD_PI * a2 * hz * hz);
+        return (1.0 + t->t2) * t->e / (QMC__WARD_PI * a2 * t->hz * t->hz);
     }
 }
 
 /* Density of Ward half-vector sampling, per solid angle of wi:
  * e / (4 pi a2 (wo.h) cos^3 th) = e |H|^2 / (2 pi a2 Hz^3)
  *                               = e (1 + tan^2) / (2 pi a2 Hz). */
-static double lobe_pdf(const qmc_ward *b, const double wo[3],
-                       const double wi[3])
+static double lobe_pdf(const qmc_ward *b, const lobe_terms *t)
 {
-    double t2, hz;
-    if (!half_tan2(wi, wo, &t2, &hz))
-        return 0.0;
-    double x = t2 / b->alpha2;
-    if (!(x <= QMC__WARD_EXP_MAX))
-        return 0.0;
-    return exp(-x) * (1.0 + t2) / (2.0 * QMC__WARD_PI * b->alpha2 * hz);
+    return t->e * (1.0 + t->t2) / (2.0 * QMC__WARD_PI * b->alpha2 * t->hz);
 }
 
 void qmc_ward_eval(const qmc_ward *b, const double wi[3], const double wo[3],
@@ -211,8 +216,9 @@ void qmc_ward_eval(const qmc_ward *b, const double wi[3], const double wo[3],
     if (!(wi[2] >= QMC_WARD_COS_MIN) || !(wo[2] >= QMC_WARD_COS_MIN))
         return;
     double s = 0.0;
-    if (!b->mirror && b->p_spec > 0.0)
-        s = lobe_value(b, wi, wo);
+    lobe_terms t;
+    if (!b->mirror && b->p_spec > 0.0 && lobe_terms_of(b, wi, wo, &t))
+        s = lobe_value(b, wi, wo, &t);
     for (int c = 0; c < 3; c++)
         f[c] = b->params.rho_d[c] / QMC__WARD_PI + b->params.rho_s[c] * s;
 }
@@ -224,8 +230,9 @@ double qmc_ward_pdf(const qmc_ward *b, const double wo[3], const double wi[3])
     if (!(wi[2] >= QMC_WARD_COS_MIN) || !(wo[2] >= QMC_WARD_COS_MIN))
         return 0.0;
     double p = b->p_diff * wi[2] / QMC__WARD_PI;
-    if (!b->mirror && b->p_spec > 0.0)
-        p += b->p_spec * lobe_pdf(b, wo, wi);
+    lobe_terms t;
+    if (!b->mirror && b->p_spec > 0.0 && lobe_terms_of(b, wi, wo, &t))
+        p += b->p_spec * lobe_pdf(b, &t);
     return p;
 }
 
@@ -325,8 +332,12 @@ qmc_status qmc_ward_sample(const qmc_ward *b, const double wo[3],
                 r->weight[c] = p->rho_d[c] / b->p_diff;
             return QMC_OK;
         }
-        double fs = lobe_value(b, r->wi, wo);
-        double ps = lobe_pdf(b, wo, r->wi);
+        double fs = 0.0, ps = 0.0;
+        lobe_terms t;
+        if (lobe_terms_of(b, r->wi, wo, &t)) {
+            fs = lobe_value(b, r->wi, wo, &t);
+            ps = lobe_pdf(b, &t);
+        }
         r->pdf = b->p_diff * ci / QMC__WARD_PI + b->p_spec * ps;
         /* (f_d + f_s) ci / pdf, divided through by ci */
         double den = b->p_diff / QMC__WARD_PI + b->p_spec * (ps / ci);
