@@ -1,0 +1,664 @@
+/*
+ * Photon map: storage, balancing into a left-balanced heap-order kd-tree,
+ * ball and k-nearest queries.
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#include "photonmap/pm_internal.h"
+
+#define PM_MAX_COUNT ((size_t)UINT32_MAX)
+
+/* Deepest tree: 2^32 - 1 photons give 32 levels; the traversal stacks hold
+ * one entry per level. */
+#define PM_STACK 64
+
+void qmc_photonmap_options_default(qmc_photonmap_options *opt)
+{
+    if (!opt)
+        return;
+    memset(opt, 0, sizeof *opt);
+    opt->struct_size = sizeof *opt;
+    opt->mode = QMC_PHOTONMAP_COMPACT;
+    opt->initial_capacity = 0;
+    opt->allocator = NULL;
+}
+
+size_t qmc_photonmap_max_count(void) { return PM_MAX_COUNT; }
+
+qmc_status qmc__pm_grow(qmc_photonmap *m, size_t capacity)
+{
+    if (capacity <= m->capacity)
+        return QMC_OK;
+    if (capacity > PM_MAX_COUNT)
+        return QMC_ERR_RANGE;
+    qmc__pm_node *nodes = qmc__calloc(&m->alloc, capacity, sizeof *nodes);
+    if (!nodes)
+        return QMC_ERR_OUT_OF_MEMORY;
+    uint32_t *rgbe = NULL;
+    qmc__pm_full *full = NULL;
+    if (m->mode == QMC_PHOTONMAP_COMPACT)
+        rgbe = qmc__calloc(&m->alloc, capacity, sizeof *rgbe);
+    else
+        full = qmc__calloc(&m->alloc, capacity, sizeof *full);
+    if (!rgbe && !full) {
+        qmc__free(&m->alloc, nodes);
+        return QMC_ERR_OUT_OF_MEMORY;
+    }
+    if (m->count) {
+        memcpy(nodes, m->nodes, m->count * sizeof *nodes);
+        if (rgbe)
+            memcpy(rgbe, m->rgbe, m->count * sizeof *rgbe);
+        else
+            memcpy(full, m->full, m->count * sizeof *full);
+    }
+    qmc__free(&m->alloc, m->nodes);
+    qmc__free(&m->alloc, m->rgbe);
+    qmc__free(&m->alloc, m->full);
+    m->nodes = nodes;
+    m->rgbe = rgbe;
+    m->full = full;
+    m->capacity = capacity;
+    return QMC_OK;
+}
+
+qmc_status qmc_photonmap_create(qmc_photonmap **out,
+                                const qmc_photonmap_options *opt)
+{
+    if (!out)
+        return QMC_ERR_INVALID_ARG;
+    *out = NULL;
+    qmc_photonmap_options o;
+    qmc_photonmap_options_default(&o);
+    qmc_status st = qmc__options_copy(&o, sizeof o, opt);
+    if (st != QMC_OK)
+        return st;
+    if (o.mode != QMC_PHOTONMAP_COMPACT && o.mode != QMC_PHOTONMAP_FULL)
+        return QMC_ERR_INVALID_ARG;
+    if (o.initial_capacity > PM_MAX_COUNT)
+        return QMC_ERR_RANGE;
+    qmc__alloc a;
+    st = qmc__alloc_init(&a, o.allocator);
+    if (st != QMC_OK)
+        return st;
+    qmc_photonmap *m = qmc__calloc(&a, 1, sizeof *m);
+    if (!m)
+        return QMC_ERR_OUT_OF_MEMORY;
+    m->alloc = a;
+    m->mode = o.mode;
+    m->balanced = 1; /* an empty map is a valid (empty) tree */
+    if (o.initial_capacity) {
+        st = qmc__pm_grow(m, o.initial_capacity);
+        if (st != QMC_OK) {
+            qmc_photonmap_destroy(m);
+            return st;
+        }
+    }
+    *out = m;
+    return QMC_OK;
+}
+
+void qmc_photonmap_destroy(qmc_photonmap *m)
+{
+    if (!m)
+        return;
+    qmc__alloc a = m->alloc;
+    qmc__free(&a, m->nodes);
+    qmc__free(&a, m->rgbe);
+    qmc__free(&a, m->full);
+    qmc__free(&a, m);
+}
+
+qmc_status qmc_photonmap_reserve(qmc_photonmap *m, size_t count)
+{
+    if (!m)
+        return QMC_ERR_INVALID_ARG;
+    return qmc__pm_grow(m, count);
+}
+
+static int nonneg_finite3(const float v[3])
+{
+    return qmc__pm_finite3(v) && v[0] >= 0.0f && v[1] >= 0.0f &&
+           v[2] >= 0.0f;
+}
+
+static void bounds_add(qmc_photonmap *m, const float p[3])
+{
+    if (m->count == 0) {
+        for (int a = 0; a < 3; a++)
+            m->lo[a] = m->hi[a] = p[a];
+        return;
+    }
+    for (int a = 0; a < 3; a++) {
+        if (p[a] < m->lo[a])
+            m->lo[a] = p[a];
+        if (p[a] > m->hi[a])
+            m->hi[a] = p[a];
+    }
+}
+
+void qmc__pm_update_bounds(qmc_photonmap *m)
+{
+    size_t n = m->count;
+    m->count = 0;
+    for (size_t i = 0; i < n; i++) {
+        bounds_add(m, m->nodes[i].pos);
+        m->count = i + 1;
+    }
+}
+
+qmc_status qmc_photonmap_store_photon(qmc_photonmap *m, const qmc_photon *p)
+{
+    if (!m || !p)
+        return QMC_ERR_INVALID_ARG;
+    if (!qmc__pm_finite3(p->pos) || !qmc__pm_finite3(p->dir) ||
+        !nonneg_finite3(p->power))
+        return QMC_ERR_INVALID_ARG;
+    if (p->dir[0] == 0.0f && p->dir[1] == 0.0f && p->dir[2] == 0.0f)
+        return QMC_ERR_INVALID_ARG;
+    uint32_t rgbe = 0, meta = 0;
+    if (m->mode == QMC_PHOTONMAP_COMPACT) {
+        if (p->flags & ~QMC_PHOTON_COMPACT_FLAGS)
+            return QMC_ERR_INVALID_ARG;
+        if (!qmc__rgbe_encode(p->power, &rgbe))
+            return QMC_ERR_RANGE;
+        meta = p->flags << QMC__PM_FLAGS_SHIFT |
+               qmc__oct_encode(p->dir) << QMC__PM_DIR_SHIFT;
+    }
+    if (m->count == m->capacity) {
+        if (m->count == PM_MAX_COUNT)
+            return QMC_ERR_RANGE;
+        size_t cap = m->capacity < 64 ? 64 : m->capacity * 2;
+        if (cap > PM_MAX_COUNT || cap < m->capacity)
+            cap = PM_MAX_COUNT;
+        qmc_status st = qmc__pm_grow(m, cap);
+        if (st != QMC_OK)
+            return st;
+    }
+    size_t i = m->count;
+    qmc__pm_node *nd = &m->nodes[i];
+    memcpy(nd->pos, p->pos, sizeof nd->pos);
+    nd->meta = meta;
+    if (m->mode == QMC_PHOTONMAP_COMPACT) {
+        m->rgbe[i] = rgbe;
+    } else {
+        memcpy(m->full[i].dir, p->dir, sizeof p->dir);
+        memcpy(m->full[i].power, p->power, sizeof p->power);
+        m->full[i].flags = p->flags;
+    }
+    bounds_add(m, p->pos);
+    m->count = i + 1;
+    m->balanced = 0;
+    return QMC_OK;
+}
+
+qmc_status qmc_photonmap_store(qmc_photonmap *m, const float pos[3],
+                               const float dir[3], const float power[3])
+{
+    if (!m || !pos || !dir || !power)
+        return QMC_ERR_INVALID_ARG;
+    qmc_photon p;
+    memcpy(p.pos, pos, sizeof p.pos);
+    memcpy(p.dir, dir, sizeof p.dir);
+    memcpy(p.power, power, sizeof p.power);
+    p.flags = 0;
+    return qmc_photonmap_store_photon(m, &p);
+}
+
+size_t qmc_photonmap_count(const qmc_photonmap *m) { return m ? m->count : 0; }
+
+int qmc_photonmap_is_balanced(const qmc_photonmap *m)
+{
+    return m ? m->balanced : 0;
+}
+
+qmc_photonmap_mode qmc_photonmap_get_mode(const qmc_photonmap *m)
+{
+    return m ? m->mode : QMC_PHOTONMAP_COMPACT;
+}
+
+size_t qmc_photonmap_photon_bytes(const qmc_photonmap *m)
+{
+    return m ? m->count * qmc__pm_photon_size(m->mode) : 0;
+}
+
+size_t qmc_photonmap_memory_bytes(const qmc_photonmap *m)
+{
+    return m ? sizeof *m + m->capacity * qmc__pm_photon_size(m->mode) : 0;
+}
+
+qmc_status qmc_photonmap_bounds(const qmc_photonmap *m, float lo[3],
+                                float hi[3])
+{
+    if (!m || !lo || !hi)
+        return QMC_ERR_INVALID_ARG;
+    if (m->count == 0)
+        return QMC_ERR_STATE;
+    memcpy(lo, m->lo, sizeof m->lo);
+    memcpy(hi, m->hi, sizeof m->hi);
+    return QMC_OK;
+}
+
+void qmc__pm_decode(const qmc_photonmap *m, size_t i, qmc_photon *p)
+{
+    const qmc__pm_node *nd = &m->nodes[i];
+    memcpy(p->pos, nd->pos, sizeof p->pos);
+    if (m->mode == QMC_PHOTONMAP_COMPACT) {
+        qmc__oct_decode(nd->meta >> QMC__PM_DIR_SHIFT, p->dir);
+        qmc__rgbe_decode(m->rgbe[i], p->power);
+        p->flags = nd->meta >> QMC__PM_FLAGS_SHIFT & QMC_PHOTON_COMPACT_FLAGS;
+    } else {
+        const qmc__pm_full *f = &m->full[i];
+        memcpy(p->dir, f->dir, sizeof p->dir);
+        memcpy(p->power, f->power, sizeof p->power);
+        p->flags = f->flags;
+    }
+}
+
+qmc_status qmc_photonmap_get(const qmc_photonmap *m, size_t index,
+                             qmc_photon *out)
+{
+    if (!m || !out)
+        return QMC_ERR_INVALID_ARG;
+    if (index >= m->count)
+        return QMC_ERR_RANGE;
+    qmc__pm_decode(m, index, out);
+    return QMC_OK;
+}
+
+/* ---- balancing ------------------------------------------------------- */
+
+/* A photon position and its index in storage order, for selection. */
+typedef struct pm_key {
+    float p[3];
+    uint32_t i;
+} pm_key;
+
+/* Size of the left subtree of a left-balanced (complete) tree of n nodes. */
+static size_t left_size(size_t n)
+{
+    if (n < 2)
+        return 0;
+    size_t full = 1; /* 2^h with 2^h <= n < 2^(h+1) */
+    while (full <= n / 2)
+        full *= 2;
+    size_t half = full / 2;         /* nodes in the last full level / 2  */
+    size_t last = n - (full - 1);   /* nodes in the partial bottom level */
+    return (half - 1) + (last < half ? last : half);
+}
+
+static void key_swap(pm_key *a, pm_key *b)
+{
+    pm_key t = *a;
+    *a = *b;
+    *b = t;
+}
+
+/* Rearrange k[0..n) so that k[t] holds the element of rank t along axis
+ * a, smaller-or-equal ones before it and greater-or-equal after it.
+ * Three-way partitions (so runs of equal coordinates cost one pass) around
+ * the median of three pseudo-randomly placed samples: expected linear
+ * time, iterative. */
+static void select_nth(pm_key *k, size_t n, size_t t, int a, uint64_t seed)
+{
+    size_t lo = 0, hi = n; /* the rank-t element lies in [lo, hi) */
+    uint64_t h = seed;
+    while (hi - lo > 12) {
+        size_t len = hi - lo;
+        h = qmc__mix64(h + 0x9e3779b97f4a7c15ULL);
+        float s0 = k[lo + (size_t)(h % len)].p[a];
+        float s1 = k[lo + (size_t)((h >> 21) % len)].p[a];
+        float s2 = k[lo + (size_t)((h >> 42) % len)].p[a];
+        float piv = s0 < s1 ? (s1 < s2 ? s1 : (s0 < s2 ? s2 : s0))
+                            : (s0 < s2 ? s0 : (s1 < s2 ? s2 : s1));
+        /* Dijkstra: [lo,lt) < piv, [lt,i) == piv, (gt,hi) > piv */
+        size_t lt = lo, i = lo, gt = hi;
+        while (i < gt) {
+            float v = k[i].p[a];
+            if (v < piv)
+                key_swap(&k[lt++], &k[i++]);
+            else if (v > piv)
+                key_swap(&k[i], &k[--gt]);
+            else
+                i++;
+        }
+        if (t < lt)
+            hi = lt;
+        else if (t >= gt)
+            lo = gt;
+        else
+            return;
+    }
+    /* insertion sort of the small rest */
+    for (size_t i = lo + 1; i < hi; i++) {
+        pm_key x = k[i];
+        size_t j = i;
+        while (j > lo && k[j - 1].p[a] > x.p[a]) {
+            k[j] = k[j - 1];
+            j--;
+        }
+        k[j] = x;
+    }
+}
+
+qmc_status qmc_photonmap_balance(qmc_photonmap *m)
+{
+    if (!m)
+        return QMC_ERR_INVALID_ARG;
+    if (m->balanced)
+        return QMC_OK;
+    size_t n = m->count;
+    pm_key *keys = qmc__calloc(&m->alloc, n, sizeof *keys);
+    qmc__pm_node *nodes = qmc__calloc(&m->alloc, n, sizeof *nodes);
+    uint32_t *rgbe = NULL;
+    qmc__pm_full *full = NULL;
+    if (m->mode == QMC_PHOTONMAP_COMPACT)
+        rgbe = qmc__calloc(&m->alloc, n, sizeof *rgbe);
+    else
+        full = qmc__calloc(&m->alloc, n, sizeof *full);
+    if (!keys || !nodes || (!rgbe && !full)) {
+        qmc__free(&m->alloc, keys);
+        qmc__free(&m->alloc, nodes);
+        qmc__free(&m->alloc, rgbe);
+        qmc__free(&m->alloc, full);
+        return QMC_ERR_OUT_OF_MEMORY;
+    }
+    for (size_t i = 0; i < n; i++) {
+        memcpy(keys[i].p, m->nodes[i].pos, sizeof keys[i].p);
+        keys[i].i = (uint32_t)i;
+    }
+    /* Explicit stack of subtrees: (first key, size, heap slot). Each level
+     * pushes one pending sibling, so the depth bounds the stack. */
+    struct {
+        size_t lo, n, slot;
+    } stack[PM_STACK];
+    int sp = 0;
+    if (n) {
+        stack[0].lo = 0;
+        stack[0].n = n;
+        stack[0].slot = 0;
+        sp = 1;
+    }
+    while (sp > 0) {
+        sp--;
+        size_t lo = stack[sp].lo, cnt = stack[sp].n, slot = stack[sp].slot;
+        pm_key *k = keys + lo;
+        int axis = 0;
+        if (cnt > 1) {
+            float bl[3], bh[3];
+            for (int a = 0; a < 3; a++)
+                bl[a] = bh[a] = k[0].p[a];
+            for (size_t i = 1; i < cnt; i++)
+                for (int a = 0; a < 3; a++) {
+                    float v = k[i].p[a];
+                    bl[a] = v < bl[a] ? v : bl[a];
+                    bh[a] = v > bh[a] ? v : bh[a];
+                }
+            float e0 = bh[0] - bl[0], e1 = bh[1] - bl[1], e2 = bh[2] - bl[2];
+            axis = e1 > e0 ? (e2 > e1 ? 2 : 1) : (e2 > e0 ? 2 : 0);
+        }
+        size_t nl = left_size(cnt);
+        if (cnt > 1)
+            select_nth(k, cnt, nl, axis, (uint64_t)slot);
+        uint32_t src = k[nl].i;
+        nodes[slot] = m->nodes[src];
+        nodes[slot].meta =
+            (nodes[slot].meta & ~QMC__PM_AXIS_MASK) | (uint32_t)axis;
+        if (rgbe)
+            rgbe[slot] = m->rgbe[src];
+        else
+            full[slot] = m->full[src];
+        size_t nr = cnt - nl - 1;
+        if (nr) {
+            stack[sp].lo = lo + nl + 1;
+            stack[sp].n = nr;
+            stack[sp].slot = 2 * slot + 2;
+            sp++;
+        }
+        if (nl) {
+            stack[sp].lo = lo;
+            stack[sp].n = nl;
+            stack[sp].slot = 2 * slot + 1;
+            sp++;
+        }
+    }
+    qmc__free(&m->alloc, keys);
+    qmc__free(&m->alloc, m->nodes);
+    qmc__free(&m->alloc, m->rgbe);
+    qmc__free(&m->alloc, m->full);
+    m->nodes = nodes;
+    m->rgbe = rgbe;
+    m->full = full;
+    m->capacity = n;
+    m->balanced = 1;
+    return QMC_OK;
+}
+
+/* ---- queries --------------------------------------------------------- */
+
+static int query_args_ok(const float c[3], float r)
+{
+    return qmc__pm_finite3(c) && isfinite(r) && r >= 0.0f;
+}
+
+static inline float dist2_of(const float c[3], const float p[3])
+{
+    float dx = c[0] - p[0], dy = c[1] - p[1], dz = c[2] - p[2];
+    return dx * dx + dy * dy + dz * dz;
+}
+
+qmc_status qmc_photonmap_range(const qmc_photonmap *m, const float c[3],
+                               float r, qmc_photon_visit visit, void *user,
+                               size_t *count)
+{
+    if (count)
+        *count = 0;
+    if (!m || !c || !query_args_ok(c, r))
+        return QMC_ERR_INVALID_ARG;
+    if (!m->balanced)
+        return QMC_ERR_STATE;
+    size_t n = m->count, found = 0;
+    if (n == 0)
+        return QMC_OK;
+    const qmc__pm_node *nd = m->nodes;
+    const float r2 = r * r;
+    const float q[3] = {c[0], c[1], c[2]};
+    size_t stack[PM_STACK];
+    int sp = 0;
+    size_t i = 0;
+    for (;;) {
+        const qmc__pm_node *p = &nd[i];
+        float d2 = dist2_of(q, p->pos);
+        if (d2 <= r2) {
+            found++;
+            if (visit) {
+                qmc_photon ph;
+                qmc__pm_decode(m, i, &ph);
+                visit(&ph, d2, user);
+            }
+        }
+        size_t l = 2 * i + 1;
+        if (l < n) {
+            int a = (int)(p->meta & QMC__PM_AXIS_MASK);
+            float d = q[a] - p->pos[a];
+            size_t near = d < 0.0f ? l : l + 1, far = d < 0.0f ? l + 1 : l;
+            if (d * d <= r2 && far < n)
+                stack[sp++] = far;
+            if (near < n) {
+                i = near;
+                continue;
+            }
+        }
+        if (sp == 0)
+            break;
+        i = stack[--sp];
+    }
+    if (count)
+        *count = found;
+    return QMC_OK;
+}
+
+/* Bounded max-heap over (dist2, index) with the index of entry j stored at
+ * idx + j * stride bytes: so a caller's qmc_photon array can hold it in its
+ * flags fields. */
+#define HIDX(j) (*(uint32_t *)(void *)(idx + (size_t)(j) * stride))
+
+static size_t knn_core(const qmc_photonmap *m, const float c[3], size_t k,
+                       float max_r, float *hd, char *idx, size_t stride)
+{
+    size_t n = m->count;
+    if (n == 0 || k == 0)
+        return 0;
+    const qmc__pm_node *nd = m->nodes;
+    const float q[3] = {c[0], c[1], c[2]};
+    float bound = max_r * max_r; /* becomes the heap top once full */
+    size_t cnt = 0;
+    size_t stack[PM_STACK];
+    int sp = 0;
+    size_t i = 0;
+    for (;;) {
+        const qmc__pm_node *p = &nd[i];
+        float d2 = dist2_of(q, p->pos);
+        if (cnt < k) {
+            if (d2 <= bound) {
+                /* sift up */
+                size_t j = cnt++;
+                while (j > 0) {
+                    size_t par = (j - 1) / 2;
+                    if (hd[par] >= d2)
+                        break;
+                    hd[j] = hd[par];
+                    HIDX(j) = HIDX(par);
+                    j = par;
+                }
+                hd[j] = d2;
+                HIDX(j) = (uint32_t)i;
+                if (cnt == k)
+                    bound = hd[0];
+            }
+        } else if (d2 < bound) {
+            /* replace the top, sift down */
+            size_t j = 0;
+            for (;;) {
+                size_t ch = 2 * j + 1;
+                if (ch >= k)
+                    break;
+                if (ch + 1 < k && hd[ch + 1] > hd[ch])
+                    ch++;
+                if (hd[ch] <= d2)
+                    break;
+                hd[j] = hd[ch];
+                HIDX(j) = HIDX(ch);
+                j = ch;
+            }
+            hd[j] = d2;
+            HIDX(j) = (uint32_t)i;
+            bound = hd[0];
+        }
+        size_t l = 2 * i + 1;
+        if (l < n) {
+            int a = (int)(p->meta & QMC__PM_AXIS_MASK);
+            float d = q[a] - p->pos[a];
+            size_t near = d < 0.0f ? l : l + 1, far = d < 0.0f ? l + 1 : l;
+            if (far < n)
+                stack[sp++] = far;
+            if (near < n) {
+                i = near;
+                continue;
+            }
+            /* keep the plane distance of pending subtrees implicit: it is
+             * recomputed when popped (cheap, and keeps the stack small) */
+        }
+        /* pop the next subtree whose splitting plane is still close */
+        for (;;) {
+            if (sp == 0)
+                goto done;
+            size_t s = stack[--sp];
+            size_t par = (s - 1) / 2;
+            const qmc__pm_node *pp = &nd[par];
+            int a = (int)(pp->meta & QMC__PM_AXIS_MASK);
+            float d = q[a] - pp->pos[a];
+            if (cnt < k ? d * d <= bound : d * d < bound) {
+                i = s;
+                break;
+            }
+        }
+    }
+done:
+    /* heap sort in place: increasing distance */
+    for (size_t end = cnt; end > 1; end--) {
+        float td = hd[0];
+        uint32_t ti = HIDX(0);
+        float xd = hd[end - 1];
+        uint32_t xi = HIDX(end - 1);
+        size_t len = end - 1, j = 0;
+        for (;;) {
+            size_t ch = 2 * j + 1;
+            if (ch >= len)
+                break;
+            if (ch + 1 < len && hd[ch + 1] > hd[ch])
+                ch++;
+            if (hd[ch] <= xd)
+                break;
+            hd[j] = hd[ch];
+            HIDX(j) = HIDX(ch);
+            j = ch;
+        }
+        hd[j] = xd;
+        HIDX(j) = xi;
+        hd[end - 1] = td;
+        HIDX(end - 1) = ti;
+    }
+    return cnt;
+}
+
+static qmc_status knn_check(const qmc_photonmap *m, const float c[3],
+                            size_t k, float max_r, const void *a,
+                            const void *b)
+{
+    if (!m || !c || !query_args_ok(c, max_r))
+        return QMC_ERR_INVALID_ARG;
+    if (k > 0 && (!a || !b))
+        return QMC_ERR_INVALID_ARG;
+    if (!m->balanced)
+        return QMC_ERR_STATE;
+    return QMC_OK;
+}
+
+qmc_status qmc_photonmap_knn_index(const qmc_photonmap *m, const float c[3],
+                                   size_t k, float max_r, uint32_t *index,
+                                   float *dist2, size_t *found)
+{
+    if (found)
+        *found = 0;
+    qmc_status st = knn_check(m, c, k, max_r, index, dist2);
+    if (st != QMC_OK)
+        return st;
+    size_t cnt = knn_core(m, c, k, max_r, dist2, (char *)index,
+                          sizeof *index);
+    if (found)
+        *found = cnt;
+    return QMC_OK;
+}
+
+qmc_status qmc_photonmap_knn(const qmc_photonmap *m, const float c[3],
+                             size_t k, float max_r, qmc_photon *out,
+                             float *dist2, size_t *found)
+{
+    if (found)
+        *found = 0;
+    qmc_status st = knn_check(m, c, k, max_r, out, dist2);
+    if (st != QMC_OK)
+        return st;
+    size_t cnt = 0;
+    if (k > 0)
+        cnt = knn_core(m, c, k, max_r, dist2, (char *)&out[0].flags,
+                       sizeof *out);
+    /* decode in place: entry j's index sits in out[j].flags until then */
+    for (size_t j = 0; j < cnt; j++) {
+        uint32_t src = out[j].flags;
+        qmc__pm_decode(m, src, &out[j]);
+    }
+    if (found)
+        *found = cnt;
+    return QMC_OK;
+}
