@@ -1614,6 +1614,290 @@ static void programmatic_validation(void **state)
     assert_int_equal(qmc_scene_get_info(NULL, &in), QMC_ERR_INVALID_ARG);
 }
 
+/* ---- meshing to a chosen element size ----------------------------------- */
+
+static void meshing_preserves_area(void **state)
+{
+    (void)state;
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    o.element_size = 0.5;
+    /* a 2 x 1 rectangle: a 4 x 2 grid of 0.5 x 0.5 elements */
+    qmc_scene *s = load_ok("v a =\n p 0 0 0\nv b =\n p 2 0 0\nv c =\n"
+                           " p 2 1 0\nv d =\n p 0 1 0\nf a b c d\n",
+                           &o);
+    qmc_scene_info in = info_of(s);
+    assert_int_equal(in.element_count, 8);
+    assert_int_equal(in.triangle_count, 16);
+    assert_int_equal(in.vertex_count, 15); /* the grid shares vertices */
+    for (size_t k = 0; k < 8; k++) {
+        const qmc_scene_element *e = qmc_scene_element_get(s, k);
+        assert_float_equal(e->area, 0.25, 1e-12);
+        assert_float_equal(e->normal[2], 1, 1e-7);
+        assert_int_equal(e->triangle_count, 2);
+    }
+    assert_float_equal(in.total_area, 2, 1e-12);
+    qmc_scene_destroy(s);
+
+    /* a right triangle with legs 1: longest edge sqrt 2 -> 5 x 5 = 25
+     * triangles of edges <= 0.3 */
+    o.element_size = 0.3;
+    s = load_ok("v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n p 0 1 0\n"
+                "f a b c\n",
+                &o);
+    in = info_of(s);
+    assert_int_equal(in.element_count, 25);
+    assert_float_equal(in.total_area, 0.5, 1e-12);
+    assert_float_equal(triangle_area_sum(s), 0.5, 1e-7);
+    const float *v = qmc_scene_vertices(s, NULL);
+    const uint32_t *tr = qmc_scene_triangles(s, NULL);
+    for (size_t t = 0; t < in.triangle_count; t++) {
+        for (int k = 0; k < 3; k++) {
+            const float *p = v + 3 * tr[3 * t + k],
+                        *q = v + 3 * tr[3 * t + (k + 1) % 3];
+            double l = hypot(hypot(p[0] - q[0], p[1] - q[1]), p[2] - q[2]);
+            assert_true(l <= 0.3 + 1e-6);
+        }
+        double a, n[3];
+        tri_area_normal(s, t, &a, n);
+        assert_float_equal(a, 0.5 / 25, 1e-7);
+        assert_true(n[2] > 0.999);
+    }
+    qmc_scene_destroy(s);
+
+    /* concave polygons and faces with holes keep their area; curved
+     * primitives keep theirs and their interpolated shading normals */
+    static const char *cases[] = {
+        "v p0 =\n p 0 0 0\nv p1 =\n p 2 0 0\nv p2 =\n p 2 1 0\n"
+        "v p3 =\n p 1 1 0\nv p4 =\n p 1 2 0\nv p5 =\n p 0 2 0\n"
+        "f p0 p1 p2 p3 p4 p5\n",
+        "v o0 =\n p 0 0 0\nv o1 =\n p 4 0 0\nv o2 =\n p 4 4 0\n"
+        "v o3 =\n p 0 4 0\nv h0 =\n p 1 1 0\nv h1 =\n p 1 2 0\n"
+        "v h2 =\n p 2 2 0\nv h3 =\n p 2 1 0\n"
+        "fh o0 o1 o2 o3 - h0 h1 h2 h3\n",
+        "v a =\n p 0 0 0\nv b =\n p 0 0 4\ncyl a 1 b\n",
+        "v c =\n p 0 0 0\nsph c 3\n",
+        "v c =\n p 0 0 0\n n 0 0 1\nring c 0 3\n",
+        "v a =\n p 0 0 0\nv b =\n p 3 0 0\nv c =\n p 0 2 0\n"
+        "prism a b c 5\n",
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        qmc_scene *whole = load_ok(cases[i], NULL);
+        o.element_size = 0.4;
+        qmc_scene *meshed = load_ok(cases[i], &o);
+        qmc_scene_info a = info_of(whole), b = info_of(meshed);
+        assert_true(b.element_count > a.element_count);
+        assert_float_equal(b.total_area, a.total_area, 1e-9 * a.total_area);
+        assert_float_equal(triangle_area_sum(meshed), a.total_area,
+                           1e-5 * a.total_area);
+        assert_int_equal(b.has_shading_normals, a.has_shading_normals);
+        for (int k = 0; k < 3; k++) {
+            assert_float_equal(b.bounds_min[k], a.bounds_min[k], 1e-6);
+            assert_float_equal(b.bounds_max[k], a.bounds_max[k], 1e-6);
+        }
+        /* every element is small */
+        for (size_t k = 0; k < b.element_count; k++)
+            assert_true(qmc_scene_element_get(meshed, k)->area <= 0.4 * 0.4);
+        if (a.has_shading_normals) {
+            size_t nv;
+            const float *n = qmc_scene_normals(meshed, &nv);
+            for (size_t j = 0; j < nv; j++)
+                assert_true(n[3 * j] != 0 || n[3 * j + 1] != 0 ||
+                            n[3 * j + 2] != 0);
+        }
+        qmc_scene_destroy(whole);
+        qmc_scene_destroy(meshed);
+    }
+
+    /* the programmatic polygon is meshed too; the host's triangles not */
+    o.element_size = 0.5;
+    assert_int_equal(qmc_scene_create(&s, &o), QMC_OK);
+    qmc_material m;
+    qmc_material_default(&m);
+    assert_int_equal(qmc_scene_add_material(s, &m, NULL), QMC_OK);
+    float sq[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+    uint32_t t2[6] = {0, 1, 2, 0, 2, 3};
+    assert_int_equal(qmc_scene_add_polygon(s, 0, sq, NULL, 4, NULL, 0), QMC_OK);
+    assert_int_equal(qmc_scene_add_triangles(s, 0, sq, NULL, 4, t2, 2, NULL),
+                     QMC_OK);
+    assert_int_equal(qmc_scene_finish(s), QMC_OK);
+    assert_int_equal(info_of(s).element_count, 4 + 2);
+    qmc_scene_destroy(s);
+
+    /* absurd ratios are refused, not attempted */
+    o.element_size = 1e-30;
+    qmc_error_info e;
+    assert_int_equal(load_text(&s, "v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n"
+                                   " p 0 1 0\nf a b c\n",
+                               &o, &e),
+                     QMC_ERR_PARSE);
+    assert_int_equal(e.line, 7);
+    o.element_size = -1;
+    assert_int_equal(qmc_scene_create(&s, &o), QMC_ERR_INVALID_ARG);
+    o.element_size = INFINITY;
+    assert_int_equal(qmc_scene_create(&s, &o), QMC_ERR_INVALID_ARG);
+}
+
+/* ---- the furnace ------------------------------------------------------------ */
+
+static void check_furnace(const qmc_scene *s, unsigned n)
+{
+    qmc_scene_info in = info_of(s);
+    assert_int_equal(in.element_count, 6 * n * n);
+    assert_int_equal(in.triangle_count, 12 * n * n);
+    assert_int_equal(in.emitter_count, 6 * n * n);
+    assert_int_equal(in.material_count, 1);
+    assert_float_equal(in.total_area, 6, 1e-9);
+    assert_int_equal(in.closed, 1);
+    assert_true(in.has_diffuse && in.has_emitters && !in.has_specular &&
+                !in.has_transmission);
+    /* one-sided, L0 = 1/2: 6 m^2 * pi * 1/2 */
+    assert_float_equal(in.emitted_flux, 3 * PI, 1e-9);
+    const qmc_material *m = qmc_scene_material_get(s, 0);
+    assert_int_equal(m->sides, 1);
+    for (int c = 0; c < 3; c++) {
+        assert_float_equal(m->rho_d[c], .5, 1e-12);
+        assert_float_equal(m->emission[c], .5, 1e-12);
+    }
+    for (int k = 0; k < 3; k++) {
+        assert_float_equal(in.bounds_min[k], 0, 0);
+        assert_float_equal(in.bounds_max[k], 1, 0);
+    }
+    for (size_t k = 0; k < in.element_count; k++) {
+        const qmc_scene_element *e = qmc_scene_element_get(s, k);
+        assert_float_equal(e->area, 1.0 / (n * n), 1e-7);
+        double c[3];
+        element_centroid(s, k, c);
+        double d[3] = {c[0] - .5, c[1] - .5, c[2] - .5};
+        double nn[3] = {e->normal[0], e->normal[1], e->normal[2]};
+        assert_float_equal(dot3(d, nn), -.5, 1e-6); /* inward, on the face */
+    }
+    assert_float_equal(signed_volume(s), -1, 1e-6);
+}
+
+static void furnace(void **state)
+{
+    (void)state;
+    unsigned ns[] = {1, 3, 4, 7};
+    for (size_t i = 0; i < 4; i++) {
+        qmc_scene *s = NULL;
+        assert_int_equal(qmc_scene_make_furnace(&s, ns[i], .5, .5, NULL), QMC_OK);
+        check_furnace(s, ns[i]);
+        qmc_scene_destroy(s);
+        /* examples/scenes/furnace.mgf meshed to 1/n is the same scene */
+        char p[1024];
+        snprintf(p, sizeof p, "%s/examples/scenes/furnace.mgf", QMC_SOURCE_DIR);
+        qmc_scene_options o;
+        qmc_scene_options_default(&o);
+        o.element_size = 1.0 / ns[i];
+        assert_int_equal(qmc_scene_load_mgf_opt(&s, p, &o, NULL), QMC_OK);
+        check_furnace(s, ns[i]);
+        qmc_scene_destroy(s);
+    }
+    qmc_scene *s = (qmc_scene *)&s;
+    assert_int_equal(qmc_scene_make_furnace(&s, 0, .5, .5, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_null(s);
+    assert_int_equal(qmc_scene_make_furnace(&s, 1025, .5, .5, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_scene_make_furnace(&s, 2, 1, .5, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_scene_make_furnace(&s, 2, NAN, .5, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_scene_make_furnace(&s, 2, .5, -1, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_scene_make_furnace(&s, 2, .5, INFINITY, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_scene_make_furnace(NULL, 2, .5, .5, NULL),
+                     QMC_ERR_INVALID_ARG);
+    /* allocation failures */
+    for (long n = 1; n < 60; n++) {
+        qmc_test_alloc f = {0, 0, n};
+        qmc_allocator fh = qmc_test_allocator(&f);
+        qmc_scene_options o;
+        qmc_scene_options_default(&o);
+        o.allocator = &fh;
+        qmc_status st = qmc_scene_make_furnace(&s, 3, .5, .5, &o);
+        if (st == QMC_OK) {
+            check_furnace(s, 3);
+            qmc_scene_destroy(s);
+        } else {
+            assert_int_equal(st, QMC_ERR_OUT_OF_MEMORY);
+            assert_null(s);
+        }
+        assert_int_equal(f.live, 0);
+    }
+}
+
+/* ---- the scenes shipped in examples/scenes ----------------------------------- */
+
+static qmc_scene *load_example(const char *name, const qmc_scene_options *o)
+{
+    char p[1024];
+    snprintf(p, sizeof p, "%s/examples/scenes/%s", QMC_SOURCE_DIR, name);
+    qmc_scene *s = NULL;
+    qmc_error_info e;
+    qmc_status st = qmc_scene_load_mgf_opt(&s, p, o, &e);
+    if (st != QMC_OK) {
+        char b[600];
+        qmc_error_format(&e, b, sizeof b);
+        print_error("%s\n", b);
+    }
+    assert_int_equal(st, QMC_OK);
+    return s;
+}
+
+static void example_scenes(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *name;
+        size_t elements, emitters;
+    } ex[] = {{"cbox.mgf", 17, 1},
+              {"examp1.mgf", 206, 40},
+              {"blinds20c.mgf", 66, 0},
+              {"furnace.mgf", 6, 6},
+              /* counted by hand from the file: 7 room faces, 2 lamps of
+               * 20 + 20, table 20 + 20 + 20 + 200 + 400, screen 6,
+               * mirror 1, 3 stools of 20 + 20 */
+              {"gallery.mgf", 7 + 80 + 660 + 6 + 1 + 120, 40}};
+    for (size_t i = 0; i < sizeof ex / sizeof ex[0]; i++) {
+        qmc_scene *s = load_example(ex[i].name, NULL);
+        qmc_scene_info in = info_of(s);
+        assert_int_equal(in.element_count, ex[i].elements);
+        assert_int_equal(in.emitter_count, ex[i].emitters);
+        qmc_scene_destroy(s);
+    }
+    /* the gallery's surfaces face where the file says */
+    qmc_scene *s = load_example("gallery.mgf", NULL);
+    qmc_scene_info in = info_of(s);
+    assert_true(in.has_transmission && in.has_specular && in.has_diffuse);
+    assert_int_equal(in.warning_count, 1); /* ies */
+    assert_non_null(strstr(qmc_scene_warning(s, 0)->message, "ies"));
+    for (size_t k = 0; k < in.element_count; k++) {
+        const qmc_scene_element *e = qmc_scene_element_get(s, k);
+        const qmc_material *m = qmc_scene_material_get(s, e->material);
+        double c[3];
+        element_centroid(s, k, c);
+        if (!strcmp(m->name, "mirror")) {
+            assert_float_equal(e->normal[0], -1, 1e-6);
+            assert_float_equal(c[0], 3.99, 1e-5);
+        } else if (!strcmp(m->name, "glass") && k < 7) {
+            assert_float_equal(e->normal[2], 1, 1e-6); /* the pane */
+        } else if (k < 6) {
+            /* the room faces inward: towards the centre */
+            double d[3] = {2 - c[0], 1.5 - c[1], 2 - c[2]};
+            double n[3] = {e->normal[0], e->normal[1], e->normal[2]};
+            assert_true(dot3(d, n) > 0);
+        }
+        if (k == 5) /* the back wall with its window */
+            assert_float_equal(e->area, 4 * 3 - 1, 1e-9);
+        if (!strcmp(m->name, "lamp"))
+            assert_true(c[1] > 2.9);
+    }
+    qmc_scene_destroy(s);
+}
+
 /* ---- allocation failures ------------------------------------------------ */
 
 static const char *rich_scene =
@@ -1768,6 +2052,9 @@ int main(void)
         cmocka_unit_test(includes),
         cmocka_unit_test(programmatic),
         cmocka_unit_test(programmatic_validation),
+        cmocka_unit_test(meshing_preserves_area),
+        cmocka_unit_test(furnace),
+        cmocka_unit_test(example_scenes),
         cmocka_unit_test(allocation_failures_are_clean),
         cmocka_unit_test(garbage_inputs),
     };

@@ -70,6 +70,16 @@ typedef struct qmc_scene_options {
     int strict;
     /* MGF: deepest include nesting (default 64). */
     unsigned max_include_depth;
+    /* Meshing of surface elements (metres, default 0 = off). When > 0,
+     * every polygon (MGF face, curved-primitive facet, or
+     * qmc_scene_add_polygon) larger than this is split into several
+     * elements: a parallelogram into a grid of parallelogram elements
+     * whose sides are at most element_size, any other polygon triangle by
+     * triangle into triangle elements whose edges are at most
+     * element_size. The area is preserved exactly (up to rounding).
+     * Shading normals are interpolated. qmc_scene_add_triangles keeps the
+     * host's elements as given. */
+    double element_size;
 } qmc_scene_options;
 
 /* Fill *opt with the defaults. NULL is a no-op. Thread-safe. */
@@ -278,11 +288,15 @@ QMC_API qmc_status qmc_xy_to_rgb(double x, double y, double Y,
 
 /* ------------------------------------------------------------------------
  * The unit-cube furnace of the paper's Table 1: six inward-facing faces of
- * [0,1]^3, each an n x n grid of square elements, one material with
- * rho_d = rho (grey) and emission L0 (grey). With rho = L0 = 1/2 the exact
- * radiance is L0 / (1 - rho) = 1 everywhere. Errors: QMC_ERR_INVALID_ARG
- * (n = 0 or n > 4096, rho outside [0,1), L0 < 0 or not finite),
- * QMC_ERR_OUT_OF_MEMORY. Returns a finished scene. Thread-safe.
+ * [0,1]^3, each an n x n grid of square elements (2 triangles each), one
+ * one-sided material with rho_d = rho (grey) and emission L0 (grey
+ * radiance). With rho = L0 = 1/2 the exact radiance is L0 / (1 - rho) = 1
+ * everywhere. The surface is closed (info.closed = 1); total power
+ * 6 pi L0. opt: NULL or options (allocator, warnings; element_size is
+ * ignored). *out = NULL on failure. Errors: QMC_ERR_INVALID_ARG (out NULL,
+ * n = 0 or n > 1024, rho outside [0,1), L0 < 0 or not finite, bad
+ * options), QMC_ERR_OUT_OF_MEMORY. Returns a finished scene the caller
+ * owns. Thread-safe.
  * ---------------------------------------------------------------------- */
 QMC_API qmc_status qmc_scene_make_furnace(qmc_scene **out, unsigned n,
                                           double rho, double L0,

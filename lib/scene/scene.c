@@ -77,6 +77,8 @@ static int options_valid(const qmc_scene_options *o)
         return 0;
     if (o->max_include_depth < 1)
         return 0;
+    if (!(o->element_size >= 0.0) || !isfinite(o->element_size))
+        return 0;
     return 1;
 }
 
@@ -303,6 +305,151 @@ static void close_element(qmc_scene *s, uint32_t material, size_t t0)
         e->normal[k] = len > 0.0 ? (float)(n[k] / len) : 0.0f;
 }
 
+/* ---- meshing to a chosen element size ------------------------------- */
+
+#define QMC__MAX_CELLS 65536u
+
+/* Number of cells of at most `size` along a length (0 = too many). */
+static size_t cells(double len, double size)
+{
+    double k = ceil(len / size * (1.0 - 1e-12));
+    if (!(k >= 1.0))
+        return 1;
+    if (k > QMC__MAX_CELLS)
+        return 0;
+    return (size_t)k;
+}
+
+static double dist3(const double *a, const double *b)
+{
+    double d0 = a[0] - b[0], d1 = a[1] - b[1], d2 = a[2] - b[2];
+    return sqrt(d0 * d0 + d1 * d1 + d2 * d2);
+}
+
+/* Bilinear point of the quad c0 c1 c2 c3 at (i/nu, j/nv), with integer
+ * weights and one division so that points shared by neighbouring grids
+ * round the same way. */
+static void grid_point(const double *c, size_t i, size_t j, size_t nu,
+                       size_t nv, double out[3])
+{
+    double w0 = (double)(nu - i) * (double)(nv - j),
+           w1 = (double)i * (double)(nv - j), w2 = (double)i * (double)j,
+           w3 = (double)(nu - i) * (double)j, d = (double)nu * (double)nv;
+    for (int k = 0; k < 3; k++)
+        out[k] = (w0 * c[k] + w1 * c[3 + k] + w2 * c[6 + k] + w3 * c[9 + k]) /
+                 d;
+}
+
+qmc_status qmc__scene_add_grid(qmc_scene *s, uint32_t material,
+                               const double *c, const double *nrm, size_t nu,
+                               size_t nv)
+{
+    size_t nvert = (nu + 1) * (nv + 1), ncell = nu * nv;
+    if (ncell > QMC__MAX_INDEX / 2)
+        return QMC_ERR_RANGE;
+    qmc_status st = reserve(s, nvert, 2 * ncell, ncell);
+    if (st != QMC_OK)
+        return st;
+    size_t v0 = s->nv;
+    for (size_t j = 0; j <= nv; j++)
+        for (size_t i = 0; i <= nu; i++) {
+            double p[3], n[3] = {0, 0, 0};
+            grid_point(c, i, j, nu, nv, p);
+            if (nrm)
+                grid_point(nrm, i, j, nu, nv, n);
+            for (int k = 0; k < 3; k++) {
+                s->xyz[3 * s->nv + k] = (float)p[k];
+                s->nrm[3 * s->nv + k] = (float)n[k];
+            }
+            s->nv++;
+        }
+    for (size_t j = 0; j < nv; j++)
+        for (size_t i = 0; i < nu; i++) {
+            uint32_t a = (uint32_t)(v0 + j * (nu + 1) + i), b = a + 1,
+                     d = (uint32_t)(a + nu + 1), cc = d + 1;
+            size_t t0 = s->nt;
+            uint32_t tt[6] = {a, b, cc, a, cc, d};
+            for (int h = 0; h < 2; h++) {
+                double x[3];
+                tri_cross(s->xyz, tt + 3 * h, x);
+                if (x[0] == 0.0 && x[1] == 0.0 && x[2] == 0.0)
+                    continue;
+                memcpy(s->tri + 3 * s->nt, tt + 3 * h, 3 * sizeof(uint32_t));
+                s->nt++;
+            }
+            if (s->nt > t0)
+                close_element(s, material, t0);
+        }
+    return QMC_OK;
+}
+
+/* A parallelogram (within rounding): c0 + c2 == c1 + c3, non-degenerate. */
+static int parallelogram(const double *c)
+{
+    double scale = 0.0, off = 0.0;
+    for (int k = 0; k < 3; k++) {
+        off = fmax(off, fabs(c[k] + c[6 + k] - c[3 + k] - c[9 + k]));
+        scale = fmax(scale, fmax(fabs(c[k] - c[6 + k]),
+                                 fabs(c[3 + k] - c[9 + k])));
+    }
+    return scale > 0.0 && off <= 1e-9 * scale;
+}
+
+/* Split the triangle (pts[a], pts[b], pts[c]) into k*k triangle elements
+ * (k from its longest edge), normals interpolated. */
+static qmc_status add_split_triangle(qmc_scene *s, uint32_t material,
+                                     const double *pts, const double *nrm,
+                                     const uint32_t *t, size_t k)
+{
+    size_t nvert = (k + 1) * (k + 2) / 2;
+    qmc_status st = reserve(s, nvert, k * k, k * k);
+    if (st != QMC_OK)
+        return st;
+    size_t v0 = s->nv;
+    const double *A = pts + 3 * t[0], *B = pts + 3 * t[1], *C = pts + 3 * t[2];
+    for (size_t j = 0; j <= k; j++)
+        for (size_t i = 0; i + j <= k; i++) {
+            /* barycentric (k - i - j, i, j) / k with one division */
+            double wa = (double)(k - i - j), wb = (double)i, wc = (double)j,
+                   d = (double)k;
+            for (int q = 0; q < 3; q++) {
+                s->xyz[3 * s->nv + q] =
+                    (float)((wa * A[q] + wb * B[q] + wc * C[q]) / d);
+                s->nrm[3 * s->nv + q] =
+                    nrm ? (float)((wa * nrm[3 * t[0] + q] +
+                                   wb * nrm[3 * t[1] + q] +
+                                   wc * nrm[3 * t[2] + q]) /
+                                  d)
+                        : 0.0f;
+            }
+            s->nv++;
+        }
+    /* index of lattice point (i, j): rows of k + 1 - j points */
+#define QMC__LAT(i, j) ((uint32_t)(v0 + (j) * (k + 1) - (j) * ((j)-1) / 2 + (i)))
+    for (size_t j = 0; j < k; j++)
+        for (size_t i = 0; i + j < k; i++) {
+            uint32_t up[3] = {QMC__LAT(i, j), QMC__LAT(i + 1, j),
+                              QMC__LAT(i, j + 1)};
+            uint32_t dn[3] = {QMC__LAT(i + 1, j), QMC__LAT(i + 1, j + 1),
+                              QMC__LAT(i, j + 1)};
+            for (int h = 0; h < 2; h++) {
+                if (h == 1 && i + j + 1 >= k)
+                    break;
+                const uint32_t *tt = h ? dn : up;
+                double x[3];
+                tri_cross(s->xyz, tt, x);
+                if (x[0] == 0.0 && x[1] == 0.0 && x[2] == 0.0)
+                    continue;
+                size_t t0 = s->nt;
+                memcpy(s->tri + 3 * s->nt, tt, 3 * sizeof(uint32_t));
+                s->nt++;
+                close_element(s, material, t0);
+            }
+        }
+#undef QMC__LAT
+    return QMC_OK;
+}
+
 qmc_status qmc__scene_add_face(qmc_scene *s, uint32_t material,
                                const double *pts, const double *nrm,
                                size_t n, const size_t *hole_counts,
@@ -317,6 +464,16 @@ qmc_status qmc__scene_add_face(qmc_scene *s, uint32_t material,
     for (size_t i = 0; i < 3 * total; i++)
         if (!float_ok(pts[i]) || (nrm && !float_ok(nrm[i])))
             return QMC_ERR_INVALID_ARG;
+    double size = s->opt.element_size;
+    if (size > 0.0 && n == 4 && nholes == 0 && parallelogram(pts)) {
+        size_t nu = cells(dist3(pts, pts + 3), size),
+               nv = cells(dist3(pts, pts + 9), size);
+        if (!nu || !nv)
+            return QMC_ERR_RANGE;
+        if (nu > 1 || nv > 1)
+            return qmc__scene_add_grid(s, material, pts, nrm, nu, nv);
+        size = 0.0; /* small enough: one element */
+    }
     size_t maxt = total + 2 * nholes;
     if (maxt > SIZE_MAX / (3 * sizeof(uint32_t)))
         return QMC_ERR_RANGE;
@@ -331,6 +488,46 @@ qmc_status qmc__scene_add_face(qmc_scene *s, uint32_t material,
                           &ntri);
     if (st != QMC_OK)
         return st;
+    if (size > 0.0) {
+        /* split when some triangle has an edge longer than size */
+        size_t most = 1, sum = 0, sumv = 0;
+        for (size_t t = 0; t < ntri; t++) {
+            const uint32_t *tt = s->scratch_tri + 3 * t;
+            double e = fmax(dist3(pts + 3 * tt[0], pts + 3 * tt[1]),
+                            fmax(dist3(pts + 3 * tt[1], pts + 3 * tt[2]),
+                                 dist3(pts + 3 * tt[2], pts + 3 * tt[0])));
+            size_t k = cells(e, size);
+            if (!k)
+                return QMC_ERR_RANGE;
+            if (k > most)
+                most = k;
+            sum += k * k;
+            sumv += (k + 1) * (k + 2) / 2;
+            if (sum > QMC__MAX_INDEX || sumv > QMC__MAX_INDEX)
+                return QMC_ERR_RANGE;
+        }
+        if (most > 1) {
+            /* reserve everything first: on failure nothing is added */
+            st = reserve(s, sumv, sum, sum);
+            if (st != QMC_OK)
+                return st;
+            size_t ne0 = s->ne;
+            for (size_t t = 0; t < ntri; t++) {
+                const uint32_t *tt = s->scratch_tri + 3 * t;
+                double e =
+                    fmax(dist3(pts + 3 * tt[0], pts + 3 * tt[1]),
+                         fmax(dist3(pts + 3 * tt[1], pts + 3 * tt[2]),
+                              dist3(pts + 3 * tt[2], pts + 3 * tt[0])));
+                st = add_split_triangle(s, material, pts, nrm, tt,
+                                        cells(e, size));
+                if (st != QMC_OK)
+                    return st;
+            }
+            if (s->ne == ne0)
+                qmc__scene_warn(s, "polygon of zero area dropped");
+            return QMC_OK;
+        }
+    }
     size_t v0 = s->nv, t0 = s->nt;
     for (size_t i = 0; i < total; i++) {
         for (int k = 0; k < 3; k++) {
@@ -743,4 +940,50 @@ size_t qmc_scene_warning_kept(const qmc_scene *s)
 const qmc_error_info *qmc_scene_warning(const qmc_scene *s, size_t i)
 {
     return s && i < s->nwarn_kept ? &s->warn[i] : NULL;
+}
+
+/* ---- the furnace of the paper's Table 1 ------------------------------- */
+
+qmc_status qmc_scene_make_furnace(qmc_scene **out, unsigned n, double rho,
+                                  double L0, const qmc_scene_options *opt)
+{
+    if (!out)
+        return QMC_ERR_INVALID_ARG;
+    *out = NULL;
+    if (n == 0 || n > 1024 || !(rho >= 0.0 && rho < 1.0) || !isfinite(L0) ||
+        L0 < 0.0)
+        return QMC_ERR_INVALID_ARG;
+    qmc_scene *s = NULL;
+    qmc_status st = qmc_scene_create(&s, opt);
+    if (st != QMC_OK)
+        return st;
+    qmc_material m;
+    qmc_material_default(&m);
+    for (int c = 0; c < 3; c++) {
+        m.rho_d[c] = rho;
+        m.emission[c] = L0;
+    }
+    m.sides = 1;
+    m.name = "furnace";
+    uint32_t id = 0;
+    st = qmc_scene_add_material(s, &m, &id);
+    /* corners counter-clockwise seen from inside the cube */
+    static const double faces[6][12] = {
+        {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, /* z = 0 */
+        {0, 0, 1, 0, 1, 1, 1, 1, 1, 1, 0, 1}, /* z = 1 */
+        {0, 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1}, /* x = 0 */
+        {1, 0, 0, 1, 0, 1, 1, 1, 1, 1, 1, 0}, /* x = 1 */
+        {0, 0, 0, 0, 0, 1, 1, 0, 1, 1, 0, 0}, /* y = 0 */
+        {0, 1, 0, 1, 1, 0, 1, 1, 1, 0, 1, 1}, /* y = 1 */
+    };
+    for (int f = 0; f < 6 && st == QMC_OK; f++)
+        st = qmc__scene_add_grid(s, id, faces[f], NULL, n, n);
+    if (st == QMC_OK)
+        st = qmc_scene_finish(s);
+    if (st != QMC_OK) {
+        qmc_scene_destroy(s);
+        return st;
+    }
+    *out = s;
+    return QMC_OK;
 }
