@@ -25,6 +25,8 @@
 
 #include <qmcgi/ward.h>
 
+#include "ward_textbook.h"
+
 #define PI 3.14159265358979323846
 
 static double now(void)
@@ -75,41 +77,15 @@ typedef struct base_brdf {
 static double base_eval(const base_brdf *b, const double wi[3],
                         const double wo[3])
 {
-    double ci = wi[2], co = wo[2];
-    if (ci <= 0 || co <= 0)
+    if (wi[2] <= 0 || wo[2] <= 0)
         return 0;
-    double h[3] = {wi[0] + wo[0], wi[1] + wo[1], wi[2] + wo[2]};
-    double l = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
-    for (int k = 0; k < 3; k++)
-        h[k] /= l;
-    double th = acos(fmin(1.0, h[2]));
-    double t = tan(th), a2 = b->alpha * b->alpha;
-    double e = exp(-t * t / a2), s;
-    if (b->v == QMC_WARD_ORIGINAL) {
-        s = e / (4 * PI * a2 * sqrt(ci * co));
-    } else if (b->v == QMC_WARD_DUER) {
-        s = e / (4 * PI * a2 * ci * co);
-    } else {
-        double ih = wi[0] * h[0] + wi[1] * h[1] + wi[2] * h[2], c = cos(th);
-        s = e / (4 * PI * a2 * ih * ih * c * c * c * c);
-    }
-    return b->rd / PI + b->rs * s;
+    return b->rd / PI + b->rs * ward_tb_lobe(b->v, b->alpha, wi, wo);
 }
 
 static double base_pdf(const base_brdf *b, const double wo[3],
                        const double wi[3])
 {
-    if (wi[2] <= 0 || wo[2] <= 0)
-        return 0;
-    double h[3] = {wi[0] + wo[0], wi[1] + wo[1], wi[2] + wo[2]};
-    double l = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
-    for (int k = 0; k < 3; k++)
-        h[k] /= l;
-    double th = acos(fmin(1.0, h[2]));
-    double t = tan(th), c = cos(th), a2 = b->alpha * b->alpha;
-    double oh = wo[0] * h[0] + wo[1] * h[1] + wo[2] * h[2];
-    double ps = exp(-t * t / a2) / (4 * PI * a2 * oh * c * c * c);
-    return (1 - b->p_spec) * wi[2] / PI + b->p_spec * ps;
+    return ward_tb_pdf(b->p_spec, b->alpha, wo, wi);
 }
 
 /* Same map from u as the library; weight = eval * cos / pdf. Returns the
