@@ -9,5 +9,6 @@
 
 #include "qmcgi/common.h"
 #include "qmcgi/seq.h"
+#include "qmcgi/ward.h"
 
 #endif /* QMCGI_QMCGI_H */
