@@ -5,6 +5,7 @@
  * the numeric hazards listed in docs/ward.md. */
 #include <float.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -1481,6 +1482,66 @@ static void mirror_albedo_and_eval(void **state)
     }
 }
 
+/* ---- threads ------------------------------------------------------------ */
+
+enum { TJ_N = 20000 };
+
+typedef struct thread_job {
+    const qmc_ward *b;
+    const double *x; /* TJ_N x 3 */
+    double *out;     /* TJ_N x 5: weight, wi, pdf */
+    double albedo[3];
+} thread_job;
+
+static void *thread_run(void *arg)
+{
+    thread_job *j = (thread_job *)arg;
+    double wo[3];
+    dir_from_angles(1.1, 0.3, wo);
+    for (int i = 0; i < TJ_N; i++) {
+        qmc_ward_sample_result r;
+        qmc_ward_sample(j->b, wo, j->x + 3 * i, &r);
+        double *o = j->out + 5 * i;
+        o[0] = r.weight[0];
+        memcpy(o + 1, r.wi, sizeof r.wi);
+        o[4] = qmc_ward_pdf(j->b, wo, r.wi);
+    }
+    qmc_ward_albedo_sobol(j->b, wo, 1 << 12, j->albedo);
+    return NULL;
+}
+
+static void queries_are_thread_safe(void **state)
+{
+    (void)state;
+    /* one material shared by four threads: every thread gets the results
+     * of a lone run, bit for bit */
+    qmc_ward *b = make(QMC_WARD_BALANCED, 0.3, 0.6, 0.15);
+    double *x = malloc(sizeof(double) * 3 * TJ_N);
+    double *ref = malloc(sizeof(double) * 5 * TJ_N);
+    double *outs = malloc(sizeof(double) * 5 * TJ_N * 4);
+    assert_true(x && ref && outs);
+    qmc_points(3, TJ_N, x);
+    thread_job lone = {b, x, ref, {0, 0, 0}};
+    thread_run(&lone);
+    thread_job jobs[4];
+    pthread_t th[4];
+    for (int t = 0; t < 4; t++) {
+        jobs[t] = (thread_job){b, x, outs + (size_t)5 * TJ_N * t, {0, 0, 0}};
+        assert_int_equal(pthread_create(&th[t], NULL, thread_run, &jobs[t]),
+                         0);
+    }
+    for (int t = 0; t < 4; t++)
+        pthread_join(th[t], NULL);
+    for (int t = 0; t < 4; t++) {
+        assert_memory_equal(jobs[t].out, ref, sizeof(double) * 5 * TJ_N);
+        assert_memory_equal(jobs[t].albedo, lone.albedo, sizeof lone.albedo);
+    }
+    free(outs);
+    free(ref);
+    free(x);
+    qmc_ward_destroy(b);
+}
+
 /* ---- frame -------------------------------------------------------------- */
 
 static void frame_is_orthonormal_everywhere(void **state)
@@ -1561,6 +1622,7 @@ int main(void)
         cmocka_unit_test(sampling_is_monotone),
         cmocka_unit_test(lobe_choice_follows_reflectivities),
         cmocka_unit_test(mirror_albedo_and_eval),
+        cmocka_unit_test(queries_are_thread_safe),
         cmocka_unit_test(frame_is_orthonormal_everywhere),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
