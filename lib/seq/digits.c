@@ -365,67 +365,140 @@ static void halton_increment_from(const qmc_seq *s, halton_cursor *v,
         v->t[j] = qmc__digits_tail(dd, s->scramble, digits);
 }
 
-/* The unscrambled step for all coordinates: write the point, add one to
- * digit 0, and carry for the few coordinates whose digit 0 wraps. The
- * value RN(a / b^K) is one division, or, with a fused multiply-add, the
- * product by the rounded reciprocal y and Markstein's correction
- * q + (a - b^K q) y, which is the same correctly rounded quotient when y
- * is RN(1/b^K) and q is within one ulp (Markstein 1990). */
-static inline __attribute__((always_inline)) void
-halton_step_body(const qmc_seq *s, void *cursor, uint64_t i,
-                 double *restrict y, int use_fma)
+/* The unscrambled carry of coordinate j whose digit 0 has just wrapped
+ * (R already back below b^K): digits 1, 2, ... */
+static void halton_carry_unscrambled(const qmc_seq *s, halton_cursor *v,
+                                     unsigned j)
 {
-    halton_cursor v = halton_cursor_view(s, cursor);
-    const unsigned n = digit_coords(s);
-    uint64_t *restrict R = v.R;
-    const double *restrict t = v.t;
-    int64_t *restrict wrapped = v.wrapped;
-    const double *restrict bK = s->halton_bK;
-    const double *restrict inv = s->halton_inv_bK;
-    const uint64_t *restrict w0 = s->halton_w0;
-    const uint64_t *restrict wrap = s->halton_wrap;
-    for (unsigned j = 0; j < n; j++) {
-        /* R < 2^52: the signed compare vectorises */
-        int64_t r = (int64_t)R[j];
-        double a = qmc__u52_to_double(R[j]) + t[j];
-        double x;
+    const qmc__digit_dim *dd = &s->dd[j];
+    uint32_t *digits = v->digits + (size_t)j * QMC__MAX_DIGITS;
+    const uint32_t b = dd->base;
+    for (uint32_t k = 1; k < dd->nlow; k++) {
+        if (++digits[k] < b) {
+            v->R[j] += dd->weight[k];
+            return;
+        }
+        digits[k] = 0;
+        v->R[j] -= (uint64_t)(b - 1) * dd->weight[k];
+    }
+    halton_increment_from(s, v, j, dd->nlow);
+}
+
+/* The unscrambled step, for coordinates j0..j1-1 (at most 64): write the
+ * point, add one to digit 0, and return the mask of the coordinates whose
+ * digit 0 wrapped (R was at or above (b-1) b^(K-1)). The value RN(a/b^K)
+ * is one division, or, with a fused multiply-add, the product by the
+ * rounded reciprocal y and Markstein's correction q + (a - b^K q) y: the
+ * same correctly rounded quotient, as y = RN(1/b^K) and q is within one
+ * ulp (Markstein 1990). */
+static inline __attribute__((always_inline)) uint64_t
+halton_block_scalar(const qmc_seq *s, uint64_t *restrict R,
+                    const double *restrict t, unsigned j0, unsigned j1,
+                    double *restrict y, int use_fma)
+{
+    uint64_t mask = 0;
+    for (unsigned j = j0; j < j1; j++) {
+        double a = qmc__u52_to_double(R[j]) + t[j], x;
         if (use_fma) {
-            double q = a * inv[j];
-            x = fma(fma(-q, bK[j], a), inv[j], q);
+            double q = a * s->halton_inv_bK[j];
+            x = fma(fma(-q, s->halton_bK[j], a), s->halton_inv_bK[j], q);
         } else {
-            x = a / bK[j];
+            x = a / s->halton_bK[j];
         }
         y[j] = x < QMC__ONE_MINUS_EPS ? x : QMC__ONE_MINUS_EPS;
-        wrapped[j] = r >= (int64_t)wrap[j];
-        R[j] = (uint64_t)r + w0[j];
+        mask |= (uint64_t)(R[j] >= s->halton_wrap[j]) << (j - j0);
+        R[j] += s->halton_w0[j];
     }
-    /* Coordinate 0 is base 2, which wraps every other step: below 2^52
-     * (= b^K) its R is the index with its bits reversed. */
-    if (i + 1 < s->halton_bK_int[0])
-        R[0] = qmc__reverse_bits64(i + 1) >> 12;
-    else
-        halton_seek_coord(s, &v, 0, i + 1);
-    for (unsigned j = 1; j < n; j++) {
-        if (wrapped[j]) {
-            R[j] -= s->halton_bK_int[j];
-            halton_increment_from(s, &v, j, 1);
-        }
+    return mask;
+}
+
+/* After a block: coordinate 0 is base 2, which wraps every other step;
+ * below 2^52 (its b^K) its R is the index with its bits reversed. Then
+ * the carries of the coordinates that wrapped. */
+static void halton_finish_block(const qmc_seq *s, halton_cursor *v,
+                                uint64_t i, unsigned j0, uint64_t mask)
+{
+    if (j0 == 0) {
+        if (i + 1 < s->halton_bK_int[0])
+            v->R[0] = qmc__reverse_bits64(i + 1) >> 12;
+        else
+            halton_seek_coord(s, v, 0, i + 1);
+        mask &= ~(uint64_t)1;
+    }
+    for (; mask; mask &= mask - 1) {
+        unsigned k = j0 + (unsigned)__builtin_ctzll(mask);
+        v->R[k] -= s->halton_bK_int[k];
+        halton_carry_unscrambled(s, v, k);
     }
 }
 
 static void halton_step_generic(const qmc_seq *s, void *cursor, uint64_t i,
                                 double *y)
 {
-    halton_step_body(s, cursor, i, y, 0);
+    halton_cursor v = halton_cursor_view(s, cursor);
+    const unsigned n = digit_coords(s);
+    for (unsigned j0 = 0; j0 < n; j0 += 64) {
+        unsigned j1 = n - j0 < 64 ? n : j0 + 64;
+        uint64_t mask = halton_block_scalar(s, v.R, v.t, j0, j1, y, 0);
+        halton_finish_block(s, &v, i, j0, mask);
+    }
 }
 
 #if QMC__X86_DISPATCH
+__attribute__((target("avx2,fma"))) static uint64_t
+halton_block_avx2(const qmc_seq *s, uint64_t *R, const double *t,
+                  unsigned j0, unsigned j1, double *y)
+{
+    const __m256i magic = _mm256_set1_epi64x(0x4330000000000000LL);
+    const __m256d two52 = _mm256_set1_pd(0x1p52);
+    const __m256d below1 = _mm256_set1_pd(QMC__ONE_MINUS_EPS);
+    uint64_t mask = 0;
+    unsigned j = j0;
+    for (; j + 4 <= j1; j += 4) {
+        __m256i r = _mm256_loadu_si256((const __m256i *)(const void *)(R + j));
+        __m256d a = _mm256_sub_pd(
+            _mm256_castsi256_pd(_mm256_or_si256(r, magic)), two52);
+        a = _mm256_add_pd(a, _mm256_loadu_pd(t + j));
+        __m256d inv = _mm256_loadu_pd(s->halton_inv_bK + j);
+        __m256d q = _mm256_mul_pd(a, inv);
+        __m256d e = _mm256_fnmadd_pd(q, _mm256_loadu_pd(s->halton_bK + j), a);
+        __m256d x = _mm256_fmadd_pd(e, inv, q);
+        _mm256_storeu_pd(y + j, _mm256_min_pd(x, below1));
+        /* R < 2^52, so the signed compare is right: not wrapped = wrap > R */
+        __m256i w = _mm256_loadu_si256(
+            (const __m256i *)(const void *)(s->halton_wrap + j));
+        int stay = _mm256_movemask_pd(_mm256_castsi256_pd(_mm256_cmpgt_epi64(w, r)));
+        mask |= (uint64_t)(~stay & 15) << (j - j0);
+        r = _mm256_add_epi64(
+            r, _mm256_loadu_si256(
+                   (const __m256i *)(const void *)(s->halton_w0 + j)));
+        _mm256_storeu_si256((__m256i *)(void *)(R + j), r);
+    }
+    return mask | halton_block_scalar(s, R, t, j, j1, y, 1) << (j - j0);
+}
+
 __attribute__((target("avx2,fma"))) static void
 halton_step_avx2(const qmc_seq *s, void *cursor, uint64_t i, double *y)
 {
-    halton_step_body(s, cursor, i, y, 1);
+    halton_cursor v = halton_cursor_view(s, cursor);
+    const unsigned n = digit_coords(s);
+    for (unsigned j0 = 0; j0 < n; j0 += 64) {
+        unsigned j1 = n - j0 < 64 ? n : j0 + 64;
+        uint64_t mask = halton_block_avx2(s, v.R, v.t, j0, j1, y);
+        halton_finish_block(s, &v, i, j0, mask);
+    }
 }
 #endif
+
+/* The steps of the unscrambled Halton and Hammersley cursor. */
+static void halton_steps_unscrambled(const qmc_seq *s, void *cursor,
+                                     uint64_t i, size_t count, double *x)
+{
+    for (size_t k = 0; k < count; k++, i++, x += s->dims) {
+        hammersley_first(s, i, x);
+        s->halton_step(s, cursor, i, x + s->first_digit_coord);
+    }
+}
 
 static void halton_cursor_next(const qmc_seq *s, void *c, uint64_t i,
                                int advance, double *x)
@@ -544,6 +617,8 @@ qmc_status qmc__halton_init(qmc_seq *s)
     if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))
         s->halton_step = halton_step_avx2;
 #endif
+    if (s->scramble == QMC_SCRAMBLE_NONE)
+        s->steps = halton_steps_unscrambled;
     return n ? halton_tables(s, n) : QMC_OK;
 }
 

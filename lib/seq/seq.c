@@ -149,7 +149,12 @@ qmc_status qmc_seq_points(const qmc_seq *s, uint64_t first, size_t count,
     if (!c)
         return QMC_ERR_OUT_OF_MEMORY;
     s->ops->cursor_seek(s, c, first);
-    for (size_t k = 0; k < count; k++)
+    size_t k = 0;
+    if (s->steps) {
+        k = count - 1;
+        s->steps(s, c, first, k, x);
+    }
+    for (; k < count; k++)
         s->ops->cursor_next(s, c, first + k, k + 1 < count,
                             x + k * (size_t)s->dims);
     qmc__free(&s->alloc, c);
@@ -160,10 +165,15 @@ qmc_status qmc_seq_next(qmc_seq *s, double *x)
 {
     if (!s || !x)
         return QMC_ERR_INVALID_ARG;
+    uint64_t i = s->cursor_index;
+    int advance = i < s->max_index; /* false once done */
+    if (advance && s->steps) {
+        s->steps(s, s->cursor, i, 1, x);
+        s->cursor_index = i + 1;
+        return QMC_OK;
+    }
     if (s->cursor_done)
         return QMC_ERR_RANGE;
-    uint64_t i = s->cursor_index;
-    int advance = i < s->max_index;
     s->ops->cursor_next(s, s->cursor, i, advance, x);
     if (advance)
         s->cursor_index = i + 1;

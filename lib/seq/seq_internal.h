@@ -97,6 +97,7 @@ typedef struct qmc__digit_dim {
  * run time; elsewhere the portable loop is the only one. */
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define QMC__X86_DISPATCH 1
+#include <immintrin.h>
 #else
 #define QMC__X86_DISPATCH 0
 #endif
@@ -185,11 +186,18 @@ struct qmc_seq {
     uint32_t *faure_c;    /* dims matrices P x P: C_j(k,l) at [j][k][l]  */
 
     /* Sobol' */
-    uint64_t *sobol_dir;  /* 64 x dims, [bit][dim]                       */
+    uint64_t *sobol_dir;  /* 64 x stride, [bit][dim]                     */
+    unsigned sobol_stride; /* dims rounded up to a multiple of 4         */
     uint64_t *sobol_key;  /* per dim: XOR mask or Owen seed              */
 
     /* EICG */
     uint64_t *eicg_a, *eicg_b;
+
+    /* write points i..i+count-1 of the cursor (at i) to x and advance it
+     * to i+count (<= max_index): the fast path of qmc_seq_next and
+     * qmc_seq_points when the kind has one, else NULL */
+    void (*steps)(const struct qmc_seq *s, void *cursor, uint64_t i,
+                  size_t count, double *x);
 
     /* the cursor of qmc_seq_next */
     void *cursor;

@@ -65,7 +65,7 @@ static void sobol_point(const qmc_seq *s, uint64_t i, double *x)
         memset(v, 0, n * sizeof *v);
         for (uint64_t bits = g; bits; bits &= bits - 1) {
             const uint64_t *row = s->sobol_dir +
-                                  (size_t)__builtin_ctzll(bits) * s->dims +
+                                  (size_t)__builtin_ctzll(bits) * s->sobol_stride +
                                   first;
             for (unsigned d = 0; d < n; d++)
                 v[d] ^= row[d];
@@ -76,7 +76,7 @@ static void sobol_point(const qmc_seq *s, uint64_t i, double *x)
 
 static size_t sobol_cursor_bytes(const qmc_seq *s)
 {
-    return (size_t)s->dims * sizeof(uint64_t);
+    return (size_t)s->sobol_stride * sizeof(uint64_t);
 }
 
 static void sobol_cursor_seek(const qmc_seq *s, void *c, uint64_t i)
@@ -86,37 +86,92 @@ static void sobol_cursor_seek(const qmc_seq *s, void *c, uint64_t i)
     memset(v, 0, s->dims * sizeof *v);
     for (uint64_t bits = g; bits; bits &= bits - 1) {
         const uint64_t *row =
-            s->sobol_dir + (size_t)__builtin_ctzll(bits) * s->dims;
+            s->sobol_dir + (size_t)__builtin_ctzll(bits) * s->sobol_stride;
         for (unsigned d = 0; d < s->dims; d++)
             v[d] ^= row[d];
     }
 }
 
+static const uint64_t *gray_row(const qmc_seq *s, uint64_t i)
+{
+    return s->sobol_dir + (size_t)__builtin_ctzll(i + 1) * s->sobol_stride;
+}
+
 /* Gray code: point i+1 differs from point i by the direction numbers of
- * the lowest set bit of i+1. */
+ * the lowest set bit of i+1. This is the general step (any scrambling);
+ * unscrambled and digit-shifted cursors take sobol_step_* below. */
 static void sobol_cursor_next(const qmc_seq *s, void *c, uint64_t i,
                               int advance, double *x)
 {
-    uint64_t *restrict v = c;
-    const unsigned n = s->dims;
-    if (!advance) {
-        write_point(s, v, 0, n, x);
+    uint64_t *v = c;
+    write_point(s, v, 0, s->dims, x);
+    if (!advance)
         return;
-    }
-    const uint64_t *restrict row =
-        s->sobol_dir + (size_t)__builtin_ctzll(i + 1) * n;
-    if (s->scramble == QMC_SCRAMBLE_NONE) {
+    const uint64_t *row = gray_row(s, i);
+    for (unsigned d = 0; d < s->dims; d++)
+        v[d] ^= row[d];
+}
+
+/* The cursor step, unscrambled or digit-shifted: one pass over the
+ * coordinates that writes the point and steps the Gray code (the keys
+ * are zero when unscrambled). */
+static void sobol_steps_generic(const qmc_seq *s, void *cursor, uint64_t i,
+                                size_t count, double *restrict x)
+{
+    uint64_t *restrict v = cursor;
+    const uint64_t *restrict key = s->sobol_key;
+    const unsigned n = s->dims;
+    for (size_t k = 0; k < count; k++, i++, x += n) {
+        const uint64_t *restrict row = gray_row(s, i);
         for (unsigned d = 0; d < n; d++) {
-            x[d] = bits_to_unit(v[d]);
-            v[d] ^= row[d];
-        }
-    } else {
-        for (unsigned d = 0; d < n; d++) {
-            x[d] = sobol_output(s, d, v[d]);
+            x[d] = bits_to_unit(v[d] ^ key[d]);
             v[d] ^= row[d];
         }
     }
 }
+
+#if QMC__X86_DISPATCH
+/* The same, four coordinates at a time over the padded rows; the last
+ * group stores only the coordinates that exist. */
+static inline __attribute__((target("avx2"), always_inline)) void
+sobol_step_avx2(const qmc_seq *s, uint64_t *v, const uint64_t *row,
+                double *x)
+{
+    const uint64_t *key = s->sobol_key;
+    const unsigned n = s->dims;
+    const __m256i one_bits = _mm256_set1_epi64x(0x3ff0000000000000LL);
+    const __m256d one = _mm256_set1_pd(1.0);
+    unsigned d = 0;
+    for (;; d += 4) {
+        __m256i a = _mm256_loadu_si256((const __m256i *)(const void *)(v + d));
+        __m256i b = _mm256_xor_si256(
+            a, _mm256_loadu_si256((const __m256i *)(const void *)(key + d)));
+        b = _mm256_or_si256(_mm256_srli_epi64(b, 12), one_bits);
+        __m256d y = _mm256_sub_pd(_mm256_castsi256_pd(b), one);
+        a = _mm256_xor_si256(
+            a, _mm256_loadu_si256((const __m256i *)(const void *)(row + d)));
+        _mm256_storeu_si256((__m256i *)(void *)(v + d), a);
+        if (d + 4 > n) {
+            const __m256i lane = _mm256_set_epi64x(3, 2, 1, 0);
+            __m256i keep = _mm256_cmpgt_epi64(
+                _mm256_set1_epi64x((long long)(n - d)), lane);
+            _mm256_maskstore_pd(x + d, keep, y);
+            return;
+        }
+        _mm256_storeu_pd(x + d, y);
+        if (d + 4 == n)
+            return;
+    }
+}
+
+__attribute__((target("avx2"))) static void
+sobol_steps_avx2(const qmc_seq *s, void *cursor, uint64_t i, size_t count,
+                 double *x)
+{
+    for (size_t k = 0; k < count; k++, i++, x += s->dims)
+        sobol_step_avx2(s, cursor, gray_row(s, i), x);
+}
+#endif
 
 static const qmc__seq_ops sobol_ops = {sobol_point, sobol_cursor_bytes,
                                        sobol_cursor_seek, sobol_cursor_next};
@@ -146,9 +201,12 @@ static void direction_numbers(unsigned dim, const uint32_t *m, uint64_t *v)
 
 qmc_status qmc__sobol_init(qmc_seq *s)
 {
-    s->sobol_dir = qmc__calloc(&s->alloc, (size_t)64 * s->dims,
+    /* rows padded with zeros to whole vectors of 4 */
+    s->sobol_stride = (s->dims + 3) & ~3u;
+    s->sobol_dir = qmc__calloc(&s->alloc, (size_t)64 * s->sobol_stride,
                                sizeof *s->sobol_dir);
-    s->sobol_key = qmc__calloc(&s->alloc, s->dims, sizeof *s->sobol_key);
+    s->sobol_key = qmc__calloc(&s->alloc, s->sobol_stride,
+                               sizeof *s->sobol_key);
     if (!s->sobol_dir || !s->sobol_key)
         return QMC_ERR_OUT_OF_MEMORY;
     const uint32_t *m = qmc__sobol_m;
@@ -157,10 +215,19 @@ qmc_status qmc__sobol_init(qmc_seq *s)
         direction_numbers(d, m, v);
         m += qmc__sobol_degree[d];
         for (unsigned k = 0; k < 64; k++)
-            s->sobol_dir[(size_t)k * s->dims + d] = v[k];
-        s->sobol_key[d] = qmc__hash3(s->seed, d, 0x534f42);
+            s->sobol_dir[(size_t)k * s->sobol_stride + d] = v[k];
+        s->sobol_key[d] = s->scramble == QMC_SCRAMBLE_NONE
+                              ? 0
+                              : qmc__hash3(s->seed, d, 0x534f42);
     }
     s->max_index = UINT64_MAX;
     s->ops = &sobol_ops;
+    if (s->scramble != QMC_SCRAMBLE_OWEN) {
+        s->steps = sobol_steps_generic;
+#if QMC__X86_DISPATCH
+        if (__builtin_cpu_supports("avx2"))
+            s->steps = sobol_steps_avx2;
+#endif
+    }
     return QMC_OK;
 }

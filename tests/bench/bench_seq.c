@@ -3,7 +3,8 @@
  * Halton generators, incremental (qmc_seq_next), random access
  * (qmc_seq_point) and in blocks (qmc_seq_points), next to GSL's
  * gsl_qrng_sobol and gsl_qrng_halton measured in the same run.
- * Each figure is the median of --repeat runs (default 7), one thread.
+ * Each figure is the median of --repeat runs (default 7), one thread; the
+ * generators take turns within each repetition.
  *
  *   bench_seq [--points N] [--repeat R]
  */
@@ -83,15 +84,6 @@ static double run_once(mode m, const gsl_qrng_type *gt, qmc_seq_kind kind,
     return t1 - t0;
 }
 
-static double ns_per_point(mode m, const gsl_qrng_type *gt, qmc_seq_kind k,
-                           unsigned d, size_t points, int repeat, double *buf)
-{
-    double t[64];
-    for (int r = 0; r < repeat; r++)
-        t[r] = run_once(m, gt, k, d, points, buf);
-    return median(t, repeat) * 1e9 / (double)points;
-}
-
 int main(int argc, char **argv)
 {
     size_t points = 0;
@@ -118,15 +110,19 @@ int main(int argc, char **argv)
         for (size_t di = 0; di < 3; di++) {
             unsigned d = dims[di];
             size_t n = points ? points : (size_t)(4e6 / d) + 1000;
-            double g = ns_per_point(GSL_RUN, gt, k, d, n, repeat, buf);
+            /* the modes take turns in every repetition, so that a busy
+             * machine slows them alike and the ratios stay meaningful */
+            double t[4][64];
+            for (int r = 0; r < repeat; r++)
+                for (int m = 0; m < 4; m++)
+                    t[m][r] = run_once((mode)m, gt, k, d, n, buf);
             const char *labels[] = {"gsl_qrng_get", "qmc_seq_next",
                                     "qmc_seq_point", "qmc_seq_points(1024)"};
+            double g = median(t[0], repeat) * 1e9 / (double)n;
             for (int m = 0; m < 4; m++) {
-                double t = m == 0 ? g
-                                  : ns_per_point((mode)m, gt, k, d, n, repeat,
-                                                 buf);
+                double ns = median(t[m], repeat) * 1e9 / (double)n;
                 printf("%-7s %4u %-22s %10.2f %10.3f %8.2fx\n", name, d,
-                       labels[m], t, t / d, g / t);
+                       labels[m], ns, ns / d, g / ns);
             }
         }
     }
