@@ -1415,6 +1415,20 @@ static void includes(void **state)
     o.max_include_depth = 3;
     assert_int_equal(qmc_scene_load_mgf_opt(&s, p, &o, &e), QMC_OK);
     qmc_scene_destroy(s);
+    /* includes can be refused (untrusted input) */
+    o.max_include_depth = 64;
+    o.no_includes = 1;
+    snprintf(p, sizeof p, "%s/main.mgf", dir);
+    assert_int_equal(qmc_scene_load_mgf_opt(&s, p, &o, &e), QMC_ERR_PARSE);
+    assert_int_equal(e.line, 3);
+    assert_non_null(strstr(e.message, "disabled"));
+    /* an absolute path works, with a warning (MGF wants relative ones) */
+    char abs_inc[1300];
+    snprintf(abs_inc, sizeof abs_inc, "i %s/tri.mgf\n", dir);
+    assert_int_equal(load_text(&s, abs_inc, NULL, &e), QMC_OK);
+    assert_int_equal(info_of(s).element_count, 1);
+    assert_non_null(strstr(qmc_scene_warning(s, 0)->message, "absolute"));
+    qmc_scene_destroy(s);
     /* a directory as include */
     write_file(dir, "dir.mgf", "i sub\n");
     snprintf(p, sizeof p, "%s/dir.mgf", dir);

@@ -70,6 +70,10 @@ typedef struct qmc_scene_options {
     int strict;
     /* MGF: deepest include nesting (default 64). */
     unsigned max_include_depth;
+    /* MGF: refuse includes (`i` is then a QMC_ERR_PARSE error), for input
+     * from untrusted sources, which could otherwise name any readable
+     * file. Default 0. */
+    int no_includes;
     /* Meshing of surface elements (metres, default 0 = off). When > 0,
      * every polygon (MGF face, curved-primitive facet, or
      * qmc_scene_add_polygon) larger than this is split into several

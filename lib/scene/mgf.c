@@ -22,6 +22,7 @@
 #define MGF_MAXARGS 1024
 #define MGF_MAXARRAY 8
 #define MGF_MAX_INSTANCES 10000000.0
+#define MGF_MAX_FILE ((size_t)1 << 30)
 #define PI 3.14159265358979323846
 
 /* ---- small containers ------------------------------------------------ */
@@ -1622,6 +1623,11 @@ static qmc_status read_whole(mgf *P, const char *path, char **buf,
     char *b = NULL;
     for (;;) {
         if (n == cap) {
+            if (cap >= MGF_MAX_FILE) {
+                qmc__free(P->a, b);
+                fclose(f);
+                return QMC_ERR_RANGE;
+            }
             size_t c = cap;
             if (qmc__grow(P->a, (void **)&b, &c, cap ? cap * 2 : 65536, 1,
                           n)) {
@@ -1651,7 +1657,14 @@ static qmc_status read_whole(mgf *P, const char *path, char **buf,
 static qmc_status e_include(mgf *P)
 {
     TRY(want_argc(P, 2, -1, "i path [transform]"));
+    if (P->s->opt.no_includes)
+        return fail_arg(P, 0, "includes are disabled (no_includes option)");
     const char *rel = P->argv[1];
+    if (rel[0] == '/' || (rel[0] && rel[1] == ':') || rel[0] == '\\')
+        warn_arg(P, 1,
+                 "absolute include path '%.60s' (MGF allows relative paths "
+                 "only)",
+                 rel);
     char *path = join_path(P, P->file->path, rel);
     if (!path)
         return oom(P);
@@ -1905,14 +1918,17 @@ static qmc_status load_file(mgf *P, const char *path, const char *text,
     } else {
         qmc_status st = read_whole(P, path, &F.owned, &F.len);
         if (st != QMC_OK) {
+            const char *why = st == QMC_ERR_RANGE
+                                  ? "is larger than 1 GiB"
+                                  : "cannot be opened or read";
             qmc__free(P->a, F.path);
             if (st == QMC_ERR_OUT_OF_MEMORY)
                 return oom(P);
             if (argi >= 0)
                 return fail_at(P, QMC_ERR_IO, P->tl[argi], P->tc[argi],
-                               "cannot read include file '%.100s'", path);
-            return qmc__error_set(P->err, QMC_ERR_IO, path, 0, 0,
-                                  "cannot open or read the file");
+                               "include file '%.100s' %s", path, why);
+            return qmc__error_set(P->err, QMC_ERR_IO, path, 0, 0, "file %s",
+                                  why);
         }
         F.buf = F.owned;
     }

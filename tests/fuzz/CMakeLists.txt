@@ -1,0 +1,26 @@
+# Fuzzing of the MGF loader (scene module).
+# - fuzz_mgf_replay: the harness linked with a small driver that replays
+#   tests/fuzz/corpus and examples/scenes; always built, run by ctest.
+# - fuzz_mgf: the libFuzzer binary, with -DQMCGI_BUILD_FUZZERS=ON and clang
+#   (tests/fuzz/run-fuzz.sh configures such a build and runs a bounded
+#   session from the corpus).
+if(NOT "scene" IN_LIST QMCGI_BUILT_MODULES)
+  return()
+endif()
+
+add_executable(fuzz_mgf_replay fuzz_mgf.c replay.c)
+target_link_libraries(fuzz_mgf_replay PRIVATE qmcgi_static)
+add_test(NAME fuzz_mgf_replay
+  COMMAND fuzz_mgf_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus
+          ${PROJECT_SOURCE_DIR}/examples/scenes)
+
+option(QMCGI_BUILD_FUZZERS "Build the libFuzzer harnesses (clang)" OFF)
+if(QMCGI_BUILD_FUZZERS)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "qmcgi: QMCGI_BUILD_FUZZERS needs clang")
+  endif()
+  add_executable(fuzz_mgf fuzz_mgf.c)
+  target_link_libraries(fuzz_mgf PRIVATE qmcgi_static)
+  target_compile_options(fuzz_mgf PRIVATE -fsanitize=fuzzer)
+  target_link_options(fuzz_mgf PRIVATE -fsanitize=fuzzer)
+endif()
