@@ -37,3 +37,6 @@ add_test(NAME install_and_link
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_C_COMPILER}
           "${CMAKE_C_FLAGS}" $<IF:$<BOOL:${QMCGI_SANITIZE}>,-fsanitize=address$<SEMICOLON>-fsanitize=undefined,>)
 set_tests_properties(install_and_link PROPERTIES TIMEOUT 600)
+
+# Fuzz harnesses and the replay of their corpus (tests/fuzz/).
+add_subdirectory(fuzz)
