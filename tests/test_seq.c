@@ -633,6 +633,49 @@ static void incremental_equals_random_access(void **state)
     qmc_seq_destroy(f);
 }
 
+/* The cursor steps chosen for the CPU (AVX2, FMA) and the portable ones
+ * give the same bits, in every dimension count (partial vectors, more than
+ * 64 coordinates), across the base-2 switch at 2^52, and both agree with
+ * random access. */
+static void simd_and_portable_steps_agree(void **state)
+{
+    (void)state;
+    const qmc_seq_kind kinds[] = {QMC_SEQ_HALTON, QMC_SEQ_HAMMERSLEY,
+                                  QMC_SEQ_SOBOL};
+    const unsigned dims[] = {1, 2, 3, 5, 16, 40, 70, 130};
+    const uint64_t starts[] = {0, (UINT64_C(1) << 52) - 100,
+                               UINT64_C(0xffffffff) - 50};
+    for (size_t k = 0; k < 3; k++) {
+        for (int scr = 0; scr <= 1; scr++) {
+            if (scr && kinds[k] != QMC_SEQ_SOBOL)
+                continue;
+            for (size_t d = 0; d < sizeof dims / sizeof dims[0]; d++) {
+                uint64_t n = kinds[k] == QMC_SEQ_HAMMERSLEY ? UINT64_C(1) << 53 : 0;
+                qmc_seq *a = make(kinds[k], dims[d], (qmc_scramble)scr, 5, n);
+                qmc_seq *b = make(kinds[k], dims[d], (qmc_scramble)scr, 5, n);
+                qmc__seq_use_portable(b);
+                double *x = malloc(dims[d] * sizeof *x);
+                double *y = malloc(dims[d] * sizeof *y);
+                for (size_t t = 0; t < 3; t++) {
+                    size_t count = t ? 200 : 3000;
+                    assert_int_equal(qmc_seq_seek(a, starts[t]), QMC_OK);
+                    assert_int_equal(qmc_seq_seek(b, starts[t]), QMC_OK);
+                    for (size_t i = 0; i < count; i++) {
+                        assert_int_equal(qmc_seq_next(a, x), QMC_OK);
+                        assert_int_equal(qmc_seq_next(b, y), QMC_OK);
+                        assert_memory_equal(x, y, dims[d] * sizeof *x);
+                    }
+                    check_run(b, starts[t], 150);
+                }
+                free(x);
+                free(y);
+                qmc_seq_destroy(a);
+                qmc_seq_destroy(b);
+            }
+        }
+    }
+}
+
 static void cursor_exhausts_cleanly(void **state)
 {
     (void)state;
@@ -1033,6 +1076,7 @@ int main(void)
         cmocka_unit_test(drand48_matches_glibc),
         cmocka_unit_test(eicg_is_the_inversive_generator),
         cmocka_unit_test(incremental_equals_random_access),
+        cmocka_unit_test(simd_and_portable_steps_agree),
         cmocka_unit_test(cursor_exhausts_cleanly),
         cmocka_unit_test(hard_indices_give_values_or_range),
         cmocka_unit_test(never_one_under_scrambling),

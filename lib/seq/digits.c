@@ -474,6 +474,8 @@ halton_block_avx2(const qmc_seq *s, uint64_t *R, const double *t,
                    (const __m256i *)(const void *)(s->halton_w0 + j)));
         _mm256_storeu_si256((__m256i *)(void *)(R + j), r);
     }
+    if (j == j1)
+        return mask;
     return mask | halton_block_scalar(s, R, t, j, j1, y, 1) << (j - j0);
 }
 
@@ -589,6 +591,11 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
         rev += size;
     }
     return QMC_OK;
+}
+
+void qmc__halton_use_portable(qmc_seq *s)
+{
+    s->halton_step = halton_step_generic;
 }
 
 qmc_status qmc__halton_init(qmc_seq *s)

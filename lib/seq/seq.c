@@ -96,6 +96,14 @@ qmc_status qmc_seq_create(qmc_seq **out, qmc_seq_kind kind, unsigned dims,
     return QMC_OK;
 }
 
+void qmc__seq_use_portable(qmc_seq *s)
+{
+    if (s->kind == QMC_SEQ_SOBOL)
+        qmc__sobol_use_portable(s);
+    else if (s->kind == QMC_SEQ_HALTON || s->kind == QMC_SEQ_HAMMERSLEY)
+        qmc__halton_use_portable(s);
+}
+
 void qmc_seq_destroy(qmc_seq *s)
 {
     if (!s)

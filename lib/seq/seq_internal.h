@@ -205,6 +205,12 @@ struct qmc_seq {
     int cursor_done;
 };
 
+/* Switch s to the portable loops (for the tests: the CPU-specific ones
+ * must give the same bits). */
+void qmc__seq_use_portable(qmc_seq *s);
+void qmc__halton_use_portable(qmc_seq *s);
+void qmc__sobol_use_portable(qmc_seq *s);
+
 /* Per-kind set-up, called by qmc_seq_create after the common fields. */
 qmc_status qmc__halton_init(qmc_seq *s);
 qmc_status qmc__faure_init(qmc_seq *s);

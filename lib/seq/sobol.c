@@ -199,6 +199,12 @@ static void direction_numbers(unsigned dim, const uint32_t *m, uint64_t *v)
     }
 }
 
+void qmc__sobol_use_portable(qmc_seq *s)
+{
+    if (s->steps)
+        s->steps = sobol_steps_generic;
+}
+
 qmc_status qmc__sobol_init(qmc_seq *s)
 {
     /* rows padded with zeros to whole vectors of 4 */
