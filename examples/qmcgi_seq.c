@@ -149,5 +149,9 @@ int main(int argc, char **argv)
     qmc_seq_destroy(s);
     if (st != QMC_OK)
         return fail("discrepancy", st);
+    if (fflush(stdout) != 0 || ferror(stdout)) {
+        fprintf(stderr, "qmcgi-seq: cannot write the output\n");
+        return 1;
+    }
     return 0;
 }

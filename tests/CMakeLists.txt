@@ -38,5 +38,11 @@ add_test(NAME install_and_link
           "${CMAKE_C_FLAGS}" $<IF:$<BOOL:${QMCGI_SANITIZE}>,-fsanitize=address$<SEMICOLON>-fsanitize=undefined,>)
 set_tests_properties(install_and_link PROPERTIES TIMEOUT 600)
 
+# The command-line contracts of the examples (DESIGN.md section 5).
+if(TARGET qmcgi-seq)
+  add_test(NAME cli_qmcgi_seq
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_seq_cli.sh $<TARGET_FILE:qmcgi-seq>)
+endif()
+
 # Fuzz harnesses and the replay of their corpus (tests/fuzz/).
 add_subdirectory(fuzz)
