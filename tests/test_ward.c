@@ -878,6 +878,51 @@ static void albedo_three_ways_agree(void **state)
     free(x);
 }
 
+/* Sampling by inversion keeps the point set's uniformity: the albedo
+ * estimated with qmc_ward_sample() driven by a low-discrepancy set
+ * converges much faster than with independent random numbers (the
+ * balanced closed form at normal incidence, with a diffuse part so that
+ * the lobe choice by u[2] is exercised too). */
+static void qmc_input_beats_random_input(void **state)
+{
+    (void)state;
+    enum { N = 1 << 14, SEEDS = 8 };
+    double *x = malloc(sizeof(double) * 3 * N);
+    assert_non_null(x);
+    qmc_points(3, N, x);
+    const double alpha = 0.3, a2 = alpha * alpha;
+    qmc_ward *b = make(QMC_WARD_BALANCED, 0.3, 0.6, alpha);
+    double n[3] = {0, 0, 1};
+    double want = 0.3 + 0.6 * (1 - a2 * (1 - exp(-1 / a2)));
+    double s = 0;
+    for (int i = 0; i < N; i++) {
+        qmc_ward_sample_result r;
+        assert_int_equal(qmc_ward_sample(b, n, x + 3 * i, &r), QMC_OK);
+        s += r.weight[0];
+    }
+    double e_qmc = fabs(s / N - want);
+    double mse = 0;
+    for (int k = 0; k < SEEDS; k++) {
+        double m = 0;
+        for (int i = 0; i < N; i++) {
+            double u[3] = {prng(100 + k, 3 * i), prng(100 + k, 3 * i + 1),
+                           prng(100 + k, 3 * i + 2)};
+            qmc_ward_sample_result r;
+            assert_int_equal(qmc_ward_sample(b, n, u, &r), QMC_OK);
+            m += r.weight[0];
+        }
+        double e = m / N - want;
+        mse += e * e / SEEDS;
+    }
+    double e_mc = sqrt(mse);
+    if (getenv("QMC_DEBUG") || !(e_qmc < e_mc / 5))
+        print_message("albedo error: QMC %.3g, random (rms) %.3g\n", e_qmc,
+                      e_mc);
+    assert_true(e_qmc < e_mc / 5);
+    qmc_ward_destroy(b);
+    free(x);
+}
+
 static void albedo_energy_behaviour_per_variant(void **state)
 {
     (void)state;
@@ -1609,6 +1654,7 @@ int main(void)
         cmocka_unit_test(chi_square_sample_matches_pdf),
         cmocka_unit_test(balanced_albedo_normal_incidence_closed_form),
         cmocka_unit_test(albedo_three_ways_agree),
+        cmocka_unit_test(qmc_input_beats_random_input),
         cmocka_unit_test(albedo_energy_behaviour_per_variant),
         cmocka_unit_test(albedo_sobol_uses_sobol_points),
         cmocka_unit_test(albedo_duer_gains_energy_near_grazing),
