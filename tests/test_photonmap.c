@@ -882,6 +882,624 @@ static void full_mode_is_exact(void **state)
     qmc_photonmap_destroy(m);
 }
 
+
+/* ---- density estimates ----------------------------------------------- */
+
+/* The test's own kernels (w at s = (d/r)^2), independent of the library. */
+static double ref_kernel(qmc_photon_kernel k, double cone_k, double s)
+{
+    switch (k) {
+    case QMC_KERNEL_CONE:
+        return 1.0 - sqrt(s) / cone_k;
+    case QMC_KERNEL_EPANECHNIKOV:
+        return 2.0 * (1.0 - s);
+    case QMC_KERNEL_GAUSSIAN:
+        return 1.0 - (1.0 - exp(-1.953 * s / 2.0)) / (1.0 - exp(-1.953));
+    default:
+        return 1.0;
+    }
+}
+
+/* int_0^1 w(t)^e 2t dt by the midpoint rule (e = 1: c_K, e = 2: second
+ * moment), over the unit disc. */
+static double ref_kernel_moment(qmc_photon_kernel k, double cone_k, int e)
+{
+    const int steps = 200000;
+    double sum = 0.0;
+    for (int i = 0; i < steps; i++) {
+        double t = (i + 0.5) / steps;
+        double w = ref_kernel(k, cone_k, t * t);
+        sum += (e == 1 ? w : w * w) * 2.0 * t / steps;
+    }
+    return sum;
+}
+
+typedef struct est_scene {
+    qmc_photonmap *m;
+    size_t good;    /* photons that lit the plane from the front */
+    float (*pos)[3];
+    float (*dir)[3];
+    uint32_t *flags;
+    size_t n;
+} est_scene;
+
+/* 2^20 photons of power Phi / 2^20 uniform on the unit square z = 0,
+ * arriving from above (odd ones flagged caustic), plus 2^18 arriving from
+ * below and 2^18 above and below the plane (z = +-0.02): a uniform flux
+ * density Phi = (1, 2, 0.5) on the square's top side. Powers are powers of
+ * two, which RGBE keeps exactly. half_slanted: every second good photon
+ * arrives at 60 degrees from the normal. */
+static void est_scene_make(est_scene *e, qmc_photonmap_mode mode,
+                           int half_slanted)
+{
+    const size_t good = (size_t)1 << 20, noise = (size_t)1 << 18;
+    e->n = good + 2 * noise;
+    e->good = good;
+    e->m = new_map(mode);
+    e->pos = malloc(e->n * sizeof *e->pos);
+    e->dir = malloc(e->n * sizeof *e->dir);
+    e->flags = malloc(e->n * sizeof *e->flags);
+    assert_int_equal(qmc_photonmap_reserve(e->m, e->n), QMC_OK);
+    rng r = {2024};
+    const float pw[3] = {1.0f / 1048576.0f, 2.0f / 1048576.0f,
+                         0.5f / 1048576.0f};
+    for (size_t i = 0; i < e->n; i++) {
+        qmc_photon p;
+        p.pos[0] = rng_f(&r);
+        p.pos[1] = rng_f(&r);
+        p.pos[2] = 0.0f;
+        p.dir[0] = 0.0f;
+        p.dir[1] = 0.0f;
+        p.dir[2] = -1.0f;
+        p.flags = (uint32_t)(i & 1u);
+        if (i < good) {
+            if (half_slanted && (i & 2u)) {
+                p.dir[1] = 0.8660254f; /* sin 60 */
+                p.dir[2] = -0.5f;
+            }
+        } else if (i < good + noise) {
+            p.dir[2] = 1.0f; /* from below: the back side */
+        } else {
+            p.pos[2] = (i & 2u) ? 0.02f : -0.02f; /* off the plane */
+        }
+        memcpy(p.power, pw, sizeof p.power);
+        memcpy(e->pos[i], p.pos, sizeof p.pos);
+        memcpy(e->dir[i], p.dir, sizeof p.dir);
+        e->flags[i] = p.flags;
+        assert_int_equal(qmc_photonmap_store_photon(e->m, &p), QMC_OK);
+    }
+    assert_int_equal(qmc_photonmap_balance(e->m), QMC_OK);
+}
+
+static void est_scene_free(est_scene *e)
+{
+    qmc_photonmap_destroy(e->m);
+    free(e->pos);
+    free(e->dir);
+    free(e->flags);
+}
+
+static const float NZ[3] = {0.0f, 0.0f, 1.0f};
+static const double PHI[3] = {1.0, 2.0, 0.5};
+
+/* Brute-force estimate with the test's own filter and kernel: the sum of
+ * w * f * power (f = wi_z / pi when cosine is set, else 1) over the
+ * photons that pass, divided by c_K pi r^2. */
+static double brute_estimate(const est_scene *e, const float x[3], double r,
+                             qmc_photon_kernel k, double cone_k, double tol,
+                             uint32_t mask, uint32_t value, int cosine,
+                             size_t *used)
+{
+    double sum = 0.0;
+    size_t u = 0;
+    for (size_t i = 0; i < e->n; i++) {
+        double d2 = ref_dist2(x, e->pos[i]);
+        if (d2 > (double)((float)r * (float)r))
+            continue;
+        if ((e->flags[i] & mask) != value)
+            continue;
+        if (!(e->dir[i][2] < 0.0f))
+            continue;
+        if (fabs((double)e->pos[i][2] - x[2]) > tol * r)
+            continue;
+        double f = cosine ? -e->dir[i][2] / 3.14159265358979 : 1.0;
+        double s = d2 / (r * r);
+        sum += ref_kernel(k, cone_k, s > 1.0 ? 1.0 : s) * f;
+        u++;
+    }
+    *used = u;
+    return sum / (ref_kernel_moment(k, cone_k, 1) * 3.14159265358979 * r * r);
+}
+
+static void irradiance_uniform_flux(void **state)
+{
+    (void)state;
+    est_scene e;
+    est_scene_make(&e, QMC_PHOTONMAP_COMPACT, 0);
+    const float r = 0.05f;
+    const double lambda = (double)e.good * 3.14159265358979 * r * r;
+    static const qmc_photon_kernel kernels[] = {
+        QMC_KERNEL_BOX, QMC_KERNEL_CONE, QMC_KERNEL_EPANECHNIKOV,
+        QMC_KERNEL_GAUSSIAN};
+    for (int ki = 0; ki < 4; ki++) {
+        qmc_photon_estimate_options o;
+        qmc_photon_estimate_options_default(&o);
+        o.kernel = kernels[ki];
+        o.radius = r;
+        double mean[3] = {0, 0, 0};
+        /* 16 disjoint balls on a grid: independent estimates */
+        for (int q = 0; q < 16; q++) {
+            const float x[3] = {0.275f + 0.15f * (float)(q % 4),
+                                0.275f + 0.15f * (float)(q / 4), 0.0f};
+            double E[3];
+            size_t used = 0, bused = 0;
+            assert_int_equal(qmc_photonmap_irradiance(e.m, x, NZ, &o, E,
+                                                      &used),
+                             QMC_OK);
+            /* exactly the brute-force sum, photon for photon */
+            double b = brute_estimate(&e, x, r, o.kernel, o.cone_k,
+                                      o.plane_tol, 0, 0, 0, &bused);
+            assert_int_equal(used, bused);
+            for (int c = 0; c < 3; c++) {
+                double want = b * PHI[c] / (double)e.good;
+                assert_true(fabs(E[c] - want) <= 1e-9 * want);
+                mean[c] += E[c] / 16.0;
+            }
+        }
+        /* unbiased for a uniform flux density: within 4 sigma of Phi */
+        double ck = ref_kernel_moment(o.kernel, o.cone_k, 1);
+        double m2 = ref_kernel_moment(o.kernel, o.cone_k, 2);
+        double sigma = sqrt(m2 / lambda) / ck / 4.0; /* of the mean of 16 */
+        print_message("kernel %d: E/Phi = %.5f (sigma %.4f)\n", ki,
+                      mean[0] / PHI[0], sigma);
+        for (int c = 0; c < 3; c++)
+            assert_true(fabs(mean[c] / PHI[c] - 1.0) < 4.0 * sigma);
+    }
+    /* caustic photons only: half the flux */
+    qmc_photon_estimate_options o;
+    qmc_photon_estimate_options_default(&o);
+    o.radius = r;
+    o.flags_mask = QMC_PHOTON_CAUSTIC;
+    o.flags_value = QMC_PHOTON_CAUSTIC;
+    const float x[3] = {0.5f, 0.5f, 0.0f};
+    double E[3];
+    size_t used = 0, bused = 0;
+    assert_int_equal(qmc_photonmap_irradiance(e.m, x, NZ, &o, E, &used),
+                     QMC_OK);
+    double b = brute_estimate(&e, x, r, QMC_KERNEL_BOX, 1.1, 0.25,
+                              QMC_PHOTON_CAUSTIC, QMC_PHOTON_CAUSTIC, 0,
+                              &bused);
+    assert_int_equal(used, bused);
+    assert_true(fabs(E[1] - b * PHI[1] / (double)e.good) <= 1e-9 * E[1]);
+    assert_true(fabs(E[1] / PHI[1] - 0.5) < 4.0 * sqrt(0.5 / lambda));
+    /* seen from below: only the photons that arrived from below */
+    const float down[3] = {0.0f, 0.0f, -2.0f}; /* normalised by the call */
+    size_t below = 0;
+    o.flags_mask = 0;
+    o.flags_value = 0;
+    assert_int_equal(qmc_photonmap_irradiance(e.m, x, down, &o, E, &below),
+                     QMC_OK);
+    assert_true(below > 0 && below < used);
+    /* a plane that is not there: nothing */
+    const float above[3] = {0.5f, 0.5f, 0.3f};
+    assert_int_equal(qmc_photonmap_irradiance(e.m, above, NZ, &o, E, &used),
+                     QMC_OK);
+    assert_int_equal(used, 0);
+    assert_true(E[0] == 0.0 && E[1] == 0.0 && E[2] == 0.0);
+
+    /* k nearest (Jensen's adaptive radius) */
+    const size_t k = 400;
+    qmc_photon *scratch = malloc(k * sizeof *scratch);
+    float *sd2 = malloc(k * sizeof *sd2);
+    o.k = k;
+    o.radius = 0.2f;
+    o.scratch = scratch;
+    o.scratch_dist2 = sd2;
+    double mean = 0.0;
+    size_t used_total = 0;
+    for (int q = 0; q < 16; q++) {
+        const float xq[3] = {0.275f + 0.15f * (float)(q % 4),
+                             0.275f + 0.15f * (float)(q / 4), 0.0f};
+        assert_int_equal(qmc_photonmap_irradiance(e.m, xq, NZ, &o, E, &used),
+                         QMC_OK);
+        used_total += used;
+        mean += E[0] / PHI[0] / 16.0;
+    }
+    /* the good photons are 4/5 of those in the plane: f k per ball */
+    double f = 0.8;
+    double sig = sqrt(1.0 / (f * (double)k)) / 4.0;
+    print_message("knn k=%zu: E/Phi = %.5f (sigma %.4f)\n", k, mean, sig);
+    assert_true(fabs(mean - 1.0) < 4.0 * sig + 1.0 / (double)(k - 1));
+    assert_true(used_total > 16 * k / 2 && used_total < 16 * k);
+    free(scratch);
+    free(sd2);
+    est_scene_free(&e);
+}
+
+/* f_r = cos(theta_i) / pi: a BRDF that tells the two directions apart. */
+static void cos_brdf(const float wi[3], const float wo[3], const float n[3],
+                     void *user, double f[3])
+{
+    (void)wo;
+    double c = wi[0] * n[0] + wi[1] * n[1] + wi[2] * n[2];
+    f[0] = f[1] = f[2] = c / 3.14159265358979;
+    (*(size_t *)user)++;
+}
+
+static void radiance_estimates(void **state)
+{
+    (void)state;
+    est_scene e;
+    est_scene_make(&e, QMC_PHOTONMAP_FULL, 1);
+    qmc_photon_estimate_options o;
+    qmc_photon_estimate_options_default(&o);
+    o.radius = 0.04f;
+    o.kernel = QMC_KERNEL_CONE;
+    const float x[3] = {0.4f, 0.6f, 0.0f}, wo[3] = {0.3f, 0.0f, 1.0f};
+    double E[3], L[3];
+    size_t ue = 0, ul = 0, calls = 0, bused = 0;
+    assert_int_equal(qmc_photonmap_irradiance(e.m, x, NZ, &o, E, &ue),
+                     QMC_OK);
+    assert_int_equal(qmc_photonmap_radiance(e.m, x, NZ, wo, &o, NULL, NULL,
+                                            L, &ul),
+                     QMC_OK);
+    assert_int_equal(ue, ul);
+    for (int c = 0; c < 3; c++)
+        assert_true(fabs(L[c] - E[c] / 3.14159265358979) <= 1e-12 * L[c]);
+    assert_int_equal(qmc_photonmap_radiance(e.m, x, NZ, wo, &o, cos_brdf,
+                                            &calls, L, &ul),
+                     QMC_OK);
+    assert_int_equal(calls, ul);
+    double b = brute_estimate(&e, x, o.radius, o.kernel, o.cone_k,
+                              o.plane_tol, 0, 0, 1, &bused);
+    assert_int_equal(ul, bused);
+    for (int c = 0; c < 3; c++) {
+        double want = b * PHI[c] / (double)e.good;
+        assert_true(fabs(L[c] - want) <= 1e-6 * want);
+    }
+    /* half the photons at cos 1, half at cos 1/2: L = 0.75 E / pi */
+    double ratio = L[0] / (E[0] / 3.14159265358979);
+    assert_true(fabs(ratio - 0.75) < 0.05);
+    est_scene_free(&e);
+}
+
+static void estimate_invalid_arguments(void **state)
+{
+    (void)state;
+    qmc_photonmap *m = new_map(QMC_PHOTONMAP_COMPACT);
+    const float x[3] = {0, 0, 0}, nan3[3] = {0, NAN, 0}, zero[3] = {0, 0, 0};
+    double E[3] = {1, 1, 1};
+    size_t used = 9;
+    assert_int_equal(qmc_photonmap_store(m, x, UP, ONE), QMC_OK);
+    assert_int_equal(qmc_photonmap_irradiance(m, x, NZ, NULL, E, &used),
+                     QMC_ERR_STATE);
+    assert_int_equal(qmc_photonmap_balance(m), QMC_OK);
+    assert_int_equal(qmc_photonmap_irradiance(m, x, NZ, NULL, E, &used),
+                     QMC_OK);
+    assert_int_equal(used, 1);
+    /* one photon of power 1 at the centre, box kernel, r = 0.1 */
+    assert_true(fabs(E[0] - 1.0 / (3.14159265358979 * 0.1f * 0.1f)) <
+                1e-9 * E[0]);
+    assert_int_equal(qmc_photonmap_irradiance(NULL, x, NZ, NULL, E, &used),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(used, 0);
+    assert_int_equal(qmc_photonmap_irradiance(m, nan3, NZ, NULL, E, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_photonmap_irradiance(m, x, nan3, NULL, E, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_photonmap_irradiance(m, x, zero, NULL, E, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_photonmap_irradiance(m, x, NZ, NULL, NULL, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_photonmap_irradiance(m, NULL, NZ, NULL, E, NULL),
+                     QMC_ERR_INVALID_ARG);
+    qmc_photon_estimate_options o;
+    float bad_r[] = {0.0f, -1.0f, NAN, INFINITY};
+    for (int i = 0; i < 4; i++) {
+        qmc_photon_estimate_options_default(&o);
+        o.radius = bad_r[i];
+        assert_int_equal(qmc_photonmap_irradiance(m, x, NZ, &o, E, NULL),
+                         QMC_ERR_INVALID_ARG);
+    }
+    qmc_photon_estimate_options_default(&o);
+    o.k = 3;
+    assert_int_equal(qmc_photonmap_irradiance(m, x, NZ, &o, E, NULL),
+                     QMC_ERR_INVALID_ARG);
+    qmc_photon_estimate_options_default(&o);
+    o.cone_k = 0.5;
+    assert_int_equal(qmc_photonmap_irradiance(m, x, NZ, &o, E, NULL),
+                     QMC_ERR_INVALID_ARG);
+    o.cone_k = NAN;
+    assert_int_equal(qmc_photonmap_irradiance(m, x, NZ, &o, E, NULL),
+                     QMC_ERR_INVALID_ARG);
+    qmc_photon_estimate_options_default(&o);
+    o.plane_tol = -1.0;
+    assert_int_equal(qmc_photonmap_irradiance(m, x, NZ, &o, E, NULL),
+                     QMC_ERR_INVALID_ARG);
+    o.plane_tol = NAN;
+    assert_int_equal(qmc_photonmap_irradiance(m, x, NZ, &o, E, NULL),
+                     QMC_ERR_INVALID_ARG);
+    qmc_photon_estimate_options_default(&o);
+    o.kernel = (qmc_photon_kernel)9;
+    assert_int_equal(qmc_photonmap_irradiance(m, x, NZ, &o, E, NULL),
+                     QMC_ERR_INVALID_ARG);
+    qmc_photon_estimate_options_default(&o);
+    o.struct_size = sizeof o + 1;
+    assert_int_equal(qmc_photonmap_irradiance(m, x, NZ, &o, E, NULL),
+                     QMC_ERR_INVALID_ARG);
+    double L[3];
+    assert_int_equal(qmc_photonmap_radiance(m, x, NZ, NULL, NULL, NULL, NULL,
+                                            L, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_photonmap_radiance(m, x, NZ, zero, NULL, NULL, NULL,
+                                            L, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_photonmap_radiance(m, x, NZ, nan3, NULL, NULL, NULL,
+                                            L, NULL),
+                     QMC_ERR_INVALID_ARG);
+    /* k photons exactly at x: the radius stays `radius`, E stays finite */
+    qmc_photon sc[1];
+    float sd[1];
+    qmc_photon_estimate_options_default(&o);
+    o.k = 1;
+    o.scratch = sc;
+    o.scratch_dist2 = sd;
+    assert_int_equal(qmc_photonmap_irradiance(m, x, NZ, &o, E, &used),
+                     QMC_OK);
+    assert_int_equal(used, 1);
+    assert_true(isfinite(E[0]) && E[0] > 0.0);
+    qmc_photonmap_destroy(m);
+}
+
+/* ---- files ----------------------------------------------------------- */
+
+/* Bitwise CRC-32 (IEEE), the test's own. */
+static uint32_t ref_crc32(const unsigned char *p, size_t n)
+{
+    uint32_t c = 0xffffffffu;
+    for (size_t i = 0; i < n; i++) {
+        c ^= p[i];
+        for (int b = 0; b < 8; b++)
+            c = c & 1u ? (c >> 1) ^ 0xedb88320u : c >> 1;
+    }
+    return ~c;
+}
+
+static unsigned char *read_all(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    assert_non_null(f);
+    fseek(f, 0, SEEK_END);
+    long l = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    unsigned char *b = malloc((size_t)l + 1);
+    assert_int_equal(fread(b, 1, (size_t)l, f), (size_t)l);
+    fclose(f);
+    *len = (size_t)l;
+    return b;
+}
+
+static void write_all(const char *path, const unsigned char *b, size_t len)
+{
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    assert_int_equal(fwrite(b, 1, len, f), len);
+    fclose(f);
+}
+
+/* Rewrite the trailing checksum of a file image after an edit. */
+static void fix_crc(unsigned char *b, size_t len)
+{
+    uint32_t c = ref_crc32(b, len - 4);
+    for (int i = 0; i < 4; i++)
+        b[len - 4 + (size_t)i] = (unsigned char)(c >> (8 * i));
+}
+
+static qmc_status load_status(const char *path)
+{
+    qmc_photonmap *m = (qmc_photonmap *)&m; /* must become NULL */
+    qmc_error_info err;
+    memset(&err, 0, sizeof err);
+    qmc_status st = qmc_photonmap_load(&m, path, NULL, &err);
+    if (st == QMC_OK) {
+        qmc_photonmap_destroy(m);
+    } else {
+        assert_null(m);
+        assert_int_equal(err.status, st);
+        assert_true(err.message[0] != '\0');
+    }
+    return st;
+}
+
+static void same_maps(const qmc_photonmap *a, const qmc_photonmap *b)
+{
+    assert_int_equal(a->count, b->count);
+    assert_int_equal(a->mode, b->mode);
+    assert_int_equal(a->balanced, b->balanced);
+    for (size_t i = 0; i < a->count; i++) {
+        qmc_photon p, q;
+        assert_int_equal(qmc_photonmap_get(a, i, &p), QMC_OK);
+        assert_int_equal(qmc_photonmap_get(b, i, &q), QMC_OK);
+        assert_memory_equal(&p, &q, sizeof p);
+    }
+    if (a->count) {
+        float lo[3], hi[3], lo2[3], hi2[3];
+        assert_int_equal(qmc_photonmap_bounds(a, lo, hi), QMC_OK);
+        assert_int_equal(qmc_photonmap_bounds(b, lo2, hi2), QMC_OK);
+        assert_memory_equal(lo, lo2, sizeof lo);
+        assert_memory_equal(hi, hi2, sizeof hi);
+    }
+}
+
+#define TMP_FILE "test_photonmap.tmp"
+
+static void files_roundtrip(void **state)
+{
+    (void)state;
+    rng r = {99};
+    for (int mode = 0; mode < 2; mode++) {
+        for (int bal = 0; bal < 2; bal++) {
+            for (size_t n = 0; n <= 3000; n += 1500) {
+                qmc_photonmap *m = new_map((qmc_photonmap_mode)mode);
+                for (size_t i = 0; i < n; i++) {
+                    qmc_photon p = {{rng_f(&r), rng_f(&r), rng_f(&r)},
+                                    {rng_f(&r) - 0.5f, rng_f(&r) - 0.5f, 1.0f},
+                                    {rng_f(&r), rng_f(&r), rng_f(&r)},
+                                    (uint32_t)i & 0xffu};
+                    assert_int_equal(qmc_photonmap_store_photon(m, &p),
+                                     QMC_OK);
+                }
+                if (bal)
+                    assert_int_equal(qmc_photonmap_balance(m), QMC_OK);
+                qmc_error_info err;
+                assert_int_equal(qmc_photonmap_save(m, TMP_FILE, &err),
+                                 QMC_OK);
+                size_t len = 0;
+                unsigned char *img = read_all(TMP_FILE, &len);
+                assert_int_equal(len, 36 + n * (mode ? 44 : 20));
+                assert_memory_equal(img, "QMCPHMAP", 8);
+                uint32_t crc = (uint32_t)img[len - 4] |
+                               (uint32_t)img[len - 3] << 8 |
+                               (uint32_t)img[len - 2] << 16 |
+                               (uint32_t)img[len - 1] << 24;
+                assert_int_equal(crc, ref_crc32(img, len - 4));
+                free(img);
+                qmc_photonmap *l = NULL;
+                assert_int_equal(qmc_photonmap_load(&l, TMP_FILE, NULL, &err),
+                                 QMC_OK);
+                same_maps(m, l);
+                if (bal && n) {
+                    const float c[3] = {0.5f, 0.5f, 0.5f};
+                    size_t c1 = 0, c2 = 0;
+                    assert_int_equal(
+                        qmc_photonmap_range(m, c, 0.2f, NULL, NULL, &c1),
+                        QMC_OK);
+                    assert_int_equal(
+                        qmc_photonmap_range(l, c, 0.2f, NULL, NULL, &c2),
+                        QMC_OK);
+                    assert_int_equal(c1, c2);
+                    assert_true(c1 > 0);
+                }
+                qmc_photonmap_destroy(l);
+                qmc_photonmap_destroy(m);
+            }
+        }
+    }
+    remove(TMP_FILE);
+}
+
+static void files_corrupt(void **state)
+{
+    (void)state;
+    qmc_photonmap *m = new_map(QMC_PHOTONMAP_COMPACT);
+    rng r = {7};
+    for (int i = 0; i < 10; i++) {
+        float p[3] = {rng_f(&r), rng_f(&r), rng_f(&r)};
+        assert_int_equal(qmc_photonmap_store(m, p, UP, ONE), QMC_OK);
+    }
+    assert_int_equal(qmc_photonmap_balance(m), QMC_OK);
+    qmc_error_info err;
+    memset(&err, 0, sizeof err);
+    assert_int_equal(qmc_photonmap_save(NULL, TMP_FILE, &err),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(err.status, QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_photonmap_save(m, NULL, NULL), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_photonmap_save(m, "no-such-dir/x.pm", &err),
+                     QMC_ERR_IO);
+    assert_string_equal(err.file, "no-such-dir/x.pm");
+    assert_int_equal(load_status("no-such-file.pm"), QMC_ERR_IO);
+    assert_int_equal(load_status("."), QMC_ERR_IO);
+    qmc_photonmap *l = NULL;
+    assert_int_equal(qmc_photonmap_load(NULL, TMP_FILE, NULL, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_photonmap_load(&l, NULL, NULL, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_photonmap_save(m, TMP_FILE, NULL), QMC_OK);
+    size_t len = 0;
+    unsigned char *img = read_all(TMP_FILE, &len);
+    unsigned char *b = malloc(len + 8);
+    assert_int_equal(len, 36 + 10 * 20);
+    /* every truncation */
+    for (size_t t = 0; t < len; t++) {
+        write_all(TMP_FILE, img, t);
+        if (load_status(TMP_FILE) != QMC_ERR_PARSE)
+            fail_msg("truncated to %zu bytes: not QMC_ERR_PARSE", t);
+    }
+    /* a trailing byte */
+    memcpy(b, img, len);
+    b[len] = 0;
+    write_all(TMP_FILE, b, len + 1);
+    assert_int_equal(load_status(TMP_FILE), QMC_ERR_PARSE);
+    /* every single flipped bit of every byte */
+    for (size_t i = 0; i < len; i++) {
+        for (int bit = 0; bit < 8; bit++) {
+            memcpy(b, img, len);
+            b[i] ^= (unsigned char)(1u << bit);
+            write_all(TMP_FILE, b, len);
+            qmc_status st = load_status(TMP_FILE);
+            int version_byte = i >= 8 && i < 12;
+            if (!(st == QMC_ERR_PARSE ||
+                  (version_byte && st == QMC_ERR_UNSUPPORTED)))
+                fail_msg("bit %d of byte %zu flipped: status %d", bit, i,
+                         (int)st);
+        }
+    }
+    /* a newer version with a valid checksum */
+    memcpy(b, img, len);
+    b[8] = 2;
+    fix_crc(b, len);
+    write_all(TMP_FILE, b, len);
+    assert_int_equal(load_status(TMP_FILE), QMC_ERR_UNSUPPORTED);
+    /* valid checksum, invalid content: a NaN position */
+    memcpy(b, img, len);
+    const float nan = NAN;
+    memcpy(b + 32 + 20 * 3, &nan, 4); /* little-endian host */
+    fix_crc(b, len);
+    write_all(TMP_FILE, b, len);
+    assert_int_equal(load_status(TMP_FILE), QMC_ERR_PARSE);
+    /* valid checksum, photons that break the kd-tree order */
+    memcpy(b, img, len);
+    memcpy(b + 32, img + 32 + 20 * 9, 12);
+    memcpy(b + 32 + 20 * 9, img + 32, 12);
+    fix_crc(b, len);
+    write_all(TMP_FILE, b, len);
+    assert_int_equal(load_status(TMP_FILE), QMC_ERR_PARSE);
+    /* the same swap in an unbalanced file is fine */
+    b[24] = 0;
+    fix_crc(b, len);
+    write_all(TMP_FILE, b, len);
+    assert_int_equal(load_status(TMP_FILE), QMC_OK);
+    /* a count that does not fit the file */
+    memcpy(b, img, len);
+    b[20] = 1;
+    fix_crc(b, len);
+    write_all(TMP_FILE, b, len);
+    assert_int_equal(load_status(TMP_FILE), QMC_ERR_PARSE);
+    /* allocation failures while loading: out of memory, nothing leaked */
+    write_all(TMP_FILE, img, len);
+    for (long f = 1; f < 10; f++) {
+        qmc_test_alloc t = {0, 0, f};
+        qmc_allocator hooks = qmc_test_allocator(&t);
+        qmc_photonmap_options o;
+        qmc_photonmap_options_default(&o);
+        o.allocator = &hooks;
+        qmc_status st = qmc_photonmap_load(&l, TMP_FILE, &o, NULL);
+        if (st == QMC_OK) {
+            assert_int_equal(f, 4); /* the map and its two arrays */
+            qmc_photonmap_destroy(l);
+            assert_int_equal(t.live, 0);
+            break;
+        }
+        assert_int_equal(st, QMC_ERR_OUT_OF_MEMORY);
+        assert_null(l);
+        assert_int_equal(t.live, 0);
+    }
+    free(b);
+    free(img);
+    qmc_photonmap_destroy(m);
+    remove(TMP_FILE);
+}
+
 /* ---- allocator ------------------------------------------------------- */
 
 static qmc_status build_with(qmc_test_alloc *t, qmc_photonmap_mode mode,
@@ -971,6 +1589,11 @@ int main(void)
         cmocka_unit_test(compact_encoding_errors),
         cmocka_unit_test(octahedral_bound),
         cmocka_unit_test(full_mode_is_exact),
+        cmocka_unit_test(irradiance_uniform_flux),
+        cmocka_unit_test(radiance_estimates),
+        cmocka_unit_test(estimate_invalid_arguments),
+        cmocka_unit_test(files_roundtrip),
+        cmocka_unit_test(files_corrupt),
         cmocka_unit_test(allocator_counts_and_failures),
         cmocka_unit_test(range_knn_uniform),
         cmocka_unit_test(range_knn_clustered),

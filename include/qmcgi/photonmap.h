@@ -230,8 +230,10 @@ typedef struct qmc_photon_estimate_options {
     /* k = 0 (default): every photon in the ball of radius `radius`.
      * k > 0: the k nearest photons within `radius`; r becomes the distance
      * of the farthest of them when k were found (Jensen's adaptive
-     * radius), else stays `radius`. Needs the two scratch arrays of k
-     * entries each (the caller's: the estimate allocates nothing). */
+     * radius), else stays `radius` (also when the k-th distance is 0).
+     * The k are chosen among all photons, then filtered as above (as
+     * Jensen does). Needs the two scratch arrays of k entries each (the
+     * caller's: the estimate allocates nothing). */
     size_t k;
     qmc_photon *scratch;      /* k entries when k > 0                        */
     float *scratch_dist2;     /* k entries when k > 0                        */
