@@ -674,20 +674,12 @@ qmc_status qmc_scene_add_triangles(qmc_scene *s, uint32_t material,
 
 /* ---- finish: bounds, emitters, info, closedness ---------------------- */
 
+/* An undirected edge of welded vertex ids a < b, with the number of
+ * triangles using it and the sum of their directions (+1 for a->b). */
 typedef struct {
-    uint32_t a, b; /* welded vertex ids, a < b */
-    int dir;       /* +1 if the triangle walks a->b, -1 if b->a */
+    uint32_t a, b;
+    int32_t count, dir;
 } edge_rec;
-
-static int cmp_edge(const void *x, const void *y)
-{
-    const edge_rec *p = x, *q = y;
-    if (p->a != q->a)
-        return p->a < q->a ? -1 : 1;
-    if (p->b != q->b)
-        return p->b < q->b ? -1 : 1;
-    return (p->dir > q->dir) - (p->dir < q->dir);
-}
 
 static uint64_t hash_pos(const float *p)
 {
@@ -704,19 +696,24 @@ static int pos_eq(const float *p, const float *q)
     return p[0] == q[0] && p[1] == q[1] && p[2] == q[2];
 }
 
-/* -1 on OOM, else 0/1. */
+/* Closed: every edge (vertices matched by exact position) is used by
+ * exactly two triangles walking it in opposite directions. Hash tables,
+ * linear in the size. -1 on OOM, else 0/1. */
 static int compute_closed(qmc_scene *s)
 {
     if (s->nt == 0)
         return 0;
+    if (s->nv > SIZE_MAX / 8 || s->nt > SIZE_MAX / 64)
+        return -1;
     size_t cap = 16;
     while (cap < 2 * s->nv)
         cap *= 2;
+    size_t ecap = 16;
+    while (ecap < 4 * s->nt)
+        ecap *= 2;
     uint32_t *table = qmc__malloc(&s->alloc, cap * sizeof *table);
     uint32_t *weld = qmc__malloc(&s->alloc, s->nv * sizeof *weld);
-    edge_rec *e = NULL;
-    if (s->nt <= SIZE_MAX / (3 * sizeof *e))
-        e = qmc__malloc(&s->alloc, 3 * s->nt * sizeof *e);
+    edge_rec *e = qmc__malloc(&s->alloc, ecap * sizeof *e);
     int result = -1;
     if (!table || !weld || !e)
         goto done;
@@ -737,30 +734,43 @@ static int compute_closed(qmc_scene *s)
             h = (h + 1) & (cap - 1);
         }
     }
-    for (size_t t = 0; t < s->nt; t++) {
+    for (size_t i = 0; i < ecap; i++)
+        e[i].count = 0;
+    result = 1;
+    for (size_t t = 0; t < s->nt && result; t++) {
         for (int k = 0; k < 3; k++) {
             uint32_t a = weld[s->tri[3 * t + k]];
             uint32_t b = weld[s->tri[3 * t + (k + 1) % 3]];
-            edge_rec *r = &e[3 * t + k];
-            if (a < b) {
-                r->a = a, r->b = b, r->dir = 1;
-            } else {
-                r->a = b, r->b = a, r->dir = -1;
+            int dir = 1;
+            if (a == b) {
+                result = 0; /* a collapsed edge */
+                break;
+            }
+            if (a > b) {
+                uint32_t x = a;
+                a = b;
+                b = x;
+                dir = -1;
+            }
+            size_t h = (size_t)qmc__hash3(a, b, 0) & (ecap - 1);
+            while (e[h].count && (e[h].a != a || e[h].b != b))
+                h = (h + 1) & (ecap - 1);
+            if (!e[h].count) {
+                e[h].a = a;
+                e[h].b = b;
+                e[h].dir = 0;
+            }
+            e[h].count++;
+            e[h].dir += dir;
+            if (e[h].count > 2) {
+                result = 0;
+                break;
             }
         }
     }
-    qsort(e, 3 * s->nt, sizeof *e, cmp_edge);
-    result = 1;
-    for (size_t i = 0; i < 3 * s->nt;) {
-        size_t j = i;
-        while (j < 3 * s->nt && e[j].a == e[i].a && e[j].b == e[i].b)
-            j++;
-        if (j - i != 2 || e[i].dir == e[i + 1].dir || e[i].a == e[i].b) {
+    for (size_t i = 0; i < ecap && result; i++)
+        if (e[i].count && (e[i].count != 2 || e[i].dir != 0))
             result = 0;
-            break;
-        }
-        i = j;
-    }
 done:
     qmc__free(&s->alloc, table);
     qmc__free(&s->alloc, weld);

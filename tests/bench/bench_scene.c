@@ -1,0 +1,217 @@
+/*
+ * bench_scene: for every scene, the counts of docs/scene.md (triangles,
+ * elements, emitters, emitted flux, effects) and the load time of the MGF
+ * loader, median of --repeat loads (default 7), next to a baseline measured
+ * in the same run: reading the same file and converting every word that
+ * looks like a number with strtod (what any loader must at least do).
+ * The baseline is given for single-file scenes only.
+ *
+ *   bench_scene [--repeat R] [--markdown] [FILE.mgf ...]
+ *
+ * Without files: the scenes of examples/scenes and, when present, of the
+ * shared test data (../shared/scenes).
+ */
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <qmcgi/scene.h>
+
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int cmp(const void *a, const void *b)
+{
+    double u = *(const double *)a, v = *(const double *)b;
+    return (u > v) - (u < v);
+}
+
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, cmp);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+static volatile double sink;
+
+/* Read the file and strtod every number-like word; -1 if unreadable. */
+static double baseline(const char *path, size_t *bytes, int *has_include)
+{
+    double t0 = now();
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return -1;
+    size_t cap = 1 << 16, n = 0;
+    char *b = malloc(cap + 1);
+    for (;;) {
+        size_t got = fread(b + n, 1, cap - n, f);
+        n += got;
+        if (n < cap)
+            break;
+        cap *= 2;
+        b = realloc(b, cap + 1);
+    }
+    fclose(f);
+    b[n] = 0;
+    double acc = 0;
+    *has_include = 0;
+    for (char *p = b; *p;) {
+        while (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r' ||
+               *p == '\\')
+            p++;
+        if (!*p)
+            break;
+        char *e = p;
+        while (*e && *e != ' ' && *e != '\t' && *e != '\n' && *e != '\r')
+            e++;
+        if ((*p >= '0' && *p <= '9') || *p == '-' || *p == '.' || *p == '+') {
+            char *end;
+            acc += strtod(p, &end);
+        } else if (e - p == 1 && *p == 'i' && (p == b || p[-1] == '\n')) {
+            *has_include = 1;
+        }
+        p = e;
+    }
+    sink = acc;
+    free(b);
+    *bytes = n;
+    return now() - t0;
+}
+
+int main(int argc, char **argv)
+{
+    int repeat = 7, md = 0;
+    const char *files[64];
+    int nf = 0;
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--repeat") && i + 1 < argc)
+            repeat = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--markdown"))
+            md = 1;
+        else if (nf < 64)
+            files[nf++] = argv[i];
+    }
+    if (repeat < 1 || repeat > 1000)
+        repeat = 7;
+    static char paths[32][1024];
+    if (nf == 0) {
+        static const char *ex[] = {"cbox.mgf", "furnace.mgf", "gallery.mgf",
+                                   "examp1.mgf", "blinds20c.mgf"};
+        static const char *sh[] = {
+            "cornell/cbox.mgf",           "radiance/examp1.mgf",
+            "radiance/blinds20c.mgf",     "renderpark/cube.mgf",
+            "renderpark/corridor.mgf",    "renderpark/soda.mgf",
+            "renderpark/office3/office.mgf", "renderpark/hospital/main.mgf"};
+        for (size_t i = 0; i < sizeof ex / sizeof ex[0]; i++) {
+            snprintf(paths[nf], sizeof paths[nf], "%s/examples/scenes/%s",
+                     QMC_SOURCE_DIR, ex[i]);
+            files[nf] = paths[nf];
+            nf++;
+        }
+        for (size_t i = 0; i < sizeof sh / sizeof sh[0]; i++) {
+            snprintf(paths[nf], sizeof paths[nf], "%s/scenes/%s",
+                     QMC_SHARED_DIR, sh[i]);
+            FILE *f = fopen(paths[nf], "rb");
+            if (!f)
+                continue;
+            fclose(f);
+            files[nf] = paths[nf];
+            nf++;
+        }
+    }
+    printf("# MGF loader: default options (5 divisions per quarter circle), "
+           "median of %d loads\n",
+           repeat);
+    printf("# flux: luminous flux per side (lm), both sides of two-sided "
+           "emitters in 'total'; effects: d diffuse, s glossy/specular, "
+           "t transmission, e emitters, n shading normals, c closed\n");
+    if (md)
+        printf("| scene | triangles | elements | materials | emitters | flux "
+               "(lm) | total (lm) | effects | warnings | load (ms) | baseline "
+               "(ms) | ratio |\n|---|---|---|---|---|---|---|---|---|---|---|"
+               "---|\n");
+    else
+        printf("%-34s %9s %8s %5s %6s %12s %12s %7s %5s %9s %9s %6s\n",
+               "scene", "triangles", "elements", "mats", "emit", "flux_lm",
+               "total_lm", "effects", "warn", "load_ms", "base_ms", "ratio");
+    int bad = 0;
+    for (int i = 0; i < nf; i++) {
+        double *t = malloc(sizeof(double) * (size_t)repeat);
+        double *tb = malloc(sizeof(double) * (size_t)repeat);
+        qmc_scene_info in;
+        memset(&in, 0, sizeof in);
+        double flux = 0;
+        int ok = 1, inc = 0;
+        size_t bytes = 0;
+        for (int r = 0; r < repeat && ok; r++) {
+            tb[r] = baseline(files[i], &bytes, &inc);
+            qmc_scene *s = NULL;
+            qmc_error_info e;
+            double t0 = now();
+            qmc_status st = qmc_scene_load_mgf(&s, files[i], &e);
+            t[r] = now() - t0;
+            if (st != QMC_OK) {
+                char b[600];
+                qmc_error_format(&e, b, sizeof b);
+                fprintf(stderr, "%s\n", b);
+                ok = 0;
+                bad = 1;
+                break;
+            }
+            if (r == 0) {
+                in.struct_size = sizeof in;
+                qmc_scene_get_info(s, &in);
+                for (size_t k = 0; k < qmc_scene_emitter_count(s); k++)
+                    flux += qmc_scene_emitter_get(s, k)->flux_per_side;
+            }
+            qmc_scene_destroy(s);
+        }
+        if (ok) {
+            const char *name = strstr(files[i], "/scenes/");
+            name = name ? name + 8 : files[i];
+            char eff[8];
+            int p = 0;
+            if (in.has_diffuse)
+                eff[p++] = 'd';
+            if (in.has_specular)
+                eff[p++] = 's';
+            if (in.has_transmission)
+                eff[p++] = 't';
+            if (in.has_emitters)
+                eff[p++] = 'e';
+            if (in.has_shading_normals)
+                eff[p++] = 'n';
+            if (in.closed)
+                eff[p++] = 'c';
+            eff[p] = 0;
+            double ml = median(t, repeat) * 1e3, mb = median(tb, repeat) * 1e3;
+            char base[32] = "-", ratio[32] = "-";
+            if (!inc) {
+                snprintf(base, sizeof base, "%.3f", mb);
+                snprintf(ratio, sizeof ratio, "%.1f", ml / mb);
+            }
+            if (md)
+                printf("| `%s` | %zu | %zu | %zu | %zu | %.6g | %.6g | %s | %zu "
+                       "| %.3f | %s | %s |\n",
+                       name, in.triangle_count, in.element_count,
+                       in.material_count, in.emitter_count, flux,
+                       in.emitted_flux, eff, in.warning_count, ml, base, ratio);
+            else
+                printf("%-34s %9zu %8zu %5zu %6zu %12.6g %12.6g %7s %5zu "
+                       "%9.3f %9s %6s\n",
+                       name, in.triangle_count, in.element_count,
+                       in.material_count, in.emitter_count, flux,
+                       in.emitted_flux, eff, in.warning_count, ml, base,
+                       ratio);
+        }
+        free(t);
+        free(tb);
+    }
+    return bad;
+}
