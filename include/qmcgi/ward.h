@@ -38,7 +38,9 @@ extern "C" {
 #endif
 
 /* Below this roughness (and at 0, MGF's `rs rho 0`) the specular lobe is a
- * perfect mirror, a delta lobe: 1/alpha^2 is never formed. */
+ * perfect mirror, a delta lobe reflecting rho_s in every variant:
+ * 1/alpha^2 is never formed. (ORIGINAL's glossy lobe tends to an albedo of
+ * rho_s cos(theta) as alpha -> 0, so that variant steps here.) */
 #define QMC_WARD_ALPHA_MIRROR 1e-5
 /* Largest roughness accepted (Ward's alpha is an RMS slope; 1 is already
  * very rough). Keeps every result finite. */
@@ -115,7 +117,8 @@ typedef struct qmc_ward_sample_result {
  * on failure. Thread-safe (touches nothing shared). */
 QMC_API qmc_status qmc_ward_create(qmc_ward **out, const qmc_ward_params *p);
 
-/* Free a material. NULL is a no-op. */
+/* Free a material (through the allocator it was created with). NULL is a
+ * no-op. Not while another thread still queries the same handle. */
 QMC_API void qmc_ward_destroy(qmc_ward *b);
 
 /* QMC_WARD_FLAG_* bits of the material (0 for NULL). Thread-safe. */
