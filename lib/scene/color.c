@@ -144,7 +144,7 @@ static int inv3(double a[3][3], double r[3][3])
     return 0;
 }
 
-int qmc__rgb_matrix(const double prim[8], double m[3][3])
+int qmc__rgb_to_xyz(const double prim[8], double M[3][3])
 {
     double P[3][3], Pi[3][3];
     for (int c = 0; c < 4; c++) {
@@ -161,6 +161,7 @@ int qmc__rgb_matrix(const double prim[8], double m[3][3])
     }
     if (inv3(P, Pi))
         return -1;
+    /* scale the primaries so that RGB (1,1,1) is the white point, Y = 1 */
     double W[3] = {prim[6] / prim[7], 1.0, (1.0 - prim[6] - prim[7]) / prim[7]};
     double S[3];
     for (int r = 0; r < 3; r++)
@@ -168,11 +169,39 @@ int qmc__rgb_matrix(const double prim[8], double m[3][3])
     for (int r = 0; r < 3; r++)
         if (!(S[r] > 0.0))
             return -1;
-    double M[3][3];
     for (int r = 0; r < 3; r++)
         for (int c = 0; c < 3; c++)
             M[r][c] = P[r][c] * S[c];
+    return 0;
+}
+
+int qmc__rgb_matrix(const double prim[8], double m[3][3])
+{
+    double M[3][3];
+    if (qmc__rgb_to_xyz(prim, M))
+        return -1;
     return inv3(M, m);
+}
+
+qmc_status qmc__scene_options_get(qmc_scene_options *o,
+                                  const qmc_scene_options *opt)
+{
+    qmc_scene_options_default(o);
+    qmc_status st = qmc__options_copy(o, sizeof *o, opt);
+    if (st != QMC_OK)
+        return st;
+    double m[3][3];
+    if (qmc__rgb_matrix(o->primaries, m))
+        return QMC_ERR_INVALID_ARG;
+    if (o->quarter_divisions < 1 || o->quarter_divisions > 1024)
+        return QMC_ERR_INVALID_ARG;
+    if (!(o->tolerance >= 0.0) || !isfinite(o->tolerance))
+        return QMC_ERR_INVALID_ARG;
+    if (o->max_include_depth < 1)
+        return QMC_ERR_INVALID_ARG;
+    if (!(o->element_size >= 0.0) || !isfinite(o->element_size))
+        return QMC_ERR_INVALID_ARG;
+    return QMC_OK;
 }
 
 qmc_status qmc_xy_to_rgb(double x, double y, double Y,
@@ -182,13 +211,11 @@ qmc_status qmc_xy_to_rgb(double x, double y, double Y,
         x < 0.0 || x + y > 1.0)
         return QMC_ERR_INVALID_ARG;
     qmc_scene_options o;
-    qmc_scene_options_default(&o);
-    qmc_status st = qmc__options_copy(&o, sizeof o, opt);
+    qmc_status st = qmc__scene_options_get(&o, opt);
     if (st != QMC_OK)
         return st;
     double m[3][3];
-    if (qmc__rgb_matrix(o.primaries, m))
-        return QMC_ERR_INVALID_ARG;
+    qmc__rgb_matrix(o.primaries, m);
     double XYZ[3] = {x / y * Y, Y, (1.0 - x - y) / y * Y};
     for (int r = 0; r < 3; r++)
         rgb[r] = m[r][0] * XYZ[0] + m[r][1] * XYZ[1] + m[r][2] * XYZ[2];

@@ -1378,25 +1378,35 @@ static qmc_status e_sph(mgf *P)
     return QMC_OK;
 }
 
-static qmc_status e_ring(mgf *P)
+/* The common part of ring and torus: centre vertex with a normal, two
+ * radii, the unit axis. */
+static qmc_status axis_args(mgf *P, const char *usage, const char *what,
+                            const mgf_vertex **vc, double *r0, double *r1,
+                            double a[3])
 {
-    TRY(want_argc(P, 4, 4, "ring vcenter rmin rmax"));
-    const mgf_vertex *vc;
-    double r0, r1;
-    TRY(get_vertex(P, 1, &vc));
-    TRY(get_num(P, 2, "inner radius", &r0));
-    TRY(get_num(P, 3, "outer radius", &r1));
-    if (!has_normal(vc))
-        return fail_arg(P, 1, "ring centre vertex '%.60s' has no normal",
+    TRY(want_argc(P, 4, 4, usage));
+    TRY(get_vertex(P, 1, vc));
+    TRY(get_num(P, 2, "inner radius", r0));
+    TRY(get_num(P, 3, "outer radius", r1));
+    if (!has_normal(*vc))
+        return fail_arg(P, 1, "%s centre vertex '%.60s' has no normal", what,
                         P->argv[1]);
-    if (r0 < 0 || !(r0 < r1))
-        return fail_arg(P, 2, "need 0 <= rmin < rmax, got %g %g", r0, r1);
-    double a[3], l = 0;
+    double l = 0;
     for (int k = 0; k < 3; k++)
-        l += vc->n[k] * vc->n[k];
+        l += (*vc)->n[k] * (*vc)->n[k];
     l = sqrt(l);
     for (int k = 0; k < 3; k++)
-        a[k] = vc->n[k] / l;
+        a[k] = (*vc)->n[k] / l;
+    return QMC_OK;
+}
+
+static qmc_status e_ring(mgf *P)
+{
+    const mgf_vertex *vc;
+    double r0, r1, a[3];
+    TRY(axis_args(P, "ring vcenter rmin rmax", "ring", &vc, &r0, &r1, a));
+    if (r0 < 0 || !(r0 < r1))
+        return fail_arg(P, 2, "need 0 <= rmin < rmax, got %g %g", r0, r1);
     double u[3], w[3], c[3];
     basis(a, u, w);
     memcpy(c, vc->p, sizeof c);
@@ -1417,15 +1427,9 @@ static qmc_status e_ring(mgf *P)
 
 static qmc_status e_torus(mgf *P)
 {
-    TRY(want_argc(P, 4, 4, "torus vcenter rmin rmax"));
     const mgf_vertex *vc;
-    double r0, r1;
-    TRY(get_vertex(P, 1, &vc));
-    TRY(get_num(P, 2, "inner radius", &r0));
-    TRY(get_num(P, 3, "outer radius", &r1));
-    if (!has_normal(vc))
-        return fail_arg(P, 1, "torus centre vertex '%.60s' has no normal",
-                        P->argv[1]);
+    double r0, r1, a[3];
+    TRY(axis_args(P, "torus vcenter rmin rmax", "torus", &vc, &r0, &r1, a));
     int inward = 0;
     if (r1 < 0 && r0 <= 0) {
         inward = 1;
@@ -1437,12 +1441,6 @@ static qmc_status e_torus(mgf *P)
                         "need 0 <= rmin < rmax (or both negative for an "
                         "inward torus), got %s %s",
                         P->argv[2], P->argv[3]);
-    double a[3], l = 0;
-    for (int k = 0; k < 3; k++)
-        l += vc->n[k] * vc->n[k];
-    l = sqrt(l);
-    for (int k = 0; k < 3; k++)
-        a[k] = vc->n[k] / l;
     double u[3], w[3], c[3];
     basis(a, u, w);
     memcpy(c, vc->p, sizeof c);

@@ -63,37 +63,15 @@ int qmc__grow(const qmc__alloc *a, void **data, size_t *cap, size_t need,
     return 0;
 }
 
-static int options_valid(const qmc_scene_options *o)
-{
-    for (int i = 0; i < 8; i++)
-        if (!isfinite(o->primaries[i]))
-            return 0;
-    double m[3][3];
-    if (qmc__rgb_matrix(o->primaries, m))
-        return 0;
-    if (o->quarter_divisions < 1 || o->quarter_divisions > 1024)
-        return 0;
-    if (!(o->tolerance >= 0.0) || !isfinite(o->tolerance))
-        return 0;
-    if (o->max_include_depth < 1)
-        return 0;
-    if (!(o->element_size >= 0.0) || !isfinite(o->element_size))
-        return 0;
-    return 1;
-}
-
 qmc_status qmc_scene_create(qmc_scene **out, const qmc_scene_options *opt)
 {
     if (!out)
         return QMC_ERR_INVALID_ARG;
     *out = NULL;
     qmc_scene_options o;
-    qmc_scene_options_default(&o);
-    qmc_status st = qmc__options_copy(&o, sizeof o, opt);
+    qmc_status st = qmc__scene_options_get(&o, opt);
     if (st != QMC_OK)
         return st;
-    if (!options_valid(&o))
-        return QMC_ERR_INVALID_ARG;
     qmc__alloc a;
     st = qmc__alloc_init(&a, o.allocator);
     if (st != QMC_OK)
@@ -778,23 +756,6 @@ done:
     return result;
 }
 
-static double luminance(const qmc_scene *s, const double rgb[3])
-{
-    /* Y of an RGB triple: the middle row of the RGB->XYZ matrix, which is
-     * the inverse of the XYZ->RGB one. */
-    double m[3][3];
-    qmc__rgb_matrix(s->opt.primaries, m);
-    /* invert m (3x3) */
-    double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
-                 m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-                 m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-    double inv1[3];
-    inv1[0] = -(m[1][0] * m[2][2] - m[1][2] * m[2][0]) / det;
-    inv1[1] = (m[0][0] * m[2][2] - m[0][2] * m[2][0]) / det;
-    inv1[2] = -(m[0][0] * m[1][2] - m[0][2] * m[1][0]) / det;
-    return inv1[0] * rgb[0] + inv1[1] * rgb[1] + inv1[2] * rgb[2];
-}
-
 qmc_status qmc_scene_finish(qmc_scene *s)
 {
     if (!s)
@@ -821,6 +782,9 @@ qmc_status qmc_scene_finish(qmc_scene *s)
         qmc__free(&s->alloc, em);
         return QMC_ERR_OUT_OF_MEMORY;
     }
+    /* the luminance Y of an RGB triple: the middle row of RGB -> XYZ */
+    double M[3][3];
+    qmc__rgb_to_xyz(s->opt.primaries, M);
     size_t ie = 0;
     for (size_t k = 0; k < s->ne; k++) {
         const qmc_scene_element *e = &s->elem[k];
@@ -839,8 +803,10 @@ qmc_status qmc_scene_finish(qmc_scene *s)
             r->element = (uint32_t)k;
             r->sides = m->sides;
             r->area = e->area;
-            r->flux_per_side = 3.14159265358979323846 * e->area *
-                               luminance(s, m->emission);
+            r->flux_per_side =
+                3.14159265358979323846 * e->area *
+                (M[1][0] * m->emission[0] + M[1][1] * m->emission[1] +
+                 M[1][2] * m->emission[2]);
             for (int c = 0; c < 3; c++)
                 r->power[c] = 3.14159265358979323846 * e->area *
                               m->emission[c] * m->sides;

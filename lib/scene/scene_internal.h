@@ -83,8 +83,15 @@ qmc_status qmc__triangulate(qmc_scene *s, const double *pts, size_t n,
                             const size_t *hole_counts, size_t nholes,
                             uint32_t *tri, size_t *ntri);
 
-/* Colour: primaries to an XYZ->RGB matrix. Returns 0 on success. */
+/* Colour: primaries (x,y of R, G, B, white) to the RGB->XYZ matrix, RGB
+ * (1,1,1) being white of Y = 1, and to its inverse XYZ->RGB. Return 0 on
+ * success, -1 for primaries that do not make a basis. */
+int qmc__rgb_to_xyz(const double prim[8], double M[3][3]);
 int qmc__rgb_matrix(const double prim[8], double m[3][3]);
+/* Defaults, overlaid by the caller's options (NULL: defaults), validated.
+ * Errors: QMC_ERR_INVALID_ARG. */
+qmc_status qmc__scene_options_get(qmc_scene_options *o,
+                                  const qmc_scene_options *opt);
 /* Unnormalised CIE XYZ of a spectrum (as qmc_spectrum_to_xy, no checks:
  * v finite, n >= 2, lo < hi). */
 void qmc__spectrum_xyz(const double *v, size_t n, double lo, double hi,
