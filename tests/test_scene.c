@@ -6,6 +6,7 @@
  * files' text. */
 #define _DEFAULT_SOURCE /* mkdtemp */
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -776,6 +777,235 @@ static void vertex_normals_are_kept(void **state)
     for (int i = 9; i < 18; i++)
         assert_float_equal(n[i], 0, 0);
     qmc_scene_destroy(s);
+}
+
+static const char *rich_scene;
+
+/* Random simple polygons (star-shaped around the origin, with collinear
+ * and repeated-direction vertices now and then), some with square holes
+ * inside their kernel: the triangulation covers exactly the shoelace
+ * area, and every triangle faces the polygon's way. */
+static uint64_t rng_state = 0x9e3779b97f4a7c15ULL;
+static double urand(void)
+{
+    rng_state = rng_state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return (double)(rng_state >> 11) * 0x1p-53;
+}
+
+static void random_polygons(void **state)
+{
+    (void)state;
+    for (int trial = 0; trial < 1500; trial++) {
+        qmc_scene *s = NULL;
+        assert_int_equal(qmc_scene_create(&s, NULL), QMC_OK);
+        qmc_material m;
+        qmc_material_default(&m);
+        assert_int_equal(qmc_scene_add_material(s, &m, NULL), QMC_OK);
+        size_t n = 3 + (size_t)(urand() * 60);
+        size_t nh = trial % 3 == 0 ? 1 + (size_t)(urand() * 3) : 0;
+        float *xyz = malloc(3 * (n + 4 * nh) * sizeof *xyz);
+        double *ang = malloc(n * sizeof *ang);
+        for (size_t i = 0; i < n; i++)
+            ang[i] = 2 * PI * urand();
+        /* sort the angles: a star-shaped, counter-clockwise loop */
+        for (size_t i = 1; i < n; i++)
+            for (size_t j = i; j > 0 && ang[j - 1] > ang[j]; j--) {
+                double t = ang[j];
+                ang[j] = ang[j - 1];
+                ang[j - 1] = t;
+            }
+        double area2 = 0;
+        for (size_t i = 0; i < n; i++) {
+            double r = 2 + 8 * urand();
+            if (trial % 5 == 1 && i % 4 == 2)
+                r = 5; /* several at the same radius */
+            xyz[3 * i] = (float)(r * cos(ang[i]));
+            xyz[3 * i + 1] = (float)(r * sin(ang[i]));
+            xyz[3 * i + 2] = 0;
+        }
+        for (size_t i = 0; i < n; i++) {
+            size_t j = (i + 1) % n;
+            area2 += (double)xyz[3 * i] * xyz[3 * j + 1] -
+                     (double)xyz[3 * j] * xyz[3 * i + 1];
+        }
+        /* holes: small clockwise squares near the origin, inside r = 2
+         * (the kernel contains the disc of radius 2 cos(pi/...) only when
+         * the angles are dense; keep them within radius 0.9) */
+        size_t hc[3];
+        double hole_area = 0;
+        for (size_t h = 0; h < nh; h++) {
+            double cx = -0.6 + 0.6 * (double)h,
+                   cy = trial % 2 ? 0.1 * (double)h : 0.0, e = 0.12;
+            float sq[12] = {(float)(cx - e), (float)(cy - e), 0,
+                            (float)(cx - e), (float)(cy + e), 0,
+                            (float)(cx + e), (float)(cy + e), 0,
+                            (float)(cx + e), (float)(cy - e), 0};
+            memcpy(xyz + 3 * (n + 4 * h), sq, sizeof sq);
+            hc[h] = 4;
+            hole_area += 4 * e * e;
+        }
+        /* the kernel test: a star polygon whose angular gaps are < pi
+         * contains the origin's neighbourhood; skip the holes otherwise */
+        double gap = 0;
+        for (size_t i = 0; i < n; i++) {
+            double d = (i + 1 < n ? ang[i + 1] : ang[0] + 2 * PI) - ang[i];
+            if (d > gap)
+                gap = d;
+        }
+        if (gap > PI / 2)
+            nh = 0, hole_area = 0;
+        if (gap >= PI * 0.999) {
+            /* not simple: the closing edge may cross the others */
+            qmc_scene_destroy(s);
+            free(xyz);
+            free(ang);
+            continue;
+        }
+        qmc_status st = qmc_scene_add_polygon(s, 0, xyz, NULL, n,
+                                              nh ? hc : NULL, nh);
+        assert_int_equal(st, QMC_OK);
+        assert_int_equal(qmc_scene_finish(s), QMC_OK);
+        qmc_scene_info in = info_of(s);
+        if (fabs(area2) < 1e-3) {
+            qmc_scene_destroy(s);
+            free(xyz);
+            free(ang);
+            continue;
+        }
+        assert_int_equal(in.element_count, 1);
+        double want = 0.5 * fabs(area2) - hole_area;
+        double got = triangle_area_sum(s);
+        if (fabs(got - want) > 1e-5 * fabs(area2))
+            print_error("trial %d: n %zu holes %zu area %.9g, want %.9g\n",
+                        trial, n, nh, got, want);
+        assert_true(fabs(got - want) <= 1e-5 * fabs(area2));
+        for (size_t t = 0; t < in.triangle_count; t++) {
+            double a, nn[3];
+            tri_area_normal(s, t, &a, nn);
+            /* the right-hand rule: a clockwise loop (possible when the
+             * origin is outside) faces -z */
+            if (area2 < 0)
+                nn[2] = -nn[2];
+            if (!(a > 0 && nn[2] > 0.999))
+                print_error("trial %d: n %zu holes %zu: triangle %zu area %g "
+                            "normal z %g\n",
+                            trial, n, nh, t, a, nn[2]);
+            assert_true(a > 0);
+            assert_true(nn[2] > 0.999);
+        }
+        qmc_scene_destroy(s);
+        free(xyz);
+        free(ang);
+    }
+}
+
+/* A grid of holes: every bridge ray runs along a row of hole corners. */
+static void grid_of_holes(void **state)
+{
+    (void)state;
+    for (int g = 1; g <= 5; g++) {
+        size_t nh = (size_t)(g * g), n = 4 + 4 * nh;
+        float *xyz = malloc(3 * n * sizeof *xyz);
+        size_t *hc = malloc(nh * sizeof *hc);
+        float L = (float)(3 * g + 1);
+        float outer[12] = {0, 0, 0, L, 0, 0, L, L, 0, 0, L, 0};
+        memcpy(xyz, outer, sizeof outer);
+        size_t k = 4;
+        for (int i = 0; i < g; i++)
+            for (int j = 0; j < g; j++) {
+                float x = (float)(1 + 3 * i), y = (float)(1 + 3 * j);
+                float sq[12] = {x, y, 0, x, y + 2, 0, x + 2, y + 2, 0,
+                                x + 2, y, 0}; /* clockwise */
+                memcpy(xyz + 3 * k, sq, sizeof sq);
+                k += 4;
+                hc[i * g + j] = 4;
+            }
+        qmc_scene *s = NULL;
+        assert_int_equal(qmc_scene_create(&s, NULL), QMC_OK);
+        qmc_material m;
+        qmc_material_default(&m);
+        assert_int_equal(qmc_scene_add_material(s, &m, NULL), QMC_OK);
+        assert_int_equal(qmc_scene_add_polygon(s, 0, xyz, NULL, 4, hc, nh),
+                         QMC_OK);
+        assert_int_equal(qmc_scene_finish(s), QMC_OK);
+        double want = (double)L * L - 4.0 * (double)nh;
+        assert_float_equal(triangle_area_sum(s), want, 1e-9 * want);
+        qmc_scene_info in = info_of(s);
+        /* n + 2 holes - 2 triangles, less the zero-area ones dropped
+         * where a bridge runs through other corners */
+        assert_true(in.triangle_count <= n + 2 * nh - 2);
+        assert_true(in.triangle_count >= n - 2);
+        for (size_t t = 0; t < in.triangle_count; t++) {
+            double a, nn[3];
+            tri_area_normal(s, t, &a, nn);
+            assert_true(a > 0 && nn[2] > 0.999);
+        }
+        qmc_scene_destroy(s);
+        free(xyz);
+        free(hc);
+    }
+}
+
+/* Collinear vertices on the edges, a non-planar quadrilateral, repeated
+ * vertices: still covered exactly. */
+static void awkward_faces(void **state)
+{
+    (void)state;
+    /* a unit square with a vertex in the middle of every edge */
+    qmc_scene *s = load_ok("v a =\n p 0 0 0\nv b =\n p .5 0 0\nv c =\n p 1 0 0\n"
+                           "v d =\n p 1 .5 0\nv e =\n p 1 1 0\nv f =\n"
+                           " p .5 1 0\nv g =\n p 0 1 0\nv h =\n p 0 .5 0\n"
+                           "f a b c d e f g h\n"
+                           /* the same with the first vertex repeated */
+                           "xf -t 2 0 0\nf a b c c d e f g h a\nxf\n",
+                           NULL);
+    qmc_scene_info in = info_of(s);
+    assert_int_equal(in.element_count, 2);
+    assert_float_equal(qmc_scene_element_get(s, 0)->area, 1, 1e-12);
+    assert_float_equal(qmc_scene_element_get(s, 1)->area, 1, 1e-12);
+    for (size_t t = 0; t < in.triangle_count; t++) {
+        double a, n[3];
+        tri_area_normal(s, t, &a, n);
+        assert_true(a > 0 && n[2] > 0.999);
+    }
+    qmc_scene_destroy(s);
+    /* the Cornell left wall as published: off the plane by 3.2 mm; two
+     * triangles, both facing -x (into the box) */
+    s = load_ok("xf -s .001\nv a =\n p 552.8 0 0\nv b =\n p 549.6 0 559.2\n"
+                "v c =\n p 556 548.8 559.2\nv d =\n p 556 548.8 0\n"
+                "f a b c d\nxf\n",
+                NULL);
+    in = info_of(s);
+    assert_int_equal(in.triangle_count, 2);
+    assert_true(qmc_scene_element_get(s, 0)->normal[0] < -0.99);
+    assert_float_equal(in.total_area, 0.5592 * 0.5488, 0.002);
+    qmc_scene_destroy(s);
+}
+
+/* The loader keeps no global state: scenes loaded at the same time in
+ * several threads are identical to one loaded alone. */
+typedef struct {
+    const char *text;
+    size_t triangles;
+    double area;
+} load_job;
+
+static void *load_worker(void *arg)
+{
+    load_job *j = arg;
+    for (int r = 0; r < 5; r++) {
+        qmc_scene *s = NULL;
+        if (qmc_scene_load_mgf_mem(&s, j->text, strlen(j->text), "w", NULL,
+                                   NULL) != QMC_OK)
+            return NULL;
+        qmc_scene_info in;
+        memset(&in, 0, sizeof in);
+        qmc_scene_get_info(s, &in);
+        j->triangles = in.triangle_count;
+        j->area = triangle_area_sum(s);
+        qmc_scene_destroy(s);
+    }
+    return NULL;
 }
 
 /* ---- curved primitives ------------------------------------------------- */
@@ -1912,6 +2142,25 @@ static void example_scenes(void **state)
     qmc_scene_destroy(s);
 }
 
+static void loads_in_parallel(void **state)
+{
+    (void)state;
+    load_job ref = {rich_scene, 0, 0};
+    load_worker(&ref);
+    assert_true(ref.triangles > 100);
+    pthread_t th[4];
+    load_job jobs[4];
+    for (int i = 0; i < 4; i++) {
+        jobs[i] = (load_job){rich_scene, 0, 0};
+        assert_int_equal(pthread_create(&th[i], NULL, load_worker, &jobs[i]), 0);
+    }
+    for (int i = 0; i < 4; i++) {
+        pthread_join(th[i], NULL);
+        assert_int_equal(jobs[i].triangles, ref.triangles);
+        assert_true(jobs[i].area == ref.area);
+    }
+}
+
 /* ---- allocation failures ------------------------------------------------ */
 
 static const char *rich_scene =
@@ -2069,6 +2318,10 @@ int main(void)
         cmocka_unit_test(meshing_preserves_area),
         cmocka_unit_test(furnace),
         cmocka_unit_test(example_scenes),
+        cmocka_unit_test(random_polygons),
+        cmocka_unit_test(grid_of_holes),
+        cmocka_unit_test(awkward_faces),
+        cmocka_unit_test(loads_in_parallel),
         cmocka_unit_test(allocation_failures_are_clean),
         cmocka_unit_test(garbage_inputs),
     };

@@ -48,6 +48,18 @@ static int in_tri(const tri_work *w, uint32_t a, uint32_t b, uint32_t c,
            orient(w, c, a, p) >= 0.0;
 }
 
+/* M lies inside the angle of the loop at position i (between its
+ * neighbours), for a convex or a reflex corner. */
+static int locally_inside(const tri_work *w, size_t i, uint32_t M)
+{
+    uint32_t a = w->poly[i];
+    uint32_t pv = w->poly[i ? i - 1 : w->len - 1];
+    uint32_t nx = w->poly[i + 1 < w->len ? i + 1 : 0];
+    if (orient(w, pv, a, nx) >= 0.0)
+        return orient(w, a, M, nx) <= 0.0 && orient(w, a, pv, M) <= 0.0;
+    return orient(w, a, M, pv) > 0.0 || orient(w, a, nx, M) > 0.0;
+}
+
 /* Join the hole loop h[0..m-1] (clockwise) to w->poly. */
 static void bridge_hole(tri_work *w, const uint32_t *h, size_t m)
 {
@@ -145,6 +157,16 @@ static void bridge_hole(tri_work *w, const uint32_t *h, size_t m)
             }
             pi = bi;
         }
+    }
+    /* a vertex can occur more than once in the loop (the ends of earlier
+     * bridges): take the occurrence whose angle contains M */
+    if (!locally_inside(w, pi, M)) {
+        for (size_t i = 0; i < w->len; i++)
+            if (i != pi && same_pos(w, w->poly[i], w->poly[pi]) &&
+                locally_inside(w, i, M)) {
+                pi = i;
+                break;
+            }
     }
     /* insert after poly[pi]: M h... (m vertices from hm round), M, P */
     uint32_t P = w->poly[pi];
