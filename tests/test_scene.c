@@ -5,6 +5,7 @@
  * and the published sRGB matrix, and brute-force counts made here from the
  * files' text. */
 #define _DEFAULT_SOURCE /* mkdtemp */
+#include <locale.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdio.h>
@@ -1399,6 +1400,28 @@ static void lexical(void **state)
     free(big);
 }
 
+/* A host that set a locale with a decimal comma still reads MGF's points
+ * (skipped where no such locale is installed). */
+static void numbers_ignore_the_locale(void **state)
+{
+    (void)state;
+    const char *names[] = {"de_DE.UTF-8", "de_DE.utf8", "fr_FR.UTF-8",
+                           "fr_FR.utf8", "de_DE", "fr_FR"};
+    const char *got = NULL;
+    for (size_t i = 0; i < sizeof names / sizeof names[0] && !got; i++)
+        got = setlocale(LC_NUMERIC, names[i]);
+    if (!got || localeconv()->decimal_point[0] == '.') {
+        setlocale(LC_NUMERIC, "C");
+        skip();
+    }
+    qmc_scene *s = load_ok("v a =\n p 0.5 0 0\nv b =\n p 1.5 0 0\nv c =\n"
+                           " p 0.5 2.25 0\nf a b c\n",
+                           NULL);
+    setlocale(LC_NUMERIC, "C");
+    assert_float_equal(info_of(s).total_area, 1.125, 1e-12);
+    qmc_scene_destroy(s);
+}
+
 static void empty_and_degenerate(void **state)
 {
     (void)state;
@@ -2308,6 +2331,7 @@ int main(void)
         cmocka_unit_test(objects_and_unknowns),
         cmocka_unit_test(warning_callback),
         cmocka_unit_test(lexical),
+        cmocka_unit_test(numbers_ignore_the_locale),
         cmocka_unit_test(empty_and_degenerate),
         cmocka_unit_test(numbers_nan_inf_huge),
         cmocka_unit_test(errors_have_locations),

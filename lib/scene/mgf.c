@@ -11,6 +11,7 @@
  * SPDX-License-Identifier: MIT
  */
 #include <errno.h>
+#include <locale.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -333,17 +334,47 @@ static int num_chars(const char *s)
     return 1;
 }
 
+/* strtod, with MGF's '.' whatever the C locale's decimal point is (a host
+ * may have called setlocale). */
+static double c_strtod(const char *s, int *ok)
+{
+    const char *dp = localeconv()->decimal_point;
+    char buf[128];
+    const char *src = s;
+    if (dp && (dp[0] != '.' || dp[1]) && strchr(s, '.')) {
+        size_t dl = strlen(dp), w = 0;
+        for (const char *p = s; *p; p++) {
+            if (w + dl + 1 >= sizeof buf) {
+                *ok = 0;
+                return 0.0;
+            }
+            if (*p == '.') {
+                memcpy(buf + w, dp, dl);
+                w += dl;
+            } else {
+                buf[w++] = *p;
+            }
+        }
+        buf[w] = 0;
+        src = buf;
+    }
+    char *end = NULL;
+    errno = 0;
+    double v = strtod(src, &end);
+    *ok = end != src && !*end && isfinite(v) &&
+          !(errno == ERANGE && fabs(v) > 1.0);
+    return v;
+}
+
 static qmc_status get_num(mgf *P, int i, const char *what, double *out)
 {
     if (i >= P->argc)
         return fail_arg(P, i, "expected a number (%s), found end of line",
                         what);
     const char *s = P->argv[i];
-    char *end = NULL;
-    errno = 0;
-    double v = num_chars(s) ? strtod(s, &end) : 0.0;
-    if (!num_chars(s) || end == s || *end || !isfinite(v) ||
-        (errno == ERANGE && fabs(v) > 1.0))
+    int ok = 0;
+    double v = num_chars(s) ? c_strtod(s, &ok) : 0.0;
+    if (!ok)
         return fail_arg(P, i, "expected a number (%s), got '%.40s'", what,
                         s);
     *out = v;
