@@ -1,0 +1,207 @@
+/*
+ * libqmcgi: quasi-Monte Carlo global illumination.
+ *
+ * gi.h: the radiance functionals (paper section 4): the solver that ties
+ * the modules together.
+ *
+ *  1. Particle pass (qmc_gi_simulate): N light paths from the emitters,
+ *     path i driven by point i of ONE low-discrepancy (or pseudo-random)
+ *     sequence of the seq module. Every hit adds the diffusely reflected
+ *     radiance to the mean radiance L_Ak of its surface element and, when
+ *     the scene has specular materials, stores a photon (caustic photons
+ *     flagged). Every dn paths the change of the L_Ak is measured
+ *     (Keller's Delta) and the pass stops when it stays below eps for T
+ *     successive steps, or at the path budget.
+ *  2. Rendering (qmc_gi_render): a pinhole camera; per pixel sample the
+ *     emission, direct light by shadow rays to the emitters, indirect
+ *     diffuse light by cosine-distributed rays that read L_Ak (shared
+ *     between neighbouring pixels of one surface by the discontinuity
+ *     buffer), specular reflection by recursion along a Ward-sampled
+ *     direction ending in a photon density estimate, and caustics from the
+ *     caustic photons.
+ *
+ * Only the terms the scene's materials call for run; the report says which.
+ * Results are bit-identical for any number of threads.
+ *
+ * The coordinates of path i (point i of a (5 + 3 max_depth)-dimensional
+ * sequence) are, in this fixed order:
+ *   u0        emitter triangle and side (inversion of the power CDF)
+ *   u1, u2    point on it: b0 = 1 - sqrt(u1), b1 = sqrt(u1)(1 - u2),
+ *             b2 = sqrt(u1) u2 (area-preserving)
+ *   u3, u4    emission direction, cosine-distributed: sin^2 theta = u3,
+ *             phi = 2 pi u4
+ *   per hit j: u(5+3j), u(6+3j) the scattered direction (Ward sampling by
+ *             inversion) and u(7+3j) Russian roulette and the lobe choice
+ *             (survival when u < q, then u/q picks the lobe).
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#ifndef QMCGI_GI_H
+#define QMCGI_GI_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "qmcgi/common.h"
+#include "qmcgi/scene.h"
+#include "qmcgi/seq.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct qmc_gi qmc_gi;
+
+/* How light paths end. */
+typedef enum qmc_gi_termination {
+    /* Russian roulette with survival probability q = min(1, max channel of
+     * the path's throughput change), unbiased up to the cap max_depth
+     * (bias below rho_max^max_depth). The default. */
+    QMC_GI_RUSSIAN_ROULETTE = 0,
+    /* Exactly max_depth recorded hits (the paper's M): the expectation of
+     * the furnace is L0 (1 - rho^(M+1)) / (1 - rho). */
+    QMC_GI_FIXED_DEPTH = 1
+} qmc_gi_termination;
+
+/* Progress: phase 0 = particle pass (done/total in paths, total = the
+ * path budget), phase 1 = rendering (done/total in rows). Called from the
+ * thread that called qmc_gi_simulate / qmc_gi_render, between steps of
+ * work. Return non-zero to cancel: the call then returns QMC_ERR_STATE. */
+typedef int (*qmc_gi_progress_fn)(void *user, int phase, uint64_t done,
+                                  uint64_t total);
+
+/* Options of qmc_gi_create. Fill with qmc_gi_options_default(). */
+typedef struct qmc_gi_options {
+    size_t struct_size;
+    qmc_seq_kind sampler;     /* default QMC_SEQ_HALTON (the paper's)      */
+    qmc_scramble scramble;    /* default QMC_SCRAMBLE_NONE                 */
+    uint64_t seed;            /* scrambling / MC seed, default 0           */
+    qmc_gi_termination termination; /* default Russian roulette            */
+    unsigned max_depth;       /* M: hits per path, 1..64; default 32 under
+                                 Russian roulette, give it for FIXED_DEPTH */
+    /* Adaptive termination: every dn paths Delta(N - dn, N) is computed;
+     * the pass stops once T successive values are below eps, or after
+     * max_paths. eps <= 0 disables the test (max_paths paths are run). */
+    double eps;               /* default 0.002                             */
+    uint64_t dn;              /* default 10000                             */
+    unsigned T;               /* default 3                                 */
+    uint64_t max_paths;       /* default 10^6                              */
+    unsigned threads;         /* 0 = one per online CPU (default)          */
+    /* Rendering. */
+    unsigned samples_per_pixel;  /* antialiasing samples, default 4        */
+    unsigned direct_samples;     /* shadow rays per pixel sample, default 1 */
+    unsigned indirect_rays;      /* SCR, cosine rays per pixel, default 81  */
+    unsigned buffer_size;        /* discontinuity buffer n (n x n subsets),
+                                    1 = off; default 3                      */
+    unsigned specular_depth;     /* specular recursion levels, default 3    */
+    double photon_radius;        /* ball radius r, metres; 0 = automatic
+                                    (1/100 of the scene diagonal, default)  */
+    qmc_gi_progress_fn progress; /* NULL = none                            */
+    void *progress_user;
+    const qmc_allocator *allocator; /* NULL = malloc/free                  */
+} qmc_gi_options;
+
+/* Fill *opt with the defaults above. NULL is a no-op. Thread-safe. */
+QMC_API void qmc_gi_options_default(qmc_gi_options *opt);
+
+/* The terms of the radiance decomposition (bits of qmc_gi_report.effects). */
+#define QMC_GI_EMISSION 0x01u  /* L0                                        */
+#define QMC_GI_DIRECT 0x02u    /* Tfd L0: shadow rays                       */
+#define QMC_GI_INDIRECT 0x04u  /* Tfd Tfd' L: L_Ak of the particle pass     */
+#define QMC_GI_SPECULAR 0x08u  /* Tfs L: recursion + photon ball estimate   */
+#define QMC_GI_CAUSTICS 0x10u  /* Tfd Tfs L: caustic photons                */
+#define QMC_GI_PHOTONS 0x20u   /* a photon map was built                    */
+
+/* What qmc_gi_simulate did. Delta history: delta[i] = Delta((i+1) dn,
+ * (i+2) dn) ... see delta_count; owned by the solver, valid until the next
+ * simulate or destroy. */
+typedef struct qmc_gi_report {
+    size_t struct_size;
+    uint64_t paths;            /* N used                                   */
+    int converged;             /* 1: stopped by the eps test               */
+    unsigned effects;          /* QMC_GI_* bits the scene calls for        */
+    const double *delta;       /* Delta after each step of dn paths        */
+    size_t delta_count;
+    uint64_t rays;             /* rays cast by the particle pass           */
+    uint64_t hits;             /* hits recorded (deposits)                 */
+    uint64_t photons;          /* photons stored (global map)              */
+    uint64_t caustic_photons;  /* of which caustic                         */
+    double seconds_paths;      /* tracing the paths (wall clock)           */
+    double seconds_reduce;     /* accumulating L_Ak, storing photons       */
+    double seconds_balance;    /* building the photon kd-tree              */
+    double emitter_radiance;   /* L0 bar: norm of the area-weighted mean
+                                  emission (the Delta normaliser)          */
+} qmc_gi_report;
+
+/* Create a solver for a finished scene. The scene must outlive the
+ * solver and not change. Builds the ray caster over the scene, the Ward
+ * materials and the emitter table, and decides the effects.
+ * Errors: QMC_ERR_INVALID_ARG (NULL, scene not finished, bad options:
+ * unknown sampler, max_depth 0 or > 64, dn 0, NaN eps, samples 0...),
+ * QMC_ERR_UNSUPPORTED (the scene has no emitter), QMC_ERR_OUT_OF_MEMORY.
+ * *out is NULL on failure. Thread-safe (for distinct out). */
+QMC_API qmc_status qmc_gi_create(qmc_gi **out, const qmc_scene *scene,
+                                 const qmc_gi_options *opt);
+
+/* Free the solver. NULL is a no-op. */
+QMC_API void qmc_gi_destroy(qmc_gi *g);
+
+/* The QMC_GI_* effects the scene calls for (0 for NULL). Thread-safe. */
+QMC_API unsigned qmc_gi_effects(const qmc_gi *g);
+
+/* Run the particle pass (again from zero if it ran before) and fill *rep
+ * (may be NULL; set rep->struct_size). Errors: QMC_ERR_INVALID_ARG,
+ * QMC_ERR_OUT_OF_MEMORY, QMC_ERR_STATE (cancelled by the progress
+ * callback; the estimate of the paths done so far is kept). Uses
+ * opt.threads threads; the result does not depend on their number.
+ * Not thread-safe on one solver. */
+QMC_API qmc_status qmc_gi_simulate(qmc_gi *g, qmc_gi_report *rep);
+
+/* Mean outgoing diffuse radiance of element k after the particle pass:
+ * emission + L_Ak, RGB. Errors: QMC_ERR_INVALID_ARG (NULL), QMC_ERR_RANGE
+ * (k >= element count), QMC_ERR_STATE (no pass has run). Thread-safe. */
+QMC_API qmc_status qmc_gi_element_radiance(const qmc_gi *g, size_t k,
+                                           double rgb[3]);
+
+/* A pinhole camera with Radiance's view parameters (rpict -vp -vd -vu -vh
+ * -vv): position, view direction, up vector, horizontal and vertical full
+ * angles in degrees (0 < angle < 180). vv = 0 means: derived from vh and
+ * the image's aspect ratio. */
+typedef struct qmc_camera {
+    double vp[3], vd[3], vu[3];
+    double vh, vv;
+} qmc_camera;
+
+/* Radiance's default view: vp (0,0,0), vd (0,1,0), vu (0,0,1), vh 45,
+ * vv 45 (set vv 0 to derive it). NULL is a no-op. */
+QMC_API void qmc_camera_default(qmc_camera *c);
+
+/* Render a width x height image into rgb (width*height*3 floats, row 0 at
+ * the top, linear radiance in the scene's units). Runs the particle pass
+ * first if it has not run. Errors: QMC_ERR_INVALID_ARG (NULL, zero size,
+ * a degenerate camera: vd zero, vu parallel to vd, angles outside
+ * (0,180)), QMC_ERR_RANGE (width*height above 2^28), QMC_ERR_STATE
+ * (cancelled), QMC_ERR_OUT_OF_MEMORY. Multi-threaded by rows; the image
+ * does not depend on the number of threads. Not thread-safe on one solver
+ * while qmc_gi_simulate runs. */
+QMC_API qmc_status qmc_gi_render(qmc_gi *g, const qmc_camera *cam,
+                                 uint32_t width, uint32_t height, float *rgb);
+
+/* Times of the last render, seconds (wall clock): first hits and direct
+ * light, indirect (including the discontinuity buffer), specular and
+ * caustics. Errors: QMC_ERR_INVALID_ARG. */
+typedef struct qmc_gi_render_stats {
+    size_t struct_size;
+    double seconds_total;
+    double seconds_indirect_filter;
+    uint64_t rays;               /* all rays of the render                */
+    uint64_t indirect_rays;      /* of which indirect (SCR) rays          */
+} qmc_gi_render_stats;
+QMC_API qmc_status qmc_gi_render_stats_get(const qmc_gi *g,
+                                           qmc_gi_render_stats *st);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* QMCGI_GI_H */

@@ -1,0 +1,502 @@
+/*
+ * The solver handle: options, materials, emitters, geometry helpers and
+ * the thread pool.
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <pthread.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "gi/gi_internal.h"
+
+void qmc_gi_options_default(qmc_gi_options *opt)
+{
+    if (!opt)
+        return;
+    memset(opt, 0, sizeof *opt);
+    opt->struct_size = sizeof *opt;
+    opt->sampler = QMC_SEQ_HALTON;
+    opt->scramble = QMC_SCRAMBLE_NONE;
+    opt->termination = QMC_GI_RUSSIAN_ROULETTE;
+    opt->max_depth = 32;
+    opt->eps = 0.002;
+    opt->dn = 10000;
+    opt->T = 3;
+    opt->max_paths = 1000000;
+    opt->samples_per_pixel = 4;
+    opt->direct_samples = 1;
+    opt->indirect_rays = 81;
+    opt->buffer_size = 3;
+    opt->specular_depth = 3;
+}
+
+void qmc_camera_default(qmc_camera *c)
+{
+    if (!c)
+        return;
+    memset(c, 0, sizeof *c);
+    c->vd[1] = 1.0;
+    c->vu[2] = 1.0;
+    c->vh = 45.0;
+    c->vv = 45.0;
+}
+
+double qmc__gi_now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int options_valid(const qmc_gi_options *o)
+{
+    if ((unsigned)o->sampler > QMC_SEQ_EICG ||
+        (unsigned)o->scramble > QMC_SCRAMBLE_OWEN)
+        return 0;
+    if (o->termination != QMC_GI_RUSSIAN_ROULETTE &&
+        o->termination != QMC_GI_FIXED_DEPTH)
+        return 0;
+    if (o->max_depth < 1 || o->max_depth > QMC__GI_MAX_DEPTH)
+        return 0;
+    if (isnan(o->eps) || o->dn == 0 || o->max_paths == 0 || o->T == 0)
+        return 0;
+    if (o->samples_per_pixel == 0 || o->samples_per_pixel > 4096 ||
+        o->direct_samples > 1024 || o->indirect_rays > 65536 ||
+        o->buffer_size == 0 || o->buffer_size > 16 ||
+        o->specular_depth > 16)
+        return 0;
+    if (!(o->photon_radius >= 0) || !isfinite(o->photon_radius))
+        return 0;
+    return 1;
+}
+
+uint32_t qmc__gi_material_of(const qmc_gi *g, uint32_t element)
+{
+    return qmc_scene_element_get(g->scene, element)->material;
+}
+
+double qmc__gi_element_area(const qmc_gi *g, uint32_t element)
+{
+    return qmc_scene_element_get(g->scene, element)->area;
+}
+
+static double mean3(const double v[3]) { return (v[0] + v[1] + v[2]) / 3.0; }
+
+static qmc_status make_ward(qmc_gi *g, const double rho_d[3],
+                            const double rho_s[3], double alpha,
+                            qmc_ward **out)
+{
+    qmc_ward_params p;
+    qmc_ward_params_default(&p);
+    memcpy(p.rho_d, rho_d, sizeof p.rho_d);
+    memcpy(p.rho_s, rho_s, sizeof p.rho_s);
+    p.alpha = alpha > QMC_WARD_ALPHA_MAX ? QMC_WARD_ALPHA_MAX : alpha;
+    p.allocator = g->opt.allocator;
+    return qmc_ward_create(out, &p);
+}
+
+static qmc_status init_materials(qmc_gi *g, const qmc_scene_info *info)
+{
+    g->nmaterials = info->material_count;
+    g->mat = qmc__calloc(&g->alloc, g->nmaterials ? g->nmaterials : 1,
+                         sizeof *g->mat);
+    if (!g->mat)
+        return QMC_ERR_OUT_OF_MEMORY;
+    static const double zero[3] = {0, 0, 0};
+    for (size_t i = 0; i < g->nmaterials; i++) {
+        const qmc_material *m = qmc_scene_material_get(g->scene, i);
+        qmc__gi_material *gm = &g->mat[i];
+        memcpy(gm->rho_d, m->rho_d, sizeof gm->rho_d);
+        memcpy(gm->rho_s, m->rho_s, sizeof gm->rho_s);
+        memcpy(gm->emission, m->emission, sizeof gm->emission);
+        gm->sides = m->sides;
+        gm->diffuse = mean3(m->rho_d) > 0;
+        gm->specular = mean3(m->rho_s) > 0;
+        gm->emits = mean3(m->emission) > 0;
+        for (int c = 0; c < 3; c++) {
+            double a = m->rho_d[c] + m->rho_s[c];
+            if (a > gm->survival)
+                gm->survival = a;
+        }
+        if (gm->survival > 1)
+            gm->survival = 1;
+        if (gm->diffuse || gm->specular) {
+            qmc_status st = make_ward(g, m->rho_d, m->rho_s, m->alpha,
+                                      &gm->full);
+            if (st != QMC_OK)
+                return st;
+        }
+        if (gm->specular) {
+            qmc_status st = make_ward(g, zero, m->rho_s, m->alpha, &gm->lobe);
+            if (st != QMC_OK)
+                return st;
+        }
+    }
+    return QMC_OK;
+}
+
+/* The emission CDF over triangle sides, weighted by the mean RGB power
+ * pi L0 |A| of each side. */
+static qmc_status init_emitters(qmc_gi *g)
+{
+    size_t n = 0;
+    for (size_t t = 0; t < g->ntris; t++) {
+        const qmc__gi_material *m =
+            &g->mat[qmc__gi_material_of(g, qmc__gi_element_of(g, (uint32_t)t))];
+        if (m->emits)
+            n += (size_t)m->sides;
+    }
+    if (n == 0)
+        return QMC_ERR_UNSUPPORTED;
+    g->emit = qmc__calloc(&g->alloc, n, sizeof *g->emit);
+    if (!g->emit)
+        return QMC_ERR_OUT_OF_MEMORY;
+    double total = 0, area = 0, rad[3] = {0, 0, 0};
+    size_t k = 0;
+    for (size_t t = 0; t < g->ntris; t++) {
+        const qmc__gi_material *m =
+            &g->mat[qmc__gi_material_of(g, qmc__gi_element_of(g, (uint32_t)t))];
+        if (!m->emits)
+            continue;
+        const float *a = g->xyz + 3 * g->tri[3 * t];
+        const float *b = g->xyz + 3 * g->tri[3 * t + 1];
+        const float *c = g->xyz + 3 * g->tri[3 * t + 2];
+        double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+        double e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        double nn[3];
+        qmc__cross3(e1, e2, nn);
+        double A = 0.5 * sqrt(qmc__dot3(nn, nn));
+        for (int side = 0; side < m->sides; side++) {
+            qmc__gi_emitter *e = &g->emit[k++];
+            e->triangle = (uint32_t)t;
+            e->sign = side ? -1.0f : 1.0f;
+            e->area = A;
+            memcpy(e->radiance, m->emission, sizeof e->radiance);
+            total += QMC__GI_PI * A * mean3(m->emission);
+            e->cdf = total;
+            area += A;
+            for (int c = 0; c < 3; c++)
+                rad[c] += A * m->emission[c];
+        }
+    }
+    g->nemit = n;
+    if (!(total > 0))
+        return QMC_ERR_UNSUPPORTED;
+    double prev = 0;
+    for (size_t i = 0; i < n; i++) {
+        g->emit[i].cdf /= total;
+        g->emit[i].prob = g->emit[i].cdf - prev;
+        prev = g->emit[i].cdf;
+    }
+    g->emit[n - 1].cdf = 1.0;
+    g->power_weight = total;
+    for (int c = 0; c < 3; c++)
+        rad[c] /= area;
+    g->emitter_radiance = sqrt(qmc__dot3(rad, rad));
+    return QMC_OK;
+}
+
+const qmc__gi_emitter *qmc__gi_sample_emitter(const qmc_gi *g,
+                                              const double u[3], double p[3],
+                                              double n[3])
+{
+    size_t lo = 0, hi = g->nemit - 1;
+    while (lo < hi) { /* first entry with cdf > u0 */
+        size_t mid = lo + (hi - lo) / 2;
+        if (g->emit[mid].cdf > u[0])
+            hi = mid;
+        else
+            lo = mid + 1;
+    }
+    const qmc__gi_emitter *e = &g->emit[lo];
+    const float *a = g->xyz + 3 * g->tri[3 * e->triangle];
+    const float *b = g->xyz + 3 * g->tri[3 * e->triangle + 1];
+    const float *c = g->xyz + 3 * g->tri[3 * e->triangle + 2];
+    double s = sqrt(u[1]);
+    double b0 = 1.0 - s, b1 = s * (1.0 - u[2]), b2 = s * u[2];
+    double e1[3], e2[3];
+    for (int k = 0; k < 3; k++) {
+        p[k] = b0 * a[k] + b1 * b[k] + b2 * c[k];
+        e1[k] = (double)b[k] - a[k];
+        e2[k] = (double)c[k] - a[k];
+    }
+    qmc__cross3(e1, e2, n);
+    qmc__normalize3(n);
+    for (int k = 0; k < 3; k++)
+        n[k] *= e->sign;
+    return e;
+}
+
+void qmc__gi_hit_point(const qmc_gi *g, const qmc_hit *h, double p[3])
+{
+    const float *a = g->xyz + 3 * g->tri[3 * h->prim];
+    const float *b = g->xyz + 3 * g->tri[3 * h->prim + 1];
+    const float *c = g->xyz + 3 * g->tri[3 * h->prim + 2];
+    double w = 1.0 - (double)h->u - (double)h->v;
+    for (int k = 0; k < 3; k++)
+        p[k] = w * a[k] + (double)h->u * b[k] + (double)h->v * c[k];
+}
+
+static void offset_origin(const double p[3], const double n[3],
+                          const double dir[3], float out[3])
+{
+    float pf[3] = {(float)p[0], (float)p[1], (float)p[2]};
+    double s = qmc__dot3(n, dir) >= 0 ? 1.0 : -1.0;
+    float nf[3] = {(float)(s * n[0]), (float)(s * n[1]), (float)(s * n[2])};
+    qmc_ray_offset(pf, nf, out);
+}
+
+int qmc__gi_cast(const qmc_gi *g, const double p[3], const double n[3],
+                 const double dir[3], float tfar, qmc_hit *h)
+{
+    qmc_ray r;
+    offset_origin(p, n, dir, r.org);
+    for (int k = 0; k < 3; k++)
+        r.dir[k] = (float)dir[k];
+    r.tnear = 0.0f;
+    r.tfar = tfar;
+    return qmc_bsp_intersect(g->bsp, &r, h);
+}
+
+int qmc__gi_visible(const qmc_gi *g, const double p[3], const double np[3],
+                    const double q[3], const double nq[3])
+{
+    double d[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]};
+    qmc_ray r;
+    offset_origin(p, np, d, r.org);
+    float qo[3];
+    double back[3] = {-d[0], -d[1], -d[2]};
+    offset_origin(q, nq, back, qo);
+    for (int k = 0; k < 3; k++)
+        r.dir[k] = qo[k] - r.org[k];
+    r.tnear = 0.0f;
+    r.tfar = 1.0f;
+    return !qmc_bsp_occluded(g->bsp, &r);
+}
+
+void qmc__gi_cosine_dir(const double n[3], double u0, double u1,
+                        double out[3])
+{
+    qmc_ward_frame f;
+    qmc_ward_frame_from_normal(&f, n);
+    double s = sqrt(u0), phi = 2.0 * QMC__GI_PI * u1;
+    double z = sqrt(1.0 - u0 > 0 ? 1.0 - u0 : 0.0);
+    double local[3] = {s * cos(phi), s * sin(phi), z};
+    qmc_ward_frame_to_world(&f, local, out);
+}
+
+/* ---- thread pool: a shared counter of work items ---------------------- */
+typedef struct pool {
+    pthread_mutex_t lock;
+    size_t next, count;
+    qmc__gi_work_fn fn;
+    void *ctx;
+} pool;
+
+typedef struct worker_arg {
+    pool *p;
+    unsigned index;
+} worker_arg;
+
+static void *worker_main(void *arg)
+{
+    worker_arg *w = arg;
+    pool *p = w->p;
+    for (;;) {
+        pthread_mutex_lock(&p->lock);
+        size_t item = p->next < p->count ? p->next++ : p->count;
+        pthread_mutex_unlock(&p->lock);
+        if (item >= p->count)
+            break;
+        p->fn(p->ctx, w->index, item);
+    }
+    return NULL;
+}
+
+qmc_status qmc__gi_parallel(unsigned threads, size_t count,
+                            qmc__gi_work_fn fn, void *ctx)
+{
+    enum { MAX_THREADS = 256 };
+    if (threads > MAX_THREADS)
+        threads = MAX_THREADS;
+    if (threads <= 1 || count <= 1) {
+        for (size_t i = 0; i < count; i++)
+            fn(ctx, 0, i);
+        return QMC_OK;
+    }
+    pool p;
+    p.next = 0;
+    p.count = count;
+    p.fn = fn;
+    p.ctx = ctx;
+    if (pthread_mutex_init(&p.lock, NULL) != 0) {
+        for (size_t i = 0; i < count; i++)
+            fn(ctx, 0, i);
+        return QMC_OK;
+    }
+    pthread_t tid[MAX_THREADS];
+    worker_arg args[MAX_THREADS];
+    unsigned started = 0;
+    for (unsigned t = 1; t < threads; t++) {
+        args[t].p = &p;
+        args[t].index = t;
+        if (pthread_create(&tid[t], NULL, worker_main, &args[t]) != 0)
+            break;
+        started = t;
+    }
+    args[0].p = &p;
+    args[0].index = 0;
+    worker_main(&args[0]);
+    for (unsigned t = 1; t <= started; t++)
+        pthread_join(tid[t], NULL);
+    pthread_mutex_destroy(&p.lock);
+    return QMC_OK;
+}
+
+/* ---- create / destroy -------------------------------------------------- */
+static unsigned decide_effects(const qmc_scene_info *info)
+{
+    unsigned e = QMC_GI_EMISSION;
+    if (info->has_diffuse)
+        e |= QMC_GI_DIRECT | QMC_GI_INDIRECT;
+    if (info->has_specular)
+        e |= QMC_GI_SPECULAR | QMC_GI_PHOTONS;
+    if (info->has_specular && info->has_diffuse)
+        e |= QMC_GI_CAUSTICS;
+    return e;
+}
+
+static unsigned online_cpus(void)
+{
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n < 1 ? 1u : n > 256 ? 256u : (unsigned)n;
+}
+
+qmc_status qmc_gi_create(qmc_gi **out, const qmc_scene *scene,
+                         const qmc_gi_options *opt)
+{
+    if (!out)
+        return QMC_ERR_INVALID_ARG;
+    *out = NULL;
+    if (!scene)
+        return QMC_ERR_INVALID_ARG;
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    if (qmc__options_copy(&o, sizeof o, opt) != QMC_OK || !options_valid(&o))
+        return QMC_ERR_INVALID_ARG;
+    if (o.sampler == QMC_SEQ_HAMMERSLEY && o.eps > 0)
+        return QMC_ERR_INVALID_ARG; /* a finite set needs a fixed N */
+    qmc_scene_info info;
+    memset(&info, 0, sizeof info);
+    info.struct_size = sizeof info;
+    if (qmc_scene_get_info(scene, &info) != QMC_OK)
+        return QMC_ERR_INVALID_ARG;
+    if (!info.has_emitters)
+        return QMC_ERR_UNSUPPORTED;
+    qmc__alloc alloc;
+    if (qmc__alloc_init(&alloc, o.allocator) != QMC_OK)
+        return QMC_ERR_INVALID_ARG;
+    qmc_gi *g = qmc__calloc(&alloc, 1, sizeof *g);
+    if (!g)
+        return QMC_ERR_OUT_OF_MEMORY;
+    g->alloc = alloc;
+    g->opt = o;
+    g->scene = scene;
+    g->threads = o.threads ? o.threads : online_cpus();
+    size_t nv = 0, ne = 0;
+    g->xyz = qmc_scene_vertices(scene, &nv);
+    g->tri = qmc_scene_triangles(scene, &g->ntris);
+    g->tri_element = qmc_scene_triangle_elements(scene, &ne);
+    g->nelements = info.element_count;
+    g->effects = decide_effects(&info);
+    double dx = (double)info.bounds_max[0] - info.bounds_min[0];
+    double dy = (double)info.bounds_max[1] - info.bounds_min[1];
+    double dz = (double)info.bounds_max[2] - info.bounds_min[2];
+    g->diag = (float)sqrt(dx * dx + dy * dy + dz * dz);
+
+    qmc_status st = init_materials(g, &info);
+    if (st == QMC_OK)
+        st = init_emitters(g);
+    if (st == QMC_OK) {
+        qmc_bsp_options bo;
+        qmc_bsp_options_default(&bo);
+        bo.allocator = o.allocator;
+        st = qmc_bsp_create(&g->bsp, g->xyz, nv, g->tri, g->ntris, &bo);
+    }
+    if (st == QMC_OK) {
+        g->dims = 5 + 3 * o.max_depth;
+        qmc_seq_options so;
+        qmc_seq_options_default(&so);
+        so.scramble = o.scramble;
+        so.seed = o.seed;
+        so.point_count = o.max_paths;
+        so.allocator = o.allocator;
+        st = qmc_seq_create(&g->seq, o.sampler, g->dims, &so);
+    }
+    if (st == QMC_OK) {
+        size_t n = g->nelements ? g->nelements : 1;
+        g->sum = qmc__calloc(&g->alloc, 3 * n, sizeof *g->sum);
+        g->L = qmc__calloc(&g->alloc, 3 * n, sizeof *g->L);
+        g->prev = qmc__calloc(&g->alloc, 3 * n, sizeof *g->prev);
+        if (!g->sum || !g->L || !g->prev)
+            st = QMC_ERR_OUT_OF_MEMORY;
+    }
+    if (st != QMC_OK) {
+        qmc_gi_destroy(g);
+        return st;
+    }
+    *out = g;
+    return QMC_OK;
+}
+
+void qmc_gi_destroy(qmc_gi *g)
+{
+    if (!g)
+        return;
+    qmc__alloc a = g->alloc;
+    for (size_t i = 0; g->mat && i < g->nmaterials; i++) {
+        qmc_ward_destroy(g->mat[i].full);
+        qmc_ward_destroy(g->mat[i].lobe);
+    }
+    qmc__free(&a, g->mat);
+    qmc__free(&a, g->emit);
+    qmc_bsp_destroy(g->bsp);
+    qmc_seq_destroy(g->seq);
+    qmc_seq_destroy(g->pixel_seq);
+    qmc__free(&a, g->sum);
+    qmc__free(&a, g->L);
+    qmc__free(&a, g->prev);
+    qmc__free(&a, g->delta);
+    qmc__free(&a, g->pending);
+    qmc_photonmap_destroy(g->photons);
+    qmc__free(&a, g);
+}
+
+unsigned qmc_gi_effects(const qmc_gi *g) { return g ? g->effects : 0; }
+
+qmc_status qmc_gi_element_radiance(const qmc_gi *g, size_t k, double rgb[3])
+{
+    if (!g || !rgb)
+        return QMC_ERR_INVALID_ARG;
+    if (k >= g->nelements)
+        return QMC_ERR_RANGE;
+    if (!g->simulated)
+        return QMC_ERR_STATE;
+    const qmc__gi_material *m = &g->mat[qmc__gi_material_of(g, (uint32_t)k)];
+    for (int c = 0; c < 3; c++)
+        rgb[c] = m->emission[c] + g->L[3 * k + c];
+    return QMC_OK;
+}
+
+qmc_status qmc_gi_render_stats_get(const qmc_gi *g, qmc_gi_render_stats *st)
+{
+    if (!g || !st || st->struct_size < sizeof(size_t))
+        return QMC_ERR_INVALID_ARG;
+    size_t n = st->struct_size < sizeof *st ? st->struct_size : sizeof *st;
+    qmc_gi_render_stats s = g->rstats;
+    s.struct_size = st->struct_size;
+    memcpy(st, &s, n);
+    return QMC_OK;
+}

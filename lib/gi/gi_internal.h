@@ -1,0 +1,162 @@
+/*
+ * Private parts of the solver.
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#ifndef QMCGI_GI_INTERNAL_H
+#define QMCGI_GI_INTERNAL_H
+
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "common/internal.h"
+#include "qmcgi/bsp.h"
+#include "qmcgi/gi.h"
+#include "qmcgi/photonmap.h"
+#include "qmcgi/scene.h"
+#include "qmcgi/seq.h"
+#include "qmcgi/ward.h"
+
+#define QMC__GI_MAX_DEPTH 64u
+#define QMC__GI_PI 3.14159265358979323846
+
+/* One side of one emitting triangle: an entry of the emission CDF. */
+typedef struct qmc__gi_emitter {
+    uint32_t triangle;
+    float sign;        /* +1 front, -1 back side                          */
+    double area;       /* of the triangle                                 */
+    double cdf;        /* cumulative weight, the last entry is 1          */
+    double prob;       /* probability of this entry                       */
+    double radiance[3];/* L0                                              */
+} qmc__gi_emitter;
+
+/* Per material: what it does, and its Ward lobes. */
+typedef struct qmc__gi_material {
+    double rho_d[3];
+    double rho_s[3];
+    double emission[3];
+    double survival;   /* Russian roulette: max channel of rho_d + rho_s  */
+    int sides;
+    int diffuse, specular, emits;
+    qmc_ward *full;    /* rho_d + rho_s: scattering of the particles      */
+    qmc_ward *lobe;    /* rho_s only: the specular term of the rendering  */
+} qmc__gi_material;
+
+/* A hit of the particle pass, recorded by a worker, replayed in order. */
+typedef struct qmc__gi_record {
+    uint32_t element;
+    uint32_t flags;    /* QMC_PHOTON_CAUSTIC, and bit 31 = store photon   */
+    float pos[3];
+    float dir[3];
+    double power[3];   /* path power, not yet divided by N                */
+} qmc__gi_record;
+
+#define QMC__GI_STORE_PHOTON 0x80000000u
+
+struct qmc_gi {
+    qmc__alloc alloc;
+    qmc_gi_options opt;
+    const qmc_scene *scene;
+    qmc_bsp *bsp;
+    const float *xyz;
+    const uint32_t *tri;
+    const uint32_t *tri_element;
+    size_t ntris, nelements, nmaterials;
+    qmc__gi_material *mat;
+    qmc__gi_emitter *emit;
+    size_t nemit;
+    double power_weight;       /* sum of the CDF weights                 */
+    double emitter_radiance;   /* L0 bar                                 */
+    float diag;                /* scene diagonal                          */
+    float offset;              /* ray origin offset                       */
+    unsigned effects;
+    unsigned threads;
+
+    /* particle pass */
+    qmc_seq *seq;
+    unsigned dims;
+    double *sum;               /* 3 per element: sum of the deposits     */
+    double *L;                 /* 3 per element: L_Ak after the pass     */
+    double *prev;              /* 3 per element: L_Ak at the last step   */
+    uint64_t paths;
+    int simulated;
+    double *delta;
+    size_t ndelta, cap_delta;
+    qmc_photon *pending;       /* photons of the pass, power not scaled  */
+    size_t npending, cap_pending;
+    qmc_photonmap *photons;
+    qmc_gi_report report;
+
+    /* rendering */
+    qmc_seq *pixel_seq;
+    qmc_gi_render_stats rstats;
+};
+
+/* Small vector helpers in double. */
+static inline double qmc__dot3(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static inline void qmc__cross3(const double a[3], const double b[3],
+                               double out[3])
+{
+    double x = a[1] * b[2] - a[2] * b[1];
+    double y = a[2] * b[0] - a[0] * b[2];
+    double z = a[0] * b[1] - a[1] * b[0];
+    out[0] = x;
+    out[1] = y;
+    out[2] = z;
+}
+
+static inline int qmc__normalize3(double v[3])
+{
+    double n = sqrt(qmc__dot3(v, v));
+    if (!(n > 0) || !isfinite(n))
+        return 0;
+    v[0] /= n;
+    v[1] /= n;
+    v[2] /= n;
+    return 1;
+}
+
+/* The element and material of triangle t. */
+static inline uint32_t qmc__gi_element_of(const qmc_gi *g, uint32_t t)
+{
+    return g->tri_element[t];
+}
+
+uint32_t qmc__gi_material_of(const qmc_gi *g, uint32_t element);
+double qmc__gi_element_area(const qmc_gi *g, uint32_t element);
+
+/* Point on the emitter chosen by u[0] with (u[1], u[2]): position, unit
+ * normal of the emitting side; returns the entry. */
+const qmc__gi_emitter *qmc__gi_sample_emitter(const qmc_gi *g,
+                                              const double u[3], double p[3],
+                                              double n[3]);
+
+/* Cast a ray from p (on a surface with normal n, offset along the side of
+ * dir) in direction dir; returns 1 on a hit. */
+int qmc__gi_cast(const qmc_gi *g, const double p[3], const double n[3],
+                 const double dir[3], float tfar, qmc_hit *h);
+/* Shadow ray from p to q (both on surfaces with normals np, nq). */
+int qmc__gi_visible(const qmc_gi *g, const double p[3], const double np[3],
+                    const double q[3], const double nq[3]);
+/* Hit point in double. */
+void qmc__gi_hit_point(const qmc_gi *g, const qmc_hit *h, double p[3]);
+
+/* Cosine-distributed direction about n from (u0, u1). */
+void qmc__gi_cosine_dir(const double n[3], double u0, double u1,
+                        double out[3]);
+
+/* Run fn(ctx, item) for item in 0..count-1 on the solver's threads; each
+ * worker gets its index in 0..threads-1. Returns QMC_ERR_OUT_OF_MEMORY
+ * if threads cannot be started (the work is then done on this thread). */
+typedef void (*qmc__gi_work_fn)(void *ctx, unsigned worker, size_t item);
+qmc_status qmc__gi_parallel(unsigned threads, size_t count,
+                            qmc__gi_work_fn fn, void *ctx);
+
+double qmc__gi_now(void);
+
+#endif

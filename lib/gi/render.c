@@ -1,0 +1,489 @@
+/*
+ * The rendering functionals: a pinhole camera and, per pixel,
+ *   L = L0 + Tfd L0 + Tfd Tfd' L + Tfs L + Tfd Tfs L
+ * (emission, direct light by shadow rays, indirect diffuse light read from
+ * the L_Ak of the particle pass through SCR cosine rays, specular
+ * reflection by recursion ending in a photon ball estimate, caustics).
+ *
+ * Pass 1 (parallel by rows) shades the antialiasing samples and casts the
+ * pixel's share of the SCR rays (interleaved: pixel (x,y) takes the
+ * directions j = s, s+B, s+2B, ... with s = (x mod n) + n (y mod n),
+ * B = n*n). Pass 2 (parallel by rows) is the discontinuity buffer: each
+ * pixel averages the indirect estimates of the n x n window around it
+ * that lie on the same surface (same material, normals within 25 degrees,
+ * depth within 5 %), then adds rho_d times that mean.
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#include "gi/gi_internal.h"
+
+/* Coordinates of a pixel sample: 2 image, 3 direct, 3 per specular level. */
+#define PIXEL_DIMS(g) (5u + 3u * (g)->opt.specular_depth)
+
+typedef struct pixel_info {
+    double indirect[3]; /* mean L_Ak over the pixel's SCR rays          */
+    float normal[3];
+    float depth;
+    uint32_t material;  /* UINT32_MAX: no surface                       */
+    int has_indirect;
+} pixel_info;
+
+typedef struct render_ctx {
+    qmc_gi *g;
+    uint32_t w, h;
+    double org[3], dir[3], right[3], up[3];
+    float *rgb;
+    pixel_info *info;
+    double *u;          /* PIXEL_DIMS doubles per worker                 */
+    uint64_t *rays;     /* per worker                                    */
+    uint64_t *indirect_rays;
+    float radius;
+    size_t y0;          /* first row of the band being rendered          */
+} render_ctx;
+
+typedef struct surface {
+    double p[3], n[3], wo[3]; /* n on the side of wo                     */
+    uint32_t element, material;
+    int front;
+} surface;
+
+/* First hit of a ray from org along dir (org not on a surface). */
+static int hit_surface(const qmc_gi *g, const double org[3],
+                       const double dir[3], surface *s, float *t)
+{
+    qmc_ray r;
+    for (int k = 0; k < 3; k++) {
+        r.org[k] = (float)org[k];
+        r.dir[k] = (float)dir[k];
+    }
+    r.tnear = 0.0f;
+    r.tfar = INFINITY;
+    qmc_hit h;
+    if (!qmc_bsp_intersect(g->bsp, &r, &h))
+        return 0;
+    *t = h.t;
+    s->element = qmc__gi_element_of(g, h.prim);
+    s->material = qmc__gi_material_of(g, s->element);
+    double ng[3] = {h.ng[0], h.ng[1], h.ng[2]};
+    s->front = qmc__dot3(ng, dir) < 0;
+    for (int k = 0; k < 3; k++) {
+        s->n[k] = s->front ? ng[k] : -ng[k];
+        s->wo[k] = -dir[k];
+    }
+    qmc__gi_hit_point(g, &h, s->p);
+    return 1;
+}
+
+/* The same from a point on a surface. */
+static int next_surface(const qmc_gi *g, const surface *from,
+                        const double dir[3], surface *s, uint64_t *rays)
+{
+    qmc_hit h;
+    (*rays)++;
+    if (!qmc__gi_cast(g, from->p, from->n, dir, INFINITY, &h))
+        return 0;
+    s->element = qmc__gi_element_of(g, h.prim);
+    s->material = qmc__gi_material_of(g, s->element);
+    double ng[3] = {h.ng[0], h.ng[1], h.ng[2]};
+    s->front = qmc__dot3(ng, dir) < 0;
+    for (int k = 0; k < 3; k++) {
+        s->n[k] = s->front ? ng[k] : -ng[k];
+        s->wo[k] = -dir[k];
+    }
+    qmc__gi_hit_point(g, &h, s->p);
+    return 1;
+}
+
+static int visible_side(const qmc_gi *g, const surface *s)
+{
+    return s->front || g->mat[s->material].sides == 2;
+}
+
+static void add_scaled(double acc[3], const double v[3], double w)
+{
+    for (int c = 0; c < 3; c++)
+        acc[c] += w * v[c];
+}
+
+/* Direct diffuse light at s: one emitter point per sample, u[0..2]. */
+static void direct_light(const qmc_gi *g, const surface *s, const double *u,
+                         unsigned samples, double out[3], uint64_t *rays)
+{
+    const qmc__gi_material *m = &g->mat[s->material];
+    if (!m->diffuse || samples == 0)
+        return;
+    static const double golden[3] = {0.6180339887498949, 0.7548776662466927,
+                                     0.5698402909980532};
+    double sum[3] = {0, 0, 0};
+    for (unsigned k = 0; k < samples; k++) {
+        double v[3];
+        for (int d = 0; d < 3; d++) {
+            v[d] = u[d] + golden[d] * k;
+            v[d] -= floor(v[d]);
+        }
+        double q[3], nq[3];
+        const qmc__gi_emitter *e = qmc__gi_sample_emitter(g, v, q, nq);
+        double d[3] = {q[0] - s->p[0], q[1] - s->p[1], q[2] - s->p[2]};
+        double d2 = qmc__dot3(d, d);
+        if (!(d2 > 0))
+            continue;
+        double inv = 1.0 / sqrt(d2);
+        double cx = qmc__dot3(d, s->n) * inv;
+        double cy = -qmc__dot3(d, nq) * inv;
+        if (cx <= 0 || cy <= 0)
+            continue;
+        (*rays)++;
+        if (!qmc__gi_visible(g, s->p, s->n, q, nq))
+            continue;
+        double geo = cx * cy / d2 * e->area / e->prob;
+        for (int c = 0; c < 3; c++)
+            sum[c] += m->rho_d[c] / QMC__GI_PI * e->radiance[c] * geo;
+    }
+    add_scaled(out, sum, 1.0 / samples);
+}
+
+/* BRDF callback of the photon estimate: the full Ward BRDF of a material
+ * in the frame of n. */
+static void photon_brdf(const float wi[3], const float wo[3], const float n[3],
+                        void *user, double f[3])
+{
+    const qmc__gi_material *m = user;
+    double nd[3] = {n[0], n[1], n[2]};
+    qmc_ward_frame fr;
+    qmc_ward_frame_from_normal(&fr, nd);
+    double a[3] = {wi[0], wi[1], wi[2]}, b[3] = {wo[0], wo[1], wo[2]};
+    double li[3], lo[3];
+    qmc_ward_frame_to_local(&fr, a, li);
+    qmc_ward_frame_to_local(&fr, b, lo);
+    qmc_ward_eval(m->full, li, lo, f);
+}
+
+static void photon_radiance(const render_ctx *ctx, const surface *s,
+                            double out[3])
+{
+    const qmc_gi *g = ctx->g;
+    const qmc__gi_material *m = &g->mat[s->material];
+    if (!g->photons || !m->full)
+        return;
+    qmc_photon_estimate_options eo;
+    qmc_photon_estimate_options_default(&eo);
+    eo.radius = ctx->radius;
+    float x[3] = {(float)s->p[0], (float)s->p[1], (float)s->p[2]};
+    float n[3] = {(float)s->n[0], (float)s->n[1], (float)s->n[2]};
+    float wo[3] = {(float)s->wo[0], (float)s->wo[1], (float)s->wo[2]};
+    double L[3] = {0, 0, 0};
+    if (qmc_photonmap_radiance(g->photons, x, n, wo, &eo, photon_brdf,
+                               (void *)m, L, NULL) == QMC_OK)
+        add_scaled(out, L, 1.0);
+}
+
+static void caustics(const render_ctx *ctx, const surface *s, double out[3])
+{
+    const qmc_gi *g = ctx->g;
+    const qmc__gi_material *m = &g->mat[s->material];
+    if (!(g->effects & QMC_GI_CAUSTICS) || !g->photons || !m->diffuse)
+        return;
+    qmc_photon_estimate_options eo;
+    qmc_photon_estimate_options_default(&eo);
+    eo.radius = ctx->radius;
+    eo.flags_mask = QMC_PHOTON_CAUSTIC;
+    eo.flags_value = QMC_PHOTON_CAUSTIC;
+    float x[3] = {(float)s->p[0], (float)s->p[1], (float)s->p[2]};
+    float n[3] = {(float)s->n[0], (float)s->n[1], (float)s->n[2]};
+    double E[3] = {0, 0, 0};
+    if (qmc_photonmap_irradiance(g->photons, x, n, &eo, E, NULL) == QMC_OK)
+        for (int c = 0; c < 3; c++)
+            out[c] += m->rho_d[c] / QMC__GI_PI * E[c];
+}
+
+/* Mean L_Ak seen from s through its SCR directions j = first, first +
+ * stride, ... < total. */
+static void indirect_mean(const qmc_gi *g, const surface *s, unsigned first,
+                          unsigned stride, unsigned total, double out[3],
+                          uint64_t *rays, int *count)
+{
+    double sum[3] = {0, 0, 0};
+    int n = 0;
+    for (unsigned j = first; j < total; j += stride) {
+        double dir[3];
+        qmc__gi_cosine_dir(s->n, (j + 0.5) / total,
+                           qmc_radical_inverse(2, j), dir);
+        surface y;
+        n++;
+        if (!next_surface(g, s, dir, &y, rays) || !visible_side(g, &y))
+            continue;
+        add_scaled(sum, g->L + 3 * (size_t)y.element, 1.0);
+    }
+    if (n)
+        for (int c = 0; c < 3; c++)
+            out[c] = sum[c] / n;
+    *count = n;
+}
+
+/* Radiance leaving s towards s->wo, without the indirect diffuse term when
+ * `primary` (the buffer adds it), with it otherwise. level = specular
+ * recursion level of s. */
+static void shade(const render_ctx *ctx, const surface *s, const double *u,
+                  unsigned level, int primary, double out[3], uint64_t *rays,
+                  uint64_t *indirect_rays)
+{
+    const qmc_gi *g = ctx->g;
+    const qmc__gi_material *m = &g->mat[s->material];
+    if (!visible_side(g, s))
+        return;
+    if (m->emits)
+        add_scaled(out, m->emission, 1.0);
+    direct_light(g, s, u + 2, g->opt.direct_samples, out, rays);
+    if (!primary && m->diffuse) {
+        double mean[3] = {0, 0, 0};
+        int count;
+        unsigned total = g->opt.indirect_rays;
+        unsigned stride = g->opt.buffer_size * g->opt.buffer_size;
+        uint64_t before = *rays;
+        indirect_mean(g, s, 0, stride, total, mean, rays, &count);
+        *indirect_rays += *rays - before;
+        for (int c = 0; c < 3; c++)
+            out[c] += m->rho_d[c] * mean[c];
+    }
+    caustics(ctx, s, out);
+    if (!m->specular)
+        return;
+    if (level >= g->opt.specular_depth) {
+        photon_radiance(ctx, s, out);
+        return;
+    }
+    qmc_ward_frame f;
+    qmc_ward_frame_from_normal(&f, s->n);
+    double wo[3];
+    qmc_ward_frame_to_local(&f, s->wo, wo);
+    const double *v = u + 5 + 3 * level;
+    qmc_ward_sample_result r;
+    if (qmc_ward_sample(m->lobe, wo, v, &r) != QMC_OK || r.rejected)
+        return;
+    double dir[3];
+    qmc_ward_frame_to_world(&f, r.wi, dir);
+    if (!qmc__normalize3(dir))
+        return;
+    surface y;
+    if (!next_surface(g, s, dir, &y, rays))
+        return;
+    double L[3] = {0, 0, 0};
+    shade(ctx, &y, u, level + 1, 0, L, rays, indirect_rays);
+    for (int c = 0; c < 3; c++)
+        out[c] += r.weight[c] * L[c];
+}
+
+static void camera_ray(const render_ctx *ctx, double px, double py,
+                       double dir[3])
+{
+    double sx = px / ctx->w - 0.5, sy = 0.5 - py / ctx->h;
+    for (int k = 0; k < 3; k++)
+        dir[k] = ctx->dir[k] + sx * ctx->right[k] + sy * ctx->up[k];
+    qmc__normalize3(dir);
+}
+
+static void render_row(void *arg, unsigned worker, size_t item)
+{
+    render_ctx *ctx = arg;
+    const size_t row = ctx->y0 + item;
+    const qmc_gi *g = ctx->g;
+    double *u = ctx->u + (size_t)worker * PIXEL_DIMS(g);
+    uint64_t *rays = &ctx->rays[worker];
+    uint64_t *irays = &ctx->indirect_rays[worker];
+    const unsigned spp = g->opt.samples_per_pixel;
+    const unsigned n = g->opt.buffer_size, B = n * n;
+    for (uint32_t x = 0; x < ctx->w; x++) {
+        size_t pix = (size_t)row * ctx->w + x;
+        double sum[3] = {0, 0, 0};
+        pixel_info *pi = &ctx->info[pix];
+        pi->material = UINT32_MAX;
+        pi->has_indirect = 0;
+        for (unsigned k = 0; k < spp; k++) {
+            qmc_seq_point(g->pixel_seq, (uint64_t)pix * spp + k, u);
+            double dir[3];
+            camera_ray(ctx, x + u[0], (double)row + u[1], dir);
+            surface s;
+            float t;
+            (*rays)++;
+            if (!hit_surface(g, ctx->org, dir, &s, &t))
+                continue;
+            double L[3] = {0, 0, 0};
+            shade(ctx, &s, u, 0, 1, L, rays, irays);
+            add_scaled(sum, L, 1.0);
+            if (k == 0 && visible_side(g, &s)) {
+                const qmc__gi_material *m = &g->mat[s.material];
+                pi->material = s.material;
+                pi->depth = t;
+                for (int c = 0; c < 3; c++)
+                    pi->normal[c] = (float)s.n[c];
+                if (m->diffuse && (g->effects & QMC_GI_INDIRECT)) {
+                    unsigned first = (unsigned)(x % n + n * (row % n));
+                    int count;
+                    uint64_t before = *rays;
+                    indirect_mean(g, &s, first, B, g->opt.indirect_rays,
+                                  pi->indirect, rays, &count);
+                    *irays += *rays - before;
+                    pi->has_indirect = count > 0;
+                }
+            }
+        }
+        for (int c = 0; c < 3; c++)
+            ctx->rgb[3 * pix + c] = (float)(sum[c] / spp);
+    }
+}
+
+static int same_surface(const pixel_info *a, const pixel_info *b)
+{
+    if (b->material != a->material || !b->has_indirect)
+        return 0;
+    double c = (double)a->normal[0] * b->normal[0] +
+               (double)a->normal[1] * b->normal[1] +
+               (double)a->normal[2] * b->normal[2];
+    if (c < 0.906) /* 25 degrees */
+        return 0;
+    double d = fabs((double)a->depth - b->depth);
+    return d <= 0.05 * a->depth;
+}
+
+static void filter_row(void *arg, unsigned worker, size_t row)
+{
+    (void)worker;
+    render_ctx *ctx = arg;
+    const qmc_gi *g = ctx->g;
+    const int n = (int)g->opt.buffer_size;
+    const int lo = -(n / 2), hi = n - 1 - n / 2;
+    for (uint32_t x = 0; x < ctx->w; x++) {
+        size_t pix = (size_t)row * ctx->w + x;
+        const pixel_info *pi = &ctx->info[pix];
+        if (pi->material == UINT32_MAX || !pi->has_indirect)
+            continue;
+        double sum[3] = {0, 0, 0};
+        int count = 0;
+        for (int dy = lo; dy <= hi; dy++) {
+            long yy = (long)row + dy;
+            if (yy < 0 || yy >= (long)ctx->h)
+                continue;
+            for (int dx = lo; dx <= hi; dx++) {
+                long xx = (long)x + dx;
+                if (xx < 0 || xx >= (long)ctx->w)
+                    continue;
+                const pixel_info *q = &ctx->info[(size_t)yy * ctx->w + (size_t)xx];
+                if (!same_surface(pi, q))
+                    continue;
+                add_scaled(sum, q->indirect, 1.0);
+                count++;
+            }
+        }
+        const qmc__gi_material *m = &g->mat[pi->material];
+        for (int c = 0; c < 3; c++)
+            ctx->rgb[3 * pix + c] += (float)(m->rho_d[c] * sum[c] / count);
+    }
+}
+
+static int setup_camera(render_ctx *ctx, const qmc_camera *cam)
+{
+    double vd[3], vu[3];
+    memcpy(vd, cam->vd, sizeof vd);
+    memcpy(vu, cam->vu, sizeof vu);
+    for (int k = 0; k < 3; k++)
+        if (!isfinite(cam->vp[k]) || !isfinite(vd[k]) || !isfinite(vu[k]))
+            return 0;
+    if (!(cam->vh > 0 && cam->vh < 180) ||
+        !(cam->vv == 0 || (cam->vv > 0 && cam->vv < 180)))
+        return 0;
+    if (!qmc__normalize3(vd))
+        return 0;
+    double right[3], up[3];
+    qmc__cross3(vd, vu, right);
+    if (!qmc__normalize3(right))
+        return 0;
+    qmc__cross3(right, vd, up);
+    qmc__normalize3(up);
+    double hx = 2.0 * tan(cam->vh * QMC__GI_PI / 360.0);
+    double vy = cam->vv > 0 ? 2.0 * tan(cam->vv * QMC__GI_PI / 360.0)
+                            : hx * ctx->h / ctx->w;
+    for (int k = 0; k < 3; k++) {
+        ctx->org[k] = cam->vp[k];
+        ctx->dir[k] = vd[k];
+        ctx->right[k] = right[k] * hx;
+        ctx->up[k] = up[k] * vy;
+    }
+    return 1;
+}
+
+qmc_status qmc_gi_render(qmc_gi *g, const qmc_camera *cam, uint32_t width,
+                         uint32_t height, float *rgb)
+{
+    if (!g || !cam || !rgb || width == 0 || height == 0)
+        return QMC_ERR_INVALID_ARG;
+    if ((uint64_t)width * height > (UINT64_C(1) << 28))
+        return QMC_ERR_RANGE;
+    render_ctx ctx;
+    memset(&ctx, 0, sizeof ctx);
+    ctx.g = g;
+    ctx.w = width;
+    ctx.h = height;
+    ctx.rgb = rgb;
+    if (!setup_camera(&ctx, cam))
+        return QMC_ERR_INVALID_ARG;
+    if (!g->simulated) {
+        qmc_status st = qmc_gi_simulate(g, NULL);
+        if (st != QMC_OK)
+            return st;
+    }
+    if (!g->pixel_seq) {
+        qmc_seq_options so;
+        qmc_seq_options_default(&so);
+        so.scramble = QMC_SCRAMBLE_OWEN;
+        so.seed = g->opt.seed ^ 0x5049584cULL;
+        so.allocator = g->opt.allocator;
+        qmc_status st =
+            qmc_seq_create(&g->pixel_seq, QMC_SEQ_SOBOL, PIXEL_DIMS(g), &so);
+        if (st != QMC_OK)
+            return st;
+    }
+    ctx.radius = g->opt.photon_radius > 0 ? (float)g->opt.photon_radius
+                                          : g->diag / 100.0f;
+    if (!(ctx.radius > 0))
+        ctx.radius = 1e-3f;
+    size_t npix = (size_t)width * height;
+    ctx.info = qmc__calloc(&g->alloc, npix, sizeof *ctx.info);
+    ctx.u = qmc__calloc(&g->alloc, (size_t)g->threads * PIXEL_DIMS(g),
+                        sizeof *ctx.u);
+    ctx.rays = qmc__calloc(&g->alloc, g->threads, sizeof *ctx.rays);
+    ctx.indirect_rays =
+        qmc__calloc(&g->alloc, g->threads, sizeof *ctx.indirect_rays);
+    qmc_status st = QMC_OK;
+    if (!ctx.info || !ctx.u || !ctx.rays || !ctx.indirect_rays)
+        st = QMC_ERR_OUT_OF_MEMORY;
+    double t0 = qmc__gi_now(), t1 = t0;
+    if (st == QMC_OK) {
+        /* rows in bands so that the progress callback can run between */
+        const size_t band = 16;
+        for (size_t y0 = 0; y0 < height && st == QMC_OK; y0 += band) {
+            size_t rows = height - y0 < band ? height - y0 : band;
+            ctx.y0 = y0;
+            qmc__gi_parallel(g->threads, rows, render_row, &ctx);
+            if (g->opt.progress &&
+                g->opt.progress(g->opt.progress_user, 1, y0 + rows, height))
+                st = QMC_ERR_STATE;
+        }
+        t1 = qmc__gi_now();
+        if (st == QMC_OK)
+            qmc__gi_parallel(g->threads, height, filter_row, &ctx);
+    }
+    g->rstats.struct_size = sizeof g->rstats;
+    g->rstats.seconds_total = qmc__gi_now() - t0;
+    g->rstats.seconds_indirect_filter = qmc__gi_now() - t1;
+    g->rstats.rays = 0;
+    g->rstats.indirect_rays = 0;
+    for (unsigned t = 0; ctx.rays && ctx.indirect_rays && t < g->threads; t++) {
+        g->rstats.rays += ctx.rays[t];
+        g->rstats.indirect_rays += ctx.indirect_rays[t];
+    }
+    qmc__free(&g->alloc, ctx.info);
+    qmc__free(&g->alloc, ctx.u);
+    qmc__free(&g->alloc, ctx.rays);
+    qmc__free(&g->alloc, ctx.indirect_rays);
+    return st;
+}

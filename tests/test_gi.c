@@ -1,0 +1,488 @@
+/*
+ * Tests of the solver against the analytic furnace (paper Table 1): a
+ * closed unit cube whose faces emit L0 = 1/2 and reflect rho = 1/2 has the
+ * radiance L = L0 / (1 - rho) = 1 everywhere; paths cut after M hits give
+ * L0 (1 - rho^(M+1)) / (1 - rho).
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "qmc_test.h"
+#include "qmcgi/gi.h"
+#include "qmcgi/scene.h"
+
+static qmc_scene *furnace(unsigned n)
+{
+    qmc_scene *s = NULL;
+    assert_int_equal(qmc_scene_make_furnace(&s, n, 0.5, 0.5, NULL), QMC_OK);
+    return s;
+}
+
+static qmc_gi_options fixed_options(qmc_seq_kind k, unsigned M, uint64_t N)
+{
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    o.sampler = k;
+    o.termination = QMC_GI_FIXED_DEPTH;
+    o.max_depth = M;
+    o.eps = 0;
+    o.max_paths = N;
+    o.dn = 5000;
+    o.threads = 2;
+    return o;
+}
+
+typedef struct errors {
+    double mean;     /* area-weighted mean of L over the elements */
+    double rms;      /* area-weighted RMS of L - expected (Delta_w) */
+    double max;      /* largest |L - expected| */
+} errors;
+
+static errors element_errors(const qmc_scene *s, const qmc_gi *g,
+                             double expected)
+{
+    qmc_scene_info info;
+    memset(&info, 0, sizeof info);
+    info.struct_size = sizeof info;
+    assert_int_equal(qmc_scene_get_info(s, &info), QMC_OK);
+    errors e = {0, 0, 0};
+    double area = 0;
+    for (size_t k = 0; k < info.element_count; k++) {
+        double L[3];
+        assert_int_equal(qmc_gi_element_radiance(g, k, L), QMC_OK);
+        double A = qmc_scene_element_get(s, k)->area;
+        for (int c = 0; c < 3; c++)
+            assert_true(isfinite(L[c]));
+        assert_true(L[0] == L[1] && L[1] == L[2]); /* grey in, grey out */
+        double d = L[0] - expected;
+        e.mean += A * L[0];
+        e.rms += A * d * d;
+        area += A;
+        if (fabs(d) > e.max)
+            e.max = fabs(d);
+    }
+    e.mean /= area;
+    e.rms = sqrt(e.rms / area);
+    return e;
+}
+
+/* Fixed depth M: every path of the closed furnace makes exactly M hits,
+ * each depositing the same radiance, so the area-weighted mean is exact
+ * for any sampler; the per-element values scatter by the sampling error,
+ * which the QMC samplers keep well below the Monte Carlo ones. */
+static void furnace_fixed_depth(void **state)
+{
+    (void)state;
+    qmc_scene *s = furnace(4);
+    const qmc_seq_kind kinds[] = {QMC_SEQ_HALTON, QMC_SEQ_SOBOL,
+                                  QMC_SEQ_FAURE, QMC_SEQ_DRAND48,
+                                  QMC_SEQ_EICG};
+    const uint64_t N = 20000;
+    double total[5] = {0, 0, 0, 0, 0};
+    for (unsigned M = 1; M <= 3; M++) {
+        double expected = 1.0 - pow(0.5, M + 1);
+        double rms[5];
+        for (int k = 0; k < 5; k++) {
+            qmc_gi_options o = fixed_options(kinds[k], M, N);
+            qmc_gi *g;
+            assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+            qmc_gi_report rep;
+            memset(&rep, 0, sizeof rep);
+            rep.struct_size = sizeof rep;
+            assert_int_equal(qmc_gi_simulate(g, &rep), QMC_OK);
+            assert_int_equal(rep.paths, N);
+            assert_int_equal(rep.hits, N * M);
+            assert_int_equal(rep.photons, 0); /* diffuse: no photon map */
+            errors e = element_errors(s, g, expected);
+            assert_true(fabs(e.mean - expected) < 1e-9);
+            /* Monte Carlo bound: each of 96 elements collects a binomial
+             * share of N M hits; 6 sigma of the worst case M = 3 */
+            assert_true(e.max < 0.12);
+            rms[k] = e.rms;
+            total[k] += e.rms;
+            printf("furnace M=%u %-8s Delta_w %.5f max %.5f\n", M,
+                   qmc_seq_kind_name(kinds[k]), e.rms, e.max);
+            qmc_gi_destroy(g);
+        }
+        (void)rms;
+    }
+    /* Halton and Sobol' beat both pseudo-random generators over the three
+     * depths (a discontinuous integrand: the margin is modest, as in the
+     * paper's Table 1) */
+    for (int k = 0; k < 2; k++)
+        assert_true(total[k] < total[3] && total[k] < total[4]);
+    qmc_scene_destroy(s);
+}
+
+/* Russian roulette is unbiased: L = 1 within the sampling error. */
+static void furnace_russian_roulette(void **state)
+{
+    (void)state;
+    qmc_scene *s = furnace(3);
+    const qmc_seq_kind kinds[] = {QMC_SEQ_HALTON, QMC_SEQ_SOBOL,
+                                  QMC_SEQ_DRAND48};
+    for (int k = 0; k < 3; k++) {
+        qmc_gi_options o;
+        qmc_gi_options_default(&o);
+        o.sampler = kinds[k];
+        o.eps = 0;
+        o.max_paths = 40000;
+        o.threads = 2;
+        qmc_gi *g;
+        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+        assert_int_equal(qmc_gi_simulate(g, NULL), QMC_OK);
+        errors e = element_errors(s, g, 1.0);
+        printf("furnace RR %-8s mean %.5f Delta_w %.5f max %.5f\n",
+               qmc_seq_kind_name(kinds[k]), e.mean, e.rms, e.max);
+        /* the hit count per path is geometric (mean 2, variance 2):
+         * the mean is within 5 sigma = 5 sqrt(2/N)/2 */
+        assert_true(fabs(e.mean - 1.0) < 5 * sqrt(2.0 / 40000) / 2 + 1e-3);
+        assert_true(e.max < 0.1);
+        qmc_gi_destroy(g);
+    }
+    qmc_scene_destroy(s);
+}
+
+/* Keller's termination: stops once T successive Deltas are below eps. */
+static void adaptive_termination(void **state)
+{
+    (void)state;
+    qmc_scene *s = furnace(3);
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    o.eps = 0.01;
+    o.dn = 2000;
+    o.T = 3;
+    o.max_paths = 2000000;
+    qmc_gi *g;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+    qmc_gi_report rep;
+    memset(&rep, 0, sizeof rep);
+    rep.struct_size = sizeof rep;
+    assert_int_equal(qmc_gi_simulate(g, &rep), QMC_OK);
+    assert_true(rep.converged);
+    assert_true(rep.paths < o.max_paths);
+    assert_int_equal(rep.paths % o.dn, 0);
+    assert_int_equal(rep.delta_count, rep.paths / o.dn - 1);
+    assert_true(rep.delta_count >= o.T);
+    for (size_t i = rep.delta_count - o.T; i < rep.delta_count; i++)
+        assert_true(rep.delta[i] < o.eps);
+    /* the stop is the first one: before the last T, some Delta >= eps
+     * within any run of T */
+    if (rep.delta_count > o.T)
+        assert_true(rep.delta[rep.delta_count - o.T - 1] >= o.eps ||
+                    rep.delta_count - o.T < o.T);
+    assert_true(fabs(rep.emitter_radiance - sqrt(3.0) * 0.5) < 1e-12);
+    printf("adaptive: N = %llu after %zu steps, last Delta %.5f\n",
+           (unsigned long long)rep.paths, rep.delta_count,
+           rep.delta[rep.delta_count - 1]);
+    qmc_gi_destroy(g);
+    qmc_scene_destroy(s);
+}
+
+/* The same L_Ak and the same image, bit for bit, for 1 and 2 threads. */
+static void threads_do_not_change_results(void **state)
+{
+    (void)state;
+    qmc_scene *s = furnace(3);
+    float *img[2];
+    double *L[2];
+    size_t K = 54;
+    for (int t = 0; t < 2; t++) {
+        qmc_gi_options o;
+        qmc_gi_options_default(&o);
+        o.eps = 0;
+        o.max_paths = 7777;
+        o.dn = 1000;
+        o.threads = (unsigned)t + 1;
+        o.samples_per_pixel = 2;
+        o.indirect_rays = 18;
+        qmc_gi *g;
+        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+        assert_int_equal(qmc_gi_simulate(g, NULL), QMC_OK);
+        L[t] = malloc(K * 3 * sizeof *L[t]);
+        for (size_t k = 0; k < K; k++)
+            assert_int_equal(qmc_gi_element_radiance(g, k, L[t] + 3 * k),
+                             QMC_OK);
+        qmc_camera cam;
+        qmc_camera_default(&cam);
+        cam.vp[0] = 0.5; cam.vp[1] = 0.1; cam.vp[2] = 0.5;
+        cam.vh = 90;
+        cam.vv = 0;
+        img[t] = malloc(24 * 18 * 3 * sizeof *img[t]);
+        assert_int_equal(qmc_gi_render(g, &cam, 24, 18, img[t]), QMC_OK);
+        qmc_gi_destroy(g);
+    }
+    assert_memory_equal(L[0], L[1], K * 3 * sizeof *L[0]);
+    assert_memory_equal(img[0], img[1], 24 * 18 * 3 * sizeof *img[0]);
+    for (int t = 0; t < 2; t++) {
+        free(L[t]);
+        free(img[t]);
+    }
+    qmc_scene_destroy(s);
+}
+
+/* Inside the furnace every pixel sees L = 1: emission 1/2, direct 1/4,
+ * indirect 1/4 (the last read from L_Ak). */
+static void furnace_render_is_one(void **state)
+{
+    (void)state;
+    qmc_scene *s = furnace(4);
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    o.eps = 0;
+    o.max_paths = 40000;
+    o.samples_per_pixel = 4;
+    o.direct_samples = 16;
+    qmc_gi *g;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+    qmc_camera cam;
+    qmc_camera_default(&cam);
+    cam.vp[0] = 0.5; cam.vp[1] = 0.05; cam.vp[2] = 0.5;
+    cam.vh = 100;
+    cam.vv = 0;
+    enum { W = 40, H = 30 };
+    float *img = malloc(W * H * 3 * sizeof *img);
+    assert_int_equal(qmc_gi_render(g, &cam, W, H, img), QMC_OK);
+    double sum = 0;
+    size_t close = 0;
+    for (size_t i = 0; i < (size_t)W * H * 3; i++) {
+        assert_true(isfinite(img[i]) && img[i] >= 0);
+        sum += img[i];
+        close += fabs(img[i] - 1.0) < 0.15;
+    }
+    double mean = sum / (W * H * 3);
+    printf("furnace render: mean %.4f, %.1f %% of the pixels within 0.15\n",
+           mean, 100.0 * close / (W * H * 3));
+    /* The direct term's 1/d^2 near the cube's edges gives a few bright
+     * outliers at 4 x 4 shadow rays; the mean and the bulk are exact. */
+    assert_true(fabs(mean - 1.0) < 0.02);
+    assert_true(close >= 0.9 * W * H * 3);
+    qmc_gi_render_stats st;
+    memset(&st, 0, sizeof st);
+    st.struct_size = sizeof st;
+    assert_int_equal(qmc_gi_render_stats_get(g, &st), QMC_OK);
+    assert_true(st.rays > 0 && st.indirect_rays > 0);
+    free(img);
+    qmc_gi_destroy(g);
+    qmc_scene_destroy(s);
+}
+
+/* A box of one material with a square lamp in the ceiling. */
+static qmc_scene *lit_box(double rho_s, double alpha)
+{
+    qmc_scene *s;
+    assert_int_equal(qmc_scene_create(&s, NULL), QMC_OK);
+    qmc_material wall, lamp;
+    qmc_material_default(&wall);
+    for (int c = 0; c < 3; c++) {
+        wall.rho_d[c] = 0.5;
+        wall.rho_s[c] = rho_s;
+    }
+    wall.alpha = alpha;
+    qmc_material_default(&lamp);
+    for (int c = 0; c < 3; c++)
+        lamp.emission[c] = 10;
+    uint32_t mw, ml;
+    assert_int_equal(qmc_scene_add_material(s, &wall, &mw), QMC_OK);
+    assert_int_equal(qmc_scene_add_material(s, &lamp, &ml), QMC_OK);
+    /* the six inward faces of [0,1]^3, counter-clockwise seen from inside */
+    static const float faces[6][12] = {
+        {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, /* floor z=0, normal +z */
+        {0, 0, 1, 0, 1, 1, 1, 1, 1, 1, 0, 1}, /* ceiling, -z          */
+        {0, 0, 0, 0, 0, 1, 1, 0, 1, 1, 0, 0}, /* y=0, +y              */
+        {0, 1, 0, 1, 1, 0, 1, 1, 1, 0, 1, 1}, /* y=1, -y              */
+        {0, 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1}, /* x=0, +x              */
+        {1, 0, 0, 1, 0, 1, 1, 1, 1, 1, 1, 0}, /* x=1, -x              */
+    };
+    for (int f = 0; f < 6; f++)
+        assert_int_equal(qmc_scene_add_polygon(s, mw, faces[f], NULL, 4,
+                                               NULL, 0),
+                         QMC_OK);
+    static const float light[12] = {0.4f, 0.4f, 0.99f, 0.4f, 0.6f, 0.99f,
+                                    0.6f, 0.6f, 0.99f, 0.6f, 0.4f, 0.99f};
+    assert_int_equal(qmc_scene_add_polygon(s, ml, light, NULL, 4, NULL, 0),
+                     QMC_OK);
+    assert_int_equal(qmc_scene_finish(s), QMC_OK);
+    return s;
+}
+
+/* Only what the materials call for runs. */
+static void effects_follow_the_materials(void **state)
+{
+    (void)state;
+    double seconds[2];
+    for (int glossy = 0; glossy < 2; glossy++) {
+        qmc_scene *s = lit_box(glossy ? 0.3 : 0.0, 0.1);
+        qmc_gi_options o;
+        qmc_gi_options_default(&o);
+        o.eps = 0;
+        o.max_paths = 20000;
+        o.threads = 1;
+        qmc_gi *g;
+        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+        qmc_gi_report rep;
+        memset(&rep, 0, sizeof rep);
+        rep.struct_size = sizeof rep;
+        assert_int_equal(qmc_gi_simulate(g, &rep), QMC_OK);
+        unsigned e = qmc_gi_effects(g);
+        assert_int_equal(rep.effects, e);
+        assert_true(e & QMC_GI_DIRECT);
+        assert_true(e & QMC_GI_INDIRECT);
+        if (glossy) {
+            assert_true(e & QMC_GI_SPECULAR);
+            assert_true(e & QMC_GI_CAUSTICS);
+            assert_true(rep.photons > 0);
+            assert_true(rep.caustic_photons > 0);
+        } else {
+            assert_false(e & (QMC_GI_SPECULAR | QMC_GI_CAUSTICS |
+                              QMC_GI_PHOTONS));
+            assert_int_equal(rep.photons, 0);
+        }
+        seconds[glossy] = rep.seconds_paths + rep.seconds_reduce +
+                          rep.seconds_balance;
+        printf("lit box %s: %llu rays, %llu photons, %.3f s\n",
+               glossy ? "glossy " : "diffuse", (unsigned long long)rep.rays,
+               (unsigned long long)rep.photons, seconds[glossy]);
+        enum { W = 16, H = 12 };
+        float img[W * H * 3];
+        qmc_camera cam;
+        qmc_camera_default(&cam);
+        cam.vp[0] = 0.5; cam.vp[1] = 0.02; cam.vp[2] = 0.5;
+        cam.vh = 90;
+        cam.vv = 0;
+        assert_int_equal(qmc_gi_render(g, &cam, W, H, img), QMC_OK);
+        for (size_t i = 0; i < sizeof img / sizeof img[0]; i++)
+            assert_true(isfinite(img[i]) && img[i] >= 0);
+        qmc_gi_destroy(g);
+        qmc_scene_destroy(s);
+    }
+    /* storing photons costs something the diffuse scene never pays */
+    assert_true(seconds[0] < seconds[1]);
+}
+
+static void bad_arguments(void **state)
+{
+    (void)state;
+    qmc_scene *s = furnace(1);
+    qmc_gi *g = (qmc_gi *)1;
+    assert_int_equal(qmc_gi_create(NULL, s, NULL), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_create(&g, NULL, NULL), QMC_ERR_INVALID_ARG);
+    assert_null(g);
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    o.max_depth = 0;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    qmc_gi_options_default(&o);
+    o.max_depth = 65;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    qmc_gi_options_default(&o);
+    o.eps = NAN;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    qmc_gi_options_default(&o);
+    o.dn = 0;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    qmc_gi_options_default(&o);
+    o.sampler = (qmc_seq_kind)99;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    qmc_gi_options_default(&o);
+    o.sampler = QMC_SEQ_HAMMERSLEY; /* needs a fixed N (eps 0) */
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    o.eps = 0;
+    o.max_paths = 1000;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+    double L[3];
+    assert_int_equal(qmc_gi_element_radiance(g, 0, L), QMC_ERR_STATE);
+    assert_int_equal(qmc_gi_simulate(g, NULL), QMC_OK);
+    assert_int_equal(qmc_gi_element_radiance(g, 6, L), QMC_ERR_RANGE);
+    assert_int_equal(qmc_gi_element_radiance(g, 0, NULL), QMC_ERR_INVALID_ARG);
+    qmc_camera cam;
+    qmc_camera_default(&cam);
+    float px[3];
+    assert_int_equal(qmc_gi_render(g, &cam, 0, 1, px), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_render(g, NULL, 1, 1, px), QMC_ERR_INVALID_ARG);
+    cam.vh = 180;
+    assert_int_equal(qmc_gi_render(g, &cam, 1, 1, px), QMC_ERR_INVALID_ARG);
+    qmc_camera_default(&cam);
+    cam.vu[0] = 0; cam.vu[1] = 1; cam.vu[2] = 0; /* parallel to vd */
+    assert_int_equal(qmc_gi_render(g, &cam, 1, 1, px), QMC_ERR_INVALID_ARG);
+    qmc_camera_default(&cam);
+    cam.vd[1] = NAN;
+    assert_int_equal(qmc_gi_render(g, &cam, 1, 1, px), QMC_ERR_INVALID_ARG);
+    qmc_gi_destroy(g);
+    qmc_gi_destroy(NULL);
+    assert_int_equal(qmc_gi_simulate(NULL, NULL), QMC_ERR_INVALID_ARG);
+    qmc_scene_destroy(s);
+
+    /* a scene without an emitter */
+    qmc_scene *dark;
+    assert_int_equal(qmc_scene_create(&dark, NULL), QMC_OK);
+    qmc_material m;
+    qmc_material_default(&m);
+    m.rho_d[0] = m.rho_d[1] = m.rho_d[2] = 0.5;
+    uint32_t id;
+    assert_int_equal(qmc_scene_add_material(dark, &m, &id), QMC_OK);
+    const float tri[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    const uint32_t idx[3] = {0, 1, 2};
+    assert_int_equal(qmc_scene_add_triangles(dark, id, tri, NULL, 3, idx, 1,
+                                             NULL),
+                     QMC_OK);
+    assert_int_equal(qmc_scene_finish(dark), QMC_OK);
+    assert_int_equal(qmc_gi_create(&g, dark, NULL), QMC_ERR_UNSUPPORTED);
+    assert_null(g);
+    qmc_scene_destroy(dark);
+}
+
+static void allocation_failures_are_clean(void **state)
+{
+    (void)state;
+    qmc_scene *s = furnace(2);
+    for (long fail_at = 1;; fail_at++) {
+        qmc_test_alloc ta = {0, 0, fail_at};
+        qmc_allocator hooks = qmc_test_allocator(&ta);
+        qmc_gi_options o;
+        qmc_gi_options_default(&o);
+        o.eps = 0;
+        o.max_paths = 600;
+        o.dn = 300;
+        o.threads = 1; /* the counting allocator is not thread-safe */
+        o.allocator = &hooks;
+        qmc_gi *g = NULL;
+        qmc_status st = qmc_gi_create(&g, s, &o);
+        if (st == QMC_OK) {
+            st = qmc_gi_simulate(g, NULL);
+            if (st == QMC_OK) {
+                float px[4 * 4 * 3];
+                qmc_camera cam;
+                qmc_camera_default(&cam);
+                cam.vp[0] = 0.5; cam.vp[1] = 0.1; cam.vp[2] = 0.5;
+                st = qmc_gi_render(g, &cam, 4, 4, px);
+            }
+            qmc_gi_destroy(g);
+        }
+        assert_true(st == QMC_OK || st == QMC_ERR_OUT_OF_MEMORY);
+        assert_int_equal(ta.live, 0);
+        if (st == QMC_OK && ta.calls < fail_at)
+            break;
+    }
+    qmc_scene_destroy(s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(furnace_fixed_depth),
+        cmocka_unit_test(furnace_russian_roulette),
+        cmocka_unit_test(adaptive_termination),
+        cmocka_unit_test(threads_do_not_change_results),
+        cmocka_unit_test(furnace_render_is_one),
+        cmocka_unit_test(effects_follow_the_materials),
+        cmocka_unit_test(bad_arguments),
+        cmocka_unit_test(allocation_failures_are_clean),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
