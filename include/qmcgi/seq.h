@@ -160,10 +160,12 @@ QMC_API qmc_status qmc_scramble_from_name(const char *name,
                                           qmc_scramble *scramble);
 
 /* The radical inverse of i in `base`: the base-b digits of i mirrored at
- * the radix point, as the double nearest to the exact value when that is
- * below 1, and always strictly inside [0,1). Any base >= 2, any 64-bit i.
- * Returns NaN for base < 2 (use qmc_radical_inverse_checked for a status).
- * Thread-safe. */
+ * the radix point, always strictly inside [0,1). Any base >= 2, any 64-bit
+ * i. For i < b^K, b^K the largest power of the base <= 2^52, the result
+ * is the double nearest to the exact value (correctly rounded); beyond,
+ * it is within one ulp of it. Halton and Hammersley coordinates are these
+ * values, bit for bit. Returns NaN for base < 2 (use
+ * qmc_radical_inverse_checked for a status). Thread-safe. */
 QMC_API double qmc_radical_inverse(unsigned base, uint64_t i);
 
 /* Same, with a status: QMC_ERR_INVALID_ARG for base < 2 or out NULL. */
