@@ -1485,6 +1485,21 @@ static void numbers_nan_inf_huge(void **state)
     load_fails("xf -a 100000 -a 100000\nxf\n", QMC_ERR_PARSE, 1, 4,
                "instances");
     load_fails("xf -a 99999999999\nxf\n", QMC_ERR_PARSE, 1, 7, "integer");
+    /* a bound on the work: every replayed line counts */
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    o.max_entities = 100;
+    qmc_scene *t = NULL;
+    qmc_error_info e;
+    assert_int_equal(load_text(&t, "xf -a 1000\n\n  xf\n", &o, &e),
+                     QMC_ERR_RANGE);
+    assert_null(t);
+    assert_int_equal(e.line, 3);
+    assert_int_equal(e.column, 3);
+    assert_non_null(strstr(e.message, "max_entities"));
+    o.max_entities = 1001;
+    assert_int_equal(load_text(&t, "xf -a 1000\n\n  xf\n", &o, &e), QMC_OK);
+    qmc_scene_destroy(t);
     load_fails("xf -i 1.5 -t 0 0 0\nxf\n", QMC_ERR_PARSE, 1, 7, "integer");
     load_fails("v c =\n p 0 0 0\nsph c 1e-400\n", QMC_ERR_PARSE, 3, 7, "radius");
 }

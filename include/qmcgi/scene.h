@@ -74,6 +74,11 @@ typedef struct qmc_scene_options {
      * from untrusted sources, which could otherwise name any readable
      * file. Default 0. */
     int no_includes;
+    /* MGF: stop with QMC_ERR_RANGE after this many entities (every line
+     * read counts, again for each array instance and include); 0 = no
+     * limit (default). With no_includes, a bound on the work an
+     * untrusted file can ask for. */
+    size_t max_entities;
     /* Meshing of surface elements (metres, default 0 = off). When > 0,
      * every polygon (MGF face, curved-primitive facet, or
      * qmc_scene_add_polygon) larger than this is split into several

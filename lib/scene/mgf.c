@@ -107,6 +107,7 @@ typedef struct {
     unsigned long tl[MGF_MAXARGS + 1], tc[MGF_MAXARGS + 1];
     int argc;
     unsigned long line_no; /* first physical line of the logical line */
+    size_t entities;       /* lines read, replays and includes counted */
     /* scratch for faces */
     double *pts, *nrm;
     size_t cap_pts;
@@ -1912,6 +1913,11 @@ static qmc_status parse_file(mgf *P)
             return st;
         if (r == 0)
             break;
+        if (P->s->opt.max_entities && ++P->entities > P->s->opt.max_entities)
+            return fail_at(P, QMC_ERR_RANGE, P->tl[0], P->tc[0],
+                           "more than %zu entities (array instances and "
+                           "includes counted): max_entities reached",
+                           P->s->opt.max_entities);
         st = entity(P);
         if (st != QMC_OK)
             return st;

@@ -1,8 +1,8 @@
 /* libFuzzer harness for the MGF loader: any input must load or fail with
  * a status, never crash, leak or read out of bounds. Includes are off (the
- * input could name any file) and the allocator has a budget, so that
- * arrays of huge scenes end in QMC_ERR_OUT_OF_MEMORY instead of exhausting
- * the machine. Built with -fsanitize=fuzzer by tests/fuzz/CMakeLists.txt
+ * input could name any file), the allocator has a budget and the
+ * number of entities read is bounded, so that nested arrays of big bodies
+ * end in an error instead of exhausting the machine. Built with -fsanitize=fuzzer by tests/fuzz/CMakeLists.txt
  * (QMCGI_BUILD_FUZZERS, clang), and linked with replay.c to replay the
  * corpus under ctest. */
 #include <stdint.h>
@@ -55,6 +55,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     qmc_scene_options_default(&o);
     o.allocator = &hooks;
     o.no_includes = 1;
+    o.max_entities = 200000; /* nested arrays can ask for billions */
     o.max_warnings = 8;
     o.quarter_divisions = 2;
     /* the first byte picks a meshing size now and then */
