@@ -1,0 +1,55 @@
+/*
+ * Private declarations of the image module.
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#ifndef QMCGI_IMAGE_INTERNAL_H
+#define QMCGI_IMAGE_INTERNAL_H
+
+#include <string.h>
+
+#include "common/internal.h"
+#include "qmcgi/image.h"
+
+#define QMC__IMAGE_HEADER_MAX 65536u      /* bytes of kept header lines */
+#define QMC__IMAGE_MAX_PIXELS_LIMIT (1ull << 31)
+#define QMC__IMAGE_SIDE_MAX 2147483647u   /* Radiance's resolution is an int */
+
+struct qmc_image {
+    qmc__alloc alloc;
+    uint32_t width, height;
+    float *data;     /* width * height * 3 */
+    double exposure;
+    char *header;    /* NULL or NUL-terminated lines, each ending in '\n' */
+    size_t header_len;
+};
+
+/* Check the options and fill *o (defaults for NULL) and *alloc. */
+qmc_status qmc__image_options(qmc_image_options *o, qmc__alloc *alloc,
+                              const qmc_image_options *opt);
+
+/* Create an image with an allocator already checked. */
+qmc_status qmc__image_new(qmc_image **out, uint32_t width, uint32_t height,
+                          const qmc__alloc *alloc, uint64_t max_pixels);
+
+/* Check header text (see qmc_image_set_header); 0 if acceptable. */
+int qmc__image_header_bad(const char *text, size_t len);
+
+/* Largest bytes one encoded scanline of n pixels can take. */
+static inline size_t qmc__rgbe_scanline_bound(size_t n)
+{
+    return 4 + 4 * (n + (n + 127) / 128);
+}
+
+/* Whether a scanline of n pixels is written in the adaptive RLE. */
+static inline int qmc__rgbe_rle_width(size_t n)
+{
+    return n >= 8 && n <= 32767;
+}
+
+/* Encode one scanline of n RGBE pixels (4n bytes) into out, which holds
+ * qmc__rgbe_scanline_bound(n) bytes; returns the bytes written. */
+size_t qmc__rgbe_encode_scanline(const unsigned char *rgbe, size_t n,
+                                 unsigned char *out);
+
+#endif /* QMCGI_IMAGE_INTERNAL_H */
