@@ -2,6 +2,8 @@
  * minimal.c: the smallest program that uses libqmcgi: the first points of
  * a 2-D Sobol' sequence. Built against the installed library by the
  * packaging test (pkg-config and find_package).
+ *
+ * Modules: seq
  */
 #include <stdio.h>
 

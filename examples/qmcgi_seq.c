@@ -10,6 +10,8 @@
  * I .. I+N-1. Hammersley's N (the i/N of its first coordinate) is --points,
  * by default I+N. With --discrepancy, prints one number instead.
  * Exit status: 0 success, 1 library error, 2 usage error.
+ *
+ * Modules: seq
  */
 #include <errno.h>
 #include <inttypes.h>

@@ -32,11 +32,14 @@ endif()
 
 # Install to a temporary prefix and build an example against it, with
 # pkg-config and with find_package(qmcgi): packaging proven, not assumed.
+# (The example uses the sequences.)
+if("seq" IN_LIST QMCGI_BUILT_MODULES)
 add_test(NAME install_and_link
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_C_COMPILER}
           "${CMAKE_C_FLAGS}" $<IF:$<BOOL:${QMCGI_SANITIZE}>,-fsanitize=address$<SEMICOLON>-fsanitize=undefined,>)
 set_tests_properties(install_and_link PROPERTIES TIMEOUT 600)
+endif()
 
 # The command-line contracts of the examples (DESIGN.md section 5).
 if(TARGET qmcgi-seq)
