@@ -1,10 +1,20 @@
 #!/bin/sh
-# The main job, for now: print low-discrepancy points, compare the
-# discrepancy of the generators, and print the sequence throughput table.
-# usage: demo.sh BUILD_DIR
+# The main job: render the Cornell box with the paper's solver, then print
+# low-discrepancy points, the discrepancy of the generators and the
+# sequence throughput table. usage: demo.sh BUILD_DIR
 set -eu
 b=${1:-build/release}
 seq_bin="$b/examples/qmcgi-seq"
+render_bin="$b/examples/qmcgi-render"
+
+if [ -x "$render_bin" ]; then
+    echo "== The Cornell box (examples/scenes/cbox.mgf), 512 x 512"
+    "$render_bin" examples/scenes/cbox.mgf -o "$b/cbox.png" -x 512 -y 512 \
+        -vp 0.278 0.273 -0.8 -vd 0 0 1 -vu 0 1 0 -vh 39.3 \
+        --report "$b/cbox.json"
+    echo "written: $b/cbox.png (tone mapped) and $b/cbox.json (the report)"
+    echo
+fi
 
 echo "== The first points of the 2-D Sobol' sequence (Joe and Kuo)"
 "$seq_bin" --kind sobol --dims 2 --count 8
