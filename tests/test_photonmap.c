@@ -1552,27 +1552,44 @@ static void allocator_counts_and_failures(void **state)
             assert_int_equal(u.live, 0);
         }
     }
-    /* a failed balance leaves a usable, unbalanced map */
+    /* a failed balance leaves a usable, unbalanced map: fail each of its
+     * allocations in turn (one in compact mode, two in full mode) */
     qmc_test_alloc t = {0, 0, 0};
     qmc_allocator hooks = qmc_test_allocator(&t);
     qmc_photonmap_options o;
-    qmc_photonmap_options_default(&o);
-    o.allocator = &hooks;
+    for (int mode = 0; mode < 2; mode++) {
+        qmc_photonmap_options_default(&o);
+        o.allocator = &hooks;
+        o.mode = (qmc_photonmap_mode)mode;
+        qmc_photonmap *m = NULL;
+        assert_int_equal(qmc_photonmap_create(&m, &o), QMC_OK);
+        const float p[3] = {1, 1, 1}, p2[3] = {2, 1, 1};
+        assert_int_equal(qmc_photonmap_store(m, p, UP, ONE), QMC_OK);
+        assert_int_equal(qmc_photonmap_store(m, p2, UP, ONE), QMC_OK);
+        long failures = 0;
+        for (long f = 1;; f++) {
+            t.fail_at = t.calls + f;
+            qmc_status st = qmc_photonmap_balance(m);
+            t.fail_at = 0;
+            if (st == QMC_OK)
+                break;
+            assert_int_equal(st, QMC_ERR_OUT_OF_MEMORY);
+            assert_false(qmc_photonmap_is_balanced(m));
+            assert_int_equal(qmc_photonmap_count(m), 2);
+            failures++;
+        }
+        assert_int_equal(failures, mode == 0 ? 1 : 2);
+        size_t cnt = 0;
+        assert_int_equal(qmc_photonmap_range(m, p, 0.0f, NULL, NULL, &cnt),
+                         QMC_OK);
+        assert_int_equal(cnt, 1);
+        assert_int_equal(qmc_photonmap_range(m, p, 1.0f, NULL, NULL, &cnt),
+                         QMC_OK);
+        assert_int_equal(cnt, 2);
+        qmc_photonmap_destroy(m);
+        assert_int_equal(t.live, 0);
+    }
     qmc_photonmap *m = NULL;
-    assert_int_equal(qmc_photonmap_create(&m, &o), QMC_OK);
-    const float p[3] = {1, 1, 1};
-    assert_int_equal(qmc_photonmap_store(m, p, UP, ONE), QMC_OK);
-    t.fail_at = t.calls + 2;
-    assert_int_equal(qmc_photonmap_balance(m), QMC_ERR_OUT_OF_MEMORY);
-    assert_false(qmc_photonmap_is_balanced(m));
-    t.fail_at = 0;
-    assert_int_equal(qmc_photonmap_balance(m), QMC_OK);
-    size_t cnt = 0;
-    assert_int_equal(qmc_photonmap_range(m, p, 0.0f, NULL, NULL, &cnt),
-                     QMC_OK);
-    assert_int_equal(cnt, 1);
-    qmc_photonmap_destroy(m);
-    assert_int_equal(t.live, 0);
     qmc_allocator half = {qmc_test_alloc_fn, NULL, &t};
     o.allocator = &half;
     assert_int_equal(qmc_photonmap_create(&m, &o), QMC_ERR_INVALID_ARG);

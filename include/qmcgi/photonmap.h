@@ -130,8 +130,10 @@ QMC_API qmc_status qmc_photonmap_store_photon(qmc_photonmap *m,
 /* Build the kd-tree over all stored photons: left-balanced, heap order,
  * split dimension = largest extent of the photons of each subtree, median
  * found by selection (expected O(N log N) in total, also for many equal
- * points; no recursion). Takes a temporary buffer of 16 bytes per photon
- * plus a second copy of the photon array. An empty map balances fine.
+ * points; no recursion; one sequential sweep of the photons per tree
+ * level). Takes a temporary buffer of 20 bytes per photon (full mode: plus
+ * a new payload array of 28 bytes per photon of capacity); the tree is
+ * written over the map's own arrays. An empty map balances fine.
  * Balancing a balanced map is a no-op.
  * Errors: QMC_ERR_INVALID_ARG (m NULL), QMC_ERR_OUT_OF_MEMORY (the map is
  * unchanged and still unbalanced). Not thread-safe. */

@@ -267,10 +267,13 @@ qmc_status qmc_photonmap_get(const qmc_photonmap *m, size_t index,
 
 /* ---- balancing ------------------------------------------------------- */
 
-/* A photon position and its index in storage order, for selection. */
+/* A photon during balancing: its node (position and meta word) and, in
+ * compact mode, its RGBE power, else its index in storage order. Carrying
+ * the payload lets the balance write the tree without a random gather. */
 typedef struct pm_key {
     float p[3];
-    uint32_t i;
+    uint32_t meta;
+    uint32_t extra;
 } pm_key;
 
 /* Size of the left subtree of a left-balanced (complete) tree of n nodes. */
@@ -286,6 +289,20 @@ static size_t left_size(size_t n)
     return (half - 1) + (last < half ? last : half);
 }
 
+/* Size of the subtree rooted at heap slot s of a complete tree of n. */
+static size_t subtree_size(size_t n, size_t s)
+{
+    size_t size = 0, first = s, last = s;
+    while (first < n) {
+        size += (last < n ? last : n - 1) - first + 1;
+        if (first > (SIZE_MAX - 2) / 2)
+            break;
+        first = 2 * first + 1;
+        last = 2 * last + 2;
+    }
+    return size;
+}
+
 static void key_swap(pm_key *a, pm_key *b)
 {
     pm_key t = *a;
@@ -295,38 +312,44 @@ static void key_swap(pm_key *a, pm_key *b)
 
 /* Rearrange k[0..n) so that k[t] holds the element of rank t along axis
  * a, smaller-or-equal ones before it and greater-or-equal after it.
- * Three-way partitions (so runs of equal coordinates cost one pass) around
- * the median of three pseudo-randomly placed samples: expected linear
- * time, iterative. */
+ * Hoare partitions around the median of three samples, one drawn
+ * pseudo-randomly from each third of the range: expected linear time,
+ * iterative, and runs of equal coordinates split evenly (no quadratic
+ * case for many equal points). */
 static void select_nth(pm_key *k, size_t n, size_t t, int a, uint64_t seed)
 {
     size_t lo = 0, hi = n; /* the rank-t element lies in [lo, hi) */
     uint64_t h = seed;
-    while (hi - lo > 12) {
-        size_t len = hi - lo;
+    while (hi - lo > 16) {
+        size_t len = hi - lo, third = len / 3;
         h = qmc__mix64(h + 0x9e3779b97f4a7c15ULL);
-        float s0 = k[lo + (size_t)(h % len)].p[a];
-        float s1 = k[lo + (size_t)((h >> 21) % len)].p[a];
-        float s2 = k[lo + (size_t)((h >> 42) % len)].p[a];
+        float s0 = k[lo + (size_t)(h % third)].p[a];
+        float s1 = k[lo + third + (size_t)((h >> 21) % third)].p[a];
+        float s2 = k[lo + 2 * third + (size_t)((h >> 42) % third)].p[a];
         float piv = s0 < s1 ? (s1 < s2 ? s1 : (s0 < s2 ? s2 : s0))
                             : (s0 < s2 ? s0 : (s1 < s2 ? s2 : s1));
-        /* Dijkstra: [lo,lt) < piv, [lt,i) == piv, (gt,hi) > piv */
-        size_t lt = lo, i = lo, gt = hi;
-        while (i < gt) {
-            float v = k[i].p[a];
-            if (v < piv)
-                key_swap(&k[lt++], &k[i++]);
-            else if (v > piv)
-                key_swap(&k[i], &k[--gt]);
-            else
+        /* The median of three distinct elements has another element >= it
+         * and another <= it, so both scans stop inside the range and the
+         * split point j satisfies lo <= j < hi - 1. */
+        size_t i = lo, j = hi - 1;
+        for (;;) {
+            while (k[i].p[a] < piv)
                 i++;
+            while (k[j].p[a] > piv)
+                j--;
+            if (i >= j)
+                break;
+            key_swap(&k[i], &k[j]);
+            i++;
+            j--;
         }
-        if (t < lt)
-            hi = lt;
-        else if (t >= gt)
-            lo = gt;
+        /* [lo, j] <= piv <= [j + 1, hi) */
+        if (i == j)
+            j = i > lo ? i - 1 : i; /* k[i] == piv: either side holds it */
+        if (t <= j)
+            hi = j + 1;
         else
-            return;
+            lo = j + 1;
     }
     /* insertion sort of the small rest */
     for (size_t i = lo + 1; i < hi; i++) {
@@ -340,6 +363,24 @@ static void select_nth(pm_key *k, size_t n, size_t t, int a, uint64_t seed)
     }
 }
 
+/* Largest-extent axis of k[0..cnt). */
+static int split_axis(const pm_key *k, size_t cnt)
+{
+    float l0 = k[0].p[0], l1 = k[0].p[1], l2 = k[0].p[2];
+    float h0 = l0, h1 = l1, h2 = l2;
+    for (size_t i = 1; i < cnt; i++) {
+        float x = k[i].p[0], y = k[i].p[1], z = k[i].p[2];
+        l0 = x < l0 ? x : l0;
+        h0 = x > h0 ? x : h0;
+        l1 = y < l1 ? y : l1;
+        h1 = y > h1 ? y : h1;
+        l2 = z < l2 ? z : l2;
+        h2 = z > h2 ? z : h2;
+    }
+    float e0 = h0 - l0, e1 = h1 - l1, e2 = h2 - l2;
+    return e1 > e0 ? (e2 > e1 ? 2 : 1) : (e2 > e0 ? 2 : 0);
+}
+
 qmc_status qmc_photonmap_balance(qmc_photonmap *m)
 {
     if (!m)
@@ -347,88 +388,62 @@ qmc_status qmc_photonmap_balance(qmc_photonmap *m)
     if (m->balanced)
         return QMC_OK;
     size_t n = m->count;
+    if (n == 0) {
+        m->balanced = 1;
+        return QMC_OK;
+    }
+    int compact = m->mode == QMC_PHOTONMAP_COMPACT;
     pm_key *keys = qmc__calloc(&m->alloc, n, sizeof *keys);
-    qmc__pm_node *nodes = qmc__calloc(&m->alloc, n, sizeof *nodes);
-    uint32_t *rgbe = NULL;
     qmc__pm_full *full = NULL;
-    if (m->mode == QMC_PHOTONMAP_COMPACT)
-        rgbe = qmc__calloc(&m->alloc, n, sizeof *rgbe);
-    else
-        full = qmc__calloc(&m->alloc, n, sizeof *full);
-    if (!keys || !nodes || (!rgbe && !full)) {
+    if (!compact)
+        full = qmc__calloc(&m->alloc, m->capacity, sizeof *full);
+    if (!keys || (!compact && !full)) {
         qmc__free(&m->alloc, keys);
-        qmc__free(&m->alloc, nodes);
-        qmc__free(&m->alloc, rgbe);
         qmc__free(&m->alloc, full);
         return QMC_ERR_OUT_OF_MEMORY;
     }
     for (size_t i = 0; i < n; i++) {
         memcpy(keys[i].p, m->nodes[i].pos, sizeof keys[i].p);
-        keys[i].i = (uint32_t)i;
+        keys[i].meta = m->nodes[i].meta & ~QMC__PM_AXIS_MASK;
+        keys[i].extra = compact ? m->rgbe[i] : (uint32_t)i;
     }
-    /* Explicit stack of subtrees: (first key, size, heap slot). Each level
-     * pushes one pending sibling, so the depth bounds the stack. */
-    struct {
-        size_t lo, n, slot;
-    } stack[PM_STACK];
-    int sp = 0;
-    if (n) {
-        stack[0].lo = 0;
-        stack[0].n = n;
-        stack[0].slot = 0;
-        sp = 1;
-    }
-    while (sp > 0) {
-        sp--;
-        size_t lo = stack[sp].lo, cnt = stack[sp].n, slot = stack[sp].slot;
-        pm_key *k = keys + lo;
-        int axis = 0;
-        if (cnt > 1) {
-            float bl[3], bh[3];
-            for (int a = 0; a < 3; a++)
-                bl[a] = bh[a] = k[0].p[a];
-            for (size_t i = 1; i < cnt; i++)
-                for (int a = 0; a < 3; a++) {
-                    float v = k[i].p[a];
-                    bl[a] = v < bl[a] ? v : bl[a];
-                    bh[a] = v > bh[a] ? v : bh[a];
-                }
-            float e0 = bh[0] - bl[0], e1 = bh[1] - bl[1], e2 = bh[2] - bl[2];
-            axis = e1 > e0 ? (e2 > e1 ? 2 : 1) : (e2 > e0 ? 2 : 0);
+    /* Level by level: the subtrees of one depth cover consecutive key
+     * ranges, left to right, one ancestor's median between neighbours, and
+     * their heap slots are consecutive too. So each level is one
+     * sequential sweep over the keys with sequential writes, and nothing
+     * needs a stack or recursion. From here on nothing can fail, so the
+     * tree is written over the map's own arrays. */
+    for (size_t first = 0; first < n; first = 2 * first + 1) {
+        size_t last = 2 * first + 1; /* slots of this depth: [first, last) */
+        if (last > n)
+            last = n;
+        size_t lo = 0;
+        for (size_t slot = first; slot < last; slot++) {
+            size_t cnt = subtree_size(n, slot);
+            pm_key *k = keys + lo;
+            int axis = 0;
+            size_t nl = left_size(cnt);
+            if (cnt > 1) {
+                axis = split_axis(k, cnt);
+                select_nth(k, cnt, nl, axis, (uint64_t)slot);
+            }
+            qmc__pm_node *nd = &m->nodes[slot];
+            memcpy(nd->pos, k[nl].p, sizeof nd->pos);
+            nd->meta = k[nl].meta | (uint32_t)axis;
+            if (compact)
+                m->rgbe[slot] = k[nl].extra;
+            else
+                full[slot] = m->full[k[nl].extra];
+            lo += cnt + 1;
         }
-        size_t nl = left_size(cnt);
-        if (cnt > 1)
-            select_nth(k, cnt, nl, axis, (uint64_t)slot);
-        uint32_t src = k[nl].i;
-        nodes[slot] = m->nodes[src];
-        nodes[slot].meta =
-            (nodes[slot].meta & ~QMC__PM_AXIS_MASK) | (uint32_t)axis;
-        if (rgbe)
-            rgbe[slot] = m->rgbe[src];
-        else
-            full[slot] = m->full[src];
-        size_t nr = cnt - nl - 1;
-        if (nr) {
-            stack[sp].lo = lo + nl + 1;
-            stack[sp].n = nr;
-            stack[sp].slot = 2 * slot + 2;
-            sp++;
-        }
-        if (nl) {
-            stack[sp].lo = lo;
-            stack[sp].n = nl;
-            stack[sp].slot = 2 * slot + 1;
-            sp++;
-        }
+        if (first > (SIZE_MAX - 1) / 2)
+            break;
     }
     qmc__free(&m->alloc, keys);
-    qmc__free(&m->alloc, m->nodes);
-    qmc__free(&m->alloc, m->rgbe);
-    qmc__free(&m->alloc, m->full);
-    m->nodes = nodes;
-    m->rgbe = rgbe;
-    m->full = full;
-    m->capacity = n;
+    if (!compact) {
+        qmc__free(&m->alloc, m->full);
+        m->full = full;
+    }
     m->balanced = 1;
     return QMC_OK;
 }

@@ -1,0 +1,471 @@
+/*
+ * bench_photonmap: the photon map (compact and full mode) against
+ * nanoflann's KDTreeSingleIndexAdaptor and a brute-force scan, on the same
+ * photon-like points and the same queries, in the same run, one thread.
+ *
+ * Points: 80% crowd a light (distance from it ~ u^3, as photons near an
+ * emitter), 20% lie on a floor. Queries: at stored photons (jittered by
+ * 1e-4), as a renderer's density estimates are. Ball radii are chosen per
+ * query so that the ball holds 50 (or 200) photons: the distance of the
+ * 50th (200th) nearest one. A ball query visits every photon in the ball
+ * and sums its power (the photon map decodes it; nanoflann's callback reads
+ * it from the host's array). k-NN returns indices and squared distances.
+ * Every figure is the median of --repeat runs; the contenders take turns
+ * within each run. The results of all three are checked to agree.
+ *
+ *   bench_photonmap [--n N[,N...]] [--queries Q] [--brute B] [--repeat R]
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#include <algorithm>
+#include <cfloat>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include <nanoflann.hpp>
+
+#include <qmcgi/photonmap.h>
+
+namespace {
+
+double now()
+{
+    using clk = std::chrono::steady_clock;
+    return std::chrono::duration<double>(clk::now().time_since_epoch())
+        .count();
+}
+
+double median(std::vector<double> v)
+{
+    std::sort(v.begin(), v.end());
+    size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+struct Rng {
+    uint64_t s;
+    uint64_t next()
+    {
+        uint64_t z = (s += 0x9e3779b97f4a7c15ULL);
+        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+        z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+        return z ^ (z >> 31);
+    }
+    double uniform() { return (double)(next() >> 11) * 0x1.0p-53; }
+};
+
+/* The host's photons, as nanoflann's dataset adaptor. */
+struct Cloud {
+    std::vector<float> xyz, dir, power;
+    size_t kdtree_get_point_count() const { return xyz.size() / 3; }
+    float kdtree_get_pt(uint32_t i, size_t d) const { return xyz[3 * i + d]; }
+    template <class B> bool kdtree_get_bbox(B &) const { return false; }
+};
+
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<
+    nanoflann::L2_Simple_Adaptor<float, Cloud, float, uint32_t>, Cloud, 3,
+    uint32_t>;
+
+void make_cloud(Cloud &c, size_t n, uint64_t seed)
+{
+    Rng r{seed};
+    c.xyz.resize(3 * n);
+    c.dir.resize(3 * n);
+    c.power.resize(3 * n);
+    for (size_t i = 0; i < n; i++) {
+        float *p = &c.xyz[3 * i];
+        if (r.uniform() < 0.8) {
+            double u = r.uniform(), z = 2.0 * r.uniform() - 1.0;
+            double ph = 6.283185307179586 * r.uniform();
+            double s = std::sqrt(1.0 - z * z), rad = 0.4 * u * u * u;
+            p[0] = (float)(0.5 + rad * s * std::cos(ph));
+            p[1] = (float)(0.95 + rad * s * std::sin(ph));
+            p[2] = (float)(0.5 + rad * z);
+        } else {
+            p[0] = (float)r.uniform();
+            p[1] = 0.0f;
+            p[2] = (float)r.uniform();
+        }
+        double z = -r.uniform(), ph = 6.283185307179586 * r.uniform();
+        double s = std::sqrt(1.0 - z * z);
+        c.dir[3 * i] = (float)(s * std::cos(ph));
+        c.dir[3 * i + 1] = (float)z;
+        c.dir[3 * i + 2] = (float)(s * std::sin(ph));
+        for (int k = 0; k < 3; k++)
+            c.power[3 * i + k] = (float)(1e-6 * (0.5 + r.uniform()));
+    }
+}
+
+void check(qmc_status st, const char *what)
+{
+    if (st != QMC_OK) {
+        std::fprintf(stderr, "bench_photonmap: %s: %s\n", what,
+                     qmc_status_string(st));
+        std::exit(1);
+    }
+}
+
+qmc_photonmap *build_map(const Cloud &c, qmc_photonmap_mode mode,
+                         double *balance_s)
+{
+    qmc_photonmap_options o;
+    qmc_photonmap_options_default(&o);
+    o.mode = mode;
+    qmc_photonmap *m = nullptr;
+    size_t n = c.kdtree_get_point_count();
+    check(qmc_photonmap_create(&m, &o), "create");
+    check(qmc_photonmap_reserve(m, n), "reserve");
+    for (size_t i = 0; i < n; i++)
+        check(qmc_photonmap_store(m, &c.xyz[3 * i], &c.dir[3 * i],
+                                  &c.power[3 * i]),
+              "store");
+    double t0 = now();
+    check(qmc_photonmap_balance(m), "balance");
+    *balance_s = now() - t0;
+    return m;
+}
+
+struct Sum {
+    double power;
+    size_t count;
+};
+
+void visit_sum(const qmc_photon *p, float, void *user)
+{
+    Sum *s = static_cast<Sum *>(user);
+    s->power += p->power[0];
+    s->count++;
+}
+
+/* nanoflann result set for a closed ball that sums the host's powers. */
+struct SumResult {
+    float r2;
+    const float *power;
+    Sum sum{0.0, 0};
+    size_t size() const { return sum.count; }
+    bool full() const { return true; }
+    bool addPoint(float d2, uint32_t i)
+    {
+        if (d2 <= r2) {
+            sum.power += power[3 * i];
+            sum.count++;
+        }
+        return true;
+    }
+    /* nanoflann keeps points with d2 < worstDist(): one ulp more makes
+     * its ball closed, as the photon map's */
+    float worstDist() const { return std::nextafter(r2, FLT_MAX); }
+};
+
+/* Bounded max-heap k-NN over all points: the brute-force reference. */
+float brute_knn(const Cloud &c, const float *q, size_t k,
+                std::vector<float> &heap)
+{
+    heap.clear();
+    size_t n = c.kdtree_get_point_count();
+    const float *p = c.xyz.data();
+    for (size_t i = 0; i < n; i++, p += 3) {
+        float dx = q[0] - p[0], dy = q[1] - p[1], dz = q[2] - p[2];
+        float d2 = dx * dx + dy * dy + dz * dz;
+        if (heap.size() < k) {
+            heap.push_back(d2);
+            std::push_heap(heap.begin(), heap.end());
+        } else if (d2 < heap.front()) {
+            std::pop_heap(heap.begin(), heap.end());
+            heap.back() = d2;
+            std::push_heap(heap.begin(), heap.end());
+        }
+    }
+    return heap.front(); /* the k-th smallest distance */
+}
+
+Sum brute_ball(const Cloud &c, const float *q, float r2)
+{
+    Sum s{0.0, 0};
+    size_t n = c.kdtree_get_point_count();
+    const float *p = c.xyz.data();
+    for (size_t i = 0; i < n; i++, p += 3) {
+        float dx = q[0] - p[0], dy = q[1] - p[1], dz = q[2] - p[2];
+        if (dx * dx + dy * dy + dz * dz <= r2) {
+            s.power += c.power[3 * i];
+            s.count++;
+        }
+    }
+    return s;
+}
+
+/* Everything measured for one contender (queries per second). */
+struct Rates {
+    std::vector<double> build, ball[2], knn[2];
+};
+
+const size_t KS[2] = {50, 200};
+
+void run(size_t n, size_t nq, size_t nb, int repeat)
+{
+    Cloud c;
+    make_cloud(c, n, 12345 + n);
+    Rng r{777};
+    std::vector<float> q(3 * nq);
+    for (size_t i = 0; i < nq; i++) {
+        size_t pick = (size_t)(r.next() % n);
+        for (int a = 0; a < 3; a++)
+            q[3 * i + a] = c.xyz[3 * pick + a] +
+                           (float)((r.uniform() - 0.5) * 2e-4);
+    }
+
+    Rates ours[2], nano, brute;
+    std::vector<double> balance_only[2];
+    qmc_photonmap *map[2] = {nullptr, nullptr};
+    Tree *tree = nullptr;
+    size_t map_bytes[2] = {0, 0}, map_mem[2] = {0, 0}, tree_bytes = 0;
+    for (int rep = 0; rep < repeat; rep++) {
+        for (int md = 0; md < 2; md++) {
+            qmc_photonmap_destroy(map[md]);
+            double bal = 0.0, t0 = now();
+            map[md] = build_map(c, (qmc_photonmap_mode)md, &bal);
+            ours[md].build.push_back(now() - t0);
+            balance_only[md].push_back(bal);
+        }
+        delete tree;
+        double t0 = now();
+        tree = new Tree(3, c, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+        nano.build.push_back(now() - t0);
+    }
+    for (int md = 0; md < 2; md++) {
+        map_bytes[md] = qmc_photonmap_photon_bytes(map[md]);
+        map_mem[md] = qmc_photonmap_memory_bytes(map[md]);
+    }
+    tree_bytes = tree->usedMemory(*tree);
+
+    /* per-query radii: halfway (in squared distance) between the 50th and
+     * the 51st nearest photon (200th, 201st), from the photon map and
+     * checked against nanoflann; every contender gets the same r*r */
+    std::vector<float> r2[2], rad[2], kth[2];
+    std::vector<uint32_t> idx(201), nidx(201);
+    std::vector<float> d2(201), nd2(201);
+    size_t knn_mismatch = 0;
+    for (int kk = 0; kk < 2; kk++) {
+        size_t k = KS[kk];
+        r2[kk].resize(nq);
+        rad[kk].resize(nq);
+        kth[kk].resize(nq);
+        for (size_t i = 0; i < nq; i++) {
+            size_t f = 0;
+            check(qmc_photonmap_knn_index(map[0], &q[3 * i], k + 1, FLT_MAX,
+                                          idx.data(), d2.data(), &f),
+                  "knn");
+            tree->knnSearch(&q[3 * i], k + 1, nidx.data(), nd2.data());
+            knn_mismatch += nd2[k] != d2[k] || nd2[k - 1] != d2[k - 1];
+            kth[kk][i] = d2[k - 1];
+            rad[kk][i] = std::sqrt(0.5f * (d2[k - 1] + d2[k]));
+            r2[kk][i] = rad[kk][i] * rad[kk][i];
+        }
+    }
+
+    /* timing */
+    volatile double sink = 0.0;
+    size_t found_ours[2] = {0, 0}, found_nano[2] = {0, 0};
+    size_t found_brute[2] = {0, 0}, found_ours_b[2] = {0, 0};
+    size_t brute_knn_mismatch = 0;
+    std::vector<float> heap;
+    heap.reserve(256);
+    for (int rep = 0; rep < repeat; rep++) {
+        for (int kk = 0; kk < 2; kk++) {
+            /* ball */
+            for (int md = 0; md < 2; md++) {
+                Sum s{0.0, 0};
+                double t0 = now();
+                for (size_t i = 0; i < nq; i++)
+                    check(qmc_photonmap_range(map[md], &q[3 * i],
+                                              rad[kk][i], visit_sum,
+                                              &s, nullptr),
+                          "range");
+                ours[md].ball[kk].push_back((double)nq / (now() - t0));
+                sink = sink + s.power;
+                found_ours[kk] = s.count;
+            }
+            {
+                size_t total = 0;
+                double t0 = now();
+                for (size_t i = 0; i < nq; i++) {
+                    SumResult res{r2[kk][i], c.power.data()};
+                    tree->radiusSearchCustomCallback(&q[3 * i], res,
+                                                     nanoflann::SearchParams(
+                                                         32, 0.0f, false));
+                    sink = sink + res.sum.power;
+                    total += res.sum.count;
+                }
+                nano.ball[kk].push_back((double)nq / (now() - t0));
+                found_nano[kk] = total;
+            }
+            {
+                size_t total = 0;
+                double t0 = now();
+                for (size_t i = 0; i < nb; i++) {
+                    Sum s = brute_ball(c, &q[3 * i], r2[kk][i]);
+                    sink = sink + s.power;
+                    total += s.count;
+                }
+                brute.ball[kk].push_back((double)nb / (now() - t0));
+                found_brute[kk] = total;
+                Sum s{0.0, 0};
+                for (size_t i = 0; i < nb; i++)
+                    check(qmc_photonmap_range(map[0], &q[3 * i],
+                                              rad[kk][i], visit_sum,
+                                              &s, nullptr),
+                          "range");
+                found_ours_b[kk] = s.count;
+            }
+            /* k nearest */
+            size_t k = KS[kk];
+            for (int md = 0; md < 2; md++) {
+                double t0 = now(), acc = 0.0;
+                for (size_t i = 0; i < nq; i++) {
+                    size_t f = 0;
+                    check(qmc_photonmap_knn_index(map[md], &q[3 * i], k,
+                                                  FLT_MAX, idx.data(),
+                                                  d2.data(), &f),
+                          "knn");
+                    acc += d2[f - 1];
+                }
+                ours[md].knn[kk].push_back((double)nq / (now() - t0));
+                sink = sink + acc;
+            }
+            {
+                double t0 = now(), acc = 0.0;
+                for (size_t i = 0; i < nq; i++) {
+                    tree->knnSearch(&q[3 * i], k, nidx.data(), nd2.data());
+                    acc += nd2[k - 1];
+                }
+                nano.knn[kk].push_back((double)nq / (now() - t0));
+                sink = sink + acc;
+            }
+            {
+                double t0 = now();
+                for (size_t i = 0; i < nb; i++) {
+                    float dk = brute_knn(c, &q[3 * i], k, heap);
+                    brute_knn_mismatch += rep == 0 && dk != kth[kk][i];
+                }
+                brute.knn[kk].push_back((double)nb / (now() - t0));
+            }
+        }
+    }
+
+    int agree = knn_mismatch == 0 && brute_knn_mismatch == 0 &&
+                found_ours[0] == found_nano[0] &&
+                found_ours[1] == found_nano[1] &&
+                found_ours_b[0] == found_brute[0] &&
+                found_ours_b[1] == found_brute[1];
+    std::printf("\nN = %zu photon-like points, %zu queries (%zu for brute "
+                "force), median of %d runs, 1 thread\n",
+                n, nq, nb, repeat);
+    std::printf("mean photons per ball: %.1f and %.1f\n",
+                (double)found_ours[0] / (double)nq,
+                (double)found_ours[1] / (double)nq);
+    std::printf("%-26s %12s %12s %12s %12s %9s %9s\n", "", "qmc compact",
+                "qmc full", "nanoflann", "brute", "cmp/nano", "full/nano");
+    std::printf("%-26s %12.3f %12.3f %12.3f %12s %9.2f %9.2f\n",
+                "build seconds", median(ours[0].build), median(ours[1].build),
+                median(nano.build), "-",
+                median(ours[0].build) / median(nano.build),
+                median(ours[1].build) / median(nano.build));
+    std::printf("%-26s %12.3f %12.3f %12s %12s\n", "  of which balance",
+                median(balance_only[0]), median(balance_only[1]), "-", "-");
+    for (int kk = 0; kk < 2; kk++) {
+        char label[64];
+        std::snprintf(label, sizeof label, "ball (~%zu) queries/s", KS[kk]);
+        double a = median(ours[0].ball[kk]), b = median(ours[1].ball[kk]),
+               nn = median(nano.ball[kk]);
+        std::printf("%-26s %12.0f %12.0f %12.0f %12.1f %9.2f %9.2f\n", label,
+                    a, b, nn, median(brute.ball[kk]), a / nn, b / nn);
+    }
+    for (int kk = 0; kk < 2; kk++) {
+        char label[64];
+        std::snprintf(label, sizeof label, "k-NN (k=%zu) queries/s", KS[kk]);
+        double a = median(ours[0].knn[kk]), b = median(ours[1].knn[kk]),
+               nn = median(nano.knn[kk]);
+        std::printf("%-26s %12.0f %12.0f %12.0f %12.1f %9.2f %9.2f\n", label,
+                    a, b, nn, median(brute.knn[kk]), a / nn, b / nn);
+    }
+    std::printf("%-26s %12.1f %12.1f %12.1f %12.1f\n",
+                "bytes per photon", (double)map_bytes[0] / (double)n,
+                (double)map_bytes[1] / (double)n,
+                (double)tree_bytes / (double)n + 12.0, 12.0);
+    std::printf("%-26s %12.1f %12.1f\n", "  heap bytes per photon",
+                (double)map_mem[0] / (double)n,
+                (double)map_mem[1] / (double)n);
+    std::printf("(nanoflann and brute force: index + the host's positions; "
+                "the host's power and direction come on top)\n");
+    std::printf("results agree (ball counts, k-th distances): %s\n",
+                agree ? "yes" : "NO");
+    if (!agree)
+        std::printf("  knn mismatches %zu / brute %zu; ball ours %zu %zu "
+                    "nano %zu %zu; brute subset ours %zu %zu brute %zu %zu\n",
+                    knn_mismatch, brute_knn_mismatch, found_ours[0],
+                    found_ours[1], found_nano[0], found_nano[1],
+                    found_ours_b[0], found_ours_b[1], found_brute[0],
+                    found_brute[1]);
+    (void)sink;
+    qmc_photonmap_destroy(map[0]);
+    qmc_photonmap_destroy(map[1]);
+    delete tree;
+}
+
+std::vector<size_t> parse_list(const char *s)
+{
+    std::vector<size_t> v;
+    while (*s) {
+        char *end = nullptr;
+        double x = std::strtod(s, &end);
+        if (end == s || x < 1)
+            break;
+        v.push_back((size_t)x);
+        s = *end == ',' ? end + 1 : end;
+    }
+    return v;
+}
+
+} // namespace
+
+int main(int argc, char **argv)
+{
+    std::vector<size_t> ns = {1000000, 4000000};
+    size_t nq = 100000, nb = 40;
+    int repeat = 5;
+    for (int i = 1; i + 1 < argc; i += 2) {
+        std::string a = argv[i];
+        if (a == "--n")
+            ns = parse_list(argv[i + 1]);
+        else if (a == "--queries")
+            nq = (size_t)std::strtoull(argv[i + 1], nullptr, 10);
+        else if (a == "--brute")
+            nb = (size_t)std::strtoull(argv[i + 1], nullptr, 10);
+        else if (a == "--repeat")
+            repeat = std::atoi(argv[i + 1]);
+        else {
+            std::fprintf(stderr, "usage: %s [--n N[,N...]] [--queries Q] "
+                                 "[--brute B] [--repeat R]\n",
+                         argv[0]);
+            return 2;
+        }
+    }
+    if (ns.empty() || nq < 1 || repeat < 1) {
+        std::fprintf(stderr, "bench_photonmap: bad arguments\n");
+        return 2;
+    }
+    if (nb > nq)
+        nb = nq;
+    std::printf("bench_photonmap: libqmcgi %s against nanoflann %d.%d.%d\n",
+                qmc_version_string(), NANOFLANN_VERSION >> 8,
+                NANOFLANN_VERSION >> 4 & 0xf, NANOFLANN_VERSION & 0xf);
+    for (size_t n : ns)
+        run(n, nq, nb, repeat);
+    return 0;
+}
