@@ -15,6 +15,9 @@
 
 #include "bsp/bsp_internal.h"
 
+/* Weight of the memory term of the split cost (see qmc_bsp_create). */
+#define DUP_COST 0.2
+
 /* Event types in their sort order at equal position. */
 enum { EV_END = 0, EV_PLANAR = 1, EV_START = 2 };
 /* Classification of a triangle against the chosen plane. */
@@ -42,6 +45,8 @@ typedef struct builder {
     const float *xyz;
     const uint32_t *tri;
     double ct, ci, lambda;
+    double dup_cost; /* SAH-scale cost of one more reference, see below */
+    size_t nvalid;
     unsigned max_depth, leaf_size;
     int perfect;
     uint8_t *side;   /* per triangle, valid for the node being split */
@@ -243,8 +248,8 @@ typedef struct split {
 } split;
 
 static void consider(const float bx[6], double sa, int k, float p,
-                     size_t nl, size_t np, size_t nr, const builder *b,
-                     split *best)
+                     size_t nl, size_t np, size_t nr, size_t n, double dup,
+                     const builder *b, split *best)
 {
     int a1 = (k + 1) % 3, a2 = (k + 2) % 3;
     double d1 = (double)bx[a1 + 3] - bx[a1], d2 = (double)bx[a2 + 3] - bx[a2];
@@ -273,6 +278,8 @@ static void consider(const float bx[6], double sa, int k, float p,
         double c = b->ct + b->ci * (pl * (double)L + pr * (double)R);
         if (L == 0 || R == 0)
             c *= b->lambda;
+        if (L + R > n)
+            c += dup * (double)(L + R - n);
         if (c < best->cost) {
             best->axis = k;
             best->pos = p;
@@ -291,6 +298,7 @@ static split find_split(const builder *b, const evlist *E, const float bx[6],
     double sa = box_area(bx);
     if (!(sa > 0.0))
         return best;
+    double dup = b->dup_cost / ((double)b->nvalid * sa * b->inv_root_sa);
     const ev *e = E->e;
     for (int k = 0; k < 3; k++) {
         size_t m = E->n[k], i = 0;
@@ -305,7 +313,7 @@ static split find_split(const builder *b, const evlist *E, const float bx[6],
             while (i < m && e[i].pos == p && EV_TYPE(e[i]) == EV_START)
                 ps++, i++;
             nr -= pp + pe;
-            consider(bx, sa, k, p, nl, pp, nr, b, &best);
+            consider(bx, sa, k, p, nl, pp, nr, n, dup, b, &best);
             nl += ps + pp;
         }
         e += m;
@@ -766,6 +774,16 @@ qmc_status qmc_bsp_create(qmc_bsp **out, const float *xyz, size_t nverts,
         double sa = box_area(bx);
         b.inv_root_sa = sa > 0.0 ? 1.0 / sa : 0.0;
     }
+    b.nvalid = nvalid;
+    /* A reference costs memory the SAH does not see: in a flat node (all
+     * triangles in one plane, or a thin slab) the two children's areas
+     * add up to the parent's, so copying a straddling triangle into both
+     * is free for the SAH and the tree keeps splitting until references
+     * explode. Charge each extra reference DUP_COST intersection costs,
+     * spread over the N a rays-through-node units of the node (a = its
+     * area over the root's): negligible near the root, dominant in tiny
+     * nodes full of overlapping triangles. */
+    b.dup_cost = DUP_COST * b.ci;
     st = build_node(&b, 0, &E, nvalid, bx, 0);
     E.e = NULL; /* freed by build_node on every path */
     if (st != QMC_OK)

@@ -98,6 +98,21 @@ static inline void tri_get(const qmc_bsp *t, uint32_t prim, const float **a,
     }
 }
 
+/* The edge function p x q of two sheared vertices, in float; where that
+ * is zero, again in double (the products are exact there). Each edge is
+ * decided on its own, from its two vertices alone, so that the two
+ * triangles sharing an edge always get opposite signs for it: the ray
+ * cannot slip through between them. (Recomputing all three edges of a
+ * triangle when one of them is zero, as in the paper, can give a shared
+ * edge a float sign in one triangle and a double sign in the other.) */
+static inline float edge_fn(float px, float py, float qx, float qy)
+{
+    float e = px * qy - py * qx;
+    if (e == 0.0f)
+        e = (float)((double)px * qy - (double)py * qx);
+    return e;
+}
+
 /* Watertight test. On a hit with tmin <= t <= tmax returns 1 and t, u, v
  * (weights of the second and third vertex). */
 static inline int tri_test(const rayx *x, const float *a, const float *b,
@@ -114,16 +129,9 @@ static inline int tri_test(const rayx *x, const float *a, const float *b,
     float ax = A[kx] - x->sx * A[kz], ay = A[ky] - x->sy * A[kz];
     float bx = B[kx] - x->sx * B[kz], by = B[ky] - x->sy * B[kz];
     float cx = C[kx] - x->sx * C[kz], cy = C[ky] - x->sy * C[kz];
-    float U = cx * by - cy * bx;
-    float V = ax * cy - ay * cx;
-    float W = bx * ay - by * ax;
-    if (U == 0.0f || V == 0.0f || W == 0.0f) {
-        /* on an edge in float: decide in double, exactly for these
-         * products, so that neighbours agree */
-        U = (float)((double)cx * by - (double)cy * bx);
-        V = (float)((double)ax * cy - (double)ay * cx);
-        W = (float)((double)bx * ay - (double)by * ax);
-    }
+    float U = edge_fn(cx, cy, bx, by);
+    float V = edge_fn(ax, ay, cx, cy);
+    float W = edge_fn(bx, by, ax, ay);
     if ((U < 0.0f || V < 0.0f || W < 0.0f) &&
         (U > 0.0f || V > 0.0f || W > 0.0f))
         return 0;
