@@ -388,8 +388,8 @@ static qmc_status read_memory(qmc_image **out, const unsigned char *data,
                               const qmc__alloc *alloc, qmc_error_info *err)
 {
     reader R = {data, size, 0, name, err};
-    header H;
-    resolution res;
+    header H = {1.0, 0, 0, 0, 0};
+    resolution res = {0, 0, 0, 0, 0, 0, 0};
     qmc_status st = parse_header(&R, &H);
     if (st != QMC_OK)
         return st;

@@ -9,46 +9,61 @@
 #include "image/image_internal.h"
 
 /* The largest encodable value: mantissa 255 at exponent byte 255. */
-#define RGBE_MAX (255.0 * 0x1p119) /* about 1.6948e38 */
+#define RGBE_MAX (255.0f * 0x1p119f) /* about 1.6948e38 */
 
-static double sanitize(float v)
+static float sanitize(float v)
 {
-    double d = (double)v;
-    if (!(d > 0.0)) /* NaN, zero, negatives, -Inf */
-        return 0.0;
-    return d > RGBE_MAX ? RGBE_MAX : d; /* +Inf and the top octave */
+    if (!(v > 0.0f)) /* NaN, zero, negatives, -Inf */
+        return 0.0f;
+    return v > RGBE_MAX ? RGBE_MAX : v; /* +Inf and the top octave */
 }
 
+static float from_bits(uint32_t b)
+{
+    float f;
+    memcpy(&f, &b, sizeof f);
+    return f;
+}
+
+/* The arithmetic is in float and exact: with M the largest channel, a
+ * normal float (M > 1e-32), frexp's exponent e is the biased exponent
+ * field minus 126, and 2^(8-e) (8-e in -119 .. 114) is a normal float, so
+ * c * 2^(8-e) is exact and the conversion truncates the true value. */
 void qmc_rgbe_encode(const float rgb[3], unsigned char rgbe[4])
 {
-    double r = sanitize(rgb[0]), g = sanitize(rgb[1]), b = sanitize(rgb[2]);
-    double m = r > g ? r : g;
+    float r = sanitize(rgb[0]), g = sanitize(rgb[1]), b = sanitize(rgb[2]);
+    float m = r > g ? r : g;
     if (b > m)
         m = b;
-    if (m <= 1e-32) {
+    if ((double)m <= 1e-32) {
         rgbe[0] = rgbe[1] = rgbe[2] = rgbe[3] = 0;
         return;
     }
-    int e;
-    (void)frexp(m, &e); /* m = f * 2^e, f in [0.5, 1); e in -106 .. 127 */
-    /* Scaling by a power of two is exact, so floor() sees the true value
-     * and the largest channel lands in 128 .. 255. */
-    rgbe[0] = (unsigned char)ldexp(r, 8 - e);
-    rgbe[1] = (unsigned char)ldexp(g, 8 - e);
-    rgbe[2] = (unsigned char)ldexp(b, 8 - e);
+    uint32_t bits;
+    memcpy(&bits, &m, sizeof bits);
+    int e = (int)(bits >> 23) - 126; /* m = f 2^e, f in [0.5, 1) */
+    float scale = from_bits((uint32_t)(8 - e + 127) << 23);
+    rgbe[0] = (unsigned char)(r * scale);
+    rgbe[1] = (unsigned char)(g * scale);
+    rgbe[2] = (unsigned char)(b * scale);
     rgbe[3] = (unsigned char)(e + 128);
 }
 
+/* (q + 1/2) 2^(E-136) = (2q + 1) 2^(E-137): a 9-bit integer times a power
+ * of two, exact in float. 2^(E-137) is a normal float for E >= 11; below,
+ * ldexp makes the denormal. */
 void qmc_rgbe_decode(const unsigned char rgbe[4], float rgb[3])
 {
-    if (rgbe[3] == 0) {
+    unsigned E = rgbe[3];
+    if (E == 0) {
         rgb[0] = rgb[1] = rgb[2] = 0.0f;
         return;
     }
-    double f = ldexp(1.0, (int)rgbe[3] - 136);
-    rgb[0] = (float)((rgbe[0] + 0.5) * f);
-    rgb[1] = (float)((rgbe[1] + 0.5) * f);
-    rgb[2] = (float)((rgbe[2] + 0.5) * f);
+    float f = E >= 11 ? from_bits((uint32_t)(E - 10) << 23)
+                      : ldexpf(1.0f, (int)E - 137);
+    rgb[0] = (float)(2 * rgbe[0] + 1) * f;
+    rgb[1] = (float)(2 * rgbe[1] + 1) * f;
+    rgb[2] = (float)(2 * rgbe[2] + 1) * f;
 }
 
 /* One channel (bytes src[0], src[4], ... src[4(n-1)]): runs of 3 to 127

@@ -35,17 +35,29 @@ static double channel(float v)
     return v > 0.0f ? (double)v : 0.0;
 }
 
-static unsigned char encode8(double v, double gamma)
+/* The 8-bit code of v is round(255 curve(v)), so it is k exactly when v
+ * lies between the thresholds curve^-1((k - 1/2) / 255) and the next: 255
+ * thresholds from the inverse curve, then 8 comparisons a channel instead
+ * of a pow. thr[0] is unused. */
+static void thresholds(double gamma, double thr[256])
 {
-    if (!(v > 0.0))
-        return 0;
-    if (v >= 1.0)
-        return 255;
-    if (gamma == 0.0)
-        v = v <= 0.0031308 ? 12.92 * v : 1.055 * pow(v, 1.0 / 2.4) - 0.055;
-    else if (gamma != 1.0)
-        v = pow(v, 1.0 / gamma);
-    return (unsigned char)(v * 255.0 + 0.5);
+    thr[0] = -INFINITY;
+    for (int k = 1; k < 256; k++) {
+        double s = (k - 0.5) / 255.0;
+        if (gamma == 0.0)
+            thr[k] = s <= 0.04045 ? s / 12.92
+                                  : pow((s + 0.055) / 1.055, 2.4);
+        else
+            thr[k] = pow(s, gamma);
+    }
+}
+
+static unsigned char encode8(double v, const double thr[256])
+{
+    unsigned k = 0;
+    for (unsigned step = 128; step; step >>= 1) /* no branches */
+        k += step & (0u - (unsigned)(v >= thr[k + step])); /* NaN: 0 */
+    return (unsigned char)k;
 }
 
 /* Reinhard's key: the geometric mean of 1e-6 + L over the finite pixels. */
@@ -89,6 +101,8 @@ qmc_status qmc_image_tonemap(const qmc_image *img,
     if (o.key > 0.0)
         scale = o.key / log_mean(img);
     double inv_w2 = o.white > 0.0 ? 1.0 / (o.white * o.white) : 0.0;
+    double thr[256];
+    thresholds(o.gamma, thr);
     for (uint32_t y = 0; y < img->height; y++) {
         const float *px = img->data + 3 * (size_t)y * W;
         unsigned char *dst = out + (size_t)y * stride;
@@ -108,7 +122,7 @@ qmc_status qmc_image_tonemap(const qmc_image *img,
                 }
             }
             for (int k = 0; k < 3; k++)
-                dst[k] = encode8(c[k], o.gamma);
+                dst[k] = encode8(c[k], thr);
         }
     }
     return QMC_OK;
