@@ -10,5 +10,6 @@
 #include "qmcgi/common.h"
 #include "qmcgi/seq.h"
 #include "qmcgi/ward.h"
+#include "qmcgi/image.h"
 
 #endif /* QMCGI_QMCGI_H */
