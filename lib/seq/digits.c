@@ -413,16 +413,22 @@ halton_block_scalar(const qmc_seq *s, uint64_t *restrict R,
 }
 
 /* After a block: coordinate 0 is base 2, which wraps every other step;
- * below 2^52 (its b^K) its R is the index with its bits reversed. Then
- * the carries of the coordinates that wrapped. */
-static void halton_finish_block(const qmc_seq *s, halton_cursor *v,
-                                uint64_t i, unsigned j0, uint64_t mask)
+ * below 2^52 (its b^K) its R is the index with its bits reversed, so
+ * going from i to i+1 flips the top c+1 of its 52 bits, c = ctz(i+1).
+ * Then the carries of the coordinates that wrapped. */
+static inline void halton_finish_block(const qmc_seq *s, halton_cursor *v,
+                                       uint64_t i, unsigned j0,
+                                       uint64_t mask)
 {
     if (j0 == 0) {
-        if (i + 1 < s->halton_bK_int[0])
-            v->R[0] = qmc__reverse_bits64(i + 1) >> 12;
-        else
+        if (i + 1 < s->halton_bK_int[0]) {
+            unsigned c = (unsigned)__builtin_ctzll(i + 1);
+            uint64_t flip = ((UINT64_C(1) << 52) - 1) &
+                            ~((UINT64_C(1) << (51 - c)) - 1);
+            v->R[0] = (v->R[0] - s->halton_w0[0]) ^ flip;
+        } else {
             halton_seek_coord(s, v, 0, i + 1);
+        }
         mask &= ~(uint64_t)1;
     }
     for (; mask; mask &= mask - 1) {
@@ -445,9 +451,11 @@ static void halton_step_generic(const qmc_seq *s, void *cursor, uint64_t i,
 }
 
 #if QMC__X86_DISPATCH
-__attribute__((target("avx2,fma"))) static uint64_t
+/* with_tail = 0 when every tail is 0 (all indices below every b^K): then
+ * a < b^K - 1/2 and the quotient rounds below 1 without the clamp. */
+static inline __attribute__((target("avx2,fma"), always_inline)) uint64_t
 halton_block_avx2(const qmc_seq *s, uint64_t *R, const double *t,
-                  unsigned j0, unsigned j1, double *y)
+                  unsigned j0, unsigned j1, double *y, int with_tail)
 {
     const __m256i magic = _mm256_set1_epi64x(0x4330000000000000LL);
     const __m256d two52 = _mm256_set1_pd(0x1p52);
@@ -458,12 +466,15 @@ halton_block_avx2(const qmc_seq *s, uint64_t *R, const double *t,
         __m256i r = _mm256_loadu_si256((const __m256i *)(const void *)(R + j));
         __m256d a = _mm256_sub_pd(
             _mm256_castsi256_pd(_mm256_or_si256(r, magic)), two52);
-        a = _mm256_add_pd(a, _mm256_loadu_pd(t + j));
+        if (with_tail)
+            a = _mm256_add_pd(a, _mm256_loadu_pd(t + j));
         __m256d inv = _mm256_loadu_pd(s->halton_inv_bK + j);
         __m256d q = _mm256_mul_pd(a, inv);
         __m256d e = _mm256_fnmadd_pd(q, _mm256_loadu_pd(s->halton_bK + j), a);
         __m256d x = _mm256_fmadd_pd(e, inv, q);
-        _mm256_storeu_pd(y + j, _mm256_min_pd(x, below1));
+        if (with_tail)
+            x = _mm256_min_pd(x, below1);
+        _mm256_storeu_pd(y + j, x);
         /* R < 2^52, so the signed compare is right: not wrapped = wrap > R */
         __m256i w = _mm256_loadu_si256(
             (const __m256i *)(const void *)(s->halton_wrap + j));
@@ -484,9 +495,12 @@ halton_step_avx2(const qmc_seq *s, void *cursor, uint64_t i, double *y)
 {
     halton_cursor v = halton_cursor_view(s, cursor);
     const unsigned n = digit_coords(s);
+    const int no_tail = i < s->halton_min_bK;
     for (unsigned j0 = 0; j0 < n; j0 += 64) {
         unsigned j1 = n - j0 < 64 ? n : j0 + 64;
-        uint64_t mask = halton_block_avx2(s, v.R, v.t, j0, j1, y);
+        uint64_t mask = no_tail
+                            ? halton_block_avx2(s, v.R, v.t, j0, j1, y, 0)
+                            : halton_block_avx2(s, v.R, v.t, j0, j1, y, 1);
         halton_finish_block(s, &v, i, j0, mask);
     }
 }
@@ -573,6 +587,8 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
         s->halton_w0[j] = dd->weight[0];
         s->halton_wrap[j] = (uint64_t)(dd->base - 1) * dd->weight[0];
         s->halton_bK_int[j] = dd->bK_int;
+        if (j == 0 || dd->bK_int < s->halton_min_bK)
+            s->halton_min_bK = dd->bK_int;
         uint64_t size;
         uint32_t c = chunk_digits(dd->base, &size);
         if (!c || s->scramble != QMC_SCRAMBLE_NONE)

@@ -177,6 +177,7 @@ struct qmc_seq {
     uint64_t *halton_w0;     /* b^(K-1), the weight of digit 0           */
     uint64_t *halton_wrap;   /* (b-1) b^(K-1): R at or above it wraps    */
     uint64_t *halton_bK_int; /* b^K                                      */
+    uint64_t halton_min_bK;  /* the smallest b^K of the coordinates      */
     /* the unscrambled cursor step, chosen for the CPU at creation */
     void (*halton_step)(const struct qmc_seq *s, void *cursor, uint64_t i,
                         double *y);
