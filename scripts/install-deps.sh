@@ -3,7 +3,7 @@
 # when it is missing. Runs apt-get only if a package is absent.
 set -eu
 packages="cmake make gcc g++ pkg-config binutils libcmocka-dev libgsl-dev
-libembree-dev libnanoflann-dev clang libclang-rt-dev libpng-dev libstb-dev"
+libembree-dev libnanoflann-dev clang libclang-rt-dev libpng-dev libstb-dev gnuplot-nox"
 missing=
 for p in $packages; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' ||
