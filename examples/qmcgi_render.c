@@ -6,8 +6,8 @@
  *                [--sampler K] [--eps E] [--paths N] [--spp S]
  *                [--threads T] [--report FILE.json] [--exposure X]
  *
- * View options as in Radiance's rpict. Without -vp the camera is placed
- * outside the scene's bounds, looking along -vd at its centre. The .hdr
+ * View options as in Radiance's rpict. Without -vp the camera stands
+ * inside the scene's bounds near the wall behind it, looking along vd. The .hdr
  * output is Radiance RGBE (linear); .png is tone mapped to sRGB (needs
  * libpng at build time; the exposure is automatic unless --exposure is
  * given). A progress bar goes to stderr when it is a
@@ -173,25 +173,22 @@ static int write_report(const char *path, const qmc_gi_report *r,
     return fclose(f) == 0;
 }
 
-/* The camera outside the bounds, on the -vd side of the centre. */
+/* Without -vp: inside the scene's bounds, a tenth of the way from the
+ * wall behind the viewer, looking along vd across the scene (an interior
+ * view, as most global illumination scenes are rooms). */
 static void auto_view(const qmc_scene *s, qmc_camera *cam)
 {
     qmc_scene_info info;
     memset(&info, 0, sizeof info);
     info.struct_size = sizeof info;
     qmc_scene_get_info(s, &info);
-    double c[3], ext = 0, len = 0;
+    double len = sqrt(cam->vd[0] * cam->vd[0] + cam->vd[1] * cam->vd[1] +
+                      cam->vd[2] * cam->vd[2]);
     for (int k = 0; k < 3; k++) {
-        c[k] = 0.5 * ((double)info.bounds_min[k] + info.bounds_max[k]);
-        double e = (double)info.bounds_max[k] - info.bounds_min[k];
-        ext = e > ext ? e : ext;
-        len += cam->vd[k] * cam->vd[k];
+        double lo = info.bounds_min[k], hi = info.bounds_max[k];
+        double c = 0.5 * (lo + hi), d = len > 0 ? cam->vd[k] / len : 0;
+        cam->vp[k] = c - d * 0.4 * (hi - lo);
     }
-    len = sqrt(len);
-    double dist = 0.5 * ext / tan(cam->vh * 3.14159265358979 / 360.0) +
-                  0.5 * ext;
-    for (int k = 0; k < 3; k++)
-        cam->vp[k] = c[k] - cam->vd[k] / len * dist;
 }
 
 int main(int argc, char **argv)
