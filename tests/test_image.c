@@ -9,6 +9,7 @@
  */
 #include <float.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -910,6 +911,14 @@ static void files_and_io_errors(void **state)
     assert_int_equal(qmc_image_read_hdr(&back, path, NULL, &err), QMC_ERR_PARSE);
     assert_string_equal(err.file, path);
     assert_int_equal(err.line, 4);
+    /* a large file that is not a picture fails on its first line */
+    fp = fopen(path, "wb");
+    for (int i = 0; i < 100000; i++)
+        fputs("xxxxxxxxx\n", fp);
+    fclose(fp);
+    assert_int_equal(qmc_image_read_hdr(&back, path, NULL, &err), QMC_ERR_PARSE);
+    assert_int_equal(err.line, 1);
+    assert_non_null(strstr(err.message, "not a Radiance picture"));
     remove(path);
     qmc_image_destroy(img);
 }
@@ -948,6 +957,9 @@ static void bad_arguments(void **state)
     assert_int_equal(qmc_image_create(&img, 0, 1, NULL), QMC_ERR_INVALID_ARG);
     assert_int_equal(qmc_image_create(&img, 1, 0, NULL), QMC_ERR_INVALID_ARG);
     assert_int_equal(qmc_image_create(&img, 1u << 15, 1u << 14, NULL),
+                     QMC_ERR_RANGE);
+    assert_true(o.max_pixels == 1ull << 27 && o.apply_exposure == 1);
+    assert_int_equal(qmc_image_create(&img, 1u << 14, (1u << 13) + 1, NULL),
                      QMC_ERR_RANGE);
     o.max_pixels = 0;
     assert_int_equal(qmc_image_create(&img, 1, 1, &o), QMC_ERR_INVALID_ARG);
@@ -1092,6 +1104,59 @@ static void allocation_failures(void **state)
     remove(path);
     qmc_image_destroy(big);
     free(file);
+}
+
+/* ---- threads: const calls on one image ------------------------------- */
+
+typedef struct job {
+    const qmc_image *img;
+    unsigned char *hdr, *ldr;
+    size_t size;
+    qmc_status st;
+} job;
+
+static void *run_job(void *arg)
+{
+    job *j = arg;
+    for (int r = 0; r < 20 && j->st == QMC_OK; r++) {
+        j->st = qmc_image_write_hdr_memory(j->img, j->hdr,
+                                           qmc_image_hdr_bound(j->img),
+                                           &j->size, NULL);
+        if (j->st == QMC_OK)
+            j->st = qmc_image_tonemap(j->img, NULL, j->ldr, 0);
+    }
+    return NULL;
+}
+
+static void const_calls_from_threads(void **state)
+{
+    (void)state;
+    qmc_image *img = make_image(200, 50);
+    fill_random(img, 1);
+    size_t n;
+    unsigned char *want = encode_mem(img, &n);
+    unsigned char *want8 = malloc(200 * 50 * 3);
+    assert_int_equal(qmc_image_tonemap(img, NULL, want8, 0), QMC_OK);
+    enum { T = 4 };
+    pthread_t th[T];
+    job jobs[T];
+    for (int i = 0; i < T; i++) {
+        jobs[i] = (job){img, malloc(qmc_image_hdr_bound(img)),
+                        malloc(200 * 50 * 3), 0, QMC_OK};
+        assert_int_equal(pthread_create(&th[i], NULL, run_job, &jobs[i]), 0);
+    }
+    for (int i = 0; i < T; i++) {
+        pthread_join(th[i], NULL);
+        assert_int_equal(jobs[i].st, QMC_OK);
+        assert_int_equal(jobs[i].size, n);
+        assert_memory_equal(jobs[i].hdr, want, n);
+        assert_memory_equal(jobs[i].ldr, want8, 200 * 50 * 3);
+        free(jobs[i].hdr);
+        free(jobs[i].ldr);
+    }
+    free(want);
+    free(want8);
+    qmc_image_destroy(img);
 }
 
 /* ---- tone mapping ------------------------------------------------------- */
@@ -1239,6 +1304,7 @@ int main(void)
         cmocka_unit_test(memory_writer_like_snprintf),
         cmocka_unit_test(bad_arguments),
         cmocka_unit_test(allocation_failures),
+        cmocka_unit_test(const_calls_from_threads),
         cmocka_unit_test(tonemap_srgb_table),
         cmocka_unit_test(tonemap_operators),
     };

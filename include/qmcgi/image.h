@@ -52,8 +52,9 @@ typedef struct qmc_image_options {
      * qmc_image_exposure() reports the product. */
     int apply_exposure;
     /* Largest width * height accepted (create and read); larger gives
-     * QMC_ERR_RANGE. Default 2^28 (16384 x 16384), at most 2^31. A guard
-     * against files that claim huge sizes: every pixel costs 12 bytes. */
+     * QMC_ERR_RANGE. Default 2^27 (a 16384 x 8192 panorama, 1.5 GiB of
+     * floats), at most 2^31. A guard against files that claim huge sizes
+     * (old-style repeat records can describe 2^27 pixels in 20 bytes). */
     uint64_t max_pixels;
 } qmc_image_options;
 

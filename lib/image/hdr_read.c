@@ -449,10 +449,7 @@ static qmc_status read_memory(qmc_image **out, const unsigned char *data,
         qmc_image_destroy(img);
         return st;
     }
-    if (err) {
-        memset(err, 0, sizeof *err);
-        err->status = QMC_OK;
-    }
+    qmc__image_error_clear(err);
     *out = img;
     return QMC_OK;
 }
@@ -504,6 +501,8 @@ qmc_status qmc_image_read_hdr(qmc_image **out, const char *path,
         len += fread(buf + len, 1, cap - len, fp);
         if (len < cap)
             break;
+        if (buf[0] != '#' || buf[1] != '?')
+            break; /* not a picture: no need to read it all */
         unsigned char *bigger =
             cap <= SIZE_MAX / 2 ? qmc__malloc(&alloc, cap * 2) : NULL;
         if (!bigger) {

@@ -106,10 +106,7 @@ qmc_status qmc_image_write_hdr_memory(const qmc_image *img, void *buf,
                               "the picture takes %zu bytes, the buffer "
                               "holds %zu",
                               s.len, capacity);
-    if (err) {
-        memset(err, 0, sizeof *err);
-        err->status = QMC_OK;
-    }
+    qmc__image_error_clear(err);
     return QMC_OK;
 }
 
@@ -134,9 +131,6 @@ qmc_status qmc_image_write_hdr(const qmc_image *img, const char *path,
         remove(path);
         return st;
     }
-    if (err) {
-        memset(err, 0, sizeof *err);
-        err->status = QMC_OK;
-    }
+    qmc__image_error_clear(err);
     return QMC_OK;
 }

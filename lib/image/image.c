@@ -15,7 +15,7 @@ void qmc_image_options_default(qmc_image_options *opt)
     opt->struct_size = sizeof *opt;
     opt->allocator = NULL;
     opt->apply_exposure = 1;
-    opt->max_pixels = 1ull << 28;
+    opt->max_pixels = 1ull << 27;
 }
 
 qmc_status qmc__image_options(qmc_image_options *o, qmc__alloc *alloc,

@@ -35,6 +35,15 @@ qmc_status qmc__image_new(qmc_image **out, uint32_t width, uint32_t height,
 /* Check header text (see qmc_image_set_header); 0 if acceptable. */
 int qmc__image_header_bad(const char *text, size_t len);
 
+/* A successful call leaves *err (when not NULL) zeroed with QMC_OK. */
+static inline void qmc__image_error_clear(qmc_error_info *err)
+{
+    if (err) {
+        memset(err, 0, sizeof *err);
+        err->status = QMC_OK;
+    }
+}
+
 /* Largest bytes one encoded scanline of n pixels can take. */
 static inline size_t qmc__rgbe_scanline_bound(size_t n)
 {

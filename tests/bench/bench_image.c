@@ -8,7 +8,8 @@
  * Before timing, each library reads the other's file: stb decodes a
  * mantissa q as q * 2^(E-136) and qmcgi as (q + 1/2) * 2^(E-136), so the
  * check is that the two agree up to exactly that half step.
- * Each figure is the median of --repeat runs (default 9), one thread.
+ * Each figure is the median of --repeat runs (default 9), one thread;
+ * the operations are interleaved within each run.
  *
  *   bench_image [--width W] [--height H] [--repeat R]
  */
@@ -138,7 +139,7 @@ int main(int argc, char **argv)
     if (W < 1 || H < 1 || R < 1 || R > 1000)
         return 2;
     double mpx = (double)W * H * 1e-6;
-    double *t = malloc((size_t)R * sizeof *t);
+    double *t = malloc(5 * (size_t)R * sizeof *t);
     unsigned char *ldr = malloc((size_t)W * H * 3);
     printf("bench_image: %d x %d, median of %d runs, one thread\n", W, H, R);
     printf("%-8s %-22s %10s %10s %8s\n", "picture", "operation", "qmcgi",
@@ -180,41 +181,33 @@ int main(int argc, char **argv)
             return 1;
         }
 
-        double enc_q, enc_s, dec_q, dec_s, tm;
+        /* the five operations interleaved, so that both libraries see the
+         * same load on a shared machine */
         for (int r = 0; r < R; r++) {
             double t0 = now();
             qmc_image_write_hdr_memory(img, buf, cap, &size, NULL);
-            t[r] = now() - t0;
-        }
-        enc_q = median(t, R);
-        for (int r = 0; r < R; r++) {
+            double t1 = now();
             sb.len = 0;
-            double t0 = now();
             stbi_write_hdr_to_func(mem_write, &sb, W, H, 3,
                                    qmc_image_data_const(img));
-            t[r] = now() - t0;
-        }
-        enc_s = median(t, R);
-        for (int r = 0; r < R; r++) {
-            double t0 = now();
+            double t2 = now();
             qmc_image_read_hdr_memory(&back, buf, size, NULL, NULL, NULL);
-            t[r] = now() - t0;
-            qmc_image_destroy(back);
-        }
-        dec_q = median(t, R);
-        for (int r = 0; r < R; r++) {
-            double t0 = now();
+            double t3 = now();
             sf = stbi_loadf_from_memory(buf, (int)size, &x, &y, &comp, 3);
-            t[r] = now() - t0;
-            stbi_image_free(sf);
-        }
-        dec_s = median(t, R);
-        for (int r = 0; r < R; r++) {
-            double t0 = now();
+            double t4 = now();
             qmc_image_tonemap(img, NULL, ldr, 0);
-            t[r] = now() - t0;
+            double t5 = now();
+            qmc_image_destroy(back);
+            stbi_image_free(sf);
+            t[0 * R + r] = t1 - t0;
+            t[1 * R + r] = t2 - t1;
+            t[2 * R + r] = t3 - t2;
+            t[3 * R + r] = t4 - t3;
+            t[4 * R + r] = t5 - t4;
         }
-        tm = median(t, R);
+        double enc_q = median(t, R), enc_s = median(t + R, R);
+        double dec_q = median(t + 2 * R, R), dec_s = median(t + 3 * R, R);
+        double tm = median(t + 4 * R, R);
         printf("%-8s %-22s %10.1f %10.1f %8.2f\n", name, "encode Mpx/s",
                mpx / enc_q, mpx / enc_s, enc_s / enc_q);
         printf("%-8s %-22s %10.1f %10.1f %8.2f\n", name, "decode Mpx/s",
