@@ -55,7 +55,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     qmc_scene_options_default(&o);
     o.allocator = &hooks;
     o.no_includes = 1;
-    o.max_entities = 200000; /* nested arrays can ask for billions */
+    o.max_entities = 20000; /* nested arrays can ask for billions */
     o.max_warnings = 8;
     o.quarter_divisions = 2;
     /* the first byte picks a meshing size now and then */
