@@ -1253,6 +1253,45 @@ static void transforms(void **state)
     qmc_scene_destroy(s);
 }
 
+/* Mirrors and negative scales keep closed primitives outward. */
+static void mirrored_primitives(void **state)
+{
+    (void)state;
+    const char *xfs[] = {"xf -mx", "xf -my -rz 30", "xf -s -2", "xf -mz -mx",
+                         "xf -t 1 2 3"};
+    const double vol_scale[] = {1, 1, 8, 1, 1};
+    for (size_t i = 0; i < sizeof xfs / sizeof xfs[0]; i++) {
+        char text[512];
+        snprintf(text, sizeof text,
+                 "%s\nv c =\n p 0 0 0\n n 0 0 1\nv d =\n p 0 0 1\n"
+                 "sph c 1\nxf\n",
+                 xfs[i]);
+        qmc_scene *s = load_ok(text, NULL);
+        double v = signed_volume(s);
+        assert_true(v > 0.95 * 4.0 / 3 * PI * vol_scale[i]);
+        assert_true(v < 4.0 / 3 * PI * vol_scale[i]);
+        assert_int_equal(info_of(s).closed, 1);
+        /* shading normals point outward too */
+        size_t nv;
+        const float *n = qmc_scene_normals(s, &nv);
+        const float *p = qmc_scene_vertices(s, NULL);
+        double cx = (info_of(s).bounds_min[0] + info_of(s).bounds_max[0]) / 2,
+               cy = (info_of(s).bounds_min[1] + info_of(s).bounds_max[1]) / 2,
+               cz = (info_of(s).bounds_min[2] + info_of(s).bounds_max[2]) / 2;
+        for (size_t j = 0; j < nv; j++)
+            assert_true(n[3 * j] * (p[3 * j] - cx) +
+                            n[3 * j + 1] * (p[3 * j + 1] - cy) +
+                            n[3 * j + 2] * (p[3 * j + 2] - cz) >
+                        0);
+        qmc_scene_destroy(s);
+        snprintf(text, sizeof text,
+                 "%s\nv c =\n p 0 0 0\n n 0 0 1\ntorus c 1 3\nxf\n", xfs[i]);
+        s = load_ok(text, NULL);
+        assert_true(signed_volume(s) > 0);
+        qmc_scene_destroy(s);
+    }
+}
+
 static void arrays_replay(void **state)
 {
     (void)state;
@@ -2342,6 +2381,7 @@ int main(void)
         cmocka_unit_test(torus),
         cmocka_unit_test(prism),
         cmocka_unit_test(transforms),
+        cmocka_unit_test(mirrored_primitives),
         cmocka_unit_test(arrays_replay),
         cmocka_unit_test(objects_and_unknowns),
         cmocka_unit_test(warning_callback),
