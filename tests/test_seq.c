@@ -676,6 +676,53 @@ static void simd_and_portable_steps_agree(void **state)
     }
 }
 
+/* qmc_seq_point_range gives the coordinates of qmc_seq_point, any slice. */
+static void point_range_is_a_slice_of_the_point(void **state)
+{
+    (void)state;
+    const uint64_t idx[] = {0, 1, 12345, UINT64_C(0xffffffff),
+                            (UINT64_C(1) << 40) + 7};
+    for (size_t k = 0; k < NKINDS; k++) {
+        for (int scr = 0; scr <= 2; scr++) {
+            if (scr && !kind_scrambles(all_kinds[k]))
+                continue;
+            uint64_t n = all_kinds[k] == QMC_SEQ_HAMMERSLEY ? UINT64_C(1) << 53 : 0;
+            qmc_seq *s = make(all_kinds[k], 300, (qmc_scramble)scr, 3, n);
+            double full[300], part[300];
+            for (size_t t = 0; t < sizeof idx / sizeof idx[0]; t++) {
+                if (idx[t] > qmc_seq_max_index(s))
+                    continue;
+                assert_int_equal(qmc_seq_point(s, idx[t], full), QMC_OK);
+                const unsigned cuts[][2] = {{0, 300}, {0, 1}, {1, 3},
+                                            {5, 8},   {17, 260}, {299, 1},
+                                            {256, 44}};
+                for (size_t c = 0; c < sizeof cuts / sizeof cuts[0]; c++) {
+                    memset(part, 0, sizeof part);
+                    assert_int_equal(qmc_seq_point_range(s, idx[t], cuts[c][0],
+                                                         cuts[c][1], part),
+                                     QMC_OK);
+                    assert_memory_equal(part, full + cuts[c][0],
+                                        cuts[c][1] * sizeof *part);
+                }
+            }
+            assert_int_equal(qmc_seq_point_range(s, 0, 300, 0, NULL), QMC_OK);
+            assert_int_equal(qmc_seq_point_range(s, 0, 299, 2, part),
+                             QMC_ERR_INVALID_ARG);
+            assert_int_equal(qmc_seq_point_range(s, 0, 301, 0, part),
+                             QMC_ERR_INVALID_ARG);
+            assert_int_equal(qmc_seq_point_range(s, 0, 0, 1, NULL),
+                             QMC_ERR_INVALID_ARG);
+            assert_int_equal(qmc_seq_point_range(NULL, 0, 0, 1, part),
+                             QMC_ERR_INVALID_ARG);
+            if (qmc_seq_max_index(s) < UINT64_MAX)
+                assert_int_equal(qmc_seq_point_range(s, qmc_seq_max_index(s) + 1,
+                                                     0, 1, part),
+                                 QMC_ERR_RANGE);
+            qmc_seq_destroy(s);
+        }
+    }
+}
+
 static void cursor_exhausts_cleanly(void **state)
 {
     (void)state;
@@ -1077,6 +1124,7 @@ int main(void)
         cmocka_unit_test(eicg_is_the_inversive_generator),
         cmocka_unit_test(incremental_equals_random_access),
         cmocka_unit_test(simd_and_portable_steps_agree),
+        cmocka_unit_test(point_range_is_a_slice_of_the_point),
         cmocka_unit_test(cursor_exhausts_cleanly),
         cmocka_unit_test(hard_indices_give_values_or_range),
         cmocka_unit_test(never_one_under_scrambling),

@@ -123,6 +123,18 @@ QMC_API uint64_t qmc_seq_max_index(const qmc_seq *s);
 QMC_API qmc_status qmc_seq_point(const qmc_seq *s, uint64_t index,
                                  double *x);
 
+/* Coordinates first .. first+count-1 of point `index` into x[0..count-1]:
+ * the same values as qmc_seq_point's x[first..first+count-1], at a cost
+ * proportional to count (Halton, Sobol', Faure, EICG) or to first+count
+ * jumps of the stream (drand48: one jump, then count steps). For a light
+ * path that needs its coordinates a few at a time. count 0 is a no-op.
+ * Errors: QMC_ERR_INVALID_ARG (s NULL, x NULL with count > 0, first +
+ * count > dims), QMC_ERR_RANGE (index above qmc_seq_max_index; x
+ * untouched). Thread-safe: const, reentrant, no allocation. */
+QMC_API qmc_status qmc_seq_point_range(const qmc_seq *s, uint64_t index,
+                                       unsigned first, unsigned count,
+                                       double *x);
+
 /* Points first .. first+count-1 into x (count*dims doubles, point after
  * point), generated incrementally; the values equal qmc_seq_point's.
  * Does not move the cursor. Allocates a scratch cursor of O(dims) bytes

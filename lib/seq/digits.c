@@ -278,13 +278,16 @@ static void hammersley_first(const qmc_seq *s, uint64_t i, double *x)
         x[0] = (double)i / (double)s->point_count;
 }
 
-static void halton_point(const qmc_seq *s, uint64_t i, double *x)
+static void halton_point(const qmc_seq *s, uint64_t i, unsigned first,
+                         unsigned count, double *x)
 {
-    hammersley_first(s, i, x);
-    unsigned n = digit_coords(s);
-    double *y = x + s->first_digit_coord;
-    for (unsigned j = 0; j < n; j++)
-        y[j] = halton_coord(s, &s->dd[j], i);
+    for (unsigned j = first; j < first + count; j++) {
+        if (j < s->first_digit_coord)
+            hammersley_first(s, i, x + (j - first));
+        else
+            x[j - first] =
+                halton_coord(s, &s->dd[j - s->first_digit_coord], i);
+    }
 }
 
 static size_t halton_cursor_bytes(const qmc_seq *s)
@@ -684,14 +687,15 @@ static uint32_t used_digits(const uint32_t *a, uint32_t P)
     return P;
 }
 
-static void faure_point(const qmc_seq *s, uint64_t i, double *x)
+static void faure_point(const qmc_seq *s, uint64_t i, unsigned first,
+                        unsigned count, double *x)
 {
     uint32_t a[QMC__MAX_DIGITS], y[QMC__MAX_DIGITS];
     qmc__digits_of(&s->dd[0], i, a);
     uint32_t used = used_digits(a, s->dd[0].ndigits);
-    for (unsigned j = 0; j < s->dims; j++) {
+    for (unsigned j = first; j < first + count; j++) {
         faure_apply(s, j, a, used, y);
-        x[j] = qmc__digits_value(&s->dd[j], s->scramble, y);
+        x[j - first] = qmc__digits_value(&s->dd[j], s->scramble, y);
     }
 }
 

@@ -40,17 +40,20 @@ static inline uint64_t drand48_step(uint64_t X)
     return (DRAND48_A * X + DRAND48_C) & MASK48;
 }
 
-static void drand48_fill(const qmc_seq *s, uint64_t X, double *x)
+static void drand48_fill(unsigned count, uint64_t X, double *x)
 {
-    for (unsigned j = 0; j < s->dims; j++) {
+    for (unsigned j = 0; j < count; j++) {
         X = drand48_step(X);
         x[j] = (double)X * 0x1p-48;
     }
 }
 
-static void drand48_point(const qmc_seq *s, uint64_t i, double *x)
+static void drand48_point(const qmc_seq *s, uint64_t i, unsigned first,
+                          unsigned count, double *x)
 {
-    drand48_fill(s, drand48_jump(drand48_seed_state(s->seed), i * s->dims),
+    drand48_fill(count,
+                 drand48_jump(drand48_seed_state(s->seed),
+                              i * s->dims + first),
                  x);
 }
 
@@ -70,7 +73,7 @@ static void drand48_cursor_next(const qmc_seq *s, void *c, uint64_t i,
 {
     (void)i;
     uint64_t X = *(uint64_t *)c;
-    drand48_fill(s, X, x);
+    drand48_fill(s->dims, X, x);
     if (advance)
         *(uint64_t *)c = drand48_jump(X, s->dims);
 }
@@ -118,11 +121,12 @@ static inline double eicg_output(uint64_t z)
     return (double)(inverse_p(z) >> 8) * 0x1p-53;
 }
 
-static void eicg_point(const qmc_seq *s, uint64_t i, double *x)
+static void eicg_point(const qmc_seq *s, uint64_t i, unsigned first,
+                       unsigned count, double *x)
 {
-    for (unsigned j = 0; j < s->dims; j++) {
+    for (unsigned j = first; j < first + count; j++) {
         uint64_t z = mulmod_p(s->eicg_a[j], i) + s->eicg_b[j];
-        x[j] = eicg_output(z >= EICG_P ? z - EICG_P : z);
+        x[j - first] = eicg_output(z >= EICG_P ? z - EICG_P : z);
     }
 }
 

@@ -140,7 +140,21 @@ qmc_status qmc_seq_point(const qmc_seq *s, uint64_t index, double *x)
         return QMC_ERR_INVALID_ARG;
     if (index > s->max_index)
         return QMC_ERR_RANGE;
-    s->ops->point(s, index, x);
+    s->ops->point(s, index, 0, s->dims, x);
+    return QMC_OK;
+}
+
+qmc_status qmc_seq_point_range(const qmc_seq *s, uint64_t index,
+                               unsigned first, unsigned count, double *x)
+{
+    if (!s || (!x && count))
+        return QMC_ERR_INVALID_ARG;
+    if (first > s->dims || count > s->dims - first)
+        return QMC_ERR_INVALID_ARG;
+    if (index > s->max_index)
+        return QMC_ERR_RANGE;
+    if (count)
+        s->ops->point(s, index, first, count, x);
     return QMC_OK;
 }
 

@@ -148,8 +148,10 @@ static inline double qmc__assemble(uint64_t R, double t, double bK)
 
 /* ---- the handle -------------------------------------------------------- */
 typedef struct qmc__seq_ops {
-    /* point i (index already checked) */
-    void (*point)(const qmc_seq *s, uint64_t i, double *x);
+    /* coordinates first .. first+count-1 of point i into x[0..count-1]
+     * (index and range already checked) */
+    void (*point)(const qmc_seq *s, uint64_t i, unsigned first,
+                  unsigned count, double *x);
     /* bytes of a cursor */
     size_t (*cursor_bytes)(const qmc_seq *s);
     /* set a cursor to point i */

@@ -55,22 +55,23 @@ static void write_point(const qmc_seq *s, const uint64_t *v, unsigned first,
     }
 }
 
-static void sobol_point(const qmc_seq *s, uint64_t i, double *x)
+static void sobol_point(const qmc_seq *s, uint64_t i, unsigned first,
+                        unsigned count, double *x)
 {
     enum { CHUNK = 256 };
     uint64_t v[CHUNK];
     const uint64_t g = i ^ (i >> 1);
-    for (unsigned first = 0; first < s->dims; first += CHUNK) {
-        unsigned n = s->dims - first < CHUNK ? s->dims - first : CHUNK;
+    for (unsigned d0 = first; d0 < first + count; d0 += CHUNK) {
+        unsigned n = first + count - d0 < CHUNK ? first + count - d0 : CHUNK;
         memset(v, 0, n * sizeof *v);
         for (uint64_t bits = g; bits; bits &= bits - 1) {
-            const uint64_t *row = s->sobol_dir +
-                                  (size_t)__builtin_ctzll(bits) * s->sobol_stride +
-                                  first;
+            const uint64_t *row =
+                s->sobol_dir +
+                (size_t)__builtin_ctzll(bits) * s->sobol_stride + d0;
             for (unsigned d = 0; d < n; d++)
                 v[d] ^= row[d];
         }
-        write_point(s, v, first, n, x + first);
+        write_point(s, v, d0, n, x + (d0 - first));
     }
 }
 
