@@ -662,6 +662,7 @@ static void every_option_gives_the_same_answers(void **state)
         qmc_bsp_options_default(&o[i]);
     o[1].perfect_splits = 0;
     o[2].leaf_size = 0;
+    o[2].reference_cost = 0.0f; /* the pure SAH */
     o[3].leaf_size = 64;
     o[4].max_depth = 3;
     o[5].empty_bonus = 1.0f;
@@ -1281,7 +1282,8 @@ static void bad_arguments(void **state)
         int field;
         float value;
     } bads[] = {{0, 0.0f}, {0, -1.0f}, {0, NAN}, {0, INFINITY}, {1, 0.0f},
-                {1, NAN},  {2, 0.0f},  {2, 1.5f}, {2, NAN},     {3, 65.0f}};
+                {1, NAN},  {2, 0.0f},  {2, 1.5f}, {2, NAN},     {3, 65.0f},
+                {4, -1.0f}, {4, NAN},  {4, INFINITY}};
     for (size_t i = 0; i < sizeof bads / sizeof bads[0]; i++) {
         qmc_bsp_options_default(&o);
         switch (bads[i].field) {
@@ -1293,6 +1295,9 @@ static void bad_arguments(void **state)
             break;
         case 2:
             o.empty_bonus = bads[i].value;
+            break;
+        case 4:
+            o.reference_cost = bads[i].value;
             break;
         default:
             o.max_depth = (unsigned)bads[i].value;

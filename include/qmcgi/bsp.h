@@ -66,6 +66,15 @@ typedef struct qmc_bsp_options {
     /* Factor (0, 1] applied to the cost of a split that cuts off empty
      * space (Wald & Havran's lambda; default 0.8; 1 = no bonus). */
     float empty_bonus;
+    /* Memory weight of the SAH (default 0.2; 0 = pure SAH). Each
+     * reference a split adds, by copying a triangle into both children,
+     * costs this many intersection costs spread over N rays (N = valid
+     * triangles): that is, doubling the references is worth
+     * reference_cost intersections per ray. It barely changes trees of
+     * ordinary meshes but keeps flat or overlapping clusters (many
+     * coplanar triangles, where the pure SAH sees duplication as free)
+     * from exploding. Must be >= 0 and finite. */
+    float reference_cost;
     /* Deepest allowed node (root = 0). 0 = automatic,
      * 8 + 1.3 log2(N) (Havran). At most QMC_BSP_MAX_DEPTH. */
     unsigned max_depth;

@@ -15,9 +15,6 @@
 
 #include "bsp/bsp_internal.h"
 
-/* Weight of the memory term of the split cost (see qmc_bsp_create). */
-#define DUP_COST 0.2
-
 /* Event types in their sort order at equal position. */
 enum { EV_END = 0, EV_PLANAR = 1, EV_START = 2 };
 /* Classification of a triangle against the chosen plane. */
@@ -574,6 +571,7 @@ void qmc_bsp_options_default(qmc_bsp_options *opt)
     opt->cost_traversal = 1.0f;
     opt->cost_intersect = 1.5f;
     opt->empty_bonus = 0.8f;
+    opt->reference_cost = 0.2f;
     opt->max_depth = 0;
     opt->leaf_size = 1;
     opt->perfect_splits = 1;
@@ -641,6 +639,7 @@ qmc_status qmc_bsp_create(qmc_bsp **out, const float *xyz, size_t nverts,
     if (!(o.cost_traversal > 0.0f) || !(o.cost_intersect > 0.0f) ||
         !isfinite(o.cost_traversal) || !isfinite(o.cost_intersect) ||
         !(o.empty_bonus > 0.0f && o.empty_bonus <= 1.0f) ||
+        !(o.reference_cost >= 0.0f) || !isfinite(o.reference_cost) ||
         o.max_depth > QMC_BSP_MAX_DEPTH)
         return QMC_ERR_INVALID_ARG;
     if (ntris >= (size_t)1 << 30 || nverts >= UINT32_MAX)
@@ -779,11 +778,11 @@ qmc_status qmc_bsp_create(qmc_bsp **out, const float *xyz, size_t nverts,
      * triangles in one plane, or a thin slab) the two children's areas
      * add up to the parent's, so copying a straddling triangle into both
      * is free for the SAH and the tree keeps splitting until references
-     * explode. Charge each extra reference DUP_COST intersection costs,
+     * explode. Charge each extra reference reference_cost intersections,
      * spread over the N a rays-through-node units of the node (a = its
      * area over the root's): negligible near the root, dominant in tiny
      * nodes full of overlapping triangles. */
-    b.dup_cost = DUP_COST * b.ci;
+    b.dup_cost = (double)o.reference_cost * b.ci;
     st = build_node(&b, 0, &E, nvalid, bx, 0);
     E.e = NULL; /* freed by build_node on every path */
     if (st != QMC_OK)

@@ -20,6 +20,7 @@ typedef struct rayx {
     float org[3];
     float dir[3];
     float inv[3];
+    uint32_t neg[3]; /* 1 where the direction's sign bit is set (-0 too) */
     int kx, ky, kz;
     float sx, sy, sz;
 } rayx;
@@ -32,6 +33,7 @@ static int ray_setup(const qmc_ray *r, rayx *x)
         x->org[k] = r->org[k];
         x->dir[k] = r->dir[k];
         x->inv[k] = 1.0f / r->dir[k];
+        x->neg[k] = signbit(r->dir[k]) ? 1u : 0u;
     }
     if (isnan(r->tnear) || isnan(r->tfar) || !(r->tnear <= r->tfar) ||
         r->tnear == INFINITY)
@@ -50,9 +52,9 @@ static int ray_setup(const qmc_ray *r, rayx *x)
     x->kx = kx;
     x->ky = ky;
     x->kz = kz;
-    x->sx = r->dir[kx] / dz;
-    x->sy = r->dir[ky] / dz;
-    x->sz = 1.0f / dz;
+    x->sz = x->inv[kz];
+    x->sx = r->dir[kx] * x->sz;
+    x->sy = r->dir[ky] * x->sz;
     return 1;
 }
 
@@ -62,18 +64,19 @@ static int clip_root(const qmc_bsp *t, const rayx *x, float tnear, float tfar,
 {
     float lo = tnear, hi = tfar;
     for (int k = 0; k < 3; k++) {
-        if (x->dir[k] == 0.0f) {
+        if (!(fabsf(x->inv[k]) < INFINITY)) {
+            /* parallel to the slab (or nearly: 1/d overflows) */
             if (x->org[k] < t->bmin[k] || x->org[k] > t->bmax[k])
                 return 0;
             continue;
         }
         float ta = (t->bmin[k] - x->org[k]) * x->inv[k];
         float tb = (t->bmax[k] - x->org[k]) * x->inv[k];
-        float a = fminf(ta, tb), b = fmaxf(ta, tb);
+        float a = ta < tb ? ta : tb, b = ta < tb ? tb : ta;
         a -= SLACK * fabsf(a);
         b += SLACK * fabsf(b);
-        lo = fmaxf(lo, a);
-        hi = fminf(hi, b);
+        lo = lo > a ? lo : a;
+        hi = hi < b ? hi : b;
     }
     if (!(lo <= hi))
         return 0;
@@ -155,6 +158,83 @@ typedef struct stack_entry {
     float t0, t1;
 } stack_entry;
 
+/* The closest (any = 0) or any (any = 1) hit of x in [tnear, tfar],
+ * starting from the root clipped to [t0, t1]. Front to back: at each
+ * inner node the child on the origin's side first, the other pushed with
+ * its part of the interval. A zero direction component has an infinite
+ * inverse, which sends the ray to the origin's side (or both sides when
+ * the origin lies in the plane: the product is NaN, and NaN fails both
+ * one-side tests). Inlined into its two callers with `any` constant. */
+static inline uint32_t traverse(const qmc_bsp *t, const rayx *x, float tnear,
+                                float tfar, float t0, float t1, const int any,
+                                float *out_t, float *out_u, float *out_v)
+{
+    const qmc__bsp_node *nodes = t->nodes;
+    const uint32_t *refs = t->refs;
+    stack_entry stack[QMC_BSP_MAX_DEPTH + 2];
+    int sp = 0;
+    uint32_t node = 0;
+    float best_t = tfar, best_u = 0.0f, best_v = 0.0f;
+    uint32_t best = QMC_NO_HIT;
+
+    for (;;) {
+        qmc__bsp_node nd = nodes[node];
+        while ((nd.word & 3u) != QMC__BSP_LEAF) {
+            const unsigned k = nd.word & 3u;
+            const uint32_t c = nd.word >> 2;
+            const float tp = (nd.u.split - x->org[k]) * x->inv[k];
+            const uint32_t nearc = c + x->neg[k], farc = c + 1u - x->neg[k];
+            if (tp > t1 + SLACK * fabsf(t1)) {
+                node = nearc;
+            } else if (tp < t0 - SLACK * fabsf(t0)) {
+                node = farc;
+            } else {
+                float m = tp > t0 ? tp : t0; /* NaN: t0 */
+                m = m < t1 ? m : t1;
+                stack[sp].node = farc;
+                stack[sp].t0 = m;
+                stack[sp].t1 = t1;
+                sp++;
+                node = nearc;
+                t1 = m;
+            }
+            nd = nodes[node];
+        }
+        const uint32_t n = nd.word >> 2;
+        const uint32_t *ref = refs + nd.u.first;
+        for (uint32_t i = 0; i < n; i++) {
+            const uint32_t q = ref[i];
+            const float *a, *b, *c;
+            tri_get(t, q, &a, &b, &c);
+            float tt, uu, vv;
+            if (tri_test(x, a, b, c, tnear, best_t, &tt, &uu, &vv)) {
+                if (any)
+                    return q;
+                if (tt < best_t || q < best) {
+                    best_t = tt;
+                    best_u = uu;
+                    best_v = vv;
+                    best = q;
+                }
+            }
+        }
+        /* pop the next cell; cells beyond the best hit are done */
+        if (sp == 0)
+            break;
+        sp--;
+        if (!any && best != QMC_NO_HIT &&
+            stack[sp].t0 - SLACK * fabsf(stack[sp].t0) > best_t)
+            break;
+        node = stack[sp].node;
+        t0 = stack[sp].t0;
+        t1 = stack[sp].t1;
+    }
+    *out_t = best_t;
+    *out_u = best_u;
+    *out_v = best_v;
+    return best;
+}
+
 int qmc_bsp_intersect(const qmc_bsp *t, const qmc_ray *r, qmc_hit *h)
 {
     if (h)
@@ -166,80 +246,9 @@ int qmc_bsp_intersect(const qmc_bsp *t, const qmc_ray *r, qmc_hit *h)
     if (t->stats.references == 0 || !ray_setup(r, &x) ||
         !clip_root(t, &x, r->tnear, r->tfar, &t0, &t1))
         return 0;
-
-    const qmc__bsp_node *nodes = t->nodes;
-    const uint32_t *refs = t->refs;
-    const float tnear = r->tnear;
-    stack_entry stack[QMC_BSP_MAX_DEPTH + 2];
-    int sp = 0;
-    uint32_t node = 0;
-    float best_t = r->tfar, best_u = 0.0f, best_v = 0.0f;
-    uint32_t best = QMC_NO_HIT;
-
-    for (;;) {
-        qmc__bsp_node nd = nodes[node];
-        while ((nd.word & 3u) != QMC__BSP_LEAF) {
-            unsigned k = nd.word & 3u;
-            uint32_t c = nd.word >> 2;
-            float split = nd.u.split;
-            float o = x.org[k], d = x.dir[k];
-            if (d == 0.0f) {
-                if (o < split) {
-                    node = c;
-                } else if (o > split) {
-                    node = c + 1;
-                } else {
-                    stack[sp].node = c + 1;
-                    stack[sp].t0 = t0;
-                    stack[sp].t1 = t1;
-                    sp++;
-                    node = c;
-                }
-            } else {
-                uint32_t nearc = c + (d < 0.0f), farc = c + (d > 0.0f);
-                float tp = (split - o) * x.inv[k];
-                if (tp > t1 + SLACK * fabsf(t1)) {
-                    node = nearc;
-                } else if (tp < t0 - SLACK * fabsf(t0)) {
-                    node = farc;
-                } else {
-                    float m = fminf(fmaxf(tp, t0), t1);
-                    stack[sp].node = farc;
-                    stack[sp].t0 = m;
-                    stack[sp].t1 = t1;
-                    sp++;
-                    node = nearc;
-                    t1 = m;
-                }
-            }
-            nd = nodes[node];
-        }
-        uint32_t n = nd.word >> 2;
-        const uint32_t *ref = refs + nd.u.first;
-        for (uint32_t i = 0; i < n; i++) {
-            uint32_t q = ref[i];
-            const float *a, *b, *c;
-            tri_get(t, q, &a, &b, &c);
-            float tt, uu, vv;
-            if (tri_test(&x, a, b, c, tnear, best_t, &tt, &uu, &vv) &&
-                (tt < best_t || q < best)) {
-                best_t = tt;
-                best_u = uu;
-                best_v = vv;
-                best = q;
-            }
-        }
-        /* pop the next cell; cells further than the best hit are done */
-        if (sp == 0)
-            break;
-        sp--;
-        if (best != QMC_NO_HIT &&
-            stack[sp].t0 - SLACK * fabsf(stack[sp].t0) > best_t)
-            break;
-        node = stack[sp].node;
-        t0 = stack[sp].t0;
-        t1 = stack[sp].t1;
-    }
+    float bt, bu, bv;
+    uint32_t best = traverse(t, &x, r->tnear, r->tfar, t0, t1, 0, &bt, &bu,
+                             &bv);
     if (best == QMC_NO_HIT)
         return 0;
     const float *a, *b, *c;
@@ -254,9 +263,9 @@ int qmc_bsp_intersect(const qmc_bsp *t, const qmc_ray *r, qmc_hit *h)
                     e1[0] * e2[1] - e1[1] * e2[0]};
     double len = sqrt(ng[0] * ng[0] + ng[1] * ng[1] + ng[2] * ng[2]);
     double il = len > 0.0 ? 1.0 / len : 0.0;
-    h->t = best_t;
-    h->u = best_u;
-    h->v = best_v;
+    h->t = bt;
+    h->u = bu;
+    h->v = bv;
     h->ng[0] = (float)(ng[0] * il);
     h->ng[1] = (float)(ng[1] * il);
     h->ng[2] = (float)(ng[2] * il);
@@ -273,68 +282,9 @@ int qmc_bsp_occluded(const qmc_bsp *t, const qmc_ray *r)
     if (t->stats.references == 0 || !ray_setup(r, &x) ||
         !clip_root(t, &x, r->tnear, r->tfar, &t0, &t1))
         return 0;
-
-    const qmc__bsp_node *nodes = t->nodes;
-    const uint32_t *refs = t->refs;
-    const float tnear = r->tnear, tfar = r->tfar;
-    stack_entry stack[QMC_BSP_MAX_DEPTH + 2];
-    int sp = 0;
-    uint32_t node = 0;
-
-    for (;;) {
-        qmc__bsp_node nd = nodes[node];
-        while ((nd.word & 3u) != QMC__BSP_LEAF) {
-            unsigned k = nd.word & 3u;
-            uint32_t c = nd.word >> 2;
-            float split = nd.u.split;
-            float o = x.org[k], d = x.dir[k];
-            if (d == 0.0f) {
-                if (o < split) {
-                    node = c;
-                } else if (o > split) {
-                    node = c + 1;
-                } else {
-                    stack[sp].node = c + 1;
-                    stack[sp].t0 = t0;
-                    stack[sp].t1 = t1;
-                    sp++;
-                    node = c;
-                }
-            } else {
-                uint32_t nearc = c + (d < 0.0f), farc = c + (d > 0.0f);
-                float tp = (split - o) * x.inv[k];
-                if (tp > t1 + SLACK * fabsf(t1)) {
-                    node = nearc;
-                } else if (tp < t0 - SLACK * fabsf(t0)) {
-                    node = farc;
-                } else {
-                    float m = fminf(fmaxf(tp, t0), t1);
-                    stack[sp].node = farc;
-                    stack[sp].t0 = m;
-                    stack[sp].t1 = t1;
-                    sp++;
-                    node = nearc;
-                    t1 = m;
-                }
-            }
-            nd = nodes[node];
-        }
-        uint32_t n = nd.word >> 2;
-        const uint32_t *ref = refs + nd.u.first;
-        for (uint32_t i = 0; i < n; i++) {
-            const float *a, *b, *c;
-            tri_get(t, ref[i], &a, &b, &c);
-            float tt, uu, vv;
-            if (tri_test(&x, a, b, c, tnear, tfar, &tt, &uu, &vv))
-                return 1;
-        }
-        if (sp == 0)
-            return 0;
-        sp--;
-        node = stack[sp].node;
-        t0 = stack[sp].t0;
-        t1 = stack[sp].t1;
-    }
+    float bt, bu, bv;
+    return traverse(t, &x, r->tnear, r->tfar, t0, t1, 1, &bt, &bu, &bv) !=
+           QMC_NO_HIT;
 }
 
 size_t qmc_bsp_intersect_stream(const qmc_bsp *t, const qmc_ray *rays,
