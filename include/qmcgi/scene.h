@@ -239,7 +239,9 @@ typedef struct qmc_scene_emitter {
     double power[3];      /* pi * area * emission * sides */
 } qmc_scene_emitter;
 
-/* Emitter i, or NULL. Thread-safe after finish. */
+/* Emitter i (NULL when i >= qmc_scene_emitter_count), and the number of
+ * emitters (0 for a NULL or unfinished scene). Owned by the scene.
+ * Thread-safe after finish. */
 QMC_API const qmc_scene_emitter *qmc_scene_emitter_get(const qmc_scene *s,
                                                        size_t i);
 QMC_API size_t qmc_scene_emitter_count(const qmc_scene *s);
@@ -287,7 +289,10 @@ QMC_API qmc_status qmc_scene_load_mgf_mem(qmc_scene **out, const char *text,
 QMC_API qmc_status qmc_spectrum_to_xy(const double *samples, size_t n,
                                       double lo, double hi, double *x,
                                       double *y, double *Y);
-/* Chromaticity of a black body at T kelvin (1000 <= T <= 1e6). */
+/* CIE 1931 chromaticity of a black body (Planck's law, c2 = 1.4388e-2
+ * m K) at T kelvin, integrated as qmc_spectrum_to_xy. Errors:
+ * QMC_ERR_INVALID_ARG (T outside 1000..1e6 or not finite, NULL x or y).
+ * Thread-safe. */
 QMC_API qmc_status qmc_cct_to_xy(double T, double *x, double *y);
 /* RGB (in the primaries of opt, NULL = default) of chromaticity x,y at
  * luminance Y. Errors: QMC_ERR_INVALID_ARG (y <= 0, x+y > 1, NaN, bad
