@@ -900,6 +900,93 @@ static void random_polygons(void **state)
     }
 }
 
+/* A convex outer loop with up to 12 random, disjoint, randomly turned
+ * triangular or square holes: area and orientation against the shoelace
+ * formula. */
+static void random_holes(void **state)
+{
+    (void)state;
+    for (int trial = 0; trial < 400; trial++) {
+        size_t n = 3 + (size_t)(urand() * 30);
+        size_t nh = (size_t)(urand() * 13);
+        float *xyz = malloc(3 * (n + 4 * nh) * sizeof *xyz);
+        size_t *hc = malloc((nh + 1) * sizeof *hc);
+        double rot = 2 * PI * urand(), R = 10;
+        for (size_t i = 0; i < n; i++) {
+            double a = rot + 2 * PI * (double)i / (double)n;
+            xyz[3 * i] = (float)(R * cos(a));
+            xyz[3 * i + 1] = (float)(R * sin(a));
+            xyz[3 * i + 2] = 0;
+        }
+        double want = 0;
+        for (size_t i = 0; i < n; i++) {
+            size_t j = (i + 1) % n;
+            want += 0.5 * ((double)xyz[3 * i] * xyz[3 * j + 1] -
+                           (double)xyz[3 * j] * xyz[3 * i + 1]);
+        }
+        /* holes: centres on a jittered grid inside the inscribed circle
+         * (radius R cos(pi/n) >= R/2), radius < half the spacing */
+        size_t k = n, placed = 0;
+        double cells[16][2];
+        size_t nc = 0;
+        for (int gx = -2; gx <= 1; gx++)
+            for (int gy = -2; gy <= 1; gy++)
+                if (nc < 16) {
+                    cells[nc][0] = 1.1 * (gx + 0.5) + 0.3 * (urand() - .5);
+                    cells[nc][1] = 1.1 * (gy + 0.5) + 0.3 * (urand() - .5);
+                    nc++;
+                }
+        for (size_t h = 0; h < nh && h < nc; h++) {
+            size_t m = urand() < .5 ? 3 : 4;
+            double r = 0.15 + 0.2 * urand(), t0 = 2 * PI * urand();
+            double hx[4], hy[4];
+            for (size_t q = 0; q < m; q++) {
+                /* clockwise */
+                double a = t0 - 2 * PI * (double)q / (double)m;
+                hx[q] = cells[h][0] + r * cos(a);
+                hy[q] = cells[h][1] + r * sin(a);
+            }
+            double ha = 0;
+            for (size_t q = 0; q < m; q++) {
+                xyz[3 * (k + q)] = (float)hx[q];
+                xyz[3 * (k + q) + 1] = (float)hy[q];
+                xyz[3 * (k + q) + 2] = 0;
+            }
+            for (size_t q = 0; q < m; q++) {
+                size_t q1 = (q + 1) % m;
+                ha += 0.5 * ((double)xyz[3 * (k + q)] * xyz[3 * (k + q1) + 1] -
+                             (double)xyz[3 * (k + q1)] * xyz[3 * (k + q) + 1]);
+            }
+            want += ha; /* negative: clockwise */
+            hc[placed++] = m;
+            k += m;
+        }
+        qmc_scene *s = NULL;
+        assert_int_equal(qmc_scene_create(&s, NULL), QMC_OK);
+        qmc_material mat;
+        qmc_material_default(&mat);
+        assert_int_equal(qmc_scene_add_material(s, &mat, NULL), QMC_OK);
+        assert_int_equal(qmc_scene_add_polygon(s, 0, xyz, NULL, n,
+                                               placed ? hc : NULL, placed),
+                         QMC_OK);
+        assert_int_equal(qmc_scene_finish(s), QMC_OK);
+        double got = triangle_area_sum(s);
+        if (fabs(got - want) > 1e-5 * want)
+            print_error("trial %d: n %zu holes %zu: area %.9g, want %.9g\n",
+                        trial, n, placed, got, want);
+        assert_true(fabs(got - want) <= 1e-5 * want);
+        qmc_scene_info in = info_of(s);
+        for (size_t t = 0; t < in.triangle_count; t++) {
+            double a, nn[3];
+            tri_area_normal(s, t, &a, nn);
+            assert_true(a > 0 && nn[2] > 0.999);
+        }
+        qmc_scene_destroy(s);
+        free(xyz);
+        free(hc);
+    }
+}
+
 /* A grid of holes: every bridge ray runs along a row of hole corners. */
 static void grid_of_holes(void **state)
 {
@@ -2398,6 +2485,7 @@ int main(void)
         cmocka_unit_test(furnace),
         cmocka_unit_test(example_scenes),
         cmocka_unit_test(random_polygons),
+        cmocka_unit_test(random_holes),
         cmocka_unit_test(grid_of_holes),
         cmocka_unit_test(awkward_faces),
         cmocka_unit_test(loads_in_parallel),
