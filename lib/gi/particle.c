@@ -45,9 +45,28 @@ static int push_record(qmc_gi *g, block_buf *b, const qmc__gi_record *r)
     return 1;
 }
 
-/* Trace path i with the point u of the sequence. */
-static void trace_path(qmc_gi *g, block_buf *b, const double *u)
+/* Coordinates have.. need-1 of point i into u, fetched as the path needs
+ * them: a path of h hits reads 5 + 3h of its (5 + 3M) coordinates. */
+static int fetch(const qmc_gi *g, uint64_t i, double *u, unsigned *have,
+                 unsigned need)
 {
+    if (need <= *have)
+        return 1;
+    if (qmc_seq_point_range(g->seq, i, *have, need - *have, u + *have) !=
+        QMC_OK)
+        return 0;
+    *have = need;
+    return 1;
+}
+
+/* Trace path i; u holds room for its coordinates. */
+static void trace_path(qmc_gi *g, block_buf *b, uint64_t i, double *u)
+{
+    unsigned have = 0;
+    if (!fetch(g, i, u, &have, 8)) {
+        b->failed = 1;
+        return;
+    }
     double p[3], n[3], dir[3];
     const qmc__gi_emitter *e = qmc__gi_sample_emitter(g, u, p, n);
     double power[3];
@@ -58,6 +77,10 @@ static void trace_path(qmc_gi *g, block_buf *b, const double *u)
     const int photons = (g->effects & QMC_GI_PHOTONS) != 0;
     int after_specular = 0;
     for (unsigned j = 0; j < g->opt.max_depth; j++) {
+        if (!fetch(g, i, u, &have, 8 + 3 * j)) {
+            b->failed = 1;
+            return;
+        }
         qmc_hit h;
         b->rays++;
         if (!qmc__gi_cast(g, p, n, dir, INFINITY, &h))
@@ -138,11 +161,7 @@ static void trace_block(void *arg, unsigned worker, size_t item)
     if (last > ctx->first + ctx->count)
         last = ctx->first + ctx->count;
     for (uint64_t i = first; i < last && !b->failed; i++) {
-        if (qmc_seq_point(g->seq, i, u) != QMC_OK) {
-            b->failed = 1;
-            break;
-        }
-        trace_path(g, b, u);
+        trace_path(g, b, i, u);
     }
 }
 
