@@ -2073,6 +2073,32 @@ static void meshing_preserves_area(void **state)
     }
     qmc_scene_destroy(s);
 
+    /* the Cornell floor, a trapezoid: a 6 x 6 grid of quadrilaterals;
+     * a concave quadrilateral (a dart) is split into triangles */
+    o.element_size = 0.1;
+    s = load_ok("xf -s .001\nv a =\n p 552.8 0 0\nv b =\n p 0 0 0\n"
+                "v c =\n p 0 0 559.2\nv d =\n p 549.6 0 559.2\n"
+                "f a b c d\nxf\n",
+                &o);
+    in = info_of(s);
+    assert_int_equal(in.element_count, 36);
+    assert_int_equal(in.triangle_count, 72);
+    assert_int_equal(in.vertex_count, 49);
+    assert_float_equal(in.total_area, 0.5592 * (0.5528 + 0.5496) / 2, 1e-9);
+    for (size_t k = 0; k < 36; k++)
+        assert_float_equal(qmc_scene_element_get(s, k)->normal[1], 1, 1e-6);
+    qmc_scene_destroy(s);
+    o.element_size = 0.5;
+    s = load_ok("v a =\n p 0 0 0\nv b =\n p 2 1 0\nv c =\n p 0 .5 0\n"
+                "v d =\n p -2 1 0\nf a b c d\n",
+                &o);
+    in = info_of(s);
+    assert_float_equal(in.total_area, 1, 1e-9);
+    for (size_t k = 0; k < in.element_count; k++)
+        assert_int_equal(qmc_scene_element_get(s, k)->triangle_count, 1);
+    assert_true(in.element_count > 2);
+    qmc_scene_destroy(s);
+
     /* concave polygons and faces with holes keep their area; curved
      * primitives keep theirs and their interpolated shading normals */
     static const char *cases[] = {

@@ -82,10 +82,10 @@ typedef struct qmc_scene_options {
     /* Meshing of surface elements (metres, default 0 = off). When > 0,
      * every polygon (MGF face, curved-primitive facet, or
      * qmc_scene_add_polygon) larger than this is split into several
-     * elements: a parallelogram into a grid of parallelogram elements
-     * whose sides are at most element_size, any other polygon triangle by
-     * triangle into triangle elements whose edges are at most
-     * element_size. The area is preserved exactly (up to rounding).
+     * elements: a planar convex quadrilateral into a bilinear grid of
+     * quadrilateral elements whose sides are at most element_size, any
+     * other polygon triangle by triangle into triangle elements whose
+     * edges are at most element_size. The area is preserved exactly (up to rounding).
      * Shading normals are interpolated. qmc_scene_add_triangles keeps the
      * host's elements as given. */
     double element_size;

@@ -361,16 +361,34 @@ qmc_status qmc__scene_add_grid(qmc_scene *s, uint32_t material,
     return QMC_OK;
 }
 
-/* A parallelogram (within rounding): c0 + c2 == c1 + c3, non-degenerate. */
-static int parallelogram(const double *c)
+/* A planar convex quadrilateral (within rounding), not degenerate: it can
+ * be meshed as a bilinear grid of planar convex cells. */
+static int convex_quad(const double *c)
 {
-    double scale = 0.0, off = 0.0;
-    for (int k = 0; k < 3; k++) {
-        off = fmax(off, fabs(c[k] + c[6 + k] - c[3 + k] - c[9 + k]));
-        scale = fmax(scale, fmax(fabs(c[k] - c[6 + k]),
-                                 fabs(c[3 + k] - c[9 + k])));
+    double n[3] = {0, 0, 0}, x[4][3];
+    for (int i = 0; i < 4; i++) {
+        const double *p = c + 3 * i, *q = c + 3 * ((i + 1) % 4),
+                     *r = c + 3 * ((i + 3) % 4);
+        double e1[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]};
+        double e2[3] = {r[0] - p[0], r[1] - p[1], r[2] - p[2]};
+        x[i][0] = e1[1] * e2[2] - e1[2] * e2[1];
+        x[i][1] = e1[2] * e2[0] - e1[0] * e2[2];
+        x[i][2] = e1[0] * e2[1] - e1[1] * e2[0];
+        for (int k = 0; k < 3; k++)
+            n[k] += x[i][k];
     }
-    return scale > 0.0 && off <= 1e-9 * scale;
+    double nl = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (!(nl > 0.0))
+        return 0;
+    for (int i = 0; i < 4; i++) {
+        /* every corner turns the same way, and by the same normal */
+        double d = (x[i][0] * n[0] + x[i][1] * n[1] + x[i][2] * n[2]) / nl;
+        double l = sqrt(x[i][0] * x[i][0] + x[i][1] * x[i][1] +
+                        x[i][2] * x[i][2]);
+        if (!(d > 0.0) || d < (1.0 - 1e-9) * l)
+            return 0;
+    }
+    return 1;
 }
 
 /* Split the triangle (pts[a], pts[b], pts[c]) into k*k triangle elements
@@ -443,9 +461,11 @@ qmc_status qmc__scene_add_face(qmc_scene *s, uint32_t material,
         if (!float_ok(pts[i]) || (nrm && !float_ok(nrm[i])))
             return QMC_ERR_INVALID_ARG;
     double size = s->opt.element_size;
-    if (size > 0.0 && n == 4 && nholes == 0 && parallelogram(pts)) {
-        size_t nu = cells(dist3(pts, pts + 3), size),
-               nv = cells(dist3(pts, pts + 9), size);
+    if (size > 0.0 && n == 4 && nholes == 0 && convex_quad(pts)) {
+        size_t nu = cells(fmax(dist3(pts, pts + 3), dist3(pts + 9, pts + 6)),
+                          size),
+               nv = cells(fmax(dist3(pts, pts + 9), dist3(pts + 3, pts + 6)),
+                          size);
         if (!nu || !nv)
             return QMC_ERR_RANGE;
         if (nu > 1 || nv > 1)
