@@ -672,6 +672,23 @@ static void old_style_repeats(void **state)
         QMC_ERR_PARSE);
     assert_non_null(strstr(err.message, "no pixel before"));
     assert_null(img);
+    /* empty repeat records still shift the next count; ten of them are
+     * harmless, but a count after four or more of them overruns */
+    n = put_header(buf, "-Y 1 +X 2");
+    memcpy(buf + n, b, 4);
+    for (int k = 0; k < 10; k++)
+        memcpy(buf + n + 4 + 4 * k, (const unsigned char[4]){1, 1, 1, 0}, 4);
+    memcpy(buf + n + 44, a + 8, 4);
+    img = decode_mem(buf, n + 48);
+    qmc_image_get_pixel(img, 1, 0, got);
+    qmc_rgbe_decode(a + 8, want);
+    assert_memory_equal(got, want, sizeof got);
+    qmc_image_destroy(img);
+    memcpy(buf + n + 44, b + 4, 4);
+    assert_int_equal(
+        qmc_image_read_hdr_memory(&img, buf, n + 48, NULL, NULL, &err),
+        QMC_ERR_PARSE);
+    assert_non_null(strstr(err.message, "runs past"));
 }
 
 static qmc_status read_text(const char *text, qmc_image_options *o,
@@ -688,7 +705,7 @@ static void header_parsing(void **state)
     /* accepted variants: #?RGBE, no FORMAT, CRLF, blanks, kept lines */
     const char *ok[] = {
         "#?RGBE\n\n-Y 1 +X 1\n\x80\x80\x80\x81",
-        "#?RADIANCE\r\nVIEW= -vp 0 0 0\r\nFORMAT= 32-bit_rle_rgbe \r\n\r\n"
+        "#?RADIANCE\r\nVIEW= -vp 0 0 0\r\r\nFORMAT= 32-bit_rle_rgbe \r\n\r\r\n"
         "  -Y   1 +X\t1  \r\n\x80\x80\x80\x81",
         "#?RADIANCE\nEXPOSURE=2\nEXPOSURE=0.5e1\nCOLORCORR=1 1 1\n"
         "FORMAT=32-bit_rle_rgbe\n\n-Y 1 +X 1\n\x80\x80\x80\x81",
@@ -984,6 +1001,8 @@ static void bad_arguments(void **state)
     assert_int_equal(qmc_image_set_exposure(img, INFINITY), QMC_ERR_INVALID_ARG);
     assert_int_equal(qmc_image_set_header(img, "A=1\n\nB=2"), QMC_ERR_INVALID_ARG);
     assert_int_equal(qmc_image_set_header(img, "\n"), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_image_set_header(img, "A\r\nB"), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_image_set_header(img, "A\n\r\r"), QMC_ERR_INVALID_ARG);
     assert_int_equal(qmc_image_set_header(img, "FORMAT=x"), QMC_ERR_INVALID_ARG);
     assert_int_equal(qmc_image_set_header(img, "A\nEXPOSURE=2"),
                      QMC_ERR_INVALID_ARG);

@@ -107,7 +107,8 @@ QMC_API qmc_status qmc_image_set_exposure(qmc_image *img, double exposure);
  * there are none (NULL for NULL); the text is owned by the image.
  * qmc_image_set_header copies `text` (NULL or "" clears); a missing final
  * '\n' is added. Errors: QMC_ERR_INVALID_ARG (img NULL, an empty line, a
- * FORMAT= or EXPOSURE= line: those the writer makes itself), QMC_ERR_RANGE
+ * line ending in '\r' (the reader drops those), a FORMAT= or EXPOSURE=
+ * line: those the writer makes itself), QMC_ERR_RANGE
  * (over 65536 bytes), QMC_ERR_OUT_OF_MEMORY (the old text is kept). */
 QMC_API const char *qmc_image_header(const qmc_image *img);
 QMC_API qmc_status qmc_image_set_header(qmc_image *img, const char *text);

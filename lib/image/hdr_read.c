@@ -18,8 +18,9 @@ typedef struct reader {
     qmc_error_info *err;
 } reader;
 
-/* One header line: bytes [start, start + len) without '\n' and without a
- * final '\r'; next is the offset after the '\n'. */
+/* One header line: bytes [start, start + len) without '\n' and without
+ * the '\r's before it (CRLF files; a line of only '\r's is empty); next is
+ * the offset after the '\n'. */
 typedef struct line {
     size_t start, len, next;
 } line;
@@ -40,7 +41,7 @@ static int next_line(const reader *R, line *L)
     L->start = R->pos;
     L->len = (size_t)(nl - R->p) - R->pos;
     L->next = L->start + L->len + 1;
-    if (L->len && R->p[L->start + L->len - 1] == '\r')
+    while (L->len && R->p[L->start + L->len - 1] == '\r')
         L->len--;
     return 1;
 }
@@ -272,13 +273,17 @@ static qmc_status read_flat(reader *R, unsigned char *sl, size_t len,
                 return data_error(R, scan, count,
                                   "repeat record with no pixel before it");
             uint64_t rep = px[3];
-            if (rep && (shift >= 32 || (rep << shift) > len - j))
-                return data_error(R, scan, count,
-                                  "repeat record runs past the scanline");
-            rep <<= shift;
-            for (uint64_t k = 0; k < rep; k++, j++)
-                memcpy(sl + 4 * j, sl + 4 * (j - 1), 4);
-            shift += 8;
+            if (rep) {
+                if (shift >= 32 || (rep << shift) > len - j)
+                    return data_error(R, scan, count,
+                                      "repeat record runs past the "
+                                      "scanline");
+                rep <<= shift;
+                for (uint64_t k = 0; k < rep; k++, j++)
+                    memcpy(sl + 4 * j, sl + 4 * (j - 1), 4);
+            }
+            if (shift < 32) /* beyond, any count overruns: saturate */
+                shift += 8;
         } else {
             memcpy(sl + 4 * j, px, 4);
             j++;

@@ -153,8 +153,8 @@ int qmc__image_header_bad(const char *text, size_t len)
     while (i < len) {
         const char *nl = memchr(text + i, '\n', len - i);
         size_t n = nl ? (size_t)(nl - (text + i)) : len - i;
-        if (n == 0 || (n == 1 && text[i] == '\r'))
-            return 1; /* an empty line would end the header */
+        if (n == 0 || text[i + n - 1] == '\r')
+            return 1; /* empty lines end the header; the reader drops CRs */
         if (starts_with(text + i, n, "FORMAT=") ||
             starts_with(text + i, n, "EXPOSURE="))
             return 1;
