@@ -2112,8 +2112,8 @@ static void meshing_preserves_area(void **state)
         "v a =\n p 0 0 0\nv b =\n p 0 0 4\ncyl a 1 b\n",
         "v c =\n p 0 0 0\nsph c 3\n",
         "v c =\n p 0 0 0\n n 0 0 1\nring c 0 3\n",
-        "v a =\n p 0 0 0\nv b =\n p 3 0 0\nv c =\n p 0 2 0\n"
-        "prism a b c 5\n",
+        ("v a =\n p 0 0 0\nv b =\n p 3 0 0\nv c =\n p 0 2 0\n"
+         "prism a b c 5\n"),
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         qmc_scene *whole = load_ok(cases[i], NULL);
