@@ -458,9 +458,16 @@ static void check_tree(const qmc_bsp *t, const ref_scene *rs)
         uint32_t cnt = nd.word >> 2;
         refs += cnt;
         for (uint32_t j = 0; j < cnt; j++) {
-            uint32_t p = t->refs[nd.u.first + j];
+            const qmc__bsp_tri *pt = &t->tris[nd.u.first + j];
+            uint32_t p = pt->prim;
             assert_true(p < rs->n);
             assert_true(rs->t[p].valid);
+            /* the leaf's copy is the triangle's vertices */
+            for (int k = 0; k < 3; k++) {
+                assert_true(pt->v[k] == (float)rs->t[p].v0[k]);
+                assert_true(pt->v[3 + k] - pt->v[k] == (float)rs->t[p].e1[k] ||
+                            isnan(pt->v[3 + k]));
+            }
             seen[p] = 1;
         }
     }
@@ -1533,7 +1540,7 @@ static void coplanar_and_identical_triangles(void **state)
     assert_int_equal(qmc_bsp_stats_get(t, &st), QMC_OK);
     /* memory in proportion to the input */
     assert_true(st.references < 40 * (size_t)N);
-    assert_true(st.bytes < 400 * (size_t)N);
+    assert_true(st.bytes < 48 * st.references + 16 * st.nodes + 4096);
     check_tree(t, &rs);
     compare_random(t, &rs, 102, 600, 0.0);
     qmc_bsp_destroy(t);
@@ -1555,7 +1562,7 @@ static void coplanar_and_identical_triangles(void **state)
     t = build(&s, NULL);
     assert_int_equal(qmc_bsp_stats_get(t, &st), QMC_OK);
     assert_true(st.references < 4 * (size_t)N);
-    assert_true(st.bytes < 100 * (size_t)N);
+    assert_true(st.bytes < 64 * (size_t)N);
     for (int i = 0; i < 200; i++) {
         float u = rndf(&r, 0, 1), v = rndf(&r, 0, 1 - u);
         qmc_ray ray = {{u, v, 5.0f}, {0, 0, -1}, 0.0f, INFINITY};

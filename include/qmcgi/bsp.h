@@ -84,8 +84,11 @@ typedef struct qmc_bsp_options {
     /* 1 (default): clip triangles to the node box when splitting
      * ("perfect splits", tighter tree); 0: use triangle bounding boxes. */
     int perfect_splits;
-    /* 1: keep a private copy of the triangles' vertices (36 bytes per
-     * triangle), so the caller's arrays may be freed after the build;
+    /* The leaves hold their own copy of their triangles' vertices (40
+     * bytes per reference), so traversal never reads the caller's arrays;
+     * qmc_bsp_hit_point needs the triangles by index, though.
+     * 1: keep a private copy of them (36 bytes per triangle), so the
+     * caller's arrays may be freed after the build;
      * 0 (default): keep pointers to the caller's arrays, which must then
      * stay alive and unchanged as long as the tree is used. */
     int copy_vertices;

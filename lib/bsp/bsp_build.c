@@ -585,7 +585,7 @@ void qmc_bsp_destroy(qmc_bsp *t)
         return;
     qmc__alloc a = t->alloc;
     qmc__free(&a, t->nodes);
-    qmc__free(&a, t->refs);
+    qmc__free(&a, t->tris);
     qmc__free(&a, t->verts9);
     qmc__free(&a, t);
 }
@@ -801,11 +801,20 @@ qmc_status qmc_bsp_create(qmc_bsp **out, const float *xyz, size_t nverts,
         goto fail;
     }
     b.nodes = NULL;
-    t->refs = (uint32_t *)shrink(b.a, b.refs, b.nrefs, sizeof *b.refs);
-    if (!t->refs) {
+    t->tris = (qmc__bsp_tri *)qmc__malloc(
+        b.a, (b.nrefs ? b.nrefs : 1) * sizeof(qmc__bsp_tri));
+    if (!t->tris) {
         st = QMC_ERR_OUT_OF_MEMORY;
         goto fail;
     }
+    for (size_t i = 0; i < b.nrefs; i++) {
+        uint32_t q = b.refs[i];
+        for (int j = 0; j < 3; j++)
+            memcpy(t->tris[i].v + 3 * j, xyz + 3 * (size_t)tri[3 * (size_t)q + j],
+                   3 * sizeof(float));
+        t->tris[i].prim = q;
+    }
+    qmc__free(b.a, b.refs);
     b.refs = NULL;
 
     if (o.copy_vertices && ntris > 0) {
@@ -836,7 +845,7 @@ qmc_status qmc_bsp_create(qmc_bsp **out, const float *xyz, size_t nverts,
     sp->max_leaf = b.max_leaf;
     sp->sah_cost = b.sah;
     sp->bytes = sizeof *t + b.nnodes * sizeof(qmc__bsp_node) +
-                (b.nrefs ? b.nrefs : 1) * sizeof(uint32_t) +
+                (b.nrefs ? b.nrefs : 1) * sizeof(qmc__bsp_tri) +
                 (t->verts9 ? 9 * ntris * sizeof(float) : 0);
     memcpy(sp->bounds_min, bx, sizeof sp->bounds_min);
     memcpy(sp->bounds_max, bx + 3, sizeof sp->bounds_max);

@@ -167,10 +167,11 @@ typedef struct stack_entry {
  * one-side tests). Inlined into its two callers with `any` constant. */
 static inline uint32_t traverse(const qmc_bsp *t, const rayx *x, float tnear,
                                 float tfar, float t0, float t1, const int any,
-                                float *out_t, float *out_u, float *out_v)
+                                float *out_t, float *out_u, float *out_v,
+                                const float **out_tri)
 {
     const qmc__bsp_node *nodes = t->nodes;
-    const uint32_t *refs = t->refs;
+    const qmc__bsp_tri *tris = t->tris;
     stack_entry stack[QMC_BSP_MAX_DEPTH + 2];
     int sp = 0;
     uint32_t node = 0;
@@ -201,13 +202,12 @@ static inline uint32_t traverse(const qmc_bsp *t, const rayx *x, float tnear,
             nd = nodes[node];
         }
         const uint32_t n = nd.word >> 2;
-        const uint32_t *ref = refs + nd.u.first;
+        const qmc__bsp_tri *leaf = tris + nd.u.first;
         for (uint32_t i = 0; i < n; i++) {
-            const uint32_t q = ref[i];
-            const float *a, *b, *c;
-            tri_get(t, q, &a, &b, &c);
+            const float *v = leaf[i].v;
+            const uint32_t q = leaf[i].prim;
             float tt, uu, vv;
-            if (tri_test(x, a, b, c, tnear, best_t, &tt, &uu, &vv)) {
+            if (tri_test(x, v, v + 3, v + 6, tnear, best_t, &tt, &uu, &vv)) {
                 if (any)
                     return q;
                 if (tt < best_t || q < best) {
@@ -215,6 +215,7 @@ static inline uint32_t traverse(const qmc_bsp *t, const rayx *x, float tnear,
                     best_u = uu;
                     best_v = vv;
                     best = q;
+                    *out_tri = v;
                 }
             }
         }
@@ -247,12 +248,12 @@ int qmc_bsp_intersect(const qmc_bsp *t, const qmc_ray *r, qmc_hit *h)
         !clip_root(t, &x, r->tnear, r->tfar, &t0, &t1))
         return 0;
     float bt, bu, bv;
+    const float *v = NULL;
     uint32_t best = traverse(t, &x, r->tnear, r->tfar, t0, t1, 0, &bt, &bu,
-                             &bv);
+                             &bv, &v);
     if (best == QMC_NO_HIT)
         return 0;
-    const float *a, *b, *c;
-    tri_get(t, best, &a, &b, &c);
+    const float *a = v, *b = v + 3, *c = v + 6;
     double e1[3], e2[3];
     for (int k = 0; k < 3; k++) {
         e1[k] = (double)b[k] - a[k];
@@ -283,8 +284,9 @@ int qmc_bsp_occluded(const qmc_bsp *t, const qmc_ray *r)
         !clip_root(t, &x, r->tnear, r->tfar, &t0, &t1))
         return 0;
     float bt, bu, bv;
-    return traverse(t, &x, r->tnear, r->tfar, t0, t1, 1, &bt, &bu, &bv) !=
-           QMC_NO_HIT;
+    const float *v = NULL;
+    return traverse(t, &x, r->tnear, r->tfar, t0, t1, 1, &bt, &bu, &bv,
+                    &v) != QMC_NO_HIT;
 }
 
 size_t qmc_bsp_intersect_stream(const qmc_bsp *t, const qmc_ray *rays,
