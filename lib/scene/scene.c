@@ -701,6 +701,19 @@ static int compute_closed(qmc_scene *s)
 {
     if (s->nt == 0)
         return 0;
+    /* a necessary condition first, without memory: the area vectors of a
+     * closed surface add up to zero (most scenes fail it) */
+    double sum[3] = {0, 0, 0}, total = 0;
+    for (size_t t = 0; t < s->nt; t++) {
+        double c[3];
+        tri_cross(s->xyz, s->tri + 3 * t, c);
+        for (int k = 0; k < 3; k++)
+            sum[k] += c[k];
+        total += sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+    }
+    if (sqrt(sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]) >
+        1e-7 * total)
+        return 0;
     if (s->nv > SIZE_MAX / 8 || s->nt > SIZE_MAX / 64)
         return -1;
     size_t cap = 16;
