@@ -5,6 +5,11 @@
  * the L_Ak of the particle pass through SCR cosine rays, specular
  * reflection by recursion ending in a photon ball estimate, caustics).
  *
+ * The antialiasing samples of a pixel are the first samples_per_pixel
+ * points of an Owen-scrambled Sobol' sequence, shifted modulo 1 by a hash
+ * of the pixel (a Cranley-Patterson rotation), so that neighbouring pixels'
+ * errors do not line up into patterns.
+ *
  * Pass 1 (parallel by rows) shades the antialiasing samples and casts the
  * pixel's share of the SCR rays (interleaved: pixel (x,y) takes the
  * directions j = s, s+B, s+2B, ... with s = (x mod n) + n (y mod n),
@@ -196,18 +201,32 @@ static void caustics(const render_ctx *ctx, const surface *s, double out[3])
             out[c] += m->rho_d[c] / QMC__GI_PI * E[c];
 }
 
+/* A number in [0,1) from a key: the Cranley-Patterson shifts that keep
+ * neighbouring pixels' and tiles' samples from lining up. */
+static double shift_of(uint64_t key)
+{
+    return (double)(qmc__mix64(key) >> 11) * 0x1p-53;
+}
+
+static double wrap01(double v)
+{
+    return v >= 1.0 ? v - 1.0 : v;
+}
+
 /* Mean L_Ak seen from s through its SCR directions j = first, first +
- * stride, ... < total. */
+ * stride, ... < total: a Hammersley set ((j + 1/2)/total, rad2(j)) shifted
+ * by (s0, s1) modulo 1. */
 static void indirect_mean(const qmc_gi *g, const surface *s, unsigned first,
-                          unsigned stride, unsigned total, double out[3],
-                          uint64_t *rays, int *count)
+                          unsigned stride, unsigned total, double s0,
+                          double s1, double out[3], uint64_t *rays,
+                          int *count)
 {
     double sum[3] = {0, 0, 0};
     int n = 0;
     for (unsigned j = first; j < total; j += stride) {
         double dir[3];
-        qmc__gi_cosine_dir(s->n, (j + 0.5) / total,
-                           qmc_radical_inverse(2, j), dir);
+        qmc__gi_cosine_dir(s->n, wrap01((j + 0.5) / total + s0),
+                           wrap01(qmc_radical_inverse(2, j) + s1), dir);
         surface y;
         n++;
         if (!next_surface(g, s, dir, &y, rays) || !visible_side(g, &y))
@@ -240,7 +259,8 @@ static void shade(const render_ctx *ctx, const surface *s, const double *u,
         unsigned total = g->opt.indirect_rays;
         unsigned stride = g->opt.buffer_size * g->opt.buffer_size;
         uint64_t before = *rays;
-        indirect_mean(g, s, 0, stride, total, mean, rays, &count);
+        indirect_mean(g, s, 0, stride, total, shift_of(s->element),
+                      shift_of(~(uint64_t)s->element), mean, rays, &count);
         *indirect_rays += *rays - before;
         for (int c = 0; c < 3; c++)
             out[c] += m->rho_d[c] * mean[c];
@@ -299,7 +319,10 @@ static void render_row(void *arg, unsigned worker, size_t item)
         pi->material = UINT32_MAX;
         pi->has_indirect = 0;
         for (unsigned k = 0; k < spp; k++) {
-            qmc_seq_point(g->pixel_seq, (uint64_t)pix * spp + k, u);
+            /* point k of the pixel's own shifted copy of the sequence */
+            qmc_seq_point(g->pixel_seq, k, u);
+            for (unsigned d = 0; d < PIXEL_DIMS(g); d++)
+                u[d] = wrap01(u[d] + shift_of(((uint64_t)pix << 8) ^ d));
             double dir[3];
             camera_ray(ctx, x + u[0], (double)row + u[1], dir);
             surface s;
@@ -320,7 +343,11 @@ static void render_row(void *arg, unsigned worker, size_t item)
                     unsigned first = (unsigned)(x % n + n * (row % n));
                     int count;
                     uint64_t before = *rays;
+                    /* one shift per n x n tile: its pixels together cast
+                     * the whole shifted set */
+                    uint64_t tile = ((uint64_t)(row / n) << 32) ^ (x / n);
                     indirect_mean(g, &s, first, B, g->opt.indirect_rays,
+                                  shift_of(tile * 2 + 1), shift_of(tile * 2),
                                   pi->indirect, rays, &count);
                     *irays += *rays - before;
                     pi->has_indirect = count > 0;
