@@ -472,6 +472,188 @@ static void allocation_failures_are_clean(void **state)
     qmc_scene_destroy(s);
 }
 
+/* ---- scattering mode and the per-step estimate ------------------------ */
+
+static double *all_estimates(const qmc_gi *g, size_t K)
+{
+    double *L = malloc(3 * K * sizeof *L);
+    assert_non_null(L);
+    assert_int_equal(qmc_gi_estimate_get(g, L, K), QMC_OK);
+    return L;
+}
+
+/* On a diffuse surface the Ward sampler draws the cosine direction with
+ * the same inversion (cos^2 theta = 1 - u0) and the weight rho_d, which is
+ * pi f: both modes give the same furnace, to rounding. A wrong direction
+ * map or weight in the cosine mode changes the per-element values at
+ * the 1e-2 level. */
+static void cosine_scatter_equals_brdf_on_diffuse(void **state)
+{
+    (void)state;
+    qmc_scene *s = furnace(3);
+    const size_t K = 54;
+    double *L[2];
+    for (int mode = 0; mode < 2; mode++) {
+        qmc_gi_options o = fixed_options(QMC_SEQ_SOBOL, 4, 8000);
+        o.scatter = mode ? QMC_GI_SCATTER_COSINE : QMC_GI_SCATTER_BRDF;
+        qmc_gi *g;
+        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+        assert_int_equal(qmc_gi_simulate(g, NULL), QMC_OK);
+        L[mode] = all_estimates(g, K);
+        qmc_gi_destroy(g);
+    }
+    for (size_t i = 0; i < 3 * K; i++)
+        assert_true(fabs(L[0][i] - L[1][i]) < 1e-9);
+    free(L[0]);
+    free(L[1]);
+    qmc_scene_destroy(s);
+}
+
+/* Glossy walls: both modes estimate the same L_Ak (the weights are f cos
+ * / pdf for their own pdf), and sampling only the cosine term has the
+ * larger spread over scrambling seeds for a peaked lobe (the paper's
+ * "inv." rows). Tolerance: 5 standard errors of the difference, from the
+ * seeds themselves. */
+static void cosine_scatter_is_unbiased_and_noisier(void **state)
+{
+    (void)state;
+    qmc_scene *s = lit_box(0.4, 0.25);
+    qmc_scene_info info;
+    memset(&info, 0, sizeof info);
+    info.struct_size = sizeof info;
+    assert_int_equal(qmc_scene_get_info(s, &info), QMC_OK);
+    const size_t K = info.element_count;
+    enum { SEEDS = 6 };
+    double mean[2] = {0, 0}, var[2] = {0, 0}, spread[2] = {0, 0};
+    double *first[2] = {NULL, NULL};
+    for (int mode = 0; mode < 2; mode++) {
+        double tot[SEEDS];
+        double **runs = malloc(SEEDS * sizeof *runs);
+        for (int seed = 0; seed < SEEDS; seed++) {
+            qmc_gi_options o;
+            qmc_gi_options_default(&o);
+            o.sampler = QMC_SEQ_SOBOL;
+            o.scramble = QMC_SCRAMBLE_OWEN;
+            o.seed = (uint64_t)seed + 1;
+            o.eps = 0;
+            o.max_paths = 16384;
+            o.dn = 4096;
+            o.threads = 2;
+            o.scatter = mode ? QMC_GI_SCATTER_COSINE : QMC_GI_SCATTER_BRDF;
+            qmc_gi *g;
+            assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+            assert_int_equal(qmc_gi_simulate(g, NULL), QMC_OK);
+            runs[seed] = all_estimates(g, K);
+            tot[seed] = 0;
+            for (size_t k = 0; k < K; k++)
+                tot[seed] += runs[seed][3 * k] *
+                             qmc_scene_element_get(s, k)->area;
+            mean[mode] += tot[seed] / SEEDS;
+            qmc_gi_destroy(g);
+        }
+        for (int seed = 0; seed < SEEDS; seed++)
+            var[mode] += (tot[seed] - mean[mode]) * (tot[seed] - mean[mode]) /
+                         (SEEDS - 1);
+        /* per-element spread over the seeds, summed over the elements */
+        for (size_t k = 0; k < K; k++) {
+            double m = 0, v = 0;
+            for (int seed = 0; seed < SEEDS; seed++)
+                m += runs[seed][3 * k] / SEEDS;
+            for (int seed = 0; seed < SEEDS; seed++)
+                v += (runs[seed][3 * k] - m) * (runs[seed][3 * k] - m);
+            spread[mode] += v;
+        }
+        first[mode] = runs[0];
+        for (int seed = 1; seed < SEEDS; seed++)
+            free(runs[seed]);
+        free(runs);
+    }
+    double se = sqrt((var[0] + var[1]) / SEEDS);
+    printf("glossy box: total L|A| brdf %.5f (sd %.2g), cosine %.5f "
+           "(sd %.2g); element spread brdf %.3g, cosine %.3g\n",
+           mean[0], sqrt(var[0]), mean[1], sqrt(var[1]), spread[0],
+           spread[1]);
+    assert_true(fabs(mean[0] - mean[1]) < 5 * se + 1e-6 * mean[0]);
+    assert_true(spread[1] > spread[0]);
+    free(first[0]);
+    free(first[1]);
+    qmc_scene_destroy(s);
+}
+
+typedef struct step_probe {
+    qmc_gi *g;
+    size_t K;
+    uint64_t at;       /* record the estimate after this many paths */
+    double *L;
+    int calls;
+    qmc_status st;
+} step_probe;
+
+static int probe_progress(void *user, int phase, uint64_t done,
+                          uint64_t total)
+{
+    step_probe *p = user;
+    (void)total;
+    if (phase == 0) {
+        p->calls++;
+        if (done == p->at)
+            p->st = qmc_gi_estimate_get(p->g, p->L, p->K);
+    }
+    return 0;
+}
+
+/* The estimate read in the progress callback after n paths is the one a
+ * pass of exactly n paths ends with (paths come from their index). */
+static void estimate_inside_progress(void **state)
+{
+    (void)state;
+    qmc_scene *s = furnace(2);
+    const size_t K = 24;
+    double L[3 * 24], ref[3 * 24];
+    step_probe p = {NULL, K, 3000, L, 0, QMC_ERR_INTERNAL};
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    o.sampler = QMC_SEQ_HALTON;
+    o.eps = 0;
+    o.max_paths = 5000;
+    o.dn = 1000;
+    o.threads = 2;
+    o.progress = probe_progress;
+    o.progress_user = &p;
+    assert_int_equal(qmc_gi_create(&p.g, s, &o), QMC_OK);
+    assert_int_equal(qmc_gi_estimate_get(p.g, L, K), QMC_ERR_STATE);
+    assert_int_equal(qmc_gi_simulate(p.g, NULL), QMC_OK);
+    assert_int_equal(p.calls, 5);
+    assert_int_equal(p.st, QMC_OK);
+    /* after the pass: the same as qmc_gi_element_radiance */
+    assert_int_equal(qmc_gi_estimate_get(p.g, ref, K), QMC_OK);
+    for (size_t k = 0; k < K; k++) {
+        double e[3];
+        assert_int_equal(qmc_gi_element_radiance(p.g, k, e), QMC_OK);
+        assert_memory_equal(e, ref + 3 * k, sizeof e);
+    }
+    assert_int_equal(qmc_gi_estimate_get(p.g, ref, K - 1),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_estimate_get(p.g, NULL, K), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_estimate_get(NULL, ref, K), QMC_ERR_INVALID_ARG);
+    qmc_gi_destroy(p.g);
+
+    o.progress = NULL;
+    o.max_paths = 3000;
+    qmc_gi *g;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+    assert_int_equal(qmc_gi_simulate(g, NULL), QMC_OK);
+    assert_int_equal(qmc_gi_estimate_get(g, ref, K), QMC_OK);
+    assert_memory_equal(L, ref, sizeof L);
+    qmc_gi_destroy(g);
+
+    qmc_gi_options_default(&o);
+    o.scatter = (qmc_gi_scatter)7;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    assert_null(g);
+    qmc_scene_destroy(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -483,6 +665,9 @@ int main(void)
         cmocka_unit_test(effects_follow_the_materials),
         cmocka_unit_test(bad_arguments),
         cmocka_unit_test(allocation_failures_are_clean),
+        cmocka_unit_test(cosine_scatter_equals_brdf_on_diffuse),
+        cmocka_unit_test(cosine_scatter_is_unbiased_and_noisier),
+        cmocka_unit_test(estimate_inside_progress),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

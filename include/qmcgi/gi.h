@@ -32,7 +32,9 @@
  *             phi = 2 pi u4
  *   per hit j: u(5+3j), u(6+3j) the scattered direction (Ward sampling by
  *             inversion) and u(7+3j) Russian roulette and the lobe choice
- *             (survival when u < q, then u/q picks the lobe).
+ *             (survival when u < q, then u/q picks the lobe). Under
+ *             QMC_GI_SCATTER_COSINE, u(5+3j), u(6+3j) give a
+ *             cosine-distributed direction and u(7+3j) only the roulette.
  *
  * SPDX-License-Identifier: MIT
  */
@@ -62,6 +64,23 @@ typedef enum qmc_gi_termination {
      * the furnace is L0 (1 - rho^(M+1)) / (1 - rho). */
     QMC_GI_FIXED_DEPTH = 1
 } qmc_gi_termination;
+
+/* How the particles choose the scattered direction at a hit (the
+ * paper's Table 2 compares the two: its "inv." rows invert the BRDF). */
+typedef enum qmc_gi_scatter {
+    /* Importance sampling of the full Ward BRDF by inversion (diffuse,
+     * glossy and mirror lobes); the path weight is f cos / pdf. The
+     * default. */
+    QMC_GI_SCATTER_BRDF = 0,
+    /* Only the cosine term is sampled (cos theta / pi), and the path
+     * weight is pi f(wi, wo): the same expectation for the diffuse and
+     * glossy parts, more variance where the BRDF is peaked. A mirror
+     * (delta) lobe cannot be reached by a direction drawn this way: its
+     * energy is lost, so mirror scenes are biased under this mode. A
+     * photon is flagged caustic when the glossy part of the weight of the
+     * last bounce exceeded its diffuse part. */
+    QMC_GI_SCATTER_COSINE = 1
+} qmc_gi_scatter;
 
 /* Progress: phase 0 = particle pass (done/total in paths, total = the
  * path budget), phase 1 = rendering (done/total in rows). Called from the
@@ -99,6 +118,7 @@ typedef struct qmc_gi_options {
     qmc_gi_progress_fn progress; /* NULL = none                            */
     void *progress_user;
     const qmc_allocator *allocator; /* NULL = malloc/free                  */
+    qmc_gi_scatter scatter;   /* default QMC_GI_SCATTER_BRDF                */
 } qmc_gi_options;
 
 /* Fill *opt with the defaults above. NULL is a no-op. Thread-safe. */
@@ -162,6 +182,19 @@ QMC_API qmc_status qmc_gi_simulate(qmc_gi *g, qmc_gi_report *rep);
  * (k >= element count), QMC_ERR_STATE (no pass has run). Thread-safe. */
 QMC_API qmc_status qmc_gi_element_radiance(const qmc_gi *g, size_t k,
                                            double rgb[3]);
+
+/* The current estimate of every element, emission + L_Ak (RGB), after
+ * the last completed step of dn paths: rgb[3 k + c] for k < count. Valid
+ * inside the progress callback of qmc_gi_simulate (phase 0: the estimate
+ * after `done` paths; this is how error-versus-N curves are recorded
+ * without re-running the pass) and after it. count must equal the
+ * scene's element count. Errors: QMC_ERR_INVALID_ARG (NULL, count not
+ * the element count), QMC_ERR_STATE (no step has completed).
+ * Reentrant; not while another thread runs qmc_gi_simulate on g (the
+ * progress callback runs on the simulating thread, so calling it from
+ * there is safe). */
+QMC_API qmc_status qmc_gi_estimate_get(const qmc_gi *g, double *rgb,
+                                       size_t count);
 
 /* A pinhole camera with Radiance's view parameters (rpict -vp -vd -vu -vh
  * -vv): position, view direction, up vector, horizontal and vertical full

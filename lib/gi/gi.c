@@ -58,6 +58,9 @@ static int options_valid(const qmc_gi_options *o)
     if (o->termination != QMC_GI_RUSSIAN_ROULETTE &&
         o->termination != QMC_GI_FIXED_DEPTH)
         return 0;
+    if (o->scatter != QMC_GI_SCATTER_BRDF &&
+        o->scatter != QMC_GI_SCATTER_COSINE)
+        return 0;
     if (o->max_depth < 1 || o->max_depth > QMC__GI_MAX_DEPTH)
         return 0;
     if (isnan(o->eps) || o->dn == 0 || o->max_paths == 0 || o->T == 0)

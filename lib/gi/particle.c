@@ -45,6 +45,34 @@ static int push_record(qmc_gi *g, block_buf *b, const qmc__gi_record *r)
     return 1;
 }
 
+/* QMC_GI_SCATTER_COSINE: wi (local frame) cosine-distributed from
+ * (u0, u1) as the emission, sin^2 theta = u0, phi = 2 pi u1; the power
+ * takes the weight f cos / pdf = pi f(wi, wo). Returns 0 when the path
+ * ends (no energy carried). */
+static int cosine_scatter(const qmc__gi_material *m, const double wo[3],
+                          double u0, double u1, double wi[3],
+                          double power[3], int *after_specular)
+{
+    double sn = sqrt(u0), phi = 2.0 * QMC__GI_PI * u1;
+    wi[0] = sn * cos(phi);
+    wi[1] = sn * sin(phi);
+    wi[2] = sqrt(1.0 - u0 > 0 ? 1.0 - u0 : 0.0);
+    if (!(wi[2] > 0))
+        return 0;
+    double f[3], fg[3] = {0, 0, 0};
+    qmc_ward_eval(m->full, wi, wo, f);
+    if (m->lobe)
+        qmc_ward_eval(m->lobe, wi, wo, fg);
+    double all = 0, glossy = 0;
+    for (int c = 0; c < 3; c++) {
+        power[c] *= QMC__GI_PI * f[c];
+        all += f[c];
+        glossy += fg[c];
+    }
+    *after_specular = glossy > all - glossy;
+    return all > 0;
+}
+
 /* Coordinates have.. need-1 of point i into u, fetched as the path needs
  * them: a path of h hits reads 5 + 3h of its (5 + 3M) coordinates. */
 static int fetch(const qmc_gi *g, uint64_t i, double *u, unsigned *have,
@@ -133,15 +161,23 @@ static void trace_path(qmc_gi *g, block_buf *b, uint64_t i, double *u)
         qmc_ward_frame_from_normal(&f, n);
         double wo[3], back[3] = {-dir[0], -dir[1], -dir[2]};
         qmc_ward_frame_to_local(&f, back, wo);
-        double us[3] = {u[5 + 3 * j], u[6 + 3 * j], v};
-        qmc_ward_sample_result s;
-        if (qmc_ward_sample(m->full, wo, us, &s) != QMC_OK || s.rejected)
-            return;
-        for (int c = 0; c < 3; c++)
-            power[c] *= s.weight[c];
-        after_specular = s.lobe == QMC_WARD_LOBE_GLOSSY ||
-                         s.lobe == QMC_WARD_LOBE_MIRROR;
-        qmc_ward_frame_to_world(&f, s.wi, dir);
+        double wi[3];
+        if (g->opt.scatter == QMC_GI_SCATTER_COSINE) {
+            if (!cosine_scatter(m, wo, u[5 + 3 * j], u[6 + 3 * j], wi, power,
+                                &after_specular))
+                return;
+        } else {
+            double us[3] = {u[5 + 3 * j], u[6 + 3 * j], v};
+            qmc_ward_sample_result s;
+            if (qmc_ward_sample(m->full, wo, us, &s) != QMC_OK || s.rejected)
+                return;
+            for (int c = 0; c < 3; c++)
+                power[c] *= s.weight[c];
+            after_specular = s.lobe == QMC_WARD_LOBE_GLOSSY ||
+                             s.lobe == QMC_WARD_LOBE_MIRROR;
+            memcpy(wi, s.wi, sizeof wi);
+        }
+        qmc_ward_frame_to_world(&f, wi, dir);
         if (!qmc__normalize3(dir))
             return;
     }
@@ -383,4 +419,19 @@ qmc_status qmc_gi_simulate(qmc_gi *g, qmc_gi_report *rep)
     }
     fill_report(g, rep);
     return st;
+}
+
+qmc_status qmc_gi_estimate_get(const qmc_gi *g, double *rgb, size_t count)
+{
+    if (!g || !rgb || count != g->nelements)
+        return QMC_ERR_INVALID_ARG;
+    if (g->paths == 0)
+        return QMC_ERR_STATE;
+    for (size_t k = 0; k < count; k++) {
+        const qmc__gi_material *m =
+            &g->mat[qmc__gi_material_of(g, (uint32_t)k)];
+        for (int c = 0; c < 3; c++)
+            rgb[3 * k + c] = m->emission[c] + g->L[3 * k + c];
+    }
+    return QMC_OK;
 }
