@@ -25,21 +25,30 @@ void qmc_photonmap_options_default(qmc_photonmap_options *opt)
 
 size_t qmc_photonmap_max_count(void) { return PM_MAX_COUNT; }
 
+/* An array of n elements, not zeroed (every use writes before it reads);
+ * NULL on overflow or failure. */
+static void *pm_array(const qmc__alloc *a, size_t n, size_t size)
+{
+    if (n == 0 || size > SIZE_MAX / n)
+        return NULL;
+    return qmc__malloc(a, n * size);
+}
+
 qmc_status qmc__pm_grow(qmc_photonmap *m, size_t capacity)
 {
     if (capacity <= m->capacity)
         return QMC_OK;
     if (capacity > PM_MAX_COUNT)
         return QMC_ERR_RANGE;
-    qmc__pm_node *nodes = qmc__calloc(&m->alloc, capacity, sizeof *nodes);
+    qmc__pm_node *nodes = pm_array(&m->alloc, capacity, sizeof *nodes);
     if (!nodes)
         return QMC_ERR_OUT_OF_MEMORY;
     uint32_t *rgbe = NULL;
     qmc__pm_full *full = NULL;
     if (m->mode == QMC_PHOTONMAP_COMPACT)
-        rgbe = qmc__calloc(&m->alloc, capacity, sizeof *rgbe);
+        rgbe = pm_array(&m->alloc, capacity, sizeof *rgbe);
     else
-        full = qmc__calloc(&m->alloc, capacity, sizeof *full);
+        full = pm_array(&m->alloc, capacity, sizeof *full);
     if (!rgbe && !full) {
         qmc__free(&m->alloc, nodes);
         return QMC_ERR_OUT_OF_MEMORY;
@@ -310,12 +319,71 @@ static void key_swap(pm_key *a, pm_key *b)
     *b = t;
 }
 
+#define PM_BLOCK 64
+
+/* Partition k[lo, hi) around the value piv along axis a: returns s with
+ * every element of [lo, s) <= piv <= every element of [s, hi). Hoare's
+ * scheme (elements equal to piv stop both scans, so runs of equal values
+ * split evenly), done in blocks as in Edelkamp and Weiss's BlockQuicksort:
+ * the comparisons of a block only record offsets, without branches, and
+ * the swaps follow, so random data costs no mispredictions. */
+static size_t partition(pm_key *k, size_t lo, size_t hi, int a, float piv)
+{
+    unsigned char offl[PM_BLOCK], offr[PM_BLOCK];
+    size_t l = lo, r = hi; /* [lo, l) <= piv, [r, hi) >= piv */
+    int nl = 0, nr = 0, sl = 0, sr = 0;
+    while (r - l >= 2 * PM_BLOCK) {
+        if (nl == 0) {
+            sl = 0;
+            for (int t = 0; t < PM_BLOCK; t++) {
+                offl[nl] = (unsigned char)t;
+                nl += !(k[l + (size_t)t].p[a] < piv);
+            }
+        }
+        if (nr == 0) {
+            sr = 0;
+            for (int t = 0; t < PM_BLOCK; t++) {
+                offr[nr] = (unsigned char)t;
+                nr += !(k[r - 1 - (size_t)t].p[a] > piv);
+            }
+        }
+        int mn = nl < nr ? nl : nr;
+        for (int t = 0; t < mn; t++)
+            key_swap(&k[l + offl[sl + t]], &k[r - 1 - offr[sr + t]]);
+        nl -= mn;
+        nr -= mn;
+        sl += mn;
+        sr += mn;
+        if (nl == 0)
+            l += PM_BLOCK;
+        if (nr == 0)
+            r -= PM_BLOCK;
+    }
+    /* A block left half done still holds unswapped elements >= piv (or,
+     * on the right, <= piv): those blocks go back to the plain scan. */
+    size_t i = l, j = r;
+    while (i < j) {
+        while (i < j && k[i].p[a] < piv)
+            i++;
+        while (i < j && k[j - 1].p[a] > piv)
+            j--;
+        if (j - i < 2)
+            break;
+        key_swap(&k[i], &k[j - 1]);
+        i++;
+        j--;
+    }
+    return i; /* when j == i + 1, k[i] == piv: it may stay right */
+}
+
 /* Rearrange k[0..n) so that k[t] holds the element of rank t along axis
  * a, smaller-or-equal ones before it and greater-or-equal after it.
- * Hoare partitions around the median of three samples, one drawn
+ * Quickselect around the median of three samples, one drawn
  * pseudo-randomly from each third of the range: expected linear time,
- * iterative, and runs of equal coordinates split evenly (no quadratic
- * case for many equal points). */
+ * iterative. Should a partition leave one side empty (it cannot for a
+ * median of three, but cheaply guarded), a three-way pass that puts the
+ * elements equal to the pivot in the middle takes its place: with many
+ * equal points the work stays linear too. */
 static void select_nth(pm_key *k, size_t n, size_t t, int a, uint64_t seed)
 {
     size_t lo = 0, hi = n; /* the rank-t element lies in [lo, hi) */
@@ -328,28 +396,31 @@ static void select_nth(pm_key *k, size_t n, size_t t, int a, uint64_t seed)
         float s2 = k[lo + 2 * third + (size_t)((h >> 42) % third)].p[a];
         float piv = s0 < s1 ? (s1 < s2 ? s1 : (s0 < s2 ? s2 : s0))
                             : (s0 < s2 ? s0 : (s1 < s2 ? s2 : s1));
-        /* The median of three distinct elements has another element >= it
-         * and another <= it, so both scans stop inside the range and the
-         * split point j satisfies lo <= j < hi - 1. */
-        size_t i = lo, j = hi - 1;
-        for (;;) {
-            while (k[i].p[a] < piv)
-                i++;
-            while (k[j].p[a] > piv)
-                j--;
-            if (i >= j)
-                break;
-            key_swap(&k[i], &k[j]);
-            i++;
-            j--;
+        size_t sp = partition(k, lo, hi, a, piv);
+        if (sp > lo && sp < hi) {
+            if (t < sp)
+                hi = sp;
+            else
+                lo = sp;
+            continue;
         }
-        /* [lo, j] <= piv <= [j + 1, hi) */
-        if (i == j)
-            j = i > lo ? i - 1 : i; /* k[i] == piv: either side holds it */
-        if (t <= j)
-            hi = j + 1;
+        /* Dijkstra: [lo,lt) < piv, [lt,i) == piv, (gt,hi) > piv */
+        size_t lt = lo, i = lo, gt = hi;
+        while (i < gt) {
+            float v = k[i].p[a];
+            if (v < piv)
+                key_swap(&k[lt++], &k[i++]);
+            else if (v > piv)
+                key_swap(&k[i], &k[--gt]);
+            else
+                i++;
+        }
+        if (t < lt)
+            hi = lt;
+        else if (t >= gt)
+            lo = gt;
         else
-            lo = j + 1;
+            return;
     }
     /* insertion sort of the small rest */
     for (size_t i = lo + 1; i < hi; i++) {
@@ -393,10 +464,10 @@ qmc_status qmc_photonmap_balance(qmc_photonmap *m)
         return QMC_OK;
     }
     int compact = m->mode == QMC_PHOTONMAP_COMPACT;
-    pm_key *keys = qmc__calloc(&m->alloc, n, sizeof *keys);
+    pm_key *keys = pm_array(&m->alloc, n, sizeof *keys);
     qmc__pm_full *full = NULL;
     if (!compact)
-        full = qmc__calloc(&m->alloc, m->capacity, sizeof *full);
+        full = pm_array(&m->alloc, m->capacity, sizeof *full);
     if (!keys || (!compact && !full)) {
         qmc__free(&m->alloc, keys);
         qmc__free(&m->alloc, full);
@@ -461,6 +532,16 @@ static inline float dist2_of(const float c[3], const float p[3])
     return dx * dx + dy * dy + dz * dz;
 }
 
+/* A pending subtree of a traversal: its root and the per-axis offsets
+ * from the query to its cell (0 where the query lies inside the cell's
+ * slab), so that its squared distance to the query is their sum of
+ * squares (Arya and Mount's incremental distance). */
+typedef struct pm_pending {
+    uint32_t node;
+    float off[3];
+    float dist2; /* sum of the squared offsets */
+} pm_pending;
+
 qmc_status qmc_photonmap_range(const qmc_photonmap *m, const float c[3],
                                float r, qmc_photon_visit visit, void *user,
                                size_t *count)
@@ -477,9 +558,10 @@ qmc_status qmc_photonmap_range(const qmc_photonmap *m, const float c[3],
     const qmc__pm_node *nd = m->nodes;
     const float r2 = r * r;
     const float q[3] = {c[0], c[1], c[2]};
-    size_t stack[PM_STACK];
+    pm_pending stack[PM_STACK];
     int sp = 0;
     size_t i = 0;
+    float off[3] = {0.0f, 0.0f, 0.0f}; /* offsets of the current cell */
     for (;;) {
         const qmc__pm_node *p = &nd[i];
         float d2 = dist2_of(q, p->pos);
@@ -496,16 +578,32 @@ qmc_status qmc_photonmap_range(const qmc_photonmap *m, const float c[3],
             int a = (int)(p->meta & QMC__PM_AXIS_MASK);
             float d = q[a] - p->pos[a];
             size_t near = d < 0.0f ? l : l + 1, far = d < 0.0f ? l + 1 : l;
-            if (d * d <= r2 && far < n)
-                stack[sp++] = far;
+            if (far < n) {
+                /* the far cell: the offset along a grows to |d| */
+                float o0 = a == 0 ? d : off[0], o1 = a == 1 ? d : off[1],
+                      o2 = a == 2 ? d : off[2];
+                float cd = o0 * o0 + o1 * o1 + o2 * o2;
+                if (cd <= r2) {
+                    stack[sp].node = (uint32_t)far;
+                    stack[sp].dist2 = cd;
+                    stack[sp].off[0] = o0;
+                    stack[sp].off[1] = o1;
+                    stack[sp].off[2] = o2;
+                    sp++;
+                }
+            }
             if (near < n) {
-                i = near;
+                i = near; /* the near cell keeps the offsets */
                 continue;
             }
         }
         if (sp == 0)
             break;
-        i = stack[--sp];
+        sp--;
+        i = stack[sp].node;
+        off[0] = stack[sp].off[0];
+        off[1] = stack[sp].off[1];
+        off[2] = stack[sp].off[2];
     }
     if (count)
         *count = found;
@@ -527,9 +625,10 @@ static size_t knn_core(const qmc_photonmap *m, const float c[3], size_t k,
     const float q[3] = {c[0], c[1], c[2]};
     float bound = max_r * max_r; /* becomes the heap top once full */
     size_t cnt = 0;
-    size_t stack[PM_STACK];
+    pm_pending stack[PM_STACK];
     int sp = 0;
     size_t i = 0;
+    float off[3] = {0.0f, 0.0f, 0.0f}; /* offsets of the current cell */
     for (;;) {
         const qmc__pm_node *p = &nd[i];
         float d2 = dist2_of(q, p->pos);
@@ -574,26 +673,36 @@ static size_t knn_core(const qmc_photonmap *m, const float c[3], size_t k,
             int a = (int)(p->meta & QMC__PM_AXIS_MASK);
             float d = q[a] - p->pos[a];
             size_t near = d < 0.0f ? l : l + 1, far = d < 0.0f ? l + 1 : l;
-            if (far < n)
-                stack[sp++] = far;
+            if (far < n) {
+                float o0 = a == 0 ? d : off[0], o1 = a == 1 ? d : off[1],
+                      o2 = a == 2 ? d : off[2];
+                float cd = o0 * o0 + o1 * o1 + o2 * o2;
+                if (cnt < k ? cd <= bound : cd < bound) {
+                    stack[sp].node = (uint32_t)far;
+                    stack[sp].off[0] = o0;
+                    stack[sp].off[1] = o1;
+                    stack[sp].off[2] = o2;
+                    stack[sp].dist2 = cd;
+                    sp++;
+                }
+            }
             if (near < n) {
-                i = near;
+                i = near; /* the near cell keeps the offsets */
                 continue;
             }
-            /* keep the plane distance of pending subtrees implicit: it is
-             * recomputed when popped (cheap, and keeps the stack small) */
         }
-        /* pop the next subtree whose splitting plane is still close */
+        /* pop the next subtree whose cell is still close enough (the bound
+         * may have shrunk since it was pushed) */
         for (;;) {
             if (sp == 0)
                 goto done;
-            size_t s = stack[--sp];
-            size_t par = (s - 1) / 2;
-            const qmc__pm_node *pp = &nd[par];
-            int a = (int)(pp->meta & QMC__PM_AXIS_MASK);
-            float d = q[a] - pp->pos[a];
-            if (cnt < k ? d * d <= bound : d * d < bound) {
-                i = s;
+            sp--;
+            float cd = stack[sp].dist2;
+            if (cnt < k ? cd <= bound : cd < bound) {
+                i = stack[sp].node;
+                off[0] = stack[sp].off[0];
+                off[1] = stack[sp].off[1];
+                off[2] = stack[sp].off[2];
                 break;
             }
         }
