@@ -4,6 +4,23 @@
 # - fuzz_mgf: the libFuzzer binary, with -DQMCGI_BUILD_FUZZERS=ON and clang
 #   (tests/fuzz/run-fuzz.sh configures such a build and runs a bounded
 #   session from the corpus).
+
+# Fuzzing of the Radiance picture reader (image module): fuzz_hdr_replay
+# replays tests/fuzz/corpus_hdr under ctest; fuzz_hdr is the libFuzzer
+# binary (QMCGI_BUILD_FUZZERS, declared below, given on the command line).
+if("image" IN_LIST QMCGI_BUILT_MODULES)
+  add_executable(fuzz_hdr_replay fuzz_hdr.c replay.c)
+  target_link_libraries(fuzz_hdr_replay PRIVATE qmcgi_static)
+  add_test(NAME fuzz_hdr_replay
+    COMMAND fuzz_hdr_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus_hdr)
+  if(QMCGI_BUILD_FUZZERS AND CMAKE_C_COMPILER_ID MATCHES "Clang")
+    add_executable(fuzz_hdr fuzz_hdr.c)
+    target_link_libraries(fuzz_hdr PRIVATE qmcgi_static)
+    target_compile_options(fuzz_hdr PRIVATE -fsanitize=fuzzer)
+    target_link_options(fuzz_hdr PRIVATE -fsanitize=fuzzer)
+  endif()
+endif()
+
 if(NOT "scene" IN_LIST QMCGI_BUILT_MODULES)
   return()
 endif()
