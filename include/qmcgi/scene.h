@@ -85,9 +85,9 @@ typedef struct qmc_scene_options {
      * elements: a planar convex quadrilateral into a bilinear grid of
      * quadrilateral elements whose sides are at most element_size, any
      * other polygon triangle by triangle into triangle elements whose
-     * edges are at most element_size. The area is preserved exactly (up to rounding).
-     * Shading normals are interpolated. qmc_scene_add_triangles keeps the
-     * host's elements as given. */
+     * edges are at most element_size. The area is preserved (up to
+     * rounding), shading normals are interpolated, and
+     * qmc_scene_add_triangles keeps the host's elements as given. */
     double element_size;
 } qmc_scene_options;
 
