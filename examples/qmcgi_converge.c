@@ -1,0 +1,833 @@
+/*
+ * qmcgi-converge: what accuracy costs in paths and seconds, per sampler
+ * (Keller 1996, Tables 1 and 2, and error-versus-N-versus-time curves).
+ *
+ *   qmcgi-converge [--scene furnace|FILE.mgf] [--samplers LIST] [--eps E]
+ *                  [--dn DN] [--T T] [--M M|rr] [--scatter brdf|cosine]
+ *                  [--seeds K] [--max-paths N] [--threads T] [--n GRID]
+ *                  [--element-size S] [--reference FILE.csv]
+ *                  [--make-reference FILE.csv --paths N]
+ *                  [--curves FILE.csv --budget N] [--format text|csv]
+ *
+ * Table mode (the default): for each sampler, the particle pass with
+ * Keller's adaptive termination (eps, dn, T; the paper's 1e-4, 1000, 2),
+ * then the columns N, Delta_u(N), Delta_w(N) and seconds, with rays per
+ * path and microseconds per path. The deviation is from the exact
+ * solution of the furnace (L = 1; in the fixed-depth furnace also from the
+ * truncated expectation 1 - 2^-(M+1), which separates the truncation bias
+ * from the sampling error), or from a reference solution (--reference) of
+ * an MGF scene.
+ *
+ * LIST is comma-separated: drand48, eicg, halton, faure, sobol, hammersley
+ * is not allowed (it needs a fixed N); a scrambled variant is written
+ * KIND:digit or KIND:owen. With --seeds K the randomised samplers (the
+ * scrambled ones and the two pseudo-random generators) run with seeds
+ * 1..K and the table shows every seed and a mean row.
+ *
+ * --make-reference FILE --paths N writes the reference solution of the
+ * scene: N paths of Owen-scrambled Sobol' (seed 1) under Russian roulette,
+ * one line "k,r,g,b" per element, with the command in its header.
+ *
+ * --curves FILE --budget N: every sampler (and seed) runs exactly N paths
+ * (no adaptive stop); after every dn paths the error is recorded. FILE
+ * gets one CSV line per sampler and step (mean and standard deviation
+ * over the seeds), and a summary table is printed: the fitted slope of
+ * log Delta_w over log N and over log seconds, microseconds and rays per
+ * path, and the paths and seconds needed to reach Delta_w of 1 % and
+ * 0.1 % (the first step from which the mean stays below the target).
+ *
+ * Errors, per element k with radiance L_k (emission + L_Ak) and reference
+ * R_k: d_k = |L_k - R_k| / sqrt(3) (the RGB distance; for grey, the grey
+ * difference), Delta_u = sqrt(sum d_k^2 / K) / S, Delta_w =
+ * sqrt(sum d_k^2 |A_k| / sum |A_k|) / S, with S the area-weighted mean of
+ * |R_k| / sqrt(3) over the elements that do not emit (all elements if all
+ * emit: S = 1 in the furnace, the paper's definition).
+ *
+ * The furnace is the closed unit cube of qmc_scene_make_furnace with
+ * --n GRID elements along each face edge (default 1: six elements, one
+ * per face).
+ *
+ * Timings are wall clock of the particle pass (time spent recording the
+ * curve is subtracted). Exit status: 0 success, 1 failure, 2 usage error.
+ *
+ * Modules: gi scene
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <qmcgi/gi.h>
+#include <qmcgi/scene.h>
+
+static void usage(FILE *f)
+{
+    fputs("usage: qmcgi-converge [--scene furnace|FILE.mgf] [--samplers LIST]\n"
+          "         [--eps E] [--dn DN] [--T T] [--M M|rr]\n"
+          "         [--scatter brdf|cosine] [--seeds K] [--max-paths N]\n"
+          "         [--threads T] [--n GRID] [--element-size S]\n"
+          "         [--reference FILE.csv]\n"
+          "         [--make-reference FILE.csv --paths N]\n"
+          "         [--curves FILE.csv --budget N] [--format text|csv]\n"
+          "LIST: comma-separated drand48, eicg, halton, faure, sobol,\n"
+          "      each optionally :digit or :owen (scrambled)\n",
+          f);
+}
+
+static int parse_double(const char *s, double *out)
+{
+    if (!s)
+        return 0;
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (errno || end == s || *end || !isfinite(v))
+        return 0;
+    *out = v;
+    return 1;
+}
+
+static int parse_u64(const char *s, unsigned long long *out)
+{
+    if (!s || !*s || *s == '-')
+        return 0;
+    char *end;
+    errno = 0;
+    unsigned long long v = strtoull(s, &end, 10);
+    if (errno || *end)
+        return 0;
+    *out = v;
+    return 1;
+}
+
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* ---- samplers ----------------------------------------------------------- */
+enum { MAX_SAMPLERS = 32, MAX_SEEDS = 64 };
+
+typedef struct sampler {
+    qmc_seq_kind kind;
+    qmc_scramble scramble;
+    char name[32];
+} sampler;
+
+static int randomised(const sampler *s)
+{
+    return s->scramble != QMC_SCRAMBLE_NONE || s->kind == QMC_SEQ_DRAND48 ||
+           s->kind == QMC_SEQ_EICG;
+}
+
+/* Parse "sobol,halton:owen,...". Returns the count, 0 on error. */
+static size_t parse_samplers(const char *list, sampler *out)
+{
+    size_t n = 0;
+    const char *p = list;
+    while (*p) {
+        const char *end = strchr(p, ',');
+        size_t len = end ? (size_t)(end - p) : strlen(p);
+        if (len == 0 || len >= sizeof out->name || n == MAX_SAMPLERS)
+            return 0;
+        sampler *s = &out[n];
+        memcpy(s->name, p, len);
+        s->name[len] = 0;
+        char kind[32];
+        memcpy(kind, s->name, len + 1);
+        char *colon = strchr(kind, ':');
+        s->scramble = QMC_SCRAMBLE_NONE;
+        if (colon) {
+            *colon = 0;
+            if (qmc_scramble_from_name(colon + 1, &s->scramble) != QMC_OK)
+                return 0;
+        }
+        if (qmc_seq_kind_from_name(kind, &s->kind) != QMC_OK ||
+            s->kind == QMC_SEQ_HAMMERSLEY)
+            return 0;
+        n++;
+        p += len;
+        if (*p == ',')
+            p++;
+        else if (*p)
+            return 0;
+    }
+    return n;
+}
+
+/* ---- the error against a reference ------------------------------------- */
+typedef struct target {
+    size_t K;
+    const double *ref;   /* 3 K: reference radiance per element           */
+    const double *area;  /* K                                              */
+    double scale;        /* S                                              */
+    double truncated;    /* furnace, fixed depth: 1 - 2^-(M+1); 0 = none  */
+} target;
+
+typedef struct errors {
+    double du, dw;       /* against the reference                         */
+    double dw_trunc;     /* against the truncated expectation (or NAN)    */
+} errors;
+
+static errors measure(const target *t, const double *L)
+{
+    double su = 0, sw = 0, st = 0, A = 0;
+    for (size_t k = 0; k < t->K; k++) {
+        double d2 = 0, e2 = 0;
+        for (int c = 0; c < 3; c++) {
+            double d = L[3 * k + c] - t->ref[3 * k + c];
+            double e = L[3 * k + c] - t->truncated;
+            d2 += d * d;
+            e2 += e * e;
+        }
+        d2 /= 3;
+        e2 /= 3;
+        su += d2;
+        sw += d2 * t->area[k];
+        st += e2 * t->area[k];
+        A += t->area[k];
+    }
+    errors e;
+    e.du = sqrt(su / (double)t->K) / t->scale;
+    e.dw = sqrt(sw / A) / t->scale;
+    e.dw_trunc = t->truncated > 0 ? sqrt(st / A) / t->scale : NAN;
+    return e;
+}
+
+static double reference_scale(const qmc_scene *s, const double *ref,
+                              size_t K)
+{
+    double num[2] = {0, 0}, den[2] = {0, 0};
+    for (size_t k = 0; k < K; k++) {
+        const qmc_scene_element *e = qmc_scene_element_get(s, k);
+        const qmc_material *m = qmc_scene_material_get(s, e->material);
+        int emits = m->emission[0] + m->emission[1] + m->emission[2] > 0;
+        const double *r = ref + 3 * k;
+        double v = sqrt((r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) / 3);
+        num[emits] += v * e->area;
+        den[emits] += e->area;
+    }
+    if (den[0] > 0 && num[0] > 0)
+        return num[0] / den[0];
+    return den[1] > 0 && num[1] > 0 ? num[1] / den[1] : 1.0;
+}
+
+/* ---- one run ------------------------------------------------------------ */
+typedef struct curve_point {
+    uint64_t paths;
+    double seconds, du, dw;
+} curve_point;
+
+typedef struct run_ctx {
+    qmc_gi *g;
+    const target *t;
+    double *L;
+    double t0, in_callback;
+    curve_point *pts;   /* NULL: no curve                                 */
+    size_t npts, cap;
+    int failed;
+} run_ctx;
+
+static int record_step(void *user, int phase, uint64_t done, uint64_t total)
+{
+    run_ctx *c = user;
+    (void)total;
+    if (phase != 0 || !c->pts)
+        return 0;
+    double t1 = now();
+    if (c->npts < c->cap &&
+        qmc_gi_estimate_get(c->g, c->L, c->t->K) == QMC_OK) {
+        errors e = measure(c->t, c->L);
+        curve_point *p = &c->pts[c->npts++];
+        p->paths = done;
+        p->seconds = t1 - c->t0 - c->in_callback;
+        p->du = e.du;
+        p->dw = e.dw;
+    } else {
+        c->failed = 1;
+    }
+    c->in_callback += now() - t1;
+    return 0;
+}
+
+typedef struct result {
+    uint64_t paths, rays;
+    int converged;
+    double seconds;
+    errors e;
+} result;
+
+static qmc_status run_one(const qmc_scene *scene, const qmc_gi_options *base,
+                          const target *t, curve_point *pts, size_t cap,
+                          size_t *npts, result *res)
+{
+    qmc_gi_options o = *base;
+    run_ctx c;
+    memset(&c, 0, sizeof c);
+    c.t = t;
+    c.pts = pts;
+    c.cap = cap;
+    c.L = malloc(3 * t->K * sizeof *c.L);
+    if (!c.L)
+        return QMC_ERR_OUT_OF_MEMORY;
+    o.progress = record_step;
+    o.progress_user = &c;
+    qmc_status st = qmc_gi_create(&c.g, scene, &o);
+    if (st == QMC_OK) {
+        qmc_gi_report rep;
+        memset(&rep, 0, sizeof rep);
+        rep.struct_size = sizeof rep;
+        c.t0 = now();
+        st = qmc_gi_simulate(c.g, &rep);
+        double t1 = now();
+        if (st == QMC_OK)
+            st = qmc_gi_estimate_get(c.g, c.L, t->K);
+        if (st == QMC_OK && c.failed)
+            st = QMC_ERR_OUT_OF_MEMORY;
+        if (st == QMC_OK) {
+            res->paths = rep.paths;
+            res->rays = rep.rays;
+            res->converged = rep.converged;
+            res->seconds = t1 - c.t0 - c.in_callback;
+            res->e = measure(t, c.L);
+        }
+    }
+    if (npts)
+        *npts = c.npts;
+    qmc_gi_destroy(c.g);
+    free(c.L);
+    return st;
+}
+
+/* ---- reference files ---------------------------------------------------- */
+static qmc_status read_reference(const char *path, double *ref, size_t K)
+{
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return QMC_ERR_IO;
+    char line[512];
+    size_t seen = 0;
+    qmc_status st = QMC_OK;
+    while (st == QMC_OK && fgets(line, sizeof line, f)) {
+        if (line[0] == '#' || line[0] == '\n' || !strncmp(line, "k,", 2))
+            continue;
+        unsigned long long k;
+        double r, g, b;
+        if (sscanf(line, "%llu,%lf,%lf,%lf", &k, &r, &g, &b) != 4 ||
+            k != seen || k >= K)
+            st = QMC_ERR_PARSE;
+        else {
+            ref[3 * k] = r;
+            ref[3 * k + 1] = g;
+            ref[3 * k + 2] = b;
+            seen++;
+        }
+    }
+    fclose(f);
+    if (st == QMC_OK && seen != K)
+        st = QMC_ERR_PARSE;
+    return st;
+}
+
+static qmc_status write_reference(const char *path, const double *L,
+                                  size_t K, int argc, char **argv,
+                                  const result *r)
+{
+    FILE *f = fopen(path, "w");
+    if (!f)
+        return QMC_ERR_IO;
+    fputs("# reference solution: radiance (emission + L_Ak, RGB) per "
+          "element\n# made by:", f);
+    for (int i = 0; i < argc; i++)
+        fprintf(f, " %s", i == 0 ? "qmcgi-converge" : argv[i]);
+    fprintf(f, "\n# %llu paths, sobol:owen seed 1, %.1f s, %llu rays\n",
+            (unsigned long long)r->paths, r->seconds,
+            (unsigned long long)r->rays);
+    fputs("k,r,g,b\n", f);
+    for (size_t k = 0; k < K; k++)
+        fprintf(f, "%zu,%.9g,%.9g,%.9g\n", k, L[3 * k], L[3 * k + 1],
+                L[3 * k + 2]);
+    return fclose(f) == 0 ? QMC_OK : QMC_ERR_IO;
+}
+
+/* ---- curves ------------------------------------------------------------- */
+/* Least-squares slope of log y over log x for the points with x >= xmin. */
+static double loglog_slope(const double *x, const double *y, size_t n,
+                           double xmin)
+{
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    size_t m = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (!(x[i] >= xmin) || !(x[i] > 0) || !(y[i] > 0))
+            continue;
+        double a = log(x[i]), b = log(y[i]);
+        sx += a;
+        sy += b;
+        sxx += a * a;
+        sxy += a * b;
+        m++;
+    }
+    double den = (double)m * sxx - sx * sx;
+    return m >= 2 && den > 0 ? ((double)m * sxy - sx * sy) / den : NAN;
+}
+
+/* The first step from which y stays below the target; n if never. */
+static size_t reach(const double *y, size_t n, double goal)
+{
+    size_t i = n;
+    while (i > 0 && y[i - 1] < goal)
+        i--;
+    return i;
+}
+
+/* ---- main --------------------------------------------------------------- */
+typedef struct args {
+    const char *scene, *samplers, *reference, *make_reference, *curves;
+    double eps, element_size;
+    unsigned long long dn, T, M, seeds, max_paths, threads, grid, paths,
+        budget;
+    int rr, csv;
+    qmc_gi_scatter scatter;
+} args;
+
+static int parse_args(int argc, char **argv, args *a)
+{
+    memset(a, 0, sizeof *a);
+    a->scene = "furnace";
+    a->samplers = "drand48,eicg,halton,faure,sobol,halton:owen,faure:owen,"
+                  "sobol:owen";
+    a->eps = 1e-4;
+    a->dn = 1000;
+    a->T = 2;
+    a->M = 7;
+    a->seeds = 1;
+    a->max_paths = 10000000;
+    a->threads = 1;
+    a->grid = 1;
+    a->scatter = QMC_GI_SCATTER_BRDF;
+    for (int i = 1; i < argc; i++) {
+        const char *o = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        int ok = 1;
+        if (!strcmp(o, "-h") || !strcmp(o, "--help")) {
+            usage(stdout);
+            exit(0);
+        }
+        if (!v) {
+            fprintf(stderr, "qmcgi-converge: %s needs a value\n", o);
+            return 0;
+        }
+        if (!strcmp(o, "--scene"))
+            a->scene = v;
+        else if (!strcmp(o, "--samplers"))
+            a->samplers = v;
+        else if (!strcmp(o, "--eps"))
+            ok = parse_double(v, &a->eps) && a->eps >= 0;
+        else if (!strcmp(o, "--dn"))
+            ok = parse_u64(v, &a->dn) && a->dn > 0;
+        else if (!strcmp(o, "--T"))
+            ok = parse_u64(v, &a->T) && a->T > 0 && a->T < 1000;
+        else if (!strcmp(o, "--M")) {
+            a->rr = !strcmp(v, "rr");
+            ok = a->rr || (parse_u64(v, &a->M) && a->M >= 1 && a->M <= 64);
+            if (a->rr)
+                a->M = 32;
+        } else if (!strcmp(o, "--scatter")) {
+            if (!strcmp(v, "brdf"))
+                a->scatter = QMC_GI_SCATTER_BRDF;
+            else if (!strcmp(v, "cosine"))
+                a->scatter = QMC_GI_SCATTER_COSINE;
+            else
+                ok = 0;
+        } else if (!strcmp(o, "--seeds"))
+            ok = parse_u64(v, &a->seeds) && a->seeds >= 1 &&
+                 a->seeds <= MAX_SEEDS;
+        else if (!strcmp(o, "--max-paths"))
+            ok = parse_u64(v, &a->max_paths) && a->max_paths > 0;
+        else if (!strcmp(o, "--threads"))
+            ok = parse_u64(v, &a->threads) && a->threads <= 256;
+        else if (!strcmp(o, "--n"))
+            ok = parse_u64(v, &a->grid) && a->grid >= 1 && a->grid <= 1024;
+        else if (!strcmp(o, "--element-size"))
+            ok = parse_double(v, &a->element_size) && a->element_size >= 0;
+        else if (!strcmp(o, "--reference"))
+            a->reference = v;
+        else if (!strcmp(o, "--make-reference"))
+            a->make_reference = v;
+        else if (!strcmp(o, "--paths"))
+            ok = parse_u64(v, &a->paths) && a->paths > 0;
+        else if (!strcmp(o, "--curves"))
+            a->curves = v;
+        else if (!strcmp(o, "--budget"))
+            ok = parse_u64(v, &a->budget) && a->budget > 0;
+        else if (!strcmp(o, "--format")) {
+            if (!strcmp(v, "csv"))
+                a->csv = 1;
+            else if (strcmp(v, "text"))
+                ok = 0;
+        } else {
+            fprintf(stderr, "qmcgi-converge: unknown option %s\n", o);
+            return 0;
+        }
+        if (!ok) {
+            fprintf(stderr, "qmcgi-converge: bad value for %s: %s\n", o, v);
+            return 0;
+        }
+        i++;
+    }
+    if (a->make_reference && !a->paths) {
+        fprintf(stderr, "qmcgi-converge: --make-reference needs --paths\n");
+        return 0;
+    }
+    if (a->curves && (!a->budget || a->budget < 2 * a->dn)) {
+        fprintf(stderr, "qmcgi-converge: --curves needs --budget of at "
+                        "least 2 dn\n");
+        return 0;
+    }
+    return 1;
+}
+
+static void base_options(const args *a, qmc_gi_options *o)
+{
+    qmc_gi_options_default(o);
+    o->termination = a->rr ? QMC_GI_RUSSIAN_ROULETTE : QMC_GI_FIXED_DEPTH;
+    o->max_depth = (unsigned)a->M;
+    o->eps = a->eps;
+    o->dn = a->dn;
+    o->T = (unsigned)a->T;
+    o->max_paths = a->max_paths;
+    o->threads = (unsigned)a->threads;
+    o->scatter = a->scatter;
+}
+
+static const char *status_text(qmc_status st)
+{
+    const char *s = qmc_status_string(st);
+    return s ? s : "error";
+}
+
+/* Table mode: adaptive termination per sampler and seed. */
+static int table(const args *a, const qmc_scene *scene, const target *t,
+                 const sampler *smp, size_t ns)
+{
+    qmc_gi_options o;
+    base_options(a, &o);
+    int trunc = t->truncated > 0;
+    if (a->csv)
+        printf("sampler,seed,N,converged,delta_u,delta_w%s,seconds,rays,"
+               "rays_per_path,us_per_path\n",
+               trunc ? ",delta_w_trunc" : "");
+    else
+        printf("%-12s %5s %9s %12s %12s%s %9s %10s %8s\n", "sampler", "seed",
+               "N", "Delta_u(N)", "Delta_w(N)",
+               trunc ? "  Delta_w(trunc)" : "", "seconds", "rays/path",
+               "us/path");
+    for (size_t i = 0; i < ns; i++) {
+        unsigned nseeds = randomised(&smp[i]) ? (unsigned)a->seeds : 1;
+        double mN = 0, mu = 0, mw = 0, mt = 0, ms = 0, mr = 0;
+        for (unsigned s = 0; s < nseeds; s++) {
+            o.sampler = smp[i].kind;
+            o.scramble = smp[i].scramble;
+            o.seed = randomised(&smp[i]) ? s + 1 : 0;
+            result r;
+            qmc_status st = run_one(scene, &o, t, NULL, 0, NULL, &r);
+            if (st != QMC_OK) {
+                fprintf(stderr, "qmcgi-converge: %s: %s\n", smp[i].name,
+                        status_text(st));
+                return 0;
+            }
+            double rpp = (double)r.rays / (double)r.paths;
+            double upp = 1e6 * r.seconds / (double)r.paths;
+            char seed[16];
+            snprintf(seed, sizeof seed, "%llu", (unsigned long long)o.seed);
+            if (a->csv) {
+                printf("%s,%s,%llu,%d,%.17g,%.17g", smp[i].name, seed,
+                       (unsigned long long)r.paths, r.converged, r.e.du,
+                       r.e.dw);
+                if (trunc)
+                    printf(",%.17g", r.e.dw_trunc);
+                printf(",%.17g,%llu,%.17g,%.17g\n", r.seconds,
+                       (unsigned long long)r.rays, rpp, upp);
+            } else {
+                printf("%-12s %5s %8llu%s %12.6g %12.6g", smp[i].name, seed,
+                       (unsigned long long)r.paths, r.converged ? " " : "*",
+                       r.e.du, r.e.dw);
+                if (trunc)
+                    printf("  %15.6g", r.e.dw_trunc);
+                printf(" %9.3f %10.3f %8.3f\n", r.seconds, rpp, upp);
+            }
+            mN += (double)r.paths / nseeds;
+            mu += r.e.du / nseeds;
+            mw += r.e.dw / nseeds;
+            mt += r.e.dw_trunc / nseeds;
+            ms += r.seconds / nseeds;
+            mr += rpp / nseeds;
+        }
+        if (nseeds > 1) {
+            if (a->csv) {
+                printf("%s,mean,%.17g,,%.17g,%.17g", smp[i].name, mN, mu, mw);
+                if (trunc)
+                    printf(",%.17g", mt);
+                printf(",%.17g,,%.17g,%.17g\n", ms, mr, 1e6 * ms / mN);
+            } else {
+                printf("%-12s %5s %8.0f  %12.6g %12.6g", smp[i].name, "mean",
+                       mN, mu, mw);
+                if (trunc)
+                    printf("  %15.6g", mt);
+                printf(" %9.3f %10.3f %8.3f\n", ms, mr, 1e6 * ms / mN);
+            }
+        }
+        fflush(stdout);
+    }
+    if (!a->csv)
+        puts("(* = stopped at --max-paths, not converged)");
+    return 1;
+}
+
+/* Curve mode: a fixed budget per sampler and seed, the error every dn. */
+static int curves(const args *a, const qmc_scene *scene, const target *t,
+                  const sampler *smp, size_t ns)
+{
+    FILE *f = fopen(a->curves, "w");
+    if (!f) {
+        fprintf(stderr, "qmcgi-converge: cannot write %s\n", a->curves);
+        return 0;
+    }
+    qmc_gi_options o;
+    base_options(a, &o);
+    o.eps = 0;
+    o.max_paths = a->budget;
+    size_t cap = (size_t)(a->budget / a->dn) + 2;
+    size_t nseeds_max = (size_t)a->seeds;
+    curve_point *pts = calloc(cap * nseeds_max, sizeof *pts);
+    double *x = calloc(cap, sizeof *x), *ts = calloc(cap, sizeof *ts);
+    double *y = calloc(cap, sizeof *y);
+    int ok = pts && x && ts && y;
+    fprintf(f, "sampler,N,seconds,delta_w,delta_w_sd,delta_u,delta_u_sd,"
+               "seeds\n");
+    printf("%-12s %5s %8s %8s %9s %9s %10s %10s %10s %10s\n", "sampler",
+           "seeds", "slope_N", "slope_t", "us/path", "rays/path", "N(1%)",
+           "s(1%)", "N(0.1%)", "s(0.1%)");
+    for (size_t i = 0; ok && i < ns; i++) {
+        unsigned nseeds = randomised(&smp[i]) ? (unsigned)a->seeds : 1;
+        size_t n = cap;
+        double rays = 0, secs = 0;
+        o.sampler = smp[i].kind;
+        o.scramble = smp[i].scramble;
+        for (unsigned s = 0; ok && s < nseeds; s++) {
+            o.seed = randomised(&smp[i]) ? s + 1 : 0;
+            result r;
+            size_t got = 0;
+            qmc_status st =
+                run_one(scene, &o, t, pts + s * cap, cap, &got, &r);
+            if (st != QMC_OK) {
+                fprintf(stderr, "qmcgi-converge: %s: %s\n", smp[i].name,
+                        status_text(st));
+                ok = 0;
+                break;
+            }
+            if (got < n)
+                n = got;
+            rays += (double)r.rays / nseeds;
+            secs += r.seconds / nseeds;
+        }
+        if (!ok)
+            break;
+        for (size_t j = 0; j < n; j++) {
+            double mw = 0, mu = 0, vw = 0, vu = 0, mt = 0;
+            for (unsigned s = 0; s < nseeds; s++) {
+                const curve_point *p = &pts[s * cap + j];
+                mw += p->dw / nseeds;
+                mu += p->du / nseeds;
+                mt += p->seconds / nseeds;
+            }
+            for (unsigned s = 0; s < nseeds; s++) {
+                const curve_point *p = &pts[s * cap + j];
+                vw += (p->dw - mw) * (p->dw - mw);
+                vu += (p->du - mu) * (p->du - mu);
+            }
+            double sw = nseeds > 1 ? sqrt(vw / (nseeds - 1)) : 0;
+            double su = nseeds > 1 ? sqrt(vu / (nseeds - 1)) : 0;
+            fprintf(f, "%s,%llu,%.9g,%.9g,%.9g,%.9g,%.9g,%u\n", smp[i].name,
+                    (unsigned long long)pts[j].paths, mt, mw, sw, mu, su,
+                    nseeds);
+            x[j] = (double)pts[j].paths;
+            ts[j] = mt;
+            y[j] = mw;
+        }
+        /* slopes over the last 7/8 of the budget: the first steps are
+         * dominated by the few first points */
+        double xmin = (double)a->budget / 8;
+        double tmin = ts[n ? n - 1 : 0] / 8;
+        double slope_n = loglog_slope(x, y, n, xmin);
+        double slope_t = loglog_slope(ts, y, n, tmin);
+        double upp = 1e6 * secs / (double)a->budget;
+        printf("%-12s %5u %8.3f %8.3f %9.3f %9.3f", smp[i].name, nseeds,
+               slope_n, slope_t, upp, rays / (double)a->budget);
+        static const double goals[2] = {1e-2, 1e-3};
+        for (int g = 0; g < 2; g++) {
+            size_t j = reach(y, n, goals[g]);
+            if (j < n)
+                printf(" %10llu %10.3f", (unsigned long long)x[j], ts[j]);
+            else
+                printf(" %10s %10s", "-", "-");
+        }
+        putchar('\n');
+        fflush(stdout);
+    }
+    free(pts);
+    free(x);
+    free(ts);
+    free(y);
+    if (fclose(f) != 0)
+        ok = 0;
+    return ok;
+}
+
+int main(int argc, char **argv)
+{
+    args a;
+    if (!parse_args(argc, argv, &a)) {
+        usage(stderr);
+        return 2;
+    }
+    sampler smp[MAX_SAMPLERS];
+    size_t ns = parse_samplers(a.samplers, smp);
+    if (ns == 0) {
+        fprintf(stderr, "qmcgi-converge: bad sampler list: %s\n", a.samplers);
+        usage(stderr);
+        return 2;
+    }
+    int furnace = !strcmp(a.scene, "furnace");
+    qmc_scene *scene = NULL;
+    qmc_status st;
+    if (furnace) {
+        st = qmc_scene_make_furnace(&scene, (unsigned)a.grid, 0.5, 0.5, NULL);
+    } else {
+        qmc_scene_options so;
+        qmc_scene_options_default(&so);
+        so.element_size = a.element_size;
+        qmc_error_info err;
+        memset(&err, 0, sizeof err);
+        st = qmc_scene_load_mgf_opt(&scene, a.scene, &so, &err);
+        if (st != QMC_OK) {
+            fprintf(stderr, "qmcgi-converge: %s:%u:%u: %s\n",
+                    err.file[0] ? err.file : a.scene, (unsigned)err.line,
+                    (unsigned)err.column, err.message);
+            return 1;
+        }
+    }
+    if (st != QMC_OK) {
+        fprintf(stderr, "qmcgi-converge: %s\n", status_text(st));
+        return 1;
+    }
+    qmc_scene_info info;
+    memset(&info, 0, sizeof info);
+    info.struct_size = sizeof info;
+    qmc_scene_get_info(scene, &info);
+    size_t K = info.element_count;
+    double *ref = malloc(3 * K * sizeof *ref);
+    double *area = malloc(K * sizeof *area);
+    int rc = 0;
+    if (!ref || !area) {
+        fprintf(stderr, "qmcgi-converge: out of memory\n");
+        rc = 1;
+        goto done;
+    }
+    for (size_t k = 0; k < K; k++)
+        area[k] = qmc_scene_element_get(scene, k)->area;
+
+    if (a.make_reference) {
+        qmc_gi_options o;
+        base_options(&a, &o);
+        o.termination = QMC_GI_RUSSIAN_ROULETTE;
+        o.max_depth = 32;
+        o.sampler = QMC_SEQ_SOBOL;
+        o.scramble = QMC_SCRAMBLE_OWEN;
+        o.seed = 1;
+        o.eps = 0;
+        o.max_paths = a.paths;
+        o.dn = a.paths < 100000 ? a.paths : 100000;
+        o.threads = (unsigned)a.threads;
+        qmc_gi *g = NULL;
+        qmc_gi_report rep;
+        memset(&rep, 0, sizeof rep);
+        rep.struct_size = sizeof rep;
+        double t0 = now();
+        st = qmc_gi_create(&g, scene, &o);
+        if (st == QMC_OK)
+            st = qmc_gi_simulate(g, &rep);
+        if (st == QMC_OK)
+            st = qmc_gi_estimate_get(g, ref, K);
+        result r;
+        memset(&r, 0, sizeof r);
+        r.paths = rep.paths;
+        r.rays = rep.rays;
+        r.seconds = now() - t0;
+        qmc_gi_destroy(g);
+        if (st == QMC_OK)
+            st = write_reference(a.make_reference, ref, K, argc, argv, &r);
+        if (st != QMC_OK) {
+            fprintf(stderr, "qmcgi-converge: reference: %s\n",
+                    status_text(st));
+            rc = 1;
+        } else {
+            printf("reference: %zu elements, %llu paths, %.1f s -> %s\n", K,
+                   (unsigned long long)r.paths, r.seconds, a.make_reference);
+        }
+        goto done;
+    }
+
+    target t;
+    t.K = K;
+    t.ref = ref;
+    t.area = area;
+    t.truncated = 0;
+    if (furnace) {
+        for (size_t i = 0; i < 3 * K; i++)
+            ref[i] = 1.0;
+        t.scale = 1.0;
+        if (!a.rr)
+            t.truncated = 1.0 - ldexp(1.0, -(int)(a.M + 1));
+    } else if (a.reference) {
+        st = read_reference(a.reference, ref, K);
+        if (st != QMC_OK) {
+            fprintf(stderr, "qmcgi-converge: %s: %s (a reference of %zu "
+                            "elements expected)\n",
+                    a.reference, status_text(st), K);
+            rc = 1;
+            goto done;
+        }
+        t.scale = reference_scale(scene, ref, K);
+    } else {
+        /* no reference: the deviations print as NaN */
+        for (size_t i = 0; i < 3 * K; i++)
+            ref[i] = NAN;
+        t.scale = 1.0;
+    }
+    if (!a.csv) {
+        printf("# scene %s: %zu elements, %zu emitters, %zu triangles\n",
+               furnace ? "furnace" : a.scene, K, info.emitter_count,
+               info.triangle_count);
+        printf("# eps %g, dn %llu, T %llu, %s, scatter %s, threads %llu\n",
+               a.eps, a.dn, a.T,
+               a.rr ? "Russian roulette" : "fixed depth", 
+               a.scatter == QMC_GI_SCATTER_COSINE ? "cosine" : "brdf",
+               a.threads);
+        if (!a.rr)
+            printf("# M = %llu hits per path (2M+2 = %llu)\n", a.M,
+                   2 * a.M + 2);
+    }
+    if (a.curves ? !curves(&a, scene, &t, smp, ns)
+                 : !table(&a, scene, &t, smp, ns))
+        rc = 1;
+done:
+    free(ref);
+    free(area);
+    qmc_scene_destroy(scene);
+    return rc;
+}
