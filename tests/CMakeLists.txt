@@ -46,6 +46,11 @@ if(TARGET qmcgi-seq)
   add_test(NAME cli_qmcgi_seq
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_seq_cli.sh $<TARGET_FILE:qmcgi-seq>)
 endif()
+if(TARGET qmcgi-converge)
+  add_test(NAME cli_qmcgi_converge
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_converge_cli.sh
+            $<TARGET_FILE:qmcgi-converge> ${PROJECT_SOURCE_DIR})
+endif()
 
 # Fuzz harnesses and the replay of their corpus (tests/fuzz/).
 add_subdirectory(fuzz)
