@@ -54,8 +54,8 @@ static qmc_scene_info info_of(const qmc_scene *s)
 
 /* Load text that must fail with `status` at line:col, the message
  * containing `word`. */
-static void load_fails(const char *text, qmc_status status,
-                       unsigned long line, unsigned long col, const char *word)
+static void load_fails(const char *text, qmc_status status, unsigned long line,
+                       unsigned long col, const char *word)
 {
     qmc_scene *s = (qmc_scene *)&s; /* must be set to NULL */
     qmc_error_info e;
@@ -189,7 +189,8 @@ static double lum_default(const double rgb[3])
     return S[0] * rgb[0] + S[1] * rgb[1] + S[2] * rgb[2];
 }
 
-/* ---- the shared scenes ---------------------------------------------------- */
+/* ---- the shared scenes ----------------------------------------------------
+ */
 
 typedef struct {
     const char *path;
@@ -373,7 +374,8 @@ static void cornell_box_values(void **state)
     qmc_scene_destroy(s);
 }
 
-/* ---- colour ---------------------------------------------------------------- */
+/* ---- colour ----------------------------------------------------------------
+ */
 
 static void colour_published_values(void **state)
 {
@@ -431,7 +433,8 @@ static void colour_published_values(void **state)
                                    {0.0557, -0.2040, 1.0570}};
     double xy[3][2] = {{.25, .4}, {.5, .3}, {.3127, .3290}};
     for (int i = 0; i < 3; i++) {
-        double X = xy[i][0] / xy[i][1], Z = (1 - xy[i][0] - xy[i][1]) / xy[i][1];
+        double X = xy[i][0] / xy[i][1],
+               Z = (1 - xy[i][0] - xy[i][1]) / xy[i][1];
         assert_int_equal(qmc_xy_to_rgb(xy[i][0], xy[i][1], 1, &o, rgb), QMC_OK);
         for (int r = 0; r < 3; r++)
             assert_float_equal(rgb[r], M[r][0] * X + M[r][1] + M[r][2] * Z,
@@ -473,26 +476,26 @@ static const qmc_material *mat_named(const qmc_scene *s, const char *name)
     return NULL;
 }
 
-#define QUAD "v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n p 1 1 0\n" \
-             "v d =\n p 0 1 0\n"
+#define QUAD                                                                   \
+    "v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n p 1 1 0\n"                      \
+    "v d =\n p 0 1 0\n"
 
 static void colour_entities_in_materials(void **state)
 {
     (void)state;
-    qmc_scene *s = load_ok(
-        QUAD
-        "c red =\n cxy .64 .33\nc green =\n cxy .29 .60\n"
-        "c warm =\n cct 2856\n"
-        "c mix =\n cmix 1 red 3 green\n"
-        "c s1 =\n cspec 400 700 1 2 3 4\n"
-        "c s2 =\n cspec 380 780 5 1\n"
-        "c smix =\n cmix 2 s1 1 s2\n"
-        "m mred =\n c red\n rd .1\nf a b c d\n"
-        "m mwarm =\n c warm\n rd .4\nf a b c d\n"
-        "m mmix =\n c mix\n rd .3\nf a b c d\n"
-        "m msmix =\n c smix\n rd .2\nf a b c d\n"
-        "m mgrey =\n c\n rd .6\nf a b c d\n",
-        NULL);
+    qmc_scene *s =
+        load_ok(QUAD "c red =\n cxy .64 .33\nc green =\n cxy .29 .60\n"
+                     "c warm =\n cct 2856\n"
+                     "c mix =\n cmix 1 red 3 green\n"
+                     "c s1 =\n cspec 400 700 1 2 3 4\n"
+                     "c s2 =\n cspec 380 780 5 1\n"
+                     "c smix =\n cmix 2 s1 1 s2\n"
+                     "m mred =\n c red\n rd .1\nf a b c d\n"
+                     "m mwarm =\n c warm\n rd .4\nf a b c d\n"
+                     "m mmix =\n c mix\n rd .3\nf a b c d\n"
+                     "m msmix =\n c smix\n rd .2\nf a b c d\n"
+                     "m mgrey =\n c\n rd .6\nf a b c d\n",
+                NULL);
     double rgb[3], x, y;
     const qmc_material *m = mat_named(s, "mred");
     assert_non_null(m);
@@ -509,9 +512,9 @@ static void colour_entities_in_materials(void **state)
     double X = .64 / .33 + 3 * .29 / .60, Yt = 4,
            Z = (1 - .64 - .33) / .33 + 3 * (1 - .29 - .60) / .60;
     m = mat_named(s, "mmix");
-    assert_int_equal(qmc_xy_to_rgb(X / (X + Yt + Z), Yt / (X + Yt + Z), .3,
-                                   NULL, rgb),
-                     QMC_OK);
+    assert_int_equal(
+        qmc_xy_to_rgb(X / (X + Yt + Z), Yt / (X + Yt + Z), .3, NULL, rgb),
+        QMC_OK);
     for (int c = 0; c < 3; c++)
         assert_float_equal(m->rho_d[c], rgb[c], 1e-9);
     /* in RGB the mix is 1 part pure red + 3 parts pure green by
@@ -535,7 +538,8 @@ static void colour_entities_in_materials(void **state)
         double b = 5 + (l - 380) * (1 - 5) / 400.0;
         sum[l - 380] = 2 * a / Y1 + b / Y2;
     }
-    assert_int_equal(qmc_spectrum_to_xy(sum, 401, 380, 780, &x, &y, &d), QMC_OK);
+    assert_int_equal(qmc_spectrum_to_xy(sum, 401, 380, 780, &x, &y, &d),
+                     QMC_OK);
     assert_float_equal(d, 3.0, 1e-9); /* luminances add */
     m = mat_named(s, "msmix");
     assert_int_equal(qmc_xy_to_rgb(x, y, .2, NULL, rgb), QMC_OK);
@@ -622,17 +626,17 @@ static void material_fields(void **state)
 static void context_rules(void **state)
 {
     (void)state;
-    qmc_scene *s = load_ok(
-        QUAD "m x =\n rd .5\nf a b c d\n"
-             /* editing x later does not change the face already read */
-             " rd .25\nf a b c d\n"
-             /* moving a vertex does not move faces already read */
-             "v a\n p 0 0 5\nf a b c d\n"
-             /* template copy, then reselect */
-             "m y = x\n rs .1 0\nm x\nf a b c d\nm y\nf a b c d\n"
-             /* unnamed material: default black, resets each time */
-             "m\n rd .9\nm\nf a b c d\n",
-        NULL);
+    qmc_scene *s =
+        load_ok(QUAD "m x =\n rd .5\nf a b c d\n"
+                     /* editing x later does not change the face already read */
+                     " rd .25\nf a b c d\n"
+                     /* moving a vertex does not move faces already read */
+                     "v a\n p 0 0 5\nf a b c d\n"
+                     /* template copy, then reselect */
+                     "m y = x\n rs .1 0\nm x\nf a b c d\nm y\nf a b c d\n"
+                     /* unnamed material: default black, resets each time */
+                     "m\n rd .9\nm\nf a b c d\n",
+                NULL);
     qmc_scene_info in = info_of(s);
     assert_int_equal(in.element_count, 6);
     const qmc_scene_element *e0 = qmc_scene_element_get(s, 0),
@@ -648,8 +652,7 @@ static void context_rules(void **state)
     assert_float_equal(e0->area, 1, 1e-12);
     /* element 2 uses a moved to z = 5: area of the skew quad > 1 */
     assert_true(e2->area > 2);
-    assert_float_equal(qmc_scene_material_get(s, e3->material)->rho_s[0], 0,
-                       0);
+    assert_float_equal(qmc_scene_material_get(s, e3->material)->rho_s[0], 0, 0);
     const qmc_material *my = qmc_scene_material_get(s, e4->material);
     assert_float_equal(my->rho_s[0], .1, 1e-12);
     assert_float_equal(my->rho_d[0], .25, 1e-12);
@@ -862,8 +865,8 @@ static void random_polygons(void **state)
             free(ang);
             continue;
         }
-        qmc_status st = qmc_scene_add_polygon(s, 0, xyz, NULL, n,
-                                              nh ? hc : NULL, nh);
+        qmc_status st =
+            qmc_scene_add_polygon(s, 0, xyz, NULL, n, nh ? hc : NULL, nh);
         assert_int_equal(st, QMC_OK);
         assert_int_equal(qmc_scene_finish(s), QMC_OK);
         qmc_scene_info in = info_of(s);
@@ -1002,8 +1005,8 @@ static void grid_of_holes(void **state)
         for (int i = 0; i < g; i++)
             for (int j = 0; j < g; j++) {
                 float x = (float)(1 + 3 * i), y = (float)(1 + 3 * j);
-                float sq[12] = {x, y, 0, x, y + 2, 0, x + 2, y + 2, 0,
-                                x + 2, y, 0}; /* clockwise */
+                float sq[12] = {x,     y, 0,     x, y + 2, 0, x + 2,
+                                y + 2, 0, x + 2, y, 0}; /* clockwise */
                 memcpy(xyz + 3 * k, sq, sizeof sq);
                 k += 4;
                 hc[i * g + j] = 4;
@@ -1040,13 +1043,14 @@ static void awkward_faces(void **state)
 {
     (void)state;
     /* a unit square with a vertex in the middle of every edge */
-    qmc_scene *s = load_ok("v a =\n p 0 0 0\nv b =\n p .5 0 0\nv c =\n p 1 0 0\n"
-                           "v d =\n p 1 .5 0\nv e =\n p 1 1 0\nv f =\n"
-                           " p .5 1 0\nv g =\n p 0 1 0\nv h =\n p 0 .5 0\n"
-                           "f a b c d e f g h\n"
-                           /* the same with the first vertex repeated */
-                           "xf -t 2 0 0\nf a b c c d e f g h a\nxf\n",
-                           NULL);
+    qmc_scene *s =
+        load_ok("v a =\n p 0 0 0\nv b =\n p .5 0 0\nv c =\n p 1 0 0\n"
+                "v d =\n p 1 .5 0\nv e =\n p 1 1 0\nv f =\n"
+                " p .5 1 0\nv g =\n p 0 1 0\nv h =\n p 0 .5 0\n"
+                "f a b c d e f g h\n"
+                /* the same with the first vertex repeated */
+                "xf -t 2 0 0\nf a b c c d e f g h a\nxf\n",
+                NULL);
     qmc_scene_info in = info_of(s);
     assert_int_equal(in.element_count, 2);
     assert_float_equal(qmc_scene_element_get(s, 0)->area, 1, 1e-12);
@@ -1117,10 +1121,12 @@ static void sphere(void **state)
     double area = 0;
     for (int i = 0; i < 10; i++) {
         double t1 = PI * i / 10, t2 = PI * (i + 1) / 10;
-        area += band_area(2 * sin(t1), 2 * sin(t2), 2 * (cos(t1) - cos(t2)), 20);
+        area +=
+            band_area(2 * sin(t1), 2 * sin(t2), 2 * (cos(t1) - cos(t2)), 20);
     }
     assert_float_equal(in.total_area, area, 1e-5 * area);
-    assert_true(in.total_area < 4 * PI * 4 && in.total_area > 0.97 * 4 * PI * 4);
+    assert_true(in.total_area < 4 * PI * 4 &&
+                in.total_area > 0.97 * 4 * PI * 4);
     /* vertices on the sphere, elements face outward, volume positive */
     size_t nv;
     const float *v = qmc_scene_vertices(s, &nv);
@@ -1494,7 +1500,8 @@ static void warning_callback(void **state)
     qmc_scene_destroy(s);
 }
 
-/* ---- lexical details ------------------------------------------------------ */
+/* ---- lexical details ------------------------------------------------------
+ */
 
 static void lexical(void **state)
 {
@@ -1532,7 +1539,7 @@ static void numbers_ignore_the_locale(void **state)
 {
     (void)state;
     const char *names[] = {"de_DE.UTF-8", "de_DE.utf8", "fr_FR.UTF-8",
-                           "fr_FR.utf8", "de_DE", "fr_FR"};
+                           "fr_FR.utf8",  "de_DE",      "fr_FR"};
     const char *got = NULL;
     for (size_t i = 0; i < sizeof names / sizeof names[0] && !got; i++)
         got = setlocale(LC_NUMERIC, names[i]);
@@ -1590,9 +1597,12 @@ static void numbers_nan_inf_huge(void **state)
     (void)state;
     load_fails("v a =\n p nan 0 0\n", QMC_ERR_PARSE, 2, 4, "expected a number");
     load_fails("v a =\n p 0 inf 0\n", QMC_ERR_PARSE, 2, 6, "expected a number");
-    load_fails("v a =\n p 0 0 1e400\n", QMC_ERR_PARSE, 2, 8, "expected a number");
-    load_fails("v a =\n p 0x10 0 0\n", QMC_ERR_PARSE, 2, 4, "expected a number");
-    load_fails("v a =\n p 1..2 0 0\n", QMC_ERR_PARSE, 2, 4, "expected a number");
+    load_fails("v a =\n p 0 0 1e400\n", QMC_ERR_PARSE, 2, 8,
+               "expected a number");
+    load_fails("v a =\n p 0x10 0 0\n", QMC_ERR_PARSE, 2, 4,
+               "expected a number");
+    load_fails("v a =\n p 1..2 0 0\n", QMC_ERR_PARSE, 2, 4,
+               "expected a number");
     load_fails("v a =\n p 1 2\n", QMC_ERR_PARSE, 2, 7, "too few arguments");
     /* finite in double, too big for float */
     load_fails("v a =\n p 1e39 0 0\nv b =\n p 0 1 0\nv c =\n p 1 1 0\n"
@@ -1627,7 +1637,8 @@ static void numbers_nan_inf_huge(void **state)
     assert_int_equal(load_text(&t, "xf -a 1000\n\n  xf\n", &o, &e), QMC_OK);
     qmc_scene_destroy(t);
     load_fails("xf -i 1.5 -t 0 0 0\nxf\n", QMC_ERR_PARSE, 1, 7, "integer");
-    load_fails("v c =\n p 0 0 0\nsph c 1e-400\n", QMC_ERR_PARSE, 3, 7, "radius");
+    load_fails("v c =\n p 0 0 0\nsph c 1e-400\n", QMC_ERR_PARSE, 3, 7,
+               "radius");
 }
 
 /* ---- errors: one per class, with file:line:column ---------------------- */
@@ -1658,8 +1669,8 @@ static void errors_have_locations(void **state)
     load_fails("v c =\nring c 0 1\n", QMC_ERR_PARSE, 2, 6, "no normal");
     load_fails("v c =\n n 0 0 1\nring c 1 .5\n", QMC_ERR_PARSE, 3, 8, "rmin");
     load_fails("v c =\n n 0 0 1\ntorus c 1 -3\n", QMC_ERR_PARSE, 3, 9, "rmin");
-    load_fails("v a =\nv b =\n p 0 0 1\ncone a 1 b -1\n", QMC_ERR_PARSE, 4,
-               8, "mixed sign");
+    load_fails("v a =\nv b =\n p 0 0 1\ncone a 1 b -1\n", QMC_ERR_PARSE, 4, 8,
+               "mixed sign");
     load_fails("v a =\ncyl a 1 a\n", QMC_ERR_PARSE, 2, 9, "zero length");
     load_fails(QUAD "prism a b c d 0\n", QMC_ERR_PARSE, 9, 15, "length is 0");
     load_fails("v a =\nv b =\nv c =\nprism a b c 1\n", QMC_ERR_PARSE, 4, 7,
@@ -1685,16 +1696,17 @@ static void nul_byte(void **state)
     const char text[] = "# a\n\n   p 0 \0 0\n";
     qmc_scene *s = NULL;
     qmc_error_info e;
-    assert_int_equal(qmc_scene_load_mgf_mem(&s, text, sizeof text - 1, "n.mgf",
-                                            NULL, &e),
-                     QMC_ERR_PARSE);
+    assert_int_equal(
+        qmc_scene_load_mgf_mem(&s, text, sizeof text - 1, "n.mgf", NULL, &e),
+        QMC_ERR_PARSE);
     assert_null(s);
     assert_int_equal(e.line, 3);
     assert_int_equal(e.column, 8);
     assert_non_null(strstr(e.message, "NUL"));
 }
 
-/* ---- includes --------------------------------------------------------------- */
+/* ---- includes ---------------------------------------------------------------
+ */
 
 static void write_file(const char *dir, const char *name, const char *text)
 {
@@ -1737,8 +1749,8 @@ static void includes(void **state)
     const uint32_t *tr = qmc_scene_triangles(s, NULL);
     float z[2];
     for (int k = 0; k < 2; k++) {
-        const float *q = v + 3 * tr[3 * qmc_scene_element_get(s, (size_t)k)
-                                            ->first_triangle];
+        const float *q =
+            v + 3 * tr[3 * qmc_scene_element_get(s, (size_t)k)->first_triangle];
         assert_float_equal(q[0], 10, 1e-6);
         z[k] = q[2];
     }
@@ -1842,7 +1854,8 @@ static void includes(void **state)
     rmdir(dir);
 }
 
-/* ---- programmatic building ------------------------------------------------ */
+/* ---- programmatic building ------------------------------------------------
+ */
 
 static void programmatic(void **state)
 {
@@ -1912,7 +1925,8 @@ static void programmatic(void **state)
     small.struct_size = offsetof(qmc_scene_info, element_count);
     assert_int_equal(qmc_scene_get_info(s, &small), QMC_OK);
     assert_int_equal(small.triangle_count, 12);
-    assert_int_equal(small.struct_size, offsetof(qmc_scene_info, element_count));
+    assert_int_equal(small.struct_size,
+                     offsetof(qmc_scene_info, element_count));
     small.struct_size = sizeof small + 8;
     assert_int_equal(qmc_scene_get_info(s, &small), QMC_ERR_INVALID_ARG);
     qmc_scene_destroy(s);
@@ -1963,7 +1977,8 @@ static void programmatic_validation(void **state)
     m = good;
     m.ior_n = 0;
     assert_int_equal(qmc_scene_add_material(s, &m, NULL), QMC_ERR_INVALID_ARG);
-    assert_int_equal(qmc_scene_add_material(s, NULL, NULL), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_scene_add_material(s, NULL, NULL),
+                     QMC_ERR_INVALID_ARG);
     assert_int_equal(qmc_scene_add_material(NULL, &good, NULL),
                      QMC_ERR_INVALID_ARG);
     /* clamped with a warning */
@@ -2161,8 +2176,9 @@ static void meshing_preserves_area(void **state)
     /* absurd ratios are refused, not attempted */
     o.element_size = 1e-30;
     qmc_error_info e;
-    assert_int_equal(load_text(&s, "v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n"
-                                   " p 0 1 0\nf a b c\n",
+    assert_int_equal(load_text(&s,
+                               "v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n"
+                               " p 0 1 0\nf a b c\n",
                                &o, &e),
                      QMC_ERR_PARSE);
     assert_int_equal(e.line, 7);
@@ -2172,7 +2188,8 @@ static void meshing_preserves_area(void **state)
     assert_int_equal(qmc_scene_create(&s, &o), QMC_ERR_INVALID_ARG);
 }
 
-/* ---- the furnace ------------------------------------------------------------ */
+/* ---- the furnace ------------------------------------------------------------
+ */
 
 static void check_furnace(const qmc_scene *s, unsigned n)
 {
@@ -2215,7 +2232,8 @@ static void furnace(void **state)
     unsigned ns[] = {1, 3, 4, 7};
     for (size_t i = 0; i < 4; i++) {
         qmc_scene *s = NULL;
-        assert_int_equal(qmc_scene_make_furnace(&s, ns[i], .5, .5, NULL), QMC_OK);
+        assert_int_equal(qmc_scene_make_furnace(&s, ns[i], .5, .5, NULL),
+                         QMC_OK);
         check_furnace(s, ns[i]);
         qmc_scene_destroy(s);
         /* examples/scenes/furnace.mgf meshed to 1/n is the same scene */
@@ -2263,7 +2281,8 @@ static void furnace(void **state)
     }
 }
 
-/* ---- the scenes shipped in examples/scenes ----------------------------------- */
+/* ---- the scenes shipped in examples/scenes
+ * ----------------------------------- */
 
 static qmc_scene *load_example(const char *name, const qmc_scene_options *o)
 {
@@ -2342,7 +2361,8 @@ static void loads_in_parallel(void **state)
     load_job jobs[4];
     for (int i = 0; i < 4; i++) {
         jobs[i] = (load_job){rich_scene, 0, 0};
-        assert_int_equal(pthread_create(&th[i], NULL, load_worker, &jobs[i]), 0);
+        assert_int_equal(pthread_create(&th[i], NULL, load_worker, &jobs[i]),
+                         0);
     }
     for (int i = 0; i < 4; i++) {
         pthread_join(th[i], NULL);
@@ -2443,7 +2463,8 @@ static void allocation_failures_are_clean(void **state)
     }
 }
 
-/* ---- garbage never crashes ------------------------------------------------- */
+/* ---- garbage never crashes -------------------------------------------------
+ */
 
 static void garbage_inputs(void **state)
 {

@@ -162,9 +162,8 @@ QMC_API qmc_status qmc_scene_add_triangles(qmc_scene *s, uint32_t material,
  * loop only. A polygon of zero area is dropped with a warning and gives
  * QMC_OK. Errors as qmc_scene_add_triangles. */
 QMC_API qmc_status qmc_scene_add_polygon(qmc_scene *s, uint32_t material,
-                                         const float *xyz,
-                                         const float *normals, size_t n,
-                                         const size_t *hole_counts,
+                                         const float *xyz, const float *normals,
+                                         size_t n, const size_t *hole_counts,
                                          size_t nholes);
 
 /* Seal the scene: compute element areas and normals, bounds, emitters,
@@ -180,18 +179,18 @@ typedef struct qmc_scene_info {
     size_t triangle_count;
     size_t element_count;
     size_t material_count;
-    size_t emitter_count;   /* elements with non-zero emission            */
-    size_t warning_count;   /* all warnings, also those not kept          */
-    double total_area;      /* sum of element areas, m^2                  */
-    double emitted_flux;    /* total luminous flux of the emitters, lm    */
-    int has_diffuse;        /* some element has rho_d > 0                 */
-    int has_specular;       /* some element has rho_s > 0 (glossy/mirror) */
-    int has_transmission;   /* some element has tau_d or tau_s > 0        */
+    size_t emitter_count; /* elements with non-zero emission            */
+    size_t warning_count; /* all warnings, also those not kept          */
+    double total_area;    /* sum of element areas, m^2                  */
+    double emitted_flux;  /* total luminous flux of the emitters, lm    */
+    int has_diffuse;      /* some element has rho_d > 0                 */
+    int has_specular;     /* some element has rho_s > 0 (glossy/mirror) */
+    int has_transmission; /* some element has tau_d or tau_s > 0        */
     int has_emitters;
-    int has_shading_normals;/* some vertex has a shading normal           */
-    int closed;             /* every edge is shared by exactly two
-                               triangles of opposite orientation (edges
-                               matched by exact vertex position)          */
+    int has_shading_normals; /* some vertex has a shading normal           */
+    int closed;              /* every edge is shared by exactly two
+                                triangles of opposite orientation (edges
+                                matched by exact vertex position)          */
     float bounds_min[3], bounds_max[3]; /* 0 for an empty scene           */
 } qmc_scene_info;
 
@@ -216,8 +215,8 @@ typedef struct qmc_scene_element {
     uint32_t material;
     uint32_t first_triangle;
     uint32_t triangle_count;
-    double area;      /* m^2, > 0                                    */
-    float normal[3];  /* unit, area-weighted, right-hand rule        */
+    double area;     /* m^2, > 0                                    */
+    float normal[3]; /* unit, area-weighted, right-hand rule        */
 } qmc_scene_element;
 
 /* Element k, or NULL when k is out of range. Owned by the scene.

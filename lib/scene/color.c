@@ -90,8 +90,7 @@ void qmc__spectrum_xyz(const double *v, size_t n, double lo, double hi,
 qmc_status qmc_spectrum_to_xy(const double *v, size_t n, double lo, double hi,
                               double *x, double *y, double *Y)
 {
-    if (!v || n < 2 || !isfinite(lo) || !isfinite(hi) || !(lo < hi) || !x ||
-        !y)
+    if (!v || n < 2 || !isfinite(lo) || !isfinite(hi) || !(lo < hi) || !x || !y)
         return QMC_ERR_INVALID_ARG;
     for (size_t i = 0; i < n; i++)
         if (!isfinite(v[i]))

@@ -62,7 +62,7 @@ typedef struct {
 } mgf_table;
 
 typedef struct xf_entry {
-    double m[4][4];  /* total transform, row vectors: p' = p M */
+    double m[4][4]; /* total transform, row vectors: p' = p M */
     double scale;
     int rev;
     int ndim;
@@ -146,8 +146,8 @@ static qmc_status fail_at(mgf *P, qmc_status st, unsigned long line,
     size_t ml = strlen(msg), cl = strlen(chain);
     if (ml + cl < sizeof msg)
         memcpy(msg + ml, chain, cl + 1);
-    qmc__error_set(P->err, st, P->file ? P->file->path : NULL, line, col,
-                   "%s", msg);
+    qmc__error_set(P->err, st, P->file ? P->file->path : NULL, line, col, "%s",
+                   msg);
     return st;
 }
 
@@ -191,8 +191,8 @@ static void warn_arg(mgf *P, int i, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
-    qmc__scene_warn_at(P->s, P->file ? P->file->path : NULL, P->tl[i],
-                       P->tc[i], fmt, ap);
+    qmc__scene_warn_at(P->s, P->file ? P->file->path : NULL, P->tl[i], P->tc[i],
+                       fmt, ap);
     va_end(ap);
 }
 
@@ -206,8 +206,7 @@ static void warn_file(mgf *P, unsigned long line, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
-    qmc__scene_warn_at(P->s, P->file ? P->file->path : NULL, line, 0, fmt,
-                       ap);
+    qmc__scene_warn_at(P->s, P->file ? P->file->path : NULL, line, 0, fmt, ap);
     va_end(ap);
 }
 
@@ -267,8 +266,7 @@ static size_t table_find(const mgf_table *t, const char *name)
 }
 
 /* Add a new name (not present). Returns index, 0 on OOM. */
-static size_t table_add(mgf *P, mgf_table *t, const char *name,
-                        const void *val)
+static size_t table_add(mgf *P, mgf_table *t, const char *name, const void *val)
 {
     if (t->count >= UINT32_MAX - 1)
         return 0;
@@ -329,8 +327,8 @@ static int num_chars(const char *s)
     if (!*s)
         return 0;
     for (const char *p = s; *p; p++)
-        if (!((*p >= '0' && *p <= '9') || *p == '.' || *p == '-' ||
-              *p == '+' || *p == 'e' || *p == 'E'))
+        if (!((*p >= '0' && *p <= '9') || *p == '.' || *p == '-' || *p == '+' ||
+              *p == 'e' || *p == 'E'))
             return 0;
     return 1;
 }
@@ -376,8 +374,7 @@ static qmc_status get_num(mgf *P, int i, const char *what, double *out)
     int ok = 0;
     double v = num_chars(s) ? c_strtod(s, &ok) : 0.0;
     if (!ok)
-        return fail_arg(P, i, "expected a number (%s), got '%.40s'", what,
-                        s);
+        return fail_arg(P, i, "expected a number (%s), got '%.40s'", what, s);
     *out = v;
     return QMC_OK;
 }
@@ -404,24 +401,22 @@ static qmc_status get_int(mgf *P, int i, const char *what, long *out)
             ok = 0;
     }
     if (!ok)
-        return fail_arg(P, i, "expected an integer (%s), got '%.40s'", what,
-                        s);
+        return fail_arg(P, i, "expected an integer (%s), got '%.40s'", what, s);
     *out = v;
     return QMC_OK;
 }
 
-#define TRY(x)                                                               \
-    do {                                                                     \
-        qmc_status st_ = (x);                                                \
-        if (st_ != QMC_OK)                                                   \
-            return st_;                                                      \
+#define TRY(x)                                                                 \
+    do {                                                                       \
+        qmc_status st_ = (x);                                                  \
+        if (st_ != QMC_OK)                                                     \
+            return st_;                                                        \
     } while (0)
 
 static qmc_status want_argc(mgf *P, int lo, int hi, const char *usage)
 {
     if (P->argc < lo)
-        return fail_arg(P, P->argc, "too few arguments: expected '%s'",
-                        usage);
+        return fail_arg(P, P->argc, "too few arguments: expected '%s'", usage);
     if (hi >= 0 && P->argc > hi)
         return fail_arg(P, hi, "too many arguments: expected '%s'", usage);
     return QMC_OK;
@@ -487,9 +482,9 @@ static int read_line(mgf *P, qmc_status *st)
             }
             if (!in_tok) {
                 if (P->argc == MGF_MAXARGS) {
-                    *st = fail_at(P, QMC_ERR_PARSE, F->line, col,
-                                  "more than %d words on one line",
-                                  MGF_MAXARGS);
+                    *st =
+                        fail_at(P, QMC_ERR_PARSE, F->line, col,
+                                "more than %d words on one line", MGF_MAXARGS);
                     return -1;
                 }
                 P->argv[P->argc] = P->line + out;
@@ -551,9 +546,10 @@ static qmc_status xf_parse(mgf *P, int i0, const long *k, double m[4][4],
         double t[4][4];
         mat_ident(t);
         if (a[0] != '-')
-            return fail_arg(P, i, "expected a transform option (-t, -rx, "
-                                  "-ry, -rz, -s, -mx, -my, -mz, -i, -a), "
-                                  "got '%.40s'",
+            return fail_arg(P, i,
+                            "expected a transform option (-t, -rx, "
+                            "-ry, -rz, -s, -mx, -my, -mz, -i, -a), "
+                            "got '%.40s'",
                             a);
         if (!strcmp(a, "-t")) {
             for (int c = 0; c < 3; c++)
@@ -584,9 +580,8 @@ static qmc_status xf_parse(mgf *P, int i0, const long *k, double m[4][4],
             t[ax][ax] = -1.0;
         } else if (!strcmp(a, "-i") || !strcmp(a, "-a")) {
             long n;
-            TRY(get_int(P, i + 1, a[1] == 'i' ? "iteration count"
-                                              : "array size",
-                        &n));
+            TRY(get_int(P, i + 1,
+                        a[1] == 'i' ? "iteration count" : "array size", &n));
             if (a[1] == 'i' && n < 0)
                 return fail_arg(P, i + 1, "-i count must be >= 0");
             if (a[1] == 'a' && n < 1)
@@ -618,10 +613,10 @@ static qmc_status xf_parse(mgf *P, int i0, const long *k, double m[4][4],
 static void xf_finish(xf_entry *x, double local[4][4], const xf_entry *parent)
 {
     if (parent)
-        mat_mul(x->m, local, (double (*)[4])parent->m);
+        mat_mul(x->m, local, (double(*)[4])parent->m);
     else
         memcpy(x->m, local, sizeof x->m);
-    double (*m)[4] = x->m;
+    double(*m)[4] = x->m;
     double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
                  m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
                  m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
@@ -637,8 +632,8 @@ static const xf_entry *xf_top(const mgf *P)
 /* Push a transform from argv[i0..]. */
 static qmc_status xf_push(mgf *P, int i0, unsigned file_id)
 {
-    if (qmc__grow(P->a, (void **)&P->xf, &P->cap_xf, P->nxf + 1,
-                  sizeof *P->xf, P->nxf))
+    if (qmc__grow(P->a, (void **)&P->xf, &P->cap_xf, P->nxf + 1, sizeof *P->xf,
+                  P->nxf))
         return oom(P);
     xf_entry x;
     memset(&x, 0, sizeof x);
@@ -650,8 +645,9 @@ static qmc_status xf_push(mgf *P, int i0, unsigned file_id)
     const xf_entry *par = xf_top(P);
     x.instances = inst * (par ? par->instances : 1.0);
     if (x.instances > MGF_MAX_INSTANCES)
-        return fail_arg(P, i0, "array of %.0f instances (with enclosing "
-                               "arrays) is more than %.0f",
+        return fail_arg(P, i0,
+                        "array of %.0f instances (with enclosing "
+                        "arrays) is more than %.0f",
                         x.instances, MGF_MAX_INSTANCES);
     if (x.ndim) {
         int n = P->argc - i0;
@@ -755,8 +751,7 @@ static void color_rgb(mgf *P, const mgf_color *c, double v, double out[3],
     qmc__rgb_matrix(P->s->opt.primaries, m);
     double XYZ[3] = {c->X / c->Y, 1.0, c->Z / c->Y};
     for (int r = 0; r < 3; r++) {
-        double t = v * (m[r][0] * XYZ[0] + m[r][1] * XYZ[1] +
-                        m[r][2] * XYZ[2]);
+        double t = v * (m[r][0] * XYZ[0] + m[r][1] * XYZ[1] + m[r][2] * XYZ[2]);
         if (t < 0) {
             t = 0;
             *gamut = 1;
@@ -841,8 +836,7 @@ static qmc_status scratch(mgf *P, size_t n, size_t nh)
 
 /* Emit the polygon in P->pts / P->nrm (object space) as one element:
  * transform, reverse under mirroring, triangulate. */
-static qmc_status emit(mgf *P, int argi, size_t n, size_t nholes,
-                       int has_nrm)
+static qmc_status emit(mgf *P, int argi, size_t n, size_t nholes, int has_nrm)
 {
     uint32_t mid;
     TRY(current_material(P, argi, &mid));
@@ -885,9 +879,8 @@ static qmc_status emit(mgf *P, int argi, size_t n, size_t nholes,
     P->s->loc_file = P->file->path;
     P->s->loc_line = P->tl[argi];
     P->s->loc_col = P->tc[argi];
-    qmc_status st = qmc__scene_add_face(P->s, mid, P->pts,
-                                        has_nrm ? P->nrm : NULL, n, P->holes,
-                                        nholes);
+    qmc_status st = qmc__scene_add_face(
+        P->s, mid, P->pts, has_nrm ? P->nrm : NULL, n, P->holes, nholes);
     if (st == QMC_ERR_OUT_OF_MEMORY)
         return oom(P);
     if (st != QMC_OK)
@@ -1046,12 +1039,10 @@ static qmc_status e_cct(mgf *P)
     double T;
     TRY(get_num(P, 1, "temperature in kelvin", &T));
     if (T < 1000 || T > 1e6)
-        return fail_arg(P, 1,
-                        "colour temperature %g K outside 1000..1e6 K", T);
+        return fail_arg(P, 1, "colour temperature %g K outside 1000..1e6 K", T);
     double x, y;
     if (qmc_cct_to_xy(T, &x, &y) != QMC_OK)
-        return fail_arg(P, 1, "colour temperature %g K cannot be converted",
-                        T);
+        return fail_arg(P, 1, "colour temperature %g K cannot be converted", T);
     mgf_color *c = cur_color(P);
     c->X = x / y;
     c->Y = 1.0;
@@ -1089,8 +1080,9 @@ static qmc_status e_cmix(mgf *P)
     }
     mgf_color r = {X, Y, Z};
     if (!color_ok(&r))
-        return fail_arg(P, 1, "colour mix has no positive luminance or "
-                              "lies outside the chromaticity diagram");
+        return fail_arg(P, 1,
+                        "colour mix has no positive luminance or "
+                        "lies outside the chromaticity diagram");
     *cur_color(P) = r;
     return QMC_OK;
 }
@@ -1134,11 +1126,13 @@ static qmc_status e_matfield(mgf *P, const char *kw)
         m->nr = n;
         m->ni = k;
     } else if (!strcmp(kw, "rs") || !strcmp(kw, "ts")) {
-        TRY(want_argc(P, 3, 3, kw[0] == 'r' ? "rs reflectance alpha"
-                                            : "ts transmittance alpha"));
+        TRY(want_argc(P, 3, 3,
+                      kw[0] == 'r' ? "rs reflectance alpha"
+                                   : "ts transmittance alpha"));
         double v, a;
-        TRY(get_frac(P, 1, kw[0] == 'r' ? "specular reflectance"
-                                        : "specular transmittance",
+        TRY(get_frac(P, 1,
+                     kw[0] == 'r' ? "specular reflectance"
+                                  : "specular transmittance",
                      &v));
         TRY(get_num(P, 2, "roughness alpha", &a));
         if (a < 0)
@@ -1152,9 +1146,10 @@ static qmc_status e_matfield(mgf *P, const char *kw)
             m->ts = v, m->ts_a = a, m->ts_c = c;
         }
     } else {
-        TRY(want_argc(P, 2, 2, kw[0] == 'r'   ? "rd reflectance"
-                               : kw[0] == 't' ? "td transmittance"
-                                              : "ed emittance"));
+        TRY(want_argc(P, 2, 2,
+                      kw[0] == 'r'   ? "rd reflectance"
+                      : kw[0] == 't' ? "td transmittance"
+                                     : "ed emittance"));
         double v;
         mgf_material *m;
         mgf_color c;
@@ -1166,8 +1161,9 @@ static qmc_status e_matfield(mgf *P, const char *kw)
             m = cur_mat(P);
             m->ed = v, m->ed_c = c;
         } else {
-            TRY(get_frac(P, 1, kw[0] == 'r' ? "diffuse reflectance"
-                                            : "diffuse transmittance",
+            TRY(get_frac(P, 1,
+                         kw[0] == 'r' ? "diffuse reflectance"
+                                      : "diffuse transmittance",
                          &v));
             use_color(P, 0, &c);
             m = cur_mat(P);
@@ -1185,8 +1181,7 @@ static qmc_status e_matfield(mgf *P, const char *kw)
 static qmc_status e_face(mgf *P, int holes_allowed)
 {
     if (P->argc < 4)
-        return fail_arg(P, P->argc,
-                        "a face needs at least 3 vertices, got %d",
+        return fail_arg(P, P->argc, "a face needs at least 3 vertices, got %d",
                         P->argc - 1);
     TRY(scratch(P, (size_t)P->argc, (size_t)P->argc));
     size_t n = 0, nh = 0, loop = 0;
@@ -1348,8 +1343,9 @@ static qmc_status e_cone_like(mgf *P, int is_cyl)
     }
     L = sqrt(L);
     if (!(L > 0))
-        return fail_arg(P, 3, "axis has zero length (use ring for a flat "
-                              "annulus)");
+        return fail_arg(P, 3,
+                        "axis has zero length (use ring for a flat "
+                        "annulus)");
     for (int k = 0; k < 3; k++)
         a[k] /= L;
     int inward = r1 < 0 || r2 < 0;
@@ -1559,10 +1555,9 @@ static qmc_status e_prism(mgf *P)
         goto done;
     for (int i = 0; i < nv; i++) {
         int j = (i + 1) % nv;
-        int nrm_ok = (bn[3 * i] != 0 || bn[3 * i + 1] != 0 ||
-                      bn[3 * i + 2] != 0) &&
-                     (bn[3 * j] != 0 || bn[3 * j + 1] != 0 ||
-                      bn[3 * j + 2] != 0);
+        int nrm_ok =
+            (bn[3 * i] != 0 || bn[3 * i + 1] != 0 || bn[3 * i + 2] != 0) &&
+            (bn[3 * j] != 0 || bn[3 * j + 1] != 0 || bn[3 * j + 2] != 0);
         int idx[4] = {i, i, j, j};
         int top[4] = {0, 1, 1, 0};
         for (int q = 0; q < 4; q++)
@@ -1643,8 +1638,7 @@ static char *join_path(mgf *P, const char *base, const char *rel)
     return in;
 }
 
-static qmc_status read_whole(mgf *P, const char *path, char **buf,
-                             size_t *len)
+static qmc_status read_whole(mgf *P, const char *path, char **buf, size_t *len)
 {
     FILE *f = fopen(path, "rb");
     if (!f)
@@ -1659,8 +1653,7 @@ static qmc_status read_whole(mgf *P, const char *path, char **buf,
                 return QMC_ERR_RANGE;
             }
             size_t c = cap;
-            if (qmc__grow(P->a, (void **)&b, &c, cap ? cap * 2 : 65536, 1,
-                          n)) {
+            if (qmc__grow(P->a, (void **)&b, &c, cap ? cap * 2 : 65536, 1, n)) {
                 qmc__free(P->a, b);
                 fclose(f);
                 return QMC_ERR_OUT_OF_MEMORY;
@@ -1702,8 +1695,9 @@ static qmc_status e_include(mgf *P)
     for (const mgf_file *f = P->file; f; f = f->parent)
         if (!strcmp(f->path, path)) {
             qmc__free(P->a, path);
-            return fail_arg(P, 1, "include cycle: '%.60s' is already being "
-                                  "read",
+            return fail_arg(P, 1,
+                            "include cycle: '%.60s' is already being "
+                            "read",
                             rel);
         }
     if (P->depth >= P->s->opt.max_include_depth) {
@@ -1752,8 +1746,7 @@ static qmc_status e_ies(mgf *P)
         long cnt[MGF_MAXARRAY];
         TRY(xf_parse(P, i, NULL, m, &nd, cnt));
     }
-    warn_arg(P, 0, "ies luminaire '%.60s' not supported; ignored",
-             P->argv[1]);
+    warn_arg(P, 0, "ies luminaire '%.60s' not supported; ignored", P->argv[1]);
     return QMC_OK;
 }
 
@@ -1793,8 +1786,7 @@ static qmc_status e_vfield(mgf *P, int is_n)
     mgf_vertex *v = table_at(&P->vt, P->cur_v);
     double t[3];
     for (int k = 0; k < 3; k++)
-        TRY(get_num(P, 1 + k, is_n ? "normal component" : "coordinate",
-                    &t[k]));
+        TRY(get_num(P, 1 + k, is_n ? "normal component" : "coordinate", &t[k]));
     memcpy(is_n ? v->n : v->p, t, sizeof t);
     return QMC_OK;
 }
@@ -1953,9 +1945,8 @@ static qmc_status load_file(mgf *P, const char *path, const char *text,
     } else {
         qmc_status st = read_whole(P, path, &F.owned, &F.len);
         if (st != QMC_OK) {
-            const char *why = st == QMC_ERR_RANGE
-                                  ? "is larger than 1 GiB"
-                                  : "cannot be opened or read";
+            const char *why = st == QMC_ERR_RANGE ? "is larger than 1 GiB"
+                                                  : "cannot be opened or read";
             qmc__free(P->a, F.path);
             if (st == QMC_ERR_OUT_OF_MEMORY)
                 return oom(P);
@@ -2075,8 +2066,8 @@ qmc_status qmc_scene_load_mgf(qmc_scene **out, const char *path,
     return qmc_scene_load_mgf_opt(out, path, NULL, err);
 }
 
-qmc_status qmc_scene_load_mgf_mem(qmc_scene **out, const char *text,
-                                  size_t len, const char *name,
+qmc_status qmc_scene_load_mgf_mem(qmc_scene **out, const char *text, size_t len,
+                                  const char *name,
                                   const qmc_scene_options *opt,
                                   qmc_error_info *err)
 {
@@ -2086,6 +2077,5 @@ qmc_status qmc_scene_load_mgf_mem(qmc_scene **out, const char *text,
         return qmc__error_set(err, QMC_ERR_INVALID_ARG, NULL, 0, 0,
                               "text is NULL");
     }
-    return load(out, name ? name : "<memory>", text ? text : "", len, opt,
-                err);
+    return load(out, name ? name : "<memory>", text ? text : "", len, opt, err);
 }

@@ -19,7 +19,7 @@ void qmc_scene_options_default(qmc_scene_options *opt)
     memset(opt, 0, sizeof *opt);
     opt->struct_size = sizeof *opt;
     opt->max_warnings = 64;
-    static const double prim[8] = {0.640, 0.330, 0.290, 0.600,
+    static const double prim[8] = {0.640, 0.330, 0.290,     0.600,
                                    0.150, 0.060, 1.0 / 3.0, 1.0 / 3.0};
     memcpy(opt->primaries, prim, sizeof prim);
     opt->quarter_divisions = 5;
@@ -123,8 +123,8 @@ void qmc__scene_warn_at(qmc_scene *s, const char *file, unsigned long line,
     w.column = col;
     vsnprintf(w.message, sizeof w.message, fmt, ap);
     if (s->nwarn_kept < s->opt.max_warnings &&
-        qmc__grow(&s->alloc, (void **)&s->warn, &s->cap_warn,
-                  s->nwarn_kept + 1, sizeof *s->warn, s->nwarn_kept) == 0)
+        qmc__grow(&s->alloc, (void **)&s->warn, &s->cap_warn, s->nwarn_kept + 1,
+                  sizeof *s->warn, s->nwarn_kept) == 0)
         s->warn[s->nwarn_kept++] = w;
     if (s->opt.warning)
         s->opt.warning(s->opt.warning_user, &w);
@@ -314,13 +314,12 @@ static void grid_point(const double *c, size_t i, size_t j, size_t nu,
            w1 = (double)i * (double)(nv - j), w2 = (double)i * (double)j,
            w3 = (double)(nu - i) * (double)j, d = (double)nu * (double)nv;
     for (int k = 0; k < 3; k++)
-        out[k] = (w0 * c[k] + w1 * c[3 + k] + w2 * c[6 + k] + w3 * c[9 + k]) /
-                 d;
+        out[k] =
+            (w0 * c[k] + w1 * c[3 + k] + w2 * c[6 + k] + w3 * c[9 + k]) / d;
 }
 
-qmc_status qmc__scene_add_grid(qmc_scene *s, uint32_t material,
-                               const double *c, const double *nrm, size_t nu,
-                               size_t nv)
+qmc_status qmc__scene_add_grid(qmc_scene *s, uint32_t material, const double *c,
+                               const double *nrm, size_t nu, size_t nv)
 {
     size_t nvert = (nu + 1) * (nv + 1), ncell = nu * nv;
     if (ncell > QMC__MAX_INDEX / 2)
@@ -383,8 +382,8 @@ static int convex_quad(const double *c)
     for (int i = 0; i < 4; i++) {
         /* every corner turns the same way, and by the same normal */
         double d = (x[i][0] * n[0] + x[i][1] * n[1] + x[i][2] * n[2]) / nl;
-        double l = sqrt(x[i][0] * x[i][0] + x[i][1] * x[i][1] +
-                        x[i][2] * x[i][2]);
+        double l =
+            sqrt(x[i][0] * x[i][0] + x[i][1] * x[i][1] + x[i][2] * x[i][2]);
         if (!(d > 0.0) || d < (1.0 - 1e-9) * l)
             return 0;
     }
@@ -411,17 +410,17 @@ static qmc_status add_split_triangle(qmc_scene *s, uint32_t material,
             for (int q = 0; q < 3; q++) {
                 s->xyz[3 * s->nv + q] =
                     (float)((wa * A[q] + wb * B[q] + wc * C[q]) / d);
-                s->nrm[3 * s->nv + q] =
-                    nrm ? (float)((wa * nrm[3 * t[0] + q] +
-                                   wb * nrm[3 * t[1] + q] +
-                                   wc * nrm[3 * t[2] + q]) /
-                                  d)
-                        : 0.0f;
+                s->nrm[3 * s->nv + q] = nrm ? (float)((wa * nrm[3 * t[0] + q] +
+                                                       wb * nrm[3 * t[1] + q] +
+                                                       wc * nrm[3 * t[2] + q]) /
+                                                      d)
+                                            : 0.0f;
             }
             s->nv++;
         }
-    /* index of lattice point (i, j): rows of k + 1 - j points */
-#define QMC__LAT(i, j) ((uint32_t)(v0 + (j) * (k + 1) - (j) * ((j)-1) / 2 + (i)))
+        /* index of lattice point (i, j): rows of k + 1 - j points */
+#define QMC__LAT(i, j)                                                         \
+    ((uint32_t)(v0 + (j) * (k + 1) - (j) * ((j)-1) / 2 + (i)))
     for (size_t j = 0; j < k; j++)
         for (size_t i = 0; i + j < k; i++) {
             uint32_t up[3] = {QMC__LAT(i, j), QMC__LAT(i + 1, j),
@@ -447,9 +446,8 @@ static qmc_status add_split_triangle(qmc_scene *s, uint32_t material,
 }
 
 qmc_status qmc__scene_add_face(qmc_scene *s, uint32_t material,
-                               const double *pts, const double *nrm,
-                               size_t n, const size_t *hole_counts,
-                               size_t nholes)
+                               const double *pts, const double *nrm, size_t n,
+                               const size_t *hole_counts, size_t nholes)
 {
     size_t total = n;
     for (size_t h = 0; h < nholes; h++) {
@@ -482,8 +480,8 @@ qmc_status qmc__scene_add_face(qmc_scene *s, uint32_t material,
     if (st != QMC_OK)
         return st;
     size_t ntri = 0;
-    st = qmc__triangulate(s, pts, n, hole_counts, nholes, s->scratch_tri,
-                          &ntri);
+    st =
+        qmc__triangulate(s, pts, n, hole_counts, nholes, s->scratch_tri, &ntri);
     if (st != QMC_OK)
         return st;
     if (size > 0.0) {
@@ -512,10 +510,9 @@ qmc_status qmc__scene_add_face(qmc_scene *s, uint32_t material,
             size_t ne0 = s->ne;
             for (size_t t = 0; t < ntri; t++) {
                 const uint32_t *tt = s->scratch_tri + 3 * t;
-                double e =
-                    fmax(dist3(pts + 3 * tt[0], pts + 3 * tt[1]),
-                         fmax(dist3(pts + 3 * tt[1], pts + 3 * tt[2]),
-                              dist3(pts + 3 * tt[2], pts + 3 * tt[0])));
+                double e = fmax(dist3(pts + 3 * tt[0], pts + 3 * tt[1]),
+                                fmax(dist3(pts + 3 * tt[1], pts + 3 * tt[2]),
+                                     dist3(pts + 3 * tt[2], pts + 3 * tt[0])));
                 st = add_split_triangle(s, material, pts, nrm, tt,
                                         cells(e, size));
                 if (st != QMC_OK)
@@ -936,10 +933,7 @@ const qmc_scene_emitter *qmc_scene_emitter_get(const qmc_scene *s, size_t i)
     return s && i < s->nemit ? &s->emit[i] : NULL;
 }
 
-size_t qmc_scene_emitter_count(const qmc_scene *s)
-{
-    return s ? s->nemit : 0;
-}
+size_t qmc_scene_emitter_count(const qmc_scene *s) { return s ? s->nemit : 0; }
 
 size_t qmc_scene_warning_kept(const qmc_scene *s)
 {

@@ -60,18 +60,16 @@ void qmc__scene_warn_at(qmc_scene *s, const char *file, unsigned long line,
  * Degenerate polygons are dropped with a warning (QMC_OK). reverse != 0
  * reverses every loop (mirroring transforms). */
 qmc_status qmc__scene_add_face(qmc_scene *s, uint32_t material,
-                               const double *pts, const double *nrm,
-                               size_t n, const size_t *hole_counts,
-                               size_t nholes);
+                               const double *pts, const double *nrm, size_t n,
+                               const size_t *hole_counts, size_t nholes);
 
 /* Add the quad c (4 points, 12 doubles, counter-clockwise) as an nu x nv
  * grid of elements of two triangles each, sharing vertices; nrm NULL or
  * 4 corner normals (interpolated). Errors: QMC_ERR_RANGE,
  * QMC_ERR_OUT_OF_MEMORY (the scene may then hold part of the grid only
  * when some vertices were added: callers treat OOM as fatal). */
-qmc_status qmc__scene_add_grid(qmc_scene *s, uint32_t material,
-                               const double *c, const double *nrm, size_t nu,
-                               size_t nv);
+qmc_status qmc__scene_add_grid(qmc_scene *s, uint32_t material, const double *c,
+                               const double *nrm, size_t nu, size_t nv);
 
 /* Ear-clipping triangulation of a polygon with holes. pts as above.
  * Writes at most (total + 2 * nholes) triangles of indices into pts to

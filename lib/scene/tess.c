@@ -13,8 +13,8 @@
 #include "scene/scene_internal.h"
 
 typedef struct {
-    double *u, *v;    /* 2D coordinates per input vertex            */
-    uint32_t *poly;   /* merged loop: indices of input vertices     */
+    double *u, *v;  /* 2D coordinates per input vertex            */
+    uint32_t *poly; /* merged loop: indices of input vertices     */
     uint32_t *prev, *next;
     size_t len;
 } tri_work;

@@ -103,11 +103,14 @@ int main(int argc, char **argv)
     if (nf == 0) {
         static const char *ex[] = {"cbox.mgf", "furnace.mgf", "gallery.mgf",
                                    "examp1.mgf", "blinds20c.mgf"};
-        static const char *sh[] = {
-            "cornell/cbox.mgf",           "radiance/examp1.mgf",
-            "radiance/blinds20c.mgf",     "renderpark/cube.mgf",
-            "renderpark/corridor.mgf",    "renderpark/soda.mgf",
-            "renderpark/office3/office.mgf", "renderpark/hospital/main.mgf"};
+        static const char *sh[] = {"cornell/cbox.mgf",
+                                   "radiance/examp1.mgf",
+                                   "radiance/blinds20c.mgf",
+                                   "renderpark/cube.mgf",
+                                   "renderpark/corridor.mgf",
+                                   "renderpark/soda.mgf",
+                                   "renderpark/office3/office.mgf",
+                                   "renderpark/hospital/main.mgf"};
         for (size_t i = 0; i < sizeof ex / sizeof ex[0]; i++) {
             snprintf(paths[nf], sizeof paths[nf], "%s/examples/scenes/%s",
                      QMC_SOURCE_DIR, ex[i]);
@@ -137,9 +140,9 @@ int main(int argc, char **argv)
                "(ms) | ratio |\n|---|---|---|---|---|---|---|---|---|---|---|"
                "---|\n");
     else
-        printf("%-34s %9s %8s %5s %6s %12s %12s %7s %5s %9s %9s %6s\n",
-               "scene", "triangles", "elements", "mats", "emit", "flux_lm",
-               "total_lm", "effects", "warn", "load_ms", "base_ms", "ratio");
+        printf("%-34s %9s %8s %5s %6s %12s %12s %7s %5s %9s %9s %6s\n", "scene",
+               "triangles", "elements", "mats", "emit", "flux_lm", "total_lm",
+               "effects", "warn", "load_ms", "base_ms", "ratio");
     int bad = 0;
     for (int i = 0; i < nf; i++) {
         double *t = malloc(sizeof(double) * (size_t)repeat);
@@ -197,18 +200,18 @@ int main(int argc, char **argv)
                 snprintf(ratio, sizeof ratio, "%.1f", ml / mb);
             }
             if (md)
-                printf("| `%s` | %zu | %zu | %zu | %zu | %.6g | %.6g | %s | %zu "
-                       "| %.3f | %s | %s |\n",
-                       name, in.triangle_count, in.element_count,
-                       in.material_count, in.emitter_count, flux,
-                       in.emitted_flux, eff, in.warning_count, ml, base, ratio);
+                printf(
+                    "| `%s` | %zu | %zu | %zu | %zu | %.6g | %.6g | %s | %zu "
+                    "| %.3f | %s | %s |\n",
+                    name, in.triangle_count, in.element_count,
+                    in.material_count, in.emitter_count, flux, in.emitted_flux,
+                    eff, in.warning_count, ml, base, ratio);
             else
                 printf("%-34s %9zu %8zu %5zu %6zu %12.6g %12.6g %7s %5zu "
                        "%9.3f %9s %6s\n",
                        name, in.triangle_count, in.element_count,
                        in.material_count, in.emitter_count, flux,
-                       in.emitted_flux, eff, in.warning_count, ml, base,
-                       ratio);
+                       in.emitted_flux, eff, in.warning_count, ml, base, ratio);
         }
         free(t);
         free(tb);

@@ -2,9 +2,9 @@
  * a status, never crash, leak or read out of bounds. Includes are off (the
  * input could name any file), the allocator has a budget and the
  * number of entities read is bounded, so that nested arrays of big bodies
- * end in an error instead of exhausting the machine. Built with -fsanitize=fuzzer by tests/fuzz/CMakeLists.txt
- * (QMCGI_BUILD_FUZZERS, clang), and linked with replay.c to replay the
- * corpus under ctest. */
+ * end in an error instead of exhausting the machine. Built with
+ * -fsanitize=fuzzer by tests/fuzz/CMakeLists.txt (QMCGI_BUILD_FUZZERS, clang),
+ * and linked with replay.c to replay the corpus under ctest. */
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
