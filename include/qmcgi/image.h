@@ -193,7 +193,7 @@ QMC_API qmc_status qmc_image_read_hdr_memory(qmc_image **out,
  * truncated into. So |decoded - c| <= 0.5 * 2^(e-8) = 2^(e-9), and since
  * M >= 2^(e-1), |decoded - c| <= 2^-8 * M. The decoded value is exact in
  * float (9 significant bits, exponent within float's range).
- * A channel that was 0 decodes to 0.5 * 2^(E-136) (up to 2^-9 * M)
+ * A channel that was 0 decodes to 0.5 * 2^(E-136) (2^-9 M to 2^-8 M)
  * unless the whole pixel is 0: the price of the unbiased bucket centre.
  *
  * Thread-safe, no allocation. NULL pointers are not allowed.
