@@ -2,6 +2,7 @@
  * queries against brute force on hard point sets, estimates against
  * analytic fluxes, files, allocator hooks. */
 #include <float.h>
+#include <pthread.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -1500,6 +1501,108 @@ static void files_corrupt(void **state)
     remove(TMP_FILE);
 }
 
+/* ---- threads --------------------------------------------------------- */
+
+typedef struct thread_job {
+    const qmc_photonmap *m;
+    const float (*q)[3];
+    size_t nq;
+    size_t *range_counts; /* per query */
+    float *knn_last;      /* per query: the 20th distance */
+    double *irr;          /* per query */
+    int bad;
+} thread_job;
+
+static void *thread_run(void *arg)
+{
+    thread_job *j = arg;
+    qmc_photon out[20], scratch[30];
+    float d2[20], sd2[30];
+    qmc_photon_estimate_options o;
+    qmc_photon_estimate_options_default(&o);
+    o.k = 30;
+    o.scratch = scratch; /* per thread */
+    o.scratch_dist2 = sd2;
+    o.kernel = QMC_KERNEL_CONE;
+    for (size_t i = 0; i < j->nq; i++) {
+        size_t cnt = 0, found = 0;
+        double E[3];
+        if (qmc_photonmap_range(j->m, j->q[i], 0.05f, NULL, NULL, &cnt) !=
+                QMC_OK ||
+            qmc_photonmap_knn(j->m, j->q[i], 20, FLT_MAX, out, d2, &found) !=
+                QMC_OK ||
+            found != 20 ||
+            qmc_photonmap_irradiance(j->m, j->q[i], NZ, &o, E, NULL) !=
+                QMC_OK) {
+            j->bad = 1;
+            return NULL;
+        }
+        j->range_counts[i] = cnt;
+        j->knn_last[i] = d2[19];
+        j->irr[i] = E[0];
+    }
+    return NULL;
+}
+
+/* Queries from 4 threads at once on one map give exactly the results of
+ * one thread (the queries are const, allocate nothing and share no
+ * state). */
+static void concurrent_queries(void **state)
+{
+    (void)state;
+    const size_t n = 50000, nq = 3000;
+    const int nt = 4;
+    rng r = {314};
+    qmc_photonmap *m = new_map(QMC_PHOTONMAP_COMPACT);
+    float (*p)[3] = malloc(n * sizeof *p);
+    make_points(SET_CLUSTERED, n, p, &r);
+    for (size_t i = 0; i < n; i++)
+        assert_int_equal(qmc_photonmap_store(m, p[i], UP, ONE), QMC_OK);
+    assert_int_equal(qmc_photonmap_balance(m), QMC_OK);
+    float (*q)[3] = malloc(nq * sizeof *q);
+    for (size_t i = 0; i < nq; i++)
+        memcpy(q[i], p[rng_u64(&r) % n], sizeof q[i]);
+    size_t *rc = malloc((size_t)(nt + 1) * nq * sizeof *rc);
+    float *kl = malloc((size_t)(nt + 1) * nq * sizeof *kl);
+    double *ir = malloc((size_t)(nt + 1) * nq * sizeof *ir);
+    thread_job jobs[5];
+    for (int t = 0; t <= nt; t++) {
+        jobs[t].m = m;
+        jobs[t].q = (const float (*)[3])q;
+        jobs[t].nq = nq;
+        jobs[t].range_counts = rc + (size_t)t * nq;
+        jobs[t].knn_last = kl + (size_t)t * nq;
+        jobs[t].irr = ir + (size_t)t * nq;
+        jobs[t].bad = 0;
+    }
+    thread_run(&jobs[nt]); /* the reference, one thread */
+    pthread_t th[4];
+    for (int t = 0; t < nt; t++)
+        assert_int_equal(pthread_create(&th[t], NULL, thread_run, &jobs[t]),
+                         0);
+    for (int t = 0; t < nt; t++)
+        assert_int_equal(pthread_join(th[t], NULL), 0);
+    int same = 1;
+    size_t total = 0;
+    for (int t = 0; t <= nt; t++) {
+        same &= !jobs[t].bad;
+        for (size_t i = 0; i < nq; i++) {
+            same &= rc[(size_t)t * nq + i] == rc[(size_t)nt * nq + i];
+            same &= kl[(size_t)t * nq + i] == kl[(size_t)nt * nq + i];
+            same &= ir[(size_t)t * nq + i] == ir[(size_t)nt * nq + i];
+            total += rc[(size_t)t * nq + i];
+        }
+    }
+    free(rc);
+    free(kl);
+    free(ir);
+    free(q);
+    free(p);
+    qmc_photonmap_destroy(m);
+    assert_true(same);
+    assert_true(total > (size_t)(nt + 1) * nq); /* not vacuous */
+}
+
 /* ---- allocator ------------------------------------------------------- */
 
 static qmc_status build_with(qmc_test_alloc *t, qmc_photonmap_mode mode,
@@ -1611,6 +1714,7 @@ int main(void)
         cmocka_unit_test(estimate_invalid_arguments),
         cmocka_unit_test(files_roundtrip),
         cmocka_unit_test(files_corrupt),
+        cmocka_unit_test(concurrent_queries),
         cmocka_unit_test(allocator_counts_and_failures),
         cmocka_unit_test(range_knn_uniform),
         cmocka_unit_test(range_knn_clustered),

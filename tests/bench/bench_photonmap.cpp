@@ -437,7 +437,7 @@ std::vector<size_t> parse_list(const char *s)
 int main(int argc, char **argv)
 {
     std::vector<size_t> ns = {1000000, 4000000};
-    size_t nq = 100000, nb = 40;
+    size_t nq = 50000, nb = 20;
     int repeat = 5;
     for (int i = 1; i + 1 < argc; i += 2) {
         std::string a = argv[i];
