@@ -180,14 +180,16 @@ static inline uint32_t traverse(const qmc_bsp *t, const rayx *x, float tnear,
 
     for (;;) {
         qmc__bsp_node nd = nodes[node];
+        /* the interval widened by the slack, for the one-side tests */
+        float lo = t0 - SLACK * fabsf(t0), hi = t1 + SLACK * fabsf(t1);
         while ((nd.word & 3u) != QMC__BSP_LEAF) {
             const unsigned k = nd.word & 3u;
             const uint32_t c = nd.word >> 2;
             const float tp = (nd.u.split - x->org[k]) * x->inv[k];
             const uint32_t nearc = c + x->neg[k], farc = c + 1u - x->neg[k];
-            if (tp > t1 + SLACK * fabsf(t1)) {
+            if (tp > hi) {
                 node = nearc;
-            } else if (tp < t0 - SLACK * fabsf(t0)) {
+            } else if (tp < lo) {
                 node = farc;
             } else {
                 float m = tp > t0 ? tp : t0; /* NaN: t0 */
@@ -198,6 +200,7 @@ static inline uint32_t traverse(const qmc_bsp *t, const rayx *x, float tnear,
                 sp++;
                 node = nearc;
                 t1 = m;
+                hi = m + SLACK * fabsf(m);
             }
             nd = nodes[node];
         }

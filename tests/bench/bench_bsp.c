@@ -351,7 +351,7 @@ int main(int argc, char **argv)
     const char *path = NULL;
     int w = 1024, repeat = 5, nthreads = (int)sysconf(_SC_NPROCESSORS_ONLN);
     camera cam = {{0, 0, 0}, {0, 0, 1}, 45.0f};
-    int have_cam = 0;
+    int have_cam = 0, qmcgi_only = 0;
     qmc_bsp_options bo_opt;
     qmc_bsp_options_default(&bo_opt);
     for (int i = 1; i < argc; i++) {
@@ -367,6 +367,8 @@ int main(int argc, char **argv)
             bo_opt.leaf_size = (unsigned)atoi(argv[++i]);
         else if (!strcmp(argv[i], "--max-depth") && i + 1 < argc)
             bo_opt.max_depth = (unsigned)atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--qmcgi-only"))
+            qmcgi_only = 1; /* for profiling: skip Embree's ray runs */
         else if (!strcmp(argv[i], "--size") && i + 1 < argc)
             w = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--repeat") && i + 1 < argc)
@@ -461,13 +463,13 @@ int main(int argc, char **argv)
 
     /* the timed runs: [set][any][threads][lib] */
     double *v[2][2][2][2];
-    size_t nh[2][2][2];
+    size_t nh[2][2][2] = {{{0}}};
     for (int a = 0; a < 2; a++)
         for (int b = 0; b < 2; b++)
             for (int c = 0; c < 2; c++)
                 for (int d = 0; d < 2; d++) {
                     v[a][b][c][d] =
-                        (double *)malloc((size_t)repeat * sizeof(double));
+                        (double *)calloc((size_t)repeat, sizeof(double));
                     if (!v[a][b][c][d])
                         die("out of memory");
                 }
@@ -475,7 +477,7 @@ int main(int argc, char **argv)
         for (int s = 0; s < 2; s++)
             for (int any = 0; any < 2; any++)
                 for (int th = 0; th < 2; th++)
-                    for (int l = 0; l < 2; l++) {
+                    for (int l = 0; l < 2 - qmcgi_only; l++) {
                         const qmc_ray *rays = s ? inc : prim;
                         size_t n = s ? ni : np;
                         v[s][any][th][l][r] =
