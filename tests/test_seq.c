@@ -666,6 +666,11 @@ static void simd_and_portable_steps_agree(void **state)
                         assert_memory_equal(x, y, dims[d] * sizeof *x);
                     }
                     check_run(b, starts[t], 150);
+                    for (uint64_t i = starts[t]; i < starts[t] + 300; i += 7) {
+                        assert_int_equal(qmc_seq_point(a, i, x), QMC_OK);
+                        assert_int_equal(qmc_seq_point(b, i, y), QMC_OK);
+                        assert_memory_equal(x, y, dims[d] * sizeof *x);
+                    }
                 }
                 free(x);
                 free(y);

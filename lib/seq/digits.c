@@ -278,9 +278,51 @@ static void hammersley_first(const qmc_seq *s, uint64_t i, double *x)
         x[0] = (double)i / (double)s->point_count;
 }
 
+/* y[k] = RN(R[k] / b^K) for the digit coordinates j0 .. j0+n-1, every
+ * tail 0: one division each, or the FMA form of halton_block_scalar. */
+static void halton_assemble_generic(const qmc_seq *s, const uint64_t *R,
+                                    unsigned j0, unsigned n, double *y)
+{
+    for (unsigned k = 0; k < n; k++)
+        y[k] = qmc__u52_to_double(R[k]) / s->halton_bK[j0 + k];
+}
+
+#if QMC__X86_DISPATCH
+__attribute__((target("avx2,fma"))) static void
+halton_assemble_avx2(const qmc_seq *s, const uint64_t *restrict R,
+                     unsigned j0, unsigned n, double *restrict y)
+{
+    const double *restrict inv = s->halton_inv_bK + j0;
+    const double *restrict bK = s->halton_bK + j0;
+    for (unsigned k = 0; k < n; k++) {
+        double a = qmc__u52_to_double(R[k]);
+        double q = a * inv[k];
+        y[k] = fma(fma(-q, bK[k], a), inv[k], q);
+    }
+}
+#endif
+
 static void halton_point(const qmc_seq *s, uint64_t i, unsigned first,
                          unsigned count, double *x)
 {
+    if (s->scramble == QMC_SCRAMBLE_NONE && i < s->halton_min_bK) {
+        /* every coordinate exact: the digits first, the quotients after,
+         * side by side */
+        enum { CHUNK = 64 };
+        uint64_t R[CHUNK];
+        unsigned j = first;
+        for (; j < first + count && j < s->first_digit_coord; j++)
+            hammersley_first(s, i, x + (j - first));
+        while (j < first + count) {
+            unsigned n = first + count - j < CHUNK ? first + count - j : CHUNK;
+            unsigned jd = j - s->first_digit_coord;
+            for (unsigned k = 0; k < n; k++)
+                R[k] = unscrambled_R(&s->dd[jd + k], i);
+            s->halton_assemble(s, R, jd, n, x + (j - first));
+            j += n;
+        }
+        return;
+    }
     for (unsigned j = first; j < first + count; j++) {
         if (j < s->first_digit_coord)
             hammersley_first(s, i, x + (j - first));
@@ -615,6 +657,7 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
 void qmc__halton_use_portable(qmc_seq *s)
 {
     s->halton_step = halton_step_generic;
+    s->halton_assemble = halton_assemble_generic;
 }
 
 qmc_status qmc__halton_init(qmc_seq *s)
@@ -639,9 +682,12 @@ qmc_status qmc__halton_init(qmc_seq *s)
                             qmc__hash3(s->seed, j, 0x4a4c54), s->scramble);
     s->ops = &halton_ops;
     s->halton_step = halton_step_generic;
+    s->halton_assemble = halton_assemble_generic;
 #if QMC__X86_DISPATCH
-    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
         s->halton_step = halton_step_avx2;
+        s->halton_assemble = halton_assemble_avx2;
+    }
 #endif
     if (s->scramble == QMC_SCRAMBLE_NONE)
         s->steps = halton_steps_unscrambled;

@@ -51,7 +51,7 @@ static inline uint64_t qmc__divmod(const qmc__divider *v, uint64_t n,
 {
     uint64_t q = qmc__mulhi64(n, v->m);
     uint64_t r = n - q * v->d;
-    if (r >= v->d) {
+    if (r >= v->d) { /* rare: a predictable branch keeps the chain short */
         q++;
         r -= v->d;
     }
@@ -183,6 +183,9 @@ struct qmc_seq {
     /* the unscrambled cursor step, chosen for the CPU at creation */
     void (*halton_step)(const struct qmc_seq *s, void *cursor, uint64_t i,
                         double *y);
+    /* y[k] = R[k] / b^K of digit coordinates j0.. (random access) */
+    void (*halton_assemble)(const struct qmc_seq *s, const uint64_t *R,
+                            unsigned j0, unsigned n, double *y);
     unsigned first_digit_coord;
     uint64_t point_count; /* Hammersley's N */
     double inv_count;
