@@ -372,18 +372,13 @@ static void check_ray(const qmc_bsp *t, const ref_scene *s, const qmc_ray *r,
 
 /* ---- scenes ------------------------------------------------------------- */
 
-typedef struct scene {
-    float *xyz;
-    size_t nverts;
-    uint32_t *tri;
-    size_t ntris;
-} scene;
+/* A triangle mesh in malloc'ed arrays, the same as the meshes read from
+ * files. */
+typedef bsp_mesh scene;
 
 static void scene_free(scene *s)
 {
-    free(s->xyz);
-    free(s->tri);
-    memset(s, 0, sizeof *s);
+    bsp_mesh_free(s);
 }
 
 /* n random triangles of about `size` in the cube [0, 1]^3 scaled by scale
@@ -550,6 +545,26 @@ static void compare_random(const qmc_bsp *t, const ref_scene *rs,
     assert_int_equal(cs.clear, cs.clear_same);
 }
 
+/* Build s with o, check the tree's structure, compare nrays rays with the
+ * reference, free the tree. */
+static void check_scene(const scene *s, const qmc_bsp_options *o,
+                        uint64_t seed, size_t nrays, double min_clear)
+{
+    ref_scene rs;
+    ref_build(&rs, s->xyz, s->tri, s->ntris);
+    qmc_bsp *t = build(s, o);
+    check_tree(t, &rs);
+    if (o && o->max_depth) {
+        qmc_bsp_stats st;
+        st.struct_size = sizeof st;
+        assert_int_equal(qmc_bsp_stats_get(t, &st), QMC_OK);
+        assert_true(st.depth <= o->max_depth);
+    }
+    compare_random(t, &rs, seed, nrays, min_clear);
+    qmc_bsp_destroy(t);
+    ref_free(&rs);
+}
+
 /* ---- tests -------------------------------------------------------------- */
 
 static void one_triangle_by_hand(void **state)
@@ -646,14 +661,7 @@ static void random_soups_match_brute_force(void **state)
     } cases[] = {{1000, 0.1f}, {20000, 0.02f}, {300, 0.6f}};
     for (size_t c = 0; c < 3; c++) {
         scene s = soup(11 + c, cases[c].n, cases[c].size, 1.0f, 0.0f);
-        ref_scene rs;
-        ref_build(&rs, s.xyz, s.tri, s.ntris);
-        qmc_bsp *t = build(&s, NULL);
-        check_tree(t, &rs);
-        size_t m = c == 1 ? nrays / 20 : nrays;
-        compare_random(t, &rs, 100 + c, m, 0.95);
-        qmc_bsp_destroy(t);
-        ref_free(&rs);
+        check_scene(&s, NULL, 100 + c, c == 1 ? nrays / 20 : nrays, 0.95);
         scene_free(&s);
     }
 }
@@ -662,8 +670,6 @@ static void every_option_gives_the_same_answers(void **state)
 {
     (void)state;
     scene s = soup(5, 2000, 0.08f, 1.0f, 0.0f);
-    ref_scene rs;
-    ref_build(&rs, s.xyz, s.tri, s.ntris);
     qmc_bsp_options o[7];
     for (int i = 0; i < 7; i++)
         qmc_bsp_options_default(&o[i]);
@@ -676,18 +682,8 @@ static void every_option_gives_the_same_answers(void **state)
     o[5].cost_traversal = 5.0f;
     o[6].copy_vertices = 1;
     o[6].cost_intersect = 0.1f;
-    for (int i = 0; i < 7; i++) {
-        qmc_bsp *t = build(&s, &o[i]);
-        check_tree(t, &rs);
-        qmc_bsp_stats st;
-        st.struct_size = sizeof st;
-        assert_int_equal(qmc_bsp_stats_get(t, &st), QMC_OK);
-        if (i == 4)
-            assert_true(st.depth <= 3);
-        compare_random(t, &rs, 200 + (uint64_t)i, 3000, 0.95);
-        qmc_bsp_destroy(t);
-    }
-    ref_free(&rs);
+    for (int i = 0; i < 7; i++)
+        check_scene(&s, &o[i], 200 + (uint64_t)i, 3000, 0.95);
     scene_free(&s);
 }
 
@@ -741,14 +737,10 @@ static void tiny_and_huge_scenes(void **state)
                                {1e-6f, 1e-3f}, {1e6f, -3e6f}};
     for (size_t c = 0; c < sizeof scales / sizeof scales[0]; c++) {
         scene s = soup(21 + c, 1000, 0.1f, scales[c][0], scales[c][1]);
-        ref_scene rs;
-        ref_build(&rs, s.xyz, s.tri, s.ntris);
-        qmc_bsp *t = build(&s, NULL);
-        check_tree(t, &rs);
         fprintf(stderr, "scale %g shift %g\n", scales[c][0], scales[c][1]);
-        compare_random(t, &rs, 300 + c, 10000, c == 2 || c == 3 ? 0.7 : 0.9);
-        qmc_bsp_destroy(t);
-        ref_free(&rs);
+        /* small triangles far from the origin: more rays near an edge in
+         * float terms, fewer clear cases */
+        check_scene(&s, NULL, 300 + c, 10000, c == 2 || c == 3 ? 0.7 : 0.9);
         scene_free(&s);
     }
 }
@@ -1602,7 +1594,7 @@ static void shared_meshes_match_brute_force(void **state)
             continue;
         }
         found++;
-        scene s = {mesh.xyz, mesh.nverts, mesh.tri, mesh.ntris};
+        const scene s = mesh;
         ref_scene rs;
         ref_build(&rs, s.xyz, s.tri, s.ntris);
         qmc_bsp *t = build(&s, NULL);

@@ -239,6 +239,14 @@ static inline uint32_t traverse(const qmc_bsp *t, const rayx *x, float tnear,
     return best;
 }
 
+/* Set up the ray and clip it to the root box: 0 when it cannot hit. */
+static inline int begin(const qmc_bsp *t, const qmc_ray *r, rayx *x,
+                        float *t0, float *t1)
+{
+    return t->stats.references > 0 && ray_setup(r, x) &&
+           clip_root(t, x, r->tnear, r->tfar, t0, t1);
+}
+
 int qmc_bsp_intersect(const qmc_bsp *t, const qmc_ray *r, qmc_hit *h)
 {
     if (h)
@@ -247,8 +255,7 @@ int qmc_bsp_intersect(const qmc_bsp *t, const qmc_ray *r, qmc_hit *h)
         return 0;
     rayx x;
     float t0, t1;
-    if (t->stats.references == 0 || !ray_setup(r, &x) ||
-        !clip_root(t, &x, r->tnear, r->tfar, &t0, &t1))
+    if (!begin(t, r, &x, &t0, &t1))
         return 0;
     float bt, bu, bv;
     const float *v = NULL;
@@ -283,8 +290,7 @@ int qmc_bsp_occluded(const qmc_bsp *t, const qmc_ray *r)
         return 0;
     rayx x;
     float t0, t1;
-    if (t->stats.references == 0 || !ray_setup(r, &x) ||
-        !clip_root(t, &x, r->tnear, r->tfar, &t0, &t1))
+    if (!begin(t, r, &x, &t0, &t1))
         return 0;
     float bt, bu, bv;
     const float *v = NULL;
