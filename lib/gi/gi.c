@@ -362,8 +362,10 @@ qmc_status qmc__gi_parallel(unsigned threads, size_t count,
 static unsigned decide_effects(const qmc_scene_info *info)
 {
     unsigned e = QMC_GI_EMISSION;
+    if (info->has_diffuse || info->has_specular)
+        e |= QMC_GI_DIRECT;
     if (info->has_diffuse)
-        e |= QMC_GI_DIRECT | QMC_GI_INDIRECT;
+        e |= QMC_GI_INDIRECT;
     if (info->has_specular)
         e |= QMC_GI_SPECULAR | QMC_GI_PHOTONS;
     if (info->has_specular && info->has_diffuse)

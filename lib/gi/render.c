@@ -110,13 +110,19 @@ static void add_scaled(double acc[3], const double v[3], double w)
         acc[c] += w * v[c];
 }
 
-/* Direct diffuse light at s: one emitter point per sample, u[0..2]. */
+/* Direct light at s through the diffuse and glossy lobes (the mirror, a
+ * delta, only through the specular recursion): one emitter point per
+ * sample, u[0..2]. */
 static void direct_light(const qmc_gi *g, const surface *s, const double *u,
                          unsigned samples, double out[3], uint64_t *rays)
 {
     const qmc__gi_material *m = &g->mat[s->material];
-    if (!m->diffuse || samples == 0)
+    if (!m->full || samples == 0)
         return;
+    qmc_ward_frame fr;
+    qmc_ward_frame_from_normal(&fr, s->n);
+    double wo[3];
+    qmc_ward_frame_to_local(&fr, s->wo, wo);
     static const double golden[3] = {0.6180339887498949, 0.7548776662466927,
                                      0.5698402909980532};
     double sum[3] = {0, 0, 0};
@@ -141,8 +147,11 @@ static void direct_light(const qmc_gi *g, const surface *s, const double *u,
         if (!qmc__gi_visible(g, s->p, s->n, q, nq))
             continue;
         double geo = cx * cy / d2 * e->area / e->prob;
+        double wi[3] = {d[0] * inv, d[1] * inv, d[2] * inv}, li[3], f[3];
+        qmc_ward_frame_to_local(&fr, wi, li);
+        qmc_ward_eval(m->full, li, wo, f);
         for (int c = 0; c < 3; c++)
-            sum[c] += m->rho_d[c] / QMC__GI_PI * e->radiance[c] * geo;
+            sum[c] += f[c] * e->radiance[c] * geo;
     }
     add_scaled(out, sum, 1.0 / samples);
 }
@@ -152,7 +161,7 @@ static void direct_light(const qmc_gi *g, const surface *s, const double *u,
 static void photon_brdf(const float wi[3], const float wo[3], const float n[3],
                         void *user, double f[3])
 {
-    const qmc__gi_material *m = user;
+    const qmc_ward *brdf = user;
     double nd[3] = {n[0], n[1], n[2]};
     qmc_ward_frame fr;
     qmc_ward_frame_from_normal(&fr, nd);
@@ -160,15 +169,16 @@ static void photon_brdf(const float wi[3], const float wo[3], const float n[3],
     double li[3], lo[3];
     qmc_ward_frame_to_local(&fr, a, li);
     qmc_ward_frame_to_local(&fr, b, lo);
-    qmc_ward_eval(m->full, li, lo, f);
+    qmc_ward_eval(brdf, li, lo, f);
 }
 
+/* The radiance s reflects towards s->wo, estimated from the photons in
+ * the ball: through `brdf` (the full material, or its glossy lobe). */
 static void photon_radiance(const render_ctx *ctx, const surface *s,
-                            double out[3])
+                            const qmc_ward *brdf, double out[3])
 {
     const qmc_gi *g = ctx->g;
-    const qmc__gi_material *m = &g->mat[s->material];
-    if (!g->photons || !m->full)
+    if (!g->photons || !brdf)
         return;
     qmc_photon_estimate_options eo;
     qmc_photon_estimate_options_default(&eo);
@@ -178,7 +188,7 @@ static void photon_radiance(const render_ctx *ctx, const surface *s,
     float wo[3] = {(float)s->wo[0], (float)s->wo[1], (float)s->wo[2]};
     double L[3] = {0, 0, 0};
     if (qmc_photonmap_radiance(g->photons, x, n, wo, &eo, photon_brdf,
-                               (void *)m, L, NULL) == QMC_OK)
+                               (void *)brdf, L, NULL) == QMC_OK)
         add_scaled(out, L, 1.0);
 }
 
@@ -241,17 +251,24 @@ static void indirect_mean(const qmc_gi *g, const surface *s, unsigned first,
 
 /* Radiance leaving s towards s->wo, without the indirect diffuse term when
  * `primary` (the buffer adds it), with it otherwise. level = specular
- * recursion level of s. */
+ * bounces taken to reach s; `emission` = whether s's own emission counts
+ * (not after a glossy bounce, whose direct light the shadow rays of the
+ * surface before already took). At the last level the photons estimate
+ * all the light s reflects, with its full BRDF. */
 static void shade(const render_ctx *ctx, const surface *s, const double *u,
-                  unsigned level, int primary, double out[3], uint64_t *rays,
-                  uint64_t *indirect_rays)
+                  unsigned level, int primary, int emission, double out[3],
+                  uint64_t *rays, uint64_t *indirect_rays)
 {
     const qmc_gi *g = ctx->g;
     const qmc__gi_material *m = &g->mat[s->material];
     if (!visible_side(g, s))
         return;
-    if (m->emits)
+    if (m->emits && emission)
         add_scaled(out, m->emission, 1.0);
+    if (level > 0 && level >= g->opt.specular_depth) {
+        photon_radiance(ctx, s, m->full, out);
+        return;
+    }
     direct_light(g, s, u + 2, g->opt.direct_samples, out, rays);
     if (!primary && m->diffuse) {
         double mean[3] = {0, 0, 0};
@@ -268,8 +285,8 @@ static void shade(const render_ctx *ctx, const surface *s, const double *u,
     caustics(ctx, s, out);
     if (!m->specular)
         return;
-    if (level >= g->opt.specular_depth) {
-        photon_radiance(ctx, s, out);
+    if (level >= g->opt.specular_depth) { /* specular_depth 0 */
+        photon_radiance(ctx, s, m->lobe, out);
         return;
     }
     qmc_ward_frame f;
@@ -288,7 +305,8 @@ static void shade(const render_ctx *ctx, const surface *s, const double *u,
     if (!next_surface(g, s, dir, &y, rays))
         return;
     double L[3] = {0, 0, 0};
-    shade(ctx, &y, u, level + 1, 0, L, rays, indirect_rays);
+    shade(ctx, &y, u, level + 1, 0, r.lobe == QMC_WARD_LOBE_MIRROR, L, rays,
+          indirect_rays);
     for (int c = 0; c < 3; c++)
         out[c] += r.weight[c] * L[c];
 }
@@ -331,7 +349,7 @@ static void render_row(void *arg, unsigned worker, size_t item)
             if (!hit_surface(g, ctx->org, dir, &s, &t))
                 continue;
             double L[3] = {0, 0, 0};
-            shade(ctx, &s, u, 0, 1, L, rays, irays);
+            shade(ctx, &s, u, 0, 1, 1, L, rays, irays);
             add_scaled(sum, L, 1.0);
             if (k == 0 && visible_side(g, &s)) {
                 const qmc__gi_material *m = &g->mat[s.material];
