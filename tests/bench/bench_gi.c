@@ -22,24 +22,8 @@
 #include <qmcgi/gi.h>
 #include <qmcgi/scene.h>
 
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
+#include "bench_util.h"
 
-static int cmp(const void *a, const void *b)
-{
-    double u = *(const double *)a, v = *(const double *)b;
-    return (u > v) - (u < v);
-}
-
-static double median(double *v, int n)
-{
-    qsort(v, (size_t)n, sizeof *v, cmp);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 static uint64_t rng = 0x9e3779b97f4a7c15ULL;
 static double uniform(void)
@@ -219,7 +203,7 @@ int main(int argc, char **argv)
             t_filter[r] = rs.seconds_indirect_filter;
             render_rays = (double)rs.rays;
             qmc_gi_destroy(g);
-            double t0 = now();
+            double t0 = bench_now();
             qmc_hit h;
             size_t hits = 0;
             for (size_t i = 0; rays && i < nrays; i++) {
@@ -227,11 +211,11 @@ int main(int argc, char **argv)
                 qmc_ray_offset(rays[i].org, normals + 3 * i, ray.org);
                 hits += (size_t)qmc_bsp_intersect(bsp, &ray, &h);
             }
-            t_bsp[r] = now() - t0;
+            t_bsp[r] = bench_now() - t0;
             if (hits == (size_t)-1)
                 puts("");
         }
-        double pass = median(t_pass, repeat), bspt = median(t_bsp, repeat);
+        double pass = bench_median(t_pass, repeat), bspt = bench_median(t_bsp, repeat);
         double pass_rate = rays_per_path * (double)paths / pass;
         double bsp_rate = (double)nrays / bspt;
         const char *name = strrchr(argv[a], '/');
@@ -239,7 +223,7 @@ int main(int argc, char **argv)
         printf("%-14s %8zu %9.0f %9.2f %9.2f %9.2f %6.1f%% %8.3f %8.3f %8.2f\n",
                name, nt, (double)paths / pass, rays_per_path, pass_rate * 1e-6,
                bsp_rate * 1e-6, 100.0 * (1.0 - pass_rate / bsp_rate),
-               median(t_render, repeat), median(t_filter, repeat),
+               bench_median(t_render, repeat), bench_median(t_filter, repeat),
                render_rays * 1e-6);
         free(img);
         free(rays);

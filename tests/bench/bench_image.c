@@ -25,24 +25,8 @@
 #include <stb_image.h>
 #include <stb_image_write.h>
 
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
+#include "bench_util.h"
 
-static int cmp(const void *a, const void *b)
-{
-    double u = *(const double *)a, v = *(const double *)b;
-    return (u > v) - (u < v);
-}
-
-static double median(double *v, int n)
-{
-    qsort(v, (size_t)n, sizeof *v, cmp);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 static uint64_t rng = 88172645463325252ULL;
 static double rnd01(void)
@@ -184,19 +168,19 @@ int main(int argc, char **argv)
         /* the five operations interleaved, so that both libraries see the
          * same load on a shared machine */
         for (int r = 0; r < R; r++) {
-            double t0 = now();
+            double t0 = bench_now();
             qmc_image_write_hdr_memory(img, buf, cap, &size, NULL);
-            double t1 = now();
+            double t1 = bench_now();
             sb.len = 0;
             stbi_write_hdr_to_func(mem_write, &sb, W, H, 3,
                                    qmc_image_data_const(img));
-            double t2 = now();
+            double t2 = bench_now();
             qmc_image_read_hdr_memory(&back, buf, size, NULL, NULL, NULL);
-            double t3 = now();
+            double t3 = bench_now();
             sf = stbi_loadf_from_memory(buf, (int)size, &x, &y, &comp, 3);
-            double t4 = now();
+            double t4 = bench_now();
             qmc_image_tonemap(img, NULL, ldr, 0);
-            double t5 = now();
+            double t5 = bench_now();
             qmc_image_destroy(back);
             stbi_image_free(sf);
             t[0 * R + r] = t1 - t0;
@@ -205,9 +189,9 @@ int main(int argc, char **argv)
             t[3 * R + r] = t4 - t3;
             t[4 * R + r] = t5 - t4;
         }
-        double enc_q = median(t, R), enc_s = median(t + R, R);
-        double dec_q = median(t + 2 * R, R), dec_s = median(t + 3 * R, R);
-        double tm = median(t + 4 * R, R);
+        double enc_q = bench_median(t, R), enc_s = bench_median(t + R, R);
+        double dec_q = bench_median(t + 2 * R, R), dec_s = bench_median(t + 3 * R, R);
+        double tm = bench_median(t + 4 * R, R);
         printf("%-8s %-22s %10.1f %10.1f %8.2f\n", name, "encode Mpx/s",
                mpx / enc_q, mpx / enc_s, enc_s / enc_q);
         printf("%-8s %-22s %10.1f %10.1f %8.2f\n", name, "decode Mpx/s",

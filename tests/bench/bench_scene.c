@@ -19,31 +19,15 @@
 
 #include <qmcgi/scene.h>
 
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
+#include "bench_util.h"
 
-static int cmp(const void *a, const void *b)
-{
-    double u = *(const double *)a, v = *(const double *)b;
-    return (u > v) - (u < v);
-}
-
-static double median(double *v, int n)
-{
-    qsort(v, (size_t)n, sizeof *v, cmp);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 static volatile double sink;
 
 /* Read the file and strtod every number-like word; -1 if unreadable. */
 static double baseline(const char *path, size_t *bytes, int *has_include)
 {
-    double t0 = now();
+    double t0 = bench_now();
     FILE *f = fopen(path, "rb");
     if (!f)
         return -1;
@@ -81,7 +65,7 @@ static double baseline(const char *path, size_t *bytes, int *has_include)
     sink = acc;
     free(b);
     *bytes = n;
-    return now() - t0;
+    return bench_now() - t0;
 }
 
 int main(int argc, char **argv)
@@ -156,9 +140,9 @@ int main(int argc, char **argv)
             tb[r] = baseline(files[i], &bytes, &inc);
             qmc_scene *s = NULL;
             qmc_error_info e;
-            double t0 = now();
+            double t0 = bench_now();
             qmc_status st = qmc_scene_load_mgf(&s, files[i], &e);
-            t[r] = now() - t0;
+            t[r] = bench_now() - t0;
             if (st != QMC_OK) {
                 char b[600];
                 qmc_error_format(&e, b, sizeof b);
@@ -193,7 +177,7 @@ int main(int argc, char **argv)
             if (in.closed)
                 eff[p++] = 'c';
             eff[p] = 0;
-            double ml = median(t, repeat) * 1e3, mb = median(tb, repeat) * 1e3;
+            double ml = bench_median(t, repeat) * 1e3, mb = bench_median(tb, repeat) * 1e3;
             char base[32] = "-", ratio[32] = "-";
             if (!inc) {
                 snprintf(base, sizeof base, "%.3f", mb);

@@ -17,26 +17,8 @@
 #include <gsl/gsl_qrng.h>
 #include <qmcgi/seq.h>
 
-static double now(void)
-{
-    struct timespec t;
-    /* CPU time of this thread: a busy machine that takes the core away
-     * does not count, only what the generator itself costs */
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
+#include "bench_util.h"
 
-static int cmp(const void *a, const void *b)
-{
-    double u = *(const double *)a, v = *(const double *)b;
-    return (u > v) - (u < v);
-}
-
-static double median(double *v, int n)
-{
-    qsort(v, (size_t)n, sizeof *v, cmp);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 static volatile double sink;
 
@@ -49,18 +31,18 @@ static double run_once(mode m, const gsl_qrng_type *gt, qmc_seq_kind kind,
     double acc = 0, t0, t1;
     if (m == GSL_RUN) {
         gsl_qrng *q = gsl_qrng_alloc(gt, d);
-        t0 = now();
+        t0 = bench_cpu_now();
         for (size_t i = 0; i < points; i++) {
             gsl_qrng_get(q, buf);
             acc += buf[d - 1];
         }
-        t1 = now();
+        t1 = bench_cpu_now();
         gsl_qrng_free(q);
     } else {
         qmc_seq *s;
         if (qmc_seq_create(&s, kind, d, NULL) != QMC_OK)
             exit(1);
-        t0 = now();
+        t0 = bench_cpu_now();
         if (m == NEXT) {
             for (size_t i = 0; i < points; i++) {
                 qmc_seq_next(s, buf);
@@ -79,7 +61,7 @@ static double run_once(mode m, const gsl_qrng_type *gt, qmc_seq_kind kind,
                 acc += buf[n * d - 1];
             }
         }
-        t1 = now();
+        t1 = bench_cpu_now();
         qmc_seq_destroy(s);
     }
     sink = acc;
@@ -120,9 +102,9 @@ int main(int argc, char **argv)
                     t[m][r] = run_once((mode)m, gt, k, d, n, buf);
             const char *labels[] = {"gsl_qrng_get", "qmc_seq_next",
                                     "qmc_seq_point", "qmc_seq_points(1024)"};
-            double g = median(t[0], repeat) * 1e9 / (double)n;
+            double g = bench_median(t[0], repeat) * 1e9 / (double)n;
             for (int m = 0; m < 4; m++) {
-                double ns = median(t[m], repeat) * 1e9 / (double)n;
+                double ns = bench_median(t[m], repeat) * 1e9 / (double)n;
                 printf("%-7s %4u %-22s %10.2f %10.3f %8.2fx\n", name, d,
                        labels[m], ns, ns / d, g / ns);
             }

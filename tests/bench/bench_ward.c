@@ -25,28 +25,12 @@
 
 #include <qmcgi/ward.h>
 
+#include "bench_util.h"
+
 #include "ward_textbook.h"
 
 #define PI 3.14159265358979323846
 
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-static int cmp(const void *a, const void *b)
-{
-    double u = *(const double *)a, v = *(const double *)b;
-    return (u > v) - (u < v);
-}
-
-static double median(double *v, int n)
-{
-    qsort(v, (size_t)n, sizeof *v, cmp);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 static double radical_inverse(unsigned base, uint64_t i)
 {
@@ -126,7 +110,7 @@ static double run_once(op o, int lib, const qmc_ward *w, const base_brdf *b,
                        const inputs *in, int loops)
 {
     double acc = 0;
-    double t0 = now();
+    double t0 = bench_now();
     for (int l = 0; l < loops; l++)
         for (size_t i = 0; i < in->n; i++) {
             const double *wo = in->wo + 3 * i, *wi = in->wi + 3 * i;
@@ -151,7 +135,7 @@ static double run_once(op o, int lib, const qmc_ward *w, const base_brdf *b,
                 }
             }
         }
-    double t1 = now();
+    double t1 = bench_now();
     sink = acc;
     return t1 - t0;
 }
@@ -170,9 +154,9 @@ static void measure(op o, const qmc_ward *w, const base_brdf *b,
         q[r] = tb[r] / tl[r];
     }
     double calls = (double)in->n * loops * 1e-6;
-    *m_lib = calls / median(tl, repeat);
-    *m_base = calls / median(tb, repeat);
-    *speedup = median(q, repeat);
+    *m_lib = calls / bench_median(tl, repeat);
+    *m_base = calls / bench_median(tb, repeat);
+    *speedup = bench_median(q, repeat);
 }
 
 /* Largest relative difference of library and baseline on the inputs
@@ -346,13 +330,13 @@ int main(int argc, char **argv)
         double wo[3] = {0.6, 0, 0.8}, out[3], t[64];
         uint64_t n = 1 << 20;
         for (int r = 0; r < repeat; r++) {
-            double t0 = now();
+            double t0 = bench_now();
             qmc_ward_albedo_sobol(w, wo, n, out);
-            t[r] = now() - t0;
+            t[r] = bench_now() - t0;
             sink = out[0];
         }
         printf("%-9s %-7s %12.2f %12s %9s %10s\n", "balanced", "albedo",
-               (double)n / median(t, repeat) * 1e-6, "-", "-", "-");
+               (double)n / bench_median(t, repeat) * 1e-6, "-", "-", "-");
         qmc_ward_destroy(w);
     }
     free(in.wo);
