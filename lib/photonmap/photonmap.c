@@ -542,6 +542,20 @@ typedef struct pm_pending {
     float dist2; /* sum of the squared offsets */
 } pm_pending;
 
+/* Fill *e with the far child `far` of a node split along a at signed
+ * distance d = q[a] - plane from the query, whose parent cell has the
+ * offsets off: the offset along a grows to |d|, the others stay. */
+static inline void far_cell(pm_pending *e, size_t far, const float off[3],
+                            int a, float d)
+{
+    e->node = (uint32_t)far;
+    e->off[0] = a == 0 ? d : off[0];
+    e->off[1] = a == 1 ? d : off[1];
+    e->off[2] = a == 2 ? d : off[2];
+    e->dist2 = e->off[0] * e->off[0] + e->off[1] * e->off[1] +
+               e->off[2] * e->off[2];
+}
+
 qmc_status qmc_photonmap_range(const qmc_photonmap *m, const float c[3],
                                float r, qmc_photon_visit visit, void *user,
                                size_t *count)
@@ -579,18 +593,8 @@ qmc_status qmc_photonmap_range(const qmc_photonmap *m, const float c[3],
             float d = q[a] - p->pos[a];
             size_t near = d < 0.0f ? l : l + 1, far = d < 0.0f ? l + 1 : l;
             if (far < n) {
-                /* the far cell: the offset along a grows to |d| */
-                float o0 = a == 0 ? d : off[0], o1 = a == 1 ? d : off[1],
-                      o2 = a == 2 ? d : off[2];
-                float cd = o0 * o0 + o1 * o1 + o2 * o2;
-                if (cd <= r2) {
-                    stack[sp].node = (uint32_t)far;
-                    stack[sp].dist2 = cd;
-                    stack[sp].off[0] = o0;
-                    stack[sp].off[1] = o1;
-                    stack[sp].off[2] = o2;
-                    sp++;
-                }
+                far_cell(&stack[sp], far, off, a, d);
+                sp += stack[sp].dist2 <= r2;
             }
             if (near < n) {
                 i = near; /* the near cell keeps the offsets */
@@ -614,6 +618,28 @@ qmc_status qmc_photonmap_range(const qmc_photonmap *m, const float c[3],
  * idx + j * stride bytes: so a caller's qmc_photon array can hold it in its
  * flags fields. */
 #define HIDX(j) (*(uint32_t *)(void *)(idx + (size_t)(j) * stride))
+
+/* Put (d2, index) at the top of the max-heap hd[0..len) and sift it down
+ * to its place. */
+static inline void sift_down(float *hd, char *idx, size_t stride, size_t len,
+                             float d2, uint32_t index)
+{
+    size_t j = 0;
+    for (;;) {
+        size_t ch = 2 * j + 1;
+        if (ch >= len)
+            break;
+        if (ch + 1 < len && hd[ch + 1] > hd[ch])
+            ch++;
+        if (hd[ch] <= d2)
+            break;
+        hd[j] = hd[ch];
+        HIDX(j) = HIDX(ch);
+        j = ch;
+    }
+    hd[j] = d2;
+    HIDX(j) = index;
+}
 
 static size_t knn_core(const qmc_photonmap *m, const float c[3], size_t k,
                        float max_r, float *hd, char *idx, size_t stride)
@@ -650,22 +676,8 @@ static size_t knn_core(const qmc_photonmap *m, const float c[3], size_t k,
                     bound = hd[0];
             }
         } else if (d2 < bound) {
-            /* replace the top, sift down */
-            size_t j = 0;
-            for (;;) {
-                size_t ch = 2 * j + 1;
-                if (ch >= k)
-                    break;
-                if (ch + 1 < k && hd[ch + 1] > hd[ch])
-                    ch++;
-                if (hd[ch] <= d2)
-                    break;
-                hd[j] = hd[ch];
-                HIDX(j) = HIDX(ch);
-                j = ch;
-            }
-            hd[j] = d2;
-            HIDX(j) = (uint32_t)i;
+            /* replace the top */
+            sift_down(hd, idx, stride, k, d2, (uint32_t)i);
             bound = hd[0];
         }
         size_t l = 2 * i + 1;
@@ -674,17 +686,9 @@ static size_t knn_core(const qmc_photonmap *m, const float c[3], size_t k,
             float d = q[a] - p->pos[a];
             size_t near = d < 0.0f ? l : l + 1, far = d < 0.0f ? l + 1 : l;
             if (far < n) {
-                float o0 = a == 0 ? d : off[0], o1 = a == 1 ? d : off[1],
-                      o2 = a == 2 ? d : off[2];
-                float cd = o0 * o0 + o1 * o1 + o2 * o2;
-                if (cnt < k ? cd <= bound : cd < bound) {
-                    stack[sp].node = (uint32_t)far;
-                    stack[sp].off[0] = o0;
-                    stack[sp].off[1] = o1;
-                    stack[sp].off[2] = o2;
-                    stack[sp].dist2 = cd;
-                    sp++;
-                }
+                far_cell(&stack[sp], far, off, a, d);
+                float cd = stack[sp].dist2;
+                sp += cnt < k ? cd <= bound : cd < bound;
             }
             if (near < n) {
                 i = near; /* the near cell keeps the offsets */
@@ -712,23 +716,7 @@ done:
     for (size_t end = cnt; end > 1; end--) {
         float td = hd[0];
         uint32_t ti = HIDX(0);
-        float xd = hd[end - 1];
-        uint32_t xi = HIDX(end - 1);
-        size_t len = end - 1, j = 0;
-        for (;;) {
-            size_t ch = 2 * j + 1;
-            if (ch >= len)
-                break;
-            if (ch + 1 < len && hd[ch + 1] > hd[ch])
-                ch++;
-            if (hd[ch] <= xd)
-                break;
-            hd[j] = hd[ch];
-            HIDX(j) = HIDX(ch);
-            j = ch;
-        }
-        hd[j] = xd;
-        HIDX(j) = xi;
+        sift_down(hd, idx, stride, end - 1, hd[end - 1], HIDX(end - 1));
         hd[end - 1] = td;
         HIDX(end - 1) = ti;
     }
