@@ -52,6 +52,21 @@ typedef struct surface {
     int front;
 } surface;
 
+/* The surface record of a closest hit of a ray along dir. */
+static void fill_surface(const qmc_gi *g, const qmc_hit *h,
+                         const double dir[3], surface *s)
+{
+    s->element = qmc__gi_element_of(g, h->prim);
+    s->material = qmc__gi_material_of(g, s->element);
+    double ng[3] = {h->ng[0], h->ng[1], h->ng[2]};
+    s->front = qmc__dot3(ng, dir) < 0;
+    for (int k = 0; k < 3; k++) {
+        s->n[k] = s->front ? ng[k] : -ng[k];
+        s->wo[k] = -dir[k];
+    }
+    qmc__gi_hit_point(g, h, s->p);
+}
+
 /* First hit of a ray from org along dir (org not on a surface). */
 static int hit_surface(const qmc_gi *g, const double org[3],
                        const double dir[3], surface *s, float *t)
@@ -67,15 +82,7 @@ static int hit_surface(const qmc_gi *g, const double org[3],
     if (!qmc_bsp_intersect(g->bsp, &r, &h))
         return 0;
     *t = h.t;
-    s->element = qmc__gi_element_of(g, h.prim);
-    s->material = qmc__gi_material_of(g, s->element);
-    double ng[3] = {h.ng[0], h.ng[1], h.ng[2]};
-    s->front = qmc__dot3(ng, dir) < 0;
-    for (int k = 0; k < 3; k++) {
-        s->n[k] = s->front ? ng[k] : -ng[k];
-        s->wo[k] = -dir[k];
-    }
-    qmc__gi_hit_point(g, &h, s->p);
+    fill_surface(g, &h, dir, s);
     return 1;
 }
 
@@ -87,15 +94,7 @@ static int next_surface(const qmc_gi *g, const surface *from,
     (*rays)++;
     if (!qmc__gi_cast(g, from->p, from->n, dir, INFINITY, &h))
         return 0;
-    s->element = qmc__gi_element_of(g, h.prim);
-    s->material = qmc__gi_material_of(g, s->element);
-    double ng[3] = {h.ng[0], h.ng[1], h.ng[2]};
-    s->front = qmc__dot3(ng, dir) < 0;
-    for (int k = 0; k < 3; k++) {
-        s->n[k] = s->front ? ng[k] : -ng[k];
-        s->wo[k] = -dir[k];
-    }
-    qmc__gi_hit_point(g, &h, s->p);
+    fill_surface(g, &h, dir, s);
     return 1;
 }
 
