@@ -654,6 +654,44 @@ static void estimate_inside_progress(void **state)
     qmc_scene_destroy(s);
 }
 
+/* Cosine sampling of the shared cube's sharp lobes (alpha 0.004) gives
+ * path weights that overflow the photons' float range; the pass must
+ * still succeed with finite L_Ak. Skipped when the shared scenes are
+ * absent. */
+static void cosine_scatter_sharp_lobes_stay_finite(void **state)
+{
+    (void)state;
+    char path[1024];
+    snprintf(path, sizeof path, "%s/scenes/renderpark/cube.mgf",
+             QMC_SHARED_DIR);
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        skip();
+    fclose(f);
+    qmc_scene *s;
+    assert_int_equal(qmc_scene_load_mgf(&s, path, NULL), QMC_OK);
+    qmc_scene_info info;
+    memset(&info, 0, sizeof info);
+    info.struct_size = sizeof info;
+    assert_int_equal(qmc_scene_get_info(s, &info), QMC_OK);
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    o.sampler = QMC_SEQ_HALTON;
+    o.scatter = QMC_GI_SCATTER_COSINE;
+    o.eps = 0;
+    o.max_paths = 24000;
+    o.dn = 1000;
+    qmc_gi *g;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+    assert_int_equal(qmc_gi_simulate(g, NULL), QMC_OK);
+    double *L = all_estimates(g, info.element_count);
+    for (size_t i = 0; i < 3 * info.element_count; i++)
+        assert_true(isfinite(L[i]) && L[i] >= 0);
+    free(L);
+    qmc_gi_destroy(g);
+    qmc_scene_destroy(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -668,6 +706,7 @@ int main(void)
         cmocka_unit_test(cosine_scatter_equals_brdf_on_diffuse),
         cmocka_unit_test(cosine_scatter_is_unbiased_and_noisier),
         cmocka_unit_test(estimate_inside_progress),
+        cmocka_unit_test(cosine_scatter_sharp_lobes_stay_finite),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

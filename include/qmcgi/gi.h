@@ -76,7 +76,10 @@ typedef enum qmc_gi_scatter {
      * weight is pi f(wi, wo): the same expectation for the diffuse and
      * glossy parts, more variance where the BRDF is peaked. A mirror
      * (delta) lobe cannot be reached by a direction drawn this way: its
-     * energy is lost, so mirror scenes are biased under this mode. A
+     * energy is lost, so mirror scenes are biased under this mode; so is
+     * a path whose power leaves the float range (2^100) after bounces on
+     * sharp glossy lobes at grazing angles, where pi f is unbounded: it
+     * ends there. A
      * photon is flagged caustic when the glossy part of the weight of the
      * last bounce exceeded its diffuse part. */
     QMC_GI_SCATTER_COSINE = 1

@@ -64,13 +64,18 @@ static int cosine_scatter(const qmc__gi_material *m, const double wo[3],
     if (m->lobe)
         qmc_ward_eval(m->lobe, wi, wo, fg);
     double all = 0, glossy = 0;
+    int finite = 1;
     for (int c = 0; c < 3; c++) {
         power[c] *= QMC__GI_PI * f[c];
         all += f[c];
         glossy += fg[c];
+        /* pi f is unbounded near a sharp lobe at grazing angles, and its
+         * products can leave the float range of the photons: such a path
+         * ends (the energy it would carry is lost) */
+        finite &= power[c] < 0x1p100;
     }
     *after_specular = glossy > all - glossy;
-    return all > 0;
+    return all > 0 && finite;
 }
 
 /* Coordinates have.. need-1 of point i into u, fetched as the path needs
