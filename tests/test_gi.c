@@ -692,6 +692,182 @@ static void cosine_scatter_sharp_lobes_stay_finite(void **state)
     qmc_scene_destroy(s);
 }
 
+/* Add the axis box lo..hi as six one-element faces whose normals point
+ * outwards (sign = +1) or inwards (sign = -1). */
+static void add_box(qmc_scene *s, uint32_t mat, const float lo[3],
+                    const float hi[3], float sign)
+{
+    for (int axis = 0; axis < 3; axis++) {
+        for (int side = 0; side < 2; side++) {
+            int u = (axis + 1) % 3, v = (axis + 2) % 3;
+            float q[12];
+            const float cu[4] = {lo[u], hi[u], hi[u], lo[u]};
+            const float cv[4] = {lo[v], lo[v], hi[v], hi[v]};
+            for (int k = 0; k < 4; k++) {
+                q[3 * k + axis] = side ? hi[axis] : lo[axis];
+                q[3 * k + u] = cu[k];
+                q[3 * k + v] = cv[k];
+            }
+            /* (u, v, axis) is right-handed: this order faces +axis */
+            float want = (side ? 1.0f : -1.0f) * sign;
+            if (want < 0) { /* reverse the loop */
+                for (int c = 0; c < 3; c++) {
+                    float t = q[3 + c];
+                    q[3 + c] = q[9 + c];
+                    q[9 + c] = t;
+                }
+            }
+            assert_int_equal(qmc_scene_add_polygon(s, mat, q, NULL, 4, NULL, 0),
+                             QMC_OK);
+        }
+    }
+}
+
+/* The furnace's solution does not depend on the geometry: the unit cube
+ * with two floating blocks inside, every face emitting 1/2 and reflecting
+ * 1/2, still has L = 1 everywhere (and L0 (1 - rho^(M+1)) / (1 - rho)
+ * with M hits per path, exactly in the area-weighted mean). */
+static void furnace_with_blocks(void **state)
+{
+    (void)state;
+    qmc_scene *s;
+    assert_int_equal(qmc_scene_create(&s, NULL), QMC_OK);
+    qmc_material m;
+    qmc_material_default(&m);
+    for (int c = 0; c < 3; c++) {
+        m.rho_d[c] = 0.5;
+        m.emission[c] = 0.5;
+    }
+    m.sides = 1; /* the default is two-sided: the outside would emit too */
+    uint32_t id;
+    assert_int_equal(qmc_scene_add_material(s, &m, &id), QMC_OK);
+    const float room_lo[3] = {0, 0, 0}, room_hi[3] = {1, 1, 1};
+    const float a_lo[3] = {0.15f, 0.2f, 0.1f}, a_hi[3] = {0.45f, 0.5f, 0.7f};
+    const float b_lo[3] = {0.55f, 0.5f, 0.1f}, b_hi[3] = {0.85f, 0.8f, 0.4f};
+    add_box(s, id, room_lo, room_hi, -1);
+    add_box(s, id, a_lo, a_hi, 1);
+    add_box(s, id, b_lo, b_hi, 1);
+    assert_int_equal(qmc_scene_finish(s), QMC_OK);
+    qmc_scene_info info;
+    memset(&info, 0, sizeof info);
+    info.struct_size = sizeof info;
+    assert_int_equal(qmc_scene_get_info(s, &info), QMC_OK);
+    assert_int_equal(info.element_count, 18);
+    for (unsigned M = 2; M <= 3; M++) {
+        qmc_gi_options o = fixed_options(QMC_SEQ_SOBOL, M, 20000);
+        qmc_gi *g;
+        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+        qmc_gi_report rep;
+        memset(&rep, 0, sizeof rep);
+        rep.struct_size = sizeof rep;
+        assert_int_equal(qmc_gi_simulate(g, &rep), QMC_OK);
+        /* Nothing escapes but the measure-zero paths that start exactly
+         * on a block's edge or corner (the QMC points with zero
+         * coordinates do) and leave into the neighbouring face: at most
+         * 1e-4 of the hits, and the mean moves by as little. */
+        uint64_t all = 20000 * (uint64_t)M;
+        assert_true(rep.hits <= all && rep.hits >= all - all / 10000);
+        double expected = 1.0 - pow(0.5, M + 1);
+        errors e = element_errors(s, g, expected);
+        printf("furnace with blocks M=%u: %llu of %llu hits, mean %.9f "
+               "Delta_w %.5f max %.5f\n",
+               M, (unsigned long long)rep.hits, (unsigned long long)all,
+               e.mean, e.rms, e.max);
+        assert_true(fabs(e.mean - expected) < 1e-4);
+        assert_true(e.max < 0.06);
+        qmc_gi_destroy(g);
+    }
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    o.eps = 0;
+    o.max_paths = 40000;
+    o.threads = 2;
+    qmc_gi *g;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+    assert_int_equal(qmc_gi_simulate(g, NULL), QMC_OK);
+    errors e = element_errors(s, g, 1.0);
+    printf("furnace with blocks RR: mean %.5f Delta_w %.5f max %.5f\n", e.mean,
+           e.rms, e.max);
+    assert_true(fabs(e.mean - 1.0) < 5 * sqrt(2.0 / 40000) / 2 + 1e-3);
+    assert_true(e.max < 0.08);
+    qmc_gi_destroy(g);
+    qmc_scene_destroy(s);
+}
+
+/* The shared real scenes (when present) simulate and render without a
+ * NaN, an Inf or a negative pixel. */
+static void shared_scenes_render_finite(void **state)
+{
+    (void)state;
+    const char *scenes[] = {"renderpark/cube.mgf", "renderpark/corridor.mgf",
+                            "renderpark/office3/office.mgf",
+                            "renderpark/soda.mgf",
+                            "renderpark/hospital/main.mgf",
+                            "cornell/cbox.mgf"};
+    int found = 0;
+    for (size_t i = 0; i < sizeof scenes / sizeof scenes[0]; i++) {
+        char path[1024];
+        snprintf(path, sizeof path, "%s/scenes/%s", QMC_SHARED_DIR, scenes[i]);
+        FILE *f = fopen(path, "rb");
+        if (!f)
+            continue;
+        fclose(f);
+        found++;
+        qmc_scene *s;
+        qmc_error_info err;
+        assert_int_equal(qmc_scene_load_mgf(&s, path, &err), QMC_OK);
+        qmc_scene_info info;
+        memset(&info, 0, sizeof info);
+        info.struct_size = sizeof info;
+        assert_int_equal(qmc_scene_get_info(s, &info), QMC_OK);
+        qmc_gi_options o;
+        qmc_gi_options_default(&o);
+        o.eps = 0;
+        o.max_paths = 5000;
+        o.dn = 2500;
+        o.samples_per_pixel = 1;
+        o.indirect_rays = 18;
+        qmc_gi *g;
+        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+        qmc_gi_report rep;
+        memset(&rep, 0, sizeof rep);
+        rep.struct_size = sizeof rep;
+        assert_int_equal(qmc_gi_simulate(g, &rep), QMC_OK);
+        for (size_t k = 0; k < info.element_count; k++) {
+            double L[3];
+            assert_int_equal(qmc_gi_element_radiance(g, k, L), QMC_OK);
+            for (int c = 0; c < 3; c++)
+                assert_true(isfinite(L[c]) && L[c] >= 0);
+        }
+        /* from the centre of the bounds, along the six axis directions */
+        enum { W = 12, H = 12 };
+        float img[W * H * 3];
+        for (int axis = 0; axis < 6; axis++) {
+            qmc_camera cam;
+            qmc_camera_default(&cam);
+            for (int k = 0; k < 3; k++)
+                cam.vp[k] = 0.5 * ((double)info.bounds_min[k] +
+                                   info.bounds_max[k]);
+            memset(cam.vd, 0, sizeof cam.vd);
+            cam.vd[axis / 2] = axis % 2 ? -1 : 1;
+            memset(cam.vu, 0, sizeof cam.vu);
+            cam.vu[(axis / 2 + 1) % 3] = 1;
+            cam.vh = 90;
+            cam.vv = 0;
+            assert_int_equal(qmc_gi_render(g, &cam, W, H, img), QMC_OK);
+            for (size_t p = 0; p < sizeof img / sizeof img[0]; p++)
+                assert_true(isfinite(img[p]) && img[p] >= 0);
+        }
+        printf("%-30s %7zu elements %4zu emitters: %llu rays, %llu photons\n",
+               scenes[i], info.element_count, info.emitter_count,
+               (unsigned long long)rep.rays, (unsigned long long)rep.photons);
+        qmc_gi_destroy(g);
+        qmc_scene_destroy(s);
+    }
+    if (!found)
+        skip();
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -707,6 +883,8 @@ int main(void)
         cmocka_unit_test(cosine_scatter_is_unbiased_and_noisier),
         cmocka_unit_test(estimate_inside_progress),
         cmocka_unit_test(cosine_scatter_sharp_lobes_stay_finite),
+        cmocka_unit_test(furnace_with_blocks),
+        cmocka_unit_test(shared_scenes_render_finite),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
