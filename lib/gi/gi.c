@@ -154,8 +154,12 @@ static qmc_status init_emitters(qmc_gi *g)
     if (n == 0)
         return QMC_ERR_UNSUPPORTED;
     g->emit = qmc__calloc(&g->alloc, n, sizeof *g->emit);
-    if (!g->emit)
+    g->emit_of_triangle =
+        qmc__malloc(&g->alloc, g->ntris * sizeof *g->emit_of_triangle);
+    if (!g->emit || !g->emit_of_triangle)
         return QMC_ERR_OUT_OF_MEMORY;
+    for (size_t t = 0; t < g->ntris; t++)
+        g->emit_of_triangle[t] = UINT32_MAX;
     double total = 0, area = 0, rad[3] = {0, 0, 0};
     size_t k = 0;
     for (size_t t = 0; t < g->ntris; t++) {
@@ -171,6 +175,7 @@ static qmc_status init_emitters(qmc_gi *g)
         double nn[3];
         qmc__cross3(e1, e2, nn);
         double A = 0.5 * sqrt(qmc__dot3(nn, nn));
+        g->emit_of_triangle[t] = (uint32_t)k;
         for (int side = 0; side < m->sides; side++) {
             qmc__gi_emitter *e = &g->emit[k++];
             e->triangle = (uint32_t)t;
@@ -467,6 +472,7 @@ void qmc_gi_destroy(qmc_gi *g)
     }
     qmc__free(&a, g->mat);
     qmc__free(&a, g->emit);
+    qmc__free(&a, g->emit_of_triangle);
     qmc_bsp_destroy(g->bsp);
     qmc_seq_destroy(g->seq);
     qmc_seq_destroy(g->pixel_seq);

@@ -48,7 +48,7 @@ typedef struct render_ctx {
 
 typedef struct surface {
     double p[3], n[3], wo[3]; /* n on the side of wo                     */
-    uint32_t element, material;
+    uint32_t element, material, triangle;
     int front;
 } surface;
 
@@ -56,6 +56,7 @@ typedef struct surface {
 static void fill_surface(const qmc_gi *g, const qmc_hit *h,
                          const double dir[3], surface *s)
 {
+    s->triangle = h->prim;
     s->element = qmc__gi_element_of(g, h->prim);
     s->material = qmc__gi_material_of(g, s->element);
     double ng[3] = {h->ng[0], h->ng[1], h->ng[2]};
@@ -146,11 +147,20 @@ static void direct_light(const qmc_gi *g, const surface *s, const double *u,
         if (!qmc__gi_visible(g, s->p, s->n, q, nq))
             continue;
         double geo = cx * cy / d2 * e->area / e->prob;
-        double wi[3] = {d[0] * inv, d[1] * inv, d[2] * inv}, li[3], f[3];
+        double wi[3] = {d[0] * inv, d[1] * inv, d[2] * inv}, li[3];
         qmc_ward_frame_to_local(&fr, wi, li);
+        double f[3], fs[3] = {0, 0, 0}, w = 1;
         qmc_ward_eval(m->full, li, wo, f);
+        if (m->lobe) {
+            /* the glossy part is also reached by the specular recursion:
+             * weigh the two by the power heuristic */
+            qmc_ward_eval(m->lobe, li, wo, fs);
+            double pl = e->prob / e->area * d2 / cy;
+            double pb = qmc_ward_pdf(m->lobe, wo, li);
+            w = pl * pl / (pl * pl + pb * pb);
+        }
         for (int c = 0; c < 3; c++)
-            sum[c] += f[c] * e->radiance[c] * geo;
+            sum[c] += ((f[c] - fs[c]) + w * fs[c]) * e->radiance[c] * geo;
     }
     add_scaled(out, sum, 1.0 / samples);
 }
@@ -248,22 +258,44 @@ static void indirect_mean(const qmc_gi *g, const surface *s, unsigned first,
     *count = n;
 }
 
+/* The power-heuristic weight of a glossy-sampled direction (solid-angle
+ * density pb) that reached the emitting surface s from `from`: the other
+ * way there was the shadow ray of direct_light. */
+static double glossy_emission_weight(const qmc_gi *g, const surface *from,
+                                     const surface *s, double pb)
+{
+    uint32_t k = g->emit_of_triangle[s->triangle];
+    if (k == UINT32_MAX)
+        return 1.0;
+    const qmc__gi_emitter *e = &g->emit[k];
+    if (!s->front && k + 1 < g->nemit && g->emit[k + 1].triangle == s->triangle)
+        e = &g->emit[k + 1]; /* the back side's entry */
+    double d[3] = {s->p[0] - from->p[0], s->p[1] - from->p[1],
+                   s->p[2] - from->p[2]};
+    double d2 = qmc__dot3(d, d);
+    double cy = qmc__dot3(s->wo, s->n);
+    if (!(d2 > 0) || !(cy > 0))
+        return 1.0;
+    double pl = e->prob / e->area * d2 / cy;
+    return pb * pb / (pb * pb + pl * pl);
+}
+
 /* Radiance leaving s towards s->wo, without the indirect diffuse term when
  * `primary` (the buffer adds it), with it otherwise. level = specular
- * bounces taken to reach s; `emission` = whether s's own emission counts
- * (not after a glossy bounce, whose direct light the shadow rays of the
- * surface before already took). At the last level the photons estimate
- * all the light s reflects, with its full BRDF. */
+ * bounces taken to reach s; `emission` = the weight of s's own emission
+ * (1, or the power-heuristic weight after a glossy bounce). At the last
+ * level the photons estimate all the light s reflects, with its full
+ * BRDF. */
 static void shade(const render_ctx *ctx, const surface *s, const double *u,
-                  unsigned level, int primary, int emission, double out[3],
+                  unsigned level, int primary, double emission, double out[3],
                   uint64_t *rays, uint64_t *indirect_rays)
 {
     const qmc_gi *g = ctx->g;
     const qmc__gi_material *m = &g->mat[s->material];
     if (!visible_side(g, s))
         return;
-    if (m->emits && emission)
-        add_scaled(out, m->emission, 1.0);
+    if (m->emits && emission > 0)
+        add_scaled(out, m->emission, emission);
     if (level > 0 && level >= g->opt.specular_depth) {
         photon_radiance(ctx, s, m->full, out);
         return;
@@ -304,8 +336,10 @@ static void shade(const render_ctx *ctx, const surface *s, const double *u,
     if (!next_surface(g, s, dir, &y, rays))
         return;
     double L[3] = {0, 0, 0};
-    shade(ctx, &y, u, level + 1, 0, r.lobe == QMC_WARD_LOBE_MIRROR, L, rays,
-          indirect_rays);
+    double we = r.lobe == QMC_WARD_LOBE_MIRROR
+                    ? 1.0
+                    : glossy_emission_weight(g, s, &y, r.pdf);
+    shade(ctx, &y, u, level + 1, 0, we, L, rays, indirect_rays);
     for (int c = 0; c < 3; c++)
         out[c] += r.weight[c] * L[c];
 }
@@ -348,7 +382,7 @@ static void render_row(void *arg, unsigned worker, size_t item)
             if (!hit_surface(g, ctx->org, dir, &s, &t))
                 continue;
             double L[3] = {0, 0, 0};
-            shade(ctx, &s, u, 0, 1, 1, L, rays, irays);
+            shade(ctx, &s, u, 0, 1, 1.0, L, rays, irays);
             add_scaled(sum, L, 1.0);
             if (k == 0 && visible_side(g, &s)) {
                 const qmc__gi_material *m = &g->mat[s.material];
