@@ -226,7 +226,8 @@ static unsigned digit_coords(const qmc_seq *s)
 
 /* R of an unscrambled coordinate for i < b^K: digits taken c at a time
  * through the table when there is one; base 2 by reversing the bits. */
-static uint64_t unscrambled_R(const qmc__digit_dim *dd, uint64_t n)
+static inline __attribute__((always_inline)) uint64_t
+unscrambled_R(const qmc__digit_dim *dd, uint64_t n)
 {
     const uint32_t K = dd->nlow;
     if (dd->base == 2)
@@ -237,7 +238,12 @@ static uint64_t unscrambled_R(const qmc__digit_dim *dd, uint64_t n)
         const uint32_t c = dd->chunk;
         while (n && k + c <= K) {
             uint64_t r;
-            n = qmc__divmod(&dd->chunk_div, n, &r);
+            if (n < dd->chunk_div.d) { /* the last chunk: no division */
+                r = n;
+                n = 0;
+            } else {
+                n = qmc__divmod(&dd->chunk_div, n, &r);
+            }
             R += (uint64_t)dd->chunk_rev[r] * dd->weight[k + c - 1];
             k += c;
         }
