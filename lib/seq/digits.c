@@ -250,7 +250,12 @@ unscrambled_R(const qmc__digit_dim *dd, uint64_t n)
     }
     while (n) {
         uint64_t r;
-        n = qmc__divmod(&dd->div, n, &r);
+        if (n < dd->base) { /* the last digit: no division */
+            r = n;
+            n = 0;
+        } else {
+            n = qmc__divmod(&dd->div, n, &r);
+        }
         R += r * dd->weight[k++];
     }
     return R;
