@@ -1583,8 +1583,11 @@ static void shared_meshes_match_brute_force(void **state)
                   {"sponza.obj", 1500, 0.6},
                   {"conference.ply", 600, 0.6}};
     const size_t want = env_count("QMC_BSP_MESH_RAYS", 0);
+    const char *only = getenv("QMC_BSP_MESH"); /* one mesh, by name */
     int found = 0;
     for (size_t m = 0; m < sizeof meshes / sizeof meshes[0]; m++) {
+        if (only && *only && !strstr(meshes[m].file, only))
+            continue;
         char path[1024];
         snprintf(path, sizeof path, "%s/scenes/meshes/%s", QMC_SHARED_DIR,
                  meshes[m].file);

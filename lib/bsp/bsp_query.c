@@ -141,10 +141,29 @@ static inline int tri_test(const rayx *x, const float *a, const float *b,
     float det = U + V + W;
     if (det == 0.0f)
         return 0;
-    float az = x->sz * A[kz], bz = x->sz * B[kz], cz = x->sz * C[kz];
-    float T = U * az + V * bz + W * cz;
     float rcp = 1.0f / det;
-    float t = T * rcp;
+    /* The ray crosses the triangle; where, from its plane in double.
+     * Woop's float t, sum_i U_i z_i / det, loses digits when the vertices
+     * lie far apart along the ray around a near hit (slivers seen edge
+     * on: 8e-5 relative on one of Sponza's), which would misorder hits
+     * and misplace hit points. */
+    double e1[3], e2[3], ad[3];
+    for (int k = 0; k < 3; k++) {
+        e1[k] = (double)b[k] - a[k];
+        e2[k] = (double)c[k] - a[k];
+        ad[k] = (double)a[k] - x->org[k];
+    }
+    double n0 = e1[1] * e2[2] - e1[2] * e2[1];
+    double n1 = e1[2] * e2[0] - e1[0] * e2[2];
+    double n2 = e1[0] * e2[1] - e1[1] * e2[0];
+    double nd = n0 * x->dir[0] + n1 * x->dir[1] + n2 * x->dir[2];
+    float t;
+    if (nd != 0.0) {
+        t = (float)((n0 * ad[0] + n1 * ad[1] + n2 * ad[2]) / nd);
+    } else {
+        float az = x->sz * A[kz], bz = x->sz * B[kz], cz = x->sz * C[kz];
+        t = (U * az + V * bz + W * cz) * rcp;
+    }
     if (!(t >= tmin && t <= tmax))
         return 0;
     *tt = t;

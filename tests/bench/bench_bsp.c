@@ -330,10 +330,8 @@ static void default_camera(const char *path, const qmc_bsp_stats *st,
         /* the view the mesh's README suggests */
         *c = (camera){{-15.0f, 2.5f, 0.0f}, {10.0f, 5.0f, 0.0f}, 60.0f};
     } else if (strstr(path, "conference")) {
-        /* inside the room, near one end, looking along the table */
-        *c = (camera){{lo[0] + 0.15f * ext[0], lo[1] + 0.55f * ext[1],
-                       ctr[2] + 0.1f * ext[2]},
-                      {hi[0], lo[1] + 0.25f * ext[1], ctr[2]},
+        /* the view the mesh's README suggests */
+        *c = (camera){{1450.0f, 420.0f, -194.0f}, {-600.0f, 150.0f, -194.0f},
                       60.0f};
     } else if (strstr(path, "Cornell")) {
         *c = (camera){{0.0f, 1.0f, 3.4f}, {0.0f, 1.0f, 0.0f}, 45.0f};
