@@ -34,7 +34,9 @@
  * over the seeds), and a summary table is printed: the fitted slope of
  * log Delta_w over log N and over log seconds, microseconds and rays per
  * path, and the paths and seconds needed to reach Delta_w of 1 % and
- * 0.1 % (the first step from which the mean stays below the target).
+ * 0.1 % (the first step from which the mean stays below the target;
+ * when the budget does not reach it, "~" marks an extrapolation along
+ * the fitted slope).
  *
  * Errors, per element k with radiance L_k (emission + L_Ak) and reference
  * R_k: d_k = |L_k - R_k| / sqrt(3) (the RGB distance; for grey, the grey
@@ -671,10 +673,19 @@ static int curves(const args *a, const qmc_scene *scene, const target *t,
         static const double goals[2] = {1e-2, 1e-3};
         for (int g = 0; g < 2; g++) {
             size_t j = reach(y, n, goals[g]);
-            if (j < n)
+            if (j < n) {
                 printf(" %10llu %10.3f", (unsigned long long)x[j], ts[j]);
-            else
+            } else if (n > 0 && slope_n < 0) {
+                /* not reached: extrapolated along the fitted slope from
+                 * the last step, marked with ~ */
+                double N = x[n - 1] * pow(y[n - 1] / goals[g], -1 / slope_n);
+                char a[32], b[32];
+                snprintf(a, sizeof a, "~%.3g", N);
+                snprintf(b, sizeof b, "~%.3g", N * 1e-6 * upp);
+                printf(" %10s %10s", a, b);
+            } else {
                 printf(" %10s %10s", "-", "-");
+            }
         }
         putchar('\n');
         fflush(stdout);
