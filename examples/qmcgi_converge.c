@@ -38,6 +38,16 @@
  * when the budget does not reach it, "~" marks an extrapolation along
  * the fitted slope).
  *
+ * --image-curves FILE (with --curves): the error of the rendered image
+ * (W x H, default 48 x 48, the camera as qmcgi-render's -vp -vd -vu -vh;
+ * in the furnace a view from inside) against a reference render after a
+ * pass of --image-ref-paths paths (default 16 budget) of scrambled Sobol',
+ * after N = dn, 2 dn, 4 dn ... <= budget paths of every sampler and seed.
+ * Each image is compared with a reference of the same seed, hence the
+ * same pixel samples, so the difference is what the particle pass leaves
+ * in the image. Error: the RMS over the pixels of
+ * |rgb - ref| / sqrt(3), over the mean of |ref| / sqrt(3).
+ *
  * Errors, per element k with radiance L_k (emission + L_Ak) and reference
  * R_k: d_k = |L_k - R_k| / sqrt(3) (the RGB distance; for grey, the grey
  * difference), Delta_u = sqrt(sum d_k^2 / K) / S, Delta_w =
@@ -74,6 +84,8 @@ static void usage(FILE *f)
           "         [--reference FILE.csv]\n"
           "         [--make-reference FILE.csv --paths N]\n"
           "         [--curves FILE.csv --budget N] [--format text|csv]\n"
+          "         [--image-curves FILE.csv [--image-ref-paths N] [-x W] [-y H]\n"
+          "          [-vp X Y Z] [-vd X Y Z] [-vu X Y Z] [-vh DEG]]\n"
           "LIST: comma-separated drand48, eicg, halton, faure, sobol,\n"
           "      each optionally :digit or :owen (scrambled)\n",
           f);
@@ -389,12 +401,14 @@ static size_t reach(const double *y, size_t n, double goal)
 
 /* ---- main --------------------------------------------------------------- */
 typedef struct args {
-    const char *scene, *samplers, *reference, *make_reference, *curves;
+    const char *scene, *samplers, *reference, *make_reference, *curves,
+        *image_curves;
     double eps, element_size;
     unsigned long long dn, T, M, seeds, max_paths, threads, grid, paths,
-        budget;
-    int rr, csv;
+        budget, width, height, image_ref_paths;
+    int rr, csv, have_vp;
     qmc_gi_scatter scatter;
+    qmc_camera cam;
 } args;
 
 static int parse_args(int argc, char **argv, args *a)
@@ -412,6 +426,10 @@ static int parse_args(int argc, char **argv, args *a)
     a->threads = 1;
     a->grid = 1;
     a->scatter = QMC_GI_SCATTER_BRDF;
+    a->width = 48;
+    a->height = 48;
+    qmc_camera_default(&a->cam);
+    a->cam.vv = 0;
     for (int i = 1; i < argc; i++) {
         const char *o = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         int ok = 1;
@@ -466,6 +484,29 @@ static int parse_args(int argc, char **argv, args *a)
             a->curves = v;
         else if (!strcmp(o, "--budget"))
             ok = parse_u64(v, &a->budget) && a->budget > 0;
+        else if (!strcmp(o, "--image-curves"))
+            a->image_curves = v;
+        else if (!strcmp(o, "--image-ref-paths"))
+            ok = parse_u64(v, &a->image_ref_paths) && a->image_ref_paths > 0;
+        else if (!strcmp(o, "-x"))
+            ok = parse_u64(v, &a->width) && a->width > 0 && a->width <= 4096;
+        else if (!strcmp(o, "-y"))
+            ok = parse_u64(v, &a->height) && a->height > 0 &&
+                 a->height <= 4096;
+        else if (!strcmp(o, "-vh"))
+            ok = parse_double(v, &a->cam.vh);
+        else if (!strcmp(o, "-vp") || !strcmp(o, "-vd") ||
+                 !strcmp(o, "-vu")) {
+            double *t = o[2] == 'p' ? a->cam.vp
+                        : o[2] == 'd' ? a->cam.vd
+                                      : a->cam.vu;
+            ok = i + 3 < argc && parse_double(argv[i + 1], &t[0]) &&
+                 parse_double(argv[i + 2], &t[1]) &&
+                 parse_double(argv[i + 3], &t[2]);
+            if (o[2] == 'p')
+                a->have_vp = 1;
+            i += 2;
+        }
         else if (!strcmp(o, "--format")) {
             if (!strcmp(v, "csv"))
                 a->csv = 1;
@@ -483,6 +524,11 @@ static int parse_args(int argc, char **argv, args *a)
     }
     if (a->make_reference && !a->paths) {
         fprintf(stderr, "qmcgi-converge: --make-reference needs --paths\n");
+        return 0;
+    }
+    if (a->image_curves && !a->curves) {
+        fprintf(stderr, "qmcgi-converge: --image-curves goes with "
+                        "--curves\n");
         return 0;
     }
     if (a->curves && (!a->budget || a->budget < 2 * a->dn)) {
@@ -699,6 +745,121 @@ static int curves(const args *a, const qmc_scene *scene, const target *t,
     return ok;
 }
 
+/* ---- image error ------------------------------------------------------- */
+/* Render with a finished pass of o (o.max_paths paths); rgb has w*h*3. */
+static qmc_status render_after(const qmc_scene *scene, const qmc_gi_options *o,
+                               const qmc_camera *cam, uint32_t w, uint32_t h,
+                               float *rgb, double *seconds)
+{
+    qmc_gi *g = NULL;
+    qmc_status st = qmc_gi_create(&g, scene, o);
+    double t0 = now();
+    if (st == QMC_OK)
+        st = qmc_gi_simulate(g, NULL);
+    *seconds = now() - t0;
+    if (st == QMC_OK)
+        st = qmc_gi_render(g, cam, w, h, rgb);
+    qmc_gi_destroy(g);
+    return st;
+}
+
+/* Relative RMS difference of two images: sqrt(mean |a - b|^2 / 3) over
+ * the mean of |b| / sqrt(3). */
+static double image_error(const float *a, const float *b, size_t n)
+{
+    double d2 = 0, m = 0;
+    for (size_t i = 0; i < n; i++) {
+        const float *p = a + 3 * i, *q = b + 3 * i;
+        double s = 0, r = 0;
+        for (int c = 0; c < 3; c++) {
+            double d = (double)p[c] - q[c];
+            s += d * d;
+            r += (double)q[c] * q[c];
+        }
+        d2 += s / 3;
+        m += sqrt(r / 3);
+    }
+    return m > 0 ? sqrt(d2 / (double)n) / (m / (double)n) : NAN;
+}
+
+/* The image error against a reference render (scrambled Sobol' with
+ * image_ref_paths paths), after N = dn, 2 dn, 4 dn ... <= budget paths.
+ * The pixel samples of a render depend on the solver's seed, so there is
+ * one reference render per seed (0 for the unscrambled sequences, 1..K),
+ * and every image is compared with the reference of its own seed: the
+ * difference is what the particle pass leaves in the image (indirect
+ * light, photons), not the noise of the pixel samples. */
+static int image_curves(const args *a, const qmc_scene *scene,
+                        const sampler *smp, size_t ns)
+{
+    uint32_t w = (uint32_t)a->width, h = (uint32_t)a->height;
+    size_t n = (size_t)w * h, nref = (size_t)a->seeds + 1;
+    float *ref = malloc(nref * 3 * n * sizeof *ref);
+    float *img = malloc(3 * n * sizeof *img);
+    int *have = calloc(nref, sizeof *have);
+    FILE *f = fopen(a->image_curves, "w");
+    int ok = ref && img && have && f;
+    qmc_gi_options o;
+    base_options(a, &o);
+    o.eps = 0;
+    uint64_t ref_paths =
+        a->image_ref_paths ? a->image_ref_paths : 16 * a->budget;
+    double secs;
+    if (ok) {
+        fprintf(f, "# reference renders: %llu paths of sobol:owen with the "
+                   "seed of the run, %ux%u\n",
+                (unsigned long long)ref_paths, w, h);
+        fputs("sampler,N,seconds,image_error,image_error_sd,seeds\n", f);
+    }
+    for (size_t i = 0; ok && i < ns; i++) {
+        unsigned nseeds = randomised(&smp[i]) ? (unsigned)a->seeds : 1;
+        for (uint64_t N = a->dn; ok && N <= a->budget; N *= 2) {
+            double e[MAX_SEEDS], me = 0, ve = 0, mt = 0;
+            for (unsigned s = 0; ok && s < nseeds; s++) {
+                unsigned seed = randomised(&smp[i]) ? s + 1 : 0;
+                float *r = ref + (size_t)seed * 3 * n;
+                qmc_status st = QMC_OK;
+                if (!have[seed]) {
+                    o.sampler = QMC_SEQ_SOBOL;
+                    o.scramble = QMC_SCRAMBLE_OWEN;
+                    o.seed = seed;
+                    o.max_paths = ref_paths;
+                    st = render_after(scene, &o, &a->cam, w, h, r, &secs);
+                    have[seed] = st == QMC_OK;
+                }
+                o.sampler = smp[i].kind;
+                o.scramble = smp[i].scramble;
+                o.seed = seed;
+                o.max_paths = N;
+                if (st == QMC_OK)
+                    st = render_after(scene, &o, &a->cam, w, h, img, &secs);
+                if (st != QMC_OK) {
+                    fprintf(stderr, "qmcgi-converge: %s: %s\n", smp[i].name,
+                            status_text(st));
+                    ok = 0;
+                    break;
+                }
+                e[s] = image_error(img, r, n);
+                me += e[s] / nseeds;
+                mt += secs / nseeds;
+            }
+            if (!ok)
+                break;
+            for (unsigned s = 0; s < nseeds; s++)
+                ve += (e[s] - me) * (e[s] - me);
+            fprintf(f, "%s,%llu,%.9g,%.9g,%.9g,%u\n", smp[i].name,
+                    (unsigned long long)N, mt, me,
+                    nseeds > 1 ? sqrt(ve / (nseeds - 1)) : 0.0, nseeds);
+        }
+    }
+    if (f && fclose(f) != 0)
+        ok = 0;
+    free(ref);
+    free(img);
+    free(have);
+    return ok;
+}
+
 int main(int argc, char **argv)
 {
     args a;
@@ -836,6 +997,17 @@ int main(int argc, char **argv)
     if (a.curves ? !curves(&a, scene, &t, smp, ns)
                  : !table(&a, scene, &t, smp, ns))
         rc = 1;
+    if (rc == 0 && a.image_curves) {
+        if (furnace && !a.have_vp) {
+            /* inside the cube, looking at the far wall */
+            a.cam.vp[0] = 0.5;
+            a.cam.vp[1] = 0.05;
+            a.cam.vp[2] = 0.5;
+            a.cam.vh = 90;
+        }
+        if (!image_curves(&a, scene, smp, ns))
+            rc = 1;
+    }
 done:
     free(ref);
     free(area);

@@ -1,7 +1,9 @@
 #!/bin/sh
 # Draw the error curves of docs/accuracy.md with gnuplot (pngcairo) from a
 # CSV written by `qmcgi-converge --curves FILE`.
-# Usage: scripts/plot-accuracy.sh CURVES.csv OUT_PREFIX "TITLE"
+# Usage: scripts/plot-accuracy.sh CURVES.csv OUT_PREFIX "TITLE" ["YLABEL"]
+# (also for the --image-curves CSV, whose columns 2-5 are the same:
+# N, seconds, error, its standard deviation)
 # Writes OUT_PREFIX-paths.png (Delta_w over N) and OUT_PREFIX-seconds.png
 # (Delta_w over seconds), log-log, one line per sampler, error bars of one
 # standard deviation over the seeds for the randomised samplers.
@@ -9,7 +11,8 @@ set -eu
 csv=$1
 prefix=$2
 title=$3
-samplers=$(awk -F, 'NR > 1 && !seen[$1]++ { print $1 }' "$csv")
+ylabel=${4:-Delta_w (area-weighted RMS deviation, relative)}
+samplers=$(awk -F, '!/^#/ && $1 != "sampler" && !seen[$1]++ { print $1 }' "$csv")
 plot_cmd() { # column of x
     xcol=$1
     sep=
@@ -26,7 +29,7 @@ set logscale xy
 set format y "10^{%L}"
 set grid
 set key outside right
-set ylabel "Delta_w (area-weighted RMS deviation, relative)"
+set ylabel "$ylabel"
 set output "$prefix-paths.png"
 set title "$title: error against paths"
 set xlabel "paths N"

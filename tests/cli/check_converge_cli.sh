@@ -41,6 +41,7 @@ expect_status "missing value" 2 --eps
 expect_status "reference without paths" 2 --make-reference "$tmp/r.csv"
 expect_status "curves without budget" 2 --curves "$tmp/c.csv"
 expect_status "bad format" 2 --format xml
+expect_status "image curves without curves" 2 --image-curves "$tmp/i.csv"
 # failures: 1
 expect_status "missing scene" 1 --scene "$tmp/none.mgf"
 expect_status "help" 0 --help
@@ -100,6 +101,15 @@ check "curves header" 'NR == 1 { ok = $0 == "sampler,N,seconds,delta_w,delta_w_s
 check "curves steps" 'NR > 1 { n[$1]++; if ($2 != 1000 * n[$1]) bad = 1 } END { exit bad || n["sobol"] != 4 || n["drand48"] != 4 }' "$tmp/c.csv"
 grep -q "slope_N" "$tmp/sum.txt" && grep -q "^sobol " "$tmp/sum.txt" ||
     fail "curves summary"
+
+# Image error: N = dn, 2 dn, 4 dn against a reference render of the same
+# pixel samples; inside the furnace every pixel is near 1.
+"$bin" --scene furnace --samplers sobol,drand48 --M rr --dn 500 \
+    --budget 2000 --curves "$tmp/c2.csv" --image-curves "$tmp/i.csv" \
+    --image-ref-paths 8000 -x 8 -y 6 >/dev/null ||
+    fail "image curves: exit status $?"
+check "image header" '!/^#/ { ok = $0 == "sampler,N,seconds,image_error,image_error_sd,seeds"; exit } END { exit !ok }' "$tmp/i.csv"
+check "image steps" '!/^#/ && $1 != "sampler" { n[$1]++; if ($2 != 500 * 2 ^ (n[$1] - 1) || !($4 > 0 && $4 < 0.5)) bad = 1 } END { exit bad || n["sobol"] != 3 || n["drand48"] != 3 }' "$tmp/i.csv"
 
 [ "$failures" -eq 0 ] || { echo "$failures failure(s)" >&2; exit 1; }
 echo "qmcgi-converge CLI: all checks passed"
