@@ -111,8 +111,8 @@ void qmc__oct_decode(uint32_t code, float v[3])
         x = fx;
         y = fy;
     }
-    float len = sqrtf(x * x + y * y + z * z);
-    v[0] = x / len;
-    v[1] = y / len;
-    v[2] = z / len;
+    float inv = 1.0f / sqrtf(x * x + y * y + z * z);
+    v[0] = x * inv;
+    v[1] = y * inv;
+    v[2] = z * inv;
 }

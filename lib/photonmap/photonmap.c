@@ -532,6 +532,23 @@ static inline float dist2_of(const float c[3], const float p[3])
     return dx * dx + dy * dy + dz * dz;
 }
 
+/* The traversals are bound by memory latency: one cache miss per level
+ * below the cached top of the tree. While a node is examined, the line(s)
+ * of its four grandchildren (4i+3 .. 4i+6, adjacent in heap order) are
+ * fetched, so the next level but one is on its way. */
+#if defined(__GNUC__) || defined(__clang__)
+#define PM_PREFETCH_GRANDCHILDREN(nd, i, n)                                  \
+    do {                                                                     \
+        size_t g_ = 4 * (i) + 3;                                             \
+        if (g_ < (n)) {                                                      \
+            __builtin_prefetch(&(nd)[g_]);                                   \
+            __builtin_prefetch(&(nd)[g_ + 3 < (n) ? g_ + 3 : (n) - 1]);      \
+        }                                                                    \
+    } while (0)
+#else
+#define PM_PREFETCH_GRANDCHILDREN(nd, i, n) ((void)0)
+#endif
+
 /* A pending subtree of a traversal: its root and the per-axis offsets
  * from the query to its cell (0 where the query lies inside the cell's
  * slab), so that its squared distance to the query is their sum of
@@ -578,6 +595,7 @@ qmc_status qmc_photonmap_range(const qmc_photonmap *m, const float c[3],
     float off[3] = {0.0f, 0.0f, 0.0f}; /* offsets of the current cell */
     for (;;) {
         const qmc__pm_node *p = &nd[i];
+        PM_PREFETCH_GRANDCHILDREN(nd, i, n);
         float d2 = dist2_of(q, p->pos);
         if (d2 <= r2) {
             found++;
@@ -657,6 +675,7 @@ static size_t knn_core(const qmc_photonmap *m, const float c[3], size_t k,
     float off[3] = {0.0f, 0.0f, 0.0f}; /* offsets of the current cell */
     for (;;) {
         const qmc__pm_node *p = &nd[i];
+        PM_PREFETCH_GRANDCHILDREN(nd, i, n);
         float d2 = dist2_of(q, p->pos);
         if (cnt < k) {
             if (d2 <= bound) {
