@@ -761,9 +761,10 @@ static void furnace_with_blocks(void **state)
         memset(&rep, 0, sizeof rep);
         rep.struct_size = sizeof rep;
         assert_int_equal(qmc_gi_simulate(g, &rep), QMC_OK);
-        /* Nothing escapes but the measure-zero paths that start exactly
-         * on a block's edge or corner (the QMC points with zero
-         * coordinates do) and leave into the neighbouring face: at most
+        /* Nothing escapes but path 0: QMC point 0 starts it exactly at a
+         * corner of the room along an edge of the scene's bounding box,
+         * and the ray caster misses the face it meets at the far corner
+         * vertex (a degenerate case of the bsp, see docs/gi.md). At most
          * 1e-4 of the hits, and the mean moves by as little. */
         uint64_t all = 20000 * (uint64_t)M;
         assert_true(rep.hits <= all && rep.hits >= all - all / 10000);
