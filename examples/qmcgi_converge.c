@@ -36,7 +36,8 @@
  * path, and the paths and seconds needed to reach Delta_w of 1 % and
  * 0.1 % (the first step from which the mean stays below the target;
  * when the budget does not reach it, "~" marks an extrapolation along
- * the fitted slope).
+ * the fitted slope, if it is steeper than -0.2; a flatter curve, such as
+ * one held up by the truncation bias, gets "-").
  *
  * --image-curves FILE (with --curves): the error of the rendered image
  * (W x H, default 48 x 48, the camera as qmcgi-render's -vp -vd -vu -vh;
@@ -721,7 +722,7 @@ static int curves(const args *a, const qmc_scene *scene, const target *t,
             size_t j = reach(y, n, goals[g]);
             if (j < n) {
                 printf(" %10llu %10.3f", (unsigned long long)x[j], ts[j]);
-            } else if (n > 0 && slope_n < 0) {
+            } else if (n > 0 && slope_n < -0.2) {
                 /* not reached: extrapolated along the fitted slope from
                  * the last step, marked with ~ */
                 double N = x[n - 1] * pow(y[n - 1] / goals[g], -1 / slope_n);
