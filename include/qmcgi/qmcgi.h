@@ -11,5 +11,9 @@
 #include "qmcgi/seq.h"
 #include "qmcgi/ward.h"
 #include "qmcgi/image.h"
+#include "qmcgi/bsp.h"
+#include "qmcgi/photonmap.h"
+#include "qmcgi/scene.h"
+#include "qmcgi/gi.h"
 
 #endif /* QMCGI_QMCGI_H */
