@@ -546,8 +546,8 @@ halton_block_avx2(const qmc_seq *s, uint64_t *R, const double *t,
     return mask | halton_block_scalar(s, R, t, j, j1, y, 1) << (j - j0);
 }
 
-__attribute__((target("avx2,fma"))) static void
-halton_step_avx2(const qmc_seq *s, void *cursor, uint64_t i, double *y)
+static inline __attribute__((target("avx2,fma"), always_inline)) void
+halton_step_avx2_body(const qmc_seq *s, void *cursor, uint64_t i, double *y)
 {
     halton_cursor v = halton_cursor_view(s, cursor);
     const unsigned n = digit_coords(s);
@@ -558,6 +558,23 @@ halton_step_avx2(const qmc_seq *s, void *cursor, uint64_t i, double *y)
                             ? halton_block_avx2(s, v.R, v.t, j0, j1, y, 0)
                             : halton_block_avx2(s, v.R, v.t, j0, j1, y, 1);
         halton_finish_block(s, &v, i, j0, mask);
+    }
+}
+
+__attribute__((target("avx2,fma"))) static void
+halton_step_avx2(const qmc_seq *s, void *cursor, uint64_t i, double *y)
+{
+    halton_step_avx2_body(s, cursor, i, y);
+}
+
+/* qmc_seq_next's and qmc_seq_points' path: the steps in one function. */
+__attribute__((target("avx2,fma"))) static void
+halton_steps_avx2(const qmc_seq *s, void *cursor, uint64_t i, size_t count,
+                  double *x)
+{
+    for (size_t k = 0; k < count; k++, i++, x += s->dims) {
+        hammersley_first(s, i, x);
+        halton_step_avx2_body(s, cursor, i, x + s->first_digit_coord);
     }
 }
 #endif
@@ -669,6 +686,8 @@ void qmc__halton_use_portable(qmc_seq *s)
 {
     s->halton_step = halton_step_generic;
     s->halton_assemble = halton_assemble_generic;
+    if (s->steps)
+        s->steps = halton_steps_unscrambled;
 }
 
 qmc_status qmc__halton_init(qmc_seq *s)
@@ -700,8 +719,13 @@ qmc_status qmc__halton_init(qmc_seq *s)
         s->halton_assemble = halton_assemble_avx2;
     }
 #endif
-    if (s->scramble == QMC_SCRAMBLE_NONE)
+    if (s->scramble == QMC_SCRAMBLE_NONE) {
         s->steps = halton_steps_unscrambled;
+#if QMC__X86_DISPATCH
+        if (s->halton_step == halton_step_avx2)
+            s->steps = halton_steps_avx2;
+#endif
+    }
     return n ? halton_tables(s, n) : QMC_OK;
 }
 
