@@ -13,11 +13,17 @@ scenes=$2
 out=$3
 here=$(cd "$(dirname "$0")/.." && pwd)
 samplers=drand48,eicg,halton,faure,sobol,sobol:owen
+# seeds of the randomised samplers (drand48, eicg, sobol:owen) with
+# inversion; the cosine rows run one seed
+seeds=${SEEDS:-5}
 run() { # name file element_size reference
     name=$1 file=$2 es=$3 ref=$4
     for scatter in brdf cosine; do
         if [ -n "$ref" ]; then set -- --reference "$ref"; else set --; fi
+        k=1
+        [ "$scatter" = brdf ] && k=$seeds
         "$bin" --scene "$file" --element-size "$es" --samplers "$samplers" \
+            --seeds "$k" \
             --M rr --scatter "$scatter" --max-paths 500000 --format csv "$@" |
             sed "1!s/^/$name,$scatter,/; 1s/^/scene,scatter,/" \
             >"$out/table2-$name-$scatter.csv"
