@@ -11,7 +11,8 @@
  * and sums its power (the photon map decodes it; nanoflann's callback reads
  * it from the host's array). k-NN returns indices and squared distances.
  * Every figure is the median of --repeat runs; the contenders take turns
- * within each run. The results of all three are checked to agree.
+ * within each run, and the ratios are the medians of the per-run ratios.
+ * The results of all three are checked to agree.
  *
  *   bench_photonmap [--n N[,N...]] [--queries Q] [--brute B] [--repeat R]
  *
@@ -46,6 +47,16 @@ double median(std::vector<double> v)
     std::sort(v.begin(), v.end());
     size_t n = v.size();
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* Median over runs of a[r] / b[r]: the ratio of two contenders measured in
+ * the same run, so that load changes between runs cancel out. */
+double ratio(const std::vector<double> &a, const std::vector<double> &b)
+{
+    std::vector<double> v;
+    for (size_t r = 0; r < a.size() && r < b.size(); r++)
+        v.push_back(a[r] / b[r]);
+    return median(v);
 }
 
 struct Rng {
@@ -373,9 +384,8 @@ void run(size_t n, size_t nq, size_t nb, int repeat)
                 "qmc full", "nanoflann", "brute", "cmp/nano", "full/nano");
     std::printf("%-26s %12.3f %12.3f %12.3f %12s %9.2f %9.2f\n",
                 "build seconds", median(ours[0].build), median(ours[1].build),
-                median(nano.build), "-",
-                median(ours[0].build) / median(nano.build),
-                median(ours[1].build) / median(nano.build));
+                median(nano.build), "-", ratio(ours[0].build, nano.build),
+                ratio(ours[1].build, nano.build));
     std::printf("%-26s %12.3f %12.3f %12s %12s\n", "  of which balance",
                 median(balance_only[0]), median(balance_only[1]), "-", "-");
     for (int kk = 0; kk < 2; kk++) {
@@ -384,7 +394,9 @@ void run(size_t n, size_t nq, size_t nb, int repeat)
         double a = median(ours[0].ball[kk]), b = median(ours[1].ball[kk]),
                nn = median(nano.ball[kk]);
         std::printf("%-26s %12.0f %12.0f %12.0f %12.1f %9.2f %9.2f\n", label,
-                    a, b, nn, median(brute.ball[kk]), a / nn, b / nn);
+                    a, b, nn, median(brute.ball[kk]),
+                    ratio(ours[0].ball[kk], nano.ball[kk]),
+                    ratio(ours[1].ball[kk], nano.ball[kk]));
     }
     for (int kk = 0; kk < 2; kk++) {
         char label[64];
@@ -392,7 +404,9 @@ void run(size_t n, size_t nq, size_t nb, int repeat)
         double a = median(ours[0].knn[kk]), b = median(ours[1].knn[kk]),
                nn = median(nano.knn[kk]);
         std::printf("%-26s %12.0f %12.0f %12.0f %12.1f %9.2f %9.2f\n", label,
-                    a, b, nn, median(brute.knn[kk]), a / nn, b / nn);
+                    a, b, nn, median(brute.knn[kk]),
+                    ratio(ours[0].knn[kk], nano.knn[kk]),
+                    ratio(ours[1].knn[kk], nano.knn[kk]));
     }
     std::printf("%-26s %12.1f %12.1f %12.1f %12.1f\n",
                 "bytes per photon", (double)map_bytes[0] / (double)n,
