@@ -795,6 +795,91 @@ static void furnace_with_blocks(void **state)
     qmc_scene_destroy(s);
 }
 
+/* A thin two-sided pane that reflects 1/4 diffusely, lets 1/4 through and
+ * emits 1/2 inside the furnace: every direction still sees radiance 1,
+ * so the walls stay at L = 1; the pane's L0 + L_Ak holds its diffuse part
+ * only, 1/2 + 1/4 (what it lets through is directional, not in L_Ak).
+ * Were the transmitted quarter lost, the walls would sit below 1. */
+static void furnace_with_a_pane(void **state)
+{
+    (void)state;
+    qmc_scene *s;
+    assert_int_equal(qmc_scene_create(&s, NULL), QMC_OK);
+    qmc_material wall, pane;
+    qmc_material_default(&wall);
+    qmc_material_default(&pane);
+    for (int c = 0; c < 3; c++) {
+        wall.rho_d[c] = 0.5;
+        wall.emission[c] = 0.5;
+        pane.rho_d[c] = 0.25;
+        pane.tau_s[c] = 0.25;
+        pane.emission[c] = 0.5;
+    }
+    wall.sides = 1;
+    pane.sides = 2;
+    uint32_t mw, mp;
+    assert_int_equal(qmc_scene_add_material(s, &wall, &mw), QMC_OK);
+    assert_int_equal(qmc_scene_add_material(s, &pane, &mp), QMC_OK);
+    const float lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1};
+    add_box(s, mw, lo, hi, -1);
+    const float quad[12] = {0.5f, 0.1f, 0.1f, 0.5f, 0.9f, 0.1f,
+                            0.5f, 0.9f, 0.9f, 0.5f, 0.1f, 0.9f};
+    assert_int_equal(qmc_scene_add_polygon(s, mp, quad, NULL, 4, NULL, 0),
+                     QMC_OK);
+    assert_int_equal(qmc_scene_finish(s), QMC_OK);
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    o.sampler = QMC_SEQ_SOBOL;
+    o.eps = 0;
+    o.max_paths = 60000;
+    o.threads = 2;
+    qmc_gi *g;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+    assert_true(qmc_gi_effects(g) & QMC_GI_TRANSMISSION);
+    assert_int_equal(qmc_gi_simulate(g, NULL), QMC_OK);
+    double walls = 0, wall_area = 0, worst = 0;
+    for (size_t k = 0; k < 7; k++) {
+        double L[3];
+        assert_int_equal(qmc_gi_element_radiance(g, k, L), QMC_OK);
+        double A = qmc_scene_element_get(s, k)->area;
+        if (k < 6) {
+            walls += A * L[0];
+            wall_area += A;
+            if (fabs(L[0] - 1.0) > worst)
+                worst = fabs(L[0] - 1.0);
+        } else {
+            double B[3];
+            assert_int_equal(qmc_gi_element_side_radiance(g, k, 1, B), QMC_OK);
+            printf("pane: front %.4f back %.4f (expected 0.75)\n", L[0], B[0]);
+            assert_true(fabs(L[0] - 0.75) < 0.03);
+            assert_true(fabs(B[0] - 0.75) < 0.03);
+        }
+    }
+    walls /= wall_area;
+    printf("furnace with a pane: walls mean %.4f, worst %.4f\n", walls, worst);
+    assert_true(fabs(walls - 1.0) < 0.01);
+    assert_true(worst < 0.05);
+    /* the render sees 1 everywhere, the pane included */
+    qmc_camera cam;
+    qmc_camera_default(&cam);
+    cam.vp[0] = 0.1; cam.vp[1] = 0.5; cam.vp[2] = 0.5;
+    cam.vd[0] = 1; cam.vd[1] = 0; cam.vd[2] = 0;
+    cam.vh = 90;
+    cam.vv = 0;
+    enum { W = 24, H = 24 };
+    float img[W * H * 3];
+    assert_int_equal(qmc_gi_render(g, &cam, W, H, img), QMC_OK);
+    double sum = 0;
+    for (size_t i = 0; i < sizeof img / sizeof img[0]; i++) {
+        assert_true(isfinite(img[i]) && img[i] >= 0);
+        sum += img[i];
+    }
+    printf("furnace with a pane: render mean %.4f\n", sum / (W * H * 3));
+    assert_true(fabs(sum / (W * H * 3) - 1.0) < 0.05);
+    qmc_gi_destroy(g);
+    qmc_scene_destroy(s);
+}
+
 /* The shared real scenes (when present) simulate and render without a
  * NaN, an Inf or a negative pixel. */
 static void shared_scenes_render_finite(void **state)
@@ -885,6 +970,7 @@ int main(void)
         cmocka_unit_test(estimate_inside_progress),
         cmocka_unit_test(cosine_scatter_sharp_lobes_stay_finite),
         cmocka_unit_test(furnace_with_blocks),
+        cmocka_unit_test(furnace_with_a_pane),
         cmocka_unit_test(shared_scenes_render_finite),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

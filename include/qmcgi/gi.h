@@ -134,6 +134,11 @@ QMC_API void qmc_gi_options_default(qmc_gi_options *opt);
 #define QMC_GI_SPECULAR 0x08u  /* Tfs L: recursion + photon ball estimate   */
 #define QMC_GI_CAUSTICS 0x10u  /* Tfd Tfs L: caustic photons                */
 #define QMC_GI_PHOTONS 0x20u   /* a photon map was built                    */
+#define QMC_GI_TRANSMISSION 0x40u /* thin surfaces transmit (MGF td, ts):
+                                     tau_s straight through, tau_d
+                                     diffusely to the other side; the
+                                     rendering passes shadow and camera
+                                     rays through tau_s and leaves tau_d out */
 
 /* What qmc_gi_simulate did. Delta history: delta[i] = Delta((i+1) dn,
  * (i+2) dn) ... see delta_count; owned by the solver, valid until the next
@@ -181,13 +186,22 @@ QMC_API unsigned qmc_gi_effects(const qmc_gi *g);
 QMC_API qmc_status qmc_gi_simulate(qmc_gi *g, qmc_gi_report *rep);
 
 /* Mean outgoing diffuse radiance of element k after the particle pass:
- * emission + L_Ak, RGB. Errors: QMC_ERR_INVALID_ARG (NULL), QMC_ERR_RANGE
- * (k >= element count), QMC_ERR_STATE (no pass has run). Thread-safe. */
+ * emission + L_Ak, RGB, of its front side (the side its normal points
+ * to). Errors: QMC_ERR_INVALID_ARG (NULL), QMC_ERR_RANGE (k >= element
+ * count), QMC_ERR_STATE (no pass has run). Thread-safe. */
 QMC_API qmc_status qmc_gi_element_radiance(const qmc_gi *g, size_t k,
                                            double rgb[3]);
 
-/* The current estimate of every element, emission + L_Ak (RGB), after
- * the last completed step of dn paths: rgb[3 k + c] for k < count. Valid
+/* The same for one side: 0 front, 1 back. The two sides of a two-sided
+ * element are estimated apart (a partition lit on one side is dark on the
+ * other); a one-sided element's back is 0. Errors as
+ * qmc_gi_element_radiance, and QMC_ERR_INVALID_ARG for another side. */
+QMC_API qmc_status qmc_gi_element_side_radiance(const qmc_gi *g, size_t k,
+                                                int side, double rgb[3]);
+
+/* The current estimate of every element, emission + L_Ak (RGB, of its
+ * front side as qmc_gi_element_radiance), after the last completed step
+ * of dn paths: rgb[3 k + c] for k < count. Valid
  * inside the progress callback of qmc_gi_simulate (phase 0: the estimate
  * after `done` paths; this is how error-versus-N curves are recorded
  * without re-running the pass) and after it. count must equal the

@@ -85,8 +85,6 @@ double qmc__gi_element_area(const qmc_gi *g, uint32_t element)
     return qmc_scene_element_get(g->scene, element)->area;
 }
 
-static double mean3(const double v[3]) { return (v[0] + v[1] + v[2]) / 3.0; }
-
 static qmc_status make_ward(qmc_gi *g, const double rho_d[3],
                             const double rho_s[3], double alpha,
                             qmc_ward **out)
@@ -114,12 +112,21 @@ static qmc_status init_materials(qmc_gi *g, const qmc_scene_info *info)
         memcpy(gm->rho_d, m->rho_d, sizeof gm->rho_d);
         memcpy(gm->rho_s, m->rho_s, sizeof gm->rho_s);
         memcpy(gm->emission, m->emission, sizeof gm->emission);
+        memcpy(gm->tau_d, m->tau_d, sizeof gm->tau_d);
+        memcpy(gm->tau_s, m->tau_s, sizeof gm->tau_s);
         gm->sides = m->sides;
-        gm->diffuse = mean3(m->rho_d) > 0;
-        gm->specular = mean3(m->rho_s) > 0;
-        gm->emits = mean3(m->emission) > 0;
+        gm->transmits = qmc__gi_mean3(m->tau_d) + qmc__gi_mean3(m->tau_s) > 0;
+        if (gm->transmits)
+            g->any_transmission = 1;
+        double refl = qmc__gi_mean3(m->rho_d) + qmc__gi_mean3(m->rho_s);
+        double trans = qmc__gi_mean3(m->tau_d) + qmc__gi_mean3(m->tau_s);
+        gm->p_reflect = refl + trans > 0 ? refl / (refl + trans) : 1.0;
+        gm->p_straight = trans > 0 ? qmc__gi_mean3(m->tau_s) / trans : 0.0;
+        gm->diffuse = qmc__gi_mean3(m->rho_d) > 0;
+        gm->specular = qmc__gi_mean3(m->rho_s) > 0;
+        gm->emits = qmc__gi_mean3(m->emission) > 0;
         for (int c = 0; c < 3; c++) {
-            double a = m->rho_d[c] + m->rho_s[c];
+            double a = m->rho_d[c] + m->rho_s[c] + m->tau_d[c] + m->tau_s[c];
             if (a > gm->survival)
                 gm->survival = a;
         }
@@ -182,7 +189,7 @@ static qmc_status init_emitters(qmc_gi *g)
             e->sign = side ? -1.0f : 1.0f;
             e->area = A;
             memcpy(e->radiance, m->emission, sizeof e->radiance);
-            total += QMC__GI_PI * A * mean3(m->emission);
+            total += QMC__GI_PI * A * qmc__gi_mean3(m->emission);
             e->cdf = total;
             area += A;
             for (int c = 0; c < 3; c++)
@@ -269,7 +276,7 @@ int qmc__gi_cast(const qmc_gi *g, const double p[3], const double n[3],
 }
 
 int qmc__gi_visible(const qmc_gi *g, const double p[3], const double np[3],
-                    const double q[3], const double nq[3])
+                    const double q[3], const double nq[3], double t[3])
 {
     double d[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]};
     qmc_ray r;
@@ -277,11 +284,39 @@ int qmc__gi_visible(const qmc_gi *g, const double p[3], const double np[3],
     float qo[3];
     double back[3] = {-d[0], -d[1], -d[2]};
     offset_origin(q, nq, back, qo);
-    for (int k = 0; k < 3; k++)
+    for (int k = 0; k < 3; k++) {
         r.dir[k] = qo[k] - r.org[k];
+        t[k] = 1.0;
+    }
     r.tnear = 0.0f;
     r.tfar = 1.0f;
-    return !qmc_bsp_occluded(g->bsp, &r);
+    if (!g->any_transmission)
+        return !qmc_bsp_occluded(g->bsp, &r);
+    /* through thin transmitting surfaces, at most 16 of them */
+    for (int layer = 0; layer < 16; layer++) {
+        qmc_hit h;
+        if (!qmc_bsp_intersect(g->bsp, &r, &h))
+            return 1;
+        const qmc__gi_material *m =
+            &g->mat[qmc__gi_material_of(g, qmc__gi_element_of(g, h.prim))];
+        if (!(qmc__gi_mean3(m->tau_s) > 0))
+            return 0;
+        for (int k = 0; k < 3; k++)
+            t[k] *= m->tau_s[k];
+        double hp[3], hn[3] = {h.ng[0], h.ng[1], h.ng[2]}, dd[3];
+        qmc__gi_hit_point(g, &h, hp);
+        for (int k = 0; k < 3; k++)
+            dd[k] = r.dir[k];
+        float o[3];
+        offset_origin(hp, hn, dd, o);
+        for (int k = 0; k < 3; k++)
+            r.dir[k] = qo[k] - o[k];
+        memcpy(r.org, o, sizeof o);
+        /* the remaining segment, as a fraction of the new direction */
+        if (r.dir[0] * dd[0] + r.dir[1] * dd[1] + r.dir[2] * dd[2] <= 0)
+            return 1;
+    }
+    return 0;
 }
 
 void qmc__gi_cosine_dir(const double n[3], double u0, double u1,
@@ -371,10 +406,12 @@ static unsigned decide_effects(const qmc_scene_info *info)
         e |= QMC_GI_DIRECT;
     if (info->has_diffuse)
         e |= QMC_GI_INDIRECT;
-    if (info->has_specular)
+    if (info->has_specular || info->has_transmission)
         e |= QMC_GI_SPECULAR | QMC_GI_PHOTONS;
-    if (info->has_specular && info->has_diffuse)
+    if ((info->has_specular || info->has_transmission) && info->has_diffuse)
         e |= QMC_GI_CAUSTICS;
+    if (info->has_transmission)
+        e |= QMC_GI_TRANSMISSION;
     return e;
 }
 
@@ -447,9 +484,9 @@ qmc_status qmc_gi_create(qmc_gi **out, const qmc_scene *scene,
     }
     if (st == QMC_OK) {
         size_t n = g->nelements ? g->nelements : 1;
-        g->sum = qmc__calloc(&g->alloc, 3 * n, sizeof *g->sum);
-        g->L = qmc__calloc(&g->alloc, 3 * n, sizeof *g->L);
-        g->prev = qmc__calloc(&g->alloc, 3 * n, sizeof *g->prev);
+        g->sum = qmc__calloc(&g->alloc, 6 * n, sizeof *g->sum);
+        g->L = qmc__calloc(&g->alloc, 6 * n, sizeof *g->L);
+        g->prev = qmc__calloc(&g->alloc, 6 * n, sizeof *g->prev);
         if (!g->sum || !g->L || !g->prev)
             st = QMC_ERR_OUT_OF_MEMORY;
     }
@@ -497,7 +534,24 @@ qmc_status qmc_gi_element_radiance(const qmc_gi *g, size_t k, double rgb[3])
         return QMC_ERR_STATE;
     const qmc__gi_material *m = &g->mat[qmc__gi_material_of(g, (uint32_t)k)];
     for (int c = 0; c < 3; c++)
-        rgb[c] = m->emission[c] + g->L[3 * k + c];
+        rgb[c] = m->emission[c] + g->L[qmc__gi_side_index((uint32_t)k, 0) + c];
+    return QMC_OK;
+}
+
+qmc_status qmc_gi_element_side_radiance(const qmc_gi *g, size_t k, int side,
+                                        double rgb[3])
+{
+    if (!g || !rgb || (side != 0 && side != 1))
+        return QMC_ERR_INVALID_ARG;
+    if (k >= g->nelements)
+        return QMC_ERR_RANGE;
+    if (!g->simulated)
+        return QMC_ERR_STATE;
+    const qmc__gi_material *m = &g->mat[qmc__gi_material_of(g, (uint32_t)k)];
+    int emits = side == 0 || m->sides == 2;
+    for (int c = 0; c < 3; c++)
+        rgb[c] = (emits ? m->emission[c] : 0.0) +
+                 g->L[qmc__gi_side_index((uint32_t)k, side) + c];
     return QMC_OK;
 }
 

@@ -36,9 +36,13 @@ typedef struct qmc__gi_material {
     double rho_d[3];
     double rho_s[3];
     double emission[3];
-    double survival;   /* Russian roulette: max channel of rho_d + rho_s  */
+    double tau_d[3];   /* Lambertian transmittance (thin surface)         */
+    double tau_s[3];   /* straight-through transmittance (thin surface)   */
+    double survival;   /* Russian roulette: max channel of rho + tau      */
+    double p_reflect;  /* mean(rho_d + rho_s) / mean(rho + tau)           */
+    double p_straight; /* mean(tau_s) / mean(tau_d + tau_s)               */
     int sides;
-    int diffuse, specular, emits;
+    int diffuse, specular, emits, transmits;
     qmc_ward *full;    /* rho_d + rho_s: scattering of the particles      */
     qmc_ward *lobe;    /* rho_s only: the specular term of the rendering  */
 } qmc__gi_material;
@@ -53,6 +57,13 @@ typedef struct qmc__gi_record {
 } qmc__gi_record;
 
 #define QMC__GI_STORE_PHOTON 0x80000000u
+#define QMC__GI_BACK_SIDE 0x40000000u  /* the hit was on the back side     */
+
+/* L_Ak is kept per side: entry 2k + side (0 front, 1 back), 3 doubles. */
+static inline size_t qmc__gi_side_index(uint32_t element, int back)
+{
+    return 3 * (2 * (size_t)element + (back ? 1 : 0));
+}
 
 struct qmc_gi {
     qmc__alloc alloc;
@@ -71,15 +82,16 @@ struct qmc_gi {
     double emitter_radiance;   /* L0 bar                                 */
     float diag;                /* scene diagonal                          */
     float offset;              /* ray origin offset                       */
+    int any_transmission;      /* some material has tau_d or tau_s > 0    */
     unsigned effects;
     unsigned threads;
 
     /* particle pass */
     qmc_seq *seq;
     unsigned dims;
-    double *sum;               /* 3 per element: sum of the deposits     */
-    double *L;                 /* 3 per element: L_Ak after the pass     */
-    double *prev;              /* 3 per element: L_Ak at the last step   */
+    double *sum;               /* 6 per element (3 a side): the deposits */
+    double *L;                 /* 6 per element: L_Ak after the pass     */
+    double *prev;              /* 6 per element: L_Ak at the last step   */
     uint64_t paths;
     int simulated;
     double *delta;
@@ -95,6 +107,11 @@ struct qmc_gi {
 };
 
 /* Small vector helpers in double. */
+static inline double qmc__gi_mean3(const double v[3])
+{
+    return (v[0] + v[1] + v[2]) / 3.0;
+}
+
 static inline double qmc__dot3(const double a[3], const double b[3])
 {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
@@ -142,8 +159,11 @@ const qmc__gi_emitter *qmc__gi_sample_emitter(const qmc_gi *g,
 int qmc__gi_cast(const qmc_gi *g, const double p[3], const double n[3],
                  const double dir[3], float tfar, qmc_hit *h);
 /* Shadow ray from p to q (both on surfaces with normals np, nq). */
+/* Shadow ray from p to q (both on surfaces with normals np, nq): 0 when
+ * blocked, else 1 and the transmittance of the thin transmitting surfaces
+ * crossed (1 without them) in t[3]. */
 int qmc__gi_visible(const qmc_gi *g, const double p[3], const double np[3],
-                    const double q[3], const double nq[3]);
+                    const double q[3], const double nq[3], double t[3]);
 /* Hit point in double. */
 void qmc__gi_hit_point(const qmc_gi *g, const qmc_hit *h, double p[3]);
 

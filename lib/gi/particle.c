@@ -132,7 +132,7 @@ static void trace_path(qmc_gi *g, block_buf *b, uint64_t i, double *u)
 
         qmc__gi_record r;
         r.element = k;
-        r.flags = 0;
+        r.flags = front ? 0 : QMC__GI_BACK_SIDE;
         if (photons) {
             r.flags |= QMC__GI_STORE_PHOTON;
             if (after_specular && m->diffuse)
@@ -147,7 +147,7 @@ static void trace_path(qmc_gi *g, block_buf *b, uint64_t i, double *u)
             b->failed = 1;
             return;
         }
-        if (!m->full || j + 1 == g->opt.max_depth)
+        if ((!m->full && !m->transmits) || j + 1 == g->opt.max_depth)
             return;
 
         /* Russian roulette and the lobe choice share one coordinate. */
@@ -162,6 +162,30 @@ static void trace_path(qmc_gi *g, block_buf *b, uint64_t i, double *u)
         }
         if (v >= 1.0)
             v = 0x1.fffffffffffffp-1;
+        if (m->transmits) {
+            /* reflection or transmission, by the same coordinate again */
+            if (v >= m->p_reflect) {
+                double t = (v - m->p_reflect) / (1.0 - m->p_reflect);
+                double pt = 1.0 - m->p_reflect;
+                if (t < m->p_straight) { /* straight through: a thin pane */
+                    for (int c = 0; c < 3; c++)
+                        power[c] *= m->tau_s[c] / (pt * m->p_straight);
+                    after_specular = 1;
+                } else { /* diffusely, to the other side */
+                    double back_n[3] = {-n[0], -n[1], -n[2]};
+                    for (int c = 0; c < 3; c++)
+                        power[c] *= m->tau_d[c] / (pt * (1.0 - m->p_straight));
+                    qmc__gi_cosine_dir(back_n, u[5 + 3 * j], u[6 + 3 * j], dir);
+                    after_specular = 0;
+                }
+                continue;
+            }
+            v /= m->p_reflect;
+            for (int c = 0; c < 3; c++)
+                power[c] /= m->p_reflect;
+            if (!m->full)
+                return;
+        }
         qmc_ward_frame f;
         qmc_ward_frame_from_normal(&f, n);
         double wo[3], back[3] = {-dir[0], -dir[1], -dir[2]};
@@ -243,7 +267,9 @@ static qmc_status replay(qmc_gi *g, pass_ctx *ctx, size_t nblocks)
             if (m->diffuse) {
                 double w = 1.0 / (QMC__GI_PI *
                                   qmc__gi_element_area(g, r->element));
-                double *s = g->sum + 3 * (size_t)r->element;
+                double *s = g->sum +
+                            qmc__gi_side_index(r->element,
+                                               (r->flags & QMC__GI_BACK_SIDE) != 0);
                 for (int c = 0; c < 3; c++)
                     s[c] += m->rho_d[c] * r->power[c] * w;
                 g->report.hits++;
@@ -267,13 +293,17 @@ static double delta_of(qmc_gi *g)
     double num = 0, den = 0;
     for (size_t k = 0; k < g->nelements; k++) {
         double A = qmc__gi_element_area(g, (uint32_t)k);
-        double d2 = 0;
-        for (int c = 0; c < 3; c++) {
-            double d = g->L[3 * k + c] - g->prev[3 * k + c];
-            d2 += d * d;
+        int sides = g->mat[qmc__gi_material_of(g, (uint32_t)k)].sides;
+        for (int side = 0; side < sides; side++) {
+            size_t at = qmc__gi_side_index((uint32_t)k, side);
+            double d2 = 0;
+            for (int c = 0; c < 3; c++) {
+                double d = g->L[at + c] - g->prev[at + c];
+                d2 += d * d;
+            }
+            num += d2 * A;
+            den += A;
         }
-        num += d2 * A;
-        den += A;
     }
     return den > 0 ? sqrt(num / den) / g->emitter_radiance : 0.0;
 }
@@ -297,7 +327,7 @@ static qmc_status push_delta(qmc_gi *g, double d)
 
 static void update_estimate(qmc_gi *g)
 {
-    size_t n = 3 * g->nelements;
+    size_t n = 6 * g->nelements;
     memcpy(g->prev, g->L, n * sizeof *g->L);
     for (size_t i = 0; i < n; i++)
         g->L[i] = g->sum[i] / (double)g->paths;
@@ -331,7 +361,7 @@ static qmc_status build_photon_map(qmc_gi *g)
 
 static void reset(qmc_gi *g)
 {
-    size_t n = 3 * g->nelements;
+    size_t n = 6 * g->nelements;
     memset(g->sum, 0, n * sizeof *g->sum);
     memset(g->L, 0, n * sizeof *g->L);
     memset(g->prev, 0, n * sizeof *g->prev);
@@ -436,7 +466,8 @@ qmc_status qmc_gi_estimate_get(const qmc_gi *g, double *rgb, size_t count)
         const qmc__gi_material *m =
             &g->mat[qmc__gi_material_of(g, (uint32_t)k)];
         for (int c = 0; c < 3; c++)
-            rgb[3 * k + c] = m->emission[c] + g->L[3 * k + c];
+            rgb[3 * k + c] =
+                m->emission[c] + g->L[qmc__gi_side_index((uint32_t)k, 0) + c];
     }
     return QMC_OK;
 }

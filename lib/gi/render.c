@@ -144,7 +144,8 @@ static void direct_light(const qmc_gi *g, const surface *s, const double *u,
         if (cx <= 0 || cy <= 0)
             continue;
         (*rays)++;
-        if (!qmc__gi_visible(g, s->p, s->n, q, nq))
+        double tr[3];
+        if (!qmc__gi_visible(g, s->p, s->n, q, nq, tr))
             continue;
         double geo = cx * cy / d2 * e->area / e->prob;
         double wi[3] = {d[0] * inv, d[1] * inv, d[2] * inv}, li[3];
@@ -160,7 +161,8 @@ static void direct_light(const qmc_gi *g, const surface *s, const double *u,
             w = pl * pl / (pl * pl + pb * pb);
         }
         for (int c = 0; c < 3; c++)
-            sum[c] += ((f[c] - fs[c]) + w * fs[c]) * e->radiance[c] * geo;
+            sum[c] += ((f[c] - fs[c]) + w * fs[c]) * e->radiance[c] * geo *
+                      tr[c];
     }
     add_scaled(out, sum, 1.0 / samples);
 }
@@ -250,7 +252,7 @@ static void indirect_mean(const qmc_gi *g, const surface *s, unsigned first,
         n++;
         if (!next_surface(g, s, dir, &y, rays) || !visible_side(g, &y))
             continue;
-        add_scaled(sum, g->L + 3 * (size_t)y.element, 1.0);
+        add_scaled(sum, g->L + qmc__gi_side_index(y.element, !y.front), 1.0);
     }
     if (n)
         for (int c = 0; c < 3; c++)
@@ -314,6 +316,17 @@ static void shade(const render_ctx *ctx, const surface *s, const double *u,
             out[c] += m->rho_d[c] * mean[c];
     }
     caustics(ctx, s, out);
+    if (m->transmits && qmc__gi_mean3(m->tau_s) > 0 && level < g->opt.specular_depth) {
+        /* a thin pane: what lies straight behind it, through tau_s */
+        double dir[3] = {-s->wo[0], -s->wo[1], -s->wo[2]};
+        surface y;
+        if (next_surface(g, s, dir, &y, rays)) {
+            double L[3] = {0, 0, 0};
+            shade(ctx, &y, u, level + 1, 0, 1.0, L, rays, indirect_rays);
+            for (int c = 0; c < 3; c++)
+                out[c] += m->tau_s[c] * L[c];
+        }
+    }
     if (!m->specular)
         return;
     if (level >= g->opt.specular_depth) { /* specular_depth 0 */
