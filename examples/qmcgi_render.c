@@ -147,13 +147,14 @@ static int write_report(const char *path, const qmc_gi_report *r,
             (unsigned long long)r->paths, r->converged ? "true" : "false");
     fprintf(f, "  \"effects\": {\"emission\": %s, \"direct\": %s, "
                "\"indirect\": %s, \"specular\": %s, \"caustics\": %s, "
-               "\"photons\": %s},\n",
+               "\"photons\": %s, \"transmission\": %s},\n",
             effects & QMC_GI_EMISSION ? "true" : "false",
             effects & QMC_GI_DIRECT ? "true" : "false",
             effects & QMC_GI_INDIRECT ? "true" : "false",
             effects & QMC_GI_SPECULAR ? "true" : "false",
             effects & QMC_GI_CAUSTICS ? "true" : "false",
-            effects & QMC_GI_PHOTONS ? "true" : "false");
+            effects & QMC_GI_PHOTONS ? "true" : "false",
+            effects & QMC_GI_TRANSMISSION ? "true" : "false");
     fprintf(f, "  \"delta\": [");
     for (size_t i = 0; i < r->delta_count; i++)
         fprintf(f, "%s%.17g", i ? ", " : "", r->delta[i]);
