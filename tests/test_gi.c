@@ -123,12 +123,19 @@ static void furnace_russian_roulette(void **state)
 {
     (void)state;
     qmc_scene *s = furnace(3);
+    /* Faure under Russian roulette runs in 5 + 3 * 32 = 101 dimensions,
+     * base 101: unscrambled, its first b points have all coordinates
+     * equal (the Pascal matrices' first entry is 1) and 40 000 points
+     * are far from a full block; with the digits permuted it is fine. */
     const qmc_seq_kind kinds[] = {QMC_SEQ_HALTON, QMC_SEQ_SOBOL,
-                                  QMC_SEQ_DRAND48};
-    for (int k = 0; k < 3; k++) {
+                                  QMC_SEQ_FAURE, QMC_SEQ_DRAND48,
+                                  QMC_SEQ_EICG};
+    for (int k = 0; k < 5; k++) {
         qmc_gi_options o;
         qmc_gi_options_default(&o);
         o.sampler = kinds[k];
+        if (kinds[k] == QMC_SEQ_FAURE)
+            o.scramble = QMC_SCRAMBLE_DIGIT_PERMUTATION;
         o.eps = 0;
         o.max_paths = 40000;
         o.threads = 2;
