@@ -36,6 +36,21 @@ static qmc_gi_options fixed_options(qmc_seq_kind k, unsigned M, uint64_t N)
     return o;
 }
 
+/* A solver for s with options o, its particle pass run; *rep (may be
+ * NULL) receives the report. */
+static qmc_gi *simulated(const qmc_scene *s, const qmc_gi_options *o,
+                         qmc_gi_report *rep)
+{
+    qmc_gi *g = NULL;
+    assert_int_equal(qmc_gi_create(&g, s, o), QMC_OK);
+    if (rep) {
+        memset(rep, 0, sizeof *rep);
+        rep->struct_size = sizeof *rep;
+    }
+    assert_int_equal(qmc_gi_simulate(g, rep), QMC_OK);
+    return g;
+}
+
 typedef struct errors {
     double mean;     /* area-weighted mean of L over the elements */
     double rms;      /* area-weighted RMS of L - expected (Delta_w) */
@@ -139,9 +154,7 @@ static void furnace_russian_roulette(void **state)
         o.eps = 0;
         o.max_paths = 40000;
         o.threads = 2;
-        qmc_gi *g;
-        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
-        assert_int_equal(qmc_gi_simulate(g, NULL), QMC_OK);
+        qmc_gi *g = simulated(s, &o, NULL);
         errors e = element_errors(s, g, 1.0);
         printf("furnace RR %-8s mean %.5f Delta_w %.5f max %.5f\n",
                qmc_seq_kind_name(kinds[k]), e.mean, e.rms, e.max);
@@ -165,12 +178,8 @@ static void adaptive_termination(void **state)
     o.dn = 2000;
     o.T = 3;
     o.max_paths = 2000000;
-    qmc_gi *g;
-    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
     qmc_gi_report rep;
-    memset(&rep, 0, sizeof rep);
-    rep.struct_size = sizeof rep;
-    assert_int_equal(qmc_gi_simulate(g, &rep), QMC_OK);
+    qmc_gi *g = simulated(s, &o, &rep);
     assert_true(rep.converged);
     assert_true(rep.paths < o.max_paths);
     assert_int_equal(rep.paths % o.dn, 0);
@@ -208,9 +217,7 @@ static void threads_do_not_change_results(void **state)
         o.threads = (unsigned)t + 1;
         o.samples_per_pixel = 2;
         o.indirect_rays = 18;
-        qmc_gi *g;
-        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
-        assert_int_equal(qmc_gi_simulate(g, NULL), QMC_OK);
+        qmc_gi *g = simulated(s, &o, NULL);
         L[t] = malloc(K * 3 * sizeof *L[t]);
         for (size_t k = 0; k < K; k++)
             assert_int_equal(qmc_gi_element_radiance(g, k, L[t] + 3 * k),
@@ -330,12 +337,8 @@ static void effects_follow_the_materials(void **state)
         o.eps = 0;
         o.max_paths = 20000;
         o.threads = 1;
-        qmc_gi *g;
-        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
         qmc_gi_report rep;
-        memset(&rep, 0, sizeof rep);
-        rep.struct_size = sizeof rep;
-        assert_int_equal(qmc_gi_simulate(g, &rep), QMC_OK);
+        qmc_gi *g = simulated(s, &o, &rep);
         unsigned e = qmc_gi_effects(g);
         assert_int_equal(rep.effects, e);
         assert_true(e & QMC_GI_DIRECT);
@@ -503,9 +506,7 @@ static void cosine_scatter_equals_brdf_on_diffuse(void **state)
     for (int mode = 0; mode < 2; mode++) {
         qmc_gi_options o = fixed_options(QMC_SEQ_SOBOL, 4, 8000);
         o.scatter = mode ? QMC_GI_SCATTER_COSINE : QMC_GI_SCATTER_BRDF;
-        qmc_gi *g;
-        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
-        assert_int_equal(qmc_gi_simulate(g, NULL), QMC_OK);
+        qmc_gi *g = simulated(s, &o, NULL);
         L[mode] = all_estimates(g, K);
         qmc_gi_destroy(g);
     }
@@ -547,9 +548,7 @@ static void cosine_scatter_is_unbiased_and_noisier(void **state)
             o.dn = 4096;
             o.threads = 2;
             o.scatter = mode ? QMC_GI_SCATTER_COSINE : QMC_GI_SCATTER_BRDF;
-            qmc_gi *g;
-            assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
-            assert_int_equal(qmc_gi_simulate(g, NULL), QMC_OK);
+            qmc_gi *g = simulated(s, &o, NULL);
             runs[seed] = all_estimates(g, K);
             tot[seed] = 0;
             for (size_t k = 0; k < K; k++)
@@ -647,9 +646,7 @@ static void estimate_inside_progress(void **state)
 
     o.progress = NULL;
     o.max_paths = 3000;
-    qmc_gi *g;
-    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
-    assert_int_equal(qmc_gi_simulate(g, NULL), QMC_OK);
+    qmc_gi *g = simulated(s, &o, NULL);
     assert_int_equal(qmc_gi_estimate_get(g, ref, K), QMC_OK);
     assert_memory_equal(L, ref, sizeof L);
     qmc_gi_destroy(g);
@@ -688,9 +685,7 @@ static void cosine_scatter_sharp_lobes_stay_finite(void **state)
     o.eps = 0;
     o.max_paths = 24000;
     o.dn = 1000;
-    qmc_gi *g;
-    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
-    assert_int_equal(qmc_gi_simulate(g, NULL), QMC_OK);
+    qmc_gi *g = simulated(s, &o, NULL);
     double *L = all_estimates(g, info.element_count);
     for (size_t i = 0; i < 3 * info.element_count; i++)
         assert_true(isfinite(L[i]) && L[i] >= 0);
@@ -762,12 +757,8 @@ static void furnace_with_blocks(void **state)
     assert_int_equal(info.element_count, 18);
     for (unsigned M = 2; M <= 3; M++) {
         qmc_gi_options o = fixed_options(QMC_SEQ_SOBOL, M, 20000);
-        qmc_gi *g;
-        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
         qmc_gi_report rep;
-        memset(&rep, 0, sizeof rep);
-        rep.struct_size = sizeof rep;
-        assert_int_equal(qmc_gi_simulate(g, &rep), QMC_OK);
+        qmc_gi *g = simulated(s, &o, &rep);
         /* Nothing escapes but path 0: QMC point 0 starts it exactly at a
          * corner of the room along an edge of the scene's bounding box,
          * and the ray caster misses the face it meets at the far corner
@@ -790,9 +781,7 @@ static void furnace_with_blocks(void **state)
     o.eps = 0;
     o.max_paths = 40000;
     o.threads = 2;
-    qmc_gi *g;
-    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
-    assert_int_equal(qmc_gi_simulate(g, NULL), QMC_OK);
+    qmc_gi *g = simulated(s, &o, NULL);
     errors e = element_errors(s, g, 1.0);
     printf("furnace with blocks RR: mean %.5f Delta_w %.5f max %.5f\n", e.mean,
            e.rms, e.max);
@@ -920,12 +909,8 @@ static void shared_scenes_render_finite(void **state)
         o.dn = 2500;
         o.samples_per_pixel = 1;
         o.indirect_rays = 18;
-        qmc_gi *g;
-        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
         qmc_gi_report rep;
-        memset(&rep, 0, sizeof rep);
-        rep.struct_size = sizeof rep;
-        assert_int_equal(qmc_gi_simulate(g, &rep), QMC_OK);
+        qmc_gi *g = simulated(s, &o, &rep);
         for (size_t k = 0; k < info.element_count; k++) {
             double L[3];
             assert_int_equal(qmc_gi_element_radiance(g, k, L), QMC_OK);
