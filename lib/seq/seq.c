@@ -114,6 +114,8 @@ void qmc_seq_destroy(qmc_seq *s)
     qmc__free(&a, s->faure_c);
     qmc__free(&a, s->sobol_dir);
     qmc__free(&a, s->sobol_key);
+    qmc__free(&a, s->sobol_dir52);
+    qmc__free(&a, s->sobol_key52);
     qmc__free(&a, s->eicg_a);
     qmc__free(&a, s->eicg_b);
     qmc__free(&a, s->cursor);
@@ -187,6 +189,13 @@ qmc_status qmc_seq_next(qmc_seq *s, double *x)
 {
     if (!s || !x)
         return QMC_ERR_INVALID_ARG;
+    if (s->next)
+        return s->next(s, x);
+    return qmc__seq_next_general(s, x);
+}
+
+qmc_status qmc__seq_next_general(qmc_seq *s, double *x)
+{
     uint64_t i = s->cursor_index;
     int advance = i < s->max_index; /* false once done */
     if (advance && s->steps) {

@@ -195,6 +195,7 @@ struct qmc_seq {
     uint64_t *sobol_dir;  /* 64 x stride, [bit][dim]                     */
     unsigned sobol_stride; /* dims rounded up to a multiple of 4         */
     uint64_t *sobol_key;  /* per dim: XOR mask or Owen seed              */
+    uint64_t *sobol_dir52, *sobol_key52; /* the same >> 12 (not Owen)  */
 
     /* EICG */
     uint64_t *eicg_a, *eicg_b;
@@ -204,6 +205,9 @@ struct qmc_seq {
      * qmc_seq_points when the kind has one, else NULL */
     void (*steps)(const struct qmc_seq *s, void *cursor, uint64_t i,
                   size_t count, double *x);
+    /* the whole of qmc_seq_next when the kind has a faster one, else
+     * NULL (called with s and x checked) */
+    qmc_status (*next)(struct qmc_seq *s, double *x);
 
     /* the cursor of qmc_seq_next */
     void *cursor;
@@ -216,6 +220,9 @@ struct qmc_seq {
 void qmc__seq_use_portable(qmc_seq *s);
 void qmc__halton_use_portable(qmc_seq *s);
 void qmc__sobol_use_portable(qmc_seq *s);
+
+/* qmc_seq_next without the kind's fast path (s and x already checked). */
+qmc_status qmc__seq_next_general(qmc_seq *s, double *x);
 
 /* Per-kind set-up, called by qmc_seq_create after the common fields. */
 qmc_status qmc__halton_init(qmc_seq *s);

@@ -43,6 +43,25 @@ static inline double sobol_output(const qmc_seq *s, unsigned d, uint64_t v)
     return bits_to_unit(v);
 }
 
+/* Unscrambled and digit-shifted cursors keep each coordinate as the
+ * double bits of 1 + (v >> 12) 2^-52, (v >> 12) | 1.0's exponent, and step
+ * it with direction numbers shifted alike (their top 12 bits are 0, so the
+ * exponent stays): a point is then one XOR with the shifted key and one
+ * subtraction of 1.0 per coordinate, the same bits as bits_to_unit. */
+#define SOBOL_ONE_BITS UINT64_C(0x3ff0000000000000)
+
+static inline double shifted_to_unit(uint64_t w)
+{
+    double y;
+    memcpy(&y, &w, sizeof y);
+    return y - 1.0;
+}
+
+static int cursor_is_shifted(const qmc_seq *s)
+{
+    return s->scramble != QMC_SCRAMBLE_OWEN;
+}
+
 static void write_point(const qmc_seq *s, const uint64_t *v, unsigned first,
                         unsigned n, double *x)
 {
@@ -91,11 +110,20 @@ static void sobol_cursor_seek(const qmc_seq *s, void *c, uint64_t i)
         for (unsigned d = 0; d < s->dims; d++)
             v[d] ^= row[d];
     }
+    if (cursor_is_shifted(s))
+        for (unsigned d = 0; d < s->dims; d++)
+            v[d] = (v[d] >> 12) | SOBOL_ONE_BITS;
 }
 
 static const uint64_t *gray_row(const qmc_seq *s, uint64_t i)
 {
     return s->sobol_dir + (size_t)__builtin_ctzll(i + 1) * s->sobol_stride;
+}
+
+/* The same row, shifted (see cursor_is_shifted). */
+static const uint64_t *gray_row52(const qmc_seq *s, uint64_t i)
+{
+    return s->sobol_dir52 + (size_t)__builtin_ctzll(i + 1) * s->sobol_stride;
 }
 
 /* Gray code: point i+1 differs from point i by the direction numbers of
@@ -105,6 +133,16 @@ static void sobol_cursor_next(const qmc_seq *s, void *c, uint64_t i,
                               int advance, double *x)
 {
     uint64_t *v = c;
+    if (cursor_is_shifted(s)) {
+        for (unsigned d = 0; d < s->dims; d++)
+            x[d] = shifted_to_unit(v[d] ^ s->sobol_key52[d]);
+        if (advance) {
+            const uint64_t *row = gray_row52(s, i);
+            for (unsigned d = 0; d < s->dims; d++)
+                v[d] ^= row[d];
+        }
+        return;
+    }
     write_point(s, v, 0, s->dims, x);
     if (!advance)
         return;
@@ -120,12 +158,12 @@ static void sobol_steps_generic(const qmc_seq *s, void *cursor, uint64_t i,
                                 size_t count, double *restrict x)
 {
     uint64_t *restrict v = cursor;
-    const uint64_t *restrict key = s->sobol_key;
+    const uint64_t *restrict key = s->sobol_key52;
     const unsigned n = s->dims;
     for (size_t k = 0; k < count; k++, i++, x += n) {
-        const uint64_t *restrict row = gray_row(s, i);
+        const uint64_t *restrict row = gray_row52(s, i);
         for (unsigned d = 0; d < n; d++) {
-            x[d] = bits_to_unit(v[d] ^ key[d]);
+            x[d] = shifted_to_unit(v[d] ^ key[d]);
             v[d] ^= row[d];
         }
     }
@@ -138,31 +176,34 @@ static inline __attribute__((target("avx2"), always_inline)) void
 sobol_step_avx2(const qmc_seq *s, uint64_t *v, const uint64_t *row,
                 double *x)
 {
-    const uint64_t *key = s->sobol_key;
-    const unsigned n = s->dims;
-    const __m256i one_bits = _mm256_set1_epi64x(0x3ff0000000000000LL);
+    const uint64_t *key = s->sobol_key52;
+    const unsigned n = s->dims, full = n & ~3u;
     const __m256d one = _mm256_set1_pd(1.0);
-    unsigned d = 0;
-    for (;; d += 4) {
+    for (unsigned d = 0; d < full; d += 4) {
         __m256i a = _mm256_loadu_si256((const __m256i *)(const void *)(v + d));
         __m256i b = _mm256_xor_si256(
             a, _mm256_loadu_si256((const __m256i *)(const void *)(key + d)));
-        b = _mm256_or_si256(_mm256_srli_epi64(b, 12), one_bits);
-        __m256d y = _mm256_sub_pd(_mm256_castsi256_pd(b), one);
-        a = _mm256_xor_si256(
-            a, _mm256_loadu_si256((const __m256i *)(const void *)(row + d)));
-        _mm256_storeu_si256((__m256i *)(void *)(v + d), a);
-        if (d + 4 > n) {
-            const __m256i lane = _mm256_set_epi64x(3, 2, 1, 0);
-            __m256i keep = _mm256_cmpgt_epi64(
-                _mm256_set1_epi64x((long long)(n - d)), lane);
-            _mm256_maskstore_pd(x + d, keep, y);
-            return;
-        }
-        _mm256_storeu_pd(x + d, y);
-        if (d + 4 == n)
-            return;
+        _mm256_storeu_pd(x + d, _mm256_sub_pd(_mm256_castsi256_pd(b), one));
+        _mm256_storeu_si256(
+            (__m256i *)(void *)(v + d),
+            _mm256_xor_si256(
+                a, _mm256_loadu_si256((const __m256i *)(const void *)(row + d))));
     }
+    if (full == n)
+        return;
+    /* the last partial group: the padding lanes exist, only x is masked */
+    __m256i a = _mm256_loadu_si256((const __m256i *)(const void *)(v + full));
+    __m256i b = _mm256_xor_si256(
+        a, _mm256_loadu_si256((const __m256i *)(const void *)(key + full)));
+    const __m256i lane = _mm256_set_epi64x(3, 2, 1, 0);
+    __m256i keep = _mm256_cmpgt_epi64(_mm256_set1_epi64x((long long)(n - full)),
+                                      lane);
+    _mm256_maskstore_pd(x + full, keep,
+                        _mm256_sub_pd(_mm256_castsi256_pd(b), one));
+    _mm256_storeu_si256(
+        (__m256i *)(void *)(v + full),
+        _mm256_xor_si256(
+            a, _mm256_loadu_si256((const __m256i *)(const void *)(row + full))));
 }
 
 __attribute__((target("avx2"))) static void
@@ -170,7 +211,19 @@ sobol_steps_avx2(const qmc_seq *s, void *cursor, uint64_t i, size_t count,
                  double *x)
 {
     for (size_t k = 0; k < count; k++, i++, x += s->dims)
-        sobol_step_avx2(s, cursor, gray_row(s, i), x);
+        sobol_step_avx2(s, cursor, gray_row52(s, i), x);
+}
+
+/* The whole of qmc_seq_next: one call, the step inlined. */
+__attribute__((target("avx2"))) static qmc_status
+sobol_next_avx2(qmc_seq *s, double *x)
+{
+    uint64_t i = s->cursor_index;
+    if (i >= s->max_index)
+        return qmc__seq_next_general(s, x);
+    sobol_step_avx2(s, s->cursor, gray_row52(s, i), x);
+    s->cursor_index = i + 1;
+    return QMC_OK;
 }
 #endif
 
@@ -202,6 +255,7 @@ static void direction_numbers(unsigned dim, const uint32_t *m, uint64_t *v)
 
 void qmc__sobol_use_portable(qmc_seq *s)
 {
+    s->next = NULL;
     if (s->steps)
         s->steps = sobol_steps_generic;
 }
@@ -229,11 +283,25 @@ qmc_status qmc__sobol_init(qmc_seq *s)
     }
     s->max_index = UINT64_MAX;
     s->ops = &sobol_ops;
+    if (cursor_is_shifted(s)) {
+        size_t cells = (size_t)64 * s->sobol_stride;
+        s->sobol_dir52 = qmc__malloc(&s->alloc, cells * sizeof *s->sobol_dir52);
+        s->sobol_key52 =
+            qmc__malloc(&s->alloc, s->sobol_stride * sizeof *s->sobol_key52);
+        if (!s->sobol_dir52 || !s->sobol_key52)
+            return QMC_ERR_OUT_OF_MEMORY;
+        for (size_t k = 0; k < cells; k++)
+            s->sobol_dir52[k] = s->sobol_dir[k] >> 12;
+        for (unsigned d = 0; d < s->sobol_stride; d++)
+            s->sobol_key52[d] = s->sobol_key[d] >> 12;
+    }
     if (s->scramble != QMC_SCRAMBLE_OWEN) {
         s->steps = sobol_steps_generic;
 #if QMC__X86_DISPATCH
-        if (__builtin_cpu_supports("avx2"))
+        if (__builtin_cpu_supports("avx2")) {
             s->steps = sobol_steps_avx2;
+            s->next = sobol_next_avx2;
+        }
 #endif
     }
     return QMC_OK;
