@@ -567,7 +567,20 @@ halton_step_avx2(const qmc_seq *s, void *cursor, uint64_t i, double *y)
     halton_step_avx2_body(s, cursor, i, y);
 }
 
-/* qmc_seq_next's and qmc_seq_points' path: the steps in one function. */
+/* The whole of qmc_seq_next in one call. */
+__attribute__((target("avx2,fma"))) static qmc_status
+halton_next_avx2(qmc_seq *s, double *x)
+{
+    uint64_t i = s->cursor_index;
+    if (i >= s->max_index)
+        return qmc__seq_next_general(s, x);
+    hammersley_first(s, i, x);
+    halton_step_avx2_body(s, s->cursor, i, x + s->first_digit_coord);
+    s->cursor_index = i + 1;
+    return QMC_OK;
+}
+
+/* qmc_seq_points' path: the steps in one function. */
 __attribute__((target("avx2,fma"))) static void
 halton_steps_avx2(const qmc_seq *s, void *cursor, uint64_t i, size_t count,
                   double *x)
@@ -686,6 +699,7 @@ void qmc__halton_use_portable(qmc_seq *s)
 {
     s->halton_step = halton_step_generic;
     s->halton_assemble = halton_assemble_generic;
+    s->next = NULL;
     if (s->steps)
         s->steps = halton_steps_unscrambled;
 }
@@ -722,8 +736,10 @@ qmc_status qmc__halton_init(qmc_seq *s)
     if (s->scramble == QMC_SCRAMBLE_NONE) {
         s->steps = halton_steps_unscrambled;
 #if QMC__X86_DISPATCH
-        if (s->halton_step == halton_step_avx2)
+        if (s->halton_step == halton_step_avx2) {
             s->steps = halton_steps_avx2;
+            s->next = halton_next_avx2;
+        }
 #endif
     }
     return n ? halton_tables(s, n) : QMC_OK;
