@@ -1710,8 +1710,9 @@ static void nul_byte(void **state)
 
 static void write_file(const char *dir, const char *name, const char *text)
 {
-    char p[1024];
-    snprintf(p, sizeof p, "%s/%s", dir, name);
+    char p[2300];
+    int n = snprintf(p, sizeof p, "%s/%s", dir, name);
+    assert_true(n > 0 && (size_t)n < sizeof p);
     FILE *f = fopen(p, "wb");
     assert_non_null(f);
     fputs(text, f);
