@@ -462,7 +462,7 @@ halton_block_scalar(const qmc_seq *s, uint64_t *restrict R,
             x = a / s->halton_bK[j];
         }
         y[j] = x < QMC__ONE_MINUS_EPS ? x : QMC__ONE_MINUS_EPS;
-        mask |= (uint64_t)(R[j] >= s->halton_wrap[j]) << (j - j0);
+        mask |= (uint64_t)(R[j] > s->halton_wrap[j]) << (j - j0);
         R[j] += s->halton_w0[j];
     }
     return mask;
@@ -531,11 +531,12 @@ halton_block_avx2(const qmc_seq *s, uint64_t *R, const double *t,
         if (with_tail)
             x = _mm256_min_pd(x, below1);
         _mm256_storeu_pd(y + j, x);
-        /* R < 2^52, so the signed compare is right: not wrapped = wrap > R */
+        /* R < 2^52, so the signed compare is right: wrapped = R > wrap */
         __m256i w = _mm256_loadu_si256(
             (const __m256i *)(const void *)(s->halton_wrap + j));
-        int stay = _mm256_movemask_pd(_mm256_castsi256_pd(_mm256_cmpgt_epi64(w, r)));
-        mask |= (uint64_t)(~stay & 15) << (j - j0);
+        unsigned wrapped = (unsigned)_mm256_movemask_pd(
+            _mm256_castsi256_pd(_mm256_cmpgt_epi64(r, w)));
+        mask |= (uint64_t)wrapped << (j - j0);
         r = _mm256_add_epi64(
             r, _mm256_loadu_si256(
                    (const __m256i *)(const void *)(s->halton_w0 + j)));
@@ -671,7 +672,7 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
         s->halton_bK[j] = dd->bK;
         s->halton_inv_bK[j] = 1.0 / dd->bK;
         s->halton_w0[j] = dd->weight[0];
-        s->halton_wrap[j] = (uint64_t)(dd->base - 1) * dd->weight[0];
+        s->halton_wrap[j] = (uint64_t)(dd->base - 1) * dd->weight[0] - 1;
         s->halton_bK_int[j] = dd->bK_int;
         if (j == 0 || dd->bK_int < s->halton_min_bK)
             s->halton_min_bK = dd->bK_int;

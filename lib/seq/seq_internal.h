@@ -177,7 +177,7 @@ struct qmc_seq {
     void *halton_mem;
     double *halton_bK, *halton_inv_bK; /* b^K and its rounded reciprocal */
     uint64_t *halton_w0;     /* b^(K-1), the weight of digit 0           */
-    uint64_t *halton_wrap;   /* (b-1) b^(K-1): R at or above it wraps    */
+    uint64_t *halton_wrap;   /* (b-1) b^(K-1) - 1: R above it wraps      */
     uint64_t *halton_bK_int; /* b^K                                      */
     uint64_t halton_min_bK;  /* the smallest b^K of the coordinates      */
     /* the unscrambled cursor step, chosen for the CPU at creation */
