@@ -100,7 +100,6 @@ static void furnace_fixed_depth(void **state)
     double total[5] = {0, 0, 0, 0, 0};
     for (unsigned M = 1; M <= 3; M++) {
         double expected = 1.0 - pow(0.5, M + 1);
-        double rms[5];
         for (int k = 0; k < 5; k++) {
             qmc_gi_options o = fixed_options(kinds[k], M, N);
             qmc_gi *g;
@@ -117,13 +116,11 @@ static void furnace_fixed_depth(void **state)
             /* Monte Carlo bound: each of 96 elements collects a binomial
              * share of N M hits; 6 sigma of the worst case M = 3 */
             assert_true(e.max < 0.12);
-            rms[k] = e.rms;
             total[k] += e.rms;
             printf("furnace M=%u %-8s Delta_w %.5f max %.5f\n", M,
                    qmc_seq_kind_name(kinds[k]), e.rms, e.max);
             qmc_gi_destroy(g);
         }
-        (void)rms;
     }
     /* Halton and Sobol' beat both pseudo-random generators over the three
      * depths (a discontinuous integrand: the margin is modest, as in the
@@ -187,11 +184,10 @@ static void adaptive_termination(void **state)
     assert_true(rep.delta_count >= o.T);
     for (size_t i = rep.delta_count - o.T; i < rep.delta_count; i++)
         assert_true(rep.delta[i] < o.eps);
-    /* the stop is the first one: before the last T, some Delta >= eps
-     * within any run of T */
+    /* the stop is the first one: the Delta just before the last T was not
+     * below eps, or the pass would have stopped a step earlier */
     if (rep.delta_count > o.T)
-        assert_true(rep.delta[rep.delta_count - o.T - 1] >= o.eps ||
-                    rep.delta_count - o.T < o.T);
+        assert_true(rep.delta[rep.delta_count - o.T - 1] >= o.eps);
     assert_true(fabs(rep.emitter_radiance - sqrt(3.0) * 0.5) < 1e-12);
     printf("adaptive: N = %llu after %zu steps, last Delta %.5f\n",
            (unsigned long long)rep.paths, rep.delta_count,

@@ -206,7 +206,6 @@ static qmc_status init_emitters(qmc_gi *g)
         prev = g->emit[i].cdf;
     }
     g->emit[n - 1].cdf = 1.0;
-    g->power_weight = total;
     for (int c = 0; c < 3; c++)
         rad[c] /= area;
     g->emitter_radiance = sqrt(qmc__dot3(rad, rad));

@@ -78,10 +78,8 @@ struct qmc_gi {
     qmc__gi_emitter *emit;
     size_t nemit;
     uint32_t *emit_of_triangle; /* first entry of a triangle, or UINT32_MAX */
-    double power_weight;       /* sum of the CDF weights                 */
     double emitter_radiance;   /* L0 bar                                 */
     float diag;                /* scene diagonal                          */
-    float offset;              /* ray origin offset                       */
     int any_transmission;      /* some material has tau_d or tau_s > 0    */
     unsigned effects;
     unsigned threads;

@@ -24,6 +24,8 @@
 
 #include "bench_util.h"
 
+static volatile size_t bench_sink;
+
 
 static uint64_t rng = 0x9e3779b97f4a7c15ULL;
 static double uniform(void)
@@ -212,8 +214,7 @@ int main(int argc, char **argv)
                 hits += (size_t)qmc_bsp_intersect(bsp, &ray, &h);
             }
             t_bsp[r] = bench_now() - t0;
-            if (hits == (size_t)-1)
-                puts("");
+            bench_sink = hits; /* keeps the loop from being optimised out */
         }
         double pass = bench_median(t_pass, repeat), bspt = bench_median(t_bsp, repeat);
         double pass_rate = rays_per_path * (double)paths / pass;
