@@ -1082,6 +1082,91 @@ static void rays_parallel_to_axes(void **state)
     scene_free(&box);
 }
 
+/* Rays that lie in the boundary of a closed unit cube [0, 1]^3: from
+ * points on its faces, edges and corners, along a face (so the origin lies
+ * on the slab planes of the scene's box and of the faces' split planes,
+ * with direction components of +0 and -0), must hit the far face at the
+ * exact distance, on a triangle of that face, in closest and any hit. */
+static void boundary_rays_hit_the_far_face(void **state)
+{
+    (void)state;
+    const float coords[] = {0.0f, 1.0f, 1.5e-5f, 1.0f - 1.5e-5f, 0.5f, 0.25f,
+                            0.75f, 0.3f};
+    const int ncoords = (int)(sizeof coords / sizeof coords[0]);
+    qmc_bsp_options lone;
+    qmc_bsp_options_default(&lone);
+    lone.leaf_size = 0;
+    lone.perfect_splits = 0;
+    for (int n = 1; n <= 4; n *= 2) {
+        scene cube = grid_box(n);
+        for (size_t i = 0; i < 3 * cube.nverts; i++)
+            cube.xyz[i] = (cube.xyz[i] + 1.0f) * 0.5f;
+        for (int variant = 0; variant < 2; variant++) {
+            qmc_bsp *t = build(&cube, variant ? &lone : NULL);
+            rng r = {61 + (uint64_t)n};
+            size_t rays = 0, wrong = 0;
+            for (int i = 0; i < 6000; i++) {
+                qmc_ray ray;
+                /* a point of the surface: one coordinate on a face (0 or
+                 * 1), the others from the list (edges, corners, grid
+                 * lines) or random */
+                int f = i % 3;
+                for (int j = 0; j < 3; j++) {
+                    int c = (int)(rnd(&r) * (ncoords + 1));
+                    ray.org[j] = c < ncoords ? coords[c] : rndf(&r, 0.0f, 1.0f);
+                }
+                ray.org[f] = (i / 3) & 1 ? 1.0f : 0.0f;
+                /* along an axis in the face's plane, +-0 elsewhere */
+                int k = (f + 1 + (i / 6) % 2) % 3;
+                for (int j = 0; j < 3; j++)
+                    ray.dir[j] = (i >> (4 + j)) & 1 ? -0.0f : 0.0f;
+                ray.dir[k] = (i >> 3) & 1 ? -1.0f : 1.0f;
+                if ((i >> 7) & 1)
+                    ray.dir[k] *= 0.75f;
+                float target = ray.dir[k] > 0.0f ? 1.0f : 0.0f;
+                float want = (target - ray.org[k]) / ray.dir[k];
+                if (!(want > 0.0f))
+                    continue;
+                rays++;
+                /* [tnear, tfar] about the hit: open ended, tight, and
+                 * ending exactly at the hit where its distance is exact
+                 * in float (unit directions), from 0 unless the origin
+                 * lies on the face behind it, which it hits at t = 0 */
+                float t0 = ray.org[k] == 1.0f - target ? 0.5f * want : 0.0f;
+                float t1 = fabsf(ray.dir[k]) == 1.0f ? want
+                                                     : want * (1.0f + 1e-6f);
+                float ends[3][2] = {{0.5f * want, INFINITY},
+                                    {0.5f * want, want * (1.0f + 1e-6f)},
+                                    {t0, t1}};
+                for (int e = 0; e < 3; e++) {
+                    ray.tnear = ends[e][0];
+                    ray.tfar = ends[e][1];
+                    qmc_hit h;
+                    int ok = qmc_bsp_intersect(t, &ray, &h) == 1 &&
+                             fabsf(h.t - want) <= 1e-6f * want &&
+                             h.t >= ray.tnear && h.t <= ray.tfar &&
+                             fabsf(h.ng[k]) == 1.0f &&
+                             qmc_bsp_occluded(t, &ray) == 1;
+                    for (int v = 0; ok && v < 3; v++)
+                        ok = cube.xyz[3 * (size_t)cube.tri[3 * h.prim + v] +
+                                      k] == target;
+                    if (!ok && wrong++ < 5)
+                        fprintf(stderr,
+                                "missed the far face (cube %d, tree %d): "
+                                "org %.9g %.9g %.9g dir %g %g %g [%g, %g]\n",
+                                n, variant, ray.org[0], ray.org[1],
+                                ray.org[2], ray.dir[0], ray.dir[1],
+                                ray.dir[2], ray.tnear, ray.tfar);
+                }
+            }
+            assert_true(rays > 4000);
+            assert_int_equal(wrong, 0);
+            qmc_bsp_destroy(t);
+        }
+        scene_free(&cube);
+    }
+}
+
 /* The unit normal at the hit, facing the side the ray came from. */
 static void facing_normal(const qmc_hit *h, const qmc_ray *r, float n[3])
 {
@@ -1630,6 +1715,7 @@ int main(void)
         cmocka_unit_test(tiny_and_huge_scenes),
         cmocka_unit_test(degenerate_triangles_are_skipped),
         cmocka_unit_test(rays_parallel_to_axes),
+        cmocka_unit_test(boundary_rays_hit_the_far_face),
         cmocka_unit_test(closed_meshes_do_not_leak),
         cmocka_unit_test(offset_helper_avoids_self_hits),
         cmocka_unit_test(allocation_failures_are_clean),

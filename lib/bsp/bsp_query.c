@@ -211,15 +211,19 @@ static inline uint32_t traverse(const qmc_bsp *t, const rayx *x, float tnear,
             } else if (tp < lo) {
                 node = farc;
             } else {
-                float m = tp > t0 ? tp : t0; /* NaN: t0 */
-                m = m < t1 ? m : t1;
+                /* tp clamped to [t0, t1]; NaN (the ray lies in the plane)
+                 * gives each child the whole interval */
+                float mf = tp > t0 ? tp : t0; /* NaN: t0 */
+                mf = mf < t1 ? mf : t1;
+                float mn = tp < t1 ? tp : t1; /* NaN: t1 */
+                mn = mn > t0 ? mn : t0;
                 stack[sp].node = farc;
-                stack[sp].t0 = m;
+                stack[sp].t0 = mf;
                 stack[sp].t1 = t1;
                 sp++;
                 node = nearc;
-                t1 = m;
-                hi = m + SLACK * fabsf(m);
+                t1 = mn;
+                hi = mn + SLACK * fabsf(mn);
             }
             nd = nodes[node];
         }
