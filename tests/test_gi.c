@@ -248,6 +248,7 @@ static void furnace_render_is_one(void **state)
     o.max_paths = 40000;
     o.samples_per_pixel = 4;
     o.direct_samples = 16;
+    o.threads = 2;
     qmc_gi *g;
     assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
     qmc_camera cam;
@@ -277,6 +278,18 @@ static void furnace_render_is_one(void **state)
     st.struct_size = sizeof st;
     assert_int_equal(qmc_gi_render_stats_get(g, &st), QMC_OK);
     assert_true(st.rays > 0 && st.indirect_rays > 0);
+    /* the split by term: all there, the SCR rays costing more than the
+     * caustics a diffuse scene skips, and no more thread time than the
+     * threads had */
+    double parts = st.thread_seconds_camera + st.thread_seconds_direct +
+                   st.thread_seconds_indirect + st.thread_seconds_specular +
+                   st.thread_seconds_caustics;
+    assert_true(st.thread_seconds_camera >= 0 && st.thread_seconds_direct > 0 &&
+                st.thread_seconds_indirect > 0 &&
+                st.thread_seconds_specular >= 0 &&
+                st.thread_seconds_caustics >= 0);
+    assert_true(st.thread_seconds_caustics < st.thread_seconds_indirect);
+    assert_true(parts <= o.threads * st.seconds_total * 1.05 + 1e-3);
     free(img);
     qmc_gi_destroy(g);
     qmc_scene_destroy(s);

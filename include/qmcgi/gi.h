@@ -237,16 +237,30 @@ QMC_API void qmc_camera_default(qmc_camera *c);
 QMC_API qmc_status qmc_gi_render(qmc_gi *g, const qmc_camera *cam,
                                  uint32_t width, uint32_t height, float *rgb);
 
-/* Times of the last render, seconds (wall clock): first hits and direct
- * light, indirect (including the discontinuity buffer), specular and
- * caustics. Errors: QMC_ERR_INVALID_ARG. */
+/* What the last qmc_gi_render did. seconds_* are wall clock: the whole
+ * render, and the discontinuity buffer's pass over the image.
+ * thread_seconds_* split the shading pass by term, summed over the
+ * threads (with T threads they add up to about T times the wall clock of
+ * that pass): camera rays and emission; direct light (shadow rays);
+ * indirect (the pixels' SCR rays); specular (transmission and specular
+ * recursion, with all the terms below the first bounce); caustics (the
+ * caustic photon queries of the first surface). */
 typedef struct qmc_gi_render_stats {
     size_t struct_size;
     double seconds_total;
     double seconds_indirect_filter;
     uint64_t rays;               /* all rays of the render                */
     uint64_t indirect_rays;      /* of which indirect (SCR) rays          */
+    double thread_seconds_camera;
+    double thread_seconds_direct;
+    double thread_seconds_indirect;
+    double thread_seconds_specular;
+    double thread_seconds_caustics;
 } qmc_gi_render_stats;
+/* Fill *st (set st->struct_size first; fields past it are not written).
+ * All zero before the first render. Errors: QMC_ERR_INVALID_ARG (NULL, or
+ * struct_size below sizeof(size_t)).
+ * Thread-safe, not while qmc_gi_render runs on g. */
 QMC_API qmc_status qmc_gi_render_stats_get(const qmc_gi *g,
                                            qmc_gi_render_stats *st);
 

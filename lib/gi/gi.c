@@ -516,7 +516,6 @@ void qmc_gi_destroy(qmc_gi *g)
     qmc__free(&a, g->L);
     qmc__free(&a, g->prev);
     qmc__free(&a, g->delta);
-    qmc__free(&a, g->pending);
     qmc_photonmap_destroy(g->photons);
     qmc__free(&a, g);
 }

@@ -94,9 +94,7 @@ struct qmc_gi {
     int simulated;
     double *delta;
     size_t ndelta, cap_delta;
-    qmc_photon *pending;       /* photons of the pass, power not scaled  */
-    size_t npending, cap_pending;
-    qmc_photonmap *photons;
+    qmc_photonmap *photons;    /* power of the path, not divided by N    */
     qmc_gi_report report;
 
     /* rendering */

@@ -230,31 +230,57 @@ static void trace_block(void *arg, unsigned worker, size_t item)
     }
 }
 
-static qmc_status push_photon(qmc_gi *g, const qmc__gi_record *r)
+/* Photons go straight into the map with the power of their path; the
+ * renderer divides its estimates by the number of paths (the estimates
+ * are linear in the power), so no second copy of the photons is made. */
+static qmc_status store_photon(qmc_gi *g, const qmc__gi_record *r)
 {
-    if (g->npending == g->cap_pending) {
-        size_t cap = g->cap_pending ? 2 * g->cap_pending : 4096;
-        qmc_photon *p = qmc__malloc(&g->alloc, cap * sizeof *p);
-        if (!p)
-            return QMC_ERR_OUT_OF_MEMORY;
-        if (g->npending)
-            memcpy(p, g->pending, g->npending * sizeof *p);
-        qmc__free(&g->alloc, g->pending);
-        g->pending = p;
-        g->cap_pending = cap;
-    }
-    qmc_photon *ph = &g->pending[g->npending++];
-    memcpy(ph->pos, r->pos, sizeof ph->pos);
-    memcpy(ph->dir, r->dir, sizeof ph->dir);
+    qmc_photon ph;
+    memcpy(ph.pos, r->pos, sizeof ph.pos);
+    memcpy(ph.dir, r->dir, sizeof ph.dir);
     for (int c = 0; c < 3; c++)
-        ph->power[c] = (float)r->power[c];
-    ph->flags = r->flags & QMC_PHOTON_CAUSTIC;
-    return QMC_OK;
+        ph.power[c] = (float)r->power[c];
+    ph.flags = r->flags & QMC_PHOTON_CAUSTIC;
+    return qmc_photonmap_store_photon(g->photons, &ph);
+}
+
+/* The map of this pass, created at the first step's replay: that step's
+ * photon count, times the number of steps the budget allows, is reserved
+ * up front (address space: pages are only touched as photons arrive), so
+ * that the map does not grow by copies. A reservation the allocator
+ * refuses falls back to a small one. */
+static qmc_status open_photon_map(qmc_gi *g, const pass_ctx *ctx,
+                                  size_t nblocks)
+{
+    uint64_t first = 0;
+    for (size_t bi = 0; bi < nblocks; bi++)
+        for (size_t i = 0; i < ctx->blocks[bi].count; i++)
+            first += (ctx->blocks[bi].rec[i].flags & QMC__GI_STORE_PHOTON) != 0;
+    uint64_t steps = (g->opt.max_paths + g->opt.dn - 1) / g->opt.dn;
+    uint64_t want = first * steps + first / 8 + 64;
+    if (first != 0 && want / first < steps)
+        want = UINT64_MAX; /* overflow */
+    const uint64_t cap_max = UINT64_C(1) << 27;
+    qmc_photonmap_options po;
+    qmc_photonmap_options_default(&po);
+    po.allocator = g->opt.allocator;
+    po.initial_capacity = (size_t)(want < cap_max ? want : cap_max);
+    qmc_status st = qmc_photonmap_create(&g->photons, &po);
+    if (st == QMC_ERR_OUT_OF_MEMORY && po.initial_capacity > 2 * first) {
+        po.initial_capacity = (size_t)(2 * first);
+        st = qmc_photonmap_create(&g->photons, &po);
+    }
+    return st;
 }
 
 /* Replay the records of the blocks in order: deposits and photons. */
 static qmc_status replay(qmc_gi *g, pass_ctx *ctx, size_t nblocks)
 {
+    if ((g->effects & QMC_GI_PHOTONS) && !g->photons) {
+        qmc_status st = open_photon_map(g, ctx, nblocks);
+        if (st != QMC_OK)
+            return st;
+    }
     for (size_t bi = 0; bi < nblocks; bi++) {
         block_buf *b = &ctx->blocks[bi];
         if (b->failed)
@@ -275,7 +301,7 @@ static qmc_status replay(qmc_gi *g, pass_ctx *ctx, size_t nblocks)
                 g->report.hits++;
             }
             if (r->flags & QMC__GI_STORE_PHOTON) {
-                qmc_status st = push_photon(g, r);
+                qmc_status st = store_photon(g, r);
                 if (st != QMC_OK)
                     return st;
                 g->report.photons++;
@@ -335,28 +361,7 @@ static void update_estimate(qmc_gi *g)
 
 static qmc_status build_photon_map(qmc_gi *g)
 {
-    qmc_photonmap_destroy(g->photons);
-    g->photons = NULL;
-    if (!(g->effects & QMC_GI_PHOTONS))
-        return QMC_OK;
-    qmc_photonmap_options po;
-    qmc_photonmap_options_default(&po);
-    po.initial_capacity = g->npending;
-    po.allocator = g->opt.allocator;
-    qmc_status st = qmc_photonmap_create(&g->photons, &po);
-    double scale = 1.0 / (double)g->paths;
-    for (size_t i = 0; st == QMC_OK && i < g->npending; i++) {
-        qmc_photon p = g->pending[i];
-        for (int c = 0; c < 3; c++)
-            p.power[c] = (float)(p.power[c] * scale);
-        st = qmc_photonmap_store_photon(g->photons, &p);
-    }
-    if (st == QMC_OK)
-        st = qmc_photonmap_balance(g->photons);
-    qmc__free(&g->alloc, g->pending);
-    g->pending = NULL;
-    g->npending = g->cap_pending = 0;
-    return st;
+    return g->photons ? qmc_photonmap_balance(g->photons) : QMC_OK;
 }
 
 static void reset(qmc_gi *g)
@@ -367,7 +372,8 @@ static void reset(qmc_gi *g)
     memset(g->prev, 0, n * sizeof *g->prev);
     g->paths = 0;
     g->ndelta = 0;
-    g->npending = 0;
+    qmc_photonmap_destroy(g->photons);
+    g->photons = NULL;
     g->simulated = 0;
     memset(&g->report, 0, sizeof g->report);
     g->report.struct_size = sizeof g->report;

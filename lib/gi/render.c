@@ -33,6 +33,15 @@ typedef struct pixel_info {
     int has_indirect;
 } pixel_info;
 
+/* What a worker counts: rays, and the thread seconds of the phases of
+ * the primary samples (the recursion below a specular bounce counts as
+ * specular). */
+enum { PH_ROWS, PH_DIRECT, PH_INDIRECT, PH_SPECULAR, PH_CAUSTICS, PH_COUNT };
+typedef struct worker_stats {
+    uint64_t rays, indirect_rays;
+    double seconds[PH_COUNT];
+} worker_stats;
+
 typedef struct render_ctx {
     qmc_gi *g;
     uint32_t w, h;
@@ -40,9 +49,10 @@ typedef struct render_ctx {
     float *rgb;
     pixel_info *info;
     double *u;          /* PIXEL_DIMS doubles per worker                 */
-    uint64_t *rays;     /* per worker                                    */
-    uint64_t *indirect_rays;
+    worker_stats *ws;   /* per worker                                    */
     float radius;
+    double photon_scale; /* 1/N: the photons carry their path's power    */
+    double *scr_v;       /* radical inverse in base 2 of each SCR ray j   */
     size_t y0;          /* first row of the band being rendered          */
 } render_ctx;
 
@@ -200,7 +210,7 @@ static void photon_radiance(const render_ctx *ctx, const surface *s,
     double L[3] = {0, 0, 0};
     if (qmc_photonmap_radiance(g->photons, x, n, wo, &eo, photon_brdf,
                                (void *)brdf, L, NULL) == QMC_OK)
-        add_scaled(out, L, 1.0);
+        add_scaled(out, L, ctx->photon_scale);
 }
 
 static void caustics(const render_ctx *ctx, const surface *s, double out[3])
@@ -219,7 +229,7 @@ static void caustics(const render_ctx *ctx, const surface *s, double out[3])
     double E[3] = {0, 0, 0};
     if (qmc_photonmap_irradiance(g->photons, x, n, &eo, E, NULL) == QMC_OK)
         for (int c = 0; c < 3; c++)
-            out[c] += m->rho_d[c] / QMC__GI_PI * E[c];
+            out[c] += m->rho_d[c] / QMC__GI_PI * E[c] * ctx->photon_scale;
 }
 
 /* A number in [0,1) from a key: the Cranley-Patterson shifts that keep
@@ -237,17 +247,19 @@ static double wrap01(double v)
 /* Mean L_Ak seen from s through its SCR directions j = first, first +
  * stride, ... < total: a Hammersley set ((j + 1/2)/total, rad2(j)) shifted
  * by (s0, s1) modulo 1. */
-static void indirect_mean(const qmc_gi *g, const surface *s, unsigned first,
+static void indirect_mean(const render_ctx *ctx, const surface *s,
+                          unsigned first,
                           unsigned stride, unsigned total, double s0,
                           double s1, double out[3], uint64_t *rays,
                           int *count)
 {
+    const qmc_gi *g = ctx->g;
     double sum[3] = {0, 0, 0};
     int n = 0;
     for (unsigned j = first; j < total; j += stride) {
         double dir[3];
         qmc__gi_cosine_dir(s->n, wrap01((j + 0.5) / total + s0),
-                           wrap01(qmc_radical_inverse(2, j) + s1), dir);
+                           wrap01(ctx->scr_v[j] + s1), dir);
         surface y;
         n++;
         if (!next_surface(g, s, dir, &y, rays) || !visible_side(g, &y))
@@ -282,6 +294,9 @@ static double glossy_emission_weight(const qmc_gi *g, const surface *from,
     return pb * pb / (pb * pb + pl * pl);
 }
 
+static void specular(const render_ctx *ctx, const surface *s, const double *u,
+                     unsigned level, double out[3], worker_stats *ws);
+
 /* Radiance leaving s towards s->wo, without the indirect diffuse term when
  * `primary` (the buffer adds it), with it otherwise. level = specular
  * bounces taken to reach s; `emission` = the weight of s's own emission
@@ -290,7 +305,7 @@ static double glossy_emission_weight(const qmc_gi *g, const surface *from,
  * BRDF. */
 static void shade(const render_ctx *ctx, const surface *s, const double *u,
                   unsigned level, int primary, double emission, double out[3],
-                  uint64_t *rays, uint64_t *indirect_rays)
+                  worker_stats *ws)
 {
     const qmc_gi *g = ctx->g;
     const qmc__gi_material *m = &g->mat[s->material];
@@ -302,27 +317,49 @@ static void shade(const render_ctx *ctx, const surface *s, const double *u,
         photon_radiance(ctx, s, m->full, out);
         return;
     }
-    direct_light(g, s, u + 2, g->opt.direct_samples, out, rays);
+    double t0 = level == 0 ? qmc__gi_now() : 0;
+    direct_light(g, s, u + 2, g->opt.direct_samples, out, &ws->rays);
+    if (level == 0) {
+        double t1 = qmc__gi_now();
+        ws->seconds[PH_DIRECT] += t1 - t0;
+        t0 = t1;
+    }
     if (!primary && m->diffuse) {
         double mean[3] = {0, 0, 0};
         int count;
         unsigned total = g->opt.indirect_rays;
         unsigned stride = g->opt.buffer_size * g->opt.buffer_size;
-        uint64_t before = *rays;
-        indirect_mean(g, s, 0, stride, total, shift_of(s->element),
-                      shift_of(~(uint64_t)s->element), mean, rays, &count);
-        *indirect_rays += *rays - before;
+        uint64_t before = ws->rays;
+        indirect_mean(ctx, s, 0, stride, total, shift_of(s->element),
+                      shift_of(~(uint64_t)s->element), mean, &ws->rays, &count);
+        ws->indirect_rays += ws->rays - before;
         for (int c = 0; c < 3; c++)
             out[c] += m->rho_d[c] * mean[c];
     }
     caustics(ctx, s, out);
+    if (level == 0) {
+        double t1 = qmc__gi_now();
+        ws->seconds[PH_CAUSTICS] += t1 - t0;
+        t0 = t1;
+    }
+    specular(ctx, s, u, level, out, ws);
+    if (level == 0)
+        ws->seconds[PH_SPECULAR] += qmc__gi_now() - t0;
+}
+
+/* The transmitted (tau_s) and specularly reflected parts of shade. */
+static void specular(const render_ctx *ctx, const surface *s, const double *u,
+                     unsigned level, double out[3], worker_stats *ws)
+{
+    const qmc_gi *g = ctx->g;
+    const qmc__gi_material *m = &g->mat[s->material];
     if (m->transmits && qmc__gi_mean3(m->tau_s) > 0 && level < g->opt.specular_depth) {
         /* a thin pane: what lies straight behind it, through tau_s */
         double dir[3] = {-s->wo[0], -s->wo[1], -s->wo[2]};
         surface y;
-        if (next_surface(g, s, dir, &y, rays)) {
+        if (next_surface(g, s, dir, &y, &ws->rays)) {
             double L[3] = {0, 0, 0};
-            shade(ctx, &y, u, level + 1, 0, 1.0, L, rays, indirect_rays);
+            shade(ctx, &y, u, level + 1, 0, 1.0, L, ws);
             for (int c = 0; c < 3; c++)
                 out[c] += m->tau_s[c] * L[c];
         }
@@ -346,13 +383,13 @@ static void shade(const render_ctx *ctx, const surface *s, const double *u,
     if (!qmc__normalize3(dir))
         return;
     surface y;
-    if (!next_surface(g, s, dir, &y, rays))
+    if (!next_surface(g, s, dir, &y, &ws->rays))
         return;
     double L[3] = {0, 0, 0};
     double we = r.lobe == QMC_WARD_LOBE_MIRROR
                     ? 1.0
                     : glossy_emission_weight(g, s, &y, r.pdf);
-    shade(ctx, &y, u, level + 1, 0, we, L, rays, indirect_rays);
+    shade(ctx, &y, u, level + 1, 0, we, L, ws);
     for (int c = 0; c < 3; c++)
         out[c] += r.weight[c] * L[c];
 }
@@ -372,8 +409,8 @@ static void render_row(void *arg, unsigned worker, size_t item)
     const size_t row = ctx->y0 + item;
     const qmc_gi *g = ctx->g;
     double *u = ctx->u + (size_t)worker * PIXEL_DIMS(g);
-    uint64_t *rays = &ctx->rays[worker];
-    uint64_t *irays = &ctx->indirect_rays[worker];
+    worker_stats *ws = &ctx->ws[worker];
+    double t_row = qmc__gi_now();
     const unsigned spp = g->opt.samples_per_pixel;
     const unsigned n = g->opt.buffer_size, B = n * n;
     for (uint32_t x = 0; x < ctx->w; x++) {
@@ -391,11 +428,11 @@ static void render_row(void *arg, unsigned worker, size_t item)
             camera_ray(ctx, x + u[0], (double)row + u[1], dir);
             surface s;
             float t;
-            (*rays)++;
+            ws->rays++;
             if (!hit_surface(g, ctx->org, dir, &s, &t))
                 continue;
             double L[3] = {0, 0, 0};
-            shade(ctx, &s, u, 0, 1, 1.0, L, rays, irays);
+            shade(ctx, &s, u, 0, 1, 1.0, L, ws);
             add_scaled(sum, L, 1.0);
             if (k == 0 && visible_side(g, &s)) {
                 const qmc__gi_material *m = &g->mat[s.material];
@@ -406,14 +443,16 @@ static void render_row(void *arg, unsigned worker, size_t item)
                 if (m->diffuse && (g->effects & QMC_GI_INDIRECT)) {
                     unsigned first = (unsigned)(x % n + n * (row % n));
                     int count;
-                    uint64_t before = *rays;
+                    uint64_t before = ws->rays;
+                    double t0 = qmc__gi_now();
                     /* one shift per n x n tile: its pixels together cast
                      * the whole shifted set */
                     uint64_t tile = ((uint64_t)(row / n) << 32) ^ (x / n);
-                    indirect_mean(g, &s, first, B, g->opt.indirect_rays,
+                    indirect_mean(ctx, &s, first, B, g->opt.indirect_rays,
                                   shift_of(tile * 2 + 1), shift_of(tile * 2),
-                                  pi->indirect, rays, &count);
-                    *irays += *rays - before;
+                                  pi->indirect, &ws->rays, &count);
+                    ws->indirect_rays += ws->rays - before;
+                    ws->seconds[PH_INDIRECT] += qmc__gi_now() - t0;
                     pi->has_indirect = count > 0;
                 }
             }
@@ -421,6 +460,7 @@ static void render_row(void *arg, unsigned worker, size_t item)
         for (int c = 0; c < 3; c++)
             ctx->rgb[3 * pix + c] = (float)(sum[c] / spp);
     }
+    ws->seconds[PH_ROWS] += qmc__gi_now() - t_row;
 }
 
 static int same_surface(const pixel_info *a, const pixel_info *b)
@@ -537,16 +577,19 @@ qmc_status qmc_gi_render(qmc_gi *g, const qmc_camera *cam, uint32_t width,
                                           : g->diag / 100.0f;
     if (!(ctx.radius > 0))
         ctx.radius = 1e-3f;
+    ctx.photon_scale = 1.0 / (double)g->paths;
     size_t npix = (size_t)width * height;
     ctx.info = qmc__calloc(&g->alloc, npix, sizeof *ctx.info);
     ctx.u = qmc__calloc(&g->alloc, (size_t)g->threads * PIXEL_DIMS(g),
                         sizeof *ctx.u);
-    ctx.rays = qmc__calloc(&g->alloc, g->threads, sizeof *ctx.rays);
-    ctx.indirect_rays =
-        qmc__calloc(&g->alloc, g->threads, sizeof *ctx.indirect_rays);
+    ctx.ws = qmc__calloc(&g->alloc, g->threads, sizeof *ctx.ws);
+    ctx.scr_v = qmc__calloc(&g->alloc, g->opt.indirect_rays + 1,
+                            sizeof *ctx.scr_v);
     qmc_status st = QMC_OK;
-    if (!ctx.info || !ctx.u || !ctx.rays || !ctx.indirect_rays)
+    if (!ctx.info || !ctx.u || !ctx.ws || !ctx.scr_v)
         st = QMC_ERR_OUT_OF_MEMORY;
+    for (unsigned j = 0; st == QMC_OK && j < g->opt.indirect_rays; j++)
+        ctx.scr_v[j] = qmc_radical_inverse(2, j);
     double t0 = qmc__gi_now(), t1 = t0;
     if (st == QMC_OK) {
         /* rows in bands so that the progress callback can run between */
@@ -568,13 +611,25 @@ qmc_status qmc_gi_render(qmc_gi *g, const qmc_camera *cam, uint32_t width,
     g->rstats.seconds_indirect_filter = qmc__gi_now() - t1;
     g->rstats.rays = 0;
     g->rstats.indirect_rays = 0;
-    for (unsigned t = 0; ctx.rays && ctx.indirect_rays && t < g->threads; t++) {
-        g->rstats.rays += ctx.rays[t];
-        g->rstats.indirect_rays += ctx.indirect_rays[t];
+    double ph[PH_COUNT] = {0};
+    for (unsigned t = 0; ctx.ws && t < g->threads; t++) {
+        g->rstats.rays += ctx.ws[t].rays;
+        g->rstats.indirect_rays += ctx.ws[t].indirect_rays;
+        for (int k = 0; k < PH_COUNT; k++)
+            ph[k] += ctx.ws[t].seconds[k];
     }
+    g->rstats.thread_seconds_direct = ph[PH_DIRECT];
+    g->rstats.thread_seconds_indirect = ph[PH_INDIRECT];
+    g->rstats.thread_seconds_specular = ph[PH_SPECULAR];
+    g->rstats.thread_seconds_caustics = ph[PH_CAUSTICS];
+    g->rstats.thread_seconds_camera = ph[PH_ROWS] - ph[PH_DIRECT] -
+                                      ph[PH_INDIRECT] - ph[PH_SPECULAR] -
+                                      ph[PH_CAUSTICS];
+    if (g->rstats.thread_seconds_camera < 0)
+        g->rstats.thread_seconds_camera = 0;
     qmc__free(&g->alloc, ctx.info);
     qmc__free(&g->alloc, ctx.u);
-    qmc__free(&g->alloc, ctx.rays);
-    qmc__free(&g->alloc, ctx.indirect_rays);
+    qmc__free(&g->alloc, ctx.ws);
+    qmc__free(&g->alloc, ctx.scr_v);
     return st;
 }

@@ -7,9 +7,13 @@
  * rays/s of the ray caster alone on rays of the same kind (origins on the
  * surfaces by area, offset off them, cosine-distributed directions) built
  * over the same triangles, hence the share of the pass spent outside ray
- * casting; then
- * the render time of an S x S image (default 128) by phase. Medians of
- * --repeat runs (default 3).
+ * casting (thread CPU time, the pass and the ray caster timed next to each
+ * other in every run, the median of the per-run shares; the balancing
+ * of the photon map is left out of the pass); then
+ * the render time of an S x S image (default 128) and its split by term
+ * (camera rays, direct, indirect, specular, caustics, then the
+ * discontinuity buffer's filter pass). Medians of --repeat runs
+ * (default 3).
  */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
@@ -143,9 +147,15 @@ int main(int argc, char **argv)
     printf("# one thread, medians of %d runs; %llu paths (Halton, Russian "
            "roulette), %u x %u render\n",
            repeat, paths, size, size);
-    printf("%-14s %8s %9s %9s %9s %9s %7s %8s %8s %8s\n", "scene", "tris",
-           "paths/s", "rays/path", "pass Mr/s", "bsp Mr/s", "outside",
-           "render s", "filter s", "Mrays");
+    printf("%-14s %7s %8s %5s %6s %6s %7s | %7s %6s %6s %6s %6s %6s %6s "
+           "%6s\n",
+           "scene", "tris", "paths/s", "rays/", "pass", "bsp", "outside",
+           "render", "camera", "direct", "indir", "spec", "caust", "filter",
+           "Mrays");
+    printf("%-14s %7s %8s %5s %6s %6s %7s | %7s %6s %6s %6s %6s %6s %6s "
+           "%6s\n",
+           "", "", "", "path", "Mr/s", "Mr/s", "", "s", "s", "s", "s", "s",
+           "s", "s", "");
     for (int a = first_scene; a < argc; a++) {
         qmc_scene *s;
         qmc_error_info err;
@@ -166,6 +176,7 @@ int main(int argc, char **argv)
         o.dn = paths < 10000 ? paths : 10000;
         o.threads = 1;
         double t_pass[64], t_bsp[64], t_render[64], t_filter[64];
+        double t_phase[5][64], share[64];
         double rays_per_path = 0, render_rays = 0;
         size_t nv, nt;
         const float *xyz = qmc_scene_vertices(s, &nv);
@@ -186,8 +197,9 @@ int main(int argc, char **argv)
             qmc_gi_report rep;
             memset(&rep, 0, sizeof rep);
             rep.struct_size = sizeof rep;
+            double c0 = bench_cpu_now();
             qmc_gi_simulate(g, &rep);
-            t_pass[r] = rep.seconds_paths + rep.seconds_reduce;
+            t_pass[r] = bench_cpu_now() - c0 - rep.seconds_balance;
             rays_per_path = (double)rep.rays / (double)rep.paths;
             qmc_camera cam;
             qmc_camera_default(&cam);
@@ -203,9 +215,14 @@ int main(int argc, char **argv)
             qmc_gi_render_stats_get(g, &rs);
             t_render[r] = rs.seconds_total;
             t_filter[r] = rs.seconds_indirect_filter;
+            t_phase[0][r] = rs.thread_seconds_camera;
+            t_phase[1][r] = rs.thread_seconds_direct;
+            t_phase[2][r] = rs.thread_seconds_indirect;
+            t_phase[3][r] = rs.thread_seconds_specular;
+            t_phase[4][r] = rs.thread_seconds_caustics;
             render_rays = (double)rs.rays;
             qmc_gi_destroy(g);
-            double t0 = bench_now();
+            double t0 = bench_cpu_now();
             qmc_hit h;
             size_t hits = 0;
             for (size_t i = 0; rays && i < nrays; i++) {
@@ -213,7 +230,9 @@ int main(int argc, char **argv)
                 qmc_ray_offset(rays[i].org, normals + 3 * i, ray.org);
                 hits += (size_t)qmc_bsp_intersect(bsp, &ray, &h);
             }
-            t_bsp[r] = bench_now() - t0;
+            t_bsp[r] = bench_cpu_now() - t0;
+            share[r] = 1.0 - (double)rep.rays / t_pass[r] /
+                                 ((double)nrays / t_bsp[r]);
             bench_sink = hits; /* keeps the loop from being optimised out */
         }
         double pass = bench_median(t_pass, repeat), bspt = bench_median(t_bsp, repeat);
@@ -221,10 +240,13 @@ int main(int argc, char **argv)
         double bsp_rate = (double)nrays / bspt;
         const char *name = strrchr(argv[a], '/');
         name = name ? name + 1 : argv[a];
-        printf("%-14s %8zu %9.0f %9.2f %9.2f %9.2f %6.1f%% %8.3f %8.3f %8.2f\n",
-               name, nt, (double)paths / pass, rays_per_path, pass_rate * 1e-6,
-               bsp_rate * 1e-6, 100.0 * (1.0 - pass_rate / bsp_rate),
-               bench_median(t_render, repeat), bench_median(t_filter, repeat),
+        printf("%-14s %7zu %8.0f %5.2f %6.2f %6.2f %6.1f%% | %7.3f", name, nt,
+               (double)paths / pass, rays_per_path, pass_rate * 1e-6,
+               bsp_rate * 1e-6, 100.0 * bench_median(share, repeat),
+               bench_median(t_render, repeat));
+        for (int k = 0; k < 5; k++)
+            printf(" %6.3f", bench_median(t_phase[k], repeat));
+        printf(" %6.3f %6.2f\n", bench_median(t_filter, repeat),
                render_rays * 1e-6);
         free(img);
         free(rays);
