@@ -80,14 +80,13 @@ typedef struct qmc_scene_options {
      * untrusted file can ask for. */
     size_t max_entities;
     /* Meshing of surface elements (metres, default 0 = off). When > 0,
-     * every polygon (MGF face, curved-primitive facet, or
-     * qmc_scene_add_polygon) larger than this is split into several
-     * elements: a planar convex quadrilateral into a bilinear grid of
-     * quadrilateral elements whose sides are at most element_size, any
-     * other polygon triangle by triangle into triangle elements whose
-     * edges are at most element_size. The area is preserved (up to
-     * rounding), shading normals are interpolated, and
-     * qmc_scene_add_triangles keeps the host's elements as given. */
+     * qmc_scene_finish meshes every polygon (MGF face, curved-primitive
+     * facet, or qmc_scene_add_polygon) into elements whose edges are at
+     * most element_size, conforming along shared edges: exactly what
+     * qmc_scene_remesh gives with max_edge = element_size (see there for
+     * the rule). qmc_scene_add_triangles keeps the host's elements as
+     * given. A face that would need more than 65536 segments along its
+     * bounding box diagonal is refused by the add (QMC_ERR_RANGE). */
     double element_size;
 } qmc_scene_options;
 
@@ -166,10 +165,12 @@ QMC_API qmc_status qmc_scene_add_polygon(qmc_scene *s, uint32_t material,
                                          size_t n, const size_t *hole_counts,
                                          size_t nholes);
 
-/* Seal the scene: compute element areas and normals, bounds, emitters,
- * the info record. Errors: QMC_ERR_STATE (already finished),
- * QMC_ERR_OUT_OF_MEMORY (the scene stays unfinished and may be retried).
- * Not thread-safe on one scene. */
+/* Seal the scene: mesh it when options.element_size > 0, compute element
+ * areas and normals, bounds, emitters, the info record. Errors:
+ * QMC_ERR_STATE (already finished), QMC_ERR_RANGE (meshing would make
+ * more than 2^32-2 vertices, triangles or elements), QMC_ERR_OUT_OF_MEMORY
+ * (the scene stays unfinished and may be retried). Not thread-safe on one
+ * scene. */
 QMC_API qmc_status qmc_scene_finish(qmc_scene *s);
 
 /* What a finished scene holds and what its materials call for. */
@@ -192,6 +193,17 @@ typedef struct qmc_scene_info {
                                 triangles of opposite orientation (edges
                                 matched by exact vertex position)          */
     float bounds_min[3], bounds_max[3]; /* 0 for an empty scene           */
+    /* Appended after the fields above (older callers pass a smaller
+     * struct_size and do not get them). */
+    double element_area_min; /* smallest element area, m^2 (0: empty)  */
+    double element_area_max; /* largest element area, m^2 (0: empty)   */
+    /* The original faces (polygons as added, plus the host's elements):
+     * the element count at one element per face. */
+    size_t face_count;
+    /* The bounds the elements were meshed with (qmc_scene_remesh, or
+     * options.element_size): edge in m, area in m^2; 0 = none. */
+    double mesh_max_edge;
+    double mesh_max_area;
 } qmc_scene_info;
 
 /* Fill *info (set info->struct_size first, or 0 for the full struct).
@@ -217,6 +229,9 @@ typedef struct qmc_scene_element {
     uint32_t triangle_count;
     double area;     /* m^2, > 0                                    */
     float normal[3]; /* unit, area-weighted, right-hand rule        */
+    /* The original face it belongs to, 0 .. info.face_count - 1, in the
+     * order faces were added (the same at every resolution). */
+    uint32_t face;
 } qmc_scene_element;
 
 /* Element k, or NULL when k is out of range. Owned by the scene.
@@ -250,6 +265,92 @@ QMC_API size_t qmc_scene_emitter_count(const qmc_scene *s);
  * the scene. Thread-safe after finish. */
 QMC_API size_t qmc_scene_warning_kept(const qmc_scene *s);
 QMC_API const qmc_error_info *qmc_scene_warning(const qmc_scene *s, size_t i);
+
+/* ------------------------------------------------------------------------
+ * Surface elements at a chosen resolution.
+ *
+ * A finished scene keeps its original faces (every polygon as added:
+ * MGF faces, curved-primitive facets, qmc_scene_add_polygon, in float as
+ * the unmeshed scene stores them), so it can be meshed again at any
+ * resolution, finer or coarser, without reloading.
+ *
+ * The rule (docs/scene.md, "Surface elements and meshing"):
+ * - A planar convex quadrilateral becomes an nu x nv bilinear grid of
+ *   quadrilateral cells (one element of two triangles each); any other
+ *   polygon is triangulated (ear clipping, as unmeshed) and every
+ *   triangle is split n-to-n^2 (barycentric lattice: n = 2 is the 4-to-1
+ *   split) into triangle elements. A face whose counts are all 1 stays
+ *   one element, triangulated exactly as when unmeshed.
+ * - Segment counts belong to edges. Every edge of a quadrilateral is
+ *   split like the opposite one, the three edges of a triangle alike, and
+ *   (conforming = 1) every edge like every other edge of the scene with
+ *   the same two end points (exact float positions). Each class of edges
+ *   so tied gets the smallest count that makes all of them at most
+ *   max_edge long (and, for max_area, the counts each face needs).
+ *   Shared edges are therefore split at the same points, computed
+ *   bit-identically from the edge's end points, in every face that uses
+ *   them: adjacent faces that share an edge meet without T-junctions.
+ *   The price: a class can reach over many faces, and then the shorter
+ *   edges in it are split finer than they need (see docs/scene.md).
+ * - Shape: a triangle element is similar to the triangle of the face's
+ *   triangulation it comes from (the same three angles); the corner
+ *   angles of a grid cell lie in [b, pi - b] with b = min(a_min, pi -
+ *   a_max), a_min and a_max the smallest and largest corner angles of its
+ *   quadrilateral. No element is worse shaped than its face allows (up
+ *   to the float rounding of vertices, about 1e-7 relative).
+ * - Elements keep their face's material; shading normals are
+ *   interpolated; element areas are those of the exact sub-elements in
+ *   double, so the total area equals the unmeshed one to rounding
+ *   (1e-12 relative and better). The host's triangles
+ *   (qmc_scene_add_triangles) are copied as given.
+ * ---------------------------------------------------------------------- */
+
+/* What qmc_scene_remesh should make. Fill with
+ * qmc_scene_mesh_options_default(); every bound 0 = one element per face.
+ * Several bounds may be combined (all are met); target_elements excludes
+ * the others. */
+typedef struct qmc_scene_mesh_options {
+    size_t struct_size;
+    double max_edge;      /* m: every element edge at most this; 0 = off   */
+    double max_area;      /* m^2: every element area at most this; 0 = off */
+    /* max_edge as a fraction of the bounding box diagonal of the scene
+     * (0.1 = a tenth of it); with max_edge the smaller one applies. */
+    double relative_edge;
+    /* Pick max_edge so that the element count is as close as it can get
+     * to this (0 = off). The count as a function of max_edge is a
+     * non-increasing step function; the result is the step closest to
+     * the target (ties: the finer), found by bisection of max_edge to
+     * 1e-12 relative. It can miss the target by up to the height of the
+     * step there (for a single square: 9 or 16 elements for 12).
+     * info.mesh_max_edge reports the max_edge used. */
+    size_t target_elements;
+    /* 1 (default): tie equal edges of different faces (conforming).
+     * 0: counts per face only, fewer elements where faces of different
+     * sizes meet, T-junctions there. */
+    int conforming;
+} qmc_scene_mesh_options;
+
+/* Fill *opt with the defaults (all bounds 0, conforming 1). NULL is a
+ * no-op. Thread-safe. */
+QMC_API void qmc_scene_mesh_options_default(qmc_scene_mesh_options *opt);
+
+/* Make a NEW finished scene from the original faces of src, meshed as
+ * *opt asks (NULL = one element per face), with src's materials,
+ * warnings, allocator and options; src is unchanged and can be meshed
+ * again (a scene made by qmc_scene_remesh keeps the same original faces:
+ * re-meshing it equals re-meshing src). Element and face numbering: in
+ * the order faces were added; element.face says which face. *out = NULL
+ * on failure; the caller owns *out (qmc_scene_destroy). Errors:
+ * QMC_ERR_INVALID_ARG (src or out NULL, a bound negative, NaN or Inf,
+ * target_elements with another bound or above 2^32-2, conforming not 0
+ * or 1, bad struct_size), QMC_ERR_STATE (src not finished),
+ * QMC_ERR_RANGE (more than 65536 segments on an edge, or more than
+ * 2^32-2 vertices, triangles or elements), QMC_ERR_OUT_OF_MEMORY.
+ * Thread-safe: many threads may re-mesh one src at once. Cost: linear in
+ * the output plus a hash of the faces' edges (docs/scene.md). */
+QMC_API qmc_status qmc_scene_remesh(const qmc_scene *src,
+                                    const qmc_scene_mesh_options *opt,
+                                    qmc_scene **out);
 
 /* ------------------------------------------------------------------------
  * MGF 2.0 loader. All 29 entities; see docs/scene.md for the support table.

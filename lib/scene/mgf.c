@@ -2037,7 +2037,10 @@ static qmc_status load(qmc_scene **out, const char *path, const char *text,
         s->loc_file = NULL;
         st = qmc_scene_finish(s);
         if (st != QMC_OK)
-            qmc__error_set(err, st, path, 0, 0, "out of memory");
+            qmc__error_set(err, st, path, 0, 0, "%s",
+                           st == QMC_ERR_RANGE
+                               ? "meshing makes too many elements"
+                               : qmc_status_string(st));
     }
     if (st != QMC_OK) {
         qmc_scene_destroy(s);

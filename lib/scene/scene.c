@@ -103,6 +103,10 @@ void qmc_scene_destroy(qmc_scene *s)
     qmc__free(&a, s->warn);
     qmc__free(&a, s->scratch_tri);
     qmc__free(&a, s->scratch);
+    qmc__free(&a, s->items);
+    qmc__free(&a, s->fpts);
+    qmc__free(&a, s->fnrm);
+    qmc__free(&a, s->fholes);
     qmc__free(&a, s);
 }
 
@@ -214,7 +218,7 @@ static void cross3(const double a[3], const double b[3], double c[3])
 }
 
 /* Area vector (twice the area, along the normal) of a stored triangle. */
-static void tri_cross(const float *xyz, const uint32_t *t, double c[3])
+void qmc__tri_cross(const float *xyz, const uint32_t *t, double c[3])
 {
     double e1[3], e2[3];
     for (int k = 0; k < 3; k++) {
@@ -223,9 +227,9 @@ static void tri_cross(const float *xyz, const uint32_t *t, double c[3])
     }
     cross3(e1, e2, c);
 }
+#define tri_cross qmc__tri_cross
 
-/* Reserve room for nv more vertices and nt more triangles. */
-static qmc_status reserve(qmc_scene *s, size_t nv, size_t nt, size_t ne)
+qmc_status qmc__scene_reserve(qmc_scene *s, size_t nv, size_t nt, size_t ne)
 {
     if (nv > QMC__MAX_INDEX - s->nv || nt > QMC__MAX_INDEX - s->nt ||
         ne > QMC__MAX_INDEX - s->ne)
@@ -252,6 +256,7 @@ static qmc_status reserve(qmc_scene *s, size_t nv, size_t nt, size_t ne)
         return QMC_ERR_OUT_OF_MEMORY;
     return QMC_OK;
 }
+#define reserve qmc__scene_reserve
 
 /* Note: reserve() grows xyz first with a copy of cap_v; when the first
  * grow succeeds and the second fails, xyz is bigger than cap_v says,
@@ -259,18 +264,18 @@ static qmc_status reserve(qmc_scene *s, size_t nv, size_t nt, size_t ne)
 
 static int float_ok(double v) { return isfinite(v) && fabs(v) <= 3.0e38; }
 
-/* Append a finished element from the triangles [t0, s->nt). */
-static void close_element(qmc_scene *s, uint32_t material, size_t t0)
+void qmc__scene_close_element(qmc_scene *s, uint32_t material, size_t t0,
+                              double area, uint32_t face)
 {
     double n[3] = {0, 0, 0};
-    double area = 0.0;
+    double fa = 0.0;
     for (size_t t = t0; t < s->nt; t++) {
         double c[3];
         tri_cross(s->xyz, s->tri + 3 * t, c);
         n[0] += c[0];
         n[1] += c[1];
         n[2] += c[2];
-        area += 0.5 * sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+        fa += 0.5 * sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
         s->tri_elem[t] = (uint32_t)s->ne;
     }
     double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
@@ -278,198 +283,22 @@ static void close_element(qmc_scene *s, uint32_t material, size_t t0)
     e->material = material;
     e->first_triangle = (uint32_t)t0;
     e->triangle_count = (uint32_t)(s->nt - t0);
-    e->area = area;
+    e->area = area > 0.0 ? area : fa;
     for (int k = 0; k < 3; k++)
         e->normal[k] = len > 0.0 ? (float)(n[k] / len) : 0.0f;
+    e->face = face;
 }
 
-/* ---- meshing to a chosen element size ------------------------------- */
-
-#define QMC__MAX_CELLS 65536u
-
-/* Number of cells of at most `size` along a length (0 = too many). */
-static size_t cells(double len, double size)
+qmc_status qmc__scene_emit_polygon(qmc_scene *s, uint32_t material,
+                                   const double *pts, const double *nrm,
+                                   size_t n, const size_t *hole_counts,
+                                   size_t nholes, uint32_t face, int warn,
+                                   int *added)
 {
-    double k = ceil(len / size * (1.0 - 1e-12));
-    if (!(k >= 1.0))
-        return 1;
-    if (k > QMC__MAX_CELLS)
-        return 0;
-    return (size_t)k;
-}
-
-static double dist3(const double *a, const double *b)
-{
-    double d0 = a[0] - b[0], d1 = a[1] - b[1], d2 = a[2] - b[2];
-    return sqrt(d0 * d0 + d1 * d1 + d2 * d2);
-}
-
-/* Bilinear point of the quad c0 c1 c2 c3 at (i/nu, j/nv), with integer
- * weights and one division so that points shared by neighbouring grids
- * round the same way. */
-static void grid_point(const double *c, size_t i, size_t j, size_t nu,
-                       size_t nv, double out[3])
-{
-    double w0 = (double)(nu - i) * (double)(nv - j),
-           w1 = (double)i * (double)(nv - j), w2 = (double)i * (double)j,
-           w3 = (double)(nu - i) * (double)j, d = (double)nu * (double)nv;
-    for (int k = 0; k < 3; k++)
-        out[k] =
-            (w0 * c[k] + w1 * c[3 + k] + w2 * c[6 + k] + w3 * c[9 + k]) / d;
-}
-
-qmc_status qmc__scene_add_grid(qmc_scene *s, uint32_t material, const double *c,
-                               const double *nrm, size_t nu, size_t nv)
-{
-    size_t nvert = (nu + 1) * (nv + 1), ncell = nu * nv;
-    if (ncell > QMC__MAX_INDEX / 2)
-        return QMC_ERR_RANGE;
-    qmc_status st = reserve(s, nvert, 2 * ncell, ncell);
-    if (st != QMC_OK)
-        return st;
-    size_t v0 = s->nv;
-    for (size_t j = 0; j <= nv; j++)
-        for (size_t i = 0; i <= nu; i++) {
-            double p[3], n[3] = {0, 0, 0};
-            grid_point(c, i, j, nu, nv, p);
-            if (nrm)
-                grid_point(nrm, i, j, nu, nv, n);
-            for (int k = 0; k < 3; k++) {
-                s->xyz[3 * s->nv + k] = (float)p[k];
-                s->nrm[3 * s->nv + k] = (float)n[k];
-            }
-            s->nv++;
-        }
-    for (size_t j = 0; j < nv; j++)
-        for (size_t i = 0; i < nu; i++) {
-            uint32_t a = (uint32_t)(v0 + j * (nu + 1) + i), b = a + 1,
-                     d = (uint32_t)(a + nu + 1), cc = d + 1;
-            size_t t0 = s->nt;
-            uint32_t tt[6] = {a, b, cc, a, cc, d};
-            for (int h = 0; h < 2; h++) {
-                double x[3];
-                tri_cross(s->xyz, tt + 3 * h, x);
-                if (x[0] == 0.0 && x[1] == 0.0 && x[2] == 0.0)
-                    continue;
-                memcpy(s->tri + 3 * s->nt, tt + 3 * h, 3 * sizeof(uint32_t));
-                s->nt++;
-            }
-            if (s->nt > t0)
-                close_element(s, material, t0);
-        }
-    return QMC_OK;
-}
-
-/* A planar convex quadrilateral (within rounding), not degenerate: it can
- * be meshed as a bilinear grid of planar convex cells. */
-static int convex_quad(const double *c)
-{
-    double n[3] = {0, 0, 0}, x[4][3];
-    for (int i = 0; i < 4; i++) {
-        const double *p = c + 3 * i, *q = c + 3 * ((i + 1) % 4),
-                     *r = c + 3 * ((i + 3) % 4);
-        double e1[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]};
-        double e2[3] = {r[0] - p[0], r[1] - p[1], r[2] - p[2]};
-        x[i][0] = e1[1] * e2[2] - e1[2] * e2[1];
-        x[i][1] = e1[2] * e2[0] - e1[0] * e2[2];
-        x[i][2] = e1[0] * e2[1] - e1[1] * e2[0];
-        for (int k = 0; k < 3; k++)
-            n[k] += x[i][k];
-    }
-    double nl = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    if (!(nl > 0.0))
-        return 0;
-    for (int i = 0; i < 4; i++) {
-        /* every corner turns the same way, and by the same normal */
-        double d = (x[i][0] * n[0] + x[i][1] * n[1] + x[i][2] * n[2]) / nl;
-        double l =
-            sqrt(x[i][0] * x[i][0] + x[i][1] * x[i][1] + x[i][2] * x[i][2]);
-        if (!(d > 0.0) || d < (1.0 - 1e-9) * l)
-            return 0;
-    }
-    return 1;
-}
-
-/* Split the triangle (pts[a], pts[b], pts[c]) into k*k triangle elements
- * (k from its longest edge), normals interpolated. */
-static qmc_status add_split_triangle(qmc_scene *s, uint32_t material,
-                                     const double *pts, const double *nrm,
-                                     const uint32_t *t, size_t k)
-{
-    size_t nvert = (k + 1) * (k + 2) / 2;
-    qmc_status st = reserve(s, nvert, k * k, k * k);
-    if (st != QMC_OK)
-        return st;
-    size_t v0 = s->nv;
-    const double *A = pts + 3 * t[0], *B = pts + 3 * t[1], *C = pts + 3 * t[2];
-    for (size_t j = 0; j <= k; j++)
-        for (size_t i = 0; i + j <= k; i++) {
-            /* barycentric (k - i - j, i, j) / k with one division */
-            double wa = (double)(k - i - j), wb = (double)i, wc = (double)j,
-                   d = (double)k;
-            for (int q = 0; q < 3; q++) {
-                s->xyz[3 * s->nv + q] =
-                    (float)((wa * A[q] + wb * B[q] + wc * C[q]) / d);
-                s->nrm[3 * s->nv + q] = nrm ? (float)((wa * nrm[3 * t[0] + q] +
-                                                       wb * nrm[3 * t[1] + q] +
-                                                       wc * nrm[3 * t[2] + q]) /
-                                                      d)
-                                            : 0.0f;
-            }
-            s->nv++;
-        }
-        /* index of lattice point (i, j): rows of k + 1 - j points */
-#define QMC__LAT(i, j)                                                         \
-    ((uint32_t)(v0 + (j) * (k + 1) - (j) * ((j)-1) / 2 + (i)))
-    for (size_t j = 0; j < k; j++)
-        for (size_t i = 0; i + j < k; i++) {
-            uint32_t up[3] = {QMC__LAT(i, j), QMC__LAT(i + 1, j),
-                              QMC__LAT(i, j + 1)};
-            uint32_t dn[3] = {QMC__LAT(i + 1, j), QMC__LAT(i + 1, j + 1),
-                              QMC__LAT(i, j + 1)};
-            for (int h = 0; h < 2; h++) {
-                if (h == 1 && i + j + 1 >= k)
-                    break;
-                const uint32_t *tt = h ? dn : up;
-                double x[3];
-                tri_cross(s->xyz, tt, x);
-                if (x[0] == 0.0 && x[1] == 0.0 && x[2] == 0.0)
-                    continue;
-                size_t t0 = s->nt;
-                memcpy(s->tri + 3 * s->nt, tt, 3 * sizeof(uint32_t));
-                s->nt++;
-                close_element(s, material, t0);
-            }
-        }
-#undef QMC__LAT
-    return QMC_OK;
-}
-
-qmc_status qmc__scene_add_face(qmc_scene *s, uint32_t material,
-                               const double *pts, const double *nrm, size_t n,
-                               const size_t *hole_counts, size_t nholes)
-{
+    *added = 0;
     size_t total = n;
-    for (size_t h = 0; h < nholes; h++) {
-        if (hole_counts[h] > SIZE_MAX / 4 - total)
-            return QMC_ERR_RANGE;
+    for (size_t h = 0; h < nholes; h++)
         total += hole_counts[h];
-    }
-    for (size_t i = 0; i < 3 * total; i++)
-        if (!float_ok(pts[i]) || (nrm && !float_ok(nrm[i])))
-            return QMC_ERR_INVALID_ARG;
-    double size = s->opt.element_size;
-    if (size > 0.0 && n == 4 && nholes == 0 && convex_quad(pts)) {
-        size_t nu = cells(fmax(dist3(pts, pts + 3), dist3(pts + 9, pts + 6)),
-                          size),
-               nv = cells(fmax(dist3(pts, pts + 9), dist3(pts + 3, pts + 6)),
-                          size);
-        if (!nu || !nv)
-            return QMC_ERR_RANGE;
-        if (nu > 1 || nv > 1)
-            return qmc__scene_add_grid(s, material, pts, nrm, nu, nv);
-        size = 0.0; /* small enough: one element */
-    }
     size_t maxt = total + 2 * nholes;
     if (maxt > SIZE_MAX / (3 * sizeof(uint32_t)))
         return QMC_ERR_RANGE;
@@ -484,45 +313,6 @@ qmc_status qmc__scene_add_face(qmc_scene *s, uint32_t material,
         qmc__triangulate(s, pts, n, hole_counts, nholes, s->scratch_tri, &ntri);
     if (st != QMC_OK)
         return st;
-    if (size > 0.0) {
-        /* split when some triangle has an edge longer than size */
-        size_t most = 1, sum = 0, sumv = 0;
-        for (size_t t = 0; t < ntri; t++) {
-            const uint32_t *tt = s->scratch_tri + 3 * t;
-            double e = fmax(dist3(pts + 3 * tt[0], pts + 3 * tt[1]),
-                            fmax(dist3(pts + 3 * tt[1], pts + 3 * tt[2]),
-                                 dist3(pts + 3 * tt[2], pts + 3 * tt[0])));
-            size_t k = cells(e, size);
-            if (!k)
-                return QMC_ERR_RANGE;
-            if (k > most)
-                most = k;
-            sum += k * k;
-            sumv += (k + 1) * (k + 2) / 2;
-            if (sum > QMC__MAX_INDEX || sumv > QMC__MAX_INDEX)
-                return QMC_ERR_RANGE;
-        }
-        if (most > 1) {
-            /* reserve everything first: on failure nothing is added */
-            st = reserve(s, sumv, sum, sum);
-            if (st != QMC_OK)
-                return st;
-            size_t ne0 = s->ne;
-            for (size_t t = 0; t < ntri; t++) {
-                const uint32_t *tt = s->scratch_tri + 3 * t;
-                double e = fmax(dist3(pts + 3 * tt[0], pts + 3 * tt[1]),
-                                fmax(dist3(pts + 3 * tt[1], pts + 3 * tt[2]),
-                                     dist3(pts + 3 * tt[2], pts + 3 * tt[0])));
-                st = add_split_triangle(s, material, pts, nrm, tt,
-                                        cells(e, size));
-                if (st != QMC_OK)
-                    return st;
-            }
-            if (s->ne == ne0)
-                qmc__scene_warn(s, "polygon of zero area dropped");
-            return QMC_OK;
-        }
-    }
     size_t v0 = s->nv, t0 = s->nt;
     for (size_t i = 0; i < total; i++) {
         for (int k = 0; k < 3; k++) {
@@ -543,14 +333,99 @@ qmc_status qmc__scene_add_face(qmc_scene *s, uint32_t material,
         kept++;
     }
     if (kept == 0) {
-        qmc__scene_warn(s, "polygon of zero area dropped");
+        if (warn)
+            qmc__scene_warn(s, "polygon of zero area dropped");
         return QMC_OK;
     }
     s->nv += total;
     s->nt += kept;
-    close_element(s, material, t0);
+    qmc__scene_close_element(s, material, t0, -1.0, face);
+    *added = 1;
     return QMC_OK;
 }
+
+qmc_status qmc__scene_add_face(qmc_scene *s, uint32_t material,
+                               const double *pts, const double *nrm, size_t n,
+                               const size_t *hole_counts, size_t nholes)
+{
+    size_t total = n;
+    for (size_t h = 0; h < nholes; h++) {
+        if (hole_counts[h] > SIZE_MAX / 64 - total)
+            return QMC_ERR_RANGE;
+        total += hole_counts[h];
+    }
+    if (total > QMC__MAX_INDEX || nholes > QMC__MAX_INDEX ||
+        total > QMC__MAX_INDEX - s->nfp || nholes > QMC__MAX_INDEX - s->nfh ||
+        s->nitems >= QMC__MAX_INDEX)
+        return QMC_ERR_RANGE;
+    for (size_t i = 0; i < 3 * total; i++)
+        if (!float_ok(pts[i]) || (nrm && !float_ok(nrm[i])))
+            return QMC_ERR_INVALID_ARG;
+    /* the face as the scene stores it: coordinates rounded to float, so
+     * that meshing it again later starts from exactly the same polygon */
+    double *p = qmc__malloc(&s->alloc, total * 6 * sizeof(double));
+    if (!p)
+        return QMC_ERR_OUT_OF_MEMORY;
+    double *q = p + 3 * total;
+    double lo[3] = {INFINITY, INFINITY, INFINITY},
+           hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (size_t i = 0; i < 3 * total; i++) {
+        p[i] = (double)(float)pts[i];
+        q[i] = nrm ? (double)(float)nrm[i] : 0.0;
+        lo[i % 3] = fmin(lo[i % 3], p[i]);
+        hi[i % 3] = fmax(hi[i % 3], p[i]);
+    }
+    qmc_status st = QMC_OK;
+    if (s->opt.element_size > 0.0) {
+        /* no edge or diagonal is longer than the bounding box diagonal */
+        double d = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) +
+                        (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                        (hi[2] - lo[2]) * (hi[2] - lo[2]));
+        if (!qmc__cells(d, s->opt.element_size))
+            st = QMC_ERR_RANGE;
+    }
+    /* room for the record first: a failed add leaves the scene as it was */
+    if (st == QMC_OK &&
+        (qmc__grow(&s->alloc, (void **)&s->items, &s->cap_items, s->nitems + 1,
+                   sizeof *s->items, s->nitems) ||
+         qmc__grow(&s->alloc, (void **)&s->fpts, &s->cap_fp, s->nfp + total,
+                   3 * sizeof(float), s->nfp) ||
+         (nrm && qmc__grow(&s->alloc, (void **)&s->fnrm, &s->cap_fn,
+                           s->nfn + total, 3 * sizeof(float), s->nfn)) ||
+         (nholes && qmc__grow(&s->alloc, (void **)&s->fholes, &s->cap_fh,
+                              s->nfh + nholes, sizeof(uint32_t), s->nfh))))
+        st = QMC_ERR_OUT_OF_MEMORY;
+    int added = 0;
+    if (st == QMC_OK)
+        st = qmc__scene_emit_polygon(s, material, p, nrm ? q : NULL, n,
+                                     hole_counts, nholes, (uint32_t)s->nface, 1,
+                                     &added);
+    if (st == QMC_OK && added) {
+        qmc__scene_item *it = &s->items[s->nitems++];
+        it->kind = QMC__ITEM_FACE;
+        it->material = material;
+        it->first = (uint32_t)s->nfp;
+        it->count = (uint32_t)total;
+        it->u.f.n = (uint32_t)n;
+        it->u.f.nholes = (uint32_t)nholes;
+        it->u.f.hole0 = (uint32_t)s->nfh;
+        it->u.f.nrm0 = nrm ? (uint32_t)s->nfn : QMC__NONE;
+        for (size_t i = 0; i < 3 * total; i++) {
+            s->fpts[3 * s->nfp + i] = (float)p[i];
+            if (nrm)
+                s->fnrm[3 * s->nfn + i] = (float)q[i];
+        }
+        s->nfp += total;
+        if (nrm)
+            s->nfn += total;
+        for (size_t h = 0; h < nholes; h++)
+            s->fholes[s->nfh++] = (uint32_t)hole_counts[h];
+        s->nface++;
+    }
+    qmc__free(&s->alloc, p);
+    return st;
+}
+
 
 qmc_status qmc_scene_add_polygon(qmc_scene *s, uint32_t material,
                                  const float *xyz, const float *normals,
@@ -623,6 +498,11 @@ qmc_status qmc_scene_add_triangles(qmc_scene *s, uint32_t material,
     qmc_status st = reserve(s, nverts, ntris, ntris);
     if (st != QMC_OK)
         return st;
+    if (s->nitems >= QMC__MAX_INDEX)
+        return QMC_ERR_RANGE;
+    if (qmc__grow(&s->alloc, (void **)&s->items, &s->cap_items, s->nitems + 1,
+                  sizeof *s->items, s->nitems))
+        return QMC_ERR_OUT_OF_MEMORY;
     elem_sort *order = qmc__malloc(&s->alloc, ntris * sizeof *order);
     if (!order)
         return QMC_ERR_OUT_OF_MEMORY;
@@ -639,6 +519,13 @@ qmc_status qmc_scene_add_triangles(qmc_scene *s, uint32_t material,
     else
         memset(s->nrm + 3 * v0, 0, 3 * nverts * sizeof(float));
     s->nv += nverts;
+    qmc__scene_item *it = &s->items[s->nitems++];
+    it->kind = QMC__ITEM_HOST;
+    it->material = material;
+    it->first = (uint32_t)v0;
+    it->count = (uint32_t)nverts;
+    it->u.h.t0 = (uint32_t)s->nt;
+    it->u.h.e0 = (uint32_t)s->ne;
     size_t dropped = 0;
     for (size_t i = 0; i < ntris;) {
         size_t j = i;
@@ -658,9 +545,12 @@ qmc_status qmc_scene_add_triangles(qmc_scene *s, uint32_t material,
             j++;
         }
         if (s->nt > t0)
-            close_element(s, material, t0);
+            qmc__scene_close_element(s, material, t0, -1.0,
+                                     (uint32_t)s->nface++);
         i = j;
     }
+    it->u.h.nt = (uint32_t)(s->nt - it->u.h.t0);
+    it->u.h.ne = (uint32_t)(s->ne - it->u.h.e0);
     qmc__free(&s->alloc, order);
     if (dropped)
         qmc__scene_warn(s, "%zu triangle(s) of zero area dropped", dropped);
@@ -786,12 +676,40 @@ done:
     return result;
 }
 
+/* Copy *data (cap elements, used of them in use) into a block of exactly
+ * `used` elements; on failure (or when nothing is to gain) keep it. */
+static void shrink(const qmc__alloc *a, void **data, size_t *cap, size_t used,
+                   size_t elem)
+{
+    if (!*data || *cap == used)
+        return;
+    if (used == 0) {
+        qmc__free(a, *data);
+        *data = NULL;
+        *cap = 0;
+        return;
+    }
+    void *p = qmc__malloc(a, used * elem);
+    if (!p)
+        return;
+    memcpy(p, *data, used * elem);
+    qmc__free(a, *data);
+    *data = p;
+    *cap = used;
+}
+
 qmc_status qmc_scene_finish(qmc_scene *s)
 {
     if (!s)
         return QMC_ERR_INVALID_ARG;
     if (s->finished)
         return QMC_ERR_STATE;
+    if (s->opt.element_size > 0.0 && s->mesh_edge != s->opt.element_size) {
+        qmc_status st = qmc__scene_mesh_in_place(s);
+        if (st != QMC_OK)
+            return st;
+        s->mesh_edge = s->opt.element_size;
+    }
     qmc_scene_info info;
     memset(&info, 0, sizeof info);
     info.struct_size = sizeof info;
@@ -820,6 +738,10 @@ qmc_status qmc_scene_finish(qmc_scene *s)
         const qmc_scene_element *e = &s->elem[k];
         const qmc_material *m = &s->mat[e->material];
         info.total_area += e->area;
+        if (k == 0 || e->area < info.element_area_min)
+            info.element_area_min = e->area;
+        if (k == 0 || e->area > info.element_area_max)
+            info.element_area_max = e->area;
         for (int c = 0; c < 3; c++) {
             if (m->rho_d[c] > 0)
                 info.has_diffuse = 1;
@@ -862,6 +784,9 @@ qmc_status qmc_scene_finish(qmc_scene *s)
     info.emitter_count = nemit;
     info.has_emitters = nemit > 0;
     info.closed = closed;
+    info.face_count = s->nface;
+    info.mesh_max_edge = s->mesh_edge;
+    info.mesh_max_area = s->mesh_area;
     s->emit = em;
     s->nemit = nemit;
     s->info = info;
@@ -871,6 +796,16 @@ qmc_status qmc_scene_finish(qmc_scene *s)
     s->scratch_tri = NULL;
     s->scratch = NULL;
     s->cap_scratch_tri = s->cap_scratch = 0;
+    /* the original faces at their exact size (kept as they are when
+     * there is no memory for the copy) */
+    shrink(&s->alloc, (void **)&s->items, &s->cap_items, s->nitems,
+           sizeof *s->items);
+    shrink(&s->alloc, (void **)&s->fpts, &s->cap_fp, s->nfp,
+           3 * sizeof(float));
+    shrink(&s->alloc, (void **)&s->fnrm, &s->cap_fn, s->nfn,
+           3 * sizeof(float));
+    shrink(&s->alloc, (void **)&s->fholes, &s->cap_fh, s->nfh,
+           sizeof(uint32_t));
     return QMC_OK;
 }
 
@@ -979,8 +914,10 @@ qmc_status qmc_scene_make_furnace(qmc_scene **out, unsigned n, double rho,
         {0, 0, 0, 0, 0, 1, 1, 0, 1, 1, 0, 0}, /* y = 0 */
         {0, 1, 0, 1, 1, 0, 1, 1, 1, 0, 1, 1}, /* y = 1 */
     };
+    /* six faces, meshed by qmc_scene_finish into n x n grids */
+    s->opt.element_size = 1.0 / n;
     for (int f = 0; f < 6 && st == QMC_OK; f++)
-        st = qmc__scene_add_grid(s, id, faces[f], NULL, n, n);
+        st = qmc__scene_add_face(s, id, faces[f], NULL, 4, NULL, 0);
     if (st == QMC_OK)
         st = qmc_scene_finish(s);
     if (st != QMC_OK) {

@@ -13,6 +13,30 @@
 #include "common/internal.h"
 #include "qmcgi/scene.h"
 
+/* One original face (a polygon as added, before meshing) or one block of
+ * host triangles (qmc_scene_add_triangles), in the order they were added:
+ * the input that meshing starts from, whatever resolution the scene's
+ * elements have. */
+enum { QMC__ITEM_FACE = 0, QMC__ITEM_HOST = 1 };
+#define QMC__NONE 0xFFFFFFFFu
+typedef struct {
+    uint32_t kind, material;
+    /* face: points [first, first + count) of fpts (outer loop, then the
+     * holes); host: vertices [first, first + count) of the scene's arrays */
+    uint32_t first, count;
+    union {
+        /* n points in the outer loop, holes [hole0, hole0 + nholes) of
+         * fholes, normals from nrm0 in fnrm (QMC__NONE: none) */
+        struct {
+            uint32_t n, nholes, hole0, nrm0;
+        } f;
+        /* triangles [t0, t0 + nt), elements [e0, e0 + ne) */
+        struct {
+            uint32_t t0, nt, e0, ne;
+        } h;
+    } u;
+} qmc__scene_item;
+
 struct qmc_scene {
     qmc__alloc alloc;
     qmc_scene_options opt;
@@ -33,6 +57,15 @@ struct qmc_scene {
     /* where the loader is, for warnings raised while adding geometry */
     const char *loc_file;
     unsigned long loc_line, loc_col;
+    /* the original faces, kept for re-meshing (exact size once finished) */
+    qmc__scene_item *items;
+    size_t nitems, cap_items;
+    float *fpts, *fnrm;
+    size_t nfp, cap_fp, nfn, cap_fn;
+    uint32_t *fholes;
+    size_t nfh, cap_fh;
+    size_t nface; /* faces numbered so far (qmc_scene_element.face) */
+    double mesh_edge, mesh_area; /* bounds the elements were meshed with */
     /* scratch for triangulation, reused between faces */
     uint32_t *scratch_tri;
     size_t cap_scratch_tri;
@@ -55,6 +88,40 @@ void qmc__scene_warn(qmc_scene *s, const char *fmt, ...)
 void qmc__scene_warn_at(qmc_scene *s, const char *file, unsigned long line,
                         unsigned long col, const char *fmt, va_list ap);
 
+/* Reserve room for nv more vertices, nt more triangles, ne more
+ * elements. Errors: QMC_ERR_RANGE, QMC_ERR_OUT_OF_MEMORY (nothing
+ * changes but capacities). */
+qmc_status qmc__scene_reserve(qmc_scene *s, size_t nv, size_t nt, size_t ne);
+
+/* Twice the area vector of the stored triangle t (3 indices). */
+void qmc__tri_cross(const float *xyz, const uint32_t *t, double c[3]);
+
+/* Append the element made of triangles [t0, s->nt) (at least one), of
+ * face `face`; area < 0: the sum of the float triangles' areas. */
+void qmc__scene_close_element(qmc_scene *s, uint32_t material, size_t t0,
+                              double area, uint32_t face);
+
+/* Emit one polygon (pts/nrm: doubles already rounded to float) as ONE
+ * element triangulated by ear clipping; zero-area triangles are dropped.
+ * *added = 1 when an element was made (0: the polygon has zero area; a
+ * warning is recorded when warn != 0). Errors: QMC_ERR_OUT_OF_MEMORY,
+ * QMC_ERR_RANGE (nothing added). */
+qmc_status qmc__scene_emit_polygon(qmc_scene *s, uint32_t material,
+                                   const double *pts, const double *nrm,
+                                   size_t n, const size_t *hole_counts,
+                                   size_t nholes, uint32_t face, int warn,
+                                   int *added);
+
+/* Number of segments of at most `size` along `len` (1 for len <= size or
+ * size 0; 0 when more than QMC__MAX_CELLS would be needed). */
+#define QMC__MAX_CELLS 65536u
+size_t qmc__cells(double len, double size);
+
+/* Mesh s in place from its original faces with edges of at most
+ * s->opt.element_size (qmc_scene_finish). Errors: QMC_ERR_RANGE,
+ * QMC_ERR_OUT_OF_MEMORY (s unchanged). */
+qmc_status qmc__scene_mesh_in_place(qmc_scene *s);
+
 /* Add one planar polygon with holes as one element. pts: (n + sum of
  * hole_counts) * 3 doubles; nrm NULL or the same number of normals.
  * Degenerate polygons are dropped with a warning (QMC_OK). reverse != 0
@@ -62,14 +129,6 @@ void qmc__scene_warn_at(qmc_scene *s, const char *file, unsigned long line,
 qmc_status qmc__scene_add_face(qmc_scene *s, uint32_t material,
                                const double *pts, const double *nrm, size_t n,
                                const size_t *hole_counts, size_t nholes);
-
-/* Add the quad c (4 points, 12 doubles, counter-clockwise) as an nu x nv
- * grid of elements of two triangles each, sharing vertices; nrm NULL or
- * 4 corner normals (interpolated). Errors: QMC_ERR_RANGE,
- * QMC_ERR_OUT_OF_MEMORY (the scene may then hold part of the grid only
- * when some vertices were added: callers treat OOM as fatal). */
-qmc_status qmc__scene_add_grid(qmc_scene *s, uint32_t material, const double *c,
-                               const double *nrm, size_t nu, size_t nv);
 
 /* Ear-clipping triangulation of a polygon with holes. pts as above.
  * Writes at most (total + 2 * nholes) triangles of indices into pts to
