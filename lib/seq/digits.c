@@ -207,17 +207,30 @@ double qmc_radical_inverse(unsigned base, uint64_t i)
  *
  * The cursor keeps, per coordinate, the digits of the index, the integer
  * R and the tail t of the assembly formula, so that a step costs one digit
- * increment (rarely a carry) and one division. Unscrambled, digit 0 is
- * read off R (it is b-1 when R >= (b-1) b^(K-1)) and digits[.][0] is not
- * kept up to date, so that the common step is one pass over plain arrays;
- * scrambled, digits[] holds every digit.
+ * increment (rarely a carry) and one division. Scrambled, digits[] holds
+ * every digit. Unscrambled, the two lowest digits live elsewhere, so that
+ * the common step, carries of digit 0 included, is one branch-free pass
+ * over plain arrays: digit 0 is read off R (it is b-1 when
+ * R >= (b-1) b^(K-1)) and digit 1 is the countdown cnt1 = b-1-d_1; only
+ * digits 2.. are in digits[] (see halton_coord_step).
  */
+typedef struct halton_lanes { /* coordinates 4g .. 4g+3, 128 bytes */
+    uint64_t R[4];
+    int64_t cnt1[4]; /* unscrambled: b-1 - digit 1                    */
+    double t[4];
+    uint64_t pad[4];
+} halton_lanes;
+
 typedef struct halton_cursor {
-    uint64_t *R;
-    double *t;
+    halton_lanes *L;  /* one per group of four coordinates            */
     uint32_t *digits; /* QMC__MAX_DIGITS per coordinate */
-    int64_t *wrapped; /* per coordinate: digit 0 wrapped in this step */
 } halton_cursor;
+
+/* R, cnt1 and t of coordinate j, and a constant of its step */
+#define HR(v, j) ((v)->L[(j) >> 2].R[(j) & 3])
+#define HC(v, j) ((v)->L[(j) >> 2].cnt1[(j) & 3])
+#define HT(v, j) ((v)->L[(j) >> 2].t[(j) & 3])
+#define HG(s, j, field) ((s)->halton_grp[(j) >> 2].field[(j) & 3])
 
 static unsigned digit_coords(const qmc_seq *s)
 {
@@ -343,26 +356,24 @@ static void halton_point(const qmc_seq *s, uint64_t i, unsigned first,
     }
 }
 
+/* Groups of four coordinates; entries of an array rounded up so that
+ * the next array starts on a cache line too. */
+static size_t groups4(size_t n) { return (n + 3) / 4; }
+static size_t lanes8(size_t n) { return (n + 7) & ~(size_t)7; }
+
+/* The cursor (on a cache line): the groups, then the digits. */
 static size_t halton_cursor_bytes(const qmc_seq *s)
 {
     size_t n = digit_coords(s);
-    return sizeof(halton_cursor) +
-           n * (sizeof(uint64_t) + sizeof(double) +
-                QMC__MAX_DIGITS * sizeof(uint32_t) + sizeof(int64_t));
+    return groups4(n) * sizeof(halton_lanes) +
+           n * QMC__MAX_DIGITS * sizeof(uint32_t);
 }
 
 static halton_cursor halton_cursor_view(const qmc_seq *s, void *c)
 {
-    size_t n = digit_coords(s);
-    unsigned char *p = (unsigned char *)c + sizeof(halton_cursor);
     halton_cursor v;
-    v.R = (uint64_t *)(void *)p;
-    p += n * sizeof(uint64_t);
-    v.t = (double *)(void *)p;
-    p += n * sizeof(double);
-    v.wrapped = (int64_t *)(void *)p;
-    p += n * sizeof(int64_t);
-    v.digits = (uint32_t *)(void *)p;
+    v.L = c;
+    v.digits = (uint32_t *)(void *)(v.L + groups4(digit_coords(s)));
     return v;
 }
 
@@ -377,9 +388,10 @@ static void halton_seek_coord(const qmc_seq *s, halton_cursor *v, unsigned j,
         R = R * dd->base + (s->scramble == QMC_SCRAMBLE_NONE
                                 ? digits[k]
                                 : qmc__permute_digit(dd, k, digits[k]));
-    v->R[j] = R;
-    v->t[j] = i < dd->bK_int ? dd->tail0
+    HR(v, j) = R;
+    HT(v, j) = i < dd->bK_int ? dd->tail0
                              : qmc__digits_tail(dd, s->scramble, digits);
+    HC(v, j) = (int64_t)(dd->base - 1) - (int64_t)digits[1];
 }
 
 static void halton_cursor_seek(const qmc_seq *s, void *c, uint64_t i)
@@ -405,10 +417,10 @@ static void halton_increment_from(const qmc_seq *s, halton_cursor *v,
         digits[k] = next;
         if (k < dd->nlow) {
             if (s->scramble == QMC_SCRAMBLE_NONE)
-                v->R[j] += next ? dd->weight[k]
+                HR(v, j) += next ? dd->weight[k]
                                 : -(uint64_t)(b - 1) * dd->weight[k];
             else
-                v->R[j] += ((uint64_t)qmc__permute_digit(dd, k, next) -
+                HR(v, j) += ((uint64_t)qmc__permute_digit(dd, k, next) -
                             qmc__permute_digit(dd, k, old)) *
                            dd->weight[k];
         } else {
@@ -418,60 +430,82 @@ static void halton_increment_from(const qmc_seq *s, halton_cursor *v,
             break;
     }
     if (high_changed)
-        v->t[j] = qmc__digits_tail(dd, s->scramble, digits);
+        HT(v, j) = qmc__digits_tail(dd, s->scramble, digits);
 }
 
-/* The unscrambled carry of coordinate j whose digit 0 has just wrapped
- * (R already back below b^K): digits 1, 2, ... */
-static void halton_carry_unscrambled(const qmc_seq *s, halton_cursor *v,
-                                     unsigned j)
+/* The rare end of an unscrambled carry: digit 1 of coordinate j has
+ * just wrapped and R already counts digit 2 as incremented (see
+ * halton_coord_step); digits 2, 3, ... */
+static void halton_carry_high(const qmc_seq *s, halton_cursor *v, unsigned j)
 {
     const qmc__digit_dim *dd = &s->dd[j];
     uint32_t *digits = v->digits + (size_t)j * QMC__MAX_DIGITS;
     const uint32_t b = dd->base;
-    for (uint32_t k = 1; k < dd->nlow; k++) {
-        if (++digits[k] < b) {
-            v->R[j] += dd->weight[k];
+    for (uint32_t k = 2; k < dd->nlow; k++) {
+        if (++digits[k] < b)
             return;
-        }
-        digits[k] = 0;
-        v->R[j] -= (uint64_t)(b - 1) * dd->weight[k];
+        digits[k] = 0; /* b-1 -> 0: -(b-1) w_k, and +w_k was counted */
+        HR(v, j) -= (uint64_t)b * dd->weight[k];
+        if (k + 1 < dd->nlow)
+            HR(v, j) += dd->weight[k + 1];
     }
     halton_increment_from(s, v, j, dd->nlow);
 }
 
+/* The unscrambled step of coordinate j, without a branch, in the form
+ * the vector loop takes four at a time (w_k = b^(K-1-k)):
+ *     m0 = digit 0 wraps (R > (b-1) w_0 - 1):
+ *          R += w_0 + (w_1 - b w_0), cnt1 -= 1     (else R += w_0)
+ *     m1 = digit 1 wraps too (cnt1 < 0):
+ *          R += w_2 - b w_1, cnt1 += b
+ * Returns m1, which happens in 1/b^2 of the steps; then
+ * halton_carry_high goes on with digit 2 (R counts it as incremented).
+ * K >= 4 for every prime base up to the 1024th (8161^4 < 2^52), so
+ * w_0, w_1 and w_2 exist. Coordinate 0 (base 2) has all constants 0 and
+ * its wrap test never fires: halton_finish_block steps it apart. */
+static inline __attribute__((always_inline)) int
+halton_coord_step(const qmc_seq *s, halton_cursor *v, unsigned j)
+{
+    uint64_t r = HR(v, j);
+    uint64_t m0 = -(uint64_t)(r > HG(s, j, wrap));
+    r += HG(s, j, w0) + (HG(s, j, c0) & m0);
+    int64_t c = HC(v, j) + (int64_t)m0;
+    uint64_t m1 = -(uint64_t)(c < 0);
+    r += HG(s, j, c1) & m1;
+    c += (int64_t)(HG(s, j, base) & m1);
+    HR(v, j) = r;
+    HC(v, j) = c;
+    return (int)(m1 & 1);
+}
+
 /* The unscrambled step, for coordinates j0..j1-1 (at most 64): write the
- * point, add one to digit 0, and return the mask of the coordinates whose
- * digit 0 wrapped (R was at or above (b-1) b^(K-1)). The value RN(a/b^K)
- * is one division, or, with a fused multiply-add, the product by the
- * rounded reciprocal y and Markstein's correction q + (a - b^K q) y: the
- * same correctly rounded quotient, as y = RN(1/b^K) and q is within one
- * ulp (Markstein 1990). */
+ * point, step every coordinate, and return the mask of the coordinates
+ * whose digit 1 wrapped. The value RN(a/b^K) is one division, or, with a
+ * fused multiply-add, the product by the rounded reciprocal y and
+ * Markstein's correction q + (a - b^K q) y: the same correctly rounded
+ * quotient, as y = RN(1/b^K) and q is within one ulp (Markstein 1990). */
 static inline __attribute__((always_inline)) uint64_t
-halton_block_scalar(const qmc_seq *s, uint64_t *restrict R,
-                    const double *restrict t, unsigned j0, unsigned j1,
-                    double *restrict y, int use_fma)
+halton_block_scalar(const qmc_seq *s, halton_cursor *v, unsigned j0,
+                    unsigned j1, double *restrict y, int use_fma)
 {
     uint64_t mask = 0;
     for (unsigned j = j0; j < j1; j++) {
-        double a = qmc__u52_to_double(R[j]) + t[j], x;
+        double a = qmc__u52_to_double(HR(v, j)) + HT(v, j), x;
         if (use_fma) {
-            double q = a * s->halton_inv_bK[j];
-            x = fma(fma(-q, s->halton_bK[j], a), s->halton_inv_bK[j], q);
+            double q = a * HG(s, j, inv_bK);
+            x = fma(fma(-q, HG(s, j, bK), a), HG(s, j, inv_bK), q);
         } else {
-            x = a / s->halton_bK[j];
+            x = a / HG(s, j, bK);
         }
         y[j] = x < QMC__ONE_MINUS_EPS ? x : QMC__ONE_MINUS_EPS;
-        mask |= (uint64_t)(R[j] > s->halton_wrap[j]) << (j - j0);
-        R[j] += s->halton_w0[j];
+        mask |= (uint64_t)halton_coord_step(s, v, j) << (j - j0);
     }
     return mask;
 }
 
-/* After a block: coordinate 0 is base 2, which wraps every other step;
- * below 2^52 (its b^K) its R is the index with its bits reversed, so
- * going from i to i+1 flips the top c+1 of its 52 bits, c = ctz(i+1).
- * Then the carries of the coordinates that wrapped. */
+/* After a block: coordinate 0 is base 2; below 2^52 (its b^K) its R is
+ * the index with its bits reversed, so going from i to i+1 flips the top
+ * c+1 of its 52 bits, c = ctz(i+1). Then the rare carries past digit 1. */
 static inline void halton_finish_block(const qmc_seq *s, halton_cursor *v,
                                        uint64_t i, unsigned j0,
                                        uint64_t mask)
@@ -481,17 +515,13 @@ static inline void halton_finish_block(const qmc_seq *s, halton_cursor *v,
             unsigned c = (unsigned)__builtin_ctzll(i + 1);
             uint64_t flip = ((UINT64_C(1) << 52) - 1) &
                             ~((UINT64_C(1) << (51 - c)) - 1);
-            v->R[0] = (v->R[0] - s->halton_w0[0]) ^ flip;
+            HR(v, 0) ^= flip;
         } else {
             halton_seek_coord(s, v, 0, i + 1);
         }
-        mask &= ~(uint64_t)1;
     }
-    for (; mask; mask &= mask - 1) {
-        unsigned k = j0 + (unsigned)__builtin_ctzll(mask);
-        v->R[k] -= s->halton_bK_int[k];
-        halton_carry_unscrambled(s, v, k);
-    }
+    for (; mask; mask &= mask - 1)
+        halton_carry_high(s, v, j0 + (unsigned)__builtin_ctzll(mask));
 }
 
 static void halton_step_generic(const qmc_seq *s, void *cursor, uint64_t i,
@@ -501,50 +531,62 @@ static void halton_step_generic(const qmc_seq *s, void *cursor, uint64_t i,
     const unsigned n = digit_coords(s);
     for (unsigned j0 = 0; j0 < n; j0 += 64) {
         unsigned j1 = n - j0 < 64 ? n : j0 + 64;
-        uint64_t mask = halton_block_scalar(s, v.R, v.t, j0, j1, y, 0);
+        uint64_t mask = halton_block_scalar(s, &v, j0, j1, y, 0);
         halton_finish_block(s, &v, i, j0, mask);
     }
 }
 
 #if QMC__X86_DISPATCH
-/* with_tail = 0 when every tail is 0 (all indices below every b^K): then
- * a < b^K - 1/2 and the quotient rounds below 1 without the clamp. */
+/* halton_coord_step four coordinates at a time. with_tail = 0 when every
+ * tail is 0 (all indices below every b^K): then a < b^K - 1/2 and the
+ * quotient rounds below 1 without the clamp. */
 static inline __attribute__((target("avx2,fma"), always_inline)) uint64_t
-halton_block_avx2(const qmc_seq *s, uint64_t *R, const double *t,
-                  unsigned j0, unsigned j1, double *y, int with_tail)
+halton_block_avx2(const qmc_seq *s, halton_cursor *v, unsigned j0,
+                  unsigned j1, double *y, int with_tail)
 {
     const __m256i magic = _mm256_set1_epi64x(0x4330000000000000LL);
     const __m256d two52 = _mm256_set1_pd(0x1p52);
     const __m256d below1 = _mm256_set1_pd(QMC__ONE_MINUS_EPS);
+    const __m256i zero = _mm256_setzero_si256();
+#define QMC__LD(p) _mm256_loadu_si256((const __m256i *)(const void *)(p))
     uint64_t mask = 0;
     unsigned j = j0;
-    for (; j + 4 <= j1; j += 4) {
-        __m256i r = _mm256_loadu_si256((const __m256i *)(const void *)(R + j));
+    /* pointers walked in locals: the stores could otherwise alias the
+     * handle's fields and force reloads every group */
+    halton_lanes *restrict L = v->L + j0 / 4;
+    const qmc__halton_group *restrict G = s->halton_grp + j0 / 4;
+    double *restrict yp = y + j0;
+    for (; j + 4 <= j1; j += 4, L++, G++, yp += 4) {
+        __m256i r = QMC__LD(L->R);
         __m256d a = _mm256_sub_pd(
             _mm256_castsi256_pd(_mm256_or_si256(r, magic)), two52);
         if (with_tail)
-            a = _mm256_add_pd(a, _mm256_loadu_pd(t + j));
-        __m256d inv = _mm256_loadu_pd(s->halton_inv_bK + j);
+            a = _mm256_add_pd(a, _mm256_loadu_pd(L->t));
+        __m256d inv = _mm256_loadu_pd(G->inv_bK);
         __m256d q = _mm256_mul_pd(a, inv);
-        __m256d e = _mm256_fnmadd_pd(q, _mm256_loadu_pd(s->halton_bK + j), a);
+        __m256d e = _mm256_fnmadd_pd(q, _mm256_loadu_pd(G->bK), a);
         __m256d x = _mm256_fmadd_pd(e, inv, q);
         if (with_tail)
             x = _mm256_min_pd(x, below1);
-        _mm256_storeu_pd(y + j, x);
-        /* R < 2^52, so the signed compare is right: wrapped = R > wrap */
-        __m256i w = _mm256_loadu_si256(
-            (const __m256i *)(const void *)(s->halton_wrap + j));
-        unsigned wrapped = (unsigned)_mm256_movemask_pd(
-            _mm256_castsi256_pd(_mm256_cmpgt_epi64(r, w)));
-        mask |= (uint64_t)wrapped << (j - j0);
+        _mm256_storeu_pd(yp, x);
+        /* R < 2^52, so the signed compares are right */
+        __m256i m0 = _mm256_cmpgt_epi64(r, QMC__LD(G->wrap));
         r = _mm256_add_epi64(
-            r, _mm256_loadu_si256(
-                   (const __m256i *)(const void *)(s->halton_w0 + j)));
-        _mm256_storeu_si256((__m256i *)(void *)(R + j), r);
+            r, _mm256_add_epi64(QMC__LD(G->w0),
+                                _mm256_and_si256(m0, QMC__LD(G->c0))));
+        __m256i c = _mm256_add_epi64(QMC__LD(L->cnt1), m0);
+        __m256i m1 = _mm256_cmpgt_epi64(zero, c);
+        r = _mm256_add_epi64(r, _mm256_and_si256(m1, QMC__LD(G->c1)));
+        c = _mm256_add_epi64(c, _mm256_and_si256(m1, QMC__LD(G->base)));
+        _mm256_storeu_si256((__m256i *)(void *)L->R, r);
+        _mm256_storeu_si256((__m256i *)(void *)L->cnt1, c);
+        mask |= (uint64_t)(unsigned)_mm256_movemask_pd(_mm256_castsi256_pd(m1))
+                << (j - j0);
     }
+#undef QMC__LD
     if (j == j1)
         return mask;
-    return mask | halton_block_scalar(s, R, t, j, j1, y, 1) << (j - j0);
+    return mask | halton_block_scalar(s, v, j, j1, y, 1) << (j - j0);
 }
 
 static inline __attribute__((target("avx2,fma"), always_inline)) void
@@ -555,9 +597,8 @@ halton_step_avx2_body(const qmc_seq *s, void *cursor, uint64_t i, double *y)
     const int no_tail = i < s->halton_min_bK;
     for (unsigned j0 = 0; j0 < n; j0 += 64) {
         unsigned j1 = n - j0 < 64 ? n : j0 + 64;
-        uint64_t mask = no_tail
-                            ? halton_block_avx2(s, v.R, v.t, j0, j1, y, 0)
-                            : halton_block_avx2(s, v.R, v.t, j0, j1, y, 1);
+        uint64_t mask = no_tail ? halton_block_avx2(s, &v, j0, j1, y, 0)
+                                : halton_block_avx2(s, &v, j0, j1, y, 1);
         halton_finish_block(s, &v, i, j0, mask);
     }
 }
@@ -624,7 +665,7 @@ static void halton_cursor_next(const qmc_seq *s, void *c, uint64_t i,
         return;
     }
     for (unsigned j = 0; j < n; j++)
-        y[j] = qmc__assemble(v.R[j], v.t[j], s->dd[j].bK);
+        y[j] = qmc__assemble(HR(&v, j), HT(&v, j), s->dd[j].bK);
     if (advance)
         for (unsigned j = 0; j < n; j++)
             halton_increment_from(s, &v, j, 0);
@@ -647,7 +688,8 @@ static uint32_t chunk_digits(uint32_t b, uint64_t *size)
     return b > 2 && c >= 2 ? c : 0;
 }
 
-/* One block: the hot fields side by side, then the chunk tables. */
+/* One block: the hot fields side by side (each array on a cache line),
+ * then the chunk tables. */
 static qmc_status halton_tables(qmc_seq *s, unsigned n)
 {
     size_t table = 0;
@@ -656,24 +698,37 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
         if (chunk_digits(s->dd[j].base, &size))
             table += size;
     }
-    size_t hot = n * (2 * sizeof(double) + 3 * sizeof(uint64_t));
-    unsigned char *p = qmc__malloc(&s->alloc, hot + table * sizeof(uint16_t));
-    if (!p)
+    const size_t ng = groups4(n);
+    size_t hot = ng * sizeof(qmc__halton_group) +
+                 lanes8(n) * (2 * sizeof(double) + sizeof(uint64_t));
+    void *start;
+    s->halton_mem = qmc__aligned_calloc(&s->alloc,
+                                        hot + table * sizeof(uint16_t), &start);
+    if (!s->halton_mem)
         return QMC_ERR_OUT_OF_MEMORY;
-    s->halton_mem = p;
-    s->halton_bK = (double *)(void *)p;
-    s->halton_inv_bK = s->halton_bK + n;
-    s->halton_w0 = (uint64_t *)(void *)(s->halton_inv_bK + n);
-    s->halton_wrap = s->halton_w0 + n;
-    s->halton_bK_int = s->halton_wrap + n;
+    unsigned char *p = start;
+    s->halton_grp = (qmc__halton_group *)(void *)p;
+    s->halton_bK = (double *)(void *)(s->halton_grp + ng);
+    s->halton_inv_bK = s->halton_bK + lanes8(n);
+    s->halton_bK_int = (uint64_t *)(void *)(s->halton_inv_bK + lanes8(n));
     uint16_t *rev = (uint16_t *)(void *)(p + hot);
     for (unsigned j = 0; j < n; j++) {
         qmc__digit_dim *dd = &s->dd[j];
+        const uint64_t b = dd->base, *w = dd->weight;
         s->halton_bK[j] = dd->bK;
         s->halton_inv_bK[j] = 1.0 / dd->bK;
-        s->halton_w0[j] = dd->weight[0];
-        s->halton_wrap[j] = (uint64_t)(dd->base - 1) * dd->weight[0] - 1;
         s->halton_bK_int[j] = dd->bK_int;
+        HG(s, j, inv_bK) = s->halton_inv_bK[j];
+        HG(s, j, bK) = dd->bK;
+        HG(s, j, base) = b;
+        if (j == 0) { /* base 2: stepped apart, see halton_finish_block */
+            HG(s, j, wrap) = (uint64_t)INT64_MAX;
+        } else {
+            HG(s, j, w0) = w[0];
+            HG(s, j, wrap) = (b - 1) * w[0] - 1;
+            HG(s, j, c0) = w[1] - b * w[0];
+            HG(s, j, c1) = w[2] - b * w[1];
+        }
         if (j == 0 || dd->bK_int < s->halton_min_bK)
             s->halton_min_bK = dd->bK_int;
         uint64_t size;

@@ -52,6 +52,24 @@ static qmc_status init_kind(qmc_seq *s)
     return QMC_ERR_INVALID_ARG;
 }
 
+void *qmc__aligned_calloc(const qmc__alloc *a, size_t bytes, void **aligned)
+{
+    unsigned char *mem = qmc__calloc(a, 1, bytes + QMC__ALIGN - 1);
+    if (mem) {
+        uintptr_t p = (uintptr_t)mem;
+        *aligned = mem + ((QMC__ALIGN - p % QMC__ALIGN) % QMC__ALIGN);
+    }
+    return mem;
+}
+
+/* A zeroed cursor on a cache-line boundary: its vectors are loaded right
+ * after they were stored, and a store split across two lines is not
+ * forwarded to the next load. Returns the block to free. */
+static void *cursor_alloc(const qmc_seq *s, void **cursor)
+{
+    return qmc__aligned_calloc(&s->alloc, s->ops->cursor_bytes(s), cursor);
+}
+
 qmc_status qmc_seq_create(qmc_seq **out, qmc_seq_kind kind, unsigned dims,
                           const qmc_seq_options *opt)
 {
@@ -83,8 +101,8 @@ qmc_status qmc_seq_create(qmc_seq **out, qmc_seq_kind kind, unsigned dims,
     s->point_count = o.point_count;
     qmc_status st = init_kind(s);
     if (st == QMC_OK) {
-        s->cursor = qmc__calloc(&s->alloc, 1, s->ops->cursor_bytes(s));
-        if (!s->cursor)
+        s->cursor_mem = cursor_alloc(s, &s->cursor);
+        if (!s->cursor_mem)
             st = QMC_ERR_OUT_OF_MEMORY;
     }
     if (st != QMC_OK) {
@@ -114,11 +132,11 @@ void qmc_seq_destroy(qmc_seq *s)
     qmc__free(&a, s->faure_c);
     qmc__free(&a, s->sobol_dir);
     qmc__free(&a, s->sobol_key);
-    qmc__free(&a, s->sobol_dir52);
     qmc__free(&a, s->sobol_key52);
     qmc__free(&a, s->eicg_a);
     qmc__free(&a, s->eicg_b);
-    qmc__free(&a, s->cursor);
+    qmc__free(&a, s->sobol_dir52_mem);
+    qmc__free(&a, s->cursor_mem);
     qmc__free(&a, s);
 }
 
@@ -169,8 +187,9 @@ qmc_status qmc_seq_points(const qmc_seq *s, uint64_t first, size_t count,
         return QMC_OK;
     if (first > s->max_index || count - 1 > s->max_index - first)
         return QMC_ERR_RANGE;
-    void *c = qmc__calloc(&s->alloc, 1, s->ops->cursor_bytes(s));
-    if (!c)
+    void *c;
+    void *mem = cursor_alloc(s, &c);
+    if (!mem)
         return QMC_ERR_OUT_OF_MEMORY;
     s->ops->cursor_seek(s, c, first);
     size_t k = 0;
@@ -181,7 +200,7 @@ qmc_status qmc_seq_points(const qmc_seq *s, uint64_t first, size_t count,
     for (; k < count; k++)
         s->ops->cursor_next(s, c, first + k, k + 1 < count,
                             x + k * (size_t)s->dims);
-    qmc__free(&s->alloc, c);
+    qmc__free(&s->alloc, mem);
     return QMC_OK;
 }
 

@@ -147,6 +147,28 @@ static inline double qmc__assemble(uint64_t R, double t, double bK)
 }
 
 /* ---- the handle -------------------------------------------------------- */
+
+/* The constants of the unscrambled Halton cursor step of coordinates
+ * 4g .. 4g+3 side by side (w_k = b^(K-1-k)), so that the vector loop walks
+ * one pointer; all 0 for coordinate 0 (base 2, stepped apart) but wrap,
+ * which is INT64_MAX there. 256 bytes, on cache lines. */
+typedef struct qmc__halton_group {
+    double inv_bK[4];  /* RN(1/b^K)                                     */
+    double bK[4];      /* b^K                                           */
+    uint64_t wrap[4];  /* (b-1) w_0 - 1: R above it, digit 0 wraps      */
+    uint64_t w0[4];    /* w_0, added every step                         */
+    uint64_t c0[4];    /* w_1 - b w_0, added too when digit 0 wraps     */
+    uint64_t c1[4];    /* w_2 - b w_1, added too when digit 1 wraps     */
+    uint64_t base[4];  /* b                                             */
+    uint64_t pad[4];
+} qmc__halton_group;
+
+#define QMC__ALIGN 64 /* cache line: cursors and tables start on one */
+
+/* bytes zeroed bytes starting on a QMC__ALIGN boundary: *aligned gets the
+ * start, the return value is the block to free (NULL: out of memory). */
+void *qmc__aligned_calloc(const qmc__alloc *a, size_t bytes, void **aligned);
+
 typedef struct qmc__seq_ops {
     /* coordinates first .. first+count-1 of point i into x[0..count-1]
      * (index and range already checked) */
@@ -162,13 +184,20 @@ typedef struct qmc__seq_ops {
 } qmc__seq_ops;
 
 struct qmc_seq {
+    /* the fields qmc_seq_next reads on every call, side by side */
+    qmc_status (*next)(struct qmc_seq *s, double *x);
+    void *cursor;         /* QMC__ALIGN-aligned inside cursor_mem        */
+    uint64_t cursor_index;
+    uint64_t max_index;
+    unsigned dims;
+    unsigned sobol_stride; /* dims rounded up to a multiple of 4         */
+    uint64_t *sobol_dir52; /* direction numbers >> 12 (not Owen)         */
+
     qmc__alloc alloc;
     const qmc__seq_ops *ops;
     qmc_seq_kind kind;
     qmc_scramble scramble;
-    unsigned dims;
     uint64_t seed;
-    uint64_t max_index;
 
     /* Halton, Hammersley, Faure: coordinates first_digit_coord.. dims-1 */
     qmc__digit_dim *dd;
@@ -176,8 +205,9 @@ struct qmc_seq {
      * cursor's loops run over plain arrays; and the chunk tables */
     void *halton_mem;
     double *halton_bK, *halton_inv_bK; /* b^K and its rounded reciprocal */
-    uint64_t *halton_w0;     /* b^(K-1), the weight of digit 0           */
-    uint64_t *halton_wrap;   /* (b-1) b^(K-1) - 1: R above it wraps      */
+    /* the constants of the unscrambled cursor step, four coordinates a
+     * group (see qmc__halton_group) */
+    struct qmc__halton_group *halton_grp;
     uint64_t *halton_bK_int; /* b^K                                      */
     uint64_t halton_min_bK;  /* the smallest b^K of the coordinates      */
     /* the unscrambled cursor step, chosen for the CPU at creation */
@@ -193,9 +223,9 @@ struct qmc_seq {
 
     /* Sobol' */
     uint64_t *sobol_dir;  /* 64 x stride, [bit][dim]                     */
-    unsigned sobol_stride; /* dims rounded up to a multiple of 4         */
     uint64_t *sobol_key;  /* per dim: XOR mask or Owen seed              */
-    uint64_t *sobol_dir52, *sobol_key52; /* the same >> 12 (not Owen)  */
+    uint64_t *sobol_key52; /* the same >> 12 (not Owen)                  */
+    void *sobol_dir52_mem; /* the block sobol_dir52 is aligned in        */
 
     /* EICG */
     uint64_t *eicg_a, *eicg_b;
@@ -205,13 +235,11 @@ struct qmc_seq {
      * qmc_seq_points when the kind has one, else NULL */
     void (*steps)(const struct qmc_seq *s, void *cursor, uint64_t i,
                   size_t count, double *x);
-    /* the whole of qmc_seq_next when the kind has a faster one, else
-     * NULL (called with s and x checked) */
-    qmc_status (*next)(struct qmc_seq *s, double *x);
+    /* s->next: the whole of qmc_seq_next when the kind has a faster one,
+     * else NULL (called with s and x checked) */
 
-    /* the cursor of qmc_seq_next */
-    void *cursor;
-    uint64_t cursor_index;
+    /* the cursor of qmc_seq_next (s->cursor, s->cursor_index) */
+    void *cursor_mem;
     int cursor_done;
 };
 

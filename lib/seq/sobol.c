@@ -43,11 +43,12 @@ static inline double sobol_output(const qmc_seq *s, unsigned d, uint64_t v)
     return bits_to_unit(v);
 }
 
-/* Unscrambled and digit-shifted cursors keep each coordinate as the
- * double bits of 1 + (v >> 12) 2^-52, (v >> 12) | 1.0's exponent, and step
- * it with direction numbers shifted alike (their top 12 bits are 0, so the
- * exponent stays): a point is then one XOR with the shifted key and one
- * subtraction of 1.0 per coordinate, the same bits as bits_to_unit. */
+/* Unscrambled and digit-shifted cursors keep each coordinate, key
+ * applied, as the double bits of 1 + ((v ^ key) >> 12) 2^-52, that is
+ * ((v ^ key) >> 12) | 1.0's exponent, and step it with direction numbers
+ * shifted alike (their top 12 bits are 0, so the exponent stays): a point
+ * is then one subtraction of 1.0 per coordinate, the same bits as
+ * bits_to_unit(v ^ key). */
 #define SOBOL_ONE_BITS UINT64_C(0x3ff0000000000000)
 
 static inline double shifted_to_unit(uint64_t w)
@@ -94,6 +95,8 @@ static void sobol_point(const qmc_seq *s, uint64_t i, unsigned first,
     }
 }
 
+/* The cursor: stride words (the padding lanes are stepped with the
+ * padding of the rows, zeros, and never written out). */
 static size_t sobol_cursor_bytes(const qmc_seq *s)
 {
     return (size_t)s->sobol_stride * sizeof(uint64_t);
@@ -112,7 +115,7 @@ static void sobol_cursor_seek(const qmc_seq *s, void *c, uint64_t i)
     }
     if (cursor_is_shifted(s))
         for (unsigned d = 0; d < s->dims; d++)
-            v[d] = (v[d] >> 12) | SOBOL_ONE_BITS;
+            v[d] = ((v[d] >> 12) | SOBOL_ONE_BITS) ^ s->sobol_key52[d];
 }
 
 static const uint64_t *gray_row(const qmc_seq *s, uint64_t i)
@@ -135,7 +138,7 @@ static void sobol_cursor_next(const qmc_seq *s, void *c, uint64_t i,
     uint64_t *v = c;
     if (cursor_is_shifted(s)) {
         for (unsigned d = 0; d < s->dims; d++)
-            x[d] = shifted_to_unit(v[d] ^ s->sobol_key52[d]);
+            x[d] = shifted_to_unit(v[d]);
         if (advance) {
             const uint64_t *row = gray_row52(s, i);
             for (unsigned d = 0; d < s->dims; d++)
@@ -152,58 +155,70 @@ static void sobol_cursor_next(const qmc_seq *s, void *c, uint64_t i,
 }
 
 /* The cursor step, unscrambled or digit-shifted: one pass over the
- * coordinates that writes the point and steps the Gray code (the keys
- * are zero when unscrambled). */
+ * coordinates that writes the point and steps the Gray code. */
 static void sobol_steps_generic(const qmc_seq *s, void *cursor, uint64_t i,
                                 size_t count, double *restrict x)
 {
-    uint64_t *restrict v = cursor;
-    const uint64_t *restrict key = s->sobol_key52;
+    uint64_t *restrict w = cursor;
     const unsigned n = s->dims;
     for (size_t k = 0; k < count; k++, i++, x += n) {
         const uint64_t *restrict row = gray_row52(s, i);
         for (unsigned d = 0; d < n; d++) {
-            x[d] = shifted_to_unit(v[d] ^ key[d]);
-            v[d] ^= row[d];
+            x[d] = shifted_to_unit(w[d]);
+            w[d] ^= row[d];
         }
     }
 }
 
 #if QMC__X86_DISPATCH
-/* The same, four coordinates at a time over the padded rows; the last
- * group stores only the coordinates that exist. */
+/* The same, four coordinates at a time over the padded rows: per group a
+ * load, a subtraction, two stores and an XOR with the row. The last
+ * partial group steps its padding lanes too (they exist in the cursor and
+ * the rows) but writes only the coordinates that exist, with plain
+ * 128- and 64-bit stores. */
 static inline __attribute__((target("avx2"), always_inline)) void
-sobol_step_avx2(const qmc_seq *s, uint64_t *v, const uint64_t *row,
-                double *x)
+sobol_group_avx2(uint64_t *w, const uint64_t *row, double *x, size_t d)
 {
-    const uint64_t *key = s->sobol_key52;
-    const unsigned n = s->dims, full = n & ~3u;
     const __m256d one = _mm256_set1_pd(1.0);
-    for (unsigned d = 0; d < full; d += 4) {
-        __m256i a = _mm256_loadu_si256((const __m256i *)(const void *)(v + d));
-        __m256i b = _mm256_xor_si256(
-            a, _mm256_loadu_si256((const __m256i *)(const void *)(key + d)));
-        _mm256_storeu_pd(x + d, _mm256_sub_pd(_mm256_castsi256_pd(b), one));
-        _mm256_storeu_si256(
-            (__m256i *)(void *)(v + d),
-            _mm256_xor_si256(
-                a, _mm256_loadu_si256((const __m256i *)(const void *)(row + d))));
-    }
-    if (full == n)
-        return;
-    /* the last partial group: the padding lanes exist, only x is masked */
-    __m256i a = _mm256_loadu_si256((const __m256i *)(const void *)(v + full));
-    __m256i b = _mm256_xor_si256(
-        a, _mm256_loadu_si256((const __m256i *)(const void *)(key + full)));
-    const __m256i lane = _mm256_set_epi64x(3, 2, 1, 0);
-    __m256i keep = _mm256_cmpgt_epi64(_mm256_set1_epi64x((long long)(n - full)),
-                                      lane);
-    _mm256_maskstore_pd(x + full, keep,
-                        _mm256_sub_pd(_mm256_castsi256_pd(b), one));
+    __m256i a = _mm256_loadu_si256((const __m256i *)(const void *)(w + d));
+    _mm256_storeu_pd(x + d, _mm256_sub_pd(_mm256_castsi256_pd(a), one));
     _mm256_storeu_si256(
-        (__m256i *)(void *)(v + full),
+        (__m256i *)(void *)(w + d),
+        _mm256_xor_si256(
+            a, _mm256_loadu_si256((const __m256i *)(const void *)(row + d))));
+}
+
+static inline __attribute__((target("avx2"), always_inline)) void
+sobol_step_avx2(uint64_t *w, const uint64_t *row, unsigned n, double *x)
+{
+    const size_t full = n & ~(size_t)3;
+    size_t d = 0;
+    if (full & 4) {
+        sobol_group_avx2(w, row, x, 0);
+        d = 4;
+    }
+    for (; d < full; d += 8) { /* two groups a turn: less loop overhead */
+        sobol_group_avx2(w, row, x, d);
+        sobol_group_avx2(w, row, x, d + 4);
+    }
+    const unsigned rest = n - (unsigned)full;
+    if (!rest)
+        return;
+    const __m256d one = _mm256_set1_pd(1.0);
+    __m256i a = _mm256_loadu_si256((const __m256i *)(const void *)(w + full));
+    __m256d y = _mm256_sub_pd(_mm256_castsi256_pd(a), one);
+    _mm256_storeu_si256(
+        (__m256i *)(void *)(w + full),
         _mm256_xor_si256(
             a, _mm256_loadu_si256((const __m256i *)(const void *)(row + full))));
+    __m128d lo = _mm256_castpd256_pd128(y);
+    if (rest == 1) {
+        _mm_store_sd(x + full, lo);
+        return;
+    }
+    _mm_storeu_pd(x + full, lo);
+    if (rest == 3)
+        _mm_store_sd(x + full + 2, _mm256_extractf128_pd(y, 1));
 }
 
 __attribute__((target("avx2"))) static void
@@ -211,17 +226,18 @@ sobol_steps_avx2(const qmc_seq *s, void *cursor, uint64_t i, size_t count,
                  double *x)
 {
     for (size_t k = 0; k < count; k++, i++, x += s->dims)
-        sobol_step_avx2(s, cursor, gray_row52(s, i), x);
+        sobol_step_avx2(cursor, gray_row52(s, i), s->dims, x);
 }
 
-/* The whole of qmc_seq_next: one call, the step inlined. */
+/* The whole of qmc_seq_next: one call, the step inlined; every field it
+ * reads sits in the first cache line of the handle. */
 __attribute__((target("avx2"))) static qmc_status
 sobol_next_avx2(qmc_seq *s, double *x)
 {
     uint64_t i = s->cursor_index;
     if (i >= s->max_index)
         return qmc__seq_next_general(s, x);
-    sobol_step_avx2(s, s->cursor, gray_row52(s, i), x);
+    sobol_step_avx2(s->cursor, gray_row52(s, i), s->dims, x);
     s->cursor_index = i + 1;
     return QMC_OK;
 }
@@ -285,10 +301,13 @@ qmc_status qmc__sobol_init(qmc_seq *s)
     s->ops = &sobol_ops;
     if (cursor_is_shifted(s)) {
         size_t cells = (size_t)64 * s->sobol_stride;
-        s->sobol_dir52 = qmc__malloc(&s->alloc, cells * sizeof *s->sobol_dir52);
+        void *dir52;
+        s->sobol_dir52_mem = qmc__aligned_calloc(
+            &s->alloc, cells * sizeof *s->sobol_dir52, &dir52);
+        s->sobol_dir52 = dir52;
         s->sobol_key52 =
             qmc__malloc(&s->alloc, s->sobol_stride * sizeof *s->sobol_key52);
-        if (!s->sobol_dir52 || !s->sobol_key52)
+        if (!s->sobol_dir52_mem || !s->sobol_key52)
             return QMC_ERR_OUT_OF_MEMORY;
         for (size_t k = 0; k < cells; k++)
             s->sobol_dir52[k] = s->sobol_dir[k] >> 12;
