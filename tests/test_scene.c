@@ -2464,6 +2464,1095 @@ static void allocation_failures_are_clean(void **state)
     }
 }
 
+/* ---- surface elements at a chosen resolution (qmc_scene_remesh) --------- */
+
+static qmc_scene *remesh_ok(const qmc_scene *src, const qmc_scene_mesh_options *o)
+{
+    qmc_scene *m = NULL;
+    qmc_status st = qmc_scene_remesh(src, o, &m);
+    if (st != QMC_OK)
+        print_error("remesh: %s\n", qmc_status_string(st));
+    assert_int_equal(st, QMC_OK);
+    assert_non_null(m);
+    return m;
+}
+
+static qmc_scene *remesh_edge(const qmc_scene *src, double h, int conforming)
+{
+    qmc_scene_mesh_options o;
+    qmc_scene_mesh_options_default(&o);
+    o.max_edge = h;
+    o.conforming = conforming;
+    return remesh_ok(src, &o);
+}
+
+static void fvec(const float *p, double d[3])
+{
+    d[0] = p[0];
+    d[1] = p[1];
+    d[2] = p[2];
+}
+
+static void sub3(const double a[3], const double b[3], double c[3])
+{
+    c[0] = a[0] - b[0];
+    c[1] = a[1] - b[1];
+    c[2] = a[2] - b[2];
+}
+
+static void cross3d(const double a[3], const double b[3], double c[3])
+{
+    c[0] = a[1] * b[2] - a[2] * b[1];
+    c[1] = a[2] * b[0] - a[0] * b[2];
+    c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static double len3(const double a[3]) { return sqrt(dot3(a, a)); }
+
+/* Angle at p between the directions to q and r. */
+static double angle_at(const double p[3], const double q[3], const double r[3])
+{
+    double u[3], v[3], x[3];
+    sub3(q, p, u);
+    sub3(r, p, v);
+    cross3d(u, v, x);
+    return atan2(len3(x), dot3(u, v));
+}
+
+/* The corners of element k as a polygon, counter-clockwise: a triangle,
+ * or the quadrilateral of two triangles sharing an edge. Returns the
+ * corner count (0 for anything else). */
+static int element_corners(const qmc_scene *s, size_t k, double c[4][3])
+{
+    const qmc_scene_element *e = qmc_scene_element_get(s, k);
+    const float *v = qmc_scene_vertices(s, NULL);
+    const uint32_t *tr = qmc_scene_triangles(s, NULL) + 3 * e->first_triangle;
+    if (e->triangle_count == 1) {
+        for (int i = 0; i < 3; i++)
+            fvec(v + 3 * tr[i], c[i]);
+        return 3;
+    }
+    if (e->triangle_count != 2)
+        return 0;
+    const uint32_t *t0 = tr, *t1 = tr + 3;
+    for (int i = 0; i < 3; i++) {
+        uint32_t p = t0[i], q = t0[(i + 1) % 3];
+        for (int j = 0; j < 3; j++)
+            if (t1[j] == q && t1[(j + 1) % 3] == p) {
+                fvec(v + 3 * q, c[0]);
+                fvec(v + 3 * t0[(i + 2) % 3], c[1]);
+                fvec(v + 3 * p, c[2]);
+                fvec(v + 3 * t1[(j + 2) % 3], c[3]);
+                return 4;
+            }
+    }
+    return 0;
+}
+
+static void polygon_angles(double c[4][3], int n, double *lo, double *hi)
+{
+    *lo = PI;
+    *hi = 0;
+    for (int i = 0; i < n; i++) {
+        double a = angle_at(c[i], c[(i + 1) % n], c[(i + n - 1) % n]);
+        *lo = fmin(*lo, a);
+        *hi = fmax(*hi, a);
+    }
+}
+
+/* Point p lies in triangle t of scene s, within tol (distance to the
+ * plane and outside any edge). */
+static int in_triangle(const qmc_scene *s, size_t t, const double p[3],
+                       double tol)
+{
+    const float *v = qmc_scene_vertices(s, NULL);
+    const uint32_t *tr = qmc_scene_triangles(s, NULL) + 3 * t;
+    double a[3], b[3], c[3], e1[3], e2[3], n[3], d[3];
+    fvec(v + 3 * tr[0], a);
+    fvec(v + 3 * tr[1], b);
+    fvec(v + 3 * tr[2], c);
+    sub3(b, a, e1);
+    sub3(c, a, e2);
+    cross3d(e1, e2, n);
+    double nl = len3(n);
+    if (!(nl > 0))
+        return 0;
+    sub3(p, a, d);
+    if (fabs(dot3(d, n)) / nl > tol)
+        return 0;
+    const double *q[3] = {a, b, c};
+    for (int i = 0; i < 3; i++) {
+        double ed[3], w[3], x[3];
+        sub3(q[(i + 1) % 3], q[i], ed);
+        sub3(p, q[i], w);
+        cross3d(ed, w, x);
+        /* signed distance of p from edge i, positive inside */
+        if (dot3(x, n) / nl / len3(ed) < -tol)
+            return 0;
+    }
+    return 1;
+}
+
+static int in_element(const qmc_scene *s, size_t k, const double p[3],
+                      double tol)
+{
+    const qmc_scene_element *e = qmc_scene_element_get(s, k);
+    for (uint32_t t = 0; t < e->triangle_count; t++)
+        if (in_triangle(s, e->first_triangle + t, p, tol))
+            return 1;
+    return 0;
+}
+
+/* What a meshed scene must satisfy against its unmeshed version `coarse`
+ * (one element per face, element i = face i), worked out here from the
+ * coarse faces: the total area, every element inside its face with the
+ * face's material, edges and areas within the bounds, angles within the
+ * bound of the header. `planar`: the faces are planar, so the total area
+ * is preserved to 1e-12. */
+static void check_mesh(const qmc_scene *coarse, const qmc_scene *fine,
+                       double max_edge, double max_area, int planar)
+{
+    qmc_scene_info ci = info_of(coarse), fi = info_of(fine);
+    assert_int_equal(ci.element_count, ci.face_count);
+    assert_int_equal(fi.face_count, ci.face_count);
+    assert_int_equal(fi.material_count, ci.material_count);
+    assert_true(fi.element_count >= ci.element_count);
+    if (planar)
+        assert_float_equal(fi.total_area, ci.total_area,
+                           1e-12 * ci.total_area);
+    else
+        assert_float_equal(fi.total_area, ci.total_area,
+                           1e-6 * ci.total_area);
+    assert_float_equal(triangle_area_sum(fine), ci.total_area,
+                       1e-5 * ci.total_area);
+    double sum = 0, amin = INFINITY, amax = 0;
+    /* per face: its bounding box size (tolerances) and angle bound */
+    double *fsize = calloc(ci.face_count, sizeof *fsize);
+    double *bound = calloc(ci.face_count, sizeof *bound);
+    double *qbound = calloc(ci.face_count, sizeof *qbound);
+    int *isquad = calloc(ci.face_count, sizeof *isquad);
+    assert_non_null(qbound);
+    assert_non_null(fsize);
+    assert_non_null(bound);
+    assert_non_null(isquad);
+    for (size_t f = 0; f < ci.face_count; f++) {
+        const qmc_scene_element *e = qmc_scene_element_get(coarse, f);
+        assert_int_equal(e->face, f);
+        double c[4][3], lo, hi;
+        int n = element_corners(coarse, f, c);
+        const float *v = qmc_scene_vertices(coarse, NULL);
+        const uint32_t *tr = qmc_scene_triangles(coarse, NULL);
+        double bmin[3] = {INFINITY, INFINITY, INFINITY},
+               bmax[3] = {-INFINITY, -INFINITY, -INFINITY};
+        for (uint32_t t = e->first_triangle;
+             t < e->first_triangle + e->triangle_count; t++)
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++) {
+                    bmin[j] = fmin(bmin[j], v[3 * tr[3 * t + i] + j]);
+                    bmax[j] = fmax(bmax[j], v[3 * tr[3 * t + i] + j]);
+                }
+        double dg[3];
+        sub3(bmax, bmin, dg);
+        fsize[f] = len3(dg);
+        if (n == 4) {
+            polygon_angles(c, 4, &lo, &hi);
+            isquad[f] = 1;
+            qbound[f] = fmin(lo, PI - hi);
+        }
+        /* a triangulated face: the smallest angle of its triangles */
+        bound[f] = PI;
+        for (uint32_t t = e->first_triangle;
+             t < e->first_triangle + e->triangle_count; t++) {
+            double q[3][3];
+            for (int i = 0; i < 3; i++)
+                fvec(v + 3 * tr[3 * t + i], q[i]);
+            for (int i = 0; i < 3; i++)
+                bound[f] = fmin(bound[f],
+                                angle_at(q[i], q[(i + 1) % 3], q[(i + 2) % 3]));
+        }
+    }
+    const float *v = qmc_scene_vertices(fine, NULL);
+    const uint32_t *tr = qmc_scene_triangles(fine, NULL);
+    const uint32_t *te = qmc_scene_triangle_elements(fine, NULL);
+    for (size_t k = 0; k < fi.element_count; k++) {
+        const qmc_scene_element *e = qmc_scene_element_get(fine, k);
+        assert_true(e->face < ci.face_count);
+        const qmc_scene_element *f = qmc_scene_element_get(coarse, e->face);
+        assert_int_equal(e->material, f->material);
+        assert_true(isfinite(e->area) && e->area > 0);
+        sum += e->area;
+        amin = fmin(amin, e->area);
+        amax = fmax(amax, e->area);
+        assert_true(dot3((double[3]){e->normal[0], e->normal[1], e->normal[2]},
+                         (double[3]){f->normal[0], f->normal[1],
+                                     f->normal[2]}) > 0.999);
+        double tol = 1e-6 * fsize[e->face] + 1e-9;
+        for (uint32_t t = e->first_triangle;
+             t < e->first_triangle + e->triangle_count; t++) {
+            assert_int_equal(te[t], k);
+            for (int i = 0; i < 3; i++) {
+                double p[3];
+                fvec(v + 3 * tr[3 * t + i], p);
+                if (!in_element(coarse, e->face, p, tol))
+                    print_error("element %zu: vertex outside face %u\n", k,
+                                e->face);
+                assert_true(in_element(coarse, e->face, p, tol));
+            }
+        }
+        double cen[3];
+        element_centroid(fine, k, cen);
+        assert_true(in_element(coarse, e->face, cen, tol));
+        if (max_area > 0)
+            assert_true(e->area <= max_area * (1 + 1e-9));
+        /* the angle bound */
+        double c[4][3], lo, hi;
+        int n = element_corners(fine, k, c);
+        assert_true(n == 3 || (n == 4 && isquad[e->face]));
+        polygon_angles(c, n, &lo, &hi);
+        /* the element's sides (not the diagonal of a cell) */
+        for (int i = 0; i < n && max_edge > 0 &&
+                        fi.element_count > ci.element_count;
+             i++) {
+            double d2[3];
+            sub3(c[(i + 1) % n], c[i], d2);
+            assert_true(len3(d2) <= max_edge * (1 + 1e-6));
+        }
+        /* a grid cell: [b, pi - b] of its quadrilateral; a triangle: the
+         * angles of the face's triangle it comes from */
+        double b = n == 4 ? qbound[e->face] : bound[e->face];
+        if (lo < b - 1e-4 || (n == 4 && hi > PI - b + 1e-4))
+            print_error("element %zu: angles %g..%g, bound %g\n", k, lo, hi,
+                        b);
+        assert_true(lo >= b - 1e-4);
+        if (n == 4)
+            assert_true(hi <= PI - b + 1e-4);
+    }
+    assert_float_equal(sum, fi.total_area, 1e-12 * sum);
+    assert_true(fi.element_area_min == amin);
+    assert_true(fi.element_area_max == amax);
+    free(fsize);
+    free(bound);
+    free(isquad);
+    free(qbound);
+}
+
+/* Shared edges split at the same points: for every pair of faces of
+ * `coarse` with a common edge (same two end points, found here by brute
+ * force), the vertices of `fine` that lie on that edge, taken from each
+ * face's elements separately, must be the same set of floats. Returns the
+ * number of shared edges where they are not; *shared_out: the number of
+ * shared edges. */
+static size_t shared_edge_mismatches(const qmc_scene *coarse,
+                                     const qmc_scene *fine, size_t *shared_out)
+{
+    size_t bad = 0;
+    qmc_scene_info ci = info_of(coarse), fi = info_of(fine);
+    const float *cv = qmc_scene_vertices(coarse, NULL);
+    const uint32_t *ct = qmc_scene_triangles(coarse, NULL);
+    /* boundary edges of every coarse face: triangle edges used once */
+    typedef struct {
+        size_t face;
+        double a[3], b[3];
+    } bedge;
+    size_t cap = 3 * ci.triangle_count, nb = 0;
+    bedge *be = calloc(cap, sizeof *be);
+    assert_non_null(be);
+    for (size_t f = 0; f < ci.face_count; f++) {
+        const qmc_scene_element *e = qmc_scene_element_get(coarse, f);
+        for (uint32_t t = e->first_triangle;
+             t < e->first_triangle + e->triangle_count; t++)
+            for (int i = 0; i < 3; i++) {
+                const float *p = cv + 3 * ct[3 * t + i],
+                            *q = cv + 3 * ct[3 * t + (i + 1) % 3];
+                int uses = 0;
+                for (uint32_t u = e->first_triangle;
+                     u < e->first_triangle + e->triangle_count; u++)
+                    for (int j = 0; j < 3; j++) {
+                        const float *r = cv + 3 * ct[3 * u + j],
+                                    *w = cv + 3 * ct[3 * u + (j + 1) % 3];
+                        if ((!memcmp(p, r, 12) && !memcmp(q, w, 12)) ||
+                            (!memcmp(p, w, 12) && !memcmp(q, r, 12)))
+                            uses++;
+                    }
+                if (uses == 1) {
+                    be[nb].face = f;
+                    fvec(p, be[nb].a);
+                    fvec(q, be[nb].b);
+                    nb++;
+                }
+            }
+    }
+    const float *v = qmc_scene_vertices(fine, NULL);
+    const uint32_t *tr = qmc_scene_triangles(fine, NULL);
+    size_t shared_edges = 0;
+    float *on[2];
+    size_t non[2];
+    on[0] = malloc(fi.vertex_count * 3 * sizeof(float) + 12);
+    on[1] = malloc(fi.vertex_count * 3 * sizeof(float) + 12);
+    assert_non_null(on[0]);
+    assert_non_null(on[1]);
+    for (size_t i = 0; i < nb; i++)
+        for (size_t j = i + 1; j < nb; j++) {
+            if (be[i].face == be[j].face)
+                continue;
+            int same = (!memcmp(be[i].a, be[j].a, 24) &&
+                        !memcmp(be[i].b, be[j].b, 24)) ||
+                       (!memcmp(be[i].a, be[j].b, 24) &&
+                        !memcmp(be[i].b, be[j].a, 24));
+            if (!same)
+                continue;
+            shared_edges++;
+            double d[3];
+            sub3(be[i].b, be[i].a, d);
+            double L = len3(d);
+            for (int side = 0; side < 2; side++) {
+                size_t face = side ? be[j].face : be[i].face;
+                non[side] = 0;
+                for (size_t k = 0; k < fi.element_count; k++) {
+                    const qmc_scene_element *e = qmc_scene_element_get(fine, k);
+                    if (e->face != face)
+                        continue;
+                    for (uint32_t t = e->first_triangle;
+                         t < e->first_triangle + e->triangle_count; t++)
+                        for (int c = 0; c < 3; c++) {
+                            const float *p = v + 3 * tr[3 * t + c];
+                            double w[3], x[3];
+                            double pp[3];
+                            fvec(p, pp);
+                            sub3(pp, be[i].a, w);
+                            cross3d(d, w, x);
+                            double along = dot3(w, d) / L;
+                            if (len3(x) / L > 1e-6 * L || along < -1e-6 * L ||
+                                along > L * (1 + 1e-6))
+                                continue;
+                            int dup = 0;
+                            for (size_t m = 0; m < non[side] && !dup; m++)
+                                dup = !memcmp(on[side] + 3 * m, p, 12);
+                            if (!dup)
+                                memcpy(on[side] + 3 * non[side]++, p, 12);
+                        }
+                }
+            }
+            assert_true(non[0] >= 2 && non[1] >= 2);
+            int same_points = non[0] == non[1];
+            for (size_t m = 0; m < non[0] && same_points; m++) {
+                int found = 0;
+                for (size_t q = 0; q < non[1] && !found; q++)
+                    found = !memcmp(on[0] + 3 * m, on[1] + 3 * q, 12);
+                same_points = found;
+            }
+            bad += !same_points;
+        }
+    free(on[0]);
+    free(on[1]);
+    free(be);
+    *shared_out = shared_edges;
+    return bad;
+}
+
+static size_t check_conforming(const qmc_scene *coarse, const qmc_scene *fine)
+{
+    size_t shared;
+    assert_int_equal(shared_edge_mismatches(coarse, fine, &shared), 0);
+    return shared;
+}
+
+/* The geometry of two scenes is the same, bit for bit. */
+static void assert_same_scene(const qmc_scene *a, const qmc_scene *b)
+{
+    qmc_scene_info x = info_of(a), y = info_of(b);
+    assert_int_equal(x.vertex_count, y.vertex_count);
+    assert_int_equal(x.triangle_count, y.triangle_count);
+    assert_int_equal(x.element_count, y.element_count);
+    assert_int_equal(x.emitter_count, y.emitter_count);
+    assert_true(x.total_area == y.total_area);
+    assert_memory_equal(qmc_scene_vertices(a, NULL),
+                        qmc_scene_vertices(b, NULL),
+                        x.vertex_count * 3 * sizeof(float));
+    assert_memory_equal(qmc_scene_normals(a, NULL), qmc_scene_normals(b, NULL),
+                        x.vertex_count * 3 * sizeof(float));
+    assert_memory_equal(qmc_scene_triangles(a, NULL),
+                        qmc_scene_triangles(b, NULL),
+                        x.triangle_count * 3 * sizeof(uint32_t));
+    for (size_t k = 0; k < x.element_count; k++) {
+        const qmc_scene_element *e = qmc_scene_element_get(a, k),
+                                *f = qmc_scene_element_get(b, k);
+        assert_int_equal(e->material, f->material);
+        assert_int_equal(e->first_triangle, f->first_triangle);
+        assert_int_equal(e->triangle_count, f->triangle_count);
+        assert_int_equal(e->face, f->face);
+        assert_true(e->area == f->area);
+        assert_memory_equal(e->normal, f->normal, sizeof e->normal);
+    }
+}
+
+/* Two faces sharing an edge, with very different sizes: the segment
+ * counts worked out by hand from the rule of the header. */
+static void remesh_shared_edges(void **state)
+{
+    (void)state;
+    /* the square [0,2] x [0,1] and the triangle (2,0) (4,.5) (2,1): the
+     * triangle's long edges (sqrt(4.25) = 2.06) set its count to 7 at
+     * max_edge 0.3, and tie the shared edge x = 2 (and with it the
+     * square's vertical edges) to 7 as well; the square's horizontal
+     * edges need 7 too (2 / 0.3 = 6.7). Without conformity the vertical
+     * edges need only 4. */
+    const char *qt = "v a =\n p 0 0 0\nv b =\n p 2 0 0\nv c =\n p 2 1 0\n"
+                     "v d =\n p 0 1 0\nv e =\n p 4 .5 0\n"
+                     "f a b c d\nf b e c\n";
+    qmc_scene *s = load_ok(qt, NULL);
+    assert_int_equal(info_of(s).element_count, 2);
+    qmc_scene *m = remesh_edge(s, 0.3, 1);
+    assert_int_equal(info_of(m).element_count, 7 * 7 + 7 * 7);
+    check_mesh(s, m, 0.3, 0, 1);
+    assert_int_equal(check_conforming(s, m), 1);
+    qmc_scene_destroy(m);
+    m = remesh_edge(s, 0.3, 0);
+    assert_int_equal(info_of(m).element_count, 7 * 4 + 7 * 7);
+    check_mesh(s, m, 0.3, 0, 1);
+    size_t shared;
+    assert_int_equal(shared_edge_mismatches(s, m, &shared), 1); /* 4 vs 7 */
+    assert_int_equal(shared, 1);
+    qmc_scene_destroy(m);
+    /* coarser than the faces: nothing to split */
+    m = remesh_edge(s, 10, 1);
+    assert_same_scene(s, m);
+    qmc_scene_destroy(m);
+    qmc_scene_destroy(s);
+
+    /* two triangles sharing the hypotenuse of the small one: (0,0) (1,0)
+     * (0,1) and (1,0) (3,3) (0,1) with edges 3.6: at max_edge 0.5 both
+     * get 8 (3.6 / 0.5 = 7.2), i.e. 64 elements each */
+    const char *tt = "v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n p 0 1 0\n"
+                     "v d =\n p 3 3 0\nf a b c\nf b d c\n";
+    s = load_ok(tt, NULL);
+    m = remesh_edge(s, 0.5, 1);
+    assert_int_equal(info_of(m).element_count, 64 + 64);
+    check_mesh(s, m, 0.5, 0, 1);
+    assert_int_equal(check_conforming(s, m), 1);
+    assert_int_equal(info_of(m).closed, 0);
+    qmc_scene_destroy(m);
+    m = remesh_edge(s, 0.5, 0);
+    assert_int_equal(info_of(m).element_count, 9 + 64);
+    assert_int_equal(shared_edge_mismatches(s, m, &shared), 1); /* 3 vs 8 */
+    qmc_scene_destroy(m);
+    /* the 4-to-1 split: max_edge 2, between half the longest edge
+     * (sqrt(13) / 2 = 1.80) and the edge itself */
+    m = remesh_edge(s, 2, 1);
+    assert_int_equal(info_of(m).element_count, 4 + 4);
+    check_mesh(s, m, 2, 0, 1);
+    assert_int_equal(check_conforming(s, m), 1);
+    for (size_t k = 0; k < 8; k++)
+        assert_float_equal(qmc_scene_element_get(m, k)->area,
+                           qmc_scene_element_get(s, k / 4)->area / 4, 1e-14);
+    qmc_scene_destroy(m);
+    qmc_scene_destroy(s);
+
+    /* a closed box of quads and triangles stays closed at every
+     * resolution (no T-junction between faces) */
+    const char *box = "v p0 =\n p 0 0 0\nv p1 =\n p 1 0 0\nv p2 =\n p 1 2 0\n"
+                      "v p3 =\n p 0 2 0\nprism p0 p1 p2 p3 .7\n"
+                      "v t0 =\n p 3 0 0\nv t1 =\n p 4 0 0\nv t2 =\n p 3 1 0\n"
+                      "v t3 =\n p 3 0 2\nf t0 t2 t1\nf t0 t1 t3\n"
+                      "f t1 t2 t3\nf t0 t3 t2\n";
+    s = load_ok(box, NULL);
+    assert_int_equal(info_of(s).closed, 1);
+    double hs[] = {0.45, 0.2, 0.09};
+    for (int i = 0; i < 3; i++) {
+        m = remesh_edge(s, hs[i], 1);
+        assert_int_equal(info_of(m).closed, 1);
+        check_mesh(s, m, hs[i], 0, 1);
+        assert_int_equal(check_conforming(s, m), 12 + 6);
+        assert_float_equal(signed_volume(m), signed_volume(s), 1e-6);
+        qmc_scene_destroy(m);
+    }
+    /* per face only, the tetrahedron's faces (longest edges 1.41, 2.24,
+     * 2.24, 2.24) disagree on their shared edges: T-junctions, not
+     * closed */
+    m = remesh_edge(s, 0.2, 0);
+    assert_int_equal(info_of(m).closed, 0);
+    assert_true(shared_edge_mismatches(s, m, &shared) > 0);
+    qmc_scene_destroy(m);
+    qmc_scene_destroy(s);
+}
+
+/* The Cornell box and the furnace at three resolutions, against their
+ * unmeshed faces; the furnace against the generator's grids. */
+static void remesh_cornell_and_furnace(void **state)
+{
+    (void)state;
+    qmc_scene *cb = load_example("cbox.mgf", NULL);
+    qmc_scene_info ci = info_of(cb);
+    assert_int_equal(ci.face_count, 17);
+    assert_true(ci.mesh_max_edge == 0);
+    double hs[] = {0.2, 0.1, 0.05};
+    size_t prev = ci.element_count;
+    for (int i = 0; i < 3; i++) {
+        qmc_scene *m = remesh_edge(cb, hs[i], 1);
+        qmc_scene_info mi = info_of(m);
+        assert_true(mi.element_count > prev);
+        prev = mi.element_count;
+        assert_true(mi.mesh_max_edge == hs[i]);
+        size_t lights = 0;
+        for (size_t k = 0; k < mi.element_count; k++) {
+            const qmc_material *mt = qmc_scene_material_get(
+                m, qmc_scene_element_get(m, k)->material);
+            lights += mt->emission[1] > 0;
+        }
+        assert_int_equal(mi.emitter_count, lights);
+        /* the light keeps its flux, split over its elements */
+        assert_float_equal(mi.emitted_flux, ci.emitted_flux,
+                           1e-12 * ci.emitted_flux);
+        assert_true(mi.emitter_count > 1 || hs[i] > 0.13);
+        check_mesh(cb, m, hs[i], 0, 1);
+        /* floor-back wall, floor-right wall, floor-left wall, ceiling-
+         * back/right/left walls, back-right, back-left, the left wall's
+         * diagonal, and the blocks' shared edges */
+        size_t ns = check_conforming(cb, m);
+        assert_true(ns >= 9);
+        print_message("cbox max_edge %g: %zu elements, %zu shared edges "
+                      "split alike, areas %.3g..%.3g\n",
+                      hs[i], mi.element_count, ns, mi.element_area_min,
+                      mi.element_area_max);
+        qmc_scene_destroy(m);
+    }
+    /* max_area: every element at most that, quads and triangles */
+    qmc_scene_mesh_options o;
+    qmc_scene_mesh_options_default(&o);
+    o.max_area = 0.002;
+    qmc_scene *m = remesh_ok(cb, &o);
+    check_mesh(cb, m, 0, 0.002, 1);
+    qmc_scene_info mi = info_of(m);
+    assert_true(mi.mesh_max_area == 0.002);
+    assert_true(mi.element_area_max <= 0.002);
+    /* not wastefully fine: within a factor 8 of area / max_area */
+    assert_true(mi.element_count < 8 * ci.total_area / 0.002);
+    check_conforming(cb, m);
+    qmc_scene_destroy(m);
+    /* relative_edge is max_edge = fraction of the bounds' diagonal */
+    double d[3] = {(double)ci.bounds_max[0] - ci.bounds_min[0],
+                   (double)ci.bounds_max[1] - ci.bounds_min[1],
+                   (double)ci.bounds_max[2] - ci.bounds_min[2]};
+    qmc_scene_mesh_options_default(&o);
+    o.relative_edge = 0.1;
+    m = remesh_ok(cb, &o);
+    qmc_scene *m2 = remesh_edge(cb, 0.1 * len3(d), 1);
+    assert_same_scene(m, m2);
+    qmc_scene_destroy(m2);
+    /* with max_edge too, the smaller applies */
+    o.max_edge = 1;
+    m2 = remesh_ok(cb, &o);
+    assert_same_scene(m, m2);
+    qmc_scene_destroy(m2);
+    qmc_scene_destroy(m);
+    qmc_scene_destroy(cb);
+
+    /* the furnace: the generator's 1-element faces re-meshed to 1/n are
+     * the generator's n x n grids, bit for bit, closed */
+    qmc_scene *f1 = NULL;
+    assert_int_equal(qmc_scene_make_furnace(&f1, 1, .5, .5, NULL), QMC_OK);
+    unsigned ns[] = {2, 5, 12};
+    for (int i = 0; i < 3; i++) {
+        qmc_scene *g = NULL;
+        assert_int_equal(qmc_scene_make_furnace(&g, ns[i], .5, .5, NULL),
+                         QMC_OK);
+        m = remesh_edge(f1, 1.0 / ns[i], 1);
+        check_furnace(m, ns[i]);
+        check_mesh(f1, m, 1.0 / ns[i], 0, 1);
+        assert_int_equal(check_conforming(f1, m), 12);
+        assert_same_scene(m, g);
+        /* and back to one element per face from the fine one */
+        qmc_scene *c = remesh_ok(g, NULL);
+        assert_same_scene(c, f1);
+        qmc_scene_destroy(c);
+        qmc_scene_destroy(m);
+        qmc_scene_destroy(g);
+    }
+    qmc_scene_destroy(f1);
+}
+
+/* Re-meshing starts from the original faces, whatever the resolution of
+ * the scene it is given, and the load-time option is the same mesher. */
+static void remesh_from_original_faces(void **state)
+{
+    (void)state;
+    qmc_scene *cb = load_example("cbox.mgf", NULL);
+    qmc_scene *fine = remesh_edge(cb, 0.04, 1);
+    qmc_scene *a = remesh_edge(fine, 0.1, 1);
+    qmc_scene *b = remesh_edge(cb, 0.1, 1);
+    assert_same_scene(a, b);
+    qmc_scene *c = remesh_edge(a, 0.04, 1);
+    assert_same_scene(c, fine);
+    qmc_scene *back = remesh_ok(fine, NULL);
+    assert_same_scene(back, cb);
+    /* src is unchanged by all this */
+    qmc_scene *cb2 = load_example("cbox.mgf", NULL);
+    assert_same_scene(cb, cb2);
+    /* materials and warnings come along */
+    for (size_t i = 0; i < info_of(cb).material_count; i++) {
+        const qmc_material *x = qmc_scene_material_get(cb, i),
+                           *y = qmc_scene_material_get(b, i);
+        assert_string_equal(x->name, y->name);
+        assert_memory_equal(x->rho_d, y->rho_d, sizeof x->rho_d);
+        assert_memory_equal(x->emission, y->emission, sizeof x->emission);
+    }
+    /* load-time element_size = remesh with max_edge */
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    o.element_size = 0.1;
+    qmc_scene *l = load_example("cbox.mgf", &o);
+    assert_same_scene(l, b);
+    assert_true(info_of(l).mesh_max_edge == 0.1);
+    qmc_scene *lb = remesh_ok(l, NULL);
+    assert_same_scene(lb, cb);
+    qmc_scene_destroy(lb);
+    qmc_scene_destroy(l);
+    qmc_scene_destroy(cb2);
+    qmc_scene_destroy(back);
+    qmc_scene_destroy(c);
+    qmc_scene_destroy(a);
+    qmc_scene_destroy(b);
+    qmc_scene_destroy(fine);
+    qmc_scene_destroy(cb);
+
+    /* the host's triangles are copied as given; polygons are meshed;
+     * faces are numbered in the order they were added */
+    qmc_scene *s = NULL;
+    assert_int_equal(qmc_scene_create(&s, NULL), QMC_OK);
+    qmc_material mat;
+    qmc_material_default(&mat);
+    assert_int_equal(qmc_scene_add_material(s, &mat, NULL), QMC_OK);
+    mat.rho_d[0] = .5;
+    assert_int_equal(qmc_scene_add_material(s, &mat, NULL), QMC_OK);
+    float sq[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+    float sq2[12] = {0, 0, 1, 1, 0, 1, 1, 1, 1, 0, 1, 1};
+    float nn[12] = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
+    uint32_t t2[6] = {0, 1, 2, 0, 2, 3}, grp[2] = {7, 7};
+    assert_int_equal(qmc_scene_add_polygon(s, 1, sq, NULL, 4, NULL, 0), QMC_OK);
+    assert_int_equal(qmc_scene_add_triangles(s, 0, sq2, nn, 4, t2, 2, grp),
+                     QMC_OK);
+    assert_int_equal(qmc_scene_add_triangles(s, 1, sq2, NULL, 4, t2, 2, NULL),
+                     QMC_OK);
+    assert_int_equal(qmc_scene_add_polygon(s, 0, sq2, nn, 4, NULL, 0), QMC_OK);
+    assert_int_equal(qmc_scene_finish(s), QMC_OK);
+    qmc_scene_info si = info_of(s);
+    assert_int_equal(si.face_count, 1 + 1 + 2 + 1);
+    qmc_scene *m = remesh_edge(s, 0.25, 1);
+    qmc_scene_info mi = info_of(m);
+    assert_int_equal(mi.element_count, 16 + 1 + 2 + 16);
+    assert_int_equal(mi.face_count, 5);
+    uint32_t want_face[] = {0, 1, 2, 3, 4};
+    size_t k = 0;
+    for (size_t f = 0; f < 5; f++) {
+        size_t n = (f == 0 || f == 4) ? 16 : 1;
+        for (size_t j = 0; j < n; j++, k++) {
+            const qmc_scene_element *e = qmc_scene_element_get(m, k);
+            assert_int_equal(e->face, want_face[f]);
+            assert_int_equal(e->material, qmc_scene_element_get(s, f)->material);
+        }
+        if (f == 1 || f == 2 || f == 3) {
+            /* a host element: the same triangles, areas and normals */
+            const qmc_scene_element *e = qmc_scene_element_get(m, k - 1),
+                                    *g = qmc_scene_element_get(s, f);
+            assert_int_equal(e->triangle_count, g->triangle_count);
+            assert_true(e->area == g->area);
+            const float *v = qmc_scene_vertices(m, NULL),
+                        *w = qmc_scene_vertices(s, NULL);
+            const uint32_t *tm = qmc_scene_triangles(m, NULL),
+                           *ts = qmc_scene_triangles(s, NULL);
+            for (uint32_t t = 0; t < e->triangle_count; t++)
+                for (int c2 = 0; c2 < 3; c2++)
+                    assert_memory_equal(
+                        v + 3 * tm[3 * (e->first_triangle + t) + c2],
+                        w + 3 * ts[3 * (g->first_triangle + t) + c2], 12);
+        }
+    }
+    /* interpolated shading normals on the meshed polygon with normals */
+    size_t nv;
+    const float *n = qmc_scene_normals(m, &nv);
+    const float *v = qmc_scene_vertices(m, NULL);
+    for (size_t i = 0; i < nv; i++)
+        if (v[3 * i + 2] == 1 && i >= 25 + 8)
+            assert_float_equal(n[3 * i + 2], 1, 1e-6);
+    qmc_scene *back2 = remesh_ok(m, NULL);
+    assert_same_scene(back2, s);
+    qmc_scene_destroy(back2);
+    qmc_scene_destroy(m);
+    qmc_scene_destroy(s);
+}
+
+/* The target count: the closest count any max_edge gives, checked
+ * against a scan of max_edge made here. */
+static void remesh_target_count(void **state)
+{
+    (void)state;
+    qmc_scene *f1 = NULL;
+    assert_int_equal(qmc_scene_make_furnace(&f1, 1, .5, .5, NULL), QMC_OK);
+    qmc_scene_mesh_options o;
+    qmc_scene_mesh_options_default(&o);
+    /* 6 n^2: 96 (n = 4) is closer to 100 than 150 (n = 5) */
+    o.target_elements = 100;
+    qmc_scene *m = remesh_ok(f1, &o);
+    assert_int_equal(info_of(m).element_count, 96);
+    qmc_scene_destroy(m);
+    o.target_elements = 140;
+    m = remesh_ok(f1, &o);
+    assert_int_equal(info_of(m).element_count, 150);
+    qmc_scene_destroy(m);
+    /* 6 * 41420 elements: the paper's soda count per face, n = 83 is
+     * 41334, n = 84 is 42336 */
+    o.target_elements = 41420;
+    m = remesh_ok(f1, &o);
+    assert_int_equal(info_of(m).element_count, 6 * 83 * 83);
+    qmc_scene_destroy(m);
+    /* fewer than the faces: one element per face */
+    o.target_elements = 3;
+    m = remesh_ok(f1, &o);
+    assert_same_scene(m, f1);
+    qmc_scene_destroy(m);
+    qmc_scene_destroy(f1);
+
+    qmc_scene *cb = load_example("cbox.mgf", NULL);
+    size_t targets[] = {60, 300, 1234, 3000};
+    /* the scan: element counts at 120 sizes from 0.6 down to 0.02 m */
+    size_t scan[120];
+    double hs[120];
+    for (int i = 0; i < 120; i++) {
+        hs[i] = 0.6 * pow(0.02 / 0.6, i / 119.0);
+        qmc_scene *x = remesh_edge(cb, hs[i], 1);
+        scan[i] = info_of(x).element_count;
+        qmc_scene_destroy(x);
+        if (i)
+            assert_true(scan[i] >= scan[i - 1]); /* monotone */
+    }
+    for (int t = 0; t < 4; t++) {
+        o.target_elements = targets[t];
+        m = remesh_ok(cb, &o);
+        qmc_scene_info mi = info_of(m);
+        double miss = fabs((double)mi.element_count - (double)targets[t]);
+        for (int i = 0; i < 120; i++)
+            assert_true(fabs((double)scan[i] - (double)targets[t]) >= miss);
+        /* it is the count of the max_edge it reports */
+        qmc_scene *x = remesh_edge(cb, mi.mesh_max_edge, 1);
+        assert_same_scene(x, m);
+        print_message("cbox target %zu: %zu elements (max_edge %.6g)\n",
+                      targets[t], mi.element_count, mi.mesh_max_edge);
+        qmc_scene_destroy(x);
+        qmc_scene_destroy(m);
+    }
+    qmc_scene_destroy(cb);
+}
+
+static void remesh_bad_options(void **state)
+{
+    (void)state;
+    qmc_scene *cb = load_example("cbox.mgf", NULL);
+    qmc_scene *m = (qmc_scene *)&m;
+    qmc_scene_mesh_options o;
+    qmc_scene_mesh_options_default(&o);
+    assert_int_equal(o.struct_size, sizeof o);
+    assert_int_equal(o.conforming, 1);
+    qmc_scene_mesh_options_default(NULL);
+    assert_int_equal(qmc_scene_remesh(NULL, &o, &m), QMC_ERR_INVALID_ARG);
+    assert_null(m);
+    assert_int_equal(qmc_scene_remesh(cb, &o, NULL), QMC_ERR_INVALID_ARG);
+    double bad[] = {-1, NAN, INFINITY, -INFINITY, -1e-300};
+    for (int i = 0; i < 5; i++) {
+        for (int f = 0; f < 3; f++) {
+            qmc_scene_mesh_options_default(&o);
+            *(f == 0 ? &o.max_edge : f == 1 ? &o.max_area : &o.relative_edge) =
+                bad[i];
+            m = (qmc_scene *)&m;
+            assert_int_equal(qmc_scene_remesh(cb, &o, &m), QMC_ERR_INVALID_ARG);
+            assert_null(m);
+        }
+    }
+    qmc_scene_mesh_options_default(&o);
+    o.target_elements = 100;
+    o.max_edge = 0.1;
+    assert_int_equal(qmc_scene_remesh(cb, &o, &m), QMC_ERR_INVALID_ARG);
+    o.max_edge = 0;
+    o.relative_edge = 0.1;
+    assert_int_equal(qmc_scene_remesh(cb, &o, &m), QMC_ERR_INVALID_ARG);
+    o.relative_edge = 0;
+    o.max_area = 0.1;
+    assert_int_equal(qmc_scene_remesh(cb, &o, &m), QMC_ERR_INVALID_ARG);
+    qmc_scene_mesh_options_default(&o);
+    o.target_elements = (size_t)0xFFFFFFFFu;
+    assert_int_equal(qmc_scene_remesh(cb, &o, &m), QMC_ERR_INVALID_ARG);
+    qmc_scene_mesh_options_default(&o);
+    o.conforming = 2;
+    assert_int_equal(qmc_scene_remesh(cb, &o, &m), QMC_ERR_INVALID_ARG);
+    o.conforming = -1;
+    assert_int_equal(qmc_scene_remesh(cb, &o, &m), QMC_ERR_INVALID_ARG);
+    qmc_scene_mesh_options_default(&o);
+    o.struct_size = 0;
+    assert_int_equal(qmc_scene_remesh(cb, &o, &m), QMC_ERR_INVALID_ARG);
+    /* an older, shorter struct is fine (the rest takes the defaults) */
+    qmc_scene_mesh_options_default(&o);
+    o.struct_size = offsetof(qmc_scene_mesh_options, target_elements);
+    o.max_edge = 0.2;
+    o.conforming = 7; /* not read */
+    m = remesh_ok(cb, &o);
+    qmc_scene *x = remesh_edge(cb, 0.2, 1);
+    assert_same_scene(m, x);
+    qmc_scene_destroy(x);
+    qmc_scene_destroy(m);
+    /* absurd sizes are refused, not attempted */
+    qmc_scene_mesh_options_default(&o);
+    o.max_edge = 1e-9;
+    assert_int_equal(qmc_scene_remesh(cb, &o, &m), QMC_ERR_RANGE);
+    assert_null(m);
+    o.max_edge = 0;
+    o.max_area = 1e-300;
+    assert_int_equal(qmc_scene_remesh(cb, &o, &m), QMC_ERR_RANGE);
+    /* 60000 segments per edge would be allowed, the element count not */
+    o.max_area = 0;
+    o.max_edge = 0.8 / 60000;
+    assert_int_equal(qmc_scene_remesh(cb, &o, &m), QMC_ERR_RANGE);
+    /* an unfinished scene */
+    qmc_scene *u = NULL;
+    assert_int_equal(qmc_scene_create(&u, NULL), QMC_OK);
+    qmc_scene_mesh_options_default(&o);
+    assert_int_equal(qmc_scene_remesh(u, &o, &m), QMC_ERR_STATE);
+    assert_null(m);
+    /* an empty one is fine */
+    assert_int_equal(qmc_scene_finish(u), QMC_OK);
+    o.relative_edge = 0.1;
+    m = remesh_ok(u, &o);
+    qmc_scene_info ei = info_of(m);
+    assert_int_equal(ei.element_count, 0);
+    assert_true(ei.element_area_min == 0 && ei.element_area_max == 0);
+    qmc_scene_destroy(m);
+    qmc_scene_destroy(u);
+    /* info of the older size still works */
+    qmc_scene_info small;
+    small.struct_size = offsetof(qmc_scene_info, element_area_min);
+    assert_int_equal(qmc_scene_get_info(cb, &small), QMC_OK);
+    assert_int_equal(small.element_count, 17);
+    qmc_scene_destroy(cb);
+}
+
+/* Degenerate faces: zero area, slivers, tiny and huge scales. Nothing
+ * crashes, nothing is NaN, areas stay positive. */
+static void remesh_degenerate(void **state)
+{
+    (void)state;
+    const char *cases[] = {
+        /* a sliver triangle 1e-6 wide and 1 long */
+        "v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n p .5 1e-6 0\nf a b c\n",
+        /* a sliver quadrilateral */
+        "v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n p 1 1e-7 0\n"
+        "v d =\n p 0 1e-7 0\nf a b c d\n",
+        /* a zero-area face (dropped at load) next to a real one */
+        "v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n p 2 0 0\nv d =\n"
+        " p 0 1 0\nf a b c\nf a b d\n",
+        /* repeated vertices and a spike */
+        "v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n p 1 1 0\nv d =\n"
+        " p 0 1 0\nv e =\n p 0 2 0\nf a b b c d e d\n",
+        /* a non-planar quadrilateral */
+        "v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n p 1 1 .3\nv d =\n"
+        " p 0 1 0\nf a b c d\n",
+        /* concave with a hole */
+        "v o0 =\n p 0 0 0\nv o1 =\n p 4 0 0\nv o2 =\n p 4 4 0\nv o3 =\n"
+        " p 2 1 0\nv o4 =\n p 0 4 0\nv h0 =\n p 3 .5 0\nv h1 =\n"
+        " p 3 1 0\nv h2 =\n p 3.5 1 0\nfh o0 o1 o2 o3 o4 - h0 h1 h2\n",
+        /* tiny and huge */
+        "v a =\n p 0 0 0\nv b =\n p 1e-20 0 0\nv c =\n p 0 1e-20 0\n"
+        "f a b c\n",
+        "v a =\n p 0 0 0\nv b =\n p 1e30 0 0\nv c =\n p 0 1e30 1e30\n"
+        "f a b c\n",
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        qmc_scene *s = load_ok(cases[i], NULL);
+        qmc_scene_info si = info_of(s);
+        for (int r = 0; r < 4; r++) {
+            qmc_scene_mesh_options o;
+            qmc_scene_mesh_options_default(&o);
+            if (r == 0)
+                o.relative_edge = 0.05;
+            else if (r == 1)
+                o.max_area = si.total_area / 50;
+            else if (r == 2)
+                o.target_elements = 300;
+            else {
+                o.relative_edge = 0.01;
+                o.conforming = 0;
+            }
+            qmc_scene *m = NULL;
+            qmc_status st = qmc_scene_remesh(s, &o, &m);
+            assert_true(st == QMC_OK || st == QMC_ERR_RANGE);
+            if (st != QMC_OK)
+                continue;
+            qmc_scene_info mi = info_of(m);
+            assert_true(isfinite(mi.total_area));
+            assert_true(mi.total_area <= si.total_area * (1 + 1e-6));
+            /* slivers may lose sub-elements that round to nothing */
+            assert_true(mi.total_area >= si.total_area * 0.5);
+            for (size_t k = 0; k < mi.element_count; k++) {
+                const qmc_scene_element *e = qmc_scene_element_get(m, k);
+                assert_true(isfinite(e->area) && e->area > 0);
+                for (int j = 0; j < 3; j++)
+                    assert_true(isfinite(e->normal[j]));
+            }
+            size_t nv;
+            const float *v = qmc_scene_vertices(m, &nv);
+            for (size_t j = 0; j < 3 * nv; j++)
+                assert_true(isfinite(v[j]));
+            qmc_scene_destroy(m);
+        }
+        qmc_scene_destroy(s);
+    }
+}
+
+typedef struct {
+    const qmc_scene *src;
+    double h;
+    qmc_scene *out;
+} remesh_job;
+
+static void *remesh_worker(void *arg)
+{
+    remesh_job *j = arg;
+    qmc_scene_mesh_options o;
+    qmc_scene_mesh_options_default(&o);
+    o.max_edge = j->h;
+    if (qmc_scene_remesh(j->src, &o, &j->out) != QMC_OK)
+        j->out = NULL;
+    return NULL;
+}
+
+/* Allocation failures leave nothing behind; threads may re-mesh one
+ * scene at once. */
+static void remesh_failures_and_threads(void **state)
+{
+    (void)state;
+    qmc_test_alloc t = {0, 0, 0};
+    qmc_allocator hooks = qmc_test_allocator(&t);
+    qmc_scene_options so;
+    qmc_scene_options_default(&so);
+    so.allocator = &hooks;
+    so.quarter_divisions = 2;
+    qmc_scene *s = NULL;
+    qmc_error_info e;
+    assert_int_equal(load_text(&s, rich_scene, &so, &e), QMC_OK);
+    long live = t.live;
+    qmc_scene_mesh_options o;
+    qmc_scene_mesh_options_default(&o);
+    o.max_edge = 0.3;
+    qmc_scene *ref = NULL;
+    long c0 = t.calls;
+    assert_int_equal(qmc_scene_remesh(s, &o, &ref), QMC_OK);
+    long calls = t.calls - c0;
+    assert_true(calls > 10);
+    qmc_scene_info ri = info_of(ref);
+    qmc_scene_destroy(ref);
+    assert_int_equal(t.live, live);
+    for (long n = 1; n <= calls + 1; n++) {
+        t.fail_at = t.calls + n;
+        qmc_scene *m = (qmc_scene *)&m;
+        qmc_status st = qmc_scene_remesh(s, &o, &m);
+        t.fail_at = 0;
+        if (st == QMC_OK) {
+            assert_true(n > calls - 8); /* only the final shrinking may */
+            qmc_scene_info mi = info_of(m);
+            assert_int_equal(mi.element_count, ri.element_count);
+            assert_true(mi.total_area == ri.total_area);
+            qmc_scene_destroy(m);
+        } else {
+            assert_int_equal(st, QMC_ERR_OUT_OF_MEMORY);
+            assert_null(m);
+        }
+        assert_int_equal(t.live, live);
+    }
+    qmc_scene_destroy(s);
+    assert_int_equal(t.live, 0);
+
+    /* the load-time option: a failed finish leaves the scene unfinished,
+     * and a retry works */
+    size_t want = 0;
+    for (long n = 0; n < 80; n++) {
+        qmc_test_alloc f = {0, 0, 0};
+        qmc_allocator fh = qmc_test_allocator(&f);
+        qmc_scene_options_default(&so);
+        so.allocator = &fh;
+        so.element_size = 0.25;
+        assert_int_equal(qmc_scene_create(&s, &so), QMC_OK);
+        qmc_material m;
+        qmc_material_default(&m);
+        assert_int_equal(qmc_scene_add_material(s, &m, NULL), QMC_OK);
+        float xyz[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+        uint32_t tri[6] = {0, 1, 2, 0, 2, 3};
+        assert_int_equal(qmc_scene_add_triangles(s, 0, xyz, NULL, 4, tri, 2,
+                                                 NULL),
+                         QMC_OK);
+        assert_int_equal(qmc_scene_add_polygon(s, 0, xyz, NULL, 4, NULL, 0),
+                         QMC_OK);
+        assert_int_equal(qmc_scene_add_polygon(s, 0, xyz, NULL, 3, NULL, 0),
+                         QMC_OK);
+        f.fail_at = n ? f.calls + n : 0;
+        qmc_status st = qmc_scene_finish(s);
+        f.fail_at = 0;
+        if (st != QMC_OK) {
+            assert_int_equal(st, QMC_ERR_OUT_OF_MEMORY);
+            assert_int_equal(qmc_scene_finish(s), QMC_OK);
+        }
+        /* the triangle's legs are the square's sides: 6 x 6 for both */
+        if (n == 0) {
+            want = info_of(s).element_count;
+            assert_int_equal(want, 2 + 36 + 36);
+        }
+        assert_int_equal(info_of(s).element_count, want);
+        qmc_scene_destroy(s);
+        assert_int_equal(f.live, 0);
+    }
+
+    qmc_scene *cb = load_example("cbox.mgf", NULL);
+    remesh_job jobs[4];
+    pthread_t th[4];
+    for (int i = 0; i < 4; i++) {
+        jobs[i] = (remesh_job){cb, i % 2 ? 0.05 : 0.1, NULL};
+        assert_int_equal(pthread_create(&th[i], NULL, remesh_worker, &jobs[i]),
+                         0);
+    }
+    for (int i = 0; i < 4; i++)
+        pthread_join(th[i], NULL);
+    for (int i = 0; i < 4; i++) {
+        assert_non_null(jobs[i].out);
+        assert_same_scene(jobs[i].out, jobs[i % 2].out);
+    }
+    for (int i = 0; i < 4; i++)
+        qmc_scene_destroy(jobs[i].out);
+    qmc_scene_destroy(cb);
+}
+
+/* Shared scenes: the office keeps its area; the RenderPark cube's
+ * elements lie in their faces. */
+static void remesh_shared_scenes(void **state)
+{
+    (void)state;
+    if (!shared_dir_present()) {
+        print_message("shared scenes not present: skipped\n");
+        return;
+    }
+    const char *files[] = {"renderpark/office3/office.mgf",
+                           "renderpark/cube.mgf"};
+    for (int i = 0; i < 2; i++) {
+        char p[1024];
+        snprintf(p, sizeof p, "%s/scenes/%s", QMC_SHARED_DIR, files[i]);
+        qmc_scene *s = NULL;
+        assert_int_equal(qmc_scene_load_mgf(&s, p, NULL), QMC_OK);
+        qmc_scene *m = remesh_edge(s, 0.25, 1);
+        qmc_scene_info si = info_of(s), mi = info_of(m);
+        /* curved facets are planar only to float rounding */
+        assert_float_equal(mi.total_area, si.total_area, 1e-9 * si.total_area);
+        if (i == 1)
+            check_mesh(s, m, 0.25, 0, 0);
+        qmc_scene_destroy(m);
+        qmc_scene_destroy(s);
+    }
+}
+
 /* ---- garbage never crashes -------------------------------------------------
  */
 
@@ -2539,6 +3628,14 @@ int main(void)
         cmocka_unit_test(loads_in_parallel),
         cmocka_unit_test(allocation_failures_are_clean),
         cmocka_unit_test(garbage_inputs),
+        cmocka_unit_test(remesh_shared_edges),
+        cmocka_unit_test(remesh_cornell_and_furnace),
+        cmocka_unit_test(remesh_from_original_faces),
+        cmocka_unit_test(remesh_target_count),
+        cmocka_unit_test(remesh_bad_options),
+        cmocka_unit_test(remesh_degenerate),
+        cmocka_unit_test(remesh_failures_and_threads),
+        cmocka_unit_test(remesh_shared_scenes),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
