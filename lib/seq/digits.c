@@ -303,7 +303,7 @@ static void hammersley_first(const qmc_seq *s, uint64_t i, double *x)
 }
 
 /* y[k] = RN(R[k] / b^K) for the digit coordinates j0 .. j0+n-1, every
- * tail 0: one division each, or the FMA form of halton_block_scalar. */
+ * tail 0: one division each, or the FMA form of halton_coord_scalar. */
 static void halton_assemble_generic(const qmc_seq *s, const uint64_t *R,
                                     unsigned j0, unsigned n, double *y)
 {
@@ -462,7 +462,7 @@ static void halton_carry_high(const qmc_seq *s, halton_cursor *v, unsigned j)
  * halton_carry_high goes on with digit 2 (R counts it as incremented).
  * K >= 4 for every prime base up to the 1024th (8161^4 < 2^52), so
  * w_0, w_1 and w_2 exist. Coordinate 0 (base 2) has all constants 0 and
- * its wrap test never fires: halton_finish_block steps it apart. */
+ * its wrap test never fires: halton_base2_flip steps it. */
 static inline __attribute__((always_inline)) int
 halton_coord_step(const qmc_seq *s, halton_cursor *v, unsigned j)
 {
@@ -478,50 +478,56 @@ halton_coord_step(const qmc_seq *s, halton_cursor *v, unsigned j)
     return (int)(m1 & 1);
 }
 
-/* The unscrambled step, for coordinates j0..j1-1 (at most 64): write the
- * point, step every coordinate, and return the mask of the coordinates
- * whose digit 1 wrapped. The value RN(a/b^K) is one division, or, with a
- * fused multiply-add, the product by the rounded reciprocal y and
- * Markstein's correction q + (a - b^K q) y: the same correctly rounded
- * quotient, as y = RN(1/b^K) and q is within one ulp (Markstein 1990). */
-static inline __attribute__((always_inline)) uint64_t
-halton_block_scalar(const qmc_seq *s, halton_cursor *v, unsigned j0,
-                    unsigned j1, double *restrict y, int use_fma)
+/* The carries past digit 1 of the coordinates j0 + the set bits of
+ * bits (rare: out of line). */
+static __attribute__((noinline)) void
+halton_carry_bits(const qmc_seq *s, void *cursor, unsigned j0,
+                  unsigned bits)
 {
-    uint64_t mask = 0;
-    for (unsigned j = j0; j < j1; j++) {
-        double a = qmc__u52_to_double(HR(v, j)) + HT(v, j), x;
-        if (use_fma) {
-            double q = a * HG(s, j, inv_bK);
-            x = fma(fma(-q, HG(s, j, bK), a), HG(s, j, inv_bK), q);
-        } else {
-            x = a / HG(s, j, bK);
-        }
-        y[j] = x < QMC__ONE_MINUS_EPS ? x : QMC__ONE_MINUS_EPS;
-        mask |= (uint64_t)halton_coord_step(s, v, j) << (j - j0);
-    }
-    return mask;
+    halton_cursor v = halton_cursor_view(s, cursor);
+    for (; bits; bits &= bits - 1)
+        halton_carry_high(s, &v, j0 + (unsigned)__builtin_ctz(bits));
 }
 
-/* After a block: coordinate 0 is base 2; below 2^52 (its b^K) its R is
- * the index with its bits reversed, so going from i to i+1 flips the top
- * c+1 of its 52 bits, c = ctz(i+1). Then the rare carries past digit 1. */
-static inline void halton_finish_block(const qmc_seq *s, halton_cursor *v,
-                                       uint64_t i, unsigned j0,
-                                       uint64_t mask)
+/* Coordinate 0 is base 2; below 2^52 (its b^K) its R is the index with
+ * its bits reversed, so going from i to i+1 flips the top c+1 of its 52
+ * bits, c = ctz(i+1): the mask returned, to XOR into R; from 2^52 on it
+ * is 0 and the coordinate is set afresh by halton_base2_far. */
+static inline __attribute__((always_inline)) uint64_t
+halton_base2_flip(const qmc_seq *s, uint64_t i)
 {
-    if (j0 == 0) {
-        if (i + 1 < s->halton_bK_int[0]) {
-            unsigned c = (unsigned)__builtin_ctzll(i + 1);
-            uint64_t flip = ((UINT64_C(1) << 52) - 1) &
-                            ~((UINT64_C(1) << (51 - c)) - 1);
-            HR(v, 0) ^= flip;
-        } else {
-            halton_seek_coord(s, v, 0, i + 1);
-        }
+    if (i + 1 >= s->halton_bK_int[0])
+        return 0;
+    unsigned c = (unsigned)__builtin_ctzll(i + 1);
+    return ((UINT64_C(1) << 52) - 1) & ~((UINT64_C(1) << (51 - c)) - 1);
+}
+
+static inline __attribute__((always_inline)) void
+halton_base2_far(const qmc_seq *s, halton_cursor *v, uint64_t i)
+{
+    if (i + 1 >= s->halton_bK_int[0])
+        halton_seek_coord(s, v, 0, i + 1);
+}
+
+/* The unscrambled step of coordinate j: write it to y[j], step it, and
+ * carry past digit 1 when needed. The value RN(a/b^K) is one division,
+ * or, with a fused multiply-add, the product by the rounded reciprocal
+ * y = RN(1/b^K) and Markstein's correction q + (a - b^K q) y: the same
+ * correctly rounded quotient, as q is within one ulp (Markstein 1990). */
+static inline __attribute__((always_inline)) void
+halton_coord_scalar(const qmc_seq *s, halton_cursor *v, unsigned j,
+                    double *restrict y, int use_fma)
+{
+    double a = qmc__u52_to_double(HR(v, j)) + HT(v, j), x;
+    if (use_fma) {
+        double q = a * HG(s, j, inv_bK);
+        x = fma(fma(-q, HG(s, j, bK), a), HG(s, j, inv_bK), q);
+    } else {
+        x = a / HG(s, j, bK);
     }
-    for (; mask; mask &= mask - 1)
-        halton_carry_high(s, v, j0 + (unsigned)__builtin_ctzll(mask));
+    y[j] = x < QMC__ONE_MINUS_EPS ? x : QMC__ONE_MINUS_EPS;
+    if (halton_coord_step(s, v, j))
+        halton_carry_bits(s, v->L, j, 1);
 }
 
 static void halton_step_generic(const qmc_seq *s, void *cursor, uint64_t i,
@@ -529,34 +535,38 @@ static void halton_step_generic(const qmc_seq *s, void *cursor, uint64_t i,
 {
     halton_cursor v = halton_cursor_view(s, cursor);
     const unsigned n = digit_coords(s);
-    for (unsigned j0 = 0; j0 < n; j0 += 64) {
-        unsigned j1 = n - j0 < 64 ? n : j0 + 64;
-        uint64_t mask = halton_block_scalar(s, &v, j0, j1, y, 0);
-        halton_finish_block(s, &v, i, j0, mask);
+    for (unsigned j = 0; j < n; j++)
+        halton_coord_scalar(s, &v, j, y, 0);
+    if (n) {
+        HR(&v, 0) ^= halton_base2_flip(s, i);
+        halton_base2_far(s, &v, i);
     }
 }
 
 #if QMC__X86_DISPATCH
-/* halton_coord_step four coordinates at a time. with_tail = 0 when every
- * tail is 0 (all indices below every b^K): then a < b^K - 1/2 and the
- * quotient rounds below 1 without the clamp. */
-static inline __attribute__((target("avx2,fma"), always_inline)) uint64_t
-halton_block_avx2(const qmc_seq *s, halton_cursor *v, unsigned j0,
-                  unsigned j1, double *y, int with_tail)
+/* halton_coord_step four coordinates at a time, then the last n % 4 one
+ * by one. with_tail = 0 when every tail is 0 (all indices below every
+ * b^K): then a < b^K - 1/2 and the quotient rounds below 1 without the
+ * clamp. */
+static inline __attribute__((target("avx2,fma"), always_inline)) void
+halton_groups_avx2(const qmc_seq *s, halton_cursor *v, unsigned n,
+                   double *y, int with_tail, uint64_t flip0)
 {
+    /* coordinate 0's base-2 flip goes into the first group's vector:
+     * a 64-bit store into the 256-bit group just stored would keep the
+     * next call's load of it from being forwarded (a stall every step) */
+    __m256i flip = _mm256_set_epi64x(0, 0, 0, (long long)flip0);
     const __m256i magic = _mm256_set1_epi64x(0x4330000000000000LL);
     const __m256d two52 = _mm256_set1_pd(0x1p52);
     const __m256d below1 = _mm256_set1_pd(QMC__ONE_MINUS_EPS);
     const __m256i zero = _mm256_setzero_si256();
 #define QMC__LD(p) _mm256_loadu_si256((const __m256i *)(const void *)(p))
-    uint64_t mask = 0;
-    unsigned j = j0;
     /* pointers walked in locals: the stores could otherwise alias the
      * handle's fields and force reloads every group */
-    halton_lanes *restrict L = v->L + j0 / 4;
-    const qmc__halton_group *restrict G = s->halton_grp + j0 / 4;
-    double *restrict yp = y + j0;
-    for (; j + 4 <= j1; j += 4, L++, G++, yp += 4) {
+    halton_lanes *restrict L = v->L;
+    const qmc__halton_group *restrict G = s->halton_grp;
+    const unsigned full = n & ~3u;
+    for (unsigned j = 0; j < full; j += 4, L++, G++) {
         __m256i r = QMC__LD(L->R);
         __m256d a = _mm256_sub_pd(
             _mm256_castsi256_pd(_mm256_or_si256(r, magic)), two52);
@@ -568,7 +578,7 @@ halton_block_avx2(const qmc_seq *s, halton_cursor *v, unsigned j0,
         __m256d x = _mm256_fmadd_pd(e, inv, q);
         if (with_tail)
             x = _mm256_min_pd(x, below1);
-        _mm256_storeu_pd(yp, x);
+        _mm256_storeu_pd(y + j, x);
         /* R < 2^52, so the signed compares are right */
         __m256i m0 = _mm256_cmpgt_epi64(r, QMC__LD(G->wrap));
         r = _mm256_add_epi64(
@@ -578,15 +588,20 @@ halton_block_avx2(const qmc_seq *s, halton_cursor *v, unsigned j0,
         __m256i m1 = _mm256_cmpgt_epi64(zero, c);
         r = _mm256_add_epi64(r, _mm256_and_si256(m1, QMC__LD(G->c1)));
         c = _mm256_add_epi64(c, _mm256_and_si256(m1, QMC__LD(G->base)));
+        r = _mm256_xor_si256(r, flip);
+        flip = zero;
         _mm256_storeu_si256((__m256i *)(void *)L->R, r);
         _mm256_storeu_si256((__m256i *)(void *)L->cnt1, c);
-        mask |= (uint64_t)(unsigned)_mm256_movemask_pd(_mm256_castsi256_pd(m1))
-                << (j - j0);
+        unsigned bits =
+            (unsigned)_mm256_movemask_pd(_mm256_castsi256_pd(m1));
+        if (__builtin_expect(bits != 0, 0))
+            halton_carry_bits(s, v->L, j, bits);
     }
 #undef QMC__LD
-    if (j == j1)
-        return mask;
-    return mask | halton_block_scalar(s, v, j, j1, y, 1) << (j - j0);
+    for (unsigned j = full; j < n; j++)
+        halton_coord_scalar(s, v, j, y, 1);
+    if (!full)
+        HR(v, 0) ^= flip0;
 }
 
 static inline __attribute__((target("avx2,fma"), always_inline)) void
@@ -594,13 +609,14 @@ halton_step_avx2_body(const qmc_seq *s, void *cursor, uint64_t i, double *y)
 {
     halton_cursor v = halton_cursor_view(s, cursor);
     const unsigned n = digit_coords(s);
-    const int no_tail = i < s->halton_min_bK;
-    for (unsigned j0 = 0; j0 < n; j0 += 64) {
-        unsigned j1 = n - j0 < 64 ? n : j0 + 64;
-        uint64_t mask = no_tail ? halton_block_avx2(s, &v, j0, j1, y, 0)
-                                : halton_block_avx2(s, &v, j0, j1, y, 1);
-        halton_finish_block(s, &v, i, j0, mask);
-    }
+    if (!n)
+        return;
+    const uint64_t flip0 = halton_base2_flip(s, i);
+    if (i < s->halton_min_bK)
+        halton_groups_avx2(s, &v, n, y, 0, flip0);
+    else
+        halton_groups_avx2(s, &v, n, y, 1, flip0);
+    halton_base2_far(s, &v, i);
 }
 
 __attribute__((target("avx2,fma"))) static void
@@ -721,7 +737,7 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
         HG(s, j, inv_bK) = s->halton_inv_bK[j];
         HG(s, j, bK) = dd->bK;
         HG(s, j, base) = b;
-        if (j == 0) { /* base 2: stepped apart, see halton_finish_block */
+        if (j == 0) { /* base 2: stepped apart, see halton_base2_flip */
             HG(s, j, wrap) = (uint64_t)INT64_MAX;
         } else {
             HG(s, j, w0) = w[0];
