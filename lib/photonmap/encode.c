@@ -7,38 +7,52 @@
 
 /* Shared exponent after Ward ("Real pixels", Graphics Gems II), with a
  * rounding encoder: value = mantissa * 2^(E - 136), E = exponent + 128.
- * A zero largest channel (or one below 2^-128) gives all zero. */
+ * A zero largest channel (or one below 2^-128) gives all zero.
+ *
+ * The store path calls this once per photon, so it works on the bits:
+ * the exponent is read from the double's exponent field, the scale 2^k is
+ * built from bits, and floor(y + 0.5) for 0 <= y < 2^31 is a truncating
+ * conversion. Every product is a power-of-two scaling of a float within
+ * the double range, so it is exact, and so is y + 0.5 (y has at most 24
+ * significant bits, all above 2^-44 once y >= 2^-20; below that, y + 0.5
+ * truncates to 0 either way): the result is the exact rounding. */
+static inline double pow2(int k) /* 2^k for -1022 <= k <= 1023 */
+{
+    uint64_t bits = (uint64_t)(k + 1023) << 52;
+    double d;
+    memcpy(&d, &bits, sizeof d);
+    return d;
+}
+
 int qmc__rgbe_encode(const float rgb[3], uint32_t *out)
 {
-    double v = rgb[0];
-    if (rgb[1] > v)
-        v = rgb[1];
-    if (rgb[2] > v)
-        v = rgb[2];
-    if (!(v > 0.0)) {
+    float vf = rgb[0];
+    if (rgb[1] > vf)
+        vf = rgb[1];
+    if (rgb[2] > vf)
+        vf = rgb[2];
+    if (!(vf > 0.0f)) {
         *out = 0;
         return 1;
     }
-    int e;
-    (void)frexp(v, &e); /* v in [2^(e-1), 2^e) */
-    if (floor(ldexp(v, 8 - e) + 0.5) >= 256.0)
+    double v = vf; /* a float: a normal double even when subnormal */
+    uint64_t vb;
+    memcpy(&vb, &v, sizeof vb);
+    int e = (int)(vb >> 52 & 0x7ff) - 1022; /* v in [2^(e-1), 2^e) */
+    if ((uint32_t)(v * pow2(8 - e) + 0.5) >= 256u)
         e++; /* the largest channel rounds up to the next power of two */
-    if (e < -127) {
-        /* tiny: rounds to zero or to the smallest step */
-        if (e < -135) {
-            *out = 0;
-            return 1;
-        }
+    if (e < -135) {
+        *out = 0; /* tiny: rounds to zero */
+        return 1;
     }
     if (e > 127)
         return 0;
     int ee = e < -127 ? -127 : e;
+    double s = pow2(8 - ee);
     uint32_t m[3];
     for (int c = 0; c < 3; c++) {
-        double q = floor(ldexp((double)rgb[c], 8 - ee) + 0.5);
-        if (q > 255.0)
-            q = 255.0;
-        m[c] = (uint32_t)q;
+        uint32_t q = (uint32_t)((double)rgb[c] * s + 0.5);
+        m[c] = q > 255u ? 255u : q;
     }
     if ((m[0] | m[1] | m[2]) == 0) {
         *out = 0;
@@ -46,27 +60,6 @@ int qmc__rgbe_encode(const float rgb[3], uint32_t *out)
     }
     *out = m[0] | m[1] << 8 | m[2] << 16 | (uint32_t)(ee + 128) << 24;
     return 1;
-}
-
-void qmc__rgbe_decode(uint32_t rgbe, float rgb[3])
-{
-    uint32_t E = rgbe >> 24;
-    if (E == 0) {
-        rgb[0] = rgb[1] = rgb[2] = 0.0f;
-        return;
-    }
-    float f;
-    int ex = (int)E - 136; /* in [-135, 119] */
-    if (ex >= -126) {
-        /* a normal float: build 2^ex from its bits */
-        uint32_t bits = (uint32_t)(ex + 127) << 23;
-        memcpy(&f, &bits, sizeof f);
-    } else {
-        f = ldexpf(1.0f, ex);
-    }
-    rgb[0] = (float)(rgbe & 0xffu) * f;
-    rgb[1] = (float)(rgbe >> 8 & 0xffu) * f;
-    rgb[2] = (float)(rgbe >> 16 & 0xffu) * f;
 }
 
 /* Octahedral map (the unit sphere onto the octahedron |x|+|y|+|z| = 1,
@@ -77,14 +70,19 @@ void qmc__rgbe_decode(uint32_t rgbe, float rgb[3])
 
 static float sign_not_zero(float x) { return x < 0.0f ? -1.0f : 1.0f; }
 
+/* floor(u * 1023 + 0.5), clamped to [-1023, 1023], plus 1023. The floor is
+ * a truncation corrected by one for negative non-integers, so no library
+ * call is made. */
 static uint32_t quantise(float u)
 {
-    float q = floorf(u * OCT_LEVELS + 0.5f);
-    if (q < -OCT_LEVELS)
-        q = -OCT_LEVELS;
-    if (q > OCT_LEVELS)
-        q = OCT_LEVELS;
-    return (uint32_t)(int32_t)(q + OCT_LEVELS);
+    float f = u * OCT_LEVELS + 0.5f;
+    int32_t t = (int32_t)f;
+    t -= (float)t > f;
+    if (t < -1023)
+        t = -1023;
+    if (t > 1023)
+        t = 1023;
+    return (uint32_t)(t + 1023);
 }
 
 uint32_t qmc__oct_encode(const float v[3])
@@ -98,21 +96,4 @@ uint32_t qmc__oct_encode(const float v[3])
         y = fy;
     }
     return quantise(x) | quantise(y) << 11;
-}
-
-void qmc__oct_decode(uint32_t code, float v[3])
-{
-    float x = ((float)(int32_t)(code & 0x7ffu) - OCT_LEVELS) / OCT_LEVELS;
-    float y = ((float)(int32_t)(code >> 11 & 0x7ffu) - OCT_LEVELS) / OCT_LEVELS;
-    float z = 1.0f - fabsf(x) - fabsf(y);
-    if (z < 0.0f) {
-        float fx = (1.0f - fabsf(y)) * sign_not_zero(x);
-        float fy = (1.0f - fabsf(x)) * sign_not_zero(y);
-        x = fx;
-        y = fy;
-    }
-    float inv = 1.0f / sqrtf(x * x + y * y + z * z);
-    v[0] = x * inv;
-    v[1] = y * inv;
-    v[2] = z * inv;
 }

@@ -34,15 +34,33 @@ static void *pm_array(const qmc__alloc *a, size_t n, size_t size)
     return qmc__malloc(a, n * size);
 }
 
+/* The node array is placed so that node 1 starts a 64-byte line: then the
+ * two children 2i+1, 2i+2 of any node share a line, its four
+ * grandchildren 4i+3 .. 4i+6 fill one line, and every run of nodes that a
+ * search reads at one depth of a subtree starts on a line once it is four
+ * nodes wide. 64 spare bytes make room for the shift. */
+#define PM_LINE 64
+
+static qmc__pm_node *pm_align_nodes(void *mem)
+{
+    uintptr_t a = (uintptr_t)mem + sizeof(qmc__pm_node);
+    size_t shift = (size_t)((PM_LINE - a % PM_LINE) % PM_LINE);
+    return (qmc__pm_node *)(void *)((char *)mem + shift);
+}
+
 qmc_status qmc__pm_grow(qmc_photonmap *m, size_t capacity)
 {
     if (capacity <= m->capacity)
         return QMC_OK;
     if (capacity > PM_MAX_COUNT)
         return QMC_ERR_RANGE;
-    qmc__pm_node *nodes = pm_array(&m->alloc, capacity, sizeof *nodes);
-    if (!nodes)
+    if (capacity > SIZE_MAX / sizeof(qmc__pm_node) - PM_LINE)
+        return QMC_ERR_OUT_OF_MEMORY; /* 32-bit size_t */
+    void *mem = pm_array(&m->alloc, capacity + PM_LINE / sizeof(qmc__pm_node),
+                         sizeof(qmc__pm_node));
+    if (!mem)
         return QMC_ERR_OUT_OF_MEMORY;
+    qmc__pm_node *nodes = pm_align_nodes(mem);
     uint32_t *rgbe = NULL;
     qmc__pm_full *full = NULL;
     if (m->mode == QMC_PHOTONMAP_COMPACT)
@@ -50,7 +68,7 @@ qmc_status qmc__pm_grow(qmc_photonmap *m, size_t capacity)
     else
         full = pm_array(&m->alloc, capacity, sizeof *full);
     if (!rgbe && !full) {
-        qmc__free(&m->alloc, nodes);
+        qmc__free(&m->alloc, mem);
         return QMC_ERR_OUT_OF_MEMORY;
     }
     if (m->count) {
@@ -60,9 +78,10 @@ qmc_status qmc__pm_grow(qmc_photonmap *m, size_t capacity)
         else
             memcpy(full, m->full, m->count * sizeof *full);
     }
-    qmc__free(&m->alloc, m->nodes);
+    qmc__free(&m->alloc, m->nodes_mem);
     qmc__free(&m->alloc, m->rgbe);
     qmc__free(&m->alloc, m->full);
+    m->nodes_mem = mem;
     m->nodes = nodes;
     m->rgbe = rgbe;
     m->full = full;
@@ -111,7 +130,7 @@ void qmc_photonmap_destroy(qmc_photonmap *m)
     if (!m)
         return;
     qmc__alloc a = m->alloc;
-    qmc__free(&a, m->nodes);
+    qmc__free(&a, m->nodes_mem);
     qmc__free(&a, m->rgbe);
     qmc__free(&a, m->full);
     qmc__free(&a, m);
@@ -232,7 +251,10 @@ size_t qmc_photonmap_photon_bytes(const qmc_photonmap *m)
 
 size_t qmc_photonmap_memory_bytes(const qmc_photonmap *m)
 {
-    return m ? sizeof *m + m->capacity * qmc__pm_photon_size(m->mode) : 0;
+    if (!m)
+        return 0;
+    return sizeof *m + m->capacity * qmc__pm_photon_size(m->mode) +
+           (m->nodes_mem ? PM_LINE : 0);
 }
 
 qmc_status qmc_photonmap_bounds(const qmc_photonmap *m, float lo[3],
@@ -245,22 +267,6 @@ qmc_status qmc_photonmap_bounds(const qmc_photonmap *m, float lo[3],
     memcpy(lo, m->lo, sizeof m->lo);
     memcpy(hi, m->hi, sizeof m->hi);
     return QMC_OK;
-}
-
-void qmc__pm_decode(const qmc_photonmap *m, size_t i, qmc_photon *p)
-{
-    const qmc__pm_node *nd = &m->nodes[i];
-    memcpy(p->pos, nd->pos, sizeof p->pos);
-    if (m->mode == QMC_PHOTONMAP_COMPACT) {
-        qmc__oct_decode(nd->meta >> QMC__PM_DIR_SHIFT, p->dir);
-        qmc__rgbe_decode(m->rgbe[i], p->power);
-        p->flags = nd->meta >> QMC__PM_FLAGS_SHIFT & QMC_PHOTON_COMPACT_FLAGS;
-    } else {
-        const qmc__pm_full *f = &m->full[i];
-        memcpy(p->dir, f->dir, sizeof p->dir);
-        memcpy(p->power, f->power, sizeof p->power);
-        p->flags = f->flags;
-    }
 }
 
 qmc_status qmc_photonmap_get(const qmc_photonmap *m, size_t index,
@@ -532,22 +538,21 @@ static inline float dist2_of(const float c[3], const float p[3])
     return dx * dx + dy * dy + dz * dz;
 }
 
-/* The traversals are bound by memory latency: one cache miss per level
- * below the cached top of the tree. While a node is examined, the line(s)
- * of its four grandchildren (4i+3 .. 4i+6, adjacent in heap order) are
- * fetched, so the next level but one is on its way. */
+/* The traversals wait for memory: one cache miss per level below the
+ * cached top of the tree. While a node is examined, the line of its four
+ * grandchildren (4i+3 .. 4i+6: one line, see pm_align_nodes) is fetched,
+ * so the next level but one is on its way. */
 #if defined(__GNUC__) || defined(__clang__)
+#define PM_PREFETCH(p) __builtin_prefetch(p)
+#else
+#define PM_PREFETCH(p) ((void)0)
+#endif
 #define PM_PREFETCH_GRANDCHILDREN(nd, i, n)                                  \
     do {                                                                     \
         size_t g_ = 4 * (i) + 3;                                             \
-        if (g_ < (n)) {                                                      \
-            __builtin_prefetch(&(nd)[g_]);                                   \
-            __builtin_prefetch(&(nd)[g_ + 3 < (n) ? g_ + 3 : (n) - 1]);      \
-        }                                                                    \
+        if (g_ < (n))                                                        \
+            PM_PREFETCH(&(nd)[g_]);                                          \
     } while (0)
-#else
-#define PM_PREFETCH_GRANDCHILDREN(nd, i, n) ((void)0)
-#endif
 
 /* A pending subtree of a traversal: its root and the per-axis offsets
  * from the query to its cell (0 where the query lies inside the cell's
@@ -573,6 +578,119 @@ static inline void far_cell(pm_pending *e, size_t far, const float off[3],
                e->off[2] * e->off[2];
 }
 
+/* ---- ball search ---------------------------------------------------- */
+
+/* Subtrees of at most PM_SWEEP_LEVELS levels (63 nodes) are not traversed
+ * but swept: every node tested, depth by depth, each depth one run of
+ * consecutive nodes (heap order), with no decision per node but the
+ * branch-free test. Near the bottom of the tree, where most nodes are,
+ * testing a few more photons is cheaper than deciding which to skip. The
+ * sweep first prefetches all the lines of the subtree (and of the
+ * photons' payloads), so their misses overlap. */
+#define PM_SWEEP_LEVELS 6
+#define PM_SWEEP_WIDTH ((size_t)1 << (PM_SWEEP_LEVELS - 1))
+
+/* Photons found are collected in a batch, decoded together and handed to
+ * the visitor when it fills up. */
+#define PM_BATCH 64
+#define PM_BATCH_ROOM (PM_BATCH + PM_SWEEP_WIDTH)
+
+typedef struct pm_found {
+    const qmc_photonmap *m;
+    qmc_photon_visit visit;
+    void *user;
+    float q[3], r2;
+    size_t n;     /* entries held */
+    size_t total; /* entries handed on */
+    uint32_t idx[PM_BATCH_ROOM];
+    float d2[PM_BATCH_ROOM];
+} pm_found;
+
+static void pm_flush(pm_found *f)
+{
+    size_t n = f->n;
+    f->total += n;
+    f->n = 0;
+    if (!f->visit)
+        return;
+    qmc_photon ph[PM_BATCH_ROOM];
+    for (size_t t = 0; t < n; t++)
+        qmc__pm_decode(f->m, f->idx[t], &ph[t]);
+    for (size_t t = 0; t < n; t++)
+        f->visit(&ph[t], f->d2[t], f->user);
+}
+
+/* Test node j: kept when its squared distance is <= r2 (branch-free). */
+static inline void pm_test(pm_found *f, const qmc__pm_node *p, size_t j)
+{
+    float d2 = dist2_of(f->q, p->pos);
+    f->idx[f->n] = (uint32_t)j;
+    f->d2[f->n] = d2;
+    f->n += d2 <= f->r2;
+}
+
+/* Prefetch the lines of [p, p + bytes). */
+static inline void pm_prefetch_bytes(const void *p, size_t bytes)
+{
+    const char *c = p;
+    for (size_t o = 0; o < bytes; o += PM_LINE)
+        PM_PREFETCH(c + o);
+    PM_PREFETCH(c + bytes - 1);
+}
+
+/* The payload bytes of photons [first, last) when they are to be decoded
+ * (NULL when only counted). */
+static inline const void *pm_payload(const pm_found *f, size_t first,
+                                     size_t last, size_t *bytes)
+{
+    if (!f->visit) {
+        *bytes = 0;
+        return NULL;
+    }
+    if (f->m->rgbe) {
+        *bytes = (last - first) * sizeof *f->m->rgbe;
+        return &f->m->rgbe[first];
+    }
+    *bytes = (last - first) * sizeof *f->m->full;
+    return &f->m->full[first];
+}
+
+/* Every node of the subtree at s (at most PM_SWEEP_LEVELS deep). */
+static void pm_sweep(pm_found *f, const qmc__pm_node *nd, size_t n, size_t s)
+{
+    size_t first, w;
+    for (first = s, w = 1; first < n; first = 2 * first + 1, w *= 2) {
+        size_t last = first + w < n ? first + w : n, bytes;
+        pm_prefetch_bytes(&nd[first], (last - first) * sizeof *nd);
+        const void *pay = pm_payload(f, first, last, &bytes);
+        if (pay)
+            pm_prefetch_bytes(pay, bytes);
+        if (first > (SIZE_MAX - 1) / 2)
+            break;
+    }
+    for (first = s, w = 1; first < n; first = 2 * first + 1, w *= 2) {
+        size_t last = first + w < n ? first + w : n;
+        for (size_t j = first; j < last; j++)
+            pm_test(f, &nd[j], j);
+        if (f->n >= PM_BATCH)
+            pm_flush(f);
+        if (first > (SIZE_MAX - 1) / 2)
+            break;
+    }
+}
+
+/* First node whose subtree has at most PM_SWEEP_LEVELS levels: the nodes
+ * of depth >= levels - PM_SWEEP_LEVELS. */
+static size_t pm_sweep_from(size_t n)
+{
+    int levels = 0;
+    for (size_t t = n; t; t >>= 1)
+        levels++;
+    if (levels <= PM_SWEEP_LEVELS)
+        return 0;
+    return ((size_t)1 << (levels - PM_SWEEP_LEVELS)) - 1;
+}
+
 qmc_status qmc_photonmap_range(const qmc_photonmap *m, const float c[3],
                                float r, qmc_photon_visit visit, void *user,
                                size_t *count)
@@ -583,41 +701,44 @@ qmc_status qmc_photonmap_range(const qmc_photonmap *m, const float c[3],
         return QMC_ERR_INVALID_ARG;
     if (!m->balanced)
         return QMC_ERR_STATE;
-    size_t n = m->count, found = 0;
+    size_t n = m->count;
     if (n == 0)
         return QMC_OK;
     const qmc__pm_node *nd = m->nodes;
-    const float r2 = r * r;
-    const float q[3] = {c[0], c[1], c[2]};
+    pm_found f;
+    f.m = m;
+    f.visit = visit;
+    f.user = user;
+    f.q[0] = c[0];
+    f.q[1] = c[1];
+    f.q[2] = c[2];
+    f.r2 = r * r;
+    f.n = 0;
+    f.total = 0;
+    const float r2 = f.r2;
+    const size_t sweep_from = pm_sweep_from(n);
     pm_pending stack[PM_STACK];
     int sp = 0;
     size_t i = 0;
     float off[3] = {0.0f, 0.0f, 0.0f}; /* offsets of the current cell */
     for (;;) {
-        const qmc__pm_node *p = &nd[i];
-        PM_PREFETCH_GRANDCHILDREN(nd, i, n);
-        float d2 = dist2_of(q, p->pos);
-        if (d2 <= r2) {
-            found++;
-            if (visit) {
-                qmc_photon ph;
-                qmc__pm_decode(m, i, &ph);
-                visit(&ph, d2, user);
-            }
-        }
-        size_t l = 2 * i + 1;
-        if (l < n) {
+        if (i >= sweep_from) {
+            pm_sweep(&f, nd, n, i);
+        } else {
+            /* above the swept subtrees every node has two children */
+            const qmc__pm_node *p = &nd[i];
+            PM_PREFETCH_GRANDCHILDREN(nd, i, n);
+            pm_test(&f, p, i);
+            if (f.n >= PM_BATCH)
+                pm_flush(&f);
+            size_t l = 2 * i + 1;
             int a = (int)(p->meta & QMC__PM_AXIS_MASK);
-            float d = q[a] - p->pos[a];
+            float d = f.q[a] - p->pos[a];
             size_t near = d < 0.0f ? l : l + 1, far = d < 0.0f ? l + 1 : l;
-            if (far < n) {
-                far_cell(&stack[sp], far, off, a, d);
-                sp += stack[sp].dist2 <= r2;
-            }
-            if (near < n) {
-                i = near; /* the near cell keeps the offsets */
-                continue;
-            }
+            far_cell(&stack[sp], far, off, a, d);
+            sp += stack[sp].dist2 <= r2;
+            i = near; /* the near cell keeps the offsets */
+            continue;
         }
         if (sp == 0)
             break;
@@ -627,8 +748,9 @@ qmc_status qmc_photonmap_range(const qmc_photonmap *m, const float c[3],
         off[1] = stack[sp].off[1];
         off[2] = stack[sp].off[2];
     }
+    pm_flush(&f);
     if (count)
-        *count = found;
+        *count = f.total;
     return QMC_OK;
 }
 

@@ -43,7 +43,9 @@ struct qmc_photonmap {
     int balanced;
     size_t count;
     size_t capacity;
-    qmc__pm_node *nodes;  /* count nodes (heap order once balanced)      */
+    qmc__pm_node *nodes;  /* count nodes (heap order once balanced), see
+                             qmc__pm_grow for their alignment            */
+    void *nodes_mem;      /* the allocation holding nodes                */
     uint32_t *rgbe;       /* compact mode: count RGBE powers             */
     qmc__pm_full *full;   /* full mode: count payloads                   */
     float lo[3], hi[3];   /* bounds of the stored positions (count > 0)  */
@@ -64,17 +66,66 @@ static inline size_t qmc__pm_photon_size(qmc_photonmap_mode mode)
  * bounds the largest channel, i.e. <= 0.4% of the largest channel. */
 /* Returns 0 when the largest channel is too large (>= about 2^127). */
 int qmc__rgbe_encode(const float rgb[3], uint32_t *out);
-void qmc__rgbe_decode(uint32_t rgbe, float rgb[3]);
+static inline void qmc__rgbe_decode(uint32_t rgbe, float rgb[3])
+{
+    uint32_t E = rgbe >> 24;
+    if (E == 0) {
+        rgb[0] = rgb[1] = rgb[2] = 0.0f;
+        return;
+    }
+    float f;
+    int ex = (int)E - 136; /* in [-135, 119] */
+    if (ex >= -126) {
+        /* a normal float: build 2^ex from its bits */
+        uint32_t bits = (uint32_t)(ex + 127) << 23;
+        memcpy(&f, &bits, sizeof f);
+    } else {
+        f = ldexpf(1.0f, ex);
+    }
+    rgb[0] = (float)(rgbe & 0xffu) * f;
+    rgb[1] = (float)(rgbe >> 8 & 0xffu) * f;
+    rgb[2] = (float)(rgbe >> 16 & 0xffu) * f;
+}
 
 /* ---- octahedral unit-vector code, 11 + 11 bits ----------------------- */
 
 /* Encode a finite non-zero vector (normalised here) as a 22-bit code. */
 uint32_t qmc__oct_encode(const float v[3]);
-/* Decode to a unit vector. */
-void qmc__oct_decode(uint32_t code, float v[3]);
+/* Decode to a unit vector. Branch-free (the fold of the lower half is a
+ * select): the queries decode every photon they hand to a visitor. */
+static inline void qmc__oct_decode(uint32_t code, float v[3])
+{
+    const float step = 1.0f / 1023.0f;
+    float x = (float)((int32_t)(code & 0x7ffu) - 1023) * step;
+    float y = (float)((int32_t)(code >> 11 & 0x7ffu) - 1023) * step;
+    float ax = fabsf(x), ay = fabsf(y);
+    float z = 1.0f - ax - ay;
+    float fx = copysignf(1.0f - ay, x), fy = copysignf(1.0f - ax, y);
+    x = z < 0.0f ? fx : x;
+    y = z < 0.0f ? fy : y;
+    float inv = 1.0f / sqrtf(x * x + y * y + z * z);
+    v[0] = x * inv;
+    v[1] = y * inv;
+    v[2] = z * inv;
+}
 
 /* Decode photon i of the map (any mode). */
-void qmc__pm_decode(const qmc_photonmap *m, size_t i, qmc_photon *p);
+static inline void qmc__pm_decode(const qmc_photonmap *m, size_t i,
+                                  qmc_photon *p)
+{
+    const qmc__pm_node *nd = &m->nodes[i];
+    memcpy(p->pos, nd->pos, sizeof p->pos);
+    if (m->mode == QMC_PHOTONMAP_COMPACT) {
+        qmc__oct_decode(nd->meta >> QMC__PM_DIR_SHIFT, p->dir);
+        qmc__rgbe_decode(m->rgbe[i], p->power);
+        p->flags = nd->meta >> QMC__PM_FLAGS_SHIFT & QMC_PHOTON_COMPACT_FLAGS;
+    } else {
+        const qmc__pm_full *f = &m->full[i];
+        memcpy(p->dir, f->dir, sizeof p->dir);
+        memcpy(p->power, f->power, sizeof p->power);
+        p->flags = f->flags;
+    }
+}
 
 /* Internal allocation of the arrays for `capacity` photons, keeping the
  * first `count`. On failure the map is unchanged. */
