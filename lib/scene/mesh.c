@@ -807,12 +807,15 @@ static qmc_status plan_generate(plan *P)
                     break;
             }
         }
-        if (coarse) {
-            int added;
+        int added;
+        if (coarse && P->kind[i] == PIECE_TRIS) /* as triangulated above */
+            st = qmc__scene_emit_triangulated(
+                d, it->material, pts, nrm, it->count, P->tri + 3 * P->tri0[i],
+                P->tri0[i + 1] - P->tri0[i], face, 0, &added);
+        else if (coarse)
             st = qmc__scene_emit_polygon(d, it->material, pts, nrm, it->u.f.n,
                                          P->holes, it->u.f.nholes, face, 0,
                                          &added);
-        }
         if (st != QMC_OK)
             return st;
         d->nface++;

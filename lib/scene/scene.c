@@ -305,12 +305,24 @@ qmc_status qmc__scene_emit_polygon(qmc_scene *s, uint32_t material,
     if (qmc__grow(&s->alloc, (void **)&s->scratch_tri, &s->cap_scratch_tri,
                   3 * maxt, sizeof(uint32_t), 0))
         return QMC_ERR_OUT_OF_MEMORY;
-    qmc_status st = reserve(s, total, maxt, 1);
+    size_t ntri = 0;
+    qmc_status st =
+        qmc__triangulate(s, pts, n, hole_counts, nholes, s->scratch_tri, &ntri);
     if (st != QMC_OK)
         return st;
-    size_t ntri = 0;
-    st =
-        qmc__triangulate(s, pts, n, hole_counts, nholes, s->scratch_tri, &ntri);
+    return qmc__scene_emit_triangulated(s, material, pts, nrm, total,
+                                        s->scratch_tri, ntri, face, warn,
+                                        added);
+}
+
+qmc_status qmc__scene_emit_triangulated(qmc_scene *s, uint32_t material,
+                                        const double *pts, const double *nrm,
+                                        size_t total, const uint32_t *tri,
+                                        size_t ntri, uint32_t face, int warn,
+                                        int *added)
+{
+    *added = 0;
+    qmc_status st = reserve(s, total, ntri, 1);
     if (st != QMC_OK)
         return st;
     size_t v0 = s->nv, t0 = s->nt;
@@ -324,7 +336,7 @@ qmc_status qmc__scene_emit_polygon(qmc_scene *s, uint32_t material,
     for (size_t t = 0; t < ntri; t++) {
         uint32_t tt[3];
         for (int k = 0; k < 3; k++)
-            tt[k] = (uint32_t)(v0 + s->scratch_tri[3 * t + k]);
+            tt[k] = (uint32_t)(v0 + tri[3 * t + k]);
         double c[3];
         tri_cross(s->xyz, tt, c);
         if (c[0] == 0.0 && c[1] == 0.0 && c[2] == 0.0)

@@ -112,6 +112,14 @@ qmc_status qmc__scene_emit_polygon(qmc_scene *s, uint32_t material,
                                    size_t nholes, uint32_t face, int warn,
                                    int *added);
 
+/* The second half of qmc__scene_emit_polygon: the polygon's `total`
+ * points and its triangulation tri (ntri triangles of local indices). */
+qmc_status qmc__scene_emit_triangulated(qmc_scene *s, uint32_t material,
+                                        const double *pts, const double *nrm,
+                                        size_t total, const uint32_t *tri,
+                                        size_t ntri, uint32_t face, int warn,
+                                        int *added);
+
 /* Number of segments of at most `size` along `len` (1 for len <= size or
  * size 0; 0 when more than QMC__MAX_CELLS would be needed). */
 #define QMC__MAX_CELLS 65536u

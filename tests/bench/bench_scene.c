@@ -6,10 +6,17 @@
  * looks like a number with strtod (what any loader must at least do).
  * The baseline is given for single-file scenes only.
  *
- *   bench_scene [--repeat R] [--markdown] [FILE.mgf ...]
+ * Then the re-meshing table: qmc_scene_remesh of each scene at max_edge =
+ * 5 %, 2 % and 1 % of its bounding box diagonal (conforming, and per face
+ * only), median thread CPU time of --repeat runs, next to the load time of
+ * the same scene measured in the same run (CPU time too).
+ *
+ *   bench_scene [--repeat R] [--markdown] [--no-load] [--no-remesh]
+ *               [FILE.mgf ...]
  *
  * Without files: the scenes of examples/scenes and, when present, of the
- * shared test data (../shared/scenes).
+ * shared test data (../shared/scenes); the re-meshing table then covers
+ * the Cornell box, the office and soda.
  */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
@@ -68,9 +75,111 @@ static double baseline(const char *path, size_t *bytes, int *has_include)
     return bench_now() - t0;
 }
 
+/* Median CPU time of `repeat` re-meshes of s at relative_edge rel; the
+ * last result's info in *out. -1 on failure. */
+static double time_remesh(const qmc_scene *s, double rel, int conforming,
+                          int repeat, qmc_scene_info *out)
+{
+    double *t = malloc(sizeof(double) * (size_t)repeat);
+    qmc_scene_mesh_options o;
+    qmc_scene_mesh_options_default(&o);
+    o.relative_edge = rel;
+    o.conforming = conforming;
+    for (int r = 0; r < repeat; r++) {
+        qmc_scene *m = NULL;
+        double t0 = bench_cpu_now();
+        qmc_status st = qmc_scene_remesh(s, &o, &m);
+        t[r] = bench_cpu_now() - t0;
+        if (st != QMC_OK) {
+            fprintf(stderr, "remesh: %s\n", qmc_status_string(st));
+            free(t);
+            return -1;
+        }
+        memset(out, 0, sizeof *out);
+        out->struct_size = sizeof *out;
+        qmc_scene_get_info(m, out);
+        qmc_scene_destroy(m);
+    }
+    double med = bench_median(t, repeat);
+    free(t);
+    return med;
+}
+
+static int remesh_table(const char **files, int nf, int repeat, int md)
+{
+    printf("\n# qmc_scene_remesh: max_edge = a fraction of the bounding box "
+           "diagonal; median thread CPU time of %d runs; 'load' is the MGF "
+           "load of the same scene (CPU time, same run); elements 'per face' "
+           "with conforming = 0\n",
+           repeat);
+    if (md)
+        printf("| scene | faces | fraction | max_edge (m) | elements | "
+               "triangles | per face | remesh (ms) | per face (ms) | load "
+               "(ms) | remesh / load | ns per element |\n"
+               "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    else
+        printf("%-30s %7s %6s %9s %9s %9s %9s %9s %9s %9s %7s %8s\n",
+               "scene", "faces", "frac", "edge_m", "elements", "triangles",
+               "perface", "remesh_ms", "pf_ms", "load_ms", "ratio",
+               "ns_elem");
+    int bad = 0;
+    static const double fr[] = {0.05, 0.02, 0.01};
+    for (int i = 0; i < nf; i++) {
+        double *tl = malloc(sizeof(double) * (size_t)repeat);
+        qmc_scene *s = NULL;
+        for (int r = 0; r < repeat; r++) {
+            qmc_scene_destroy(s);
+            s = NULL;
+            double t0 = bench_cpu_now();
+            qmc_status st = qmc_scene_load_mgf(&s, files[i], NULL);
+            tl[r] = bench_cpu_now() - t0;
+            if (st != QMC_OK) {
+                bad = 1;
+                break;
+            }
+        }
+        if (!s) {
+            free(tl);
+            continue;
+        }
+        double load = bench_median(tl, repeat) * 1e3;
+        free(tl);
+        qmc_scene_info si = {.struct_size = sizeof si};
+        qmc_scene_get_info(s, &si);
+        const char *name = strstr(files[i], "/scenes/");
+        name = name ? name + 8 : files[i];
+        for (int k = 0; k < 3; k++) {
+            qmc_scene_info a, b;
+            double tb = time_remesh(s, fr[k], 0, repeat, &b);
+            double ta = time_remesh(s, fr[k], 1, repeat, &a);
+            if (ta < 0 || tb < 0) {
+                bad = 1;
+                continue;
+            }
+            ta *= 1e3;
+            tb *= 1e3;
+            double ns = ta * 1e6 / (double)a.element_count;
+            if (md)
+                printf("| `%s` | %zu | %g | %.4g | %zu | %zu | %zu | %.2f | "
+                       "%.2f | %.2f | %.2f | %.0f |\n",
+                       name, si.face_count, fr[k], a.mesh_max_edge,
+                       a.element_count, a.triangle_count, b.element_count, ta,
+                       tb, load, ta / load, ns);
+            else
+                printf("%-30s %7zu %6g %9.4g %9zu %9zu %9zu %9.2f %9.2f "
+                       "%9.2f %7.2f %8.0f\n",
+                       name, si.face_count, fr[k], a.mesh_max_edge,
+                       a.element_count, a.triangle_count, b.element_count, ta,
+                       tb, load, ta / load, ns);
+        }
+        qmc_scene_destroy(s);
+    }
+    return bad;
+}
+
 int main(int argc, char **argv)
 {
-    int repeat = 7, md = 0;
+    int repeat = 7, md = 0, do_load = 1, do_remesh = 1;
     const char *files[64];
     int nf = 0;
     for (int i = 1; i < argc; i++) {
@@ -78,12 +187,22 @@ int main(int argc, char **argv)
             repeat = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--markdown"))
             md = 1;
+        else if (!strcmp(argv[i], "--no-load"))
+            do_load = 0;
+        else if (!strcmp(argv[i], "--no-remesh"))
+            do_remesh = 0;
         else if (nf < 64)
             files[nf++] = argv[i];
     }
     if (repeat < 1 || repeat > 1000)
         repeat = 7;
     static char paths[32][1024];
+    const char *rfiles[64];
+    int nrf = 0;
+    if (nf) {
+        for (int i = 0; i < nf; i++)
+            rfiles[nrf++] = files[i];
+    }
     if (nf == 0) {
         static const char *ex[] = {"cbox.mgf", "furnace.mgf", "gallery.mgf",
                                    "examp1.mgf", "blinds20c.mgf"};
@@ -109,9 +228,17 @@ int main(int argc, char **argv)
                 continue;
             fclose(f);
             files[nf] = paths[nf];
+            if (strstr(sh[i], "cbox") || strstr(sh[i], "office") ||
+                strstr(sh[i], "soda"))
+                rfiles[nrf++] = paths[nf];
             nf++;
         }
+        if (nrf == 0) /* no shared data: the shipped Cornell box */
+            rfiles[nrf++] = paths[0];
     }
+    int bad = 0;
+    if (!do_load)
+        goto remesh;
     printf("# MGF loader: default options (5 divisions per quarter circle), "
            "median of %d loads\n",
            repeat);
@@ -127,7 +254,6 @@ int main(int argc, char **argv)
         printf("%-34s %9s %8s %5s %6s %12s %12s %7s %5s %9s %9s %6s\n", "scene",
                "triangles", "elements", "mats", "emit", "flux_lm", "total_lm",
                "effects", "warn", "load_ms", "base_ms", "ratio");
-    int bad = 0;
     for (int i = 0; i < nf; i++) {
         double *t = malloc(sizeof(double) * (size_t)repeat);
         double *tb = malloc(sizeof(double) * (size_t)repeat);
@@ -200,5 +326,8 @@ int main(int argc, char **argv)
         free(t);
         free(tb);
     }
+remesh:
+    if (do_remesh)
+        bad |= remesh_table(rfiles, nrf, repeat, md);
     return bad;
 }
