@@ -135,7 +135,7 @@ void qmc_seq_destroy(qmc_seq *s)
     qmc__free(&a, s->sobol_key52);
     qmc__free(&a, s->eicg_a);
     qmc__free(&a, s->eicg_b);
-    qmc__free(&a, s->sobol_dir52_mem);
+    qmc__free(&a, s->sobol_pair52_mem);
     qmc__free(&a, s->cursor_mem);
     qmc__free(&a, s);
 }

@@ -191,7 +191,7 @@ struct qmc_seq {
     uint64_t max_index;
     unsigned dims;
     unsigned sobol_stride; /* dims rounded up to a multiple of 4         */
-    uint64_t *sobol_dir52; /* direction numbers >> 12 (not Owen)         */
+    uint64_t *sobol_pair52; /* (D_0 ^ D_c) >> 12 by row c (not Owen)     */
 
     qmc__alloc alloc;
     const qmc__seq_ops *ops;
@@ -225,7 +225,7 @@ struct qmc_seq {
     uint64_t *sobol_dir;  /* 64 x stride, [bit][dim]                     */
     uint64_t *sobol_key;  /* per dim: XOR mask or Owen seed              */
     uint64_t *sobol_key52; /* the same >> 12 (not Owen)                  */
-    void *sobol_dir52_mem; /* the block sobol_dir52 is aligned in        */
+    void *sobol_pair52_mem; /* the block sobol_pair52 is aligned in     */
 
     /* EICG */
     uint64_t *eicg_a, *eicg_b;

@@ -95,16 +95,28 @@ static void sobol_point(const qmc_seq *s, uint64_t i, unsigned first,
     }
 }
 
-/* The cursor: stride words (the padding lanes are stepped with the
- * padding of the rows, zeros, and never written out). */
+/* The cursor. Owen: the raw values v of point i, stride words. Shifted
+ * (unscrambled, digit-shifted): two slots of stride words, slot i & 1
+ * holding point i and the other point i+1, so that a step writes point
+ * i and turns its slot into point i+2 = point i ^ D_ctz(i+1) ^ D_ctz(i+2):
+ * the chain of a coordinate through memory then spans two calls, not
+ * one (a store forwarded to the next call's load is the slow part of a
+ * step). One of i+1, i+2 is odd, its row is D_0, so the two rows are one
+ * row of sobol_pair52 (see pair_row). The padding lanes stay 0 and are
+ * never written out. */
 static size_t sobol_cursor_bytes(const qmc_seq *s)
 {
-    return (size_t)s->sobol_stride * sizeof(uint64_t);
+    return (size_t)(cursor_is_shifted(s) ? 2 : 1) * s->sobol_stride *
+           sizeof(uint64_t);
 }
 
-static void sobol_cursor_seek(const qmc_seq *s, void *c, uint64_t i)
+static uint64_t *slot(const qmc_seq *s, void *c, uint64_t i)
 {
-    uint64_t *v = c;
+    return (uint64_t *)c + (size_t)(i & 1) * s->sobol_stride;
+}
+
+static void raw_point(const qmc_seq *s, uint64_t i, uint64_t *v)
+{
     const uint64_t g = i ^ (i >> 1);
     memset(v, 0, s->dims * sizeof *v);
     for (uint64_t bits = g; bits; bits &= bits - 1) {
@@ -113,9 +125,6 @@ static void sobol_cursor_seek(const qmc_seq *s, void *c, uint64_t i)
         for (unsigned d = 0; d < s->dims; d++)
             v[d] ^= row[d];
     }
-    if (cursor_is_shifted(s))
-        for (unsigned d = 0; d < s->dims; d++)
-            v[d] = ((v[d] >> 12) | SOBOL_ONE_BITS) ^ s->sobol_key52[d];
 }
 
 static const uint64_t *gray_row(const qmc_seq *s, uint64_t i)
@@ -123,29 +132,50 @@ static const uint64_t *gray_row(const qmc_seq *s, uint64_t i)
     return s->sobol_dir + (size_t)__builtin_ctzll(i + 1) * s->sobol_stride;
 }
 
-/* The same row, shifted (see cursor_is_shifted). */
-static const uint64_t *gray_row52(const qmc_seq *s, uint64_t i)
+static void sobol_cursor_seek(const qmc_seq *s, void *c, uint64_t i)
 {
-    return s->sobol_dir52 + (size_t)__builtin_ctzll(i + 1) * s->sobol_stride;
+    if (!cursor_is_shifted(s)) {
+        raw_point(s, i, c);
+        return;
+    }
+    uint64_t *a = slot(s, c, i), *b = slot(s, c, i + 1);
+    raw_point(s, i, a);
+    const uint64_t *row = i != UINT64_MAX ? gray_row(s, i) : NULL;
+    for (unsigned d = 0; d < s->dims; d++) {
+        uint64_t next = row ? a[d] ^ row[d] : 0; /* no point 2^64 */
+        a[d] = ((a[d] >> 12) | SOBOL_ONE_BITS) ^ s->sobol_key52[d];
+        b[d] = ((next >> 12) | SOBOL_ONE_BITS) ^ s->sobol_key52[d];
+    }
+}
+
+/* The row taking point i to point i+2 in a shifted cursor:
+ * D_ctz(e) ^ D_0 (shifted), e = the even one of i+1 and i+2, that is
+ * (i+2) with bit 0 cleared. e = 0 (i >= 2^64 - 2: there is no point
+ * i+2) reads row 63, and the slot it steps is never written out. */
+static inline const uint64_t *pair_row(const qmc_seq *s, uint64_t i)
+{
+    uint64_t e = ((i + 2) & ~UINT64_C(1)) | (UINT64_C(1) << 63);
+    return s->sobol_pair52 + (size_t)__builtin_ctzll(e) * s->sobol_stride;
 }
 
 /* Gray code: point i+1 differs from point i by the direction numbers of
  * the lowest set bit of i+1. This is the general step (any scrambling);
- * unscrambled and digit-shifted cursors take sobol_step_* below. */
+ * unscrambled and digit-shifted cursors take sobol_steps_* below. */
 static void sobol_cursor_next(const qmc_seq *s, void *c, uint64_t i,
                               int advance, double *x)
 {
-    uint64_t *v = c;
     if (cursor_is_shifted(s)) {
+        uint64_t *w = slot(s, c, i);
         for (unsigned d = 0; d < s->dims; d++)
-            x[d] = shifted_to_unit(v[d]);
+            x[d] = shifted_to_unit(w[d]);
         if (advance) {
-            const uint64_t *row = gray_row52(s, i);
+            const uint64_t *row = pair_row(s, i);
             for (unsigned d = 0; d < s->dims; d++)
-                v[d] ^= row[d];
+                w[d] ^= row[d];
         }
         return;
     }
+    uint64_t *v = c;
     write_point(s, v, 0, s->dims, x);
     if (!advance)
         return;
@@ -159,10 +189,10 @@ static void sobol_cursor_next(const qmc_seq *s, void *c, uint64_t i,
 static void sobol_steps_generic(const qmc_seq *s, void *cursor, uint64_t i,
                                 size_t count, double *restrict x)
 {
-    uint64_t *restrict w = cursor;
     const unsigned n = s->dims;
     for (size_t k = 0; k < count; k++, i++, x += n) {
-        const uint64_t *restrict row = gray_row52(s, i);
+        uint64_t *restrict w = slot(s, cursor, i);
+        const uint64_t *restrict row = pair_row(s, i);
         for (unsigned d = 0; d < n; d++) {
             x[d] = shifted_to_unit(w[d]);
             w[d] ^= row[d];
@@ -226,7 +256,7 @@ sobol_steps_avx2(const qmc_seq *s, void *cursor, uint64_t i, size_t count,
                  double *x)
 {
     for (size_t k = 0; k < count; k++, i++, x += s->dims)
-        sobol_step_avx2(cursor, gray_row52(s, i), s->dims, x);
+        sobol_step_avx2(slot(s, cursor, i), pair_row(s, i), s->dims, x);
 }
 
 /* The whole of qmc_seq_next: one call, the step inlined; every field it
@@ -237,7 +267,7 @@ sobol_next_avx2(qmc_seq *s, double *x)
     uint64_t i = s->cursor_index;
     if (i >= s->max_index)
         return qmc__seq_next_general(s, x);
-    sobol_step_avx2(s->cursor, gray_row52(s, i), s->dims, x);
+    sobol_step_avx2(slot(s, s->cursor, i), pair_row(s, i), s->dims, x);
     s->cursor_index = i + 1;
     return QMC_OK;
 }
@@ -300,18 +330,21 @@ qmc_status qmc__sobol_init(qmc_seq *s)
     s->max_index = UINT64_MAX;
     s->ops = &sobol_ops;
     if (cursor_is_shifted(s)) {
-        size_t cells = (size_t)64 * s->sobol_stride;
-        void *dir52;
-        s->sobol_dir52_mem = qmc__aligned_calloc(
-            &s->alloc, cells * sizeof *s->sobol_dir52, &dir52);
-        s->sobol_dir52 = dir52;
+        const size_t stride = s->sobol_stride, cells = (size_t)64 * stride;
+        void *pair;
+        s->sobol_pair52_mem = qmc__aligned_calloc(
+            &s->alloc, cells * sizeof *s->sobol_pair52, &pair);
+        s->sobol_pair52 = pair;
         s->sobol_key52 =
-            qmc__malloc(&s->alloc, s->sobol_stride * sizeof *s->sobol_key52);
-        if (!s->sobol_dir52_mem || !s->sobol_key52)
+            qmc__malloc(&s->alloc, stride * sizeof *s->sobol_key52);
+        if (!s->sobol_pair52_mem || !s->sobol_key52)
             return QMC_ERR_OUT_OF_MEMORY;
-        for (size_t k = 0; k < cells; k++)
-            s->sobol_dir52[k] = s->sobol_dir[k] >> 12;
-        for (unsigned d = 0; d < s->sobol_stride; d++)
+        /* row c >= 1: (D_0 ^ D_c) >> 12; row 0 is never read */
+        for (size_t c = 1; c < 64; c++)
+            for (size_t d = 0; d < stride; d++)
+                s->sobol_pair52[c * stride + d] =
+                    (s->sobol_dir[d] ^ s->sobol_dir[c * stride + d]) >> 12;
+        for (unsigned d = 0; d < stride; d++)
             s->sobol_key52[d] = s->sobol_key[d] >> 12;
     }
     if (s->scramble != QMC_SCRAMBLE_OWEN) {
