@@ -3,7 +3,8 @@
  *
  * scene.h: the scene of the radiance equation. The surface S as triangles
  * in one vertex/index array (the ray caster's input), grouped into surface
- * elements A_k (one polygon = one element), the materials (Ward's rho_d,
+ * elements A_k (one polygon = one element, or meshed to a chosen
+ * resolution: qmc_scene_remesh), the materials (Ward's rho_d,
  * rho_s, alpha as RGB, emission L0, sides, transmission), the emitters with
  * their power, bounds, and a loader for Greg Ward's Materials and Geometry
  * Format (MGF 2.0) with file:line:column errors.
@@ -155,7 +156,8 @@ QMC_API qmc_status qmc_scene_add_triangles(qmc_scene *s, uint32_t material,
 
 /* Add one planar polygon (n >= 3 vertices of xyz, counter-clockwise seen
  * from the front, convex or concave, optional normals) as ONE element,
- * triangulated by ear clipping. holes: NULL, or nholes loops given as
+ * triangulated by ear clipping (meshed by qmc_scene_finish when
+ * options.element_size > 0; kept as an original face for re-meshing). holes: NULL, or nholes loops given as
  * hole_counts[h] vertices each, following the outer loop in xyz (and in
  * normals): each hole clockwise seen from the front. n counts the outer
  * loop only. A polygon of zero area is dropped with a warning and gives
