@@ -3446,6 +3446,13 @@ static void remesh_failures_and_threads(void **state)
     long calls = t.calls - c0;
     assert_true(calls > 10);
     qmc_scene_info ri = info_of(ref);
+    /* the warnings come along, counted and kept */
+    assert_true(info_of(s).warning_count > 0);
+    assert_int_equal(ri.warning_count, info_of(s).warning_count);
+    assert_int_equal(qmc_scene_warning_kept(ref), qmc_scene_warning_kept(s));
+    for (size_t w = 0; w < qmc_scene_warning_kept(s); w++)
+        assert_string_equal(qmc_scene_warning(ref, w)->message,
+                            qmc_scene_warning(s, w)->message);
     qmc_scene_destroy(ref);
     assert_int_equal(t.live, live);
     for (long n = 1; n <= calls + 1; n++) {

@@ -244,37 +244,14 @@ static qmc_status add_slot(plan *P, uint32_t a, uint32_t b, size_t item)
     return QMC_OK;
 }
 
-static uint64_t hash_fpos(const float *p)
-{
-    uint32_t u[3];
-    memcpy(u, p, sizeof u);
-    for (int k = 0; k < 3; k++)
-        if ((u[k] & 0x7fffffffu) == 0)
-            u[k] = 0; /* -0 == +0 */
-    return qmc__hash3(u[0], u[1], u[2]);
-}
-
-static int fpos_eq(const float *p, const float *q)
-{
-    return p[0] == q[0] && p[1] == q[1] && p[2] == q[2];
-}
-
-static int flex_less(const float *p, const float *q)
-{
-    if (p[0] != q[0])
-        return p[0] < q[0];
-    if (p[1] != q[1])
-        return p[1] < q[1];
-    return p[2] < q[2];
-}
-
 /* End points of slot k, smaller first. */
 static void slot_ends(const plan *P, size_t k, const float **lo,
                       const float **hi)
 {
     const float *a = P->src->fpts + 3 * (size_t)P->sl[k].a,
                 *b = P->src->fpts + 3 * (size_t)P->sl[k].b;
-    if (flex_less(b, a)) {
+    double da[3] = {a[0], a[1], a[2]}, db[3] = {b[0], b[1], b[2]};
+    if (lex_less(db, da)) {
         const float *t = a;
         a = b;
         b = t;
@@ -302,7 +279,7 @@ static qmc_status tie_equal_edges(plan *P, int conforming)
     for (size_t k = 0; k < P->ns; k++) {
         const float *lo, *hi;
         slot_ends(P, k, &lo, &hi);
-        uint64_t h = qmc__hash3(hash_fpos(lo), hash_fpos(hi),
+        uint64_t h = qmc__hash3(qmc__hash_fpos(lo), qmc__hash_fpos(hi),
                                 conforming ? 0 : (uint64_t)P->sl[k].item + 1);
         size_t at = (size_t)h & (cap - 1);
         for (;;) {
@@ -313,7 +290,7 @@ static qmc_status tie_equal_edges(plan *P, int conforming)
             }
             const float *lo2, *hi2;
             slot_ends(P, o, &lo2, &hi2);
-            if (fpos_eq(lo, lo2) && fpos_eq(hi, hi2) &&
+            if (qmc__fpos_eq(lo, lo2) && qmc__fpos_eq(hi, hi2) &&
                 (conforming || P->sl[o].item == P->sl[k].item)) {
                 unite(P->root, (uint32_t)k, o);
                 break;

@@ -578,7 +578,7 @@ typedef struct {
     int32_t count, dir;
 } edge_rec;
 
-static uint64_t hash_pos(const float *p)
+uint64_t qmc__hash_fpos(const float *p)
 {
     uint32_t u[3];
     memcpy(u, p, sizeof u);
@@ -588,10 +588,12 @@ static uint64_t hash_pos(const float *p)
     return qmc__hash3(u[0], u[1], u[2]);
 }
 
-static int pos_eq(const float *p, const float *q)
+int qmc__fpos_eq(const float *p, const float *q)
 {
     return p[0] == q[0] && p[1] == q[1] && p[2] == q[2];
 }
+#define hash_pos qmc__hash_fpos
+#define pos_eq qmc__fpos_eq
 
 /* Closed: every edge (vertices matched by exact position) is used by
  * exactly two triangles walking it in opposite directions. Hash tables,

@@ -120,6 +120,10 @@ qmc_status qmc__scene_emit_triangulated(qmc_scene *s, uint32_t material,
                                         size_t ntri, uint32_t face, int warn,
                                         int *added);
 
+/* Hash of a float position (-0 and +0 alike), and exact equality. */
+uint64_t qmc__hash_fpos(const float *p);
+int qmc__fpos_eq(const float *p, const float *q);
+
 /* Number of segments of at most `size` along `len` (1 for len <= size or
  * size 0; 0 when more than QMC__MAX_CELLS would be needed). */
 #define QMC__MAX_CELLS 65536u
