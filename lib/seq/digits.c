@@ -237,16 +237,14 @@ static unsigned digit_coords(const qmc_seq *s)
     return s->dims - s->first_digit_coord;
 }
 
-/* R of an unscrambled coordinate for i < b^K: digits taken c at a time
- * through the table when there is one; base 2 by reversing the bits. */
+/* The digits k.. of an unscrambled coordinate added to R, n = the index
+ * without its k lowest digits, i < b^K: c at a time through the table
+ * when there is one, then one by one. */
 static inline __attribute__((always_inline)) uint64_t
-unscrambled_R(const qmc__digit_dim *dd, uint64_t n)
+unscrambled_R_from(const qmc__digit_dim *dd, uint64_t n, uint32_t k,
+                   uint64_t R)
 {
     const uint32_t K = dd->nlow;
-    if (dd->base == 2)
-        return qmc__reverse_bits64(n) >> (64 - K);
-    uint64_t R = 0;
-    uint32_t k = 0;
     if (dd->chunk) {
         const uint32_t c = dd->chunk;
         while (n && k + c <= K) {
@@ -273,6 +271,82 @@ unscrambled_R(const qmc__digit_dim *dd, uint64_t n)
     }
     return R;
 }
+
+/* R of an unscrambled coordinate for i < b^K; base 2 by reversing the
+ * bits. */
+static inline __attribute__((always_inline)) uint64_t
+unscrambled_R(const qmc__digit_dim *dd, uint64_t n)
+{
+    if (dd->base == 2)
+        return qmc__reverse_bits64(n) >> (64 - dd->nlow);
+    return unscrambled_R_from(dd, n, 0, 0);
+}
+
+/* The first division of unscrambled_R, by B = b^c (c the chunk's digits,
+ * or 1 without a table): for random access it is done for many
+ * coordinates at once (halton_split_*), the rest digit by digit. */
+static inline const qmc__divider *split_divider(const qmc__digit_dim *dd)
+{
+    return dd->chunk ? &dd->chunk_div : &dd->div;
+}
+
+static inline __attribute__((always_inline)) uint64_t
+unscrambled_R_split(const qmc__digit_dim *dd, uint64_t i, uint64_t q,
+                    uint64_t r)
+{
+    if (dd->base == 2)
+        return qmc__reverse_bits64(i) >> (64 - dd->nlow);
+    if (!dd->chunk)
+        return unscrambled_R_from(dd, q, 1, r * dd->weight[0]);
+    const uint32_t c = dd->chunk;
+    return unscrambled_R_from(dd, q, c,
+                              (uint64_t)dd->chunk_rev[r] * dd->weight[c - 1]);
+}
+
+/* q[k], r[k] = i divided by the B of digit coordinate j0+k, k < n. */
+static void halton_split_generic(const qmc_seq *s, uint64_t i, unsigned j0,
+                                 unsigned n, uint64_t *q, uint64_t *r)
+{
+    for (unsigned k = 0; k < n; k++)
+        q[k] = qmc__divmod(split_divider(&s->dd[j0 + k]), i, &r[k]);
+}
+
+#if QMC__X86_DISPATCH
+/* The same four coordinates at a time in double (i < 2^52): q = the
+ * floor of i RN(1/B), within one of the quotient (the product's relative
+ * error is below 2^-52 and i/B < 2^52/B), r = i - qB exactly by a fused
+ * multiply-add (a small integer), then one correction either way. q and
+ * r (< 2^52) come back to integers as the mantissas of 2^52 + q. */
+__attribute__((target("avx2,fma"))) static void
+halton_split_avx2(const qmc_seq *s, uint64_t i, unsigned j0, unsigned n,
+                  uint64_t *restrict q, uint64_t *restrict r)
+{
+    const __m256d nd = _mm256_set1_pd((double)i), zero = _mm256_setzero_pd();
+    const __m256d one = _mm256_set1_pd(1.0), two52 = _mm256_set1_pd(0x1p52);
+    const __m256i magic = _mm256_set1_epi64x(0x4330000000000000LL);
+    const double *restrict B = s->halton_sB + j0, *restrict inv = s->halton_sinv + j0;
+    unsigned k = 0;
+    for (; k + 4 <= n; k += 4) {
+        __m256d b = _mm256_loadu_pd(B + k);
+        __m256d qq = _mm256_floor_pd(_mm256_mul_pd(nd, _mm256_loadu_pd(inv + k)));
+        __m256d rr = _mm256_fnmadd_pd(qq, b, nd);
+        __m256d lo = _mm256_cmp_pd(rr, zero, _CMP_LT_OQ);
+        rr = _mm256_add_pd(rr, _mm256_and_pd(lo, b));
+        qq = _mm256_sub_pd(qq, _mm256_and_pd(lo, one));
+        __m256d hi = _mm256_cmp_pd(rr, b, _CMP_GE_OQ);
+        rr = _mm256_sub_pd(rr, _mm256_and_pd(hi, b));
+        qq = _mm256_add_pd(qq, _mm256_and_pd(hi, one));
+        _mm256_storeu_si256(
+            (__m256i *)(void *)(q + k),
+            _mm256_xor_si256(_mm256_castpd_si256(_mm256_add_pd(qq, two52)), magic));
+        _mm256_storeu_si256(
+            (__m256i *)(void *)(r + k),
+            _mm256_xor_si256(_mm256_castpd_si256(_mm256_add_pd(rr, two52)), magic));
+    }
+    for (; k < n; k++)
+        q[k] = qmc__divmod(split_divider(&s->dd[j0 + k]), i, &r[k]);
+}
+#endif
 
 static double halton_coord(const qmc_seq *s, const qmc__digit_dim *dd,
                            uint64_t i)
@@ -333,15 +407,27 @@ static void halton_point(const qmc_seq *s, uint64_t i, unsigned first,
         /* every coordinate exact: the digits first, the quotients after,
          * side by side */
         enum { CHUNK = 64 };
-        uint64_t R[CHUNK];
+        uint64_t R[CHUNK], q[CHUNK], r[CHUNK];
         unsigned j = first;
         for (; j < first + count && j < s->first_digit_coord; j++)
             hammersley_first(s, i, x + (j - first));
         while (j < first + count) {
             unsigned n = first + count - j < CHUNK ? first + count - j : CHUNK;
             unsigned jd = j - s->first_digit_coord;
-            for (unsigned k = 0; k < n; k++)
-                R[k] = unscrambled_R(&s->dd[jd + k], i);
+            if (n < 4) { /* too few to share the divisions */
+                for (unsigned k = 0; k < n; k++)
+                    R[k] = unscrambled_R(&s->dd[jd + k], i);
+            } else {
+                s->halton_split(s, i, jd, n, q, r);
+                for (unsigned k = 0; k < n; k++) {
+                    const qmc__halton_ra *a = &s->halton_ra[jd + k];
+                    if (a->rev && q[k] < a->B) /* two chunks: no division */
+                        R[k] = a->rev[r[k]] * a->w1 + a->rev[q[k]] * a->w2;
+                    else
+                        R[k] = unscrambled_R_split(&s->dd[jd + k], i, q[k],
+                                                   r[k]);
+                }
+            }
             s->halton_assemble(s, R, jd, n, x + (j - first));
             j += n;
         }
@@ -716,7 +802,8 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
     }
     const size_t ng = groups4(n);
     size_t hot = ng * sizeof(qmc__halton_group) +
-                 lanes8(n) * (2 * sizeof(double) + sizeof(uint64_t));
+                 lanes8(n) * (4 * sizeof(double) + sizeof(uint64_t) +
+                              sizeof(qmc__halton_ra));
     void *start;
     s->halton_mem = qmc__aligned_calloc(&s->alloc,
                                         hot + table * sizeof(uint16_t), &start);
@@ -726,7 +813,10 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
     s->halton_grp = (qmc__halton_group *)(void *)p;
     s->halton_bK = (double *)(void *)(s->halton_grp + ng);
     s->halton_inv_bK = s->halton_bK + lanes8(n);
-    s->halton_bK_int = (uint64_t *)(void *)(s->halton_inv_bK + lanes8(n));
+    s->halton_sB = s->halton_inv_bK + lanes8(n);
+    s->halton_sinv = s->halton_sB + lanes8(n);
+    s->halton_bK_int = (uint64_t *)(void *)(s->halton_sinv + lanes8(n));
+    s->halton_ra = (qmc__halton_ra *)(void *)(s->halton_bK_int + lanes8(n));
     uint16_t *rev = (uint16_t *)(void *)(p + hot);
     for (unsigned j = 0; j < n; j++) {
         qmc__digit_dim *dd = &s->dd[j];
@@ -747,6 +837,8 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
         }
         if (j == 0 || dd->bK_int < s->halton_min_bK)
             s->halton_min_bK = dd->bK_int;
+        s->halton_sB[j] = (double)b; /* no table: digit by digit */
+        s->halton_sinv[j] = 1.0 / (double)b;
         uint64_t size;
         uint32_t c = chunk_digits(dd->base, &size);
         if (!c || s->scramble != QMC_SCRAMBLE_NONE)
@@ -754,6 +846,11 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
         dd->chunk = c;
         dd->chunk_div = qmc__divider_make(size);
         dd->chunk_rev = rev;
+        s->halton_sB[j] = (double)size;
+        s->halton_sinv[j] = 1.0 / (double)size;
+        /* 2c <= K: b^(2c) <= 4096^2 < 2^52 */
+        qmc__halton_ra ra = {rev, size, dd->weight[c - 1], dd->weight[2 * c - 1]};
+        s->halton_ra[j] = ra;
         for (uint64_t m = 0; m < size; m++) {
             uint64_t r = 0, q = m;
             for (uint32_t k = 0; k < c; k++) {
@@ -771,6 +868,7 @@ void qmc__halton_use_portable(qmc_seq *s)
 {
     s->halton_step = halton_step_generic;
     s->halton_assemble = halton_assemble_generic;
+    s->halton_split = halton_split_generic;
     s->next = NULL;
     if (s->steps)
         s->steps = halton_steps_unscrambled;
@@ -799,10 +897,12 @@ qmc_status qmc__halton_init(qmc_seq *s)
     s->ops = &halton_ops;
     s->halton_step = halton_step_generic;
     s->halton_assemble = halton_assemble_generic;
+    s->halton_split = halton_split_generic;
 #if QMC__X86_DISPATCH
     if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
         s->halton_step = halton_step_avx2;
         s->halton_assemble = halton_assemble_avx2;
+        s->halton_split = halton_split_avx2;
     }
 #endif
     if (s->scramble == QMC_SCRAMBLE_NONE) {

@@ -148,6 +148,14 @@ static inline double qmc__assemble(uint64_t R, double t, double bK)
 
 /* ---- the handle -------------------------------------------------------- */
 
+/* Unscrambled random access of a coordinate with a chunk table, for
+ * indices below B^2 = b^(2c): R = rev[i mod B] w_(c-1) + rev[i / B]
+ * w_(2c-1). rev NULL: no table (or base 2). */
+typedef struct qmc__halton_ra {
+    const uint16_t *rev;
+    uint64_t B, w1, w2;
+} qmc__halton_ra;
+
 /* The constants of the unscrambled Halton cursor step of coordinates
  * 4g .. 4g+3 side by side (w_k = b^(K-1-k)), so that the vector loop walks
  * one pointer; all 0 for coordinate 0 (base 2, stepped apart) but wrap,
@@ -205,6 +213,10 @@ struct qmc_seq {
      * cursor's loops run over plain arrays; and the chunk tables */
     void *halton_mem;
     double *halton_bK, *halton_inv_bK; /* b^K and its rounded reciprocal */
+    /* B = b^c, the first divisor of unscrambled random access (c digits
+     * of a chunk table, or 1), and RN(1/B) */
+    double *halton_sB, *halton_sinv;
+    struct qmc__halton_ra *halton_ra; /* per digit coordinate            */
     /* the constants of the unscrambled cursor step, four coordinates a
      * group (see qmc__halton_group) */
     struct qmc__halton_group *halton_grp;
@@ -213,6 +225,9 @@ struct qmc_seq {
     /* the unscrambled cursor step, chosen for the CPU at creation */
     void (*halton_step)(const struct qmc_seq *s, void *cursor, uint64_t i,
                         double *y);
+    /* q[k], r[k] = i / B and i mod B of digit coordinates j0.. */
+    void (*halton_split)(const struct qmc_seq *s, uint64_t i, unsigned j0,
+                         unsigned n, uint64_t *q, uint64_t *r);
     /* y[k] = R[k] / b^K of digit coordinates j0.. (random access) */
     void (*halton_assemble)(const struct qmc_seq *s, const uint64_t *R,
                             unsigned j0, unsigned n, double *y);
