@@ -3029,6 +3029,20 @@ static void remesh_cornell_and_furnace(void **state)
     assert_true(mi.element_count < 8 * ci.total_area / 0.002);
     check_conforming(cb, m);
     qmc_scene_destroy(m);
+    /* both bounds at once: both are met; at 0.03 m the edge bound
+     * alone already keeps every element under 0.002 m^2 */
+    o.max_edge = 0.03;
+    m = remesh_ok(cb, &o);
+    check_mesh(cb, m, 0.03, 0.002, 1);
+    qmc_scene *me = remesh_edge(cb, 0.03, 1);
+    assert_int_equal(info_of(m).element_count, info_of(me).element_count);
+    qmc_scene_destroy(me);
+    qmc_scene_destroy(m);
+    o.max_edge = 0.2;
+    m = remesh_ok(cb, &o);
+    check_mesh(cb, m, 0.2, 0.002, 1);
+    assert_true(info_of(m).element_count >= mi.element_count);
+    qmc_scene_destroy(m);
     /* relative_edge is max_edge = fraction of the bounds' diagonal */
     double d[3] = {(double)ci.bounds_max[0] - ci.bounds_min[0],
                    (double)ci.bounds_max[1] - ci.bounds_min[1],
