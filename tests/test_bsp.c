@@ -1167,6 +1167,65 @@ static void boundary_rays_hit_the_far_face(void **state)
     }
 }
 
+/* The any-hit query tries the largest triangles first (the occluder
+ * list): in a room of 12 big wall triangles with small ones inside, both
+ * queries must still agree with each other and with the reference on
+ * every ray, with and without interval ends that stop short of the
+ * walls. */
+static void room_with_big_occluders(void **state)
+{
+    (void)state;
+    scene room = grid_box(1);
+    scene inner = soup(71, 2000, 0.05f, 1.6f, -0.8f);
+    scene s;
+    s.nverts = room.nverts + inner.nverts;
+    s.ntris = room.ntris + inner.ntris;
+    s.xyz = malloc(3 * s.nverts * sizeof(float));
+    s.tri = malloc(3 * s.ntris * sizeof(uint32_t));
+    assert_true(s.xyz && s.tri);
+    memcpy(s.xyz, inner.xyz, 3 * inner.nverts * sizeof(float));
+    memcpy(s.xyz + 3 * inner.nverts, room.xyz, 3 * room.nverts * sizeof(float));
+    memcpy(s.tri, inner.tri, 3 * inner.ntris * sizeof(uint32_t));
+    for (size_t i = 0; i < 3 * room.ntris; i++)
+        s.tri[3 * inner.ntris + i] = room.tri[i] + (uint32_t)inner.nverts;
+    qmc_bsp *t = build(&s, NULL);
+    /* the twelve walls and nothing else are on the list */
+    assert_int_equal(t->nbig, 12);
+    for (uint32_t i = 0; i < t->nbig; i++)
+        assert_true(t->big[i].prim >= inner.ntris);
+    qmc_bsp_destroy(t);
+    check_scene(&s, NULL, 72, env_count("QMC_BSP_RAYS", QMC_RAYS(100000)),
+                0.9);
+    /* from inside, towards the walls: every ray is occluded, and only up
+     * to the wall */
+    t = build(&s, NULL);
+    rng r = {73};
+    for (int i = 0; i < 20000; i++) {
+        qmc_ray ray;
+        for (int k = 0; k < 3; k++)
+            ray.org[k] = rndf(&r, -0.95f, 0.95f);
+        rnd_dir(&r, ray.dir);
+        ray.tnear = 0.0f;
+        ray.tfar = INFINITY;
+        qmc_hit h;
+        assert_int_equal(qmc_bsp_occluded(t, &ray), 1);
+        assert_int_equal(qmc_bsp_intersect(t, &ray, &h), 1);
+        ray.tfar = h.t * 0.999f;
+        qmc_hit h2;
+        int hit = qmc_bsp_intersect(t, &ray, &h2);
+        assert_int_equal(qmc_bsp_occluded(t, &ray), hit);
+        /* past a small triangle the walls are left; past a wall,
+         * nothing */
+        ray.tnear = h.t * 1.001f;
+        ray.tfar = INFINITY;
+        assert_int_equal(qmc_bsp_occluded(t, &ray), h.prim < inner.ntris);
+    }
+    qmc_bsp_destroy(t);
+    scene_free(&s);
+    scene_free(&inner);
+    scene_free(&room);
+}
+
 /* The unit normal at the hit, facing the side the ray came from. */
 static void facing_normal(const qmc_hit *h, const qmc_ray *r, float n[3])
 {
@@ -1716,6 +1775,7 @@ int main(void)
         cmocka_unit_test(degenerate_triangles_are_skipped),
         cmocka_unit_test(rays_parallel_to_axes),
         cmocka_unit_test(boundary_rays_hit_the_far_face),
+        cmocka_unit_test(room_with_big_occluders),
         cmocka_unit_test(closed_meshes_do_not_leak),
         cmocka_unit_test(offset_helper_avoids_self_hits),
         cmocka_unit_test(allocation_failures_are_clean),

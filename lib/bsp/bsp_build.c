@@ -15,6 +15,10 @@
 
 #include "bsp/bsp_internal.h"
 
+#ifndef BIG_SHARE
+#define BIG_SHARE (1.0 / 256.0)
+#endif
+
 /* Event types in their sort order at equal position. */
 enum { EV_END = 0, EV_PLANAR = 1, EV_START = 2 };
 /* Classification of a triangle against the chosen plane. */
@@ -611,6 +615,23 @@ static int tri_valid(const float *xyz, const uint32_t *ix)
     return c[0] != 0.0f || c[1] != 0.0f || c[2] != 0.0f;
 }
 
+/* Twice the area of a valid triangle, in double. */
+static double tri_area2(const float *xyz, const uint32_t *ix)
+{
+    double v[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++)
+            v[i][k] = xyz[3 * (size_t)ix[i] + k];
+    double e1[3], e2[3];
+    for (int k = 0; k < 3; k++) {
+        e1[k] = v[1][k] - v[0][k];
+        e2[k] = v[2][k] - v[0][k];
+    }
+    double c0 = e1[1] * e2[2] - e1[2] * e2[1], c1 = e1[2] * e2[0] - e1[0] * e2[2],
+           c2 = e1[0] * e2[1] - e1[1] * e2[0];
+    return sqrt(c0 * c0 + c1 * c1 + c2 * c2);
+}
+
 static void *shrink(const qmc__alloc *a, void *p, size_t n, size_t elem)
 {
     void *q = qmc__malloc(a, (n ? n : 1) * elem);
@@ -686,11 +707,24 @@ qmc_status qmc_bsp_create(qmc_bsp **out, const float *xyz, size_t nverts,
             goto fail;
         }
     }
+    /* the largest triangles, by twice their area, largest first */
+    double big_area[QMC__BSP_BIG];
+    uint32_t big_prim[QMC__BSP_BIG], nbig = 0;
     for (size_t i = 0; i < ntris; i++) {
         valid[i] = (uint8_t)tri_valid(xyz, tri + 3 * i);
         if (!valid[i]) {
             degenerate++;
             continue;
+        }
+        double a2 = tri_area2(xyz, tri + 3 * i);
+        if (nbig < QMC__BSP_BIG || a2 > big_area[nbig - 1]) {
+            uint32_t j = nbig < QMC__BSP_BIG ? nbig++ : nbig - 1;
+            for (; j > 0 && big_area[j - 1] < a2; j--) {
+                big_area[j] = big_area[j - 1];
+                big_prim[j] = big_prim[j - 1];
+            }
+            big_area[j] = a2;
+            big_prim[j] = (uint32_t)i;
         }
         for (int j = 0; j < 3; j++)
             for (int k = 0; k < 3; k++) {
@@ -833,6 +867,27 @@ qmc_status qmc_bsp_create(qmc_bsp **out, const float *xyz, size_t nverts,
 
     memcpy(t->bmin, bx, sizeof t->bmin);
     memcpy(t->bmax, bx + 3, sizeof t->bmax);
+    /* A random line through the root box meets a triangle with a
+     * probability of twice its area over the box's surface (Cauchy-
+     * Crofton): the occluder list keeps those above BIG_SHARE. */
+    {
+        double sa = box_area(bx);
+        for (uint32_t i = 0; i < nbig; i++) {
+            if (!(big_area[i] >= BIG_SHARE * sa))
+                break;
+            qmc__bsp_tri *g = &t->big[t->nbig++];
+            for (int j = 0; j < 3; j++)
+                memcpy(g->v + 3 * j,
+                       xyz + 3 * (size_t)tri[3 * (size_t)big_prim[i] + j],
+                       3 * sizeof(float));
+            g->prim = big_prim[i];
+            for (int r = 0; r < 9; r++)
+                t->bigsoa[r][i] = g->v[r];
+        }
+#if QMC__BSP_X86
+        t->big_avx2 = __builtin_cpu_supports("avx2") != 0;
+#endif
+    }
     qmc_bsp_stats *sp = &t->stats;
     sp->struct_size = sizeof *sp;
     sp->triangles = ntris;

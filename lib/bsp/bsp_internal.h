@@ -32,6 +32,18 @@ typedef struct qmc__bsp_tri {
 } qmc__bsp_tri;
 
 #define QMC__BSP_LEAF 3u
+#define QMC__BSP_BIG_SCALAR 8u
+#ifndef QMC__BSP_BIG
+#define QMC__BSP_BIG 32u /* a multiple of 8, at most 64 */
+#endif
+
+/* x86-64 with GCC or Clang: the occluder filter gets an AVX2 variant
+ * chosen at run time; elsewhere the portable loop is the only one. */
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define QMC__BSP_X86 1
+#else
+#define QMC__BSP_X86 0
+#endif
 /* Nodes, leaf sizes and references are indexed by 30 or 32 bits. */
 #define QMC__BSP_MAX_NODES ((size_t)1 << 30)
 #define QMC__BSP_MAX_LEAF ((size_t)1 << 30)
@@ -49,6 +61,18 @@ struct qmc_bsp {
     size_t nverts;
     float bmin[3];
     float bmax[3];
+    /* The largest triangles (at most QMC__BSP_BIG, each a sizeable
+     * share of the root box's area, largest first): the any-hit query
+     * tries them before the traversal, where they end most shadow rays
+     * of a room at once (walls, floors). Copies; they stay in the leaves
+     * too. Without AVX2 only the first QMC__BSP_BIG_SCALAR are tried. */
+    qmc__bsp_tri big[QMC__BSP_BIG];
+    uint32_t nbig;
+    int big_avx2; /* the AVX2 filter below may be used */
+    /* the same vertices laid out by coordinate (row 3 j + k: coordinate
+     * k of vertex j), lanes past nbig zero, for a filter that rules out
+     * eight of them at once */
+    float bigsoa[9][QMC__BSP_BIG];
     qmc_bsp_stats stats;
 };
 

@@ -11,6 +11,10 @@
 
 #include "bsp/bsp_internal.h"
 
+#if QMC__BSP_X86
+#include <immintrin.h>
+#endif
+
 /* Relative slack of the plane decisions: a child is skipped only when the
  * ray clearly misses it, so float rounding of the plane distances never
  * skips a cell the exact ray enters (about 8 ulps). */
@@ -172,6 +176,59 @@ static inline int tri_test(const rayx *x, const float *a, const float *b,
     return 1;
 }
 
+/* Which of the occluder list's triangles to try with tri_test: the
+ * first QMC__BSP_BIG_SCALAR here; with AVX2, all of them but those whose
+ * three float edge functions, computed exactly as in tri_test (no fused
+ * multiply-add), have opposite signs with none of them zero: tri_test
+ * rejects those too, whatever its double fallback and its t. Either way
+ * the answer is the same as without the list. */
+static uint64_t big_candidates(const qmc_bsp *t, const rayx *x)
+{
+    (void)x;
+    uint32_t n = t->nbig < QMC__BSP_BIG_SCALAR ? t->nbig : QMC__BSP_BIG_SCALAR;
+    return ((uint64_t)1 << n) - 1u;
+}
+
+#if QMC__BSP_X86
+__attribute__((target("avx2"))) static uint64_t
+big_candidates_avx2(const qmc_bsp *t, const rayx *x)
+{
+    const int kx = x->kx, ky = x->ky, kz = x->kz;
+    const __m256 ox = _mm256_set1_ps(x->org[kx]), oy = _mm256_set1_ps(x->org[ky]),
+                 oz = _mm256_set1_ps(x->org[kz]);
+    const __m256 sx = _mm256_set1_ps(x->sx), sy = _mm256_set1_ps(x->sy);
+    const __m256 zero = _mm256_setzero_ps();
+    uint64_t mask = 0;
+    for (uint32_t l = 0; l < t->nbig; l += 8) {
+        __m256 px[3], py[3];
+        for (int j = 0; j < 3; j++) {
+            const __m256 X = _mm256_sub_ps(_mm256_loadu_ps(&t->bigsoa[3 * j + kx][l]), ox);
+            const __m256 Y = _mm256_sub_ps(_mm256_loadu_ps(&t->bigsoa[3 * j + ky][l]), oy);
+            const __m256 Z = _mm256_sub_ps(_mm256_loadu_ps(&t->bigsoa[3 * j + kz][l]), oz);
+            px[j] = _mm256_sub_ps(X, _mm256_mul_ps(sx, Z));
+            py[j] = _mm256_sub_ps(Y, _mm256_mul_ps(sy, Z));
+        }
+        /* U = c x b, V = a x c, W = b x a (p x q = px qy - py qx) */
+        const __m256 U = _mm256_sub_ps(_mm256_mul_ps(px[2], py[1]), _mm256_mul_ps(py[2], px[1]));
+        const __m256 V = _mm256_sub_ps(_mm256_mul_ps(px[0], py[2]), _mm256_mul_ps(py[0], px[2]));
+        const __m256 W = _mm256_sub_ps(_mm256_mul_ps(px[1], py[0]), _mm256_mul_ps(py[1], px[0]));
+        const __m256 neg = _mm256_or_ps(_mm256_or_ps(_mm256_cmp_ps(U, zero, _CMP_LT_OQ),
+                                                     _mm256_cmp_ps(V, zero, _CMP_LT_OQ)),
+                                        _mm256_cmp_ps(W, zero, _CMP_LT_OQ));
+        const __m256 pos = _mm256_or_ps(_mm256_or_ps(_mm256_cmp_ps(U, zero, _CMP_GT_OQ),
+                                                     _mm256_cmp_ps(V, zero, _CMP_GT_OQ)),
+                                        _mm256_cmp_ps(W, zero, _CMP_GT_OQ));
+        const __m256 nul = _mm256_or_ps(_mm256_or_ps(_mm256_cmp_ps(U, zero, _CMP_EQ_OQ),
+                                                     _mm256_cmp_ps(V, zero, _CMP_EQ_OQ)),
+                                        _mm256_cmp_ps(W, zero, _CMP_EQ_OQ));
+        const uint32_t out = (uint32_t)_mm256_movemask_ps(
+            _mm256_andnot_ps(nul, _mm256_and_ps(neg, pos)));
+        mask |= (uint64_t)(~out & 0xffu) << l;
+    }
+    return t->nbig >= 64 ? mask : mask & (((uint64_t)1 << t->nbig) - 1u);
+}
+#endif
+
 typedef struct stack_entry {
     uint32_t node;
     float t0, t1;
@@ -316,6 +373,21 @@ int qmc_bsp_occluded(const qmc_bsp *t, const qmc_ray *r)
     if (!begin(t, r, &x, &t0, &t1))
         return 0;
     float bt, bu, bv;
+    if (t->nbig > 0) {
+        /* the occluder list first (see bsp_internal.h) */
+        uint64_t m;
+#if QMC__BSP_X86
+        m = t->big_avx2 ? big_candidates_avx2(t, &x) : big_candidates(t, &x);
+#else
+        m = big_candidates(t, &x);
+#endif
+        for (uint32_t i = 0; m; i++, m >>= 1) {
+            const float *g = t->big[i].v;
+            if ((m & 1u) &&
+                tri_test(&x, g, g + 3, g + 6, r->tnear, r->tfar, &bt, &bu, &bv))
+                return 1;
+        }
+    }
     const float *v = NULL;
     return traverse(t, &x, r->tnear, r->tfar, t0, t1, 1, &bt, &bu, &bv,
                     &v) != QMC_NO_HIT;
