@@ -681,6 +681,144 @@ static void simd_and_portable_steps_agree(void **state)
     }
 }
 
+/* Every dimension count from 1 to 130 (each way a last group of four can
+ * be partial, one and two blocks of 64 and more), the CPU's cursor steps
+ * against the portable ones and both against random access, from starts
+ * where carries pile up: past digit 1 and 2 in base 3 and 5, into the
+ * high digits (3^20, 5^13), at 2^32, at 2^52 (base 2 leaves its bit
+ * reversal, other bases get tails) and, for Sobol', where the two-slot
+ * cursor runs out at 2^64 - 1. */
+static void simd_and_portable_agree_in_every_dimension_count(void **state)
+{
+    (void)state;
+    const uint64_t p320 = UINT64_C(3486784401), p513 = UINT64_C(1220703125);
+    const uint64_t starts[] = {0,
+                               9 * 3 - 4,
+                               25 * 5 - 7,
+                               p320 - 9,
+                               p513 - 9,
+                               UINT64_C(0xffffffff) - 9,
+                               (UINT64_C(1) << 52) - 9,
+                               UINT64_MAX - 11};
+    const size_t nstarts = sizeof starts / sizeof starts[0];
+    enum { RUN = 24 };
+    double *x = malloc(130 * sizeof *x), *y = malloc(130 * sizeof *y);
+    double *z = malloc(130 * sizeof *z);
+    for (int variant = 0; variant < 4; variant++) {
+        qmc_seq_kind kind = variant == 0   ? QMC_SEQ_HALTON
+                            : variant == 1 ? QMC_SEQ_HAMMERSLEY
+                                           : QMC_SEQ_SOBOL;
+        qmc_scramble scr = variant == 3 ? QMC_SCRAMBLE_DIGIT_PERMUTATION
+                                        : QMC_SCRAMBLE_NONE;
+        uint64_t n = kind == QMC_SEQ_HAMMERSLEY ? UINT64_C(1) << 53 : 0;
+        for (unsigned d = 1; d <= 130; d++) {
+            qmc_seq *a = make(kind, d, scr, 9, n);
+            qmc_seq *b = make(kind, d, scr, 9, n);
+            qmc__seq_use_portable(b);
+            for (size_t t = 0; t < nstarts; t++) {
+                uint64_t first = starts[t];
+                if (first > qmc_seq_max_index(a) - (RUN - 1))
+                    first = qmc_seq_max_index(a) - (RUN - 1);
+                assert_int_equal(qmc_seq_seek(a, first), QMC_OK);
+                assert_int_equal(qmc_seq_seek(b, first), QMC_OK);
+                for (unsigned k = 0; k < RUN; k++) { /* first+RUN may wrap */
+                    const uint64_t i = first + k;
+                    assert_int_equal(qmc_seq_next(a, x), QMC_OK);
+                    assert_int_equal(qmc_seq_next(b, y), QMC_OK);
+                    assert_memory_equal(x, y, d * sizeof *x);
+                    if (k % 5 == 0 || k + 1 == RUN) {
+                        assert_int_equal(qmc_seq_point(a, i, z), QMC_OK);
+                        assert_memory_equal(x, z, d * sizeof *x);
+                        assert_int_equal(qmc_seq_point(b, i, z), QMC_OK);
+                        assert_memory_equal(x, z, d * sizeof *x);
+                    }
+                }
+                if (first + (RUN - 1) == qmc_seq_max_index(a)) {
+                    assert_int_equal(qmc_seq_next(a, x), QMC_ERR_RANGE);
+                    assert_int_equal(qmc_seq_next(b, y), QMC_ERR_RANGE);
+                }
+            }
+            qmc_seq_destroy(a);
+            qmc_seq_destroy(b);
+        }
+    }
+    free(x);
+    free(y);
+    free(z);
+}
+
+/* A long unscrambled Halton run, CPU steps against portable ones: in
+ * 400000 steps base 3 carries past digit 2 about 15000 times and up to
+ * digit 11, base 5 up to digit 8. */
+static void halton_long_run_simd_equals_portable(void **state)
+{
+    (void)state;
+    const unsigned d = 21;
+    qmc_seq *a = make(QMC_SEQ_HALTON, d, QMC_SCRAMBLE_NONE, 0, 0);
+    qmc_seq *b = make(QMC_SEQ_HALTON, d, QMC_SCRAMBLE_NONE, 0, 0);
+    qmc__seq_use_portable(b);
+    double x[21], y[21];
+    for (uint64_t i = 0; i < 400000; i++) {
+        assert_int_equal(qmc_seq_next(a, x), QMC_OK);
+        assert_int_equal(qmc_seq_next(b, y), QMC_OK);
+        assert_memory_equal(x, y, sizeof x);
+    }
+    /* and where it ended, the radical inverses themselves */
+    assert_int_equal(qmc_seq_next(a, x), QMC_OK);
+    for (unsigned j = 0; j < d; j++)
+        assert_true(x[j] == qmc_radical_inverse(nth_prime(j), 400000));
+    qmc_seq_destroy(a);
+    qmc_seq_destroy(b);
+}
+
+/* Random access at the edges of its paths: around every power b^k of the
+ * first 64 bases (so around every chunk size B = b^c and B^2, where it
+ * switches from two table reads to more divisions), at 2^32 and near
+ * 2^52, the CPU's and the portable handle, each against
+ * qmc_radical_inverse (digits one by one, no tables). */
+static void halton_random_access_at_chunk_edges(void **state)
+{
+    (void)state;
+    const unsigned d = 64;
+    qmc_seq *a = make(QMC_SEQ_HALTON, d, QMC_SCRAMBLE_NONE, 0, 0);
+    qmc_seq *b = make(QMC_SEQ_HALTON, d, QMC_SCRAMBLE_NONE, 0, 0);
+    qmc__seq_use_portable(b);
+    double x[64], y[64], ref[64];
+    unsigned primes[64];
+    for (unsigned j = 0; j < d; j++)
+        primes[j] = nth_prime(j);
+    uint64_t idx[64 * 60 + 8];
+    size_t n = 0;
+    for (unsigned j = 0; j < d; j++) {
+        uint64_t p = 1;
+        while (p <= (UINT64_C(1) << 53) / primes[j]) {
+            p *= primes[j];
+            if (j % 8 == 0 || p < (UINT64_C(1) << 30)) {
+                idx[n++] = p - 1;
+                idx[n++] = p;
+            }
+        }
+    }
+    idx[n++] = UINT64_C(0xffffffff);
+    idx[n++] = UINT64_C(0x100000000);
+    idx[n++] = (UINT64_C(1) << 52) - 1;
+    idx[n++] = UINT64_C(1) << 52;
+    assert_true(n <= sizeof idx / sizeof idx[0]);
+    for (size_t k = 0; k < n; k++) {
+        for (unsigned j = 0; j < d; j++)
+            ref[j] = qmc_radical_inverse(primes[j], idx[k]);
+        assert_int_equal(qmc_seq_point(a, idx[k], x), QMC_OK);
+        assert_int_equal(qmc_seq_point(b, idx[k], y), QMC_OK);
+        assert_memory_equal(x, ref, sizeof x);
+        assert_memory_equal(y, ref, sizeof y);
+        /* and a slice that starts inside the first group of four */
+        assert_int_equal(qmc_seq_point_range(a, idx[k], 3, 9, x), QMC_OK);
+        assert_memory_equal(x, ref + 3, 9 * sizeof *x);
+    }
+    qmc_seq_destroy(a);
+    qmc_seq_destroy(b);
+}
+
 /* qmc_seq_point_range gives the coordinates of qmc_seq_point, any slice. */
 static void point_range_is_a_slice_of_the_point(void **state)
 {
@@ -1129,6 +1267,9 @@ int main(void)
         cmocka_unit_test(eicg_is_the_inversive_generator),
         cmocka_unit_test(incremental_equals_random_access),
         cmocka_unit_test(simd_and_portable_steps_agree),
+        cmocka_unit_test(simd_and_portable_agree_in_every_dimension_count),
+        cmocka_unit_test(halton_long_run_simd_equals_portable),
+        cmocka_unit_test(halton_random_access_at_chunk_edges),
         cmocka_unit_test(point_range_is_a_slice_of_the_point),
         cmocka_unit_test(cursor_exhausts_cleanly),
         cmocka_unit_test(hard_indices_give_values_or_range),
