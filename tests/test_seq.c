@@ -819,6 +819,69 @@ static void halton_random_access_at_chunk_edges(void **state)
     qmc_seq_destroy(b);
 }
 
+/* qmc_seq_next_n gives what as many qmc_seq_next calls give, in blocks
+ * of any size, up to and including the last point; a block that does not
+ * fit is refused whole. */
+static void next_n_equals_next(void **state)
+{
+    (void)state;
+    const size_t sizes[] = {1, 3, 64, 257, 1000};
+    enum { D = 5, TOTAL = 1500 };
+    double *a = malloc(TOTAL * D * sizeof *a), *b = malloc(D * sizeof *b);
+    for (size_t kk = 0; kk < NKINDS; kk++) {
+        for (int scr = 0; scr <= 2; scr++) {
+            if (scr && !kind_scrambles(all_kinds[kk]))
+                continue;
+            uint64_t n = all_kinds[kk] == QMC_SEQ_HAMMERSLEY ? 5000 : 0;
+            qmc_seq *s = make(all_kinds[kk], D, (qmc_scramble)scr, 4, n);
+            qmc_seq *r = make(all_kinds[kk], D, (qmc_scramble)scr, 4, n);
+            const uint64_t max = qmc_seq_max_index(s);
+            const uint64_t starts[] = {0, max - (TOTAL - 1)};
+            for (size_t t = 0; t < 2; t++) {
+                assert_int_equal(qmc_seq_seek(s, starts[t]), QMC_OK);
+                assert_int_equal(qmc_seq_seek(r, starts[t]), QMC_OK);
+                size_t done = 0;
+                for (size_t z = 0; done < TOTAL; z++) {
+                    size_t c = sizes[z % 5];
+                    if (c > TOTAL - done)
+                        c = TOTAL - done;
+                    assert_int_equal(qmc_seq_next_n(s, c, a + done * D),
+                                     QMC_OK);
+                    done += c;
+                    /* on the last point the cursor stays there */
+                    uint64_t at = starts[t] + done - (t && done == TOTAL);
+                    assert_int_equal(qmc_seq_tell(s), at);
+                }
+                for (size_t k = 0; k < TOTAL; k++) {
+                    assert_int_equal(qmc_seq_next(r, b), QMC_OK);
+                    assert_memory_equal(a + k * D, b, sizeof *b * D);
+                }
+            }
+            /* exhausted: nothing more, nothing written */
+            a[0] = -1.0;
+            assert_int_equal(qmc_seq_next_n(s, 1, a), QMC_ERR_RANGE);
+            assert_true(a[0] == -1.0);
+            assert_int_equal(qmc_seq_next_n(s, 0, NULL), QMC_OK);
+            /* a block past the end is refused whole, the cursor stays */
+            assert_int_equal(qmc_seq_seek(s, max - 2), QMC_OK);
+            assert_int_equal(qmc_seq_next_n(s, 4, a), QMC_ERR_RANGE);
+            assert_true(a[0] == -1.0);
+            assert_int_equal(qmc_seq_tell(s), max - 2);
+            assert_int_equal(qmc_seq_next_n(s, 3, a), QMC_OK);
+            assert_int_equal(qmc_seq_point(s, max, b), QMC_OK);
+            assert_memory_equal(a + 2 * D, b, sizeof *b * D);
+            assert_int_equal(qmc_seq_next(s, b), QMC_ERR_RANGE);
+            assert_int_equal(qmc_seq_next_n(s, 1, a), QMC_ERR_RANGE);
+            assert_int_equal(qmc_seq_next_n(NULL, 1, a), QMC_ERR_INVALID_ARG);
+            assert_int_equal(qmc_seq_next_n(s, 1, NULL), QMC_ERR_INVALID_ARG);
+            qmc_seq_destroy(s);
+            qmc_seq_destroy(r);
+        }
+    }
+    free(a);
+    free(b);
+}
+
 /* qmc_seq_point_range gives the coordinates of qmc_seq_point, any slice. */
 static void point_range_is_a_slice_of_the_point(void **state)
 {
@@ -1270,6 +1333,7 @@ int main(void)
         cmocka_unit_test(simd_and_portable_agree_in_every_dimension_count),
         cmocka_unit_test(halton_long_run_simd_equals_portable),
         cmocka_unit_test(halton_random_access_at_chunk_edges),
+        cmocka_unit_test(next_n_equals_next),
         cmocka_unit_test(point_range_is_a_slice_of_the_point),
         cmocka_unit_test(cursor_exhausts_cleanly),
         cmocka_unit_test(hard_indices_give_values_or_range),

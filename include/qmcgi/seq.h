@@ -152,6 +152,17 @@ QMC_API qmc_status qmc_seq_points(const qmc_seq *s, uint64_t first,
  * Not thread-safe on one handle (it moves the cursor). */
 QMC_API qmc_status qmc_seq_next(qmc_seq *s, double *x);
 
+/* The next `count` points at the cursor into x (count*dims doubles,
+ * point after point), and the cursor advanced past them: the same values
+ * as `count` calls of qmc_seq_next, with no allocation and the cost of a
+ * call paid once (for many points at a time from one cursor, this is the
+ * fastest way through a sequence). count 0 is a no-op. If fewer than
+ * count points remain before the cursor is exhausted: QMC_ERR_RANGE,
+ * nothing written, cursor unchanged.
+ * Errors: QMC_ERR_INVALID_ARG (s NULL, x NULL with count > 0),
+ * QMC_ERR_RANGE. Not thread-safe on one handle (it moves the cursor). */
+QMC_API qmc_status qmc_seq_next_n(qmc_seq *s, size_t count, double *x);
+
 /* Move the cursor to `index` (cost: one random access).
  * Errors: QMC_ERR_INVALID_ARG (NULL), QMC_ERR_RANGE (index above
  * qmc_seq_max_index; cursor unchanged). Not thread-safe on one handle. */

@@ -232,6 +232,34 @@ qmc_status qmc__seq_next_general(qmc_seq *s, double *x)
     return QMC_OK;
 }
 
+qmc_status qmc_seq_next_n(qmc_seq *s, size_t count, double *x)
+{
+    if (!s || (!x && count))
+        return QMC_ERR_INVALID_ARG;
+    if (count == 0)
+        return QMC_OK;
+    const uint64_t i = s->cursor_index;
+    if (s->cursor_done || count - 1 > s->max_index - i)
+        return QMC_ERR_RANGE;
+    const uint64_t last = i + (count - 1); /* <= max_index */
+    size_t k = 0;
+    if (s->steps) { /* the steps may not move the cursor past max_index */
+        k = last < s->max_index ? count : count - 1;
+        if (k)
+            s->steps(s, s->cursor, i, k, x);
+    }
+    for (; k < count; k++)
+        s->ops->cursor_next(s, s->cursor, i + k, i + k < s->max_index,
+                            x + k * (size_t)s->dims);
+    if (last < s->max_index) {
+        s->cursor_index = last + 1;
+    } else {
+        s->cursor_index = last;
+        s->cursor_done = 1;
+    }
+    return QMC_OK;
+}
+
 qmc_status qmc_seq_seek(qmc_seq *s, uint64_t index)
 {
     if (!s)

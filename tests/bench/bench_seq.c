@@ -1,7 +1,8 @@
 /*
  * bench_seq: nanoseconds per point and per coordinate of the Sobol' and
  * Halton generators, incremental (qmc_seq_next), random access
- * (qmc_seq_point) and in blocks (qmc_seq_points), next to GSL's
+ * (qmc_seq_point) and in blocks (qmc_seq_points from an index,
+ * qmc_seq_next_n from the cursor), next to GSL's
  * gsl_qrng_sobol and gsl_qrng_halton measured in the same run.
  * Each figure is the median of --repeat runs (default 7), one thread; the
  * generators take turns within each repetition.
@@ -22,7 +23,7 @@
 
 static volatile double sink;
 
-typedef enum { GSL_RUN, NEXT, POINT, BLOCK } mode;
+typedef enum { GSL_RUN, NEXT, POINT, BLOCK, NEXT_N, NMODES } mode;
 
 /* seconds for `points` points of one generator in one mode */
 static double run_once(mode m, const gsl_qrng_type *gt, qmc_seq_kind kind,
@@ -57,7 +58,10 @@ static double run_once(mode m, const gsl_qrng_type *gt, qmc_seq_kind kind,
             const size_t block = 1024;
             for (size_t i = 0; i < points; i += block) {
                 size_t n = points - i < block ? points - i : block;
-                qmc_seq_points(s, i, n, buf);
+                if (m == BLOCK)
+                    qmc_seq_points(s, i, n, buf);
+                else
+                    qmc_seq_next_n(s, n, buf);
                 acc += buf[n * d - 1];
             }
         }
@@ -96,14 +100,15 @@ int main(int argc, char **argv)
             size_t n = points ? points : (size_t)(4e6 / d) + 1000;
             /* the modes take turns in every repetition, so that a busy
              * machine slows them alike and the ratios stay meaningful */
-            double t[4][64];
+            double t[NMODES][64];
             for (int r = 0; r < repeat; r++)
-                for (int m = 0; m < 4; m++)
+                for (int m = 0; m < NMODES; m++)
                     t[m][r] = run_once((mode)m, gt, k, d, n, buf);
             const char *labels[] = {"gsl_qrng_get", "qmc_seq_next",
-                                    "qmc_seq_point", "qmc_seq_points(1024)"};
+                                    "qmc_seq_point", "qmc_seq_points(1024)",
+                                    "qmc_seq_next_n(1024)"};
             double g = bench_median(t[0], repeat) * 1e9 / (double)n;
-            for (int m = 0; m < 4; m++) {
+            for (int m = 0; m < NMODES; m++) {
                 double ns = bench_median(t[m], repeat) * 1e9 / (double)n;
                 printf("%-7s %4u %-22s %10.2f %10.3f %8.2fx\n", name, d,
                        labels[m], ns, ns / d, g / ns);
