@@ -12,7 +12,9 @@
  * (each thread a contiguous slice of the rays). Every figure is the median
  * of --repeat runs (default 5); the two libraries take turns within each
  * repetition. Embree's build is timed on one thread (device "threads=1")
- * like ours, and on all threads for reference.
+ * like ours, and on all threads for reference. One-thread ray figures are
+ * the thread's CPU time (CLOCK_THREAD_CPUTIME_ID), all-thread ones wall
+ * time.
  *
  *   bench_bsp MESH.{obj,ply} [--size W] [--repeat R] [--threads T]
  *             [--eye X Y Z --at X Y Z --fov DEG]
@@ -38,6 +40,15 @@ static double now(void)
 {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* CPU time of the calling thread: the one-thread figures do not count
+ * the time other work on a shared machine takes the core away. */
+static double thread_cpu(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
@@ -299,17 +310,18 @@ static double timed(lib which, int any, const qmc_bsp *t, RTCScene sc,
         jobs[k] = (job){which, any, t, sc, rays + a, b - a, 0,
                         prim ? prim + a : NULL};
     }
-    double t0 = now();
+    double t0 = nthreads == 1 ? thread_cpu() : now(), t1;
     if (nthreads == 1) {
         run(&jobs[0]);
+        t1 = thread_cpu();
     } else {
         for (int k = 0; k < nthreads; k++)
             if (pthread_create(&th[k], NULL, run, &jobs[k]) != 0)
                 die("pthread_create");
         for (int k = 0; k < nthreads; k++)
             pthread_join(th[k], NULL);
+        t1 = now();
     }
-    double t1 = now();
     size_t h = 0;
     for (int k = 0; k < nthreads; k++)
         h += jobs[k].hits;
