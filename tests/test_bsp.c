@@ -407,6 +407,23 @@ static scene soup(uint64_t seed, size_t n, float size, float scale,
     return s;
 }
 
+/* One scene of a's triangles followed by b's (b's indices moved). */
+static scene scene_concat(const scene *a, const scene *b)
+{
+    scene s;
+    s.nverts = a->nverts + b->nverts;
+    s.ntris = a->ntris + b->ntris;
+    s.xyz = malloc(3 * s.nverts * sizeof(float));
+    s.tri = malloc(3 * s.ntris * sizeof(uint32_t));
+    assert_true(s.xyz && s.tri);
+    memcpy(s.xyz, a->xyz, 3 * a->nverts * sizeof(float));
+    memcpy(s.xyz + 3 * a->nverts, b->xyz, 3 * b->nverts * sizeof(float));
+    memcpy(s.tri, a->tri, 3 * a->ntris * sizeof(uint32_t));
+    for (size_t i = 0; i < 3 * b->ntris; i++)
+        s.tri[3 * a->ntris + i] = b->tri[i] + (uint32_t)a->nverts;
+    return s;
+}
+
 static qmc_bsp *build(const scene *s, const qmc_bsp_options *o)
 {
     qmc_bsp *t = NULL;
@@ -1177,17 +1194,7 @@ static void room_with_big_occluders(void **state)
     (void)state;
     scene room = grid_box(1);
     scene inner = soup(71, 2000, 0.05f, 1.6f, -0.8f);
-    scene s;
-    s.nverts = room.nverts + inner.nverts;
-    s.ntris = room.ntris + inner.ntris;
-    s.xyz = malloc(3 * s.nverts * sizeof(float));
-    s.tri = malloc(3 * s.ntris * sizeof(uint32_t));
-    assert_true(s.xyz && s.tri);
-    memcpy(s.xyz, inner.xyz, 3 * inner.nverts * sizeof(float));
-    memcpy(s.xyz + 3 * inner.nverts, room.xyz, 3 * room.nverts * sizeof(float));
-    memcpy(s.tri, inner.tri, 3 * inner.ntris * sizeof(uint32_t));
-    for (size_t i = 0; i < 3 * room.ntris; i++)
-        s.tri[3 * inner.ntris + i] = room.tri[i] + (uint32_t)inner.nverts;
+    scene s = scene_concat(&inner, &room);
     qmc_bsp *t = build(&s, NULL);
     /* the twelve walls and nothing else are on the list */
     assert_int_equal(t->nbig, 12);
@@ -1566,17 +1573,7 @@ static void many_threads_same_answers(void **state)
     scene sp = bumpy_sphere(5, 91);
     scene s = soup(92, 5000, 0.05f, 2.0f, -1.0f);
     /* both in one scene: sphere inside the soup */
-    scene all;
-    all.nverts = sp.nverts + s.nverts;
-    all.ntris = sp.ntris + s.ntris;
-    all.xyz = malloc(3 * all.nverts * sizeof(float));
-    all.tri = malloc(3 * all.ntris * sizeof(uint32_t));
-    assert_true(all.xyz && all.tri);
-    memcpy(all.xyz, sp.xyz, 3 * sp.nverts * sizeof(float));
-    memcpy(all.xyz + 3 * sp.nverts, s.xyz, 3 * s.nverts * sizeof(float));
-    memcpy(all.tri, sp.tri, 3 * sp.ntris * sizeof(uint32_t));
-    for (size_t i = 0; i < 3 * s.ntris; i++)
-        all.tri[3 * sp.ntris + i] = s.tri[i] + (uint32_t)sp.nverts;
+    scene all = scene_concat(&sp, &s);
     scene_free(&sp);
     scene_free(&s);
     qmc_bsp *t = build(&all, NULL);
