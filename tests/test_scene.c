@@ -5,6 +5,7 @@
  * and the published sRGB matrix, and brute-force counts made here from the
  * files' text. */
 #define _DEFAULT_SOURCE /* mkdtemp */
+#include <float.h>
 #include <locale.h>
 #include <math.h>
 #include <pthread.h>
@@ -2674,6 +2675,13 @@ static void check_mesh(const qmc_scene *coarse, const qmc_scene *fine,
     const float *v = qmc_scene_vertices(fine, NULL);
     const uint32_t *tr = qmc_scene_triangles(fine, NULL);
     const uint32_t *te = qmc_scene_triangle_elements(fine, NULL);
+    size_t *per_face = calloc(ci.face_count, sizeof *per_face);
+    assert_non_null(per_face);
+    for (size_t k = 0; k < fi.element_count; k++) {
+        uint32_t face = qmc_scene_element_get(fine, k)->face;
+        assert_true(face < ci.face_count);
+        per_face[face]++;
+    }
     for (size_t k = 0; k < fi.element_count; k++) {
         const qmc_scene_element *e = qmc_scene_element_get(fine, k);
         assert_true(e->face < ci.face_count);
@@ -2683,10 +2691,25 @@ static void check_mesh(const qmc_scene *coarse, const qmc_scene *fine,
         sum += e->area;
         amin = fmin(amin, e->area);
         amax = fmax(amax, e->area);
-        assert_true(dot3((double[3]){e->normal[0], e->normal[1], e->normal[2]},
-                         (double[3]){f->normal[0], f->normal[1],
-                                     f->normal[2]}) > 0.999);
-        double tol = 1e-6 * fsize[e->face] + 1e-9;
+        /* facing as the face's triangle it lies on (a face that is not
+         * planar has triangles of different normals) */
+        double en[3] = {e->normal[0], e->normal[1], e->normal[2]}, best = -1;
+        for (uint32_t t = f->first_triangle;
+             t < f->first_triangle + f->triangle_count; t++) {
+            double ta, tn[3];
+            tri_area_normal(coarse, t, &ta, tn);
+            best = fmax(best, dot3(en, tn));
+        }
+        if (!(best > 0.999))
+            print_error("element %zu (area %g, %u triangles) of face %u "
+                        "(area %g, %u triangles): normal off by %g\n",
+                        k, e->area, e->triangle_count, e->face, f->area,
+                        f->triangle_count, acos(fmin(best, 1)));
+        assert_true(best > 0.999);
+        /* a quadrilateral planar only within the mesher's tolerance
+         * (corners within 4.5e-5 rad of a plane) bends away from the
+         * coarse face's two triangles by up to that much */
+        double tol = (planar ? 1e-6 : 1e-4) * fsize[e->face] + 1e-9;
         for (uint32_t t = e->first_triangle;
              t < e->first_triangle + e->triangle_count; t++) {
             assert_int_equal(te[t], k);
@@ -2701,31 +2724,48 @@ static void check_mesh(const qmc_scene *coarse, const qmc_scene *fine,
         }
         double cen[3];
         element_centroid(fine, k, cen);
+        if (!in_element(coarse, e->face, cen, tol))
+            print_error("element %zu (%u triangles): centroid %.9g %.9g %.9g "
+                        "outside face %u (%u triangles)\n",
+                        k, e->triangle_count, cen[0], cen[1], cen[2], e->face,
+                        f->triangle_count);
         assert_true(in_element(coarse, e->face, cen, tol));
         if (max_area > 0)
             assert_true(e->area <= max_area * (1 + 1e-9));
+        if (per_face[e->face] == 1) {
+            /* a face left whole: as unmeshed */
+            assert_int_equal(e->triangle_count, f->triangle_count);
+            assert_true(e->area == f->area);
+            continue;
+        }
         /* the angle bound */
         double c[4][3], lo, hi;
         int n = element_corners(fine, k, c);
         assert_true(n == 3 || (n == 4 && isquad[e->face]));
         polygon_angles(c, n, &lo, &hi);
         /* the element's sides (not the diagonal of a cell) */
-        for (int i = 0; i < n && max_edge > 0 &&
-                        fi.element_count > ci.element_count;
-             i++) {
+        double smin = INFINITY, cmax = 0;
+        for (int i = 0; i < n; i++) {
             double d2[3];
             sub3(c[(i + 1) % n], c[i], d2);
-            assert_true(len3(d2) <= max_edge * (1 + 1e-6));
+            smin = fmin(smin, len3(d2));
+            for (int j = 0; j < 3; j++)
+                cmax = fmax(cmax, fabs(c[i][j]));
+            if (max_edge > 0)
+                assert_true(len3(d2) <= max_edge * (1 + 1e-6));
         }
         /* a grid cell: [b, pi - b] of its quadrilateral; a triangle: the
-         * angles of the face's triangle it comes from */
+         * angles of the face's triangle it comes from; up to what the
+         * float rounding of the corners (half an ulp of the largest
+         * coordinate) can turn a side by */
         double b = n == 4 ? qbound[e->face] : bound[e->face];
-        if (lo < b - 1e-4 || (n == 4 && hi > PI - b + 1e-4))
+        double ta = 1e-6 + 4 * FLT_EPSILON * cmax / smin;
+        if (lo < b - ta || (n == 4 && hi > PI - b + ta))
             print_error("element %zu: angles %g..%g, bound %g\n", k, lo, hi,
                         b);
-        assert_true(lo >= b - 1e-4);
+        assert_true(lo >= b - ta);
         if (n == 4)
-            assert_true(hi <= PI - b + 1e-4);
+            assert_true(hi <= PI - b + ta);
     }
     assert_float_equal(sum, fi.total_area, 1e-12 * sum);
     assert_true(fi.element_area_min == amin);
@@ -2734,6 +2774,7 @@ static void check_mesh(const qmc_scene *coarse, const qmc_scene *fine,
     free(bound);
     free(isquad);
     free(qbound);
+    free(per_face);
 }
 
 /* Shared edges split at the same points: for every pair of faces of
@@ -3547,8 +3588,8 @@ static void remesh_failures_and_threads(void **state)
     qmc_scene_destroy(cb);
 }
 
-/* Shared scenes: the office keeps its area; the RenderPark cube's
- * elements lie in their faces. */
+/* Shared scenes: the office, soda and the RenderPark cube against their
+ * unmeshed faces. */
 static void remesh_shared_scenes(void **state)
 {
     (void)state;
@@ -3557,8 +3598,8 @@ static void remesh_shared_scenes(void **state)
         return;
     }
     const char *files[] = {"renderpark/office3/office.mgf",
-                           "renderpark/cube.mgf"};
-    for (int i = 0; i < 2; i++) {
+                           "renderpark/cube.mgf", "renderpark/soda.mgf"};
+    for (int i = 0; i < 3; i++) {
         char p[1024];
         snprintf(p, sizeof p, "%s/scenes/%s", QMC_SHARED_DIR, files[i]);
         qmc_scene *s = NULL;
@@ -3567,8 +3608,7 @@ static void remesh_shared_scenes(void **state)
         qmc_scene_info si = info_of(s), mi = info_of(m);
         /* curved facets are planar only to float rounding */
         assert_float_equal(mi.total_area, si.total_area, 1e-9 * si.total_area);
-        if (i == 1)
-            check_mesh(s, m, 0.25, 0, 0);
+        check_mesh(s, m, 0.25, 0, 0);
         qmc_scene_destroy(m);
         qmc_scene_destroy(s);
     }

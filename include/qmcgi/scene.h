@@ -303,7 +303,9 @@ QMC_API const qmc_error_info *qmc_scene_warning(const qmc_scene *s, size_t i);
  * - Elements keep their face's material; shading normals are
  *   interpolated; element areas are those of the exact sub-elements in
  *   double, so the total area equals the unmeshed one to rounding
- *   (1e-12 relative and better). The host's triangles
+ *   (1e-12 relative and better; elements whose float triangles round to
+ *   nothing or turn over, in extreme slivers, are dropped). The host's
+ *   triangles
  *   (qmc_scene_add_triangles) are copied as given.
  * ---------------------------------------------------------------------- */
 

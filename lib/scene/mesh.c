@@ -44,14 +44,20 @@ static double dist3(const double *a, const double *b)
     return sqrt(d0 * d0 + d1 * d1 + d2 * d2);
 }
 
+static void cross3(const double a[3], const double b[3], double c[3])
+{
+    c[0] = a[1] * b[2] - a[2] * b[1];
+    c[1] = a[2] * b[0] - a[0] * b[2];
+    c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
 /* |(b - a) x (c - a)|: twice the area of triangle abc. */
 static double cross_len(const double *a, const double *b, const double *c)
 {
     double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
-    double e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-    double x = e1[1] * e2[2] - e1[2] * e2[1], y = e1[2] * e2[0] - e1[0] * e2[2],
-           z = e1[0] * e2[1] - e1[1] * e2[0];
-    return sqrt(x * x + y * y + z * z);
+    double e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]}, x[3];
+    cross3(e1, e2, x);
+    return sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
 }
 
 static int lex_less(const double *p, const double *q)
@@ -590,12 +596,14 @@ static void put_vertex(qmc_scene *d, const double p[3], const double n[3])
     d->nv++;
 }
 
-/* Append triangle tt unless it has zero area in float; 1 if kept. */
-static int put_tri(qmc_scene *d, const uint32_t tt[3])
+/* Append triangle tt unless, in float, it has zero area or faces against
+ * its piece's normal pn (a sub-sliver the rounding turned over); 1 if
+ * kept. */
+static int put_tri(qmc_scene *d, const uint32_t tt[3], const double pn[3])
 {
     double x[3];
     qmc__tri_cross(d->xyz, tt, x);
-    if (x[0] == 0.0 && x[1] == 0.0 && x[2] == 0.0)
+    if (!(x[0] * pn[0] + x[1] * pn[1] + x[2] * pn[2] > 0.0))
         return 0;
     memcpy(d->tri + 3 * d->nt, tt, 3 * sizeof(uint32_t));
     d->nt++;
@@ -610,6 +618,13 @@ static qmc_status emit_grid(plan *P, uint32_t mat, const double *c,
     qmc_status st = lat_room(P, (nu + 1) * (nv + 1));
     if (st != QMC_OK)
         return st;
+    /* the quad's normal: the cross product of its diagonals */
+    double pn[3], d1[3], d2[3];
+    for (int k = 0; k < 3; k++) {
+        d1[k] = c[6 + k] - c[k];
+        d2[k] = c[9 + k] - c[3 + k];
+    }
+    cross3(d1, d2, pn);
     size_t v0 = d->nv;
     for (size_t j = 0; j <= nv; j++)
         for (size_t i = 0; i <= nu; i++) {
@@ -640,8 +655,8 @@ static qmc_status emit_grid(plan *P, uint32_t mat, const double *c,
             uint32_t t2[3] = {(uint32_t)(v0 + a), (uint32_t)(v0 + cc),
                               (uint32_t)(v0 + dd)};
             size_t t0 = d->nt;
-            put_tri(d, t1);
-            put_tri(d, t2);
+            put_tri(d, t1, pn);
+            put_tri(d, t2, pn);
             if (d->nt > t0)
                 qmc__scene_close_element(d, mat, t0, area, face);
         }
@@ -659,6 +674,12 @@ static qmc_status emit_lattice(plan *P, uint32_t mat, const double *A,
     qmc_status st = lat_room(P, (k + 1) * (k + 2) / 2);
     if (st != QMC_OK)
         return st;
+    double pn[3], e1[3], e2[3];
+    for (int q = 0; q < 3; q++) {
+        e1[q] = B[q] - A[q];
+        e2[q] = C[q] - A[q];
+    }
+    cross3(e1, e2, pn);
     size_t v0 = d->nv;
     double dk = (double)k;
     for (size_t j = 0; j <= k; j++)
@@ -695,7 +716,7 @@ static qmc_status emit_lattice(plan *P, uint32_t mat, const double *A,
                 uint32_t tt[3] = {(uint32_t)(v0 + q[0]), (uint32_t)(v0 + q[1]),
                                   (uint32_t)(v0 + q[2])};
                 size_t t0 = d->nt;
-                if (put_tri(d, tt))
+                if (put_tri(d, tt, pn))
                     qmc__scene_close_element(d, mat, t0, area, face);
             }
         }
