@@ -3365,6 +3365,19 @@ static void remesh_bad_options(void **state)
     o.max_area = 0;
     o.max_edge = 0.8 / 60000;
     assert_int_equal(qmc_scene_remesh(cb, &o, &m), QMC_ERR_RANGE);
+    /* the same through the load-time option: the loader says why */
+    qmc_scene_options so;
+    qmc_scene_options_default(&so);
+    so.element_size = 0.8 / 60000;
+    char path[1024];
+    snprintf(path, sizeof path, "%s/examples/scenes/cbox.mgf", QMC_SOURCE_DIR);
+    qmc_error_info err;
+    qmc_scene *l = (qmc_scene *)&l;
+    assert_int_equal(qmc_scene_load_mgf_opt(&l, path, &so, &err),
+                     QMC_ERR_RANGE);
+    assert_null(l);
+    assert_int_equal(err.status, QMC_ERR_RANGE);
+    assert_non_null(strstr(err.message, "too many elements"));
     /* an unfinished scene */
     qmc_scene *u = NULL;
     assert_int_equal(qmc_scene_create(&u, NULL), QMC_OK);
