@@ -208,17 +208,18 @@ double qmc_radical_inverse(unsigned base, uint64_t i)
  * The cursor keeps, per coordinate, the digits of the index, the integer
  * R and the tail t of the assembly formula, so that a step costs one digit
  * increment (rarely a carry) and one division. Scrambled, digits[] holds
- * every digit. Unscrambled, the two lowest digits live elsewhere, so that
- * the common step, carries of digit 0 included, is one branch-free pass
- * over plain arrays: digit 0 is read off R (it is b-1 when
- * R >= (b-1) b^(K-1)) and digit 1 is the countdown cnt1 = b-1-d_1; only
- * digits 2.. are in digits[] (see halton_coord_step).
+ * every digit. Unscrambled, the three lowest digits live elsewhere, so
+ * that the common step, carries of digits 0 and 1 included, is one
+ * branch-free pass over plain arrays: digit 0 is read off R (it is b-1
+ * when R >= (b-1) b^(K-1)), digits 1 and 2 are the countdowns
+ * cnt1 = b-1-d_1 and cnt2 = b-1-d_2; only digits 3.. are in digits[]
+ * (see halton_coord_step).
  */
 typedef struct halton_lanes { /* coordinates 4g .. 4g+3, 128 bytes */
     uint64_t R[4];
     int64_t cnt1[4]; /* unscrambled: b-1 - digit 1                    */
     double t[4];
-    uint64_t pad[4];
+    int64_t cnt2[4]; /* unscrambled: b-1 - digit 2                    */
 } halton_lanes;
 
 typedef struct halton_cursor {
@@ -226,9 +227,10 @@ typedef struct halton_cursor {
     uint32_t *digits; /* QMC__MAX_DIGITS per coordinate */
 } halton_cursor;
 
-/* R, cnt1 and t of coordinate j, and a constant of its step */
+/* R, cnt1, cnt2 and t of coordinate j, and a constant of its step */
 #define HR(v, j) ((v)->L[(j) >> 2].R[(j) & 3])
 #define HC(v, j) ((v)->L[(j) >> 2].cnt1[(j) & 3])
+#define HC2(v, j) ((v)->L[(j) >> 2].cnt2[(j) & 3])
 #define HT(v, j) ((v)->L[(j) >> 2].t[(j) & 3])
 #define HG(s, j, field) ((s)->halton_grp[(j) >> 2].field[(j) & 3])
 
@@ -478,6 +480,7 @@ static void halton_seek_coord(const qmc_seq *s, halton_cursor *v, unsigned j,
     HT(v, j) = i < dd->bK_int ? dd->tail0
                              : qmc__digits_tail(dd, s->scramble, digits);
     HC(v, j) = (int64_t)(dd->base - 1) - (int64_t)digits[1];
+    HC2(v, j) = (int64_t)(dd->base - 1) - (int64_t)digits[2];
 }
 
 static void halton_cursor_seek(const qmc_seq *s, void *c, uint64_t i)
@@ -519,15 +522,15 @@ static void halton_increment_from(const qmc_seq *s, halton_cursor *v,
         HT(v, j) = qmc__digits_tail(dd, s->scramble, digits);
 }
 
-/* The rare end of an unscrambled carry: digit 1 of coordinate j has
- * just wrapped and R already counts digit 2 as incremented (see
- * halton_coord_step); digits 2, 3, ... */
+/* The rare end of an unscrambled carry: digit 2 of coordinate j has
+ * just wrapped and R already counts digit 3 as incremented (see
+ * halton_coord_step); digits 3, 4, ... */
 static void halton_carry_high(const qmc_seq *s, halton_cursor *v, unsigned j)
 {
     const qmc__digit_dim *dd = &s->dd[j];
     uint32_t *digits = v->digits + (size_t)j * QMC__MAX_DIGITS;
     const uint32_t b = dd->base;
-    for (uint32_t k = 2; k < dd->nlow; k++) {
+    for (uint32_t k = 3; k < dd->nlow; k++) {
         if (++digits[k] < b)
             return;
         digits[k] = 0; /* b-1 -> 0: -(b-1) w_k, and +w_k was counted */
@@ -541,30 +544,37 @@ static void halton_carry_high(const qmc_seq *s, halton_cursor *v, unsigned j)
 /* The unscrambled step of coordinate j, without a branch, in the form
  * the vector loop takes four at a time (w_k = b^(K-1-k)):
  *     m0 = digit 0 wraps (R > (b-1) w_0 - 1):
- *          R += w_0 + (w_1 - b w_0), cnt1 -= 1     (else R += w_0)
+ *          R += w_1 - (b-1) w_0, cnt1 -= 1          (else R += w_0)
  *     m1 = digit 1 wraps too (cnt1 < 0):
- *          R += w_2 - b w_1, cnt1 += b
- * Returns m1, which happens in 1/b^2 of the steps; then
- * halton_carry_high goes on with digit 2 (R counts it as incremented).
+ *          R += w_2 - b w_1, cnt1 = b-1, cnt2 -= 1
+ *     m2 = digit 2 wraps too (cnt2 < 0):
+ *          R += w_3 - b w_2, cnt2 = b-1
+ * Returns m2, which happens in 1/b^3 of the steps; then
+ * halton_carry_high goes on with digit 3 (R counts it as incremented).
  * K >= 4 for every prime base up to the 1024th (8161^4 < 2^52), so
- * w_0, w_1 and w_2 exist. Coordinate 0 (base 2) has all constants 0 and
- * its wrap test never fires: halton_base2_flip steps it. */
+ * w_0 .. w_3 exist. Coordinate 0 (base 2) has all constants 0 and its
+ * wrap test never fires: halton_base2_flip steps it. */
 static inline __attribute__((always_inline)) int
 halton_coord_step(const qmc_seq *s, halton_cursor *v, unsigned j)
 {
     uint64_t r = HR(v, j);
     uint64_t m0 = -(uint64_t)(r > HG(s, j, wrap));
-    r += HG(s, j, w0) + (HG(s, j, c0) & m0);
+    r += m0 ? HG(s, j, d0) : HG(s, j, w0);
     int64_t c = HC(v, j) + (int64_t)m0;
     uint64_t m1 = -(uint64_t)(c < 0);
     r += HG(s, j, c1) & m1;
-    c += (int64_t)(HG(s, j, base) & m1);
+    c = m1 ? (int64_t)HG(s, j, bm1) : c;
+    int64_t c2 = HC2(v, j) + (int64_t)m1;
+    uint64_t m2 = -(uint64_t)(c2 < 0);
+    r += HG(s, j, c2) & m2;
+    c2 = m2 ? (int64_t)HG(s, j, bm1) : c2;
     HR(v, j) = r;
     HC(v, j) = c;
-    return (int)(m1 & 1);
+    HC2(v, j) = c2;
+    return (int)(m2 & 1);
 }
 
-/* The carries past digit 1 of the coordinates j0 + the set bits of
+/* The carries past digit 2 of the coordinates j0 + the set bits of
  * bits (rare: out of line). */
 static __attribute__((noinline)) void
 halton_carry_bits(const qmc_seq *s, void *cursor, unsigned j0,
@@ -596,7 +606,7 @@ halton_base2_far(const qmc_seq *s, halton_cursor *v, uint64_t i)
 }
 
 /* The unscrambled step of coordinate j: write it to y[j], step it, and
- * carry past digit 1 when needed. The value RN(a/b^K) is one division,
+ * carry past digit 2 when needed. The value RN(a/b^K) is one division,
  * or, with a fused multiply-add, the product by the rounded reciprocal
  * y = RN(1/b^K) and Markstein's correction q + (a - b^K q) y: the same
  * correctly rounded quotient, as q is within one ulp (Markstein 1990). */
@@ -668,18 +678,30 @@ halton_groups_avx2(const qmc_seq *s, halton_cursor *v, unsigned n,
         /* R < 2^52, so the signed compares are right */
         __m256i m0 = _mm256_cmpgt_epi64(r, QMC__LD(G->wrap));
         r = _mm256_add_epi64(
-            r, _mm256_add_epi64(QMC__LD(G->w0),
-                                _mm256_and_si256(m0, QMC__LD(G->c0))));
+            r, _mm256_castpd_si256(_mm256_blendv_pd(
+                   _mm256_castsi256_pd(QMC__LD(G->w0)),
+                   _mm256_castsi256_pd(QMC__LD(G->d0)),
+                   _mm256_castsi256_pd(m0))));
         __m256i c = _mm256_add_epi64(QMC__LD(L->cnt1), m0);
         __m256i m1 = _mm256_cmpgt_epi64(zero, c);
         r = _mm256_add_epi64(r, _mm256_and_si256(m1, QMC__LD(G->c1)));
-        c = _mm256_add_epi64(c, _mm256_and_si256(m1, QMC__LD(G->base)));
+        const __m256d bm1 = _mm256_castsi256_pd(QMC__LD(G->bm1));
+        c = _mm256_castpd_si256(
+            _mm256_blendv_pd(_mm256_castsi256_pd(c), bm1,
+                             _mm256_castsi256_pd(m1)));
+        __m256i c2 = _mm256_add_epi64(QMC__LD(L->cnt2), m1);
+        __m256i m2 = _mm256_cmpgt_epi64(zero, c2);
+        r = _mm256_add_epi64(r, _mm256_and_si256(m2, QMC__LD(G->c2)));
+        c2 = _mm256_castpd_si256(
+            _mm256_blendv_pd(_mm256_castsi256_pd(c2), bm1,
+                             _mm256_castsi256_pd(m2)));
+        _mm256_storeu_si256((__m256i *)(void *)L->cnt2, c2);
         r = _mm256_xor_si256(r, flip);
         flip = zero;
         _mm256_storeu_si256((__m256i *)(void *)L->R, r);
         _mm256_storeu_si256((__m256i *)(void *)L->cnt1, c);
         unsigned bits =
-            (unsigned)_mm256_movemask_pd(_mm256_castsi256_pd(m1));
+            (unsigned)_mm256_movemask_pd(_mm256_castsi256_pd(m2));
         if (__builtin_expect(bits != 0, 0))
             halton_carry_bits(s, v->L, j, bits);
     }
@@ -826,14 +848,15 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
         s->halton_bK_int[j] = dd->bK_int;
         HG(s, j, inv_bK) = s->halton_inv_bK[j];
         HG(s, j, bK) = dd->bK;
-        HG(s, j, base) = b;
+        HG(s, j, bm1) = b - 1;
         if (j == 0) { /* base 2: stepped apart, see halton_base2_flip */
             HG(s, j, wrap) = (uint64_t)INT64_MAX;
         } else {
             HG(s, j, w0) = w[0];
             HG(s, j, wrap) = (b - 1) * w[0] - 1;
-            HG(s, j, c0) = w[1] - b * w[0];
+            HG(s, j, d0) = w[1] - (b - 1) * w[0];
             HG(s, j, c1) = w[2] - b * w[1];
+            HG(s, j, c2) = w[3] - b * w[2];
         }
         if (j == 0 || dd->bK_int < s->halton_min_bK)
             s->halton_min_bK = dd->bK_int;

@@ -164,11 +164,11 @@ typedef struct qmc__halton_group {
     double inv_bK[4];  /* RN(1/b^K)                                     */
     double bK[4];      /* b^K                                           */
     uint64_t wrap[4];  /* (b-1) w_0 - 1: R above it, digit 0 wraps      */
-    uint64_t w0[4];    /* w_0, added every step                         */
-    uint64_t c0[4];    /* w_1 - b w_0, added too when digit 0 wraps     */
+    uint64_t w0[4];    /* w_0, added when digit 0 does not wrap         */
+    uint64_t d0[4];    /* w_1 - (b-1) w_0, added when it wraps          */
     uint64_t c1[4];    /* w_2 - b w_1, added too when digit 1 wraps     */
-    uint64_t base[4];  /* b                                             */
-    uint64_t pad[4];
+    uint64_t c2[4];    /* w_3 - b w_2, added too when digit 2 wraps     */
+    uint64_t bm1[4];   /* b - 1                                         */
 } qmc__halton_group;
 
 #define QMC__ALIGN 64 /* cache line: cursors and tables start on one */
