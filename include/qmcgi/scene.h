@@ -277,7 +277,8 @@ QMC_API const qmc_error_info *qmc_scene_warning(const qmc_scene *s, size_t i);
  * resolution, finer or coarser, without reloading.
  *
  * The rule (docs/scene.md, "Surface elements and meshing"):
- * - A planar convex quadrilateral becomes an nu x nv bilinear grid of
+ * - A planar convex quadrilateral (corners within about 4.5e-5 rad of
+ *   one plane) becomes an nu x nv bilinear grid of
  *   quadrilateral cells (one element of two triangles each); any other
  *   polygon is triangulated (ear clipping, as unmeshed) and every
  *   triangle is split n-to-n^2 (barycentric lattice: n = 2 is the 4-to-1
@@ -304,9 +305,8 @@ QMC_API const qmc_error_info *qmc_scene_warning(const qmc_scene *s, size_t i);
  *   interpolated; element areas are those of the exact sub-elements in
  *   double, so the total area equals the unmeshed one to rounding
  *   (1e-12 relative and better; elements whose float triangles round to
- *   nothing or turn over, in extreme slivers, are dropped). The host's
- *   triangles
- *   (qmc_scene_add_triangles) are copied as given.
+ *   nothing or turn over, in extreme slivers, are dropped). The
+ *   host's triangles (qmc_scene_add_triangles) are copied as given.
  * ---------------------------------------------------------------------- */
 
 /* What qmc_scene_remesh should make. Fill with
@@ -315,7 +315,10 @@ QMC_API const qmc_error_info *qmc_scene_warning(const qmc_scene *s, size_t i);
  * the others. */
 typedef struct qmc_scene_mesh_options {
     size_t struct_size;
-    double max_edge;      /* m: every element edge at most this; 0 = off   */
+    /* m: every side of every element at most this (a grid cell's
+     * diagonal, which its two triangles share, can be up to sqrt(2)
+     * times longer); 0 = off */
+    double max_edge;
     double max_area;      /* m^2: every element area at most this; 0 = off */
     /* max_edge as a fraction of the bounding box diagonal of the scene
      * (0.1 = a tenth of it); with max_edge the smaller one applies. */
