@@ -2467,7 +2467,8 @@ static void allocation_failures_are_clean(void **state)
 
 /* ---- surface elements at a chosen resolution (qmc_scene_remesh) --------- */
 
-static qmc_scene *remesh_ok(const qmc_scene *src, const qmc_scene_mesh_options *o)
+static qmc_scene *remesh_ok(const qmc_scene *src,
+                            const qmc_scene_mesh_options *o)
 {
     qmc_scene *m = NULL;
     qmc_status st = qmc_scene_remesh(src, o, &m);
@@ -3203,7 +3204,8 @@ static void remesh_from_original_faces(void **state)
         for (size_t j = 0; j < n; j++, k++) {
             const qmc_scene_element *e = qmc_scene_element_get(m, k);
             assert_int_equal(e->face, want_face[f]);
-            assert_int_equal(e->material, qmc_scene_element_get(s, f)->material);
+            assert_int_equal(e->material,
+                             qmc_scene_element_get(s, f)->material);
         }
         if (f == 1 || f == 2 || f == 3) {
             /* a host element: the same triangles, areas and normals */

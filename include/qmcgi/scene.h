@@ -157,9 +157,10 @@ QMC_API qmc_status qmc_scene_add_triangles(qmc_scene *s, uint32_t material,
 /* Add one planar polygon (n >= 3 vertices of xyz, counter-clockwise seen
  * from the front, convex or concave, optional normals) as ONE element,
  * triangulated by ear clipping (meshed by qmc_scene_finish when
- * options.element_size > 0; kept as an original face for re-meshing). holes: NULL, or nholes loops given as
- * hole_counts[h] vertices each, following the outer loop in xyz (and in
- * normals): each hole clockwise seen from the front. n counts the outer
+ * options.element_size > 0; kept as an original face for re-meshing).
+ * holes: NULL, or nholes loops given as hole_counts[h] vertices each,
+ * following the outer loop in xyz (and in normals): each hole clockwise
+ * seen from the front. n counts the outer
  * loop only. A polygon of zero area is dropped with a warning and gives
  * QMC_OK. Errors as qmc_scene_add_triangles. */
 QMC_API qmc_status qmc_scene_add_polygon(qmc_scene *s, uint32_t material,

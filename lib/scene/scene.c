@@ -227,7 +227,6 @@ void qmc__tri_cross(const float *xyz, const uint32_t *t, double c[3])
     }
     cross3(e1, e2, c);
 }
-#define tri_cross qmc__tri_cross
 
 qmc_status qmc__scene_reserve(qmc_scene *s, size_t nv, size_t nt, size_t ne)
 {
@@ -256,11 +255,11 @@ qmc_status qmc__scene_reserve(qmc_scene *s, size_t nv, size_t nt, size_t ne)
         return QMC_ERR_OUT_OF_MEMORY;
     return QMC_OK;
 }
-#define reserve qmc__scene_reserve
 
-/* Note: reserve() grows xyz first with a copy of cap_v; when the first
- * grow succeeds and the second fails, xyz is bigger than cap_v says,
- * which is harmless (cap_v stays the smaller, true-for-both value). */
+/* Note: qmc__scene_reserve() grows xyz first with a copy of cap_v; when
+ * the first grow succeeds and the second fails, xyz is bigger than cap_v
+ * says, which is harmless (cap_v stays the smaller, true-for-both
+ * value). */
 
 static int float_ok(double v) { return isfinite(v) && fabs(v) <= 3.0e38; }
 
@@ -271,7 +270,7 @@ void qmc__scene_close_element(qmc_scene *s, uint32_t material, size_t t0,
     double fa = 0.0;
     for (size_t t = t0; t < s->nt; t++) {
         double c[3];
-        tri_cross(s->xyz, s->tri + 3 * t, c);
+        qmc__tri_cross(s->xyz, s->tri + 3 * t, c);
         n[0] += c[0];
         n[1] += c[1];
         n[2] += c[2];
@@ -322,7 +321,7 @@ qmc_status qmc__scene_emit_triangulated(qmc_scene *s, uint32_t material,
                                         int *added)
 {
     *added = 0;
-    qmc_status st = reserve(s, total, ntri, 1);
+    qmc_status st = qmc__scene_reserve(s, total, ntri, 1);
     if (st != QMC_OK)
         return st;
     size_t v0 = s->nv, t0 = s->nt;
@@ -338,7 +337,7 @@ qmc_status qmc__scene_emit_triangulated(qmc_scene *s, uint32_t material,
         for (int k = 0; k < 3; k++)
             tt[k] = (uint32_t)(v0 + tri[3 * t + k]);
         double c[3];
-        tri_cross(s->xyz, tt, c);
+        qmc__tri_cross(s->xyz, tt, c);
         if (c[0] == 0.0 && c[1] == 0.0 && c[2] == 0.0)
             continue;
         memcpy(s->tri + 3 * (t0 + kept), tt, sizeof tt);
@@ -507,7 +506,7 @@ qmc_status qmc_scene_add_triangles(qmc_scene *s, uint32_t material,
         return QMC_OK;
     if (ntris > SIZE_MAX / sizeof(elem_sort))
         return QMC_ERR_RANGE;
-    qmc_status st = reserve(s, nverts, ntris, ntris);
+    qmc_status st = qmc__scene_reserve(s, nverts, ntris, ntris);
     if (st != QMC_OK)
         return st;
     if (s->nitems >= QMC__MAX_INDEX)
@@ -547,7 +546,7 @@ qmc_status qmc_scene_add_triangles(qmc_scene *s, uint32_t material,
             for (int k = 0; k < 3; k++)
                 tt[k] = (uint32_t)(v0 + tri[3 * (size_t)order[j].tri + k]);
             double c[3];
-            tri_cross(s->xyz, tt, c);
+            qmc__tri_cross(s->xyz, tt, c);
             if (c[0] == 0.0 && c[1] == 0.0 && c[2] == 0.0) {
                 dropped++;
             } else {
@@ -592,8 +591,6 @@ int qmc__fpos_eq(const float *p, const float *q)
 {
     return p[0] == q[0] && p[1] == q[1] && p[2] == q[2];
 }
-#define hash_pos qmc__hash_fpos
-#define pos_eq qmc__fpos_eq
 
 /* Closed: every edge (vertices matched by exact position) is used by
  * exactly two triangles walking it in opposite directions. Hash tables,
@@ -607,7 +604,7 @@ static int compute_closed(qmc_scene *s)
     double sum[3] = {0, 0, 0}, total = 0;
     for (size_t t = 0; t < s->nt; t++) {
         double c[3];
-        tri_cross(s->xyz, s->tri + 3 * t, c);
+        qmc__tri_cross(s->xyz, s->tri + 3 * t, c);
         for (int k = 0; k < 3; k++)
             sum[k] += c[k];
         total += sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
@@ -632,14 +629,14 @@ static int compute_closed(qmc_scene *s)
     memset(table, 0xff, cap * sizeof *table);
     for (size_t v = 0; v < s->nv; v++) {
         const float *p = s->xyz + 3 * v;
-        size_t h = (size_t)hash_pos(p) & (cap - 1);
+        size_t h = (size_t)qmc__hash_fpos(p) & (cap - 1);
         for (;;) {
             if (table[h] == 0xffffffffu) {
                 table[h] = (uint32_t)v;
                 weld[v] = (uint32_t)v;
                 break;
             }
-            if (pos_eq(s->xyz + 3 * (size_t)table[h], p)) {
+            if (qmc__fpos_eq(s->xyz + 3 * (size_t)table[h], p)) {
                 weld[v] = table[h];
                 break;
             }
