@@ -30,6 +30,17 @@ static qmc_seq *make(qmc_seq_kind kind, unsigned dims, qmc_scramble scr,
     return s;
 }
 
+/* Two equal sequences: a with the loops chosen for the CPU, b with the
+ * portable ones. */
+static void make_cpu_and_portable(qmc_seq_kind kind, unsigned dims,
+                                  qmc_scramble scr, uint64_t seed,
+                                  uint64_t n, qmc_seq **a, qmc_seq **b)
+{
+    *a = make(kind, dims, scr, seed, n);
+    *b = make(kind, dims, scr, seed, n);
+    qmc__seq_use_portable(*b);
+}
+
 static int kind_scrambles(qmc_seq_kind k)
 {
     return k != QMC_SEQ_DRAND48 && k != QMC_SEQ_EICG;
@@ -651,9 +662,9 @@ static void simd_and_portable_steps_agree(void **state)
                 continue;
             for (size_t d = 0; d < sizeof dims / sizeof dims[0]; d++) {
                 uint64_t n = kinds[k] == QMC_SEQ_HAMMERSLEY ? UINT64_C(1) << 53 : 0;
-                qmc_seq *a = make(kinds[k], dims[d], (qmc_scramble)scr, 5, n);
-                qmc_seq *b = make(kinds[k], dims[d], (qmc_scramble)scr, 5, n);
-                qmc__seq_use_portable(b);
+                qmc_seq *a, *b;
+                make_cpu_and_portable(kinds[k], dims[d], (qmc_scramble)scr, 5,
+                                      n, &a, &b);
                 double *x = malloc(dims[d] * sizeof *x);
                 double *y = malloc(dims[d] * sizeof *y);
                 for (size_t t = 0; t < 3; t++) {
@@ -712,9 +723,8 @@ static void simd_and_portable_agree_in_every_dimension_count(void **state)
                                         : QMC_SCRAMBLE_NONE;
         uint64_t n = kind == QMC_SEQ_HAMMERSLEY ? UINT64_C(1) << 53 : 0;
         for (unsigned d = 1; d <= 130; d++) {
-            qmc_seq *a = make(kind, d, scr, 9, n);
-            qmc_seq *b = make(kind, d, scr, 9, n);
-            qmc__seq_use_portable(b);
+            qmc_seq *a, *b;
+            make_cpu_and_portable(kind, d, scr, 9, n, &a, &b);
             for (size_t t = 0; t < nstarts; t++) {
                 uint64_t first = starts[t];
                 if (first > qmc_seq_max_index(a) - (RUN - 1))
@@ -754,9 +764,9 @@ static void halton_long_run_simd_equals_portable(void **state)
 {
     (void)state;
     const unsigned d = 21;
-    qmc_seq *a = make(QMC_SEQ_HALTON, d, QMC_SCRAMBLE_NONE, 0, 0);
-    qmc_seq *b = make(QMC_SEQ_HALTON, d, QMC_SCRAMBLE_NONE, 0, 0);
-    qmc__seq_use_portable(b);
+    qmc_seq *a, *b;
+    make_cpu_and_portable(QMC_SEQ_HALTON, d, QMC_SCRAMBLE_NONE, 0, 0, &a,
+                          &b);
     double x[21], y[21];
     for (uint64_t i = 0; i < 400000; i++) {
         assert_int_equal(qmc_seq_next(a, x), QMC_OK);
@@ -780,9 +790,9 @@ static void halton_random_access_at_chunk_edges(void **state)
 {
     (void)state;
     const unsigned d = 64;
-    qmc_seq *a = make(QMC_SEQ_HALTON, d, QMC_SCRAMBLE_NONE, 0, 0);
-    qmc_seq *b = make(QMC_SEQ_HALTON, d, QMC_SCRAMBLE_NONE, 0, 0);
-    qmc__seq_use_portable(b);
+    qmc_seq *a, *b;
+    make_cpu_and_portable(QMC_SEQ_HALTON, d, QMC_SCRAMBLE_NONE, 0, 0, &a,
+                          &b);
     double x[64], y[64], ref[64];
     unsigned primes[64];
     for (unsigned j = 0; j < d; j++)
