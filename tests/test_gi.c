@@ -238,12 +238,12 @@ static void threads_do_not_change_results(void **state)
 
 /* Inside the furnace every pixel sees L = 1: emission 1/2, direct 1/4,
  * indirect 1/4 (the last read from L_Ak). */
-static void furnace_render_is_one(void **state)
+static void furnace_render(qmc_gi_indirect indirect)
 {
-    (void)state;
     qmc_scene *s = furnace(4);
     qmc_gi_options o;
     qmc_gi_options_default(&o);
+    o.indirect = indirect;
     o.eps = 0;
     o.max_paths = 40000;
     o.samples_per_pixel = 4;
@@ -267,7 +267,8 @@ static void furnace_render_is_one(void **state)
         close += fabs(img[i] - 1.0) < 0.15;
     }
     double mean = sum / (W * H * 3);
-    printf("furnace render: mean %.4f, %.1f %% of the pixels within 0.15\n",
+    printf("furnace render (%s): mean %.4f, %.1f %% of the pixels within "
+           "0.15\n", indirect == QMC_GI_INDIRECT_PHOTONS ? "photons" : "elements",
            mean, 100.0 * close / (W * H * 3));
     /* The direct term's 1/d^2 near the cube's edges gives a few bright
      * outliers at 4 x 4 shadow rays; the mean and the bulk are exact. */
@@ -291,8 +292,24 @@ static void furnace_render_is_one(void **state)
     assert_true(st.thread_seconds_caustics < st.thread_seconds_indirect);
     assert_true(parts <= o.threads * st.seconds_total * 1.05 + 1e-3);
     free(img);
+    assert_int_equal((qmc_gi_effects(g) & QMC_GI_GATHER) != 0,
+                     indirect == QMC_GI_INDIRECT_PHOTONS);
     qmc_gi_destroy(g);
     qmc_scene_destroy(s);
+}
+
+static void furnace_render_is_one(void **state)
+{
+    (void)state;
+    furnace_render(QMC_GI_INDIRECT_ELEMENTS);
+}
+
+/* The element-free indirect term (a k-nearest photon estimate at each
+ * SCR hit) gives the same furnace. */
+static void furnace_render_is_one_without_elements(void **state)
+{
+    (void)state;
+    furnace_render(QMC_GI_INDIRECT_PHOTONS);
 }
 
 /* A box of one material with a square lamp in the ceiling. */
@@ -407,6 +424,19 @@ static void bad_arguments(void **state)
     assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
     qmc_gi_options_default(&o);
     o.sampler = (qmc_seq_kind)99;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    qmc_gi_options_default(&o);
+    o.indirect = (qmc_gi_indirect)2;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    qmc_gi_options_default(&o);
+    o.gather_photons = 0;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    o.gather_photons = 4097;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    qmc_gi_options_default(&o);
+    o.gather_radius = -1;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    o.gather_radius = INFINITY;
     assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
     qmc_gi_options_default(&o);
     o.sampler = QMC_SEQ_HAMMERSLEY; /* needs a fixed N (eps 0) */
@@ -963,6 +993,7 @@ int main(void)
         cmocka_unit_test(adaptive_termination),
         cmocka_unit_test(threads_do_not_change_results),
         cmocka_unit_test(furnace_render_is_one),
+        cmocka_unit_test(furnace_render_is_one_without_elements),
         cmocka_unit_test(effects_follow_the_materials),
         cmocka_unit_test(bad_arguments),
         cmocka_unit_test(allocation_failures_are_clean),

@@ -85,6 +85,21 @@ typedef enum qmc_gi_scatter {
     QMC_GI_SCATTER_COSINE = 1
 } qmc_gi_scatter;
 
+/* Where the rendering's indirect diffuse term (the SCR rays) reads the
+ * light leaving the surfaces it reaches. */
+typedef enum qmc_gi_indirect {
+    /* The mean radiance L_Ak of the element hit (the paper's method): one
+     * value per element, so the result depends on the element size. The
+     * default. */
+    QMC_GI_INDIRECT_ELEMENTS = 0,
+    /* Element-free (the paper's own suggestion, Jensen's final gathering):
+     * the radiance rho_d E / pi at the hit point, E estimated from the k
+     * nearest photons of the global photon map (every hit of the
+     * particle pass is then stored as a photon). Storage no longer
+     * depends on the elements; a gather costs a k-nearest query. */
+    QMC_GI_INDIRECT_PHOTONS = 1
+} qmc_gi_indirect;
+
 /* Progress: phase 0 = particle pass (done/total in paths, total = the
  * path budget), phase 1 = rendering (done/total in rows). Called from the
  * thread that called qmc_gi_simulate / qmc_gi_render, between steps of
@@ -122,6 +137,13 @@ typedef struct qmc_gi_options {
     void *progress_user;
     const qmc_allocator *allocator; /* NULL = malloc/free                  */
     qmc_gi_scatter scatter;   /* default QMC_GI_SCATTER_BRDF                */
+    qmc_gi_indirect indirect; /* default QMC_GI_INDIRECT_ELEMENTS           */
+    /* QMC_GI_INDIRECT_PHOTONS: photons per estimate (k, 1..4096, default
+     * 64), looked for within gather_radius metres (0 = automatic: 1/10
+     * of the scene diagonal, the default); fewer found within it give
+     * the estimate over the whole ball. */
+    unsigned gather_photons;
+    double gather_radius;
 } qmc_gi_options;
 
 /* Fill *opt with the defaults above. NULL is a no-op. Thread-safe. */
@@ -134,6 +156,8 @@ QMC_API void qmc_gi_options_default(qmc_gi_options *opt);
 #define QMC_GI_SPECULAR 0x08u  /* Tfs L: recursion + photon ball estimate   */
 #define QMC_GI_CAUSTICS 0x10u  /* Tfd Tfs L: caustic photons                */
 #define QMC_GI_PHOTONS 0x20u   /* a photon map was built                    */
+#define QMC_GI_GATHER 0x80u     /* the indirect term reads the photon map
+                                     (QMC_GI_INDIRECT_PHOTONS), not L_Ak   */
 #define QMC_GI_TRANSMISSION 0x40u /* thin surfaces transmit (MGF td, ts):
                                      tau_s straight through, tau_d
                                      diffusely to the other side; the

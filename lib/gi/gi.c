@@ -30,6 +30,8 @@ void qmc_gi_options_default(qmc_gi_options *opt)
     opt->indirect_rays = 81;
     opt->buffer_size = 3;
     opt->specular_depth = 3;
+    opt->indirect = QMC_GI_INDIRECT_ELEMENTS;
+    opt->gather_photons = 64;
 }
 
 void qmc_camera_default(qmc_camera *c)
@@ -71,6 +73,12 @@ static int options_valid(const qmc_gi_options *o)
         o->specular_depth > 16)
         return 0;
     if (!(o->photon_radius >= 0) || !isfinite(o->photon_radius))
+        return 0;
+    if (o->indirect != QMC_GI_INDIRECT_ELEMENTS &&
+        o->indirect != QMC_GI_INDIRECT_PHOTONS)
+        return 0;
+    if (o->gather_photons < 1 || o->gather_photons > 4096 ||
+        !(o->gather_radius >= 0) || !isfinite(o->gather_radius))
         return 0;
     return 1;
 }
@@ -398,7 +406,8 @@ qmc_status qmc__gi_parallel(unsigned threads, size_t count,
 }
 
 /* ---- create / destroy -------------------------------------------------- */
-static unsigned decide_effects(const qmc_scene_info *info)
+static unsigned decide_effects(const qmc_scene_info *info,
+                               qmc_gi_indirect indirect)
 {
     unsigned e = QMC_GI_EMISSION;
     if (info->has_diffuse || info->has_specular)
@@ -411,6 +420,8 @@ static unsigned decide_effects(const qmc_scene_info *info)
         e |= QMC_GI_CAUSTICS;
     if (info->has_transmission)
         e |= QMC_GI_TRANSMISSION;
+    if ((e & QMC_GI_INDIRECT) && indirect == QMC_GI_INDIRECT_PHOTONS)
+        e |= QMC_GI_GATHER | QMC_GI_PHOTONS;
     return e;
 }
 
@@ -456,7 +467,7 @@ qmc_status qmc_gi_create(qmc_gi **out, const qmc_scene *scene,
     g->tri = qmc_scene_triangles(scene, &g->ntris);
     g->tri_element = qmc_scene_triangle_elements(scene, &ne);
     g->nelements = info.element_count;
-    g->effects = decide_effects(&info);
+    g->effects = decide_effects(&info, o.indirect);
     double dx = (double)info.bounds_max[0] - info.bounds_min[0];
     double dy = (double)info.bounds_max[1] - info.bounds_min[1];
     double dz = (double)info.bounds_max[2] - info.bounds_min[2];

@@ -40,6 +40,8 @@ enum { PH_ROWS, PH_DIRECT, PH_INDIRECT, PH_SPECULAR, PH_CAUSTICS, PH_COUNT };
 typedef struct worker_stats {
     uint64_t rays, indirect_rays;
     double seconds[PH_COUNT];
+    qmc_photon *knn;    /* gather_photons entries: the k-nearest scratch */
+    float *knn_d2;
 } worker_stats;
 
 typedef struct render_ctx {
@@ -53,6 +55,7 @@ typedef struct render_ctx {
     float radius;
     double photon_scale; /* 1/N: the photons carry their path's power    */
     double *scr_v;       /* radical inverse in base 2 of each SCR ray j   */
+    float gather_radius; /* QMC_GI_GATHER: bound of the k-nearest ball   */
     size_t y0;          /* first row of the band being rendered          */
 } render_ctx;
 
@@ -247,10 +250,34 @@ static double wrap01(double v)
 /* Mean L_Ak seen from s through its SCR directions j = first, first +
  * stride, ... < total: a Hammersley set ((j + 1/2)/total, rad2(j)) shifted
  * by (s0, s1) modulo 1. */
+/* Element-free: the diffusely reflected radiance rho_d E / pi leaving y,
+ * E from the k nearest photons. */
+static void gathered_radiance(const render_ctx *ctx, const surface *y,
+                              worker_stats *ws, double L[3])
+{
+    const qmc_gi *g = ctx->g;
+    const qmc__gi_material *m = &g->mat[y->material];
+    if (!m->diffuse || !g->photons)
+        return;
+    qmc_photon_estimate_options eo;
+    qmc_photon_estimate_options_default(&eo);
+    eo.radius = ctx->gather_radius;
+    eo.k = g->opt.gather_photons;
+    eo.scratch = ws->knn;
+    eo.scratch_dist2 = ws->knn_d2;
+    float x[3] = {(float)y->p[0], (float)y->p[1], (float)y->p[2]};
+    float n[3] = {(float)y->n[0], (float)y->n[1], (float)y->n[2]};
+    double E[3] = {0, 0, 0};
+    if (qmc_photonmap_irradiance(g->photons, x, n, &eo, E, NULL) != QMC_OK)
+        return;
+    for (int c = 0; c < 3; c++)
+        L[c] += m->rho_d[c] / QMC__GI_PI * E[c] * ctx->photon_scale;
+}
+
 static void indirect_mean(const render_ctx *ctx, const surface *s,
                           unsigned first,
                           unsigned stride, unsigned total, double s0,
-                          double s1, double out[3], uint64_t *rays,
+                          double s1, double out[3], worker_stats *ws,
                           int *count)
 {
     const qmc_gi *g = ctx->g;
@@ -262,9 +289,13 @@ static void indirect_mean(const render_ctx *ctx, const surface *s,
                            wrap01(ctx->scr_v[j] + s1), dir);
         surface y;
         n++;
-        if (!next_surface(g, s, dir, &y, rays) || !visible_side(g, &y))
+        if (!next_surface(g, s, dir, &y, &ws->rays) || !visible_side(g, &y))
             continue;
-        add_scaled(sum, g->L + qmc__gi_side_index(y.element, !y.front), 1.0);
+        if (g->effects & QMC_GI_GATHER)
+            gathered_radiance(ctx, &y, ws, sum);
+        else
+            add_scaled(sum, g->L + qmc__gi_side_index(y.element, !y.front),
+                       1.0);
     }
     if (n)
         for (int c = 0; c < 3; c++)
@@ -331,7 +362,7 @@ static void shade(const render_ctx *ctx, const surface *s, const double *u,
         unsigned stride = g->opt.buffer_size * g->opt.buffer_size;
         uint64_t before = ws->rays;
         indirect_mean(ctx, s, 0, stride, total, shift_of(s->element),
-                      shift_of(~(uint64_t)s->element), mean, &ws->rays, &count);
+                      shift_of(~(uint64_t)s->element), mean, ws, &count);
         ws->indirect_rays += ws->rays - before;
         for (int c = 0; c < 3; c++)
             out[c] += m->rho_d[c] * mean[c];
@@ -450,7 +481,7 @@ static void render_row(void *arg, unsigned worker, size_t item)
                     uint64_t tile = ((uint64_t)(row / n) << 32) ^ (x / n);
                     indirect_mean(ctx, &s, first, B, g->opt.indirect_rays,
                                   shift_of(tile * 2 + 1), shift_of(tile * 2),
-                                  pi->indirect, &ws->rays, &count);
+                                  pi->indirect, ws, &count);
                     ws->indirect_rays += ws->rays - before;
                     ws->seconds[PH_INDIRECT] += qmc__gi_now() - t0;
                     pi->has_indirect = count > 0;
@@ -578,14 +609,27 @@ qmc_status qmc_gi_render(qmc_gi *g, const qmc_camera *cam, uint32_t width,
     if (!(ctx.radius > 0))
         ctx.radius = 1e-3f;
     ctx.photon_scale = 1.0 / (double)g->paths;
+    ctx.gather_radius = g->opt.gather_radius > 0 ? (float)g->opt.gather_radius
+                                                 : g->diag / 10.0f;
+    if (!(ctx.gather_radius > 0))
+        ctx.gather_radius = 1e-2f;
+    qmc_status st = QMC_OK;
     size_t npix = (size_t)width * height;
     ctx.info = qmc__calloc(&g->alloc, npix, sizeof *ctx.info);
     ctx.u = qmc__calloc(&g->alloc, (size_t)g->threads * PIXEL_DIMS(g),
                         sizeof *ctx.u);
     ctx.ws = qmc__calloc(&g->alloc, g->threads, sizeof *ctx.ws);
+    for (unsigned t = 0; ctx.ws && (g->effects & QMC_GI_GATHER) &&
+                         t < g->threads; t++) {
+        ctx.ws[t].knn = qmc__malloc(&g->alloc, g->opt.gather_photons *
+                                                   sizeof *ctx.ws[t].knn);
+        ctx.ws[t].knn_d2 = qmc__malloc(&g->alloc, g->opt.gather_photons *
+                                                      sizeof *ctx.ws[t].knn_d2);
+        if (!ctx.ws[t].knn || !ctx.ws[t].knn_d2)
+            st = QMC_ERR_OUT_OF_MEMORY;
+    }
     ctx.scr_v = qmc__calloc(&g->alloc, g->opt.indirect_rays + 1,
                             sizeof *ctx.scr_v);
-    qmc_status st = QMC_OK;
     if (!ctx.info || !ctx.u || !ctx.ws || !ctx.scr_v)
         st = QMC_ERR_OUT_OF_MEMORY;
     for (unsigned j = 0; st == QMC_OK && j < g->opt.indirect_rays; j++)
@@ -629,6 +673,10 @@ qmc_status qmc_gi_render(qmc_gi *g, const qmc_camera *cam, uint32_t width,
         g->rstats.thread_seconds_camera = 0;
     qmc__free(&g->alloc, ctx.info);
     qmc__free(&g->alloc, ctx.u);
+    for (unsigned t = 0; ctx.ws && t < g->threads; t++) {
+        qmc__free(&g->alloc, ctx.ws[t].knn);
+        qmc__free(&g->alloc, ctx.ws[t].knn_d2);
+    }
     qmc__free(&g->alloc, ctx.ws);
     qmc__free(&g->alloc, ctx.scr_v);
     return st;
