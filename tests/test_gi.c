@@ -164,6 +164,52 @@ static void furnace_russian_roulette(void **state)
     qmc_scene_destroy(s);
 }
 
+/* The furnace re-meshed by the solver at four resolutions: the solution
+ * stays 1 at every one, and Keller's Delta, which sees every element,
+ * needs more paths to fall below the same eps as the elements shrink
+ * (each holds fewer hits). */
+static void furnace_at_four_resolutions(void **state)
+{
+    (void)state;
+    qmc_scene *s = furnace(1);
+    uint64_t paths[4];
+    for (unsigned r = 0; r < 4; r++) {
+        unsigned m = 1u << r; /* m x m elements a face */
+        qmc_scene_mesh_options mo;
+        qmc_scene_mesh_options_default(&mo);
+        mo.max_edge = 1.0 / m;
+        qmc_gi_options o;
+        qmc_gi_options_default(&o);
+        o.mesh = &mo;
+        o.eps = 0.004;
+        o.dn = 2000;
+        o.max_paths = 2000000;
+        o.threads = 2;
+        qmc_gi_report rep;
+        qmc_gi *g = simulated(s, &o, &rep);
+        const qmc_scene *ms = qmc_gi_scene(g);
+        assert_non_null(ms);
+        assert_true(ms != s);
+        assert_int_equal(rep.elements, 6 * m * m);
+        assert_true(fabs(rep.element_max_edge - 1.0 / m) < 1e-12);
+        assert_true(rep.converged);
+        errors e = element_errors(ms, g, 1.0);
+        printf("furnace %3u elements: %7llu paths, mean %.5f Delta_w %.5f "
+               "max %.5f\n",
+               6 * m * m, (unsigned long long)rep.paths, e.mean, e.rms, e.max);
+        /* the mean is within 5 sigma of 1 (geometric hit count, mean 2,
+         * variance 2), the elements within their statistical spread */
+        assert_true(fabs(e.mean - 1.0) <
+                    5 * sqrt(2.0 / (double)rep.paths) / 2 + 1e-3);
+        assert_true(e.max < 0.1);
+        paths[r] = rep.paths;
+        qmc_gi_destroy(g);
+    }
+    for (unsigned r = 1; r < 4; r++)
+        assert_true(paths[r] > paths[r - 1]);
+    qmc_scene_destroy(s);
+}
+
 /* Keller's termination: stops once T successive Deltas are below eps. */
 static void adaptive_termination(void **state)
 {
@@ -991,6 +1037,7 @@ int main(void)
         cmocka_unit_test(furnace_fixed_depth),
         cmocka_unit_test(furnace_russian_roulette),
         cmocka_unit_test(adaptive_termination),
+        cmocka_unit_test(furnace_at_four_resolutions),
         cmocka_unit_test(threads_do_not_change_results),
         cmocka_unit_test(furnace_render_is_one),
         cmocka_unit_test(furnace_render_is_one_without_elements),

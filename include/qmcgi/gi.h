@@ -144,6 +144,11 @@ typedef struct qmc_gi_options {
      * the estimate over the whole ball. */
     unsigned gather_photons;
     double gather_radius;
+    /* The surface elements A_k: NULL (default) takes the scene's elements
+     * as they are; otherwise qmc_gi_create re-meshes the scene with these
+     * options (qmc_scene_remesh) and works on that copy, which the solver
+     * owns (qmc_gi_scene). The pointer is read by qmc_gi_create only. */
+    const qmc_scene_mesh_options *mesh;
 } qmc_gi_options;
 
 /* Fill *opt with the defaults above. NULL is a no-op. Thread-safe. */
@@ -183,20 +188,34 @@ typedef struct qmc_gi_report {
     double seconds_balance;    /* building the photon kd-tree              */
     double emitter_radiance;   /* L0 bar: norm of the area-weighted mean
                                   emission (the Delta normaliser)          */
+    size_t elements;           /* surface elements the pass estimated     */
+    double element_max_edge;   /* the mesh bound they were made with, m
+                                  (0: one element per face, or the host's
+                                  own elements)                           */
 } qmc_gi_report;
 
 /* Create a solver for a finished scene. The scene must outlive the
- * solver and not change. Builds the ray caster over the scene, the Ward
- * materials and the emitter table, and decides the effects.
+ * solver and not change. Re-meshes it when opt->mesh is set, builds the
+ * ray caster over the scene, the Ward materials and the emitter table,
+ * and decides the effects.
  * Errors: QMC_ERR_INVALID_ARG (NULL, scene not finished, bad options:
- * unknown sampler, max_depth 0 or > 64, dn 0, NaN eps, samples 0...),
- * QMC_ERR_UNSUPPORTED (the scene has no emitter), QMC_ERR_OUT_OF_MEMORY.
+ * unknown sampler, max_depth 0 or > 64, dn 0, NaN eps, samples 0, bad
+ * mesh options...), QMC_ERR_RANGE (the mesh would be too fine for the
+ * scene module), QMC_ERR_UNSUPPORTED (the scene has no emitter),
+ * QMC_ERR_OUT_OF_MEMORY.
  * *out is NULL on failure. Thread-safe (for distinct out). */
 QMC_API qmc_status qmc_gi_create(qmc_gi **out, const qmc_scene *scene,
                                  const qmc_gi_options *opt);
 
 /* Free the solver. NULL is a no-op. */
 QMC_API void qmc_gi_destroy(qmc_gi *g);
+
+/* The scene the solver works on: the one given to qmc_gi_create, or its
+ * re-meshed copy (opt->mesh), owned by the solver and valid until
+ * qmc_gi_destroy. Element k of qmc_gi_element_radiance is element k of
+ * this scene (qmc_scene_element_get(...)->face names its original face).
+ * NULL for NULL. Thread-safe. */
+QMC_API const qmc_scene *qmc_gi_scene(const qmc_gi *g);
 
 /* The QMC_GI_* effects the scene calls for (0 for NULL). Thread-safe. */
 QMC_API unsigned qmc_gi_effects(const qmc_gi *g);

@@ -455,12 +455,25 @@ qmc_status qmc_gi_create(qmc_gi **out, const qmc_scene *scene,
     qmc__alloc alloc;
     if (qmc__alloc_init(&alloc, o.allocator) != QMC_OK)
         return QMC_ERR_INVALID_ARG;
+    qmc_scene *owned = NULL;
+    if (o.mesh) {
+        qmc_status sm = qmc_scene_remesh(scene, o.mesh, &owned);
+        if (sm != QMC_OK)
+            return sm;
+        scene = owned;
+        qmc_scene_get_info(scene, &info);
+        o.mesh = NULL; /* read here only */
+    }
     qmc_gi *g = qmc__calloc(&alloc, 1, sizeof *g);
-    if (!g)
+    if (!g) {
+        qmc_scene_destroy(owned);
         return QMC_ERR_OUT_OF_MEMORY;
+    }
     g->alloc = alloc;
     g->opt = o;
     g->scene = scene;
+    g->owned_scene = owned;
+    g->mesh_max_edge = info.mesh_max_edge;
     g->threads = o.threads ? o.threads : online_cpus();
     size_t nv = 0, ne = 0;
     g->xyz = qmc_scene_vertices(scene, &nv);
@@ -528,8 +541,11 @@ void qmc_gi_destroy(qmc_gi *g)
     qmc__free(&a, g->prev);
     qmc__free(&a, g->delta);
     qmc_photonmap_destroy(g->photons);
+    qmc_scene_destroy(g->owned_scene);
     qmc__free(&a, g);
 }
+
+const qmc_scene *qmc_gi_scene(const qmc_gi *g) { return g ? g->scene : NULL; }
 
 unsigned qmc_gi_effects(const qmc_gi *g) { return g ? g->effects : 0; }
 

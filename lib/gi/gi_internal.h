@@ -69,6 +69,8 @@ struct qmc_gi {
     qmc__alloc alloc;
     qmc_gi_options opt;
     const qmc_scene *scene;
+    qmc_scene *owned_scene;    /* the re-meshed copy (opt.mesh), or NULL  */
+    double mesh_max_edge;
     qmc_bsp *bsp;
     const float *xyz;
     const uint32_t *tri;

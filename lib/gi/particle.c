@@ -379,6 +379,8 @@ static void reset(qmc_gi *g)
     g->report.struct_size = sizeof g->report;
     g->report.effects = g->effects;
     g->report.emitter_radiance = g->emitter_radiance;
+    g->report.elements = g->nelements;
+    g->report.element_max_edge = g->mesh_max_edge;
 }
 
 static void fill_report(const qmc_gi *g, qmc_gi_report *rep)
