@@ -5,13 +5,19 @@
  *                [-vp X Y Z] [-vd X Y Z] [-vu X Y Z] [-vh DEG] [-vv DEG]
  *                [--sampler K] [--eps E] [--paths N] [--spp S]
  *                [--threads T] [--report FILE.json] [--exposure X]
+ *                [--elements EDGE | --element-count N]
+ *                [--indirect elements|photons] [--gather K]
  *
  * View options as in Radiance's rpict. Without -vp the camera stands
  * inside the scene's bounds near the wall behind it, looking along vd. The .hdr
  * output is Radiance RGBE (linear); .png is tone mapped to sRGB (needs
  * libpng at build time; the exposure is automatic unless --exposure is
  * given). A progress bar goes to stderr when it is a
- * terminal. Exit status: 0 success, 1 failure, 2 usage error.
+ * terminal. --elements meshes the scene's faces into surface elements
+ * of at most EDGE metres, --element-count into about N elements
+ * (qmc_scene_remesh); --indirect photons reads the indirect light from
+ * the K nearest photons (default 64) instead of the elements.
+ * Exit status: 0 success, 1 failure, 2 usage error.
  *
  * Modules: gi image scene
  */
@@ -36,7 +42,8 @@ static void usage(FILE *f)
           "         [-vp X Y Z] [-vd X Y Z] [-vu X Y Z] [-vh DEG] [-vv DEG]\n"
           "         [--sampler halton|sobol|faure|drand48|eicg] [--eps E]\n"
           "         [--paths N] [--spp S] [--threads T] [--report FILE.json]\n"
-          "         [--exposure X]\n",
+          "         [--exposure X] [--elements EDGE | --element-count N]\n"
+          "         [--indirect elements|photons] [--gather K]\n",
           f);
 }
 
@@ -155,6 +162,10 @@ static int write_report(const char *path, const qmc_gi_report *r,
             effects & QMC_GI_CAUSTICS ? "true" : "false",
             effects & QMC_GI_PHOTONS ? "true" : "false",
             effects & QMC_GI_TRANSMISSION ? "true" : "false");
+    fprintf(f, "  \"indirect\": \"%s\",\n  \"elements\": %zu,\n"
+               "  \"element_max_edge\": %.17g,\n",
+            effects & QMC_GI_GATHER ? "photons" : "elements", r->elements,
+            r->element_max_edge);
     fprintf(f, "  \"delta\": [");
     for (size_t i = 0; i < r->delta_count; i++)
         fprintf(f, "%s%.17g", i ? ", " : "", r->delta[i]);
@@ -168,6 +179,12 @@ static int write_report(const char *path, const qmc_gi_report *r,
                "\"render_filter\": %.17g},\n",
             r->seconds_paths, r->seconds_reduce, r->seconds_balance,
             rs->seconds_total, rs->seconds_indirect_filter);
+    fprintf(f, "  \"render_thread_seconds\": {\"camera\": %.17g, "
+               "\"direct\": %.17g, \"indirect\": %.17g, "
+               "\"specular\": %.17g, \"caustics\": %.17g},\n",
+            rs->thread_seconds_camera, rs->thread_seconds_direct,
+            rs->thread_seconds_indirect, rs->thread_seconds_specular,
+            rs->thread_seconds_caustics);
     fprintf(f, "  \"render_rays\": %llu,\n  \"render_indirect_rays\": %llu\n}\n",
             (unsigned long long)rs->rays,
             (unsigned long long)rs->indirect_rays);
@@ -196,7 +213,9 @@ int main(int argc, char **argv)
 {
     const char *scene_path = NULL, *out = NULL, *report = NULL;
     unsigned long long w = 512, h = 512, threads = 0, paths = 0, spp = 0;
-    double eps = -1, exposure = 0;
+    double eps = -1, exposure = 0, edge = 0;
+    unsigned long long element_count = 0, gather = 0;
+    qmc_gi_indirect indirect = QMC_GI_INDIRECT_ELEMENTS;
     qmc_camera cam;
     qmc_camera_default(&cam);
     cam.vv = 0;
@@ -241,6 +260,18 @@ int main(int argc, char **argv)
             ok = (report = v) != NULL;
         else if (!strcmp(a, "--exposure"))
             ok = parse_double(v, &exposure) && exposure > 0;
+        else if (!strcmp(a, "--elements"))
+            ok = parse_double(v, &edge) && edge > 0 && !element_count;
+        else if (!strcmp(a, "--element-count"))
+            ok = parse_uint(v, &element_count) && element_count > 0 &&
+                 edge == 0;
+        else if (!strcmp(a, "--indirect")) {
+            ok = v && (!strcmp(v, "elements") || !strcmp(v, "photons"));
+            if (ok)
+                indirect = !strcmp(v, "photons") ? QMC_GI_INDIRECT_PHOTONS
+                                                 : QMC_GI_INDIRECT_ELEMENTS;
+        } else if (!strcmp(a, "--gather"))
+            ok = parse_uint(v, &gather) && gather > 0 && gather <= 4096;
         else if (a[0] == '-') {
             fprintf(stderr, "qmcgi-render: unknown option '%s'\n", a);
             usage(stderr);
@@ -292,6 +323,15 @@ int main(int argc, char **argv)
         o.samples_per_pixel = (unsigned)spp;
     if (isatty(fileno(stderr)))
         o.progress = progress;
+    o.indirect = indirect;
+    if (gather)
+        o.gather_photons = (unsigned)gather;
+    qmc_scene_mesh_options mo;
+    qmc_scene_mesh_options_default(&mo);
+    mo.max_edge = edge;
+    mo.target_elements = (size_t)element_count;
+    if (edge > 0 || element_count)
+        o.mesh = &mo;
     qmc_gi *g;
     st = qmc_gi_create(&g, scene, &o);
     if (st != QMC_OK) {
@@ -340,9 +380,9 @@ int main(int argc, char **argv)
     }
     if (rc == 0)
         fprintf(stderr,
-                "qmcgi-render: %llu paths (%s), %.2f s particles, %.2f s "
-                "render -> %s\n",
-                (unsigned long long)rep.paths,
+                "qmcgi-render: %zu elements, %llu paths (%s), %.2f s "
+                "particles, %.2f s render -> %s\n",
+                rep.elements, (unsigned long long)rep.paths,
                 rep.converged ? "converged" : "budget",
                 rep.seconds_paths + rep.seconds_reduce + rep.seconds_balance,
                 rs.seconds_total, out);

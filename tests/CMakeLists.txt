@@ -52,5 +52,12 @@ if(TARGET qmcgi-converge)
             $<TARGET_FILE:qmcgi-converge> ${PROJECT_SOURCE_DIR})
 endif()
 
+if(TARGET qmcgi-render AND TARGET qmcgi-hdr-diff)
+  add_test(NAME cli_qmcgi_render
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_render_cli.sh
+            $<TARGET_FILE:qmcgi-render> $<TARGET_FILE:qmcgi-hdr-diff>
+            ${PROJECT_SOURCE_DIR})
+endif()
+
 # Fuzz harnesses and the replay of their corpus (tests/fuzz/).
 add_subdirectory(fuzz)
