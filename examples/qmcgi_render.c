@@ -6,7 +6,7 @@
  *                [--sampler K] [--eps E] [--paths N] [--spp S]
  *                [--threads T] [--report FILE.json] [--exposure X]
  *                [--elements EDGE | --element-count N]
- *                [--indirect elements|photons] [--gather K]
+ *                [--indirect elements|photons] [--gather K] [--direct D]
  *
  * View options as in Radiance's rpict. Without -vp the camera stands
  * inside the scene's bounds near the wall behind it, looking along vd. The .hdr
@@ -16,7 +16,8 @@
  * terminal. --elements meshes the scene's faces into surface elements
  * of at most EDGE metres, --element-count into about N elements
  * (qmc_scene_remesh); --indirect photons reads the indirect light from
- * the K nearest photons (default 64) instead of the elements.
+ * the K nearest photons (default 64) instead of the elements; --direct
+ * sets the shadow rays per pixel sample (default 1).
  * Exit status: 0 success, 1 failure, 2 usage error.
  *
  * Modules: gi image scene
@@ -43,7 +44,7 @@ static void usage(FILE *f)
           "         [--sampler halton|sobol|faure|drand48|eicg] [--eps E]\n"
           "         [--paths N] [--spp S] [--threads T] [--report FILE.json]\n"
           "         [--exposure X] [--elements EDGE | --element-count N]\n"
-          "         [--indirect elements|photons] [--gather K]\n",
+          "         [--indirect elements|photons] [--gather K] [--direct D]\n",
           f);
 }
 
@@ -214,7 +215,7 @@ int main(int argc, char **argv)
     const char *scene_path = NULL, *out = NULL, *report = NULL;
     unsigned long long w = 512, h = 512, threads = 0, paths = 0, spp = 0;
     double eps = -1, exposure = 0, edge = 0;
-    unsigned long long element_count = 0, gather = 0;
+    unsigned long long element_count = 0, gather = 0, direct = 0;
     qmc_gi_indirect indirect = QMC_GI_INDIRECT_ELEMENTS;
     qmc_camera cam;
     qmc_camera_default(&cam);
@@ -270,7 +271,9 @@ int main(int argc, char **argv)
             if (ok)
                 indirect = !strcmp(v, "photons") ? QMC_GI_INDIRECT_PHOTONS
                                                  : QMC_GI_INDIRECT_ELEMENTS;
-        } else if (!strcmp(a, "--gather"))
+        } else if (!strcmp(a, "--direct"))
+            ok = parse_uint(v, &direct) && direct > 0 && direct <= 1024;
+        else if (!strcmp(a, "--gather"))
             ok = parse_uint(v, &gather) && gather > 0 && gather <= 4096;
         else if (a[0] == '-') {
             fprintf(stderr, "qmcgi-render: unknown option '%s'\n", a);
@@ -326,6 +329,8 @@ int main(int argc, char **argv)
     o.indirect = indirect;
     if (gather)
         o.gather_photons = (unsigned)gather;
+    if (direct)
+        o.direct_samples = (unsigned)direct;
     qmc_scene_mesh_options mo;
     qmc_scene_mesh_options_default(&mo);
     mo.max_edge = edge;

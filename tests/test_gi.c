@@ -844,20 +844,18 @@ static void furnace_with_blocks(void **state)
         qmc_gi_options o = fixed_options(QMC_SEQ_SOBOL, M, 20000);
         qmc_gi_report rep;
         qmc_gi *g = simulated(s, &o, &rep);
-        /* Nothing escapes but path 0: QMC point 0 starts it exactly at a
-         * corner of the room along an edge of the scene's bounding box,
-         * and the ray caster misses the face it meets at the far corner
-         * vertex (a degenerate case of the bsp, see docs/gi.md). At most
-         * 1e-4 of the hits, and the mean moves by as little. */
+        /* Nothing escapes, not even path 0, which QMC point 0 starts
+         * exactly at a corner of the room along an edge of the scene's
+         * bounding box (a ray lying in the box's boundary planes). */
         uint64_t all = 20000 * (uint64_t)M;
-        assert_true(rep.hits <= all && rep.hits >= all - all / 10000);
+        assert_int_equal(rep.hits, all);
         double expected = 1.0 - pow(0.5, M + 1);
         errors e = element_errors(s, g, expected);
         printf("furnace with blocks M=%u: %llu of %llu hits, mean %.9f "
                "Delta_w %.5f max %.5f\n",
                M, (unsigned long long)rep.hits, (unsigned long long)all,
                e.mean, e.rms, e.max);
-        assert_true(fabs(e.mean - expected) < 1e-4);
+        assert_true(fabs(e.mean - expected) < 1e-8);
         assert_true(e.max < 0.06);
         qmc_gi_destroy(g);
     }
