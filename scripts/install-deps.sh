@@ -3,7 +3,8 @@
 # when it is missing. Runs apt-get only if a package is absent.
 set -eu
 packages="cmake make gcc g++ pkg-config binutils libcmocka-dev libgsl-dev
-libembree-dev libnanoflann-dev clang libclang-rt-dev libpng-dev libstb-dev gnuplot-nox"
+libembree-dev libnanoflann-dev clang libclang-rt-dev libpng-dev libstb-dev gnuplot-nox
+openmpi-bin libopenmpi-dev"
 missing=
 for p in $packages; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' ||

@@ -447,6 +447,116 @@ static void effects_follow_the_materials(void **state)
     assert_true(seconds[0] < seconds[1]);
 }
 
+/* The pass in steps, split into uneven parts traced apart and replayed in
+ * order (what a distributed driver does), ends with the same estimate,
+ * Delta history, photon map and image as qmc_gi_simulate, bit for bit;
+ * and an image rendered in bands equals the whole. */
+static void parts_equal_the_whole(void **state)
+{
+    (void)state;
+    qmc_scene *s = lit_box(0.3, 0.1); /* glossy: photons and caustics */
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    o.eps = 0.02;
+    o.dn = 3000;
+    o.max_paths = 60000;
+    o.threads = 2;
+    qmc_gi_report whole, parts;
+    qmc_gi *a = simulated(s, &o, &whole);
+    qmc_gi *b = NULL;
+    assert_int_equal(qmc_gi_create(&b, s, &o), QMC_OK);
+    assert_int_equal(qmc_gi_pass_begin(b), QMC_OK);
+    uint64_t first, count;
+    int done = 0, steps = 0;
+    while (!done && qmc_gi_pass_next(b, &first, &count)) {
+        uint64_t cut[4] = {first, first + count / 3 - 7,
+                           first + 2 * (count / 3) + 5, first + count};
+        void *buf[3];
+        size_t size[3];
+        for (int p = 0; p < 3; p++)
+            assert_int_equal(qmc_gi_trace(b, cut[p], cut[p + 1] - cut[p],
+                                          &buf[p], &size[p]),
+                             QMC_OK);
+        /* out of order, incomplete, damaged: refused, nothing added */
+        assert_int_equal(qmc_gi_replay(b, buf[1], size[1]), QMC_ERR_STATE);
+        assert_int_equal(qmc_gi_step_end(b, &done), QMC_ERR_STATE);
+        assert_int_equal(qmc_gi_replay(b, buf[0], size[0] - 1), QMC_ERR_PARSE);
+        unsigned char *bad = malloc(size[0]);
+        memcpy(bad, buf[0], size[0]);
+        bad[0] ^= 1;
+        assert_int_equal(qmc_gi_replay(b, bad, size[0]), QMC_ERR_PARSE);
+        if (size[0] > 64) { /* the first record's element */
+            memcpy(bad, buf[0], size[0]);
+            uint32_t huge = UINT32_MAX;
+            memcpy(bad + 48, &huge, sizeof huge);
+            assert_int_equal(qmc_gi_replay(b, bad, size[0]), QMC_ERR_PARSE);
+        }
+        free(bad);
+        for (int p = 0; p < 3; p++) {
+            assert_int_equal(qmc_gi_replay(b, buf[p], size[p]), QMC_OK);
+            qmc_gi_trace_free(b, buf[p]);
+        }
+        assert_int_equal(qmc_gi_step_end(b, &done), QMC_OK);
+        steps++;
+    }
+    memset(&parts, 0, sizeof parts);
+    parts.struct_size = sizeof parts;
+    assert_int_equal(qmc_gi_pass_end(b, &parts), QMC_OK);
+    printf("parts: %d steps, %llu paths (converged %d), %llu photons\n",
+           steps, (unsigned long long)parts.paths, parts.converged,
+           (unsigned long long)parts.photons);
+    assert_true(whole.converged && parts.converged);
+    assert_int_equal(parts.paths, whole.paths);
+    assert_int_equal(parts.rays, whole.rays);
+    assert_int_equal(parts.hits, whole.hits);
+    assert_int_equal(parts.photons, whole.photons);
+    assert_int_equal(parts.delta_count, whole.delta_count);
+    assert_memory_equal(parts.delta, whole.delta,
+                        whole.delta_count * sizeof *whole.delta);
+    qmc_scene_info info;
+    memset(&info, 0, sizeof info);
+    info.struct_size = sizeof info;
+    assert_int_equal(qmc_scene_get_info(s, &info), QMC_OK);
+    size_t K = info.element_count;
+    for (size_t k = 0; k < K; k++)
+        for (int side = 0; side < 2; side++) {
+            double la[3], lb[3];
+            assert_int_equal(qmc_gi_element_side_radiance(a, k, side, la),
+                             QMC_OK);
+            assert_int_equal(qmc_gi_element_side_radiance(b, k, side, lb),
+                             QMC_OK);
+            assert_memory_equal(la, lb, sizeof la);
+        }
+    enum { W = 20, H = 14 };
+    float img[W * H * 3], band[W * H * 3];
+    qmc_camera cam;
+    qmc_camera_default(&cam);
+    cam.vp[0] = 0.5; cam.vp[1] = 0.02; cam.vp[2] = 0.5;
+    cam.vh = 90;
+    cam.vv = 0;
+    assert_int_equal(qmc_gi_render(a, &cam, W, H, img), QMC_OK);
+    const uint32_t cuts[] = {0, 1, 5, 6, 13, H};
+    for (int p = 0; p + 1 < 6; p++)
+        assert_int_equal(qmc_gi_render_rows(b, &cam, W, H, cuts[p],
+                                            cuts[p + 1] - cuts[p],
+                                            band + (size_t)cuts[p] * W * 3),
+                         QMC_OK);
+    assert_memory_equal(img, band, sizeof img);
+    assert_int_equal(qmc_gi_render_rows(b, &cam, W, H, H, 1, band),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_render_rows(b, &cam, W, H, 3, 0, band),
+                     QMC_ERR_INVALID_ARG);
+    /* a new pass not ended: no render from it */
+    assert_int_equal(qmc_gi_pass_begin(b), QMC_OK);
+    assert_int_equal(qmc_gi_render_rows(b, &cam, W, H, 0, 1, band),
+                     QMC_ERR_STATE);
+    assert_int_equal(qmc_gi_pass_end(b, NULL), QMC_OK);
+    assert_int_equal(qmc_gi_pass_end(b, NULL), QMC_ERR_STATE);
+    qmc_gi_destroy(a);
+    qmc_gi_destroy(b);
+    qmc_scene_destroy(s);
+}
+
 static void bad_arguments(void **state)
 {
     (void)state;
@@ -1040,6 +1150,7 @@ int main(void)
         cmocka_unit_test(furnace_render_is_one),
         cmocka_unit_test(furnace_render_is_one_without_elements),
         cmocka_unit_test(effects_follow_the_materials),
+        cmocka_unit_test(parts_equal_the_whole),
         cmocka_unit_test(bad_arguments),
         cmocka_unit_test(allocation_failures_are_clean),
         cmocka_unit_test(cosine_scatter_equals_brdf_on_diffuse),

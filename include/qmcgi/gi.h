@@ -228,6 +228,75 @@ QMC_API unsigned qmc_gi_effects(const qmc_gi *g);
  * Not thread-safe on one solver. */
 QMC_API qmc_status qmc_gi_simulate(qmc_gi *g, qmc_gi_report *rep);
 
+/* ------------------------------------------------------------------------
+ * The particle pass in steps, for drivers that spread it over processes
+ * (examples/qmcgi_render_mpi.c). qmc_gi_simulate is exactly this loop on
+ * one process:
+ *
+ *   qmc_gi_pass_begin(g);
+ *   while (qmc_gi_pass_next(g, &first, &count)) {      // a step of dn paths
+ *       // each process traces a part of [first, first + count):
+ *       qmc_gi_trace(g, part_first, part_count, &buf, &size);
+ *       // the buffers are exchanged, and every process replays all the
+ *       // parts of the step in path order:
+ *       qmc_gi_replay(g, buf_0, size_0); qmc_gi_replay(g, buf_1, size_1); ...
+ *       qmc_gi_step_end(g, &done);                     // the estimate, Delta
+ *       if (done) break;
+ *   }
+ *   qmc_gi_pass_end(g, &rep);                          // the photon map
+ *
+ * Path i's hits depend on i alone, and the replay adds them in path order
+ * whatever the split, so every process ends with the same L_Ak, Delta
+ * history, termination and photon map, bit for bit equal to
+ * qmc_gi_simulate's (same options, same scene). The buffers are in the
+ * native byte order and layout of this build: exchange them between
+ * processes of the same build only.
+ * ---------------------------------------------------------------------- */
+
+/* Start a pass (discarding the last one). Errors: QMC_ERR_INVALID_ARG.
+ * Not thread-safe on one solver. */
+QMC_API qmc_status qmc_gi_pass_begin(qmc_gi *g);
+
+/* The next step's paths [*first, *first + *count): returns 1, or 0 when the
+ * pass has ended (converged, budget spent, a failed replay, no pass
+ * begun; NULL arguments). Thread-safe with other const calls. */
+QMC_API int qmc_gi_pass_next(const qmc_gi *g, uint64_t *first,
+                             uint64_t *count);
+
+/* Trace paths [first, first + count) on the solver's threads and return
+ * their hits in a new buffer (*buf, *size bytes; free it with
+ * qmc_gi_trace_free). Needs no pass begun; changes nothing the replay
+ * reads. Errors: QMC_ERR_INVALID_ARG (NULL), QMC_ERR_RANGE (past
+ * max_paths), QMC_ERR_OUT_OF_MEMORY; *buf is NULL on failure. Not
+ * thread-safe on one solver. */
+QMC_API qmc_status qmc_gi_trace(qmc_gi *g, uint64_t first, uint64_t count,
+                                void **buf, size_t *size);
+
+/* Free a buffer of qmc_gi_trace (NULL is a no-op). */
+QMC_API void qmc_gi_trace_free(qmc_gi *g, void *buf);
+
+/* Add the hits of one buffer of qmc_gi_trace to the pass: its paths must
+ * start where the last replay ended and lie in the current step. The
+ * buffer is checked first (header, size, every record) and nothing is
+ * added from a bad one. Errors: QMC_ERR_INVALID_ARG (NULL g),
+ * QMC_ERR_PARSE (not a trace buffer of this build, or a record that
+ * cannot come from this solver), QMC_ERR_STATE (no pass, paths out of
+ * order or outside the step), QMC_ERR_OUT_OF_MEMORY (the pass then ends).
+ * Not thread-safe on one solver. */
+QMC_API qmc_status qmc_gi_replay(qmc_gi *g, const void *buf, size_t size);
+
+/* End the step once all of its paths are replayed: update the estimate,
+ * compute Delta and the termination test. *done = 1 when the pass is
+ * over. Errors: QMC_ERR_INVALID_ARG, QMC_ERR_STATE (the step is not
+ * complete), QMC_ERR_OUT_OF_MEMORY. Not thread-safe on one solver. */
+QMC_API qmc_status qmc_gi_step_end(qmc_gi *g, int *done);
+
+/* End the pass: balance the photon map, fill *rep (may be NULL) as
+ * qmc_gi_simulate does; the solver can then render. Errors:
+ * QMC_ERR_INVALID_ARG, QMC_ERR_STATE (no pass begun),
+ * QMC_ERR_OUT_OF_MEMORY. Not thread-safe on one solver. */
+QMC_API qmc_status qmc_gi_pass_end(qmc_gi *g, qmc_gi_report *rep);
+
 /* Mean outgoing diffuse radiance of element k after the particle pass:
  * emission + L_Ak, RGB, of its front side (the side its normal points
  * to). Errors: QMC_ERR_INVALID_ARG (NULL), QMC_ERR_RANGE (k >= element
@@ -279,6 +348,18 @@ QMC_API void qmc_camera_default(qmc_camera *c);
  * while qmc_gi_simulate runs. */
 QMC_API qmc_status qmc_gi_render(qmc_gi *g, const qmc_camera *cam,
                                  uint32_t width, uint32_t height, float *rgb);
+
+/* Rows y0 .. y0 + rows - 1 of the width x height image of qmc_gi_render,
+ * into rgb (rows * width * 3 floats), bit for bit the same as those rows
+ * of the whole image (the rows next to the band that the discontinuity
+ * buffer reads are shaded too, not returned). For drivers that share an
+ * image between processes. The progress callback sees the rows of the
+ * band. Errors: as qmc_gi_render, QMC_ERR_INVALID_ARG for an empty band
+ * or one past the image, QMC_ERR_STATE when no particle pass has ended
+ * (it does not run one). Not thread-safe on one solver. */
+QMC_API qmc_status qmc_gi_render_rows(qmc_gi *g, const qmc_camera *cam,
+                                      uint32_t width, uint32_t height,
+                                      uint32_t y0, uint32_t rows, float *rgb);
 
 /* What the last qmc_gi_render did. seconds_* are wall clock: the whole
  * render, and the discontinuity buffer's pass over the image.

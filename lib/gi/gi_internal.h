@@ -92,7 +92,11 @@ struct qmc_gi {
     double *sum;               /* 6 per element (3 a side): the deposits */
     double *L;                 /* 6 per element: L_Ak after the pass     */
     double *prev;              /* 6 per element: L_Ak at the last step   */
-    uint64_t paths;
+    uint64_t paths;            /* N of the estimate (steps ended)         */
+    uint64_t next_path;        /* paths replayed so far                   */
+    unsigned below;            /* successive Deltas below eps             */
+    int pass_open;             /* between qmc_gi_pass_begin and _end      */
+    int pass_done;             /* converged, or a replay failed           */
     int simulated;
     double *delta;
     size_t ndelta, cap_delta;

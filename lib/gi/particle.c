@@ -25,6 +25,7 @@ typedef struct pass_ctx {
     uint64_t first;   /* first path of this step  */
     uint64_t count;   /* paths in this step       */
     block_buf *blocks;
+    size_t nblocks;   /* allocated                */
     double *u;        /* dims doubles per worker  */
 } pass_ctx;
 
@@ -244,21 +245,16 @@ static qmc_status store_photon(qmc_gi *g, const qmc__gi_record *r)
     return qmc_photonmap_store_photon(g->photons, &ph);
 }
 
-/* The map of this pass, created at the first step's replay: that step's
- * photon count, times the number of steps the budget allows, is reserved
- * up front (address space: pages are only touched as photons arrive), so
- * that the map does not grow by copies. A reservation the allocator
- * refuses falls back to a small one. */
-static qmc_status open_photon_map(qmc_gi *g, const pass_ctx *ctx,
-                                  size_t nblocks)
+/* The map of this pass, created at the first replay: the photons of the
+ * first `paths` paths, scaled to the path budget, are reserved up front
+ * (address space: pages are only touched as photons arrive), so that the
+ * map does not grow by copies. A reservation the allocator refuses falls
+ * back to a small one. The capacity changes nothing but memory. */
+static qmc_status open_photon_map(qmc_gi *g, uint64_t photons, uint64_t paths)
 {
-    uint64_t first = 0;
-    for (size_t bi = 0; bi < nblocks; bi++)
-        for (size_t i = 0; i < ctx->blocks[bi].count; i++)
-            first += (ctx->blocks[bi].rec[i].flags & QMC__GI_STORE_PHOTON) != 0;
-    uint64_t steps = (g->opt.max_paths + g->opt.dn - 1) / g->opt.dn;
-    uint64_t want = first * steps + first / 8 + 64;
-    if (first != 0 && want / first < steps)
+    uint64_t parts = paths ? (g->opt.max_paths + paths - 1) / paths : 1;
+    uint64_t want = photons * parts + photons / 8 + 64;
+    if (photons != 0 && want / photons < parts)
         want = UINT64_MAX; /* overflow */
     const uint64_t cap_max = UINT64_C(1) << 27;
     qmc_photonmap_options po;
@@ -266,50 +262,68 @@ static qmc_status open_photon_map(qmc_gi *g, const pass_ctx *ctx,
     po.allocator = g->opt.allocator;
     po.initial_capacity = (size_t)(want < cap_max ? want : cap_max);
     qmc_status st = qmc_photonmap_create(&g->photons, &po);
-    if (st == QMC_ERR_OUT_OF_MEMORY && po.initial_capacity > 2 * first) {
-        po.initial_capacity = (size_t)(2 * first);
+    if (st == QMC_ERR_OUT_OF_MEMORY && po.initial_capacity > 2 * photons) {
+        po.initial_capacity = (size_t)(2 * photons);
         st = qmc_photonmap_create(&g->photons, &po);
     }
     return st;
 }
 
-/* Replay the records of the blocks in order: deposits and photons. */
-static qmc_status replay(qmc_gi *g, pass_ctx *ctx, size_t nblocks)
+/* One hit into the sums of its element side, and into the photon map. */
+static qmc_status replay_record(qmc_gi *g, const qmc__gi_record *r)
 {
+    const qmc__gi_material *m = &g->mat[qmc__gi_material_of(g, r->element)];
+    if (m->diffuse) {
+        double w = 1.0 / (QMC__GI_PI * qmc__gi_element_area(g, r->element));
+        double *s = g->sum + qmc__gi_side_index(
+                                 r->element, (r->flags & QMC__GI_BACK_SIDE) != 0);
+        for (int c = 0; c < 3; c++)
+            s[c] += m->rho_d[c] * r->power[c] * w;
+        g->report.hits++;
+    }
+    if (r->flags & QMC__GI_STORE_PHOTON) {
+        qmc_status st = store_photon(g, r);
+        if (st != QMC_OK)
+            return st;
+        g->report.photons++;
+        if (r->flags & QMC_PHOTON_CAUSTIC)
+            g->report.caustic_photons++;
+    }
+    return QMC_OK;
+}
+
+static uint64_t photon_records(const qmc__gi_record *r, size_t n)
+{
+    uint64_t c = 0;
+    for (size_t i = 0; i < n; i++)
+        c += (r[i].flags & QMC__GI_STORE_PHOTON) != 0;
+    return c;
+}
+
+/* Replay the records of the blocks in order: deposits and photons. */
+static qmc_status replay_blocks(qmc_gi *g, pass_ctx *ctx, size_t nblocks)
+{
+    for (size_t bi = 0; bi < nblocks; bi++)
+        if (ctx->blocks[bi].failed)
+            return QMC_ERR_OUT_OF_MEMORY;
     if ((g->effects & QMC_GI_PHOTONS) && !g->photons) {
-        qmc_status st = open_photon_map(g, ctx, nblocks);
+        uint64_t n = 0;
+        for (size_t bi = 0; bi < nblocks; bi++)
+            n += photon_records(ctx->blocks[bi].rec, ctx->blocks[bi].count);
+        qmc_status st = open_photon_map(g, n, ctx->count);
         if (st != QMC_OK)
             return st;
     }
     for (size_t bi = 0; bi < nblocks; bi++) {
         block_buf *b = &ctx->blocks[bi];
-        if (b->failed)
-            return QMC_ERR_OUT_OF_MEMORY;
         g->report.rays += b->rays;
         for (size_t i = 0; i < b->count; i++) {
-            const qmc__gi_record *r = &b->rec[i];
-            const qmc__gi_material *m =
-                &g->mat[qmc__gi_material_of(g, r->element)];
-            if (m->diffuse) {
-                double w = 1.0 / (QMC__GI_PI *
-                                  qmc__gi_element_area(g, r->element));
-                double *s = g->sum +
-                            qmc__gi_side_index(r->element,
-                                               (r->flags & QMC__GI_BACK_SIDE) != 0);
-                for (int c = 0; c < 3; c++)
-                    s[c] += m->rho_d[c] * r->power[c] * w;
-                g->report.hits++;
-            }
-            if (r->flags & QMC__GI_STORE_PHOTON) {
-                qmc_status st = store_photon(g, r);
-                if (st != QMC_OK)
-                    return st;
-                g->report.photons++;
-                if (r->flags & QMC_PHOTON_CAUSTIC)
-                    g->report.caustic_photons++;
-            }
+            qmc_status st = replay_record(g, &b->rec[i]);
+            if (st != QMC_OK)
+                return st;
         }
     }
+    g->next_path = ctx->first + ctx->count;
     return QMC_OK;
 }
 
@@ -359,11 +373,6 @@ static void update_estimate(qmc_gi *g)
         g->L[i] = g->sum[i] / (double)g->paths;
 }
 
-static qmc_status build_photon_map(qmc_gi *g)
-{
-    return g->photons ? qmc_photonmap_balance(g->photons) : QMC_OK;
-}
-
 static void reset(qmc_gi *g)
 {
     size_t n = 6 * g->nelements;
@@ -371,6 +380,9 @@ static void reset(qmc_gi *g)
     memset(g->L, 0, n * sizeof *g->L);
     memset(g->prev, 0, n * sizeof *g->prev);
     g->paths = 0;
+    g->next_path = 0;
+    g->below = 0;
+    g->pass_done = 0;
     g->ndelta = 0;
     qmc_photonmap_destroy(g->photons);
     g->photons = NULL;
@@ -396,70 +408,281 @@ static void fill_report(const qmc_gi *g, qmc_gi_report *rep)
     memcpy(rep, &r, n);
 }
 
-qmc_status qmc_gi_simulate(qmc_gi *g, qmc_gi_report *rep)
+/* ---- the pass in steps: qmc_gi_simulate and distributed drivers -------- */
+
+qmc_status qmc_gi_pass_begin(qmc_gi *g)
 {
     if (!g)
         return QMC_ERR_INVALID_ARG;
     reset(g);
-    const qmc_gi_options *o = &g->opt;
-    uint64_t step = o->dn;
-    size_t nblocks_max = (size_t)((step + BLOCK - 1) / BLOCK);
+    g->pass_open = 1;
+    return QMC_OK;
+}
+
+int qmc_gi_pass_next(const qmc_gi *g, uint64_t *first, uint64_t *count)
+{
+    if (!g || !first || !count || !g->pass_open || g->pass_done ||
+        g->paths >= g->opt.max_paths)
+        return 0;
+    uint64_t left = g->opt.max_paths - g->paths;
+    *first = g->paths;
+    *count = left < g->opt.dn ? left : g->opt.dn;
+    return 1;
+}
+
+/* Trace paths [first, first + count) into ctx's blocks, on g's threads. */
+static qmc_status trace_range(qmc_gi *g, pass_ctx *ctx, uint64_t first,
+                              uint64_t count)
+{
+    ctx->first = first;
+    ctx->count = count;
+    size_t nb = (size_t)((count + BLOCK - 1) / BLOCK);
+    qmc__gi_parallel(g->threads, nb, trace_block, ctx);
+    return QMC_OK;
+}
+
+static qmc_status ctx_open(qmc_gi *g, pass_ctx *ctx, uint64_t count)
+{
+    memset(ctx, 0, sizeof *ctx);
+    ctx->g = g;
+    ctx->nblocks = (size_t)((count + BLOCK - 1) / BLOCK);
+    ctx->blocks = qmc__calloc(&g->alloc, ctx->nblocks ? ctx->nblocks : 1,
+                              sizeof *ctx->blocks);
+    ctx->u = qmc__calloc(&g->alloc, (size_t)g->threads * g->dims,
+                         sizeof *ctx->u);
+    return ctx->blocks && ctx->u ? QMC_OK : QMC_ERR_OUT_OF_MEMORY;
+}
+
+static void ctx_close(qmc_gi *g, pass_ctx *ctx)
+{
+    for (size_t i = 0; ctx->blocks && i < ctx->nblocks; i++)
+        qmc__free(&g->alloc, ctx->blocks[i].rec);
+    qmc__free(&g->alloc, ctx->blocks);
+    qmc__free(&g->alloc, ctx->u);
+}
+
+/* The serialised hits of qmc_gi_trace: this header, then the records. */
+#define TRACE_MAGIC 0x52494751u /* "QGIR" */
+#define TRACE_VERSION 1u
+typedef struct trace_header {
+    uint32_t magic, version, record_size, reserved;
+    uint64_t first, count, records, rays;
+} trace_header;
+
+/* Interpret a buffer of qmc_gi_trace; NULL when it is not one. */
+static const trace_header *trace_view(const void *buf, size_t size)
+{
+    if (!buf || size < sizeof(trace_header) ||
+        (uintptr_t)buf % _Alignof(qmc__gi_record) != 0)
+        return NULL;
+    const trace_header *h = buf;
+    if (h->magic != TRACE_MAGIC || h->version != TRACE_VERSION ||
+        h->record_size != sizeof(qmc__gi_record))
+        return NULL;
+    if (h->records > (size - sizeof *h) / sizeof(qmc__gi_record) ||
+        sizeof *h + h->records * sizeof(qmc__gi_record) != size)
+        return NULL;
+    return h;
+}
+
+static int finite3f(const float v[3])
+{
+    return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
+}
+
+/* A record that qmc_gi_trace of this solver could have made. */
+static int record_valid(const qmc_gi *g, const qmc__gi_record *r)
+{
+    const uint32_t known = QMC__GI_STORE_PHOTON | QMC__GI_BACK_SIDE |
+                           QMC_PHOTON_CAUSTIC;
+    if (r->element >= g->nelements || (r->flags & ~known))
+        return 0;
+    if ((r->flags & QMC__GI_STORE_PHOTON) && !(g->effects & QMC_GI_PHOTONS))
+        return 0;
+    if (!finite3f(r->pos) || !finite3f(r->dir))
+        return 0;
+    for (int c = 0; c < 3; c++)
+        if (!(r->power[c] >= 0) || !isfinite(r->power[c]))
+            return 0;
+    return 1;
+}
+
+qmc_status qmc_gi_trace(qmc_gi *g, uint64_t first, uint64_t count,
+                        void **buf, size_t *size)
+{
+    if (buf)
+        *buf = NULL;
+    if (size)
+        *size = 0;
+    if (!g || !buf || !size)
+        return QMC_ERR_INVALID_ARG;
+    if (first > g->opt.max_paths || count > g->opt.max_paths - first)
+        return QMC_ERR_RANGE;
+    double t0 = qmc__gi_now();
     pass_ctx ctx;
-    ctx.g = g;
-    ctx.blocks = qmc__calloc(&g->alloc, nblocks_max, sizeof *ctx.blocks);
-    ctx.u = qmc__calloc(&g->alloc, (size_t)g->threads * g->dims,
-                        sizeof *ctx.u);
-    qmc_status st = ctx.blocks && ctx.u ? QMC_OK : QMC_ERR_OUT_OF_MEMORY;
-    unsigned below = 0;
-    double t_paths = 0, t_reduce = 0;
-    while (st == QMC_OK && g->paths < o->max_paths) {
-        ctx.first = g->paths;
-        ctx.count = o->max_paths - g->paths < step ? o->max_paths - g->paths
-                                                   : step;
-        size_t nb = (size_t)((ctx.count + BLOCK - 1) / BLOCK);
-        double t0 = qmc__gi_now();
-        qmc__gi_parallel(g->threads, nb, trace_block, &ctx);
-        double t1 = qmc__gi_now();
-        st = replay(g, &ctx, nb);
-        g->paths += ctx.count;
-        update_estimate(g);
-        t_paths += t1 - t0;
-        t_reduce += qmc__gi_now() - t1;
-        if (st != QMC_OK)
-            break;
-        if (g->paths > ctx.count) { /* a Delta needs two estimates */
-            double d = delta_of(g);
-            st = push_delta(g, d);
-            if (o->eps > 0 && d < o->eps) {
-                if (++below >= o->T) {
-                    g->report.converged = 1;
-                    break;
-                }
-            } else {
-                below = 0;
-            }
+    qmc_status st = ctx_open(g, &ctx, count);
+    if (st == QMC_OK)
+        st = trace_range(g, &ctx, first, count);
+    size_t records = 0;
+    uint64_t rays = 0;
+    for (size_t bi = 0; st == QMC_OK && bi < ctx.nblocks; bi++) {
+        if (ctx.blocks[bi].failed)
+            st = QMC_ERR_OUT_OF_MEMORY;
+        records += ctx.blocks[bi].count;
+        rays += ctx.blocks[bi].rays;
+    }
+    unsigned char *out = NULL;
+    size_t bytes = sizeof(trace_header) + records * sizeof(qmc__gi_record);
+    if (st == QMC_OK && !(out = qmc__malloc(&g->alloc, bytes)))
+        st = QMC_ERR_OUT_OF_MEMORY;
+    if (st == QMC_OK) {
+        trace_header h = {TRACE_MAGIC, TRACE_VERSION, sizeof(qmc__gi_record),
+                          0, first, count, records, rays};
+        memcpy(out, &h, sizeof h);
+        size_t at = sizeof h;
+        for (size_t bi = 0; bi < ctx.nblocks; bi++) {
+            size_t n = ctx.blocks[bi].count * sizeof(qmc__gi_record);
+            if (n)
+                memcpy(out + at, ctx.blocks[bi].rec, n);
+            at += n;
         }
+        *buf = out;
+        *size = bytes;
+    }
+    ctx_close(g, &ctx);
+    g->report.seconds_paths += qmc__gi_now() - t0;
+    return st;
+}
+
+void qmc_gi_trace_free(qmc_gi *g, void *buf)
+{
+    if (g && buf)
+        qmc__free(&g->alloc, buf);
+}
+
+qmc_status qmc_gi_replay(qmc_gi *g, const void *buf, size_t size)
+{
+    if (!g)
+        return QMC_ERR_INVALID_ARG;
+    if (!g->pass_open || g->pass_done)
+        return QMC_ERR_STATE;
+    const trace_header *h = trace_view(buf, size);
+    if (!h)
+        return QMC_ERR_PARSE;
+    uint64_t step_first, step_count;
+    if (!qmc_gi_pass_next(g, &step_first, &step_count))
+        return QMC_ERR_STATE;
+    /* the parts of a step come in path order, and stay inside it */
+    if (h->first != g->next_path ||
+        h->count > step_first + step_count - h->first)
+        return QMC_ERR_STATE;
+    const qmc__gi_record *rec =
+        (const qmc__gi_record *)(const void *)((const unsigned char *)buf +
+                                               sizeof *h);
+    for (uint64_t i = 0; i < h->records; i++)
+        if (!record_valid(g, &rec[i]))
+            return QMC_ERR_PARSE;
+    double t0 = qmc__gi_now();
+    qmc_status st = QMC_OK;
+    if ((g->effects & QMC_GI_PHOTONS) && !g->photons)
+        st = open_photon_map(g, photon_records(rec, (size_t)h->records),
+                             h->count);
+    for (uint64_t i = 0; st == QMC_OK && i < h->records; i++)
+        st = replay_record(g, &rec[i]);
+    if (st == QMC_OK) {
+        g->report.rays += h->rays;
+        g->next_path = h->first + h->count;
+    } else {
+        g->pass_done = 1; /* the sums are partial: the pass cannot go on */
+    }
+    g->report.seconds_reduce += qmc__gi_now() - t0;
+    return st;
+}
+
+qmc_status qmc_gi_step_end(qmc_gi *g, int *done)
+{
+    if (done)
+        *done = 1;
+    if (!g || !done)
+        return QMC_ERR_INVALID_ARG;
+    uint64_t first, count;
+    if (!qmc_gi_pass_next(g, &first, &count) || g->next_path != first + count)
+        return QMC_ERR_STATE;
+    double t0 = qmc__gi_now();
+    g->paths = g->next_path;
+    update_estimate(g);
+    qmc_status st = QMC_OK;
+    if (g->paths > count) { /* a Delta needs two estimates */
+        double d = delta_of(g);
+        st = push_delta(g, d);
+        if (g->opt.eps > 0 && d < g->opt.eps) {
+            if (++g->below >= g->opt.T) {
+                g->report.converged = 1;
+                g->pass_done = 1;
+            }
+        } else {
+            g->below = 0;
+        }
+    }
+    if (st != QMC_OK)
+        g->pass_done = 1;
+    g->report.seconds_reduce += qmc__gi_now() - t0;
+    *done = g->pass_done || g->paths >= g->opt.max_paths;
+    return st;
+}
+
+qmc_status qmc_gi_pass_end(qmc_gi *g, qmc_gi_report *rep)
+{
+    if (!g)
+        return QMC_ERR_INVALID_ARG;
+    if (!g->pass_open)
+        return QMC_ERR_STATE;
+    g->pass_open = 0;
+    qmc_status st = QMC_OK;
+    if (g->paths > 0) {
+        double t0 = qmc__gi_now();
+        if (g->photons)
+            st = qmc_photonmap_balance(g->photons);
+        g->report.seconds_balance = qmc__gi_now() - t0;
+        g->simulated = st == QMC_OK;
+    }
+    fill_report(g, rep);
+    return st;
+}
+
+qmc_status qmc_gi_simulate(qmc_gi *g, qmc_gi_report *rep)
+{
+    if (!g)
+        return QMC_ERR_INVALID_ARG;
+    qmc_gi_pass_begin(g);
+    const qmc_gi_options *o = &g->opt;
+    pass_ctx ctx;
+    qmc_status st = ctx_open(g, &ctx, o->dn);
+    uint64_t first, count;
+    while (st == QMC_OK && qmc_gi_pass_next(g, &first, &count)) {
+        double t0 = qmc__gi_now();
+        trace_range(g, &ctx, first, count);
+        double t1 = qmc__gi_now();
+        st = replay_blocks(g, &ctx, (size_t)((count + BLOCK - 1) / BLOCK));
+        g->report.seconds_paths += t1 - t0;
+        g->report.seconds_reduce += qmc__gi_now() - t1;
+        int done = 1;
+        if (st == QMC_OK)
+            st = qmc_gi_step_end(g, &done);
+        if (st != QMC_OK || g->pass_done)
+            break; /* converged (no progress call), or failed */
         if (o->progress &&
             o->progress(o->progress_user, 0, g->paths, o->max_paths)) {
-            st = QMC_ERR_STATE;
+            st = QMC_ERR_STATE; /* cancelled: keep what is done */
             break;
         }
     }
-    for (size_t i = 0; ctx.blocks && i < nblocks_max; i++)
-        qmc__free(&g->alloc, ctx.blocks[i].rec);
-    qmc__free(&g->alloc, ctx.blocks);
-    qmc__free(&g->alloc, ctx.u);
-    g->report.seconds_paths = t_paths;
-    g->report.seconds_reduce = t_reduce;
-    if (g->paths > 0 && (st == QMC_OK || st == QMC_ERR_STATE)) {
-        double t0 = qmc__gi_now();
-        qmc_status sb = build_photon_map(g);
-        g->report.seconds_balance = qmc__gi_now() - t0;
-        if (sb != QMC_OK)
-            st = sb;
-        else
-            g->simulated = 1;
+    ctx_close(g, &ctx);
+    if (st == QMC_OK || st == QMC_ERR_STATE) {
+        qmc_status se = qmc_gi_pass_end(g, rep);
+        return se != QMC_OK ? se : st;
     }
+    g->pass_open = 0;
     fill_report(g, rep);
     return st;
 }

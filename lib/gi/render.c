@@ -57,6 +57,7 @@ typedef struct render_ctx {
     double *scr_v;       /* radical inverse in base 2 of each SCR ray j   */
     float gather_radius; /* QMC_GI_GATHER: bound of the k-nearest ball   */
     size_t y0;          /* first row of the band being rendered          */
+    size_t row0;        /* info[] and rgb[] hold rows row0 .. row0+rows-1 */
 } render_ctx;
 
 typedef struct surface {
@@ -445,7 +446,8 @@ static void render_row(void *arg, unsigned worker, size_t item)
     const unsigned spp = g->opt.samples_per_pixel;
     const unsigned n = g->opt.buffer_size, B = n * n;
     for (uint32_t x = 0; x < ctx->w; x++) {
-        size_t pix = (size_t)row * ctx->w + x;
+        size_t pix = (row - ctx->row0) * ctx->w + x; /* in the band */
+        uint64_t key = (uint64_t)row * ctx->w + x;    /* in the image */
         double sum[3] = {0, 0, 0};
         pixel_info *pi = &ctx->info[pix];
         pi->material = UINT32_MAX;
@@ -454,7 +456,7 @@ static void render_row(void *arg, unsigned worker, size_t item)
             /* point k of the pixel's own shifted copy of the sequence */
             qmc_seq_point(g->pixel_seq, k, u);
             for (unsigned d = 0; d < PIXEL_DIMS(g); d++)
-                u[d] = wrap01(u[d] + shift_of(((uint64_t)pix << 8) ^ d));
+                u[d] = wrap01(u[d] + shift_of((key << 8) ^ d));
             double dir[3];
             camera_ray(ctx, x + u[0], (double)row + u[1], dir);
             surface s;
@@ -507,15 +509,16 @@ static int same_surface(const pixel_info *a, const pixel_info *b)
     return d <= 0.05 * a->depth;
 }
 
-static void filter_row(void *arg, unsigned worker, size_t row)
+static void filter_row(void *arg, unsigned worker, size_t item)
 {
     (void)worker;
     render_ctx *ctx = arg;
+    const size_t row = ctx->y0 + item;
     const qmc_gi *g = ctx->g;
     const int n = (int)g->opt.buffer_size;
     const int lo = -(n / 2), hi = n - 1 - n / 2;
     for (uint32_t x = 0; x < ctx->w; x++) {
-        size_t pix = (size_t)row * ctx->w + x;
+        size_t pix = (row - ctx->row0) * ctx->w + x;
         const pixel_info *pi = &ctx->info[pix];
         if (pi->material == UINT32_MAX || !pi->has_indirect)
             continue;
@@ -529,7 +532,8 @@ static void filter_row(void *arg, unsigned worker, size_t row)
                 long xx = (long)x + dx;
                 if (xx < 0 || xx >= (long)ctx->w)
                     continue;
-                const pixel_info *q = &ctx->info[(size_t)yy * ctx->w + (size_t)xx];
+                const pixel_info *q =
+                    &ctx->info[((size_t)yy - ctx->row0) * ctx->w + (size_t)xx];
                 if (!same_surface(pi, q))
                     continue;
                 add_scaled(sum, q->indirect, 1.0);
@@ -573,26 +577,21 @@ static int setup_camera(render_ctx *ctx, const qmc_camera *cam)
     return 1;
 }
 
-qmc_status qmc_gi_render(qmc_gi *g, const qmc_camera *cam, uint32_t width,
-                         uint32_t height, float *rgb)
+/* Render rows y0 .. y0 + rows - 1 of the width x height image into out
+ * (rows * width * 3 floats). Pass 1 covers the rows the discontinuity
+ * buffer reads too, so that a band equals the same rows of the whole
+ * image. */
+static qmc_status render_band(qmc_gi *g, const qmc_camera *cam,
+                              uint32_t width, uint32_t height, uint32_t y0,
+                              uint32_t rows, float *out)
 {
-    if (!g || !cam || !rgb || width == 0 || height == 0)
-        return QMC_ERR_INVALID_ARG;
-    if ((uint64_t)width * height > (UINT64_C(1) << 28))
-        return QMC_ERR_RANGE;
     render_ctx ctx;
     memset(&ctx, 0, sizeof ctx);
     ctx.g = g;
     ctx.w = width;
     ctx.h = height;
-    ctx.rgb = rgb;
     if (!setup_camera(&ctx, cam))
         return QMC_ERR_INVALID_ARG;
-    if (!g->simulated) {
-        qmc_status st = qmc_gi_simulate(g, NULL);
-        if (st != QMC_OK)
-            return st;
-    }
     if (!g->pixel_seq) {
         qmc_seq_options so;
         qmc_seq_options_default(&so);
@@ -613,9 +612,26 @@ qmc_status qmc_gi_render(qmc_gi *g, const qmc_camera *cam, uint32_t width,
                                                  : g->diag / 10.0f;
     if (!(ctx.gather_radius > 0))
         ctx.gather_radius = 1e-2f;
+    /* the rows the buffer's window reaches */
+    const uint32_t n = g->opt.buffer_size;
+    const uint32_t above = n / 2, below = n - 1 - n / 2;
+    const size_t first = y0 > above ? y0 - above : 0;
+    const size_t last = (size_t)y0 + rows + below < height
+                            ? (size_t)y0 + rows + below
+                            : height;
+    const size_t band = last - first;
+    ctx.row0 = first;
     qmc_status st = QMC_OK;
-    size_t npix = (size_t)width * height;
-    ctx.info = qmc__calloc(&g->alloc, npix, sizeof *ctx.info);
+    float *tmp = NULL;
+    if (first == y0 && band == rows) {
+        ctx.rgb = out;
+    } else {
+        tmp = qmc__malloc(&g->alloc, band * width * 3 * sizeof *tmp);
+        ctx.rgb = tmp;
+        if (!tmp)
+            st = QMC_ERR_OUT_OF_MEMORY;
+    }
+    ctx.info = qmc__calloc(&g->alloc, band * width, sizeof *ctx.info);
     ctx.u = qmc__calloc(&g->alloc, (size_t)g->threads * PIXEL_DIMS(g),
                         sizeof *ctx.u);
     ctx.ws = qmc__calloc(&g->alloc, g->threads, sizeof *ctx.ws);
@@ -637,18 +653,22 @@ qmc_status qmc_gi_render(qmc_gi *g, const qmc_camera *cam, uint32_t width,
     double t0 = qmc__gi_now(), t1 = t0;
     if (st == QMC_OK) {
         /* rows in bands so that the progress callback can run between */
-        const size_t band = 16;
-        for (size_t y0 = 0; y0 < height && st == QMC_OK; y0 += band) {
-            size_t rows = height - y0 < band ? height - y0 : band;
-            ctx.y0 = y0;
-            qmc__gi_parallel(g->threads, rows, render_row, &ctx);
+        const size_t step = 16;
+        for (size_t r = first; r < last && st == QMC_OK; r += step) {
+            size_t nr = last - r < step ? last - r : step;
+            ctx.y0 = r;
+            qmc__gi_parallel(g->threads, nr, render_row, &ctx);
             if (g->opt.progress &&
-                g->opt.progress(g->opt.progress_user, 1, y0 + rows, height))
+                g->opt.progress(g->opt.progress_user, 1, r + nr - first, band))
                 st = QMC_ERR_STATE;
         }
         t1 = qmc__gi_now();
+        ctx.y0 = y0;
         if (st == QMC_OK)
-            qmc__gi_parallel(g->threads, height, filter_row, &ctx);
+            qmc__gi_parallel(g->threads, rows, filter_row, &ctx);
+        if (st == QMC_OK && tmp)
+            memcpy(out, tmp + (y0 - first) * (size_t)width * 3,
+                   (size_t)rows * width * 3 * sizeof *out);
     }
     g->rstats.struct_size = sizeof g->rstats;
     g->rstats.seconds_total = qmc__gi_now() - t0;
@@ -671,6 +691,7 @@ qmc_status qmc_gi_render(qmc_gi *g, const qmc_camera *cam, uint32_t width,
                                       ph[PH_CAUSTICS];
     if (g->rstats.thread_seconds_camera < 0)
         g->rstats.thread_seconds_camera = 0;
+    qmc__free(&g->alloc, tmp);
     qmc__free(&g->alloc, ctx.info);
     qmc__free(&g->alloc, ctx.u);
     for (unsigned t = 0; ctx.ws && t < g->threads; t++) {
@@ -680,4 +701,49 @@ qmc_status qmc_gi_render(qmc_gi *g, const qmc_camera *cam, uint32_t width,
     qmc__free(&g->alloc, ctx.ws);
     qmc__free(&g->alloc, ctx.scr_v);
     return st;
+}
+
+static qmc_status check_image(const qmc_gi *g, const qmc_camera *cam,
+                              uint32_t width, uint32_t height,
+                              const float *rgb)
+{
+    if (!g || !cam || !rgb || width == 0 || height == 0)
+        return QMC_ERR_INVALID_ARG;
+    if ((uint64_t)width * height > (UINT64_C(1) << 28))
+        return QMC_ERR_RANGE;
+    return QMC_OK;
+}
+
+qmc_status qmc_gi_render(qmc_gi *g, const qmc_camera *cam, uint32_t width,
+                         uint32_t height, float *rgb)
+{
+    qmc_status st = check_image(g, cam, width, height, rgb);
+    if (st != QMC_OK)
+        return st;
+    render_ctx probe;
+    memset(&probe, 0, sizeof probe);
+    probe.w = width;
+    probe.h = height;
+    if (!setup_camera(&probe, cam))
+        return QMC_ERR_INVALID_ARG;
+    if (!g->simulated) {
+        st = qmc_gi_simulate(g, NULL);
+        if (st != QMC_OK)
+            return st;
+    }
+    return render_band(g, cam, width, height, 0, height, rgb);
+}
+
+qmc_status qmc_gi_render_rows(qmc_gi *g, const qmc_camera *cam,
+                              uint32_t width, uint32_t height, uint32_t y0,
+                              uint32_t rows, float *rgb)
+{
+    qmc_status st = check_image(g, cam, width, height, rgb);
+    if (st != QMC_OK)
+        return st;
+    if (rows == 0 || y0 >= height || rows > height - y0)
+        return QMC_ERR_INVALID_ARG;
+    if (!g->simulated)
+        return QMC_ERR_STATE;
+    return render_band(g, cam, width, height, y0, rows, rgb);
 }
