@@ -1,0 +1,216 @@
+/*
+ * qmcgi-render-mpi: qmcgi-render spread over the processes of an MPI job.
+ *
+ *   mpirun -np P qmcgi-render-mpi SCENE.mgf -o OUT.{png,hdr} [options]
+ *
+ * The same command line as qmcgi-render (see there). Every rank loads the
+ * scene and builds the same solver. Each step of dn paths is cut into P
+ * contiguous parts, rank r traces part r, the parts' hits are exchanged
+ * (MPI_Allgatherv) and every rank replays all of them in path order, so
+ * that all ranks hold the same L_Ak, take the same termination decision
+ * and build the same photon map. The image rows are then cut into P bands,
+ * each rank renders its band, and rank 0 gathers them and writes the
+ * outputs. The image and the solution are bit for bit those of
+ * qmcgi-render with the same arguments, for any P (the report's
+ * solution_hash shows it). Exit status as qmcgi-render's, from rank 0.
+ *
+ * Modules: gi image scene
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <limits.h>
+#include <mpi.h>
+
+#include "render_cli.h"
+
+/* Part r of P of [first, first + count): contiguous, in rank order. */
+static void part_of(uint64_t first, uint64_t count, int r, int P,
+                    uint64_t *part_first, uint64_t *part_count)
+{
+    uint64_t a = first + count * (uint64_t)r / (uint64_t)P;
+    uint64_t b = first + count * (uint64_t)(r + 1) / (uint64_t)P;
+    *part_first = a;
+    *part_count = b - a;
+}
+
+/* All ranks' traces of this step, replayed in rank (= path) order.
+ * Returns the status every rank agrees on. */
+static qmc_status exchange_and_replay(qmc_gi *g, void *mine, size_t size,
+                                      int rank, int P)
+{
+    (void)rank;
+    int ok = size <= INT_MAX;
+    int all_ok = 0;
+    MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    if (!all_ok)
+        return QMC_ERR_RANGE; /* a part over 2 GB: use more ranks or a smaller dn */
+    int n = (int)size;
+    int *sizes = malloc((size_t)P * sizeof *sizes);
+    int *displs = malloc((size_t)P * sizeof *displs);
+    if (!sizes || !displs) {
+        free(sizes);
+        free(displs);
+        MPI_Abort(MPI_COMM_WORLD, 1);
+        return QMC_ERR_OUT_OF_MEMORY;
+    }
+    MPI_Allgather(&n, 1, MPI_INT, sizes, 1, MPI_INT, MPI_COMM_WORLD);
+    size_t total = 0;
+    for (int r = 0; r < P; r++) {
+        displs[r] = (int)total; /* sizes are multiples of 8: aligned */
+        total += (size_t)sizes[r];
+    }
+    unsigned char *all = total <= INT_MAX ? malloc(total ? total : 1) : NULL;
+    if (!all) {
+        free(sizes);
+        free(displs);
+        MPI_Abort(MPI_COMM_WORLD, 1);
+        return QMC_ERR_OUT_OF_MEMORY;
+    }
+    MPI_Allgatherv(mine, n, MPI_BYTE, all, sizes, displs, MPI_BYTE,
+                   MPI_COMM_WORLD);
+    qmc_status st = QMC_OK;
+    for (int r = 0; r < P && st == QMC_OK; r++)
+        st = qmc_gi_replay(g, all + displs[r], (size_t)sizes[r]);
+    free(all);
+    free(sizes);
+    free(displs);
+    return st;
+}
+
+/* The particle pass over all ranks; *rep as qmc_gi_simulate's. */
+static qmc_status distributed_pass(qmc_gi *g, int rank, int P,
+                                   qmc_gi_report *rep)
+{
+    qmc_status st = qmc_gi_pass_begin(g);
+    uint64_t first, count;
+    while (st == QMC_OK && qmc_gi_pass_next(g, &first, &count)) {
+        uint64_t pf, pc;
+        part_of(first, count, rank, P, &pf, &pc);
+        void *buf = NULL;
+        size_t size = 0;
+        st = qmc_gi_trace(g, pf, pc, &buf, &size);
+        int ok = st == QMC_OK, all_ok = 0;
+        MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+        if (!all_ok) {
+            qmc_gi_trace_free(g, buf);
+            st = st != QMC_OK ? st : QMC_ERR_OUT_OF_MEMORY;
+            break;
+        }
+        st = exchange_and_replay(g, buf, size, rank, P);
+        qmc_gi_trace_free(g, buf);
+        int done = 1;
+        if (st == QMC_OK)
+            st = qmc_gi_step_end(g, &done);
+        if (st != QMC_OK || done)
+            break;
+    }
+    qmc_status se = qmc_gi_pass_end(g, rep);
+    return st != QMC_OK ? st : se;
+}
+
+/* Rank r renders its band of rows; rank 0 gathers the image into img. */
+static qmc_status distributed_render(qmc_gi *g, const render_args *a,
+                                     int rank, int P, qmc_image *img)
+{
+    uint64_t f, c;
+    part_of(0, a->h, rank, P, &f, &c);
+    size_t row = (size_t)a->w * 3;
+    float *band = malloc((c ? c : 1) * row * sizeof *band);
+    qmc_status st = band ? QMC_OK : QMC_ERR_OUT_OF_MEMORY;
+    if (st == QMC_OK && c)
+        st = qmc_gi_render_rows(g, &a->cam, (uint32_t)a->w, (uint32_t)a->h,
+                                (uint32_t)f, (uint32_t)c, band);
+    int ok = st == QMC_OK, all_ok = 0;
+    MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    if (all_ok) {
+        int *counts = NULL, *displs = NULL;
+        if (rank == 0) {
+            counts = malloc((size_t)P * sizeof *counts);
+            displs = malloc((size_t)P * sizeof *displs);
+            if (!counts || !displs)
+                MPI_Abort(MPI_COMM_WORLD, 1);
+            for (int r = 0; r < P; r++) {
+                uint64_t rf, rc;
+                part_of(0, a->h, r, P, &rf, &rc);
+                counts[r] = (int)(rc * row);
+                displs[r] = (int)(rf * row);
+            }
+        }
+        MPI_Gatherv(band, (int)(c * row), MPI_FLOAT,
+                    rank == 0 ? qmc_image_data(img) : NULL, counts, displs,
+                    MPI_FLOAT, 0, MPI_COMM_WORLD);
+        free(counts);
+        free(displs);
+    } else if (st == QMC_OK) {
+        st = QMC_ERR_STATE; /* another rank failed */
+    }
+    free(band);
+    return st;
+}
+
+int main(int argc, char **argv)
+{
+    const char *prog = "qmcgi-render-mpi";
+    MPI_Init(&argc, &argv);
+    int rank = 0, P = 1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &P);
+    render_args a;
+    int rc = parse_args(argc, argv, prog, &a);
+    if (rc >= 0 || (long long)a.w * (long long)a.h * 3 > INT_MAX) {
+        MPI_Finalize();
+        return rc >= 0 ? rc : 2;
+    }
+    qmc_scene *scene = load_scene(&a, prog);
+    qmc_gi *g = scene ? create_solver(&a, scene, 0, prog) : NULL;
+    int ok = g != NULL, all_ok = 0;
+    MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    if (!all_ok) {
+        qmc_gi_destroy(g);
+        qmc_scene_destroy(scene);
+        MPI_Finalize();
+        return 1;
+    }
+    double t0 = MPI_Wtime();
+    qmc_gi_report rep;
+    memset(&rep, 0, sizeof rep);
+    rep.struct_size = sizeof rep;
+    qmc_status st = distributed_pass(g, rank, P, &rep);
+    double t1 = MPI_Wtime();
+    qmc_image *img = NULL;
+    if (st == QMC_OK && rank == 0)
+        st = qmc_image_create(&img, (uint32_t)a.w, (uint32_t)a.h, NULL);
+    if (st == QMC_OK)
+        st = distributed_render(g, &a, rank, P, img);
+    double t2 = MPI_Wtime();
+    rc = 0;
+    if (st != QMC_OK) {
+        if (rank == 0)
+            fprintf(stderr, "%s: %s\n", prog, qmc_status_string(st));
+        rc = 1;
+    } else if (rank == 0) {
+        qmc_gi_render_stats rs;
+        memset(&rs, 0, sizeof rs);
+        rs.struct_size = sizeof rs;
+        qmc_gi_render_stats_get(g, &rs);
+        rs.seconds_total = t2 - t1; /* the whole image, all ranks */
+        if (!write_image(&a, img, prog))
+            rc = 1;
+        else if (a.report && !write_report(a.report, g, &rep, &rs, P)) {
+            fprintf(stderr, "%s: cannot write %s\n", prog, a.report);
+            rc = 1;
+        }
+        if (rc == 0)
+            fprintf(stderr,
+                    "%s: %d ranks, %zu elements, %llu paths (%s), %.2f s "
+                    "particles (%.0f paths/s), %.2f s render -> %s\n",
+                    prog, P, rep.elements, (unsigned long long)rep.paths,
+                    rep.converged ? "converged" : "budget", t1 - t0,
+                    (double)rep.paths / (t1 - t0), t2 - t1, a.out);
+    }
+    MPI_Bcast(&rc, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    qmc_image_destroy(img);
+    qmc_gi_destroy(g);
+    qmc_scene_destroy(scene);
+    MPI_Finalize();
+    return rc;
+}
