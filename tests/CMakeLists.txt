@@ -59,5 +59,15 @@ if(TARGET qmcgi-render AND TARGET qmcgi-hdr-diff)
             ${PROJECT_SOURCE_DIR})
 endif()
 
+# The distributed render against the single-process one (MPI on loopback).
+if(TARGET qmcgi-render-mpi AND TARGET qmcgi-render)
+  find_package(MPI QUIET COMPONENTS C)
+  add_test(NAME mpi_qmcgi_render
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/mpi/check_render_mpi.sh
+            ${MPIEXEC_EXECUTABLE} $<TARGET_FILE:qmcgi-render>
+            $<TARGET_FILE:qmcgi-render-mpi> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(mpi_qmcgi_render PROPERTIES TIMEOUT 900)
+endif()
+
 # Fuzz harnesses and the replay of their corpus (tests/fuzz/).
 add_subdirectory(fuzz)

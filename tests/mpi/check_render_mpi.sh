@@ -1,0 +1,65 @@
+#!/bin/sh
+# qmcgi-render-mpi on 1, 2 and 3 ranks gives bit for bit the image and the
+# solution (L_Ak, by the report's hash) of qmcgi-render, on the furnace
+# and the Cornell box. Runs on loopback with oversubscription.
+# Usage: check_render_mpi.sh MPIEXEC qmcgi-render qmcgi-render-mpi SOURCE_DIR
+set -u
+mpiexec=$1
+render=$2
+render_mpi=$3
+src=$4
+failures=0
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+if [ "$(id -u)" -eq 0 ]; then # OpenMPI refuses root without these
+    export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+fi
+# OpenMPI leaves allocations of its plugins, unloaded at MPI_Finalize, to
+# the end of the process, where LeakSanitizer can no longer name them: no
+# leak check here. The library's calls this example makes (the pass in
+# steps, the replay, rows) are leak-checked in test_gi.
+export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"
+
+fail() {
+    echo "FAIL: $*" >&2
+    failures=$((failures + 1))
+}
+
+hash_of() {
+    sed -n 's/^  "solution_hash": "\(.*\)",$/\1/p' "$1"
+}
+
+run() { # name scene options...
+    name=$1 scene=$2
+    shift 2
+    "$render" "$src/examples/scenes/$scene" -o "$tmp/$name.hdr" --threads 1 \
+        --report "$tmp/$name.json" "$@" 2>/dev/null || {
+        fail "$name: qmcgi-render failed"
+        return
+    }
+    for np in 1 2 3; do
+        "$mpiexec" --oversubscribe -np $np "$render_mpi" \
+            "$src/examples/scenes/$scene" -o "$tmp/$name-$np.hdr" --threads 1 \
+            --report "$tmp/$name-$np.json" "$@" 2>"$tmp/err" || {
+            fail "$name: $np ranks failed: $(cat "$tmp/err")"
+            continue
+        }
+        cmp -s "$tmp/$name.hdr" "$tmp/$name-$np.hdr" ||
+            fail "$name: the image on $np ranks differs"
+        [ "$(hash_of "$tmp/$name.json")" = "$(hash_of "$tmp/$name-$np.json")" ] ||
+            fail "$name: L_Ak on $np ranks differ"
+        grep -q "\"ranks\": $np," "$tmp/$name-$np.json" ||
+            fail "$name: report does not say $np ranks"
+    done
+    [ -n "$(hash_of "$tmp/$name.json")" ] || fail "$name: no solution hash"
+}
+
+run furnace furnace.mgf -x 32 -y 32 -vp 0.5 0.05 0.5 -vd 0 1 0 -vu 0 0 1 \
+    -vh 100 --elements 0.25 --eps 0.004
+run cbox cbox.mgf -x 48 -y 48 -vp 0.278 0.273 -0.8 -vd 0 0 1 -vu 0 1 0 \
+    -vh 39.3 --eps 0.0002 --paths 200000
+run cbox-photons cbox.mgf -x 24 -y 24 -vp 0.278 0.273 -0.8 -vd 0 0 1 \
+    -vu 0 1 0 -vh 39.3 --indirect photons --eps 0 --paths 30000
+
+[ "$failures" -eq 0 ] || { echo "$failures failure(s)" >&2; exit 1; }
+echo "qmcgi-render-mpi: 1, 2 and 3 ranks equal qmcgi-render"
