@@ -326,11 +326,13 @@ halton_split_avx2(const qmc_seq *s, uint64_t i, unsigned j0, unsigned n,
     const __m256d nd = _mm256_set1_pd((double)i), zero = _mm256_setzero_pd();
     const __m256d one = _mm256_set1_pd(1.0), two52 = _mm256_set1_pd(0x1p52);
     const __m256i magic = _mm256_set1_epi64x(0x4330000000000000LL);
-    const double *restrict B = s->halton_sB + j0, *restrict inv = s->halton_sinv + j0;
+    const double *restrict B = s->halton_sB + j0;
+    const double *restrict inv = s->halton_sinv + j0;
     unsigned k = 0;
     for (; k + 4 <= n; k += 4) {
         __m256d b = _mm256_loadu_pd(B + k);
-        __m256d qq = _mm256_floor_pd(_mm256_mul_pd(nd, _mm256_loadu_pd(inv + k)));
+        __m256d qq =
+            _mm256_floor_pd(_mm256_mul_pd(nd, _mm256_loadu_pd(inv + k)));
         __m256d rr = _mm256_fnmadd_pd(qq, b, nd);
         __m256d lo = _mm256_cmp_pd(rr, zero, _CMP_LT_OQ);
         rr = _mm256_add_pd(rr, _mm256_and_pd(lo, b));
@@ -338,12 +340,12 @@ halton_split_avx2(const qmc_seq *s, uint64_t i, unsigned j0, unsigned n,
         __m256d hi = _mm256_cmp_pd(rr, b, _CMP_GE_OQ);
         rr = _mm256_sub_pd(rr, _mm256_and_pd(hi, b));
         qq = _mm256_add_pd(qq, _mm256_and_pd(hi, one));
-        _mm256_storeu_si256(
-            (__m256i *)(void *)(q + k),
-            _mm256_xor_si256(_mm256_castpd_si256(_mm256_add_pd(qq, two52)), magic));
-        _mm256_storeu_si256(
-            (__m256i *)(void *)(r + k),
-            _mm256_xor_si256(_mm256_castpd_si256(_mm256_add_pd(rr, two52)), magic));
+        __m256i qi = _mm256_castpd_si256(_mm256_add_pd(qq, two52));
+        __m256i ri = _mm256_castpd_si256(_mm256_add_pd(rr, two52));
+        _mm256_storeu_si256((__m256i *)(void *)(q + k),
+                            _mm256_xor_si256(qi, magic));
+        _mm256_storeu_si256((__m256i *)(void *)(r + k),
+                            _mm256_xor_si256(ri, magic));
     }
     for (; k < n; k++)
         q[k] = qmc__divmod(split_divider(&s->dd[j0 + k]), i, &r[k]);
@@ -872,7 +874,8 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
         s->halton_sB[j] = (double)size;
         s->halton_sinv[j] = 1.0 / (double)size;
         /* 2c <= K: b^(2c) <= 4096^2 < 2^52 */
-        qmc__halton_ra ra = {rev, size, dd->weight[c - 1], dd->weight[2 * c - 1]};
+        qmc__halton_ra ra = {rev, size, dd->weight[c - 1],
+                             dd->weight[2 * c - 1]};
         s->halton_ra[j] = ra;
         for (uint64_t m = 0; m < size; m++) {
             uint64_t r = 0, q = m;
