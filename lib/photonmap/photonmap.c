@@ -291,31 +291,37 @@ typedef struct pm_key {
     uint32_t extra;
 } pm_key;
 
-/* Size of the left subtree of a left-balanced (complete) tree of n nodes. */
-static size_t left_size(size_t n)
+/* The shape of a left-balanced (complete) tree of n nodes: its levels
+ * and the nodes of its bottom level. The subtrees at one depth d are
+ * complete too; with h = levels - d their bottom levels have room for
+ * cap = 2^(h-1) nodes each, filled from the left, so the j-th of them
+ * holds cap - 1 + clamp(bottom - j cap, 0, cap) nodes: O(1) per subtree. */
+typedef struct pm_shape {
+    int levels;
+    size_t bottom;
+} pm_shape;
+
+static pm_shape pm_shape_of(size_t n)
 {
-    if (n < 2)
-        return 0;
-    size_t full = 1; /* 2^h with 2^h <= n < 2^(h+1) */
-    while (full <= n / 2)
-        full *= 2;
-    size_t half = full / 2;         /* nodes in the last full level / 2  */
-    size_t last = n - (full - 1);   /* nodes in the partial bottom level */
-    return (half - 1) + (last < half ? last : half);
+    pm_shape sh = {0, 0};
+    for (size_t t = n; t; t >>= 1)
+        sh.levels++;
+    if (n)
+        sh.bottom = n - (((size_t)1 << (sh.levels - 1)) - 1);
+    return sh;
 }
 
-/* Size of the subtree rooted at heap slot s of a complete tree of n. */
-static size_t subtree_size(size_t n, size_t s)
+/* Nodes of the j-th subtree whose bottom level has room for cap. */
+static inline size_t pm_subtree_nodes(const pm_shape *sh, size_t cap, size_t j)
 {
-    size_t size = 0, first = s, last = s;
-    while (first < n) {
-        size += (last < n ? last : n - 1) - first + 1;
-        if (first > (SIZE_MAX - 2) / 2)
-            break;
-        first = 2 * first + 1;
-        last = 2 * last + 2;
-    }
-    return size;
+    size_t b = sh->bottom > j * cap ? sh->bottom - j * cap : 0;
+    return cap - 1 + (b < cap ? b : cap);
+}
+
+/* Nodes of the left subtree of the j-th subtree of room cap >= 2. */
+static inline size_t pm_left_nodes(const pm_shape *sh, size_t cap, size_t j)
+{
+    return pm_subtree_nodes(sh, cap / 2, 2 * j);
 }
 
 static void key_swap(pm_key *a, pm_key *b)
@@ -440,22 +446,181 @@ static void select_nth(pm_key *k, size_t n, size_t t, int a, uint64_t seed)
     }
 }
 
+/* Axis of largest extent of the box [lo, hi]. */
+static inline int pm_box_axis(const float lo[3], const float hi[3])
+{
+    float e0 = hi[0] - lo[0], e1 = hi[1] - lo[1], e2 = hi[2] - lo[2];
+    return e1 > e0 ? (e2 > e1 ? 2 : 1) : (e2 > e0 ? 2 : 0);
+}
+
+static inline void pm_box_add(float lo[3], float hi[3], const float p[3])
+{
+    for (int a = 0; a < 3; a++) {
+        lo[a] = p[a] < lo[a] ? p[a] : lo[a];
+        hi[a] = p[a] > hi[a] ? p[a] : hi[a];
+    }
+}
+
 /* Largest-extent axis of k[0..cnt). */
 static int split_axis(const pm_key *k, size_t cnt)
 {
-    float l0 = k[0].p[0], l1 = k[0].p[1], l2 = k[0].p[2];
-    float h0 = l0, h1 = l1, h2 = l2;
-    for (size_t i = 1; i < cnt; i++) {
-        float x = k[i].p[0], y = k[i].p[1], z = k[i].p[2];
-        l0 = x < l0 ? x : l0;
-        h0 = x > h0 ? x : h0;
-        l1 = y < l1 ? y : l1;
-        h1 = y > h1 ? y : h1;
-        l2 = z < l2 ? z : l2;
-        h2 = z > h2 ? z : h2;
+    float lo[3], hi[3];
+    memcpy(lo, k[0].p, sizeof lo);
+    memcpy(hi, k[0].p, sizeof hi);
+    for (size_t i = 1; i < cnt; i++)
+        pm_box_add(lo, hi, k[i].p);
+    return pm_box_axis(lo, hi);
+}
+
+/* ---- small subtrees ---------------------------------------------------
+
+   A subtree of at most PM_SMALL nodes (its keys fit the first-level
+   caches) is built all at once, depth by depth inside it, without moving
+   its 20-byte keys: it selects on 8-byte words, the coordinate's bits made
+   orderable above the key's local index (so all words differ and the
+   order refines the coordinates' order), with an out-of-place branch-free
+   partition; the boxes of both children come out of the same pass that
+   writes the order back, so the next depth knows its axes. Its nodes go
+   straight to their heap slots (consecutive at each depth). */
+#define PM_SMALL 1023
+
+typedef struct pm_scratch {
+    uint64_t word[PM_SMALL];
+    uint64_t tmp[PM_SMALL];
+    uint32_t order[PM_SMALL]; /* local key indices, subtree by subtree */
+    unsigned char axis[2][PM_SMALL + 1];
+} pm_scratch;
+
+/* A uint32 that orders as the float f does (f not NaN; -0 before +0). */
+static inline uint32_t pm_orderable(float f)
+{
+    uint32_t u;
+    memcpy(&u, &f, sizeof u);
+    return u ^ ((uint32_t)-(int32_t)(u >> 31) | 0x80000000u);
+}
+
+/* Rearrange the distinct a[0..n) so that a[t] is the one of rank t, the
+ * smaller ones before it, the greater after. Quickselect around the
+ * median of three; each partition writes every element to both ends of
+ * tmp and moves one cursor (no branch), then copies back. The last four
+ * or fewer are sorted by a network of compare-exchanges. */
+static void pm_select_words(uint64_t *a, uint64_t *tmp, size_t n, size_t t)
+{
+    size_t lo = 0, hi = n;
+    while (hi - lo > 4) {
+        size_t len = hi - lo;
+        uint64_t x = a[lo + len / 4], y = a[lo + len / 2];
+        uint64_t z = a[lo + 3 * len / 4];
+        uint64_t piv = x < y ? (y < z ? y : (x < z ? z : x))
+                             : (x < z ? x : (y < z ? z : y));
+        size_t l = lo, r = hi - 1; /* a median of three: both sides grow */
+        for (size_t i = lo; i < hi; i++) {
+            uint64_t v = a[i];
+            size_t c = v < piv;
+            tmp[l] = v;
+            tmp[r] = v;
+            l += c;
+            r -= 1 - c;
+        }
+        memcpy(a + lo, tmp + lo, len * sizeof *a);
+        if (t < l)
+            hi = l;
+        else
+            lo = l;
     }
-    float e0 = h0 - l0, e1 = h1 - l1, e2 = h2 - l2;
-    return e1 > e0 ? (e2 > e1 ? 2 : 1) : (e2 > e0 ? 2 : 0);
+#define PM_CX(i, j)                                                          \
+    do {                                                                     \
+        uint64_t u_ = a[lo + (i)], v_ = a[lo + (j)];                         \
+        a[lo + (i)] = u_ < v_ ? u_ : v_;                                     \
+        a[lo + (j)] = u_ < v_ ? v_ : u_;                                     \
+    } while (0)
+    switch (hi - lo) {
+    case 4:
+        PM_CX(0, 1);
+        PM_CX(2, 3);
+        PM_CX(0, 2);
+        PM_CX(1, 3);
+        PM_CX(1, 2);
+        break;
+    case 3:
+        PM_CX(0, 1);
+        PM_CX(1, 2);
+        PM_CX(0, 1);
+        break;
+    case 2:
+        PM_CX(0, 1);
+        break;
+    default:
+        break;
+    }
+#undef PM_CX
+}
+
+/* Write the median key k as the node of heap slot `slot`. */
+static inline void pm_put(qmc_photonmap *m, qmc__pm_full *full, size_t slot,
+                          const pm_key *k, int axis)
+{
+    qmc__pm_node *nd = &m->nodes[slot];
+    memcpy(nd->pos, k->p, sizeof nd->pos);
+    nd->meta = k->meta | (uint32_t)axis;
+    if (m->mode == QMC_PHOTONMAP_COMPACT)
+        m->rgbe[slot] = k->extra;
+    else
+        full[slot] = m->full[k->extra];
+}
+
+/* Build the subtree of cnt <= PM_SMALL nodes rooted at heap slot s from
+ * its keys k[0..cnt). */
+static void pm_build_small(qmc_photonmap *m, qmc__pm_full *full,
+                           const pm_key *k, size_t cnt, size_t s,
+                           pm_scratch *w)
+{
+    pm_shape sh = pm_shape_of(cnt);
+    unsigned char *ax = w->axis[0], *next = w->axis[1];
+    for (size_t i = 0; i < cnt; i++)
+        w->order[i] = (uint32_t)i;
+    ax[0] = (unsigned char)split_axis(k, cnt);
+    for (int e = 0; e < sh.levels; e++) {
+        size_t width = (size_t)1 << e, slots = width;
+        if (slots > cnt - (width - 1))
+            slots = cnt - (width - 1);
+        size_t cap = (size_t)1 << (sh.levels - e - 1), lo = 0;
+        size_t first = (s + 1) * width - 1; /* heap slots of this depth */
+        for (size_t j = 0; j < slots; j++) {
+            size_t c = pm_subtree_nodes(&sh, cap, j), nl = 0;
+            uint32_t *ord = w->order + lo;
+            int axis = 0;
+            if (c > 1) {
+                nl = pm_left_nodes(&sh, cap, j);
+                axis = ax[j];
+                for (size_t i = 0; i < c; i++)
+                    w->word[i] = (uint64_t)pm_orderable(k[ord[i]].p[axis])
+                                     << 32 |
+                                 ord[i];
+                pm_select_words(w->word, w->tmp, c, nl);
+                float l0[3] = {INFINITY, INFINITY, INFINITY};
+                float h0[3] = {-INFINITY, -INFINITY, -INFINITY};
+                float l1[3] = {INFINITY, INFINITY, INFINITY};
+                float h1[3] = {-INFINITY, -INFINITY, -INFINITY};
+                for (size_t i = 0; i < nl; i++) {
+                    ord[i] = (uint32_t)w->word[i];
+                    pm_box_add(l0, h0, k[ord[i]].p);
+                }
+                ord[nl] = (uint32_t)w->word[nl];
+                for (size_t i = nl + 1; i < c; i++) {
+                    ord[i] = (uint32_t)w->word[i];
+                    pm_box_add(l1, h1, k[ord[i]].p);
+                }
+                next[2 * j] = (unsigned char)pm_box_axis(l0, h0);
+                next[2 * j + 1] = (unsigned char)pm_box_axis(l1, h1);
+            }
+            pm_put(m, full, first + j, &k[ord[nl]], axis);
+            lo += c + 1;
+        }
+        unsigned char *t = ax;
+        ax = next;
+        next = t;
+    }
 }
 
 qmc_status qmc_photonmap_balance(qmc_photonmap *m)
@@ -470,12 +635,18 @@ qmc_status qmc_photonmap_balance(qmc_photonmap *m)
         return QMC_OK;
     }
     int compact = m->mode == QMC_PHOTONMAP_COMPACT;
-    pm_key *keys = pm_array(&m->alloc, n, sizeof *keys);
+    /* one block: the scratch of the small subtrees, then the keys */
+    pm_key *keys = NULL;
+    pm_scratch *w = NULL;
+    if (n <= (SIZE_MAX - sizeof *w) / sizeof *keys) {
+        w = qmc__malloc(&m->alloc, sizeof *w + n * sizeof *keys);
+        keys = w ? (pm_key *)(void *)(w + 1) : NULL;
+    }
     qmc__pm_full *full = NULL;
     if (!compact)
         full = pm_array(&m->alloc, m->capacity, sizeof *full);
-    if (!keys || (!compact && !full)) {
-        qmc__free(&m->alloc, keys);
+    if (!w || (!compact && !full)) {
+        qmc__free(&m->alloc, w);
         qmc__free(&m->alloc, full);
         return QMC_ERR_OUT_OF_MEMORY;
     }
@@ -488,35 +659,35 @@ qmc_status qmc_photonmap_balance(qmc_photonmap *m)
      * ranges, left to right, one ancestor's median between neighbours, and
      * their heap slots are consecutive too. So each level is one
      * sequential sweep over the keys with sequential writes, and nothing
-     * needs a stack or recursion. From here on nothing can fail, so the
-     * tree is written over the map's own arrays. */
-    for (size_t first = 0; first < n; first = 2 * first + 1) {
-        size_t last = 2 * first + 1; /* slots of this depth: [first, last) */
-        if (last > n)
-            last = n;
-        size_t lo = 0;
-        for (size_t slot = first; slot < last; slot++) {
-            size_t cnt = subtree_size(n, slot);
+     * needs a stack or recursion. Once the subtrees are small, each is
+     * finished on its own (pm_build_small). From here on nothing can fail,
+     * so the tree is written over the map's own arrays. */
+    pm_shape sh = pm_shape_of(n);
+    for (int d = 0; d < sh.levels; d++) {
+        size_t first = ((size_t)1 << d) - 1; /* heap slots of this depth */
+        size_t slots = (size_t)1 << d;
+        if (slots > n - first)
+            slots = n - first;
+        size_t cap = (size_t)1 << (sh.levels - d - 1), lo = 0;
+        int small = 2 * cap - 1 <= PM_SMALL;
+        for (size_t j = 0; j < slots; j++) {
+            size_t cnt = pm_subtree_nodes(&sh, cap, j);
             pm_key *k = keys + lo;
-            int axis = 0;
-            size_t nl = left_size(cnt);
-            if (cnt > 1) {
-                axis = split_axis(k, cnt);
-                select_nth(k, cnt, nl, axis, (uint64_t)slot);
-            }
-            qmc__pm_node *nd = &m->nodes[slot];
-            memcpy(nd->pos, k[nl].p, sizeof nd->pos);
-            nd->meta = k[nl].meta | (uint32_t)axis;
-            if (compact)
-                m->rgbe[slot] = k[nl].extra;
-            else
-                full[slot] = m->full[k[nl].extra];
             lo += cnt + 1;
+            if (small) {
+                pm_build_small(m, full, k, cnt, first + j, w);
+                continue;
+            }
+            /* cap >= 512 here: both children exist */
+            size_t nl = pm_left_nodes(&sh, cap, j);
+            int axis = d == 0 ? pm_box_axis(m->lo, m->hi) : split_axis(k, cnt);
+            select_nth(k, cnt, nl, axis, (uint64_t)(first + j));
+            pm_put(m, full, first + j, &k[nl], axis);
         }
-        if (first > (SIZE_MAX - 1) / 2)
+        if (small)
             break;
     }
-    qmc__free(&m->alloc, keys);
+    qmc__free(&m->alloc, w);
     if (!compact) {
         qmc__free(&m->alloc, m->full);
         m->full = full;
