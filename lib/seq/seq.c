@@ -54,6 +54,8 @@ static qmc_status init_kind(qmc_seq *s)
 
 void *qmc__aligned_calloc(const qmc__alloc *a, size_t bytes, void **aligned)
 {
+    if (bytes > SIZE_MAX - QMC__ALIGN)
+        return NULL;
     unsigned char *mem = qmc__calloc(a, 1, bytes + QMC__ALIGN - 1);
     if (mem) {
         uintptr_t p = (uintptr_t)mem;

@@ -158,8 +158,9 @@ typedef struct qmc__halton_ra {
 
 /* The constants of the unscrambled Halton cursor step of coordinates
  * 4g .. 4g+3 side by side (w_k = b^(K-1-k)), so that the vector loop walks
- * one pointer; all 0 for coordinate 0 (base 2, stepped apart) but wrap,
- * which is INT64_MAX there. 256 bytes, on cache lines. */
+ * one pointer. Coordinate 0 (base 2) is stepped apart: its w0, d0, c1 and
+ * c2 are 0 and its wrap is INT64_MAX, so the loop leaves it alone. 256
+ * bytes, on cache lines. */
 typedef struct qmc__halton_group {
     double inv_bK[4];  /* RN(1/b^K)                                     */
     double bK[4];      /* b^K                                           */

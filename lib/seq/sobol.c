@@ -259,8 +259,8 @@ sobol_steps_avx2(const qmc_seq *s, void *cursor, uint64_t i, size_t count,
         sobol_step_avx2(slot(s, cursor, i), pair_row(s, i), s->dims, x);
 }
 
-/* The whole of qmc_seq_next: one call, the step inlined; every field it
- * reads sits in the first cache line of the handle. */
+/* The whole of qmc_seq_next: one call, the step inlined; the fields it
+ * reads sit side by side at the start of the handle. */
 __attribute__((target("avx2"))) static qmc_status
 sobol_next_avx2(qmc_seq *s, double *x)
 {
