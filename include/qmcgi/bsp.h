@@ -158,8 +158,9 @@ QMC_API int qmc_bsp_intersect(const qmc_bsp *t, const qmc_ray *r,
                               qmc_hit *h);
 
 /* Any hit: 1 if some triangle is hit in [r->tnear, r->tfar], else 0 (also
- * for NULL or invalid input). For shadow rays. Thread-safe like
- * qmc_bsp_intersect. */
+ * for NULL or invalid input). For shadow rays: it tries the scene's
+ * largest triangles first (walls, floors), then the tree, and stops at the
+ * first hit found. No allocation. Thread-safe like qmc_bsp_intersect. */
 QMC_API int qmc_bsp_occluded(const qmc_bsp *t, const qmc_ray *r);
 
 /* Streams: the closest hits of rays[0..n-1] into hits[0..n-1], or the
