@@ -1184,6 +1184,39 @@ static void boundary_rays_hit_the_far_face(void **state)
     }
 }
 
+/* Rays in the room of room_with_big_occluders (its first `small`
+ * triangles inside, the walls after them): aimed exactly at vertices and
+ * edges, none escapes; from inside, every ray is occluded, and only up to
+ * its first hit. */
+static void room_rays(const qmc_bsp *t, const scene *s, size_t small,
+                      uint64_t seed)
+{
+    float org[4][3] = {{0, 0, 0}, {0.5f, -0.25f, 0.75f}, {-0.9f, 0.9f, 0.1f},
+                       {0.0f, 0.0f, 0.999f}};
+    shoot_at_edges(s, t, 20000, &org[0][0], 4, seed, 0);
+    rng r = {seed + 1};
+    for (int i = 0; i < 20000; i++) {
+        qmc_ray ray;
+        for (int k = 0; k < 3; k++)
+            ray.org[k] = rndf(&r, -0.95f, 0.95f);
+        rnd_dir(&r, ray.dir);
+        ray.tnear = 0.0f;
+        ray.tfar = INFINITY;
+        qmc_hit h;
+        assert_int_equal(qmc_bsp_occluded(t, &ray), 1);
+        assert_int_equal(qmc_bsp_intersect(t, &ray, &h), 1);
+        ray.tfar = h.t * 0.999f;
+        qmc_hit h2;
+        int hit = qmc_bsp_intersect(t, &ray, &h2);
+        assert_int_equal(qmc_bsp_occluded(t, &ray), hit);
+        /* past a small triangle the walls are left; past a wall,
+         * nothing */
+        ray.tnear = h.t * 1.001f;
+        ray.tfar = INFINITY;
+        assert_int_equal(qmc_bsp_occluded(t, &ray), h.prim < small);
+    }
+}
+
 /* The any-hit query tries the largest triangles first (the occluder
  * list): in a room of 12 big wall triangles with small ones inside, both
  * queries must still agree with each other and with the reference on
@@ -1203,30 +1236,17 @@ static void room_with_big_occluders(void **state)
     qmc_bsp_destroy(t);
     check_scene(&s, NULL, 72, env_count("QMC_BSP_RAYS", QMC_RAYS(100000)),
                 0.9);
-    /* from inside, towards the walls: every ray is occluded, and only up
-     * to the wall */
+    /* with the list as built (AVX2 filter where the machine has it),
+     * with the portable path, and without the list */
     t = build(&s, NULL);
-    rng r = {73};
-    for (int i = 0; i < 20000; i++) {
-        qmc_ray ray;
-        for (int k = 0; k < 3; k++)
-            ray.org[k] = rndf(&r, -0.95f, 0.95f);
-        rnd_dir(&r, ray.dir);
-        ray.tnear = 0.0f;
-        ray.tfar = INFINITY;
-        qmc_hit h;
-        assert_int_equal(qmc_bsp_occluded(t, &ray), 1);
-        assert_int_equal(qmc_bsp_intersect(t, &ray, &h), 1);
-        ray.tfar = h.t * 0.999f;
-        qmc_hit h2;
-        int hit = qmc_bsp_intersect(t, &ray, &h2);
-        assert_int_equal(qmc_bsp_occluded(t, &ray), hit);
-        /* past a small triangle the walls are left; past a wall,
-         * nothing */
-        ray.tnear = h.t * 1.001f;
-        ray.tfar = INFINITY;
-        assert_int_equal(qmc_bsp_occluded(t, &ray), h.prim < inner.ntris);
+    const uint32_t nbig = t->nbig;
+    for (int mode = 0; mode < 3; mode++) {
+        if (mode > 0)
+            t->big_avx2 = 0;
+        t->nbig = mode == 2 ? 0 : nbig;
+        room_rays(t, &s, inner.ntris, 73 + 2 * (uint64_t)mode);
     }
+    t->nbig = nbig;
     qmc_bsp_destroy(t);
     scene_free(&s);
     scene_free(&inner);
