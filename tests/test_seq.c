@@ -696,19 +696,26 @@ static void simd_and_portable_steps_agree(void **state)
  * be partial, one and two blocks of 64 and more), the CPU's cursor steps
  * against the portable ones and both against random access, from starts
  * where carries pile up: past digit 1 and 2 in base 3 and 5, into the
- * high digits (3^20, 5^13), at 2^32, at 2^52 (base 2 leaves its bit
+ * high digits (3^20, 5^13), at 2^32, past b^K into the tail digits (3^32,
+ * 5^22), at 2^52 (base 2 leaves its bit
  * reversal, other bases get tails) and, for Sobol', where the two-slot
  * cursor runs out at 2^64 - 1. */
 static void simd_and_portable_agree_in_every_dimension_count(void **state)
 {
     (void)state;
     const uint64_t p320 = UINT64_C(3486784401), p513 = UINT64_C(1220703125);
+    /* b^K, where the digits of base 3 and 5 run past the ones kept in R
+     * and into the tail */
+    const uint64_t p332 = UINT64_C(1853020188851841);
+    const uint64_t p522 = UINT64_C(2384185791015625);
     const uint64_t starts[] = {0,
                                9 * 3 - 4,
                                25 * 5 - 7,
                                p320 - 9,
                                p513 - 9,
                                UINT64_C(0xffffffff) - 9,
+                               p332 - 9,
+                               p522 - 9,
                                (UINT64_C(1) << 52) - 9,
                                UINT64_MAX - 11};
     const size_t nstarts = sizeof starts / sizeof starts[0];
