@@ -26,7 +26,7 @@
 typedef struct render_args {
     const char *scene_path, *out, *report;
     unsigned long long w, h, threads, paths, spp;
-    unsigned long long element_count, gather, direct;
+    unsigned long long element_count, gather, direct, nearest;
     double eps, exposure, edge;
     qmc_gi_indirect indirect;
     qmc_camera cam;
@@ -43,7 +43,8 @@ static void usage(FILE *f, const char *prog)
             "         [--sampler halton|sobol|faure|drand48|eicg] [--eps E]\n"
             "         [--paths N] [--spp S] [--threads T] [--report FILE.json]\n"
             "         [--exposure X] [--elements EDGE | --element-count N]\n"
-            "         [--indirect elements|photons] [--gather K] [--direct D]\n",
+            "         [--indirect elements|photons] [--gather K] [--direct D]\n"
+            "         [--photon-nearest K]\n",
             prog);
 }
 
@@ -207,6 +208,8 @@ static int parse_args(int argc, char **argv, const char *prog, render_args *a)
                                                  : QMC_GI_INDIRECT_ELEMENTS;
         } else if (!strcmp(o, "--direct"))
             ok = parse_uint(v, &a->direct) && a->direct > 0 && a->direct <= 1024;
+        else if (!strcmp(o, "--photon-nearest"))
+            ok = parse_uint(v, &a->nearest) && a->nearest <= 4096;
         else if (!strcmp(o, "--gather"))
             ok = parse_uint(v, &a->gather) && a->gather > 0 && a->gather <= 4096;
         else if (o[0] == '-') {
@@ -294,6 +297,7 @@ static qmc_gi *create_solver(const render_args *a, const qmc_scene *scene,
         o.gather_photons = (unsigned)a->gather;
     if (a->direct)
         o.direct_samples = (unsigned)a->direct;
+    o.photon_nearest = (unsigned)a->nearest;
     qmc_scene_mesh_options mo;
     qmc_scene_mesh_options_default(&mo);
     mo.max_edge = a->edge;

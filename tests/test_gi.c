@@ -557,6 +557,49 @@ static void parts_equal_the_whole(void **state)
     qmc_scene_destroy(s);
 }
 
+/* The k-nearest photon estimates (photon_nearest: the last specular
+ * level, and the caustics from their own map) estimate what the fixed
+ * ball does: a glossy box renders to the same mean within a few per cent,
+ * with fewer outliers between neighbouring pixels. */
+static void nearest_photons_match_the_ball(void **state)
+{
+    (void)state;
+    qmc_scene *s = lit_box(0.4, 0.15);
+    enum { W = 24, H = 18 };
+    double mean[2], rough[2];
+    for (int k = 0; k < 2; k++) {
+        qmc_gi_options o;
+        qmc_gi_options_default(&o);
+        o.eps = 0;
+        o.max_paths = 30000;
+        o.threads = 2;
+        o.photon_nearest = k ? 32 : 0;
+        qmc_gi *g = simulated(s, &o, NULL);
+        float img[W * H * 3];
+        qmc_camera cam;
+        qmc_camera_default(&cam);
+        cam.vp[0] = 0.5; cam.vp[1] = 0.02; cam.vp[2] = 0.5;
+        cam.vh = 90;
+        cam.vv = 0;
+        assert_int_equal(qmc_gi_render(g, &cam, W, H, img), QMC_OK);
+        double sum = 0, d = 0;
+        for (size_t i = 0; i < W * H * 3; i++) {
+            assert_true(isfinite(img[i]) && img[i] >= 0);
+            sum += img[i];
+            if (i % (W * 3) >= 3) /* the pixel to the left, same channel */
+                d += fabs(img[i] - img[i - 3]);
+        }
+        mean[k] = sum / (W * H * 3);
+        rough[k] = d / sum;
+        qmc_gi_destroy(g);
+    }
+    printf("glossy box: mean %.4f (ball) %.4f (32 nearest), roughness "
+           "%.4f %.4f\n", mean[0], mean[1], rough[0], rough[1]);
+    assert_true(fabs(mean[1] - mean[0]) < 0.05 * mean[0]);
+    assert_true(rough[1] < rough[0]);
+    qmc_scene_destroy(s);
+}
+
 static void bad_arguments(void **state)
 {
     (void)state;
@@ -583,6 +626,9 @@ static void bad_arguments(void **state)
     assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
     qmc_gi_options_default(&o);
     o.indirect = (qmc_gi_indirect)2;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    qmc_gi_options_default(&o);
+    o.photon_nearest = 4097;
     assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
     qmc_gi_options_default(&o);
     o.gather_photons = 0;
@@ -1151,6 +1197,7 @@ int main(void)
         cmocka_unit_test(furnace_render_is_one_without_elements),
         cmocka_unit_test(effects_follow_the_materials),
         cmocka_unit_test(parts_equal_the_whole),
+        cmocka_unit_test(nearest_photons_match_the_ball),
         cmocka_unit_test(bad_arguments),
         cmocka_unit_test(allocation_failures_are_clean),
         cmocka_unit_test(cosine_scatter_equals_brdf_on_diffuse),

@@ -149,6 +149,14 @@ typedef struct qmc_gi_options {
      * options (qmc_scene_remesh) and works on that copy, which the solver
      * owns (qmc_gi_scene). The pointer is read by qmc_gi_create only. */
     const qmc_scene_mesh_options *mesh;
+    /* The photon estimate at the last specular level: 0 (default) takes
+     * every photon in the ball of photon_radius; k (1..4096) the k
+     * nearest within it (Jensen's adaptive radius: smaller where photons
+     * are dense, so less blur and steadier noise), bounded by
+     * photon_radius, or by 1/20 of the scene diagonal when that is 0.
+     * The caustics likewise, among the caustic photons alone (a map of
+     * their own). */
+    unsigned photon_nearest;
 } qmc_gi_options;
 
 /* Fill *opt with the defaults above. NULL is a no-op. Thread-safe. */

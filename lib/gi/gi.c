@@ -77,6 +77,8 @@ static int options_valid(const qmc_gi_options *o)
     if (o->indirect != QMC_GI_INDIRECT_ELEMENTS &&
         o->indirect != QMC_GI_INDIRECT_PHOTONS)
         return 0;
+    if (o->photon_nearest > 4096)
+        return 0;
     if (o->gather_photons < 1 || o->gather_photons > 4096 ||
         !(o->gather_radius >= 0) || !isfinite(o->gather_radius))
         return 0;
@@ -541,6 +543,7 @@ void qmc_gi_destroy(qmc_gi *g)
     qmc__free(&a, g->prev);
     qmc__free(&a, g->delta);
     qmc_photonmap_destroy(g->photons);
+    qmc_photonmap_destroy(g->caustics);
     qmc_scene_destroy(g->owned_scene);
     qmc__free(&a, g);
 }

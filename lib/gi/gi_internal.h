@@ -101,6 +101,8 @@ struct qmc_gi {
     double *delta;
     size_t ndelta, cap_delta;
     qmc_photonmap *photons;    /* power of the path, not divided by N    */
+    qmc_photonmap *caustics;   /* the caustic photons again, on their own
+                                  (k-nearest among them alone)           */
     qmc_gi_report report;
 
     /* rendering */

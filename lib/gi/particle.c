@@ -242,30 +242,57 @@ static qmc_status store_photon(qmc_gi *g, const qmc__gi_record *r)
     for (int c = 0; c < 3; c++)
         ph.power[c] = (float)r->power[c];
     ph.flags = r->flags & QMC_PHOTON_CAUSTIC;
-    return qmc_photonmap_store_photon(g->photons, &ph);
+    qmc_status st = qmc_photonmap_store_photon(g->photons, &ph);
+    if (st == QMC_OK && g->caustics && (ph.flags & QMC_PHOTON_CAUSTIC))
+        st = qmc_photonmap_store_photon(g->caustics, &ph);
+    return st;
 }
 
-/* The map of this pass, created at the first replay: the photons of the
- * first `paths` paths, scaled to the path budget, are reserved up front
- * (address space: pages are only touched as photons arrive), so that the
- * map does not grow by copies. A reservation the allocator refuses falls
- * back to a small one. The capacity changes nothing but memory. */
-static qmc_status open_photon_map(qmc_gi *g, uint64_t photons, uint64_t paths)
+/* A map reserving room for `n` photons of the first `paths` paths scaled
+ * to the path budget (address space: pages are only touched as photons
+ * arrive), so that it does not grow by copies. A reservation the
+ * allocator refuses falls back to a small one. The capacity changes
+ * nothing but memory. */
+static qmc_status reserved_map(const qmc_gi *g, uint64_t n, uint64_t paths,
+                               qmc_photonmap **out)
 {
     uint64_t parts = paths ? (g->opt.max_paths + paths - 1) / paths : 1;
-    uint64_t want = photons * parts + photons / 8 + 64;
-    if (photons != 0 && want / photons < parts)
+    uint64_t want = n * parts + n / 8 + 64;
+    if (n != 0 && want / n < parts)
         want = UINT64_MAX; /* overflow */
     const uint64_t cap_max = UINT64_C(1) << 27;
     qmc_photonmap_options po;
     qmc_photonmap_options_default(&po);
     po.allocator = g->opt.allocator;
     po.initial_capacity = (size_t)(want < cap_max ? want : cap_max);
-    qmc_status st = qmc_photonmap_create(&g->photons, &po);
-    if (st == QMC_ERR_OUT_OF_MEMORY && po.initial_capacity > 2 * photons) {
-        po.initial_capacity = (size_t)(2 * photons);
-        st = qmc_photonmap_create(&g->photons, &po);
+    qmc_status st = qmc_photonmap_create(out, &po);
+    if (st == QMC_ERR_OUT_OF_MEMORY && po.initial_capacity > 2 * n) {
+        po.initial_capacity = (size_t)(2 * n);
+        st = qmc_photonmap_create(out, &po);
     }
+    return st;
+}
+
+/* The photons and the caustic ones among records: the counts the maps of
+ * the pass reserve for, at its first replay. */
+static void count_photons(const qmc__gi_record *rec, size_t n,
+                          uint64_t *photons, uint64_t *caustic)
+{
+    for (size_t i = 0; i < n; i++)
+        if (rec[i].flags & QMC__GI_STORE_PHOTON) {
+            (*photons)++;
+            *caustic += (rec[i].flags & QMC_PHOTON_CAUSTIC) != 0;
+        }
+}
+
+/* The maps of this pass: all photons, and the caustic ones apart when the
+ * scene has caustics. */
+static qmc_status create_photon_maps(qmc_gi *g, uint64_t photons,
+                                     uint64_t caustic, uint64_t paths)
+{
+    qmc_status st = reserved_map(g, photons, paths, &g->photons);
+    if (st == QMC_OK && (g->effects & QMC_GI_CAUSTICS))
+        st = reserved_map(g, caustic, paths, &g->caustics);
     return st;
 }
 
@@ -292,14 +319,6 @@ static qmc_status replay_record(qmc_gi *g, const qmc__gi_record *r)
     return QMC_OK;
 }
 
-static uint64_t photon_records(const qmc__gi_record *r, size_t n)
-{
-    uint64_t c = 0;
-    for (size_t i = 0; i < n; i++)
-        c += (r[i].flags & QMC__GI_STORE_PHOTON) != 0;
-    return c;
-}
-
 /* Replay the records of the blocks in order: deposits and photons. */
 static qmc_status replay_blocks(qmc_gi *g, pass_ctx *ctx, size_t nblocks)
 {
@@ -307,10 +326,10 @@ static qmc_status replay_blocks(qmc_gi *g, pass_ctx *ctx, size_t nblocks)
         if (ctx->blocks[bi].failed)
             return QMC_ERR_OUT_OF_MEMORY;
     if ((g->effects & QMC_GI_PHOTONS) && !g->photons) {
-        uint64_t n = 0;
+        uint64_t n = 0, c = 0;
         for (size_t bi = 0; bi < nblocks; bi++)
-            n += photon_records(ctx->blocks[bi].rec, ctx->blocks[bi].count);
-        qmc_status st = open_photon_map(g, n, ctx->count);
+            count_photons(ctx->blocks[bi].rec, ctx->blocks[bi].count, &n, &c);
+        qmc_status st = create_photon_maps(g, n, c, ctx->count);
         if (st != QMC_OK)
             return st;
     }
@@ -385,7 +404,9 @@ static void reset(qmc_gi *g)
     g->pass_done = 0;
     g->ndelta = 0;
     qmc_photonmap_destroy(g->photons);
+    qmc_photonmap_destroy(g->caustics);
     g->photons = NULL;
+    g->caustics = NULL;
     g->simulated = 0;
     memset(&g->report, 0, sizeof g->report);
     g->report.struct_size = sizeof g->report;
@@ -584,9 +605,11 @@ qmc_status qmc_gi_replay(qmc_gi *g, const void *buf, size_t size)
             return QMC_ERR_PARSE;
     double t0 = qmc__gi_now();
     qmc_status st = QMC_OK;
-    if ((g->effects & QMC_GI_PHOTONS) && !g->photons)
-        st = open_photon_map(g, photon_records(rec, (size_t)h->records),
-                             h->count);
+    if ((g->effects & QMC_GI_PHOTONS) && !g->photons) {
+        uint64_t n = 0, c = 0;
+        count_photons(rec, (size_t)h->records, &n, &c);
+        st = create_photon_maps(g, n, c, h->count);
+    }
     for (uint64_t i = 0; st == QMC_OK && i < h->records; i++)
         st = replay_record(g, &rec[i]);
     if (st == QMC_OK) {
@@ -643,6 +666,8 @@ qmc_status qmc_gi_pass_end(qmc_gi *g, qmc_gi_report *rep)
         double t0 = qmc__gi_now();
         if (g->photons)
             st = qmc_photonmap_balance(g->photons);
+        if (st == QMC_OK && g->caustics)
+            st = qmc_photonmap_balance(g->caustics);
         g->report.seconds_balance = qmc__gi_now() - t0;
         g->simulated = st == QMC_OK;
     }

@@ -56,6 +56,7 @@ typedef struct render_ctx {
     double photon_scale; /* 1/N: the photons carry their path's power    */
     double *scr_v;       /* radical inverse in base 2 of each SCR ray j   */
     float gather_radius; /* QMC_GI_GATHER: bound of the k-nearest ball   */
+    float nearest_radius;/* photon_nearest: bound of its k-nearest ball  */
     size_t y0;          /* first row of the band being rendered          */
     size_t row0;        /* info[] and rgb[] hold rows row0 .. row0+rows-1 */
 } render_ctx;
@@ -200,7 +201,8 @@ static void photon_brdf(const float wi[3], const float wo[3], const float n[3],
 /* The radiance s reflects towards s->wo, estimated from the photons in
  * the ball: through `brdf` (the full material, or its glossy lobe). */
 static void photon_radiance(const render_ctx *ctx, const surface *s,
-                            const qmc_ward *brdf, double out[3])
+                            const qmc_ward *brdf, worker_stats *ws,
+                            double out[3])
 {
     const qmc_gi *g = ctx->g;
     if (!g->photons || !brdf)
@@ -208,6 +210,12 @@ static void photon_radiance(const render_ctx *ctx, const surface *s,
     qmc_photon_estimate_options eo;
     qmc_photon_estimate_options_default(&eo);
     eo.radius = ctx->radius;
+    if (g->opt.photon_nearest) { /* Jensen's radius, bounded */
+        eo.radius = ctx->nearest_radius;
+        eo.k = g->opt.photon_nearest;
+        eo.scratch = ws->knn;
+        eo.scratch_dist2 = ws->knn_d2;
+    }
     float x[3] = {(float)s->p[0], (float)s->p[1], (float)s->p[2]};
     float n[3] = {(float)s->n[0], (float)s->n[1], (float)s->n[2]};
     float wo[3] = {(float)s->wo[0], (float)s->wo[1], (float)s->wo[2]};
@@ -217,21 +225,26 @@ static void photon_radiance(const render_ctx *ctx, const surface *s,
         add_scaled(out, L, ctx->photon_scale);
 }
 
-static void caustics(const render_ctx *ctx, const surface *s, double out[3])
+static void caustics(const render_ctx *ctx, const surface *s,
+                     worker_stats *ws, double out[3])
 {
     const qmc_gi *g = ctx->g;
     const qmc__gi_material *m = &g->mat[s->material];
-    if (!(g->effects & QMC_GI_CAUSTICS) || !g->photons || !m->diffuse)
+    if (!g->caustics || !m->diffuse)
         return;
     qmc_photon_estimate_options eo;
     qmc_photon_estimate_options_default(&eo);
     eo.radius = ctx->radius;
-    eo.flags_mask = QMC_PHOTON_CAUSTIC;
-    eo.flags_value = QMC_PHOTON_CAUSTIC;
+    if (g->opt.photon_nearest) { /* among the caustic photons alone */
+        eo.radius = ctx->nearest_radius;
+        eo.k = g->opt.photon_nearest;
+        eo.scratch = ws->knn;
+        eo.scratch_dist2 = ws->knn_d2;
+    }
     float x[3] = {(float)s->p[0], (float)s->p[1], (float)s->p[2]};
     float n[3] = {(float)s->n[0], (float)s->n[1], (float)s->n[2]};
     double E[3] = {0, 0, 0};
-    if (qmc_photonmap_irradiance(g->photons, x, n, &eo, E, NULL) == QMC_OK)
+    if (qmc_photonmap_irradiance(g->caustics, x, n, &eo, E, NULL) == QMC_OK)
         for (int c = 0; c < 3; c++)
             out[c] += m->rho_d[c] / QMC__GI_PI * E[c] * ctx->photon_scale;
 }
@@ -346,7 +359,7 @@ static void shade(const render_ctx *ctx, const surface *s, const double *u,
     if (m->emits && emission > 0)
         add_scaled(out, m->emission, emission);
     if (level > 0 && level >= g->opt.specular_depth) {
-        photon_radiance(ctx, s, m->full, out);
+        photon_radiance(ctx, s, m->full, ws, out);
         return;
     }
     double t0 = level == 0 ? qmc__gi_now() : 0;
@@ -368,7 +381,7 @@ static void shade(const render_ctx *ctx, const surface *s, const double *u,
         for (int c = 0; c < 3; c++)
             out[c] += m->rho_d[c] * mean[c];
     }
-    caustics(ctx, s, out);
+    caustics(ctx, s, ws, out);
     if (level == 0) {
         double t1 = qmc__gi_now();
         ws->seconds[PH_CAUSTICS] += t1 - t0;
@@ -399,7 +412,7 @@ static void specular(const render_ctx *ctx, const surface *s, const double *u,
     if (!m->specular)
         return;
     if (level >= g->opt.specular_depth) { /* specular_depth 0 */
-        photon_radiance(ctx, s, m->lobe, out);
+        photon_radiance(ctx, s, m->lobe, ws, out);
         return;
     }
     qmc_ward_frame f;
@@ -605,6 +618,11 @@ static qmc_status render_band(qmc_gi *g, const qmc_camera *cam,
     }
     ctx.radius = g->opt.photon_radius > 0 ? (float)g->opt.photon_radius
                                           : g->diag / 100.0f;
+    ctx.nearest_radius = g->opt.photon_radius > 0
+                             ? (float)g->opt.photon_radius
+                             : g->diag / 20.0f;
+    if (!(ctx.nearest_radius > 0))
+        ctx.nearest_radius = 1e-2f;
     if (!(ctx.radius > 0))
         ctx.radius = 1e-3f;
     ctx.photon_scale = 1.0 / (double)g->paths;
@@ -635,12 +653,14 @@ static qmc_status render_band(qmc_gi *g, const qmc_camera *cam,
     ctx.u = qmc__calloc(&g->alloc, (size_t)g->threads * PIXEL_DIMS(g),
                         sizeof *ctx.u);
     ctx.ws = qmc__calloc(&g->alloc, g->threads, sizeof *ctx.ws);
-    for (unsigned t = 0; ctx.ws && (g->effects & QMC_GI_GATHER) &&
-                         t < g->threads; t++) {
-        ctx.ws[t].knn = qmc__malloc(&g->alloc, g->opt.gather_photons *
-                                                   sizeof *ctx.ws[t].knn);
-        ctx.ws[t].knn_d2 = qmc__malloc(&g->alloc, g->opt.gather_photons *
-                                                      sizeof *ctx.ws[t].knn_d2);
+    /* k-nearest scratch for the gather and the last specular level */
+    size_t k = (g->effects & QMC_GI_GATHER) ? g->opt.gather_photons : 0;
+    if (g->opt.photon_nearest > k)
+        k = g->opt.photon_nearest;
+    for (unsigned t = 0; ctx.ws && k && t < g->threads; t++) {
+        ctx.ws[t].knn = qmc__malloc(&g->alloc, k * sizeof *ctx.ws[t].knn);
+        ctx.ws[t].knn_d2 =
+            qmc__malloc(&g->alloc, k * sizeof *ctx.ws[t].knn_d2);
         if (!ctx.ws[t].knn || !ctx.ws[t].knn_d2)
             st = QMC_ERR_OUT_OF_MEMORY;
     }
