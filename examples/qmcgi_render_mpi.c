@@ -22,6 +22,18 @@
 
 #include "render_cli.h"
 
+/* st on this rank if every rank succeeded; else this rank's error, or
+ * QMC_ERR_STATE where another rank failed. Every rank takes the same
+ * branch after it, so none is left waiting in a collective. */
+static qmc_status agree(qmc_status st)
+{
+    int ok = st == QMC_OK, all_ok = 0;
+    MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    if (all_ok)
+        return QMC_OK;
+    return st != QMC_OK ? st : QMC_ERR_STATE;
+}
+
 /* Part r of P of [first, first + count): contiguous, in rank order. */
 static void part_of(uint64_t first, uint64_t count, int r, int P,
                     uint64_t *part_first, uint64_t *part_count)
@@ -32,17 +44,14 @@ static void part_of(uint64_t first, uint64_t count, int r, int P,
     *part_count = b - a;
 }
 
-/* All ranks' traces of this step, replayed in rank (= path) order.
- * Returns the status every rank agrees on. */
+/* All ranks' traces of this step, replayed in rank (= path) order. */
 static qmc_status exchange_and_replay(qmc_gi *g, void *mine, size_t size,
                                       int rank, int P)
 {
     (void)rank;
-    int ok = size <= INT_MAX;
-    int all_ok = 0;
-    MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
-    if (!all_ok)
-        return QMC_ERR_RANGE; /* a part over 2 GB: use more ranks or a smaller dn */
+    qmc_status big = agree(size <= INT_MAX ? QMC_OK : QMC_ERR_RANGE);
+    if (big != QMC_OK)
+        return big; /* a part over 2 GB: use more ranks or a smaller dn */
     int n = (int)size;
     int *sizes = malloc((size_t)P * sizeof *sizes);
     int *displs = malloc((size_t)P * sizeof *displs);
@@ -87,12 +96,9 @@ static qmc_status distributed_pass(qmc_gi *g, int rank, int P,
         part_of(first, count, rank, P, &pf, &pc);
         void *buf = NULL;
         size_t size = 0;
-        st = qmc_gi_trace(g, pf, pc, &buf, &size);
-        int ok = st == QMC_OK, all_ok = 0;
-        MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
-        if (!all_ok) {
+        st = agree(qmc_gi_trace(g, pf, pc, &buf, &size));
+        if (st != QMC_OK) {
             qmc_gi_trace_free(g, buf);
-            st = st != QMC_OK ? st : QMC_ERR_OUT_OF_MEMORY;
             break;
         }
         st = exchange_and_replay(g, buf, size, rank, P);
@@ -100,11 +106,12 @@ static qmc_status distributed_pass(qmc_gi *g, int rank, int P,
         int done = 1;
         if (st == QMC_OK)
             st = qmc_gi_step_end(g, &done);
+        st = agree(st); /* done is then the same on every rank */
         if (st != QMC_OK || done)
             break;
     }
     qmc_status se = qmc_gi_pass_end(g, rep);
-    return st != QMC_OK ? st : se;
+    return agree(st != QMC_OK ? st : se);
 }
 
 /* Rank r renders its band of rows; rank 0 gathers the image into img. */
@@ -119,9 +126,8 @@ static qmc_status distributed_render(qmc_gi *g, const render_args *a,
     if (st == QMC_OK && c)
         st = qmc_gi_render_rows(g, &a->cam, (uint32_t)a->w, (uint32_t)a->h,
                                 (uint32_t)f, (uint32_t)c, band);
-    int ok = st == QMC_OK, all_ok = 0;
-    MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
-    if (all_ok) {
+    st = agree(st);
+    if (st == QMC_OK) {
         int *counts = NULL, *displs = NULL;
         if (rank == 0) {
             counts = malloc((size_t)P * sizeof *counts);
@@ -140,8 +146,6 @@ static qmc_status distributed_render(qmc_gi *g, const render_args *a,
                     MPI_FLOAT, 0, MPI_COMM_WORLD);
         free(counts);
         free(displs);
-    } else if (st == QMC_OK) {
-        st = QMC_ERR_STATE; /* another rank failed */
     }
     free(band);
     return st;
@@ -179,20 +183,36 @@ int main(int argc, char **argv)
     qmc_image *img = NULL;
     if (st == QMC_OK && rank == 0)
         st = qmc_image_create(&img, (uint32_t)a.w, (uint32_t)a.h, NULL);
+    st = agree(st);
     if (st == QMC_OK)
         st = distributed_render(g, &a, rank, P, img);
     double t2 = MPI_Wtime();
+    /* the render's counts and thread seconds, summed over the ranks */
+    qmc_gi_render_stats rs;
+    memset(&rs, 0, sizeof rs);
+    rs.struct_size = sizeof rs;
+    qmc_gi_render_stats_get(g, &rs);
+    uint64_t rays[2] = {rs.rays, rs.indirect_rays}, rays_all[2] = {0, 0};
+    double secs[5] = {rs.thread_seconds_camera, rs.thread_seconds_direct,
+                      rs.thread_seconds_indirect, rs.thread_seconds_specular,
+                      rs.thread_seconds_caustics};
+    double secs_all[5] = {0, 0, 0, 0, 0};
+    MPI_Reduce(rays, rays_all, 2, MPI_UINT64_T, MPI_SUM, 0, MPI_COMM_WORLD);
+    MPI_Reduce(secs, secs_all, 5, MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);
     rc = 0;
     if (st != QMC_OK) {
         if (rank == 0)
             fprintf(stderr, "%s: %s\n", prog, qmc_status_string(st));
         rc = 1;
     } else if (rank == 0) {
-        qmc_gi_render_stats rs;
-        memset(&rs, 0, sizeof rs);
-        rs.struct_size = sizeof rs;
-        qmc_gi_render_stats_get(g, &rs);
         rs.seconds_total = t2 - t1; /* the whole image, all ranks */
+        rs.rays = rays_all[0];
+        rs.indirect_rays = rays_all[1];
+        rs.thread_seconds_camera = secs_all[0];
+        rs.thread_seconds_direct = secs_all[1];
+        rs.thread_seconds_indirect = secs_all[2];
+        rs.thread_seconds_specular = secs_all[3];
+        rs.thread_seconds_caustics = secs_all[4];
         if (!write_image(&a, img, prog))
             rc = 1;
         else if (a.report && !write_report(a.report, g, &rep, &rs, P)) {

@@ -485,11 +485,28 @@ static void parts_equal_the_whole(void **state)
         memcpy(bad, buf[0], size[0]);
         bad[0] ^= 1;
         assert_int_equal(qmc_gi_replay(b, bad, size[0]), QMC_ERR_PARSE);
-        if (size[0] > 64) { /* the first record's element */
-            memcpy(bad, buf[0], size[0]);
-            uint32_t huge = UINT32_MAX;
-            memcpy(bad + 48, &huge, sizeof huge);
-            assert_int_equal(qmc_gi_replay(b, bad, size[0]), QMC_ERR_PARSE);
+        if (size[0] > 48 + 56) {
+            /* the layout: a 48-byte header (magic, version, record size,
+             * 0, first, count, records, rays), then 56-byte records
+             * (element, flags, pos, dir, power in double) */
+            uint32_t huge = UINT32_MAX, back = 0x40000000u;
+            double inf_power = 1e300;
+            float zero[3] = {0, 0, 0};
+            uint64_t many = UINT64_MAX - 5;
+            struct { size_t at; const void *v; size_t n; } edit[] = {
+                {48, &huge, 4},        /* element out of range          */
+                {52, &back, 4},        /* the back of a one-sided wall,
+                                          and no photon flag            */
+                {68, zero, 12},        /* no direction                  */
+                {80, &inf_power, 8},   /* a power no path reaches       */
+                {40, &many, 8},        /* more rays than paths can cast */
+            };
+            for (size_t e = 0; e < sizeof edit / sizeof edit[0]; e++) {
+                memcpy(bad, buf[0], size[0]);
+                memcpy(bad + edit[e].at, edit[e].v, edit[e].n);
+                assert_int_equal(qmc_gi_replay(b, bad, size[0]),
+                                 QMC_ERR_PARSE);
+            }
         }
         free(bad);
         for (int p = 0; p < 3; p++) {
@@ -686,6 +703,101 @@ static void bad_arguments(void **state)
     assert_int_equal(qmc_gi_create(&g, dark, NULL), QMC_ERR_UNSUPPORTED);
     assert_null(g);
     qmc_scene_destroy(dark);
+}
+
+/* The step-wise pass of a driver, two parts a step; the first error of
+ * trace, replay or step_end (the pass then ends there). *open_step = 1
+ * when it stopped inside a step whose sums it had touched. */
+static qmc_status stepped_pass(qmc_gi *g, int *open_step)
+{
+    *open_step = 0;
+    qmc_status st = qmc_gi_pass_begin(g);
+    uint64_t first, count;
+    int done = 0;
+    while (st == QMC_OK && !done && qmc_gi_pass_next(g, &first, &count)) {
+        uint64_t half = count / 2;
+        for (int p = 0; p < 2; p++) {
+            void *buf = NULL;
+            size_t size = 0;
+            st = qmc_gi_trace(g, p ? first + half : first,
+                              p ? count - half : half, &buf, &size);
+            if (st != QMC_OK)
+                return st;
+            st = qmc_gi_replay(g, buf, size);
+            qmc_gi_trace_free(g, buf);
+            *open_step = 1;
+            if (st != QMC_OK)
+                return st;
+        }
+        st = qmc_gi_step_end(g, &done);
+        if (st != QMC_OK)
+            return st;
+        *open_step = 0;
+    }
+    return st;
+}
+
+/* Allocation failures in the step-wise pass, the photon maps, the
+ * element-free gather, the k-nearest estimates and a band of rows: every
+ * call fails cleanly, a pass stopped inside a step is not rendered from,
+ * and nothing leaks. */
+static void allocation_failures_in_steps(void **state)
+{
+    (void)state;
+    qmc_scene *s = lit_box(0.3, 0.1);
+    for (long fail_at = 1;; fail_at++) {
+        qmc_test_alloc ta = {0, 0, fail_at};
+        qmc_allocator hooks = qmc_test_allocator(&ta);
+        qmc_gi_options o;
+        qmc_gi_options_default(&o);
+        o.eps = 0;
+        o.max_paths = 600;
+        o.dn = 300;
+        o.threads = 1; /* the counting allocator is not thread-safe */
+        o.allocator = &hooks;
+        o.indirect = QMC_GI_INDIRECT_PHOTONS;
+        o.gather_photons = 8;
+        o.photon_nearest = 8;
+        o.indirect_rays = 9;
+        qmc_scene_mesh_options mo; /* the re-meshed copy is the solver's */
+        qmc_scene_mesh_options_default(&mo);
+        mo.max_edge = 0.5;
+        o.mesh = &mo;
+        qmc_gi *g = NULL;
+        qmc_status st = qmc_gi_create(&g, s, &o);
+        int failed = st != QMC_OK;
+        if (st == QMC_OK) {
+            int open_step;
+            qmc_status pass = stepped_pass(g, &open_step);
+            assert_true(pass == QMC_OK || pass == QMC_ERR_OUT_OF_MEMORY);
+            qmc_gi_report rep;
+            memset(&rep, 0, sizeof rep);
+            rep.struct_size = sizeof rep;
+            qmc_status end = qmc_gi_pass_end(g, &rep);
+            if (open_step)
+                assert_true(end == QMC_ERR_OUT_OF_MEMORY ||
+                            end == QMC_ERR_STATE);
+            else
+                assert_true(end == QMC_OK || end == QMC_ERR_OUT_OF_MEMORY);
+            float px[4 * 2 * 3];
+            qmc_camera cam;
+            qmc_camera_default(&cam);
+            cam.vp[0] = 0.5; cam.vp[1] = 0.1; cam.vp[2] = 0.5;
+            qmc_status sr = qmc_gi_render_rows(g, &cam, 4, 4, 1, 2, px);
+            if (end != QMC_OK || rep.paths == 0) /* nothing to render */
+                assert_int_equal(sr, QMC_ERR_STATE);
+            else
+                assert_true(sr == QMC_OK || sr == QMC_ERR_OUT_OF_MEMORY);
+            failed = pass != QMC_OK || end != QMC_OK || sr != QMC_OK;
+            qmc_gi_destroy(g);
+        } else {
+            assert_int_equal(st, QMC_ERR_OUT_OF_MEMORY);
+        }
+        assert_int_equal(ta.live, 0);
+        if (!failed && ta.calls < fail_at)
+            break;
+    }
+    qmc_scene_destroy(s);
 }
 
 static void allocation_failures_are_clean(void **state)
@@ -1200,6 +1312,7 @@ int main(void)
         cmocka_unit_test(nearest_photons_match_the_ball),
         cmocka_unit_test(bad_arguments),
         cmocka_unit_test(allocation_failures_are_clean),
+        cmocka_unit_test(allocation_failures_in_steps),
         cmocka_unit_test(cosine_scatter_equals_brdf_on_diffuse),
         cmocka_unit_test(cosine_scatter_is_unbiased_and_noisier),
         cmocka_unit_test(estimate_inside_progress),

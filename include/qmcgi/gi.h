@@ -179,7 +179,8 @@ QMC_API void qmc_gi_options_default(qmc_gi_options *opt);
 
 /* What qmc_gi_simulate did. Delta history: delta[i] = Delta((i+1) dn,
  * (i+2) dn) ... see delta_count; owned by the solver, valid until the next
- * simulate or destroy. */
+ * qmc_gi_simulate, qmc_gi_pass_begin, qmc_gi_step_end (which may move it)
+ * or qmc_gi_destroy. */
 typedef struct qmc_gi_report {
     size_t struct_size;
     uint64_t paths;            /* N used                                   */

@@ -336,6 +336,9 @@ typedef struct qmc_scene_mesh_options {
      * 0: counts per face only, fewer elements where faces of different
      * sizes meet, T-junctions there. */
     int conforming;
+    /* The new scene's allocator (appended field): NULL (default) takes
+     * the source scene's. */
+    const qmc_allocator *allocator;
 } qmc_scene_mesh_options;
 
 /* Fill *opt with the defaults (all bounds 0, conforming 1). NULL is a

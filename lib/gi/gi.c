@@ -459,7 +459,13 @@ qmc_status qmc_gi_create(qmc_gi **out, const qmc_scene *scene,
         return QMC_ERR_INVALID_ARG;
     qmc_scene *owned = NULL;
     if (o.mesh) {
-        qmc_status sm = qmc_scene_remesh(scene, o.mesh, &owned);
+        qmc_scene_mesh_options mo;
+        qmc_scene_mesh_options_default(&mo);
+        if (qmc__options_copy(&mo, sizeof mo, o.mesh) != QMC_OK)
+            return QMC_ERR_INVALID_ARG;
+        if (!mo.allocator)
+            mo.allocator = o.allocator; /* the copy is the solver's */
+        qmc_status sm = qmc_scene_remesh(scene, &mo, &owned);
         if (sm != QMC_OK)
             return sm;
         scene = owned;

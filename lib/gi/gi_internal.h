@@ -96,7 +96,8 @@ struct qmc_gi {
     uint64_t next_path;        /* paths replayed so far                   */
     unsigned below;            /* successive Deltas below eps             */
     int pass_open;             /* between qmc_gi_pass_begin and _end      */
-    int pass_done;             /* converged, or a replay failed           */
+    int pass_done;             /* converged, or failed                    */
+    qmc_status pass_error;     /* why a replay or step_end failed, else OK */
     int simulated;
     double *delta;
     size_t ndelta, cap_delta;

@@ -260,7 +260,7 @@ static qmc_status reserved_map(const qmc_gi *g, uint64_t n, uint64_t paths,
     uint64_t want = n * parts + n / 8 + 64;
     if (n != 0 && want / n < parts)
         want = UINT64_MAX; /* overflow */
-    const uint64_t cap_max = UINT64_C(1) << 27;
+    const uint64_t cap_max = UINT64_C(1) << 22; /* beyond, the map grows */
     qmc_photonmap_options po;
     qmc_photonmap_options_default(&po);
     po.allocator = g->opt.allocator;
@@ -402,6 +402,7 @@ static void reset(qmc_gi *g)
     g->next_path = 0;
     g->below = 0;
     g->pass_done = 0;
+    g->pass_error = QMC_OK;
     g->ndelta = 0;
     qmc_photonmap_destroy(g->photons);
     qmc_photonmap_destroy(g->caustics);
@@ -451,14 +452,20 @@ int qmc_gi_pass_next(const qmc_gi *g, uint64_t *first, uint64_t *count)
     return 1;
 }
 
+/* Blocks of BLOCK paths that hold count paths (no overflow). */
+static size_t blocks_of(uint64_t count)
+{
+    uint64_t n = count / BLOCK + (count % BLOCK != 0);
+    return n > SIZE_MAX ? SIZE_MAX : (size_t)n;
+}
+
 /* Trace paths [first, first + count) into ctx's blocks, on g's threads. */
 static qmc_status trace_range(qmc_gi *g, pass_ctx *ctx, uint64_t first,
                               uint64_t count)
 {
     ctx->first = first;
     ctx->count = count;
-    size_t nb = (size_t)((count + BLOCK - 1) / BLOCK);
-    qmc__gi_parallel(g->threads, nb, trace_block, ctx);
+    qmc__gi_parallel(g->threads, blocks_of(count), trace_block, ctx);
     return QMC_OK;
 }
 
@@ -466,7 +473,7 @@ static qmc_status ctx_open(qmc_gi *g, pass_ctx *ctx, uint64_t count)
 {
     memset(ctx, 0, sizeof *ctx);
     ctx->g = g;
-    ctx->nblocks = (size_t)((count + BLOCK - 1) / BLOCK);
+    ctx->nblocks = blocks_of(count);
     ctx->blocks = qmc__calloc(&g->alloc, ctx->nblocks ? ctx->nblocks : 1,
                               sizeof *ctx->blocks);
     ctx->u = qmc__calloc(&g->alloc, (size_t)g->threads * g->dims,
@@ -511,19 +518,29 @@ static int finite3f(const float v[3])
     return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
 }
 
-/* A record that qmc_gi_trace of this solver could have made. */
+/* A record that qmc_gi_trace of this solver could have made: what the
+ * replay adds from it can then not fail but for memory. */
 static int record_valid(const qmc_gi *g, const qmc__gi_record *r)
 {
     const uint32_t known = QMC__GI_STORE_PHOTON | QMC__GI_BACK_SIDE |
                            QMC_PHOTON_CAUSTIC;
+    const int photons = (g->effects & QMC_GI_PHOTONS) != 0;
     if (r->element >= g->nelements || (r->flags & ~known))
         return 0;
-    if ((r->flags & QMC__GI_STORE_PHOTON) && !(g->effects & QMC_GI_PHOTONS))
+    const qmc__gi_material *m = &g->mat[qmc__gi_material_of(g, r->element)];
+    /* every hit is a photon when the scene has them; without, only
+     * diffuse hits are recorded; one-sided elements are hit in front */
+    if (!(r->flags & QMC__GI_STORE_PHOTON) != !photons ||
+        (!photons && !m->diffuse) ||
+        ((r->flags & QMC_PHOTON_CAUSTIC) && !photons) ||
+        ((r->flags & QMC__GI_BACK_SIDE) && m->sides != 2))
         return 0;
     if (!finite3f(r->pos) || !finite3f(r->dir))
         return 0;
-    for (int c = 0; c < 3; c++)
-        if (!(r->power[c] >= 0) || !isfinite(r->power[c]))
+    if (r->dir[0] == 0 && r->dir[1] == 0 && r->dir[2] == 0)
+        return 0;
+    for (int c = 0; c < 3; c++) /* the paths end before 2^100 */
+        if (!(r->power[c] >= 0) || !(r->power[c] < 0x1p110))
             return 0;
     return 1;
 }
@@ -581,6 +598,12 @@ void qmc_gi_trace_free(qmc_gi *g, void *buf)
         qmc__free(&g->alloc, buf);
 }
 
+/* n > count * per, without overflow. */
+static int more_than(uint64_t n, uint64_t count, uint64_t per)
+{
+    return n != 0 && (n - 1) / per >= count;
+}
+
 qmc_status qmc_gi_replay(qmc_gi *g, const void *buf, size_t size)
 {
     if (!g)
@@ -597,6 +620,10 @@ qmc_status qmc_gi_replay(qmc_gi *g, const void *buf, size_t size)
     if (h->first != g->next_path ||
         h->count > step_first + step_count - h->first)
         return QMC_ERR_STATE;
+    /* a path makes at most max_depth hits, each after one ray */
+    if (more_than(h->records, h->count, g->opt.max_depth) ||
+        more_than(h->rays, h->count, g->opt.max_depth))
+        return QMC_ERR_PARSE;
     const qmc__gi_record *rec =
         (const qmc__gi_record *)(const void *)((const unsigned char *)buf +
                                                sizeof *h);
@@ -616,7 +643,9 @@ qmc_status qmc_gi_replay(qmc_gi *g, const void *buf, size_t size)
         g->report.rays += h->rays;
         g->next_path = h->first + h->count;
     } else {
-        g->pass_done = 1; /* the sums are partial: the pass cannot go on */
+        /* the sums are partial: the pass cannot go on */
+        g->pass_done = 1;
+        g->pass_error = st;
     }
     g->report.seconds_reduce += qmc__gi_now() - t0;
     return st;
@@ -647,8 +676,10 @@ qmc_status qmc_gi_step_end(qmc_gi *g, int *done)
             g->below = 0;
         }
     }
-    if (st != QMC_OK)
+    if (st != QMC_OK) {
         g->pass_done = 1;
+        g->pass_error = st;
+    }
     g->report.seconds_reduce += qmc__gi_now() - t0;
     *done = g->pass_done || g->paths >= g->opt.max_paths;
     return st;
@@ -661,7 +692,13 @@ qmc_status qmc_gi_pass_end(qmc_gi *g, qmc_gi_report *rep)
     if (!g->pass_open)
         return QMC_ERR_STATE;
     g->pass_open = 0;
-    qmc_status st = QMC_OK;
+    qmc_status st = g->pass_error;
+    if (st == QMC_OK && g->next_path != g->paths)
+        st = QMC_ERR_STATE; /* a step replayed in part, not ended */
+    if (st != QMC_OK) { /* a failed pass is not rendered from */
+        fill_report(g, rep);
+        return st;
+    }
     if (g->paths > 0) {
         double t0 = qmc__gi_now();
         if (g->photons)
@@ -682,13 +719,14 @@ qmc_status qmc_gi_simulate(qmc_gi *g, qmc_gi_report *rep)
     qmc_gi_pass_begin(g);
     const qmc_gi_options *o = &g->opt;
     pass_ctx ctx;
-    qmc_status st = ctx_open(g, &ctx, o->dn);
+    qmc_status st =
+        ctx_open(g, &ctx, o->dn < o->max_paths ? o->dn : o->max_paths);
     uint64_t first, count;
     while (st == QMC_OK && qmc_gi_pass_next(g, &first, &count)) {
         double t0 = qmc__gi_now();
         trace_range(g, &ctx, first, count);
         double t1 = qmc__gi_now();
-        st = replay_blocks(g, &ctx, (size_t)((count + BLOCK - 1) / BLOCK));
+        st = replay_blocks(g, &ctx, blocks_of(count));
         g->report.seconds_paths += t1 - t0;
         g->report.seconds_reduce += qmc__gi_now() - t1;
         int done = 1;

@@ -971,10 +971,13 @@ qmc_status qmc_scene_remesh(const qmc_scene *src,
         if (r > 0.0 && (mp.edge == 0.0 || r < mp.edge))
             mp.edge = r;
     }
-    qmc_scene *d = qmc__calloc(&src->alloc, 1, sizeof *d);
+    qmc__alloc alloc = src->alloc;
+    if (o.allocator && qmc__alloc_init(&alloc, o.allocator) != QMC_OK)
+        return QMC_ERR_INVALID_ARG;
+    qmc_scene *d = qmc__calloc(&alloc, 1, sizeof *d);
     if (!d)
         return QMC_ERR_OUT_OF_MEMORY;
-    d->alloc = src->alloc;
+    d->alloc = alloc;
     d->opt = src->opt;
     d->opt.element_size = 0.0; /* meshed here, not again by finish */
     plan P;

@@ -59,13 +59,11 @@ field() {
     fail "furnace render without elements"
 [ "$(field "$tmp/p.json" indirect)" = '"photons"' ] || fail "photons mode"
 
-# the furnace is 1 everywhere, in both modes, and the two agree
-for img in e p; do
-    out=$("$diff" "$tmp/$img.hdr" "$tmp/$img.hdr") || fail "diff $img"
-    echo "$out" | awk '{ if ($2 != 0 || $10 < 0.97 || $10 > 1.03) exit 1 }' ||
-        fail "furnace $img: $out"
-done
+# the furnace's mean pixel is 1 in both modes (the mean of each image is
+# read from hdr-diff's output), and the two agree pixel by pixel
 out=$("$diff" "$tmp/e.hdr" "$tmp/p.hdr") || fail "diff e p"
+echo "$out" | awk '{ if ($8 < 0.97 || $8 > 1.03 || $10 < 0.97 || $10 > 1.03) exit 1 }' ||
+    fail "furnace means: $out"
 echo "$out" | awk '{ if ($4 > 0.05) exit 1 }' || fail "modes differ: $out"
 # qmcgi-hdr-diff: usage and unreadable files
 "$diff" "$tmp/e.hdr" >/dev/null 2>&1
