@@ -33,6 +33,7 @@ typedef struct render_args {
     int have_vp;
     qmc_seq_kind sampler;
     int png; /* -o ends in .png (else .hdr) */
+    qmc_gi_lamps lamps;
 } render_args;
 
 static void usage(FILE *f, const char *prog)
@@ -44,7 +45,7 @@ static void usage(FILE *f, const char *prog)
             "         [--paths N] [--spp S] [--threads T] [--report FILE.json]\n"
             "         [--exposure X] [--elements EDGE | --element-count N]\n"
             "         [--indirect elements|photons] [--gather K] [--direct D]\n"
-            "         [--photon-nearest K]\n",
+            "         [--photon-nearest K] [--lamps guided|power]\n",
             prog);
 }
 
@@ -208,7 +209,12 @@ static int parse_args(int argc, char **argv, const char *prog, render_args *a)
                                                  : QMC_GI_INDIRECT_ELEMENTS;
         } else if (!strcmp(o, "--direct"))
             ok = parse_uint(v, &a->direct) && a->direct > 0 && a->direct <= 1024;
-        else if (!strcmp(o, "--photon-nearest"))
+        else if (!strcmp(o, "--lamps")) {
+            ok = v && (!strcmp(v, "guided") || !strcmp(v, "power"));
+            if (ok)
+                a->lamps = !strcmp(v, "power") ? QMC_GI_LAMPS_BY_POWER
+                                               : QMC_GI_LAMPS_GUIDED;
+        } else if (!strcmp(o, "--photon-nearest"))
             ok = parse_uint(v, &a->nearest) && a->nearest <= 4096;
         else if (!strcmp(o, "--gather"))
             ok = parse_uint(v, &a->gather) && a->gather > 0 && a->gather <= 4096;
@@ -298,6 +304,7 @@ static qmc_gi *create_solver(const render_args *a, const qmc_scene *scene,
     if (a->direct)
         o.direct_samples = (unsigned)a->direct;
     o.photon_nearest = (unsigned)a->nearest;
+    o.lamps = a->lamps;
     qmc_scene_mesh_options mo;
     qmc_scene_mesh_options_default(&mo);
     mo.max_edge = a->edge;

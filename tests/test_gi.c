@@ -447,6 +447,88 @@ static void effects_follow_the_materials(void **state)
     assert_true(seconds[0] < seconds[1]);
 }
 
+/* Three closed boxes side by side along x, each with its lamp: from
+ * inside one, two lamps of three are hidden. */
+static qmc_scene *three_rooms(void)
+{
+    qmc_scene *s;
+    assert_int_equal(qmc_scene_create(&s, NULL), QMC_OK);
+    qmc_material wall, lamp;
+    qmc_material_default(&wall);
+    wall.rho_d[0] = wall.rho_d[1] = wall.rho_d[2] = 0.5;
+    qmc_material_default(&lamp);
+    lamp.emission[0] = lamp.emission[1] = lamp.emission[2] = 10;
+    uint32_t mw, ml;
+    assert_int_equal(qmc_scene_add_material(s, &wall, &mw), QMC_OK);
+    assert_int_equal(qmc_scene_add_material(s, &lamp, &ml), QMC_OK);
+    static const float faces[6][12] = {
+        {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, {0, 0, 1, 0, 1, 1, 1, 1, 1, 1, 0, 1},
+        {0, 0, 0, 0, 0, 1, 1, 0, 1, 1, 0, 0}, {0, 1, 0, 1, 1, 0, 1, 1, 1, 0, 1, 1},
+        {0, 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1}, {1, 0, 0, 1, 0, 1, 1, 1, 1, 1, 1, 0},
+    };
+    static const float light[12] = {0.4f, 0.4f, 0.99f, 0.4f, 0.6f, 0.99f,
+                                    0.6f, 0.6f, 0.99f, 0.6f, 0.4f, 0.99f};
+    for (int room = 0; room < 3; room++) {
+        float v[12];
+        for (int f = 0; f < 7; f++) {
+            const float *src = f < 6 ? faces[f] : light;
+            for (int i = 0; i < 12; i++)
+                v[i] = src[i] + (i % 3 == 0 ? 1.5f * room : 0.0f);
+            assert_int_equal(qmc_scene_add_polygon(s, f < 6 ? mw : ml, v,
+                                                   NULL, 4, NULL, 0),
+                             QMC_OK);
+        }
+    }
+    assert_int_equal(qmc_scene_finish(s), QMC_OK);
+    return s;
+}
+
+/* Shadow rays guided by the lamps each element saw in the particle pass
+ * give the image that lamps chosen by power give (the same mean as 64
+ * rays by power, within its noise), with less noise: from inside one of
+ * three rooms, power sends 2 rays of 3 to hidden lamps. */
+static void guided_lamps_are_unbiased_and_quieter(void **state)
+{
+    (void)state;
+    qmc_scene *s = three_rooms();
+    enum { W = 24, H = 24, N = W * H * 3 };
+    static float img[3][N]; /* power x 64 (reference), power, guided */
+    const qmc_gi_lamps mode[3] = {QMC_GI_LAMPS_BY_POWER, QMC_GI_LAMPS_BY_POWER,
+                                  QMC_GI_LAMPS_GUIDED};
+    for (int r = 0; r < 3; r++) {
+        qmc_gi_options o;
+        qmc_gi_options_default(&o);
+        o.eps = 0;
+        o.max_paths = 60000;
+        o.threads = 2;
+        o.lamps = mode[r];
+        o.direct_samples = r == 0 ? 64 : 1;
+        o.samples_per_pixel = 1;
+        qmc_gi *g = simulated(s, &o, NULL);
+        qmc_camera cam;
+        qmc_camera_default(&cam);
+        cam.vp[0] = 1.5 + 0.5; cam.vp[1] = 0.05; cam.vp[2] = 0.5;
+        cam.vh = 90;
+        cam.vv = 0;
+        assert_int_equal(qmc_gi_render(g, &cam, W, H, img[r]), QMC_OK);
+        qmc_gi_destroy(g);
+    }
+    double mean[3] = {0, 0, 0}, err[3] = {0, 0, 0};
+    for (int r = 0; r < 3; r++)
+        for (int i = 0; i < N; i++) {
+            assert_true(isfinite(img[r][i]) && img[r][i] >= 0);
+            mean[r] += img[r][i] / N;
+            err[r] += (img[r][i] - img[0][i]) * (img[r][i] - img[0][i]) / N;
+        }
+    printf("three rooms: mean %.4f (64 rays by power) %.4f (1 by power) "
+           "%.4f (1 guided); RMSE %.4f by power, %.4f guided\n",
+           mean[0], mean[1], mean[2], sqrt(err[1]), sqrt(err[2]));
+    assert_true(fabs(mean[2] - mean[0]) < 0.02 * mean[0]);
+    assert_true(fabs(mean[1] - mean[0]) < 0.02 * mean[0]);
+    assert_true(sqrt(err[2]) < 0.7 * sqrt(err[1]));
+    qmc_scene_destroy(s);
+}
+
 /* The pass in steps, split into uneven parts traced apart and replayed in
  * order (what a distributed driver does), ends with the same estimate,
  * Delta history, photon map and image as qmc_gi_simulate, bit for bit;
@@ -643,6 +725,9 @@ static void bad_arguments(void **state)
     assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
     qmc_gi_options_default(&o);
     o.indirect = (qmc_gi_indirect)2;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    qmc_gi_options_default(&o);
+    o.lamps = (qmc_gi_lamps)2;
     assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
     qmc_gi_options_default(&o);
     o.photon_nearest = 4097;
@@ -1309,6 +1394,7 @@ int main(void)
         cmocka_unit_test(furnace_render_is_one_without_elements),
         cmocka_unit_test(effects_follow_the_materials),
         cmocka_unit_test(parts_equal_the_whole),
+        cmocka_unit_test(guided_lamps_are_unbiased_and_quieter),
         cmocka_unit_test(nearest_photons_match_the_ball),
         cmocka_unit_test(bad_arguments),
         cmocka_unit_test(allocation_failures_are_clean),

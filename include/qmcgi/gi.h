@@ -100,6 +100,20 @@ typedef enum qmc_gi_indirect {
     QMC_GI_INDIRECT_PHOTONS = 1
 } qmc_gi_indirect;
 
+/* How the rendering picks the lamp of a shadow ray. */
+typedef enum qmc_gi_lamps {
+    /* Guided by the particle pass (the default): each surface element
+     * keeps the (up to 8) emitters whose paths reached it directly, with
+     * the power they brought; 3/4 of its shadow rays pick among those by
+     * that power, 1/4 by emitted power over all emitters, and every ray
+     * is weighed by the mixture's density (unbiased; the 1/4 keeps every
+     * lamp reachable). Lamps hidden from an element are then seldom
+     * tried: in scenes of many rooms and lamps, far less speckle. */
+    QMC_GI_LAMPS_GUIDED = 0,
+    /* By emitted power alone, the same for every point. */
+    QMC_GI_LAMPS_BY_POWER = 1
+} qmc_gi_lamps;
+
 /* Progress: phase 0 = particle pass (done/total in paths, total = the
  * path budget), phase 1 = rendering (done/total in rows). Called from the
  * thread that called qmc_gi_simulate / qmc_gi_render, between steps of
@@ -157,6 +171,7 @@ typedef struct qmc_gi_options {
      * The caustics likewise, among the caustic photons alone (a map of
      * their own). */
     unsigned photon_nearest;
+    qmc_gi_lamps lamps;       /* default QMC_GI_LAMPS_GUIDED                */
 } qmc_gi_options;
 
 /* Fill *opt with the defaults above. NULL is a no-op. Thread-safe. */

@@ -79,6 +79,8 @@ static int options_valid(const qmc_gi_options *o)
         return 0;
     if (o->photon_nearest > 4096)
         return 0;
+    if (o->lamps != QMC_GI_LAMPS_GUIDED && o->lamps != QMC_GI_LAMPS_BY_POWER)
+        return 0;
     if (o->gather_photons < 1 || o->gather_photons > 4096 ||
         !(o->gather_radius >= 0) || !isfinite(o->gather_radius))
         return 0;
@@ -235,11 +237,18 @@ const qmc__gi_emitter *qmc__gi_sample_emitter(const qmc_gi *g,
             lo = mid + 1;
     }
     const qmc__gi_emitter *e = &g->emit[lo];
+    qmc__gi_emitter_point(g, e, u[1], u[2], p, n);
+    return e;
+}
+
+void qmc__gi_emitter_point(const qmc_gi *g, const qmc__gi_emitter *e,
+                           double u1, double u2, double p[3], double n[3])
+{
     const float *a = g->xyz + 3 * g->tri[3 * e->triangle];
     const float *b = g->xyz + 3 * g->tri[3 * e->triangle + 1];
     const float *c = g->xyz + 3 * g->tri[3 * e->triangle + 2];
-    double s = sqrt(u[1]);
-    double b0 = 1.0 - s, b1 = s * (1.0 - u[2]), b2 = s * u[2];
+    double s = sqrt(u1);
+    double b0 = 1.0 - s, b1 = s * (1.0 - u2), b2 = s * u2;
     double e1[3], e2[3];
     for (int k = 0; k < 3; k++) {
         p[k] = b0 * a[k] + b1 * b[k] + b2 * c[k];
@@ -250,7 +259,6 @@ const qmc__gi_emitter *qmc__gi_sample_emitter(const qmc_gi *g,
     qmc__normalize3(n);
     for (int k = 0; k < 3; k++)
         n[k] *= e->sign;
-    return e;
 }
 
 void qmc__gi_hit_point(const qmc_gi *g, const qmc_hit *h, double p[3])
@@ -521,6 +529,16 @@ qmc_status qmc_gi_create(qmc_gi **out, const qmc_scene *scene,
         if (!g->sum || !g->L || !g->prev)
             st = QMC_ERR_OUT_OF_MEMORY;
     }
+    if (st == QMC_OK && o.lamps == QMC_GI_LAMPS_GUIDED && g->nemit > 1 &&
+        g->nelements) {
+        size_t n = (size_t)QMC__GI_LAMPS * g->nelements;
+        g->lamp_entry = qmc__malloc(&g->alloc, n * sizeof *g->lamp_entry);
+        g->lamp_power = qmc__malloc(&g->alloc, n * sizeof *g->lamp_power);
+        g->lamp_hits =
+            qmc__malloc(&g->alloc, g->nelements * sizeof *g->lamp_hits);
+        if (!g->lamp_entry || !g->lamp_power || !g->lamp_hits)
+            st = QMC_ERR_OUT_OF_MEMORY;
+    }
     if (st != QMC_OK) {
         qmc_gi_destroy(g);
         return st;
@@ -544,6 +562,9 @@ void qmc_gi_destroy(qmc_gi *g)
     qmc_bsp_destroy(g->bsp);
     qmc_seq_destroy(g->seq);
     qmc_seq_destroy(g->pixel_seq);
+    qmc__free(&a, g->lamp_entry);
+    qmc__free(&a, g->lamp_power);
+    qmc__free(&a, g->lamp_hits);
     qmc__free(&a, g->sum);
     qmc__free(&a, g->L);
     qmc__free(&a, g->prev);

@@ -54,7 +54,17 @@ typedef struct qmc__gi_record {
     float pos[3];
     float dir[3];
     double power[3];   /* path power, not yet divided by N                */
+    uint32_t emitter;  /* the path's emitter entry on its first hit, else
+                          UINT32_MAX                                      */
+    uint32_t reserved; /* 0                                               */
 } qmc__gi_record;
+
+/* Lamps a surface element sees: up to QMC__GI_LAMPS emitting element
+ * sides (key 2 element + side) whose paths reached it directly in the
+ * particle pass, with the power they brought. */
+#define QMC__GI_LAMPS 8
+#define QMC__GI_LAMP_MIX 0.5 /* share of the shadow rays they guide   */
+#define QMC__GI_LAMP_HITS 32 /* first hits an element needs to guide   */
 
 #define QMC__GI_STORE_PHOTON 0x80000000u
 #define QMC__GI_BACK_SIDE 0x40000000u  /* the hit was on the back side     */
@@ -102,6 +112,9 @@ struct qmc_gi {
     double *delta;
     size_t ndelta, cap_delta;
     qmc_photonmap *photons;    /* power of the path, not divided by N    */
+    uint32_t *lamp_entry;      /* QMC__GI_LAMPS per element, or NULL      */
+    float *lamp_power;
+    uint32_t *lamp_hits;       /* first hits per element                  */
     qmc_photonmap *caustics;   /* the caustic photons again, on their own
                                   (k-nearest among them alone)           */
     qmc_gi_report report;
@@ -158,6 +171,9 @@ double qmc__gi_element_area(const qmc_gi *g, uint32_t element);
 const qmc__gi_emitter *qmc__gi_sample_emitter(const qmc_gi *g,
                                               const double u[3], double p[3],
                                               double n[3]);
+/* Point (u1, u2) on the triangle of entry e, area-preserving. */
+void qmc__gi_emitter_point(const qmc_gi *g, const qmc__gi_emitter *e,
+                           double u1, double u2, double p[3], double n[3]);
 
 /* Cast a ray from p (on a surface with normal n, offset along the side of
  * dir) in direction dir; returns 1 on a hit. */

@@ -133,6 +133,8 @@ static void trace_path(qmc_gi *g, block_buf *b, uint64_t i, double *u)
 
         qmc__gi_record r;
         r.element = k;
+        r.emitter = j == 0 ? (uint32_t)(e - g->emit) : UINT32_MAX;
+        r.reserved = 0;
         r.flags = front ? 0 : QMC__GI_BACK_SIDE;
         if (photons) {
             r.flags |= QMC__GI_STORE_PHOTON;
@@ -296,9 +298,41 @@ static qmc_status create_photon_maps(qmc_gi *g, uint64_t photons,
     return st;
 }
 
+/* A first hit: the lamp r->emitter reached element r->element directly.
+ * The element's list keeps the lamps by the power they brought; when it
+ * is full, a newcomer takes the place of the weakest once it brings more
+ * than that one has gathered (the list is only an importance function:
+ * the rendering's mixture keeps every lamp reachable). */
+static void note_lamp(qmc_gi *g, const qmc__gi_record *r)
+{
+    uint32_t *entry = g->lamp_entry + (size_t)QMC__GI_LAMPS * r->element;
+    float *power = g->lamp_power + (size_t)QMC__GI_LAMPS * r->element;
+    float p = (float)((r->power[0] + r->power[1] + r->power[2]) / 3.0);
+    const qmc__gi_emitter *e = &g->emit[r->emitter];
+    uint32_t key = 2 * qmc__gi_element_of(g, e->triangle) + (e->sign < 0);
+    int weakest = 0;
+    if (g->lamp_hits[r->element] < UINT32_MAX)
+        g->lamp_hits[r->element]++;
+    for (int i = 0; i < QMC__GI_LAMPS; i++) {
+        if (entry[i] == key || entry[i] == UINT32_MAX) {
+            entry[i] = key;
+            power[i] += p;
+            return;
+        }
+        if (power[i] < power[weakest])
+            weakest = i;
+    }
+    if (p > power[weakest]) {
+        entry[weakest] = key;
+        power[weakest] = p;
+    }
+}
+
 /* One hit into the sums of its element side, and into the photon map. */
 static qmc_status replay_record(qmc_gi *g, const qmc__gi_record *r)
 {
+    if (g->lamp_entry && r->emitter != UINT32_MAX)
+        note_lamp(g, r);
     const qmc__gi_material *m = &g->mat[qmc__gi_material_of(g, r->element)];
     if (m->diffuse) {
         double w = 1.0 / (QMC__GI_PI * qmc__gi_element_area(g, r->element));
@@ -403,6 +437,12 @@ static void reset(qmc_gi *g)
     g->below = 0;
     g->pass_done = 0;
     g->pass_error = QMC_OK;
+    for (size_t i = 0; g->lamp_entry && i < QMC__GI_LAMPS * g->nelements; i++) {
+        g->lamp_entry[i] = UINT32_MAX;
+        g->lamp_power[i] = 0;
+    }
+    for (size_t k = 0; g->lamp_hits && k < g->nelements; k++)
+        g->lamp_hits[k] = 0;
     g->ndelta = 0;
     qmc_photonmap_destroy(g->photons);
     qmc_photonmap_destroy(g->caustics);
@@ -525,7 +565,8 @@ static int record_valid(const qmc_gi *g, const qmc__gi_record *r)
     const uint32_t known = QMC__GI_STORE_PHOTON | QMC__GI_BACK_SIDE |
                            QMC_PHOTON_CAUSTIC;
     const int photons = (g->effects & QMC_GI_PHOTONS) != 0;
-    if (r->element >= g->nelements || (r->flags & ~known))
+    if (r->element >= g->nelements || (r->flags & ~known) || r->reserved ||
+        (r->emitter != UINT32_MAX && r->emitter >= g->nemit))
         return 0;
     const qmc__gi_material *m = &g->mat[qmc__gi_material_of(g, r->element)];
     /* every hit is a photon when the scene has them; without, only

@@ -125,6 +125,113 @@ static void add_scaled(double acc[3], const double v[3], double w)
         acc[c] += w * v[c];
 }
 
+/* The lamps element k saw in the pass: their total power; 0 (no
+ * guidance) for none, when too few first hits reached k for its list to
+ * say which lamps it sees, or when the list is full (k sees more lamps
+ * than it holds). A list that misses lamps k does see would leave their
+ * rays to the power branch, where they weigh too much. */
+static double lamp_total(const qmc_gi *g, uint32_t k)
+{
+    if (!g->lamp_entry || g->lamp_hits[k] < QMC__GI_LAMP_HITS)
+        return 0;
+    const uint32_t *entry = g->lamp_entry + (size_t)QMC__GI_LAMPS * k;
+    const float *power = g->lamp_power + (size_t)QMC__GI_LAMPS * k;
+    if (entry[QMC__GI_LAMPS - 1] != UINT32_MAX)
+        return 0;
+    double W = 0;
+    for (int i = 0; i < QMC__GI_LAMPS; i++)
+        W += power[i];
+    return W;
+}
+
+/* Emitter entry of triangle t on the side of lamp key (2 element + side). */
+static uint32_t entry_of(const qmc_gi *g, uint32_t t, uint32_t key)
+{
+    return g->emit_of_triangle[t] + (key & 1u);
+}
+
+/* The area of a lamp (an emitting element side), as its entries hold it. */
+static double key_area(const qmc_gi *g, uint32_t key)
+{
+    const qmc_scene_element *el = qmc_scene_element_get(g->scene, key >> 1);
+    double A = 0;
+    for (uint32_t t = el->first_triangle;
+         t < el->first_triangle + el->triangle_count; t++)
+        A += g->emit[entry_of(g, t, key)].area;
+    return A;
+}
+
+/* Density (per entry) with which a shadow ray from element k picks
+ * emitter entry e: the mixture of the element's lamps (a lamp by its
+ * power, then its triangle by area) and the power CDF
+ * (QMC_GI_LAMPS_GUIDED), or e's share of the power alone. */
+static double lamp_pdf(const qmc_gi *g, uint32_t k, uint32_t e)
+{
+    double W = lamp_total(g, k);
+    if (!(W > 0))
+        return g->emit[e].prob;
+    const qmc__gi_emitter *em = &g->emit[e];
+    uint32_t key = 2 * qmc__gi_element_of(g, em->triangle) + (em->sign < 0);
+    const uint32_t *entry = g->lamp_entry + (size_t)QMC__GI_LAMPS * k;
+    const float *power = g->lamp_power + (size_t)QMC__GI_LAMPS * k;
+    double own = 0;
+    for (int i = 0; i < QMC__GI_LAMPS; i++)
+        if (entry[i] == key)
+            own = power[i] / W * em->area / key_area(g, key);
+    return QMC__GI_LAMP_MIX * own + (1.0 - QMC__GI_LAMP_MIX) * em->prob;
+}
+
+/* A point on a lamp for a shadow ray from element k, drawn with v[0..2]:
+ * the entry, the point and its normal, and the entry's density in *pdf. */
+static const qmc__gi_emitter *pick_lamp(const qmc_gi *g, uint32_t k,
+                                        const double v[3], double q[3],
+                                        double nq[3], double *pdf)
+{
+    double W = lamp_total(g, k);
+    if (!(W > 0)) {
+        const qmc__gi_emitter *e = qmc__gi_sample_emitter(g, v, q, nq);
+        *pdf = e->prob;
+        return e;
+    }
+    const qmc__gi_emitter *e = NULL;
+    if (v[0] < QMC__GI_LAMP_MIX) { /* among the element's lamps */
+        const uint32_t *entry = g->lamp_entry + (size_t)QMC__GI_LAMPS * k;
+        const float *power = g->lamp_power + (size_t)QMC__GI_LAMPS * k;
+        double t = v[0] / QMC__GI_LAMP_MIX * W, c = 0, rest = 0;
+        int pick = -1;
+        for (int i = 0; i < QMC__GI_LAMPS && entry[i] != UINT32_MAX; i++) {
+            if (!(power[i] > 0))
+                continue;
+            pick = i;
+            if (t < c + power[i]) {
+                rest = (t - c) / power[i];
+                break;
+            }
+            c += power[i];
+            rest = 0.999999; /* t at the very top: rounding */
+        }
+        uint32_t key = entry[pick];
+        /* the lamp's triangle by area, with what is left of v[0] */
+        const qmc_scene_element *el =
+            qmc_scene_element_get(g->scene, key >> 1);
+        double goal = rest * key_area(g, key), acc = 0;
+        uint32_t t_end = el->first_triangle + el->triangle_count;
+        for (uint32_t tt = el->first_triangle; tt < t_end; tt++) {
+            e = &g->emit[entry_of(g, tt, key)];
+            acc += e->area;
+            if (goal < acc)
+                break;
+        }
+        qmc__gi_emitter_point(g, e, v[1], v[2], q, nq);
+    } else { /* by power over all lamps */
+        double u[3] = {(v[0] - QMC__GI_LAMP_MIX) / (1.0 - QMC__GI_LAMP_MIX),
+                       v[1], v[2]};
+        e = qmc__gi_sample_emitter(g, u, q, nq);
+    }
+    *pdf = lamp_pdf(g, k, (uint32_t)(e - g->emit));
+    return e;
+}
+
 /* Direct light at s through the diffuse and glossy lobes (the mirror, a
  * delta, only through the specular recursion): one emitter point per
  * sample, u[0..2]. */
@@ -147,8 +254,8 @@ static void direct_light(const qmc_gi *g, const surface *s, const double *u,
             v[d] = u[d] + golden[d] * k;
             v[d] -= floor(v[d]);
         }
-        double q[3], nq[3];
-        const qmc__gi_emitter *e = qmc__gi_sample_emitter(g, v, q, nq);
+        double q[3], nq[3], pe;
+        const qmc__gi_emitter *e = pick_lamp(g, s->element, v, q, nq, &pe);
         double d[3] = {q[0] - s->p[0], q[1] - s->p[1], q[2] - s->p[2]};
         double d2 = qmc__dot3(d, d);
         if (!(d2 > 0))
@@ -162,7 +269,7 @@ static void direct_light(const qmc_gi *g, const surface *s, const double *u,
         double tr[3];
         if (!qmc__gi_visible(g, s->p, s->n, q, nq, tr))
             continue;
-        double geo = cx * cy / d2 * e->area / e->prob;
+        double geo = cx * cy / d2 * e->area / pe;
         double wi[3] = {d[0] * inv, d[1] * inv, d[2] * inv}, li[3];
         qmc_ward_frame_to_local(&fr, wi, li);
         double f[3], fs[3] = {0, 0, 0}, w = 1;
@@ -171,7 +278,7 @@ static void direct_light(const qmc_gi *g, const surface *s, const double *u,
             /* the glossy part is also reached by the specular recursion:
              * weigh the two by the power heuristic */
             qmc_ward_eval(m->lobe, li, wo, fs);
-            double pl = e->prob / e->area * d2 / cy;
+            double pl = pe / e->area * d2 / cy;
             double pb = qmc_ward_pdf(m->lobe, wo, li);
             w = pl * pl / (pl * pl + pb * pb);
         }
@@ -329,13 +436,14 @@ static double glossy_emission_weight(const qmc_gi *g, const surface *from,
     const qmc__gi_emitter *e = &g->emit[k];
     if (!s->front && k + 1 < g->nemit && g->emit[k + 1].triangle == s->triangle)
         e = &g->emit[k + 1]; /* the back side's entry */
+    double pe = lamp_pdf(g, from->element, (uint32_t)(e - g->emit));
     double d[3] = {s->p[0] - from->p[0], s->p[1] - from->p[1],
                    s->p[2] - from->p[2]};
     double d2 = qmc__dot3(d, d);
     double cy = qmc__dot3(s->wo, s->n);
     if (!(d2 > 0) || !(cy > 0))
         return 1.0;
-    double pl = e->prob / e->area * d2 / cy;
+    double pl = pe / e->area * d2 / cy;
     return pb * pb / (pb * pb + pl * pl);
 }
 
