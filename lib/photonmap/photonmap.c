@@ -759,6 +759,9 @@ static inline void far_cell(pm_pending *e, size_t far, const float off[3],
  * sweep first prefetches all the lines of the subtree (and of the
  * photons' payloads), so their misses overlap. */
 #define PM_SWEEP_LEVELS 6
+#if PM_SWEEP_LEVELS < 2
+#error "the traversals need two children above the swept subtrees"
+#endif
 #define PM_SWEEP_WIDTH ((size_t)1 << (PM_SWEEP_LEVELS - 1))
 
 /* Photons found are collected in a batch, decoded together and handed to
@@ -826,19 +829,27 @@ static inline const void *pm_payload(const pm_found *f, size_t first,
     return &f->m->full[first];
 }
 
-/* Every node of the subtree at s (at most PM_SWEEP_LEVELS deep). */
-static void pm_sweep(pm_found *f, const qmc__pm_node *nd, size_t n, size_t s)
+/* Prefetch the lines of the subtree at s (at most PM_SWEEP_LEVELS deep)
+ * and, with f, of the payloads of its photons that f decodes. */
+static void pm_prefetch_subtree(const qmc__pm_node *nd, size_t n, size_t s,
+                                const pm_found *f)
 {
-    size_t first, w;
-    for (first = s, w = 1; first < n; first = 2 * first + 1, w *= 2) {
+    for (size_t first = s, w = 1; first < n; first = 2 * first + 1, w *= 2) {
         size_t last = first + w < n ? first + w : n, bytes;
         pm_prefetch_bytes(&nd[first], (last - first) * sizeof *nd);
-        const void *pay = pm_payload(f, first, last, &bytes);
+        const void *pay = f ? pm_payload(f, first, last, &bytes) : NULL;
         if (pay)
             pm_prefetch_bytes(pay, bytes);
         if (first > (SIZE_MAX - 1) / 2)
             break;
     }
+}
+
+/* Every node of the subtree at s (at most PM_SWEEP_LEVELS deep). */
+static void pm_sweep(pm_found *f, const qmc__pm_node *nd, size_t n, size_t s)
+{
+    pm_prefetch_subtree(nd, n, s, f);
+    size_t first, w;
     for (first = s, w = 1; first < n; first = 2 * first + 1, w *= 2) {
         size_t last = first + w < n ? first + w : n;
         for (size_t j = first; j < last; j++)
@@ -952,6 +963,57 @@ static inline void sift_down(float *hd, char *idx, size_t stride, size_t len,
     HIDX(j) = index;
 }
 
+/* The k-nearest search's bounded max-heap: hd[0..cnt) with the indices
+ * at idx (stride bytes apart); bound is the squared radius a photon must
+ * not exceed (<= while the heap fills, < once it is full: ties keep the
+ * earlier photon), the heap top once it is full. */
+typedef struct pm_heap {
+    float *hd;
+    char *idx;
+    size_t stride, k, cnt;
+    float bound;
+} pm_heap;
+
+static inline void pm_offer(pm_heap *h, float d2, size_t i)
+{
+    float *hd = h->hd;
+    char *idx = h->idx;
+    size_t stride = h->stride;
+    if (h->cnt < h->k) {
+        if (d2 <= h->bound) {
+            /* sift up */
+            size_t j = h->cnt++;
+            while (j > 0) {
+                size_t par = (j - 1) / 2;
+                if (hd[par] >= d2)
+                    break;
+                hd[j] = hd[par];
+                HIDX(j) = HIDX(par);
+                j = par;
+            }
+            hd[j] = d2;
+            HIDX(j) = (uint32_t)i;
+            if (h->cnt == h->k)
+                h->bound = hd[0];
+        }
+    } else if (d2 < h->bound) {
+        /* replace the top */
+        sift_down(hd, idx, stride, h->k, d2, (uint32_t)i);
+        h->bound = hd[0];
+    }
+}
+
+/* Is a cell at squared distance cd still worth a look? */
+static inline int pm_heap_wants(const pm_heap *h, float cd)
+{
+    return h->cnt < h->k ? cd <= h->bound : cd < h->bound;
+}
+
+/* As the ball search, the k-nearest search sweeps the subtrees of the
+ * bottom PM_SWEEP_LEVELS levels, offering each of their photons to the
+ * heap (measured: a quarter faster than traversing them, for k = 50 and
+ * 200 alike). */
+
 static size_t knn_core(const qmc_photonmap *m, const float c[3], size_t k,
                        float max_r, float *hd, char *idx, size_t stride)
 {
@@ -960,52 +1022,36 @@ static size_t knn_core(const qmc_photonmap *m, const float c[3], size_t k,
         return 0;
     const qmc__pm_node *nd = m->nodes;
     const float q[3] = {c[0], c[1], c[2]};
-    float bound = max_r * max_r; /* becomes the heap top once full */
-    size_t cnt = 0;
+    pm_heap h = {hd, idx, stride, k, 0, max_r * max_r};
+    const size_t sweep_from = pm_sweep_from(n);
     pm_pending stack[PM_STACK];
     int sp = 0;
     size_t i = 0;
     float off[3] = {0.0f, 0.0f, 0.0f}; /* offsets of the current cell */
     for (;;) {
-        const qmc__pm_node *p = &nd[i];
-        PM_PREFETCH_GRANDCHILDREN(nd, i, n);
-        float d2 = dist2_of(q, p->pos);
-        if (cnt < k) {
-            if (d2 <= bound) {
-                /* sift up */
-                size_t j = cnt++;
-                while (j > 0) {
-                    size_t par = (j - 1) / 2;
-                    if (hd[par] >= d2)
-                        break;
-                    hd[j] = hd[par];
-                    HIDX(j) = HIDX(par);
-                    j = par;
-                }
-                hd[j] = d2;
-                HIDX(j) = (uint32_t)i;
-                if (cnt == k)
-                    bound = hd[0];
+        if (i >= sweep_from) {
+            pm_prefetch_subtree(nd, n, i, NULL);
+            size_t first, w;
+            for (first = i, w = 1; first < n; first = 2 * first + 1, w *= 2) {
+                size_t last = first + w < n ? first + w : n;
+                for (size_t j = first; j < last; j++)
+                    pm_offer(&h, dist2_of(q, nd[j].pos), j);
+                if (first > (SIZE_MAX - 1) / 2)
+                    break;
             }
-        } else if (d2 < bound) {
-            /* replace the top */
-            sift_down(hd, idx, stride, k, d2, (uint32_t)i);
-            bound = hd[0];
-        }
-        size_t l = 2 * i + 1;
-        if (l < n) {
+        } else {
+            /* above the swept subtrees every node has two children */
+            const qmc__pm_node *p = &nd[i];
+            PM_PREFETCH_GRANDCHILDREN(nd, i, n);
+            pm_offer(&h, dist2_of(q, p->pos), i);
+            size_t l = 2 * i + 1;
             int a = (int)(p->meta & QMC__PM_AXIS_MASK);
             float d = q[a] - p->pos[a];
             size_t near = d < 0.0f ? l : l + 1, far = d < 0.0f ? l + 1 : l;
-            if (far < n) {
-                far_cell(&stack[sp], far, off, a, d);
-                float cd = stack[sp].dist2;
-                sp += cnt < k ? cd <= bound : cd < bound;
-            }
-            if (near < n) {
-                i = near; /* the near cell keeps the offsets */
-                continue;
-            }
+            far_cell(&stack[sp], far, off, a, d);
+            sp += pm_heap_wants(&h, stack[sp].dist2);
+            i = near; /* the near cell keeps the offsets */
+            continue;
         }
         /* pop the next subtree whose cell is still close enough (the bound
          * may have shrunk since it was pushed) */
@@ -1013,8 +1059,7 @@ static size_t knn_core(const qmc_photonmap *m, const float c[3], size_t k,
             if (sp == 0)
                 goto done;
             sp--;
-            float cd = stack[sp].dist2;
-            if (cnt < k ? cd <= bound : cd < bound) {
+            if (pm_heap_wants(&h, stack[sp].dist2)) {
                 i = stack[sp].node;
                 off[0] = stack[sp].off[0];
                 off[1] = stack[sp].off[1];
@@ -1023,7 +1068,8 @@ static size_t knn_core(const qmc_photonmap *m, const float c[3], size_t k,
             }
         }
     }
-done:
+done:;
+    size_t cnt = h.cnt;
     /* heap sort in place: increasing distance */
     for (size_t end = cnt; end > 1; end--) {
         float td = hd[0];
