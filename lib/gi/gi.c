@@ -87,15 +87,7 @@ static int options_valid(const qmc_gi_options *o)
     return 1;
 }
 
-uint32_t qmc__gi_material_of(const qmc_gi *g, uint32_t element)
-{
-    return qmc_scene_element_get(g->scene, element)->material;
-}
 
-double qmc__gi_element_area(const qmc_gi *g, uint32_t element)
-{
-    return qmc_scene_element_get(g->scene, element)->area;
-}
 
 static qmc_status make_ward(qmc_gi *g, const double rho_d[3],
                             const double rho_s[3], double alpha,
@@ -502,7 +494,19 @@ qmc_status qmc_gi_create(qmc_gi **out, const qmc_scene *scene,
     double dz = (double)info.bounds_max[2] - info.bounds_min[2];
     g->diag = (float)sqrt(dx * dx + dy * dy + dz * dz);
 
-    qmc_status st = init_materials(g, &info);
+    qmc_status st = QMC_OK;
+    size_t ne1 = g->nelements ? g->nelements : 1;
+    g->elem_material = qmc__malloc(&g->alloc, ne1 * sizeof *g->elem_material);
+    g->elem_area = qmc__malloc(&g->alloc, ne1 * sizeof *g->elem_area);
+    if (!g->elem_material || !g->elem_area)
+        st = QMC_ERR_OUT_OF_MEMORY;
+    for (size_t k = 0; st == QMC_OK && k < g->nelements; k++) {
+        const qmc_scene_element *el = qmc_scene_element_get(scene, k);
+        g->elem_material[k] = el->material;
+        g->elem_area[k] = el->area;
+    }
+    if (st == QMC_OK)
+        st = init_materials(g, &info);
     if (st == QMC_OK)
         st = init_emitters(g);
     if (st == QMC_OK) {
@@ -562,6 +566,8 @@ void qmc_gi_destroy(qmc_gi *g)
     qmc_bsp_destroy(g->bsp);
     qmc_seq_destroy(g->seq);
     qmc_seq_destroy(g->pixel_seq);
+    qmc__free(&a, g->elem_material);
+    qmc__free(&a, g->elem_area);
     qmc__free(&a, g->lamp_entry);
     qmc__free(&a, g->lamp_power);
     qmc__free(&a, g->lamp_hits);

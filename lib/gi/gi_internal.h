@@ -86,6 +86,8 @@ struct qmc_gi {
     const uint32_t *tri;
     const uint32_t *tri_element;
     size_t ntris, nelements, nmaterials;
+    uint32_t *elem_material;   /* per element                             */
+    double *elem_area;
     qmc__gi_material *mat;
     qmc__gi_emitter *emit;
     size_t nemit;
@@ -163,8 +165,17 @@ static inline uint32_t qmc__gi_element_of(const qmc_gi *g, uint32_t t)
     return g->tri_element[t];
 }
 
-uint32_t qmc__gi_material_of(const qmc_gi *g, uint32_t element);
-double qmc__gi_element_area(const qmc_gi *g, uint32_t element);
+/* The material and area of an element (the solver's copies, read on
+ * every hit). */
+static inline uint32_t qmc__gi_material_of(const qmc_gi *g, uint32_t element)
+{
+    return g->elem_material[element];
+}
+
+static inline double qmc__gi_element_area(const qmc_gi *g, uint32_t element)
+{
+    return g->elem_area[element];
+}
 
 /* Point on the emitter chosen by u[0] with (u[1], u[2]): position, unit
  * normal of the emitting side; returns the entry. */
