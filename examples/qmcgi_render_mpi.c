@@ -44,44 +44,47 @@ static void part_of(uint64_t first, uint64_t count, int r, int P,
     *part_count = b - a;
 }
 
+/* The receive buffer of the exchange, kept from step to step. */
+typedef struct exchange {
+    unsigned char *all;
+    size_t cap;
+    int *sizes, *displs;
+} exchange;
+
 /* All ranks' traces of this step, replayed in rank (= path) order. */
-static qmc_status exchange_and_replay(qmc_gi *g, void *mine, size_t size,
-                                      int rank, int P)
+static qmc_status exchange_and_replay(qmc_gi *g, exchange *x, void *mine,
+                                      size_t size, int P)
 {
-    (void)rank;
     qmc_status big = agree(size <= INT_MAX ? QMC_OK : QMC_ERR_RANGE);
     if (big != QMC_OK)
         return big; /* a part over 2 GB: use more ranks or a smaller dn */
     int n = (int)size;
-    int *sizes = malloc((size_t)P * sizeof *sizes);
-    int *displs = malloc((size_t)P * sizeof *displs);
-    if (!sizes || !displs) {
-        free(sizes);
-        free(displs);
-        MPI_Abort(MPI_COMM_WORLD, 1);
-        return QMC_ERR_OUT_OF_MEMORY;
+    if (!x->sizes) {
+        x->sizes = malloc((size_t)P * sizeof *x->sizes);
+        x->displs = malloc((size_t)P * sizeof *x->displs);
+        if (!x->sizes || !x->displs)
+            MPI_Abort(MPI_COMM_WORLD, 1);
     }
-    MPI_Allgather(&n, 1, MPI_INT, sizes, 1, MPI_INT, MPI_COMM_WORLD);
+    MPI_Allgather(&n, 1, MPI_INT, x->sizes, 1, MPI_INT, MPI_COMM_WORLD);
     size_t total = 0;
     for (int r = 0; r < P; r++) {
-        displs[r] = (int)total; /* sizes are multiples of 8: aligned */
-        total += (size_t)sizes[r];
+        x->displs[r] = (int)total; /* sizes are multiples of 8: aligned */
+        total += (size_t)x->sizes[r];
     }
-    unsigned char *all = total <= INT_MAX ? malloc(total ? total : 1) : NULL;
-    if (!all) {
-        free(sizes);
-        free(displs);
-        MPI_Abort(MPI_COMM_WORLD, 1);
-        return QMC_ERR_OUT_OF_MEMORY;
+    if (total > INT_MAX)
+        return QMC_ERR_RANGE; /* the same on every rank */
+    if (total > x->cap) {
+        free(x->all);
+        x->all = malloc(total);
+        x->cap = total;
+        if (!x->all)
+            MPI_Abort(MPI_COMM_WORLD, 1); /* no rank can go on alone */
     }
-    MPI_Allgatherv(mine, n, MPI_BYTE, all, sizes, displs, MPI_BYTE,
+    MPI_Allgatherv(mine, n, MPI_BYTE, x->all, x->sizes, x->displs, MPI_BYTE,
                    MPI_COMM_WORLD);
     qmc_status st = QMC_OK;
     for (int r = 0; r < P && st == QMC_OK; r++)
-        st = qmc_gi_replay(g, all + displs[r], (size_t)sizes[r]);
-    free(all);
-    free(sizes);
-    free(displs);
+        st = qmc_gi_replay(g, x->all + x->displs[r], (size_t)x->sizes[r]);
     return st;
 }
 
@@ -90,6 +93,7 @@ static qmc_status distributed_pass(qmc_gi *g, int rank, int P,
                                    qmc_gi_report *rep)
 {
     qmc_status st = qmc_gi_pass_begin(g);
+    exchange x = {NULL, 0, NULL, NULL};
     uint64_t first, count;
     while (st == QMC_OK && qmc_gi_pass_next(g, &first, &count)) {
         uint64_t pf, pc;
@@ -101,7 +105,7 @@ static qmc_status distributed_pass(qmc_gi *g, int rank, int P,
             qmc_gi_trace_free(g, buf);
             break;
         }
-        st = exchange_and_replay(g, buf, size, rank, P);
+        st = exchange_and_replay(g, &x, buf, size, P);
         qmc_gi_trace_free(g, buf);
         int done = 1;
         if (st == QMC_OK)
@@ -110,6 +114,9 @@ static qmc_status distributed_pass(qmc_gi *g, int rank, int P,
         if (st != QMC_OK || done)
             break;
     }
+    free(x.all);
+    free(x.sizes);
+    free(x.displs);
     qmc_status se = qmc_gi_pass_end(g, rep);
     return agree(st != QMC_OK ? st : se);
 }

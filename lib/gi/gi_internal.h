@@ -121,6 +121,12 @@ struct qmc_gi {
                                   (k-nearest among them alone)           */
     qmc_gi_report report;
 
+    /* qmc_gi_trace: its blocks and one returned buffer kept for reuse
+     * (each call would otherwise fault in fresh pages) */
+    void *trace_ctx;
+    unsigned char *trace_spare, *trace_lent;
+    size_t trace_spare_cap, trace_lent_cap;
+
     /* rendering */
     qmc_seq *pixel_seq;
     qmc_gi_render_stats rstats;
@@ -211,5 +217,8 @@ qmc_status qmc__gi_parallel(unsigned threads, size_t count,
                             qmc__gi_work_fn fn, void *ctx);
 
 double qmc__gi_now(void);
+
+/* Free what qmc_gi_trace keeps between calls. */
+void qmc__gi_trace_cache_free(qmc_gi *g);
 
 #endif

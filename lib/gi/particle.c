@@ -598,45 +598,89 @@ qmc_status qmc_gi_trace(qmc_gi *g, uint64_t first, uint64_t count,
     if (first > g->opt.max_paths || count > g->opt.max_paths - first)
         return QMC_ERR_RANGE;
     double t0 = qmc__gi_now();
-    pass_ctx ctx;
-    qmc_status st = ctx_open(g, &ctx, count);
+    pass_ctx *ctx = g->trace_ctx;
+    qmc_status st = QMC_OK;
+    if (ctx && ctx->nblocks < blocks_of(count)) { /* grows only */
+        ctx_close(g, ctx);
+        qmc__free(&g->alloc, ctx);
+        g->trace_ctx = ctx = NULL;
+    }
+    if (!ctx) {
+        ctx = qmc__malloc(&g->alloc, sizeof *ctx);
+        st = ctx ? ctx_open(g, ctx, count) : QMC_ERR_OUT_OF_MEMORY;
+        if (st != QMC_OK && ctx) {
+            ctx_close(g, ctx);
+            qmc__free(&g->alloc, ctx);
+            ctx = NULL;
+        }
+        g->trace_ctx = ctx;
+    }
     if (st == QMC_OK)
-        st = trace_range(g, &ctx, first, count);
-    size_t records = 0;
+        st = trace_range(g, ctx, first, count);
+    size_t records = 0, nb = blocks_of(count);
     uint64_t rays = 0;
-    for (size_t bi = 0; st == QMC_OK && bi < ctx.nblocks; bi++) {
-        if (ctx.blocks[bi].failed)
+    for (size_t bi = 0; st == QMC_OK && bi < nb; bi++) {
+        if (ctx->blocks[bi].failed)
             st = QMC_ERR_OUT_OF_MEMORY;
-        records += ctx.blocks[bi].count;
-        rays += ctx.blocks[bi].rays;
+        records += ctx->blocks[bi].count;
+        rays += ctx->blocks[bi].rays;
     }
     unsigned char *out = NULL;
     size_t bytes = sizeof(trace_header) + records * sizeof(qmc__gi_record);
-    if (st == QMC_OK && !(out = qmc__malloc(&g->alloc, bytes)))
-        st = QMC_ERR_OUT_OF_MEMORY;
+    if (st == QMC_OK && g->trace_spare && g->trace_spare_cap >= bytes) {
+        out = g->trace_spare; /* the last buffer given back */
+        g->trace_lent = out;
+        g->trace_lent_cap = g->trace_spare_cap;
+        g->trace_spare = NULL;
+    } else if (st == QMC_OK) {
+        out = qmc__malloc(&g->alloc, bytes);
+        if (!out)
+            st = QMC_ERR_OUT_OF_MEMORY;
+        g->trace_lent = out;
+        g->trace_lent_cap = bytes;
+    }
     if (st == QMC_OK) {
         trace_header h = {TRACE_MAGIC, TRACE_VERSION, sizeof(qmc__gi_record),
                           0, first, count, records, rays};
         memcpy(out, &h, sizeof h);
         size_t at = sizeof h;
-        for (size_t bi = 0; bi < ctx.nblocks; bi++) {
-            size_t n = ctx.blocks[bi].count * sizeof(qmc__gi_record);
+        for (size_t bi = 0; bi < nb; bi++) {
+            size_t n = ctx->blocks[bi].count * sizeof(qmc__gi_record);
             if (n)
-                memcpy(out + at, ctx.blocks[bi].rec, n);
+                memcpy(out + at, ctx->blocks[bi].rec, n);
             at += n;
         }
         *buf = out;
         *size = bytes;
     }
-    ctx_close(g, &ctx);
     g->report.seconds_paths += qmc__gi_now() - t0;
     return st;
 }
 
 void qmc_gi_trace_free(qmc_gi *g, void *buf)
 {
-    if (g && buf)
-        qmc__free(&g->alloc, buf);
+    if (!g || !buf)
+        return;
+    if (buf == g->trace_lent && !g->trace_spare) { /* kept for the next */
+        g->trace_spare = buf;
+        g->trace_spare_cap = g->trace_lent_cap;
+        g->trace_lent = NULL;
+        return;
+    }
+    if (buf == g->trace_lent)
+        g->trace_lent = NULL;
+    qmc__free(&g->alloc, buf);
+}
+
+void qmc__gi_trace_cache_free(qmc_gi *g)
+{
+    if (g->trace_ctx) {
+        ctx_close(g, g->trace_ctx);
+        qmc__free(&g->alloc, g->trace_ctx);
+        g->trace_ctx = NULL;
+    }
+    qmc__free(&g->alloc, g->trace_spare);
+    g->trace_spare = NULL;
 }
 
 /* n > count * per, without overflow. */
