@@ -296,7 +296,8 @@ QMC_API int qmc_gi_pass_next(const qmc_gi *g, uint64_t *first,
 QMC_API qmc_status qmc_gi_trace(qmc_gi *g, uint64_t first, uint64_t count,
                                 void **buf, size_t *size);
 
-/* Free a buffer of qmc_gi_trace (NULL is a no-op). */
+/* Give back a buffer of qmc_gi_trace (NULL is a no-op): the solver keeps
+ * one for its next trace and frees the rest; qmc_gi_destroy frees all. */
 QMC_API void qmc_gi_trace_free(qmc_gi *g, void *buf);
 
 /* Add the hits of one buffer of qmc_gi_trace to the pass: its paths must
