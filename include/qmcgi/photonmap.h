@@ -131,10 +131,10 @@ QMC_API qmc_status qmc_photonmap_store_photon(qmc_photonmap *m,
  * split dimension = largest extent of the photons of each subtree, median
  * found by selection (expected O(N log N) in total, also for many equal
  * points; no recursion; one sequential sweep of the photons per tree
- * level). Takes a temporary buffer of 20 bytes per photon (full mode: plus
- * a new payload array of 28 bytes per photon of capacity); the tree is
- * written over the map's own arrays. An empty map balances fine.
- * Balancing a balanced map is a no-op.
+ * level). Takes a temporary buffer of 20 bytes per photon plus 22 KB
+ * (one allocation; full mode: plus a new payload array of 28 bytes per
+ * photon of capacity); the tree is written over the map's own arrays.
+ * An empty map balances fine. Balancing a balanced map is a no-op.
  * Errors: QMC_ERR_INVALID_ARG (m NULL), QMC_ERR_OUT_OF_MEMORY (the map is
  * unchanged and still unbalanced). Not thread-safe. */
 QMC_API qmc_status qmc_photonmap_balance(qmc_photonmap *m);
