@@ -22,6 +22,20 @@ static qmc_scene *furnace(unsigned n)
     return s;
 }
 
+/* Radiance's default view (along +y, z up) from (x, y, z), horizontal
+ * angle vh degrees, the vertical one from the image's aspect. */
+static qmc_camera camera_at(double x, double y, double z, double vh)
+{
+    qmc_camera cam;
+    qmc_camera_default(&cam);
+    cam.vp[0] = x;
+    cam.vp[1] = y;
+    cam.vp[2] = z;
+    cam.vh = vh;
+    cam.vv = 0;
+    return cam;
+}
+
 static qmc_gi_options fixed_options(qmc_seq_kind k, unsigned M, uint64_t N)
 {
     qmc_gi_options o;
@@ -264,11 +278,7 @@ static void threads_do_not_change_results(void **state)
         for (size_t k = 0; k < K; k++)
             assert_int_equal(qmc_gi_element_radiance(g, k, L[t] + 3 * k),
                              QMC_OK);
-        qmc_camera cam;
-        qmc_camera_default(&cam);
-        cam.vp[0] = 0.5; cam.vp[1] = 0.1; cam.vp[2] = 0.5;
-        cam.vh = 90;
-        cam.vv = 0;
+        qmc_camera cam = camera_at(0.5, 0.1, 0.5, 90);
         img[t] = malloc(24 * 18 * 3 * sizeof *img[t]);
         assert_int_equal(qmc_gi_render(g, &cam, 24, 18, img[t]), QMC_OK);
         qmc_gi_destroy(g);
@@ -297,11 +307,7 @@ static void furnace_render(qmc_gi_indirect indirect)
     o.threads = 2;
     qmc_gi *g;
     assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
-    qmc_camera cam;
-    qmc_camera_default(&cam);
-    cam.vp[0] = 0.5; cam.vp[1] = 0.05; cam.vp[2] = 0.5;
-    cam.vh = 100;
-    cam.vv = 0;
+    qmc_camera cam = camera_at(0.5, 0.05, 0.5, 100);
     enum { W = 40, H = 30 };
     float *img = malloc(W * H * 3 * sizeof *img);
     assert_int_equal(qmc_gi_render(g, &cam, W, H, img), QMC_OK);
@@ -432,11 +438,7 @@ static void effects_follow_the_materials(void **state)
                (unsigned long long)rep.photons, seconds[glossy]);
         enum { W = 16, H = 12 };
         float img[W * H * 3];
-        qmc_camera cam;
-        qmc_camera_default(&cam);
-        cam.vp[0] = 0.5; cam.vp[1] = 0.02; cam.vp[2] = 0.5;
-        cam.vh = 90;
-        cam.vv = 0;
+        qmc_camera cam = camera_at(0.5, 0.02, 0.5, 90);
         assert_int_equal(qmc_gi_render(g, &cam, W, H, img), QMC_OK);
         for (size_t i = 0; i < sizeof img / sizeof img[0]; i++)
             assert_true(isfinite(img[i]) && img[i] >= 0);
@@ -505,11 +507,7 @@ static void guided_lamps_are_unbiased_and_quieter(void **state)
         o.direct_samples = r == 0 ? 64 : 1;
         o.samples_per_pixel = 1;
         qmc_gi *g = simulated(s, &o, NULL);
-        qmc_camera cam;
-        qmc_camera_default(&cam);
-        cam.vp[0] = 1.5 + 0.5; cam.vp[1] = 0.05; cam.vp[2] = 0.5;
-        cam.vh = 90;
-        cam.vv = 0;
+        qmc_camera cam = camera_at(1.5 + 0.5, 0.05, 0.5, 90);
         assert_int_equal(qmc_gi_render(g, &cam, W, H, img[r]), QMC_OK);
         qmc_gi_destroy(g);
     }
@@ -628,11 +626,7 @@ static void parts_equal_the_whole(void **state)
         }
     enum { W = 20, H = 14 };
     float img[W * H * 3], band[W * H * 3];
-    qmc_camera cam;
-    qmc_camera_default(&cam);
-    cam.vp[0] = 0.5; cam.vp[1] = 0.02; cam.vp[2] = 0.5;
-    cam.vh = 90;
-    cam.vv = 0;
+    qmc_camera cam = camera_at(0.5, 0.02, 0.5, 90);
     assert_int_equal(qmc_gi_render(a, &cam, W, H, img), QMC_OK);
     const uint32_t cuts[] = {0, 1, 5, 6, 13, H};
     for (int p = 0; p + 1 < 6; p++)
@@ -675,11 +669,7 @@ static void nearest_photons_match_the_ball(void **state)
         o.photon_nearest = k ? 32 : 0;
         qmc_gi *g = simulated(s, &o, NULL);
         float img[W * H * 3];
-        qmc_camera cam;
-        qmc_camera_default(&cam);
-        cam.vp[0] = 0.5; cam.vp[1] = 0.02; cam.vp[2] = 0.5;
-        cam.vh = 90;
-        cam.vv = 0;
+        qmc_camera cam = camera_at(0.5, 0.02, 0.5, 90);
         assert_int_equal(qmc_gi_render(g, &cam, W, H, img), QMC_OK);
         double sum = 0, d = 0;
         for (size_t i = 0; i < W * H * 3; i++) {
@@ -865,9 +855,7 @@ static void allocation_failures_in_steps(void **state)
             else
                 assert_true(end == QMC_OK || end == QMC_ERR_OUT_OF_MEMORY);
             float px[4 * 2 * 3];
-            qmc_camera cam;
-            qmc_camera_default(&cam);
-            cam.vp[0] = 0.5; cam.vp[1] = 0.1; cam.vp[2] = 0.5;
+            qmc_camera cam = camera_at(0.5, 0.1, 0.5, 45);
             qmc_status sr = qmc_gi_render_rows(g, &cam, 4, 4, 1, 2, px);
             if (end != QMC_OK || rep.paths == 0) /* nothing to render */
                 assert_int_equal(sr, QMC_ERR_STATE);
@@ -905,9 +893,7 @@ static void allocation_failures_are_clean(void **state)
             st = qmc_gi_simulate(g, NULL);
             if (st == QMC_OK) {
                 float px[4 * 4 * 3];
-                qmc_camera cam;
-                qmc_camera_default(&cam);
-                cam.vp[0] = 0.5; cam.vp[1] = 0.1; cam.vp[2] = 0.5;
+                qmc_camera cam = camera_at(0.5, 0.1, 0.5, 45);
                 st = qmc_gi_render(g, &cam, 4, 4, px);
             }
             qmc_gi_destroy(g);
