@@ -76,6 +76,8 @@
 #include <qmcgi/gi.h>
 #include <qmcgi/scene.h>
 
+#include "cli_parse.h"
+
 static void usage(FILE *f)
 {
     fputs("usage: qmcgi-converge [--scene furnace|FILE.mgf] [--samplers LIST]\n"
@@ -92,31 +94,6 @@ static void usage(FILE *f)
           f);
 }
 
-static int parse_double(const char *s, double *out)
-{
-    if (!s)
-        return 0;
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (errno || end == s || *end || !isfinite(v))
-        return 0;
-    *out = v;
-    return 1;
-}
-
-static int parse_u64(const char *s, unsigned long long *out)
-{
-    if (!s || !*s || *s == '-')
-        return 0;
-    char *end;
-    errno = 0;
-    unsigned long long v = strtoull(s, &end, 10);
-    if (errno || *end)
-        return 0;
-    *out = v;
-    return 1;
-}
 
 static double now(void)
 {
@@ -449,12 +426,12 @@ static int parse_args(int argc, char **argv, args *a)
         else if (!strcmp(o, "--eps"))
             ok = parse_double(v, &a->eps) && a->eps >= 0;
         else if (!strcmp(o, "--dn"))
-            ok = parse_u64(v, &a->dn) && a->dn > 0;
+            ok = parse_uint(v, &a->dn) && a->dn > 0;
         else if (!strcmp(o, "--T"))
-            ok = parse_u64(v, &a->T) && a->T > 0 && a->T < 1000;
+            ok = parse_uint(v, &a->T) && a->T > 0 && a->T < 1000;
         else if (!strcmp(o, "--M")) {
             a->rr = !strcmp(v, "rr");
-            ok = a->rr || (parse_u64(v, &a->M) && a->M >= 1 && a->M <= 64);
+            ok = a->rr || (parse_uint(v, &a->M) && a->M >= 1 && a->M <= 64);
             if (a->rr)
                 a->M = 32;
         } else if (!strcmp(o, "--scatter")) {
@@ -465,14 +442,14 @@ static int parse_args(int argc, char **argv, args *a)
             else
                 ok = 0;
         } else if (!strcmp(o, "--seeds"))
-            ok = parse_u64(v, &a->seeds) && a->seeds >= 1 &&
+            ok = parse_uint(v, &a->seeds) && a->seeds >= 1 &&
                  a->seeds <= MAX_SEEDS;
         else if (!strcmp(o, "--max-paths"))
-            ok = parse_u64(v, &a->max_paths) && a->max_paths > 0;
+            ok = parse_uint(v, &a->max_paths) && a->max_paths > 0;
         else if (!strcmp(o, "--threads"))
-            ok = parse_u64(v, &a->threads) && a->threads <= 256;
+            ok = parse_uint(v, &a->threads) && a->threads <= 256;
         else if (!strcmp(o, "--n"))
-            ok = parse_u64(v, &a->grid) && a->grid >= 1 && a->grid <= 1024;
+            ok = parse_uint(v, &a->grid) && a->grid >= 1 && a->grid <= 1024;
         else if (!strcmp(o, "--element-size"))
             ok = parse_double(v, &a->element_size) && a->element_size >= 0;
         else if (!strcmp(o, "--reference"))
@@ -480,19 +457,19 @@ static int parse_args(int argc, char **argv, args *a)
         else if (!strcmp(o, "--make-reference"))
             a->make_reference = v;
         else if (!strcmp(o, "--paths"))
-            ok = parse_u64(v, &a->paths) && a->paths > 0;
+            ok = parse_uint(v, &a->paths) && a->paths > 0;
         else if (!strcmp(o, "--curves"))
             a->curves = v;
         else if (!strcmp(o, "--budget"))
-            ok = parse_u64(v, &a->budget) && a->budget > 0;
+            ok = parse_uint(v, &a->budget) && a->budget > 0;
         else if (!strcmp(o, "--image-curves"))
             a->image_curves = v;
         else if (!strcmp(o, "--image-ref-paths"))
-            ok = parse_u64(v, &a->image_ref_paths) && a->image_ref_paths > 0;
+            ok = parse_uint(v, &a->image_ref_paths) && a->image_ref_paths > 0;
         else if (!strcmp(o, "-x"))
-            ok = parse_u64(v, &a->width) && a->width > 0 && a->width <= 4096;
+            ok = parse_uint(v, &a->width) && a->width > 0 && a->width <= 4096;
         else if (!strcmp(o, "-y"))
-            ok = parse_u64(v, &a->height) && a->height > 0 &&
+            ok = parse_uint(v, &a->height) && a->height > 0 &&
                  a->height <= 4096;
         else if (!strcmp(o, "-vh"))
             ok = parse_double(v, &a->cam.vh);

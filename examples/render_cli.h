@@ -23,6 +23,8 @@
 #include <png.h>
 #endif
 
+#include "cli_parse.h"
+
 typedef struct render_args {
     const char *scene_path, *out, *report;
     unsigned long long w, h, threads, paths, spp;
@@ -47,32 +49,6 @@ static void usage(FILE *f, const char *prog)
             "         [--indirect elements|photons] [--gather K] [--direct D]\n"
             "         [--photon-nearest K] [--lamps guided|power]\n",
             prog);
-}
-
-static int parse_double(const char *s, double *out)
-{
-    if (!s)
-        return 0;
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (errno || end == s || *end || !isfinite(v))
-        return 0;
-    *out = v;
-    return 1;
-}
-
-static int parse_uint(const char *s, unsigned long long *out)
-{
-    if (!s || !*s || *s == '-')
-        return 0;
-    char *end;
-    errno = 0;
-    unsigned long long v = strtoull(s, &end, 10);
-    if (errno || *end)
-        return 0;
-    *out = v;
-    return 1;
 }
 
 static int ends_with(const char *s, const char *suffix)
