@@ -22,7 +22,8 @@ one() { # name scene view...
         : > "$tmp/rate" ; : > "$tmp/render"
         i=0
         while [ $i -lt "$runs" ]; do
-            mpirun --oversubscribe --mca mpi_yield_when_idle 1 -np $np \
+            mpirun --oversubscribe --mca mpi_yield_when_idle 1 \
+                --mca btl_vader_single_copy_mechanism none -np $np \
                 "$exe" "$scene" -o "$tmp/x.hdr" --threads 1 "$@" 2> "$tmp/err"
             sed -n 's/.*particles (\([0-9.]*\) paths\/s), \([0-9.]*\) s render.*/\1 \2/p' \
                 "$tmp/err" > "$tmp/line"

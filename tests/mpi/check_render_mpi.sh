@@ -37,8 +37,11 @@ run() { # name scene options...
         fail "$name: qmcgi-render failed"
         return
     }
+    # no single-copy (CMA) transfers: containers often forbid the ptrace
+    # they need; the copies then go through shared memory
     for np in 1 2 3; do
-        "$mpiexec" --oversubscribe -np $np "$render_mpi" \
+        "$mpiexec" --oversubscribe --mca btl_vader_single_copy_mechanism none \
+            -np $np "$render_mpi" \
             "$src/examples/scenes/$scene" -o "$tmp/$name-$np.hdr" --threads 1 \
             --report "$tmp/$name-$np.json" "$@" 2>"$tmp/err" || {
             fail "$name: $np ranks failed: $(cat "$tmp/err")"
