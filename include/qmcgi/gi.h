@@ -13,12 +13,16 @@
  *     (Keller's Delta) and the pass stops when it stays below eps for T
  *     successive steps, or at the path budget.
  *  2. Rendering (qmc_gi_render): a pinhole camera; per pixel sample the
- *     emission, direct light by shadow rays to the emitters, indirect
- *     diffuse light by cosine-distributed rays that read L_Ak (shared
- *     between neighbouring pixels of one surface by the discontinuity
- *     buffer), specular reflection by recursion along a Ward-sampled
- *     direction ending in a photon density estimate, and caustics from the
- *     caustic photons.
+ *     emission, direct light by shadow rays to the emitters (the lamps
+ *     each element saw in the pass guide the choice), indirect diffuse
+ *     light by cosine-distributed rays that read L_Ak (or, element-free,
+ *     a photon estimate at the point they hit; shared between
+ *     neighbouring pixels of one surface by the discontinuity buffer),
+ *     specular reflection by recursion along a Ward-sampled direction
+ *     ending in a photon density estimate, and caustics from the caustic
+ *     photons.
+ *  3. The same in parts, for drivers that spread the work over
+ *     processes (qmc_gi_pass_begin ..., qmc_gi_render_rows).
  *
  * Only the terms the scene's materials call for run; the report says which.
  * Results are bit-identical for any number of threads.
