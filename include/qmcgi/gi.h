@@ -107,12 +107,15 @@ typedef enum qmc_gi_indirect {
 /* How the rendering picks the lamp of a shadow ray. */
 typedef enum qmc_gi_lamps {
     /* Guided by the particle pass (the default): each surface element
-     * keeps the (up to 8) emitters whose paths reached it directly, with
-     * the power they brought; 3/4 of its shadow rays pick among those by
-     * that power, 1/4 by emitted power over all emitters, and every ray
-     * is weighed by the mixture's density (unbiased; the 1/4 keeps every
-     * lamp reachable). Lamps hidden from an element are then seldom
-     * tried: in scenes of many rooms and lamps, far less speckle. */
+     * keeps the lamps (emitting element sides) whose paths reached it
+     * directly, with the power they brought; half of its shadow rays
+     * pick among those by that power, half by emitted power over all
+     * lamps, and every ray is weighed by the mixture's density (unbiased;
+     * the second half keeps every lamp reachable). Lamps hidden from an
+     * element are then seldom tried: in scenes of many rooms and lamps,
+     * far less speckle. An element is not guided (power alone) when
+     * fewer than 32 first hits reached it or when it saw 8 lamps or
+     * more, and a lamp meshed into many elements counts as many lamps. */
     QMC_GI_LAMPS_GUIDED = 0,
     /* By emitted power alone, the same for every point. */
     QMC_GI_LAMPS_BY_POWER = 1
@@ -301,7 +304,9 @@ QMC_API qmc_status qmc_gi_trace(qmc_gi *g, uint64_t first, uint64_t count,
                                 void **buf, size_t *size);
 
 /* Give back a buffer of qmc_gi_trace (NULL is a no-op): the solver keeps
- * one for its next trace and frees the rest; qmc_gi_destroy frees all. */
+ * the largest for its next trace and frees the others. Give every buffer
+ * back before qmc_gi_destroy (it frees only the last one handed out and
+ * the one kept). */
 QMC_API void qmc_gi_trace_free(qmc_gi *g, void *buf);
 
 /* Add the hits of one buffer of qmc_gi_trace to the pass: its paths must

@@ -661,7 +661,9 @@ void qmc_gi_trace_free(qmc_gi *g, void *buf)
 {
     if (!g || !buf)
         return;
-    if (buf == g->trace_lent && !g->trace_spare) { /* kept for the next */
+    if (buf == g->trace_lent &&
+        (!g->trace_spare || g->trace_spare_cap < g->trace_lent_cap)) {
+        qmc__free(&g->alloc, g->trace_spare); /* keep the larger one */
         g->trace_spare = buf;
         g->trace_spare_cap = g->trace_lent_cap;
         g->trace_lent = NULL;
@@ -681,6 +683,9 @@ void qmc__gi_trace_cache_free(qmc_gi *g)
     }
     qmc__free(&g->alloc, g->trace_spare);
     g->trace_spare = NULL;
+    /* a buffer the caller did not give back: its memory is the solver's */
+    qmc__free(&g->alloc, g->trace_lent);
+    g->trace_lent = NULL;
 }
 
 /* n > count * per, without overflow. */

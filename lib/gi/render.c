@@ -431,8 +431,8 @@ static double glossy_emission_weight(const qmc_gi *g, const surface *from,
                                      const surface *s, double pb)
 {
     uint32_t k = g->emit_of_triangle[s->triangle];
-    if (k == UINT32_MAX)
-        return 1.0;
+    if (k == UINT32_MAX || g->opt.direct_samples == 0)
+        return 1.0; /* no shadow ray could have found it */
     const qmc__gi_emitter *e = &g->emit[k];
     if (!s->front && k + 1 < g->nemit && g->emit[k + 1].triangle == s->triangle)
         e = &g->emit[k + 1]; /* the back side's entry */
