@@ -485,6 +485,90 @@ static qmc_scene *three_rooms(void)
     return s;
 }
 
+/* A box of walls with reflectances rho_d, rho_s (alpha 0.1) and a lamp in
+ * the ceiling, and, when pane, a clear two-sided pane (tau_s = 1, nothing
+ * else) across the box under the lamp. */
+static qmc_scene *box_with_pane(double rho_s, int pane)
+{
+    qmc_scene *s;
+    assert_int_equal(qmc_scene_create(&s, NULL), QMC_OK);
+    qmc_material wall, lamp, glass;
+    qmc_material_default(&wall);
+    qmc_material_default(&lamp);
+    qmc_material_default(&glass);
+    for (int c = 0; c < 3; c++) {
+        wall.rho_d[c] = 0.5;
+        wall.rho_s[c] = rho_s;
+        lamp.emission[c] = 10;
+        glass.tau_s[c] = 1;
+    }
+    wall.alpha = 0.1;
+    glass.sides = 2;
+    uint32_t mw, ml, mg;
+    assert_int_equal(qmc_scene_add_material(s, &wall, &mw), QMC_OK);
+    assert_int_equal(qmc_scene_add_material(s, &lamp, &ml), QMC_OK);
+    assert_int_equal(qmc_scene_add_material(s, &glass, &mg), QMC_OK);
+    static const float faces[6][12] = {
+        {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, {0, 0, 1, 0, 1, 1, 1, 1, 1, 1, 0, 1},
+        {0, 0, 0, 0, 0, 1, 1, 0, 1, 1, 0, 0}, {0, 1, 0, 1, 1, 0, 1, 1, 1, 0, 1, 1},
+        {0, 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1}, {1, 0, 0, 1, 0, 1, 1, 1, 1, 1, 1, 0},
+    };
+    for (int f = 0; f < 6; f++)
+        assert_int_equal(qmc_scene_add_polygon(s, mw, faces[f], NULL, 4,
+                                               NULL, 0),
+                         QMC_OK);
+    static const float light[12] = {0.4f, 0.4f, 0.99f, 0.4f, 0.6f, 0.99f,
+                                    0.6f, 0.6f, 0.99f, 0.6f, 0.4f, 0.99f};
+    assert_int_equal(qmc_scene_add_polygon(s, ml, light, NULL, 4, NULL, 0),
+                     QMC_OK);
+    static const float across[12] = {0.01f, 0.01f, 0.8f, 0.99f, 0.01f, 0.8f,
+                                     0.99f, 0.99f, 0.8f, 0.01f, 0.99f, 0.8f};
+    if (pane)
+        assert_int_equal(qmc_scene_add_polygon(s, mg, across, NULL, 4, NULL, 0),
+                         QMC_OK);
+    assert_int_equal(qmc_scene_finish(s), QMC_OK);
+    return s;
+}
+
+/* A clear pane changes nothing: the image of a box with one under its
+ * lamp has the mean of the box without it, with diffuse and with glossy
+ * walls (the light through the pane counted once: by the shadow rays,
+ * not again as caustic photons; the indirect rays read what lies behind
+ * it; a glossy path through it to the lamp weighed against the shadow
+ * rays). */
+static void clear_pane_changes_nothing(void **state)
+{
+    (void)state;
+    for (int glossy = 0; glossy < 2; glossy++) {
+        double mean[2];
+        for (int pane = 0; pane < 2; pane++) {
+            qmc_scene *s = box_with_pane(glossy ? 0.3 : 0.0, pane);
+            qmc_gi_options o;
+            qmc_gi_options_default(&o);
+            o.eps = 0;
+            o.max_paths = 60000;
+            o.threads = 2;
+            o.direct_samples = 4;
+            qmc_gi *g = simulated(s, &o, NULL);
+            enum { W = 24, H = 24 };
+            static float img[W * H * 3];
+            qmc_camera cam = camera_at(0.5, 0.02, 0.4, 90);
+            assert_int_equal(qmc_gi_render(g, &cam, W, H, img), QMC_OK);
+            double sum = 0;
+            for (size_t i = 0; i < W * H * 3; i++) {
+                assert_true(isfinite(img[i]) && img[i] >= 0);
+                sum += img[i];
+            }
+            mean[pane] = sum / (W * H * 3);
+            qmc_gi_destroy(g);
+            qmc_scene_destroy(s);
+        }
+        printf("clear pane, %s walls: mean %.4f without, %.4f with\n",
+               glossy ? "glossy" : "diffuse", mean[0], mean[1]);
+        assert_true(fabs(mean[1] - mean[0]) < 0.05 * mean[0]);
+    }
+}
+
 /* Shadow rays guided by the lamps each element saw in the particle pass
  * give the image that lamps chosen by power give (the same mean as 64
  * rays by power, within its noise), with less noise: from inside one of
@@ -1381,6 +1465,7 @@ int main(void)
         cmocka_unit_test(effects_follow_the_materials),
         cmocka_unit_test(parts_equal_the_whole),
         cmocka_unit_test(guided_lamps_are_unbiased_and_quieter),
+        cmocka_unit_test(clear_pane_changes_nothing),
         cmocka_unit_test(nearest_photons_match_the_ball),
         cmocka_unit_test(bad_arguments),
         cmocka_unit_test(allocation_failures_are_clean),

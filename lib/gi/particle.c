@@ -173,7 +173,10 @@ static void trace_path(qmc_gi *g, block_buf *b, uint64_t i, double *u)
                 if (t < m->p_straight) { /* straight through: a thin pane */
                     for (int c = 0; c < 3; c++)
                         power[c] *= m->tau_s[c] / (pt * m->p_straight);
-                    after_specular = 1;
+                    /* a pane changes nothing of where the light came
+                     * from: straight through it, the light of a lamp is
+                     * still direct (the shadow rays pass panes), and
+                     * that of a diffuse surface still indirect */
                 } else { /* diffusely, to the other side */
                     double back_n[3] = {-n[0], -n[1], -n[2]};
                     for (int c = 0; c < 3; c++)

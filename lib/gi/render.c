@@ -41,6 +41,7 @@ typedef struct worker_stats {
     uint64_t rays, indirect_rays;
     double seconds[PH_COUNT];
     qmc_photon *knn;    /* gather_photons entries: the k-nearest scratch */
+    unsigned panes;     /* thin panes crossed by the ray being shaded    */
     float *knn_d2;
 } worker_stats;
 
@@ -410,13 +411,31 @@ static void indirect_mean(const render_ctx *ctx, const surface *s,
                            wrap01(ctx->scr_v[j] + s1), dir);
         surface y;
         n++;
-        if (!next_surface(g, s, dir, &y, &ws->rays) || !visible_side(g, &y))
-            continue;
-        if (g->effects & QMC_GI_GATHER)
-            gathered_radiance(ctx, &y, ws, sum);
-        else
-            add_scaled(sum, g->L + qmc__gi_side_index(y.element, !y.front),
-                       1.0);
+        /* the diffuse light of what the ray meets, and through thin
+         * panes, of what lies behind them (as the shadow rays see it) */
+        double through[3] = {1, 1, 1};
+        surface from = *s;
+        for (int layer = 0; layer < 16; layer++) {
+            if (!next_surface(g, &from, dir, &y, &ws->rays) ||
+                !visible_side(g, &y))
+                break;
+            double here[3] = {0, 0, 0};
+            if (g->effects & QMC_GI_GATHER)
+                gathered_radiance(ctx, &y, ws, here);
+            else
+                add_scaled(here, g->L + qmc__gi_side_index(y.element, !y.front),
+                           1.0);
+            for (int c = 0; c < 3; c++)
+                sum[c] += through[c] * here[c];
+            const qmc__gi_material *my = &g->mat[y.material];
+            if (!my->transmits || !(qmc__gi_mean3(my->tau_s) > 0))
+                break;
+            for (int c = 0; c < 3; c++)
+                through[c] *= my->tau_s[c];
+            from = y;
+            for (int c = 0; c < 3; c++) /* leave on the far side */
+                from.n[c] = -y.n[c];
+        }
     }
     if (n)
         for (int c = 0; c < 3; c++)
@@ -447,8 +466,23 @@ static double glossy_emission_weight(const qmc_gi *g, const surface *from,
     return pb * pb / (pb * pb + pl * pl);
 }
 
+/* How the emission of the surface a path reaches is weighed: NULL for 1
+ * (a camera ray, a mirror), else the glossy bounce the path came from
+ * (its point and the density of its direction), for the power heuristic
+ * against the shadow rays; kept across thin panes, which the shadow rays
+ * pass too. */
+typedef struct glossy_origin {
+    const surface *from;
+    double pdf;
+} glossy_origin;
+
 static void specular(const render_ctx *ctx, const surface *s, const double *u,
-                     unsigned level, double out[3], worker_stats *ws);
+                     unsigned level, const glossy_origin *go, double out[3],
+                     worker_stats *ws);
+static void through_pane(const render_ctx *ctx, const surface *s,
+                         const double *u, unsigned level,
+                         const glossy_origin *go, double out[3],
+                         worker_stats *ws);
 
 /* Radiance leaving s towards s->wo, without the indirect diffuse term when
  * `primary` (the buffer adds it), with it otherwise. level = specular
@@ -457,22 +491,26 @@ static void specular(const render_ctx *ctx, const surface *s, const double *u,
  * level the photons estimate all the light s reflects, with its full
  * BRDF. */
 static void shade(const render_ctx *ctx, const surface *s, const double *u,
-                  unsigned level, int primary, double emission, double out[3],
-                  worker_stats *ws)
+                  unsigned level, int primary, const glossy_origin *go,
+                  double out[3], worker_stats *ws)
 {
     const qmc_gi *g = ctx->g;
     const qmc__gi_material *m = &g->mat[s->material];
     if (!visible_side(g, s))
         return;
-    if (m->emits && emission > 0)
-        add_scaled(out, m->emission, emission);
+    if (m->emits) {
+        double w = go ? glossy_emission_weight(g, go->from, s, go->pdf) : 1.0;
+        add_scaled(out, m->emission, w);
+    }
     if (level > 0 && level >= g->opt.specular_depth) {
         photon_radiance(ctx, s, m->full, ws, out);
+        through_pane(ctx, s, u, level, go, out, ws);
         return;
     }
-    double t0 = level == 0 ? qmc__gi_now() : 0;
+    const int timed = level == 0 && ws->panes == 0; /* the first surface */
+    double t0 = timed ? qmc__gi_now() : 0;
     direct_light(g, s, u + 2, g->opt.direct_samples, out, &ws->rays);
-    if (level == 0) {
+    if (timed) {
         double t1 = qmc__gi_now();
         ws->seconds[PH_DIRECT] += t1 - t0;
         t0 = t1;
@@ -490,33 +528,48 @@ static void shade(const render_ctx *ctx, const surface *s, const double *u,
             out[c] += m->rho_d[c] * mean[c];
     }
     caustics(ctx, s, ws, out);
-    if (level == 0) {
+    if (timed) {
         double t1 = qmc__gi_now();
         ws->seconds[PH_CAUSTICS] += t1 - t0;
         t0 = t1;
     }
-    specular(ctx, s, u, level, out, ws);
-    if (level == 0)
+    specular(ctx, s, u, level, go, out, ws);
+    if (timed)
         ws->seconds[PH_SPECULAR] += qmc__gi_now() - t0;
+}
+
+/* A thin pane: what lies straight behind it, through tau_s. Crossing it
+ * takes no specular level (the light goes on as it came, as the shadow
+ * rays see it); at most 16 panes along one ray. */
+static void through_pane(const render_ctx *ctx, const surface *s,
+                         const double *u, unsigned level,
+                         const glossy_origin *go, double out[3],
+                         worker_stats *ws)
+{
+    const qmc_gi *g = ctx->g;
+    const qmc__gi_material *m = &g->mat[s->material];
+    if (!m->transmits || !(qmc__gi_mean3(m->tau_s) > 0) || ws->panes >= 16)
+        return;
+    double dir[3] = {-s->wo[0], -s->wo[1], -s->wo[2]};
+    surface y;
+    if (!next_surface(g, s, dir, &y, &ws->rays))
+        return;
+    double L[3] = {0, 0, 0};
+    ws->panes++;
+    shade(ctx, &y, u, level, 0, go, L, ws);
+    ws->panes--;
+    for (int c = 0; c < 3; c++)
+        out[c] += m->tau_s[c] * L[c];
 }
 
 /* The transmitted (tau_s) and specularly reflected parts of shade. */
 static void specular(const render_ctx *ctx, const surface *s, const double *u,
-                     unsigned level, double out[3], worker_stats *ws)
+                     unsigned level, const glossy_origin *go, double out[3],
+                     worker_stats *ws)
 {
     const qmc_gi *g = ctx->g;
     const qmc__gi_material *m = &g->mat[s->material];
-    if (m->transmits && qmc__gi_mean3(m->tau_s) > 0 && level < g->opt.specular_depth) {
-        /* a thin pane: what lies straight behind it, through tau_s */
-        double dir[3] = {-s->wo[0], -s->wo[1], -s->wo[2]};
-        surface y;
-        if (next_surface(g, s, dir, &y, &ws->rays)) {
-            double L[3] = {0, 0, 0};
-            shade(ctx, &y, u, level + 1, 0, 1.0, L, ws);
-            for (int c = 0; c < 3; c++)
-                out[c] += m->tau_s[c] * L[c];
-        }
-    }
+    through_pane(ctx, s, u, level, go, out, ws);
     if (!m->specular)
         return;
     if (level >= g->opt.specular_depth) { /* specular_depth 0 */
@@ -539,10 +592,9 @@ static void specular(const render_ctx *ctx, const surface *s, const double *u,
     if (!next_surface(g, s, dir, &y, &ws->rays))
         return;
     double L[3] = {0, 0, 0};
-    double we = r.lobe == QMC_WARD_LOBE_MIRROR
-                    ? 1.0
-                    : glossy_emission_weight(g, s, &y, r.pdf);
-    shade(ctx, &y, u, level + 1, 0, we, L, ws);
+    glossy_origin here = {s, r.pdf};
+    shade(ctx, &y, u, level + 1, 0,
+          r.lobe == QMC_WARD_LOBE_MIRROR ? NULL : &here, L, ws);
     for (int c = 0; c < 3; c++)
         out[c] += r.weight[c] * L[c];
 }
@@ -586,7 +638,7 @@ static void render_row(void *arg, unsigned worker, size_t item)
             if (!hit_surface(g, ctx->org, dir, &s, &t))
                 continue;
             double L[3] = {0, 0, 0};
-            shade(ctx, &s, u, 0, 1, 1.0, L, ws);
+            shade(ctx, &s, u, 0, 1, NULL, L, ws);
             add_scaled(sum, L, 1.0);
             if (k == 0 && visible_side(g, &s)) {
                 const qmc__gi_material *m = &g->mat[s.material];
