@@ -166,9 +166,9 @@ static double key_area(const qmc_gi *g, uint32_t key)
  * emitter entry e: the mixture of the element's lamps (a lamp by its
  * power, then its triangle by area) and the power CDF
  * (QMC_GI_LAMPS_GUIDED), or e's share of the power alone. */
-static double lamp_pdf(const qmc_gi *g, uint32_t k, uint32_t e)
+/* (W: lamp_total(g, k), which the caller has at hand.) */
+static double lamp_pdf_of(const qmc_gi *g, uint32_t k, uint32_t e, double W)
 {
-    double W = lamp_total(g, k);
     if (!(W > 0))
         return g->emit[e].prob;
     const qmc__gi_emitter *em = &g->emit[e];
@@ -180,6 +180,11 @@ static double lamp_pdf(const qmc_gi *g, uint32_t k, uint32_t e)
         if (entry[i] == key)
             own = power[i] / W * em->area / key_area(g, key);
     return QMC__GI_LAMP_MIX * own + (1.0 - QMC__GI_LAMP_MIX) * em->prob;
+}
+
+static double lamp_pdf(const qmc_gi *g, uint32_t k, uint32_t e)
+{
+    return lamp_pdf_of(g, k, e, lamp_total(g, k));
 }
 
 /* A point on a lamp for a shadow ray from element k, drawn with v[0..2]:
@@ -229,7 +234,7 @@ static const qmc__gi_emitter *pick_lamp(const qmc_gi *g, uint32_t k,
                        v[1], v[2]};
         e = qmc__gi_sample_emitter(g, u, q, nq);
     }
-    *pdf = lamp_pdf(g, k, (uint32_t)(e - g->emit));
+    *pdf = lamp_pdf_of(g, k, (uint32_t)(e - g->emit), W);
     return e;
 }
 
