@@ -764,6 +764,94 @@ static void simd_and_portable_agree_in_every_dimension_count(void **state)
     free(z);
 }
 
+/* The unscrambled Sobol' cursor holds its points in 32 bits below 2^32
+ * (direction numbers v_1..v_32 have 32 low zero bits, checked here for
+ * every dimension) and in 52 bits from there on; the digit-shifted one in
+ * 52 bits throughout. Every way into and across 2^32 - 1 -> 2^32 gives
+ * the points of random access: stepping across it, seeking to either side
+ * of it and to it, seeking back below it from above, blocks of next_n and
+ * points that span it; and the high part of the cursor changing by a
+ * direction number past bit 32 (at 2^33 and 2^40). CPU loops and portable
+ * loops, dimension counts around the vectors of 4 and 8. */
+static void sobol_cursor_forms_meet_at_2_32(void **state)
+{
+    (void)state;
+    qmc_seq *all = make(QMC_SEQ_SOBOL, 1024, QMC_SCRAMBLE_NONE, 0, 0);
+    for (size_t k = 0; k < 32; k++)
+        for (size_t d = 0; d < 1024; d++)
+            assert_true((all->sobol_dir[k * all->sobol_stride + d] &
+                         UINT64_C(0xffffffff)) == 0);
+    qmc_seq_destroy(all);
+
+    const uint64_t L = UINT64_C(1) << 32;
+    const unsigned dims[] = {1, 3, 4, 7, 8, 9, 15, 16, 17, 40};
+    enum { N = 140 };
+    double *x = malloc(40 * sizeof *x), *z = malloc(40 * sizeof *z);
+    double *blk = malloc(N * 40 * sizeof *blk);
+    for (int scr = 0; scr <= 1; scr++) {
+        for (size_t di = 0; di < sizeof dims / sizeof dims[0]; di++) {
+            const unsigned d = dims[di];
+            qmc_seq *h[2];
+            make_cpu_and_portable(QMC_SEQ_SOBOL, d, (qmc_scramble)scr, 31, 0,
+                                  &h[0], &h[1]);
+            for (int p = 0; p < 2; p++) {
+                qmc_seq *s = h[p];
+                /* stepping across */
+                assert_int_equal(qmc_seq_seek(s, L - N / 2), QMC_OK);
+                for (uint64_t i = L - N / 2; i < L + N / 2; i++) {
+                    assert_int_equal(qmc_seq_next(s, x), QMC_OK);
+                    assert_int_equal(qmc_seq_point(s, i, z), QMC_OK);
+                    assert_memory_equal(x, z, d * sizeof *x);
+                }
+                /* seeks next to it, and back below it from above */
+                const uint64_t seeks[] = {L - 1, L,     L + 1, L - 2, L + 31,
+                                          L - 33, L + 32, L - 32, L - 1};
+                for (size_t t = 0; t < sizeof seeks / sizeof seeks[0]; t++) {
+                    assert_int_equal(qmc_seq_seek(s, seeks[t]), QMC_OK);
+                    for (uint64_t i = seeks[t]; i < seeks[t] + 40; i++) {
+                        assert_int_equal(qmc_seq_next(s, x), QMC_OK);
+                        assert_int_equal(qmc_seq_point(s, i, z), QMC_OK);
+                        assert_memory_equal(x, z, d * sizeof *x);
+                    }
+                }
+                /* blocks that span it */
+                for (uint64_t first = L - N + 1; first <= L;
+                     first += N / 2 - 1) {
+                    assert_int_equal(qmc_seq_seek(s, first), QMC_OK);
+                    assert_int_equal(qmc_seq_next_n(s, N, blk), QMC_OK);
+                    assert_int_equal(qmc_seq_tell(s), first + N);
+                    for (size_t k = 0; k < N; k++) {
+                        assert_int_equal(qmc_seq_point(s, first + k, z),
+                                         QMC_OK);
+                        assert_memory_equal(blk + k * d, z, d * sizeof *x);
+                    }
+                    assert_int_equal(qmc_seq_points(s, first, N, blk), QMC_OK);
+                    for (size_t k = 0; k < N; k++) {
+                        assert_int_equal(qmc_seq_point(s, first + k, z),
+                                         QMC_OK);
+                        assert_memory_equal(blk + k * d, z, d * sizeof *x);
+                    }
+                }
+                /* the high part steps past bit 32 */
+                const uint64_t far[] = {2 * L - N / 2, (L << 8) - N / 2};
+                for (size_t t = 0; t < 2; t++) {
+                    assert_int_equal(qmc_seq_seek(s, far[t]), QMC_OK);
+                    for (uint64_t i = far[t]; i < far[t] + N; i++) {
+                        assert_int_equal(qmc_seq_next(s, x), QMC_OK);
+                        assert_int_equal(qmc_seq_point(s, i, z), QMC_OK);
+                        assert_memory_equal(x, z, d * sizeof *x);
+                    }
+                }
+            }
+            qmc_seq_destroy(h[0]);
+            qmc_seq_destroy(h[1]);
+        }
+    }
+    free(x);
+    free(z);
+    free(blk);
+}
+
 /* A long unscrambled Halton run, CPU steps against portable ones: in
  * 400000 steps base 3 carries past digit 2 about 15000 times and up to
  * digit 11, base 5 up to digit 8. */
@@ -1349,6 +1437,7 @@ int main(void)
         cmocka_unit_test(simd_and_portable_steps_agree),
         cmocka_unit_test(simd_and_portable_agree_in_every_dimension_count),
         cmocka_unit_test(halton_long_run_simd_equals_portable),
+        cmocka_unit_test(sobol_cursor_forms_meet_at_2_32),
         cmocka_unit_test(halton_random_access_at_chunk_edges),
         cmocka_unit_test(next_n_equals_next),
         cmocka_unit_test(point_range_is_a_slice_of_the_point),

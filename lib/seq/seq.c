@@ -102,6 +102,8 @@ qmc_status qmc_seq_create(qmc_seq **out, qmc_seq_kind kind, unsigned dims,
     s->seed = o.seed;
     s->point_count = o.point_count;
     qmc_status st = init_kind(s);
+    if (!s->next)
+        s->next = qmc__seq_next_general;
     if (st == QMC_OK) {
         s->cursor_mem = cursor_alloc(s, &s->cursor);
         if (!s->cursor_mem)
@@ -122,6 +124,7 @@ void qmc__seq_use_portable(qmc_seq *s)
         qmc__sobol_use_portable(s);
     else if (s->kind == QMC_SEQ_HALTON || s->kind == QMC_SEQ_HAMMERSLEY)
         qmc__halton_use_portable(s);
+    s->next = qmc__seq_next_general;
 }
 
 void qmc_seq_destroy(qmc_seq *s)
@@ -137,7 +140,7 @@ void qmc_seq_destroy(qmc_seq *s)
     qmc__free(&a, s->sobol_key52);
     qmc__free(&a, s->eicg_a);
     qmc__free(&a, s->eicg_b);
-    qmc__free(&a, s->sobol_pair52_mem);
+    qmc__free(&a, s->sobol_low_mem);
     qmc__free(&a, s->cursor_mem);
     qmc__free(&a, s);
 }
@@ -210,9 +213,7 @@ qmc_status qmc_seq_next(qmc_seq *s, double *x)
 {
     if (!s || !x)
         return QMC_ERR_INVALID_ARG;
-    if (s->next)
-        return s->next(s, x);
-    return qmc__seq_next_general(s, x);
+    return s->next(s, x);
 }
 
 qmc_status qmc__seq_next_general(qmc_seq *s, double *x)

@@ -194,13 +194,24 @@ typedef struct qmc__seq_ops {
 
 struct qmc_seq {
     /* the fields qmc_seq_next reads on every call, side by side */
+    /* the whole of qmc_seq_next, called with s and x checked: the kind's
+     * fast path, or qmc__seq_next_general (set by qmc_seq_create when
+     * the kind's init leaves it NULL) */
     qmc_status (*next)(struct qmc_seq *s, double *x);
     void *cursor;         /* QMC__ALIGN-aligned inside cursor_mem        */
     uint64_t cursor_index;
     uint64_t max_index;
     unsigned dims;
     unsigned sobol_stride; /* dims rounded up to a multiple of 4         */
-    uint64_t *sobol_pair52; /* (D_0 ^ D_c) >> 12 by row c (not Owen)     */
+    /* Sobol', unscrambled and digit-shifted (see sobol.c): the table T of
+     * the low sobol_low_bits bits of the Gray code, 52- and 32-bit */
+    uint64_t *sobol_low52;
+    uint32_t *sobol_low32;
+    unsigned sobol_low_mask;  /* 2^sobol_low_bits - 1                    */
+    unsigned sobol_stride8;   /* dims rounded up to a multiple of 8      */
+    unsigned sobol_low_bits;
+    uint64_t sobol_limit32;   /* the 32-bit form below it: 2^32 or 0     */
+    uint32_t *sobol_dir32;    /* 32 rows: top words of D_0..D_31         */
 
     qmc__alloc alloc;
     const qmc__seq_ops *ops;
@@ -241,7 +252,7 @@ struct qmc_seq {
     uint64_t *sobol_dir;  /* 64 x stride, [bit][dim]                     */
     uint64_t *sobol_key;  /* per dim: XOR mask or Owen seed              */
     uint64_t *sobol_key52; /* the same >> 12 (not Owen)                  */
-    void *sobol_pair52_mem; /* the block sobol_pair52 is aligned in     */
+    void *sobol_low_mem;   /* the block of low52, low32 and dir32        */
 
     /* EICG */
     uint64_t *eicg_a, *eicg_b;
@@ -251,8 +262,6 @@ struct qmc_seq {
      * qmc_seq_points when the kind has one, else NULL */
     void (*steps)(const struct qmc_seq *s, void *cursor, uint64_t i,
                   size_t count, double *x);
-    /* s->next: the whole of qmc_seq_next when the kind has a faster one,
-     * else NULL (called with s and x checked) */
 
     /* the cursor of qmc_seq_next (s->cursor, s->cursor_index) */
     void *cursor_mem;
