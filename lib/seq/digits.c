@@ -642,73 +642,81 @@ static void halton_step_generic(const qmc_seq *s, void *cursor, uint64_t i,
 }
 
 #if QMC__X86_DISPATCH
-/* halton_coord_step four coordinates at a time, then the last n % 4 one
- * by one. with_tail = 0 when every tail is 0 (all indices below every
- * b^K): then a < b^K - 1/2 and the quotient rounds below 1 without the
- * clamp. */
+#define QMC__LD(p) _mm256_loadu_si256((const __m256i *)(const void *)(p))
+
+/* halton_coord_step for the four coordinates of L (constants G): writes
+ * them to y[0..3], steps them, XORs flip into R (coordinate 0's base-2
+ * step, see halton_groups_avx2) and returns the mask of the coordinates
+ * whose digit 2 wrapped (their carry past it is the caller's). with_tail
+ * = 0 when every tail is 0 (all indices below every b^K): then
+ * a < b^K - 1/2 and the quotient rounds below 1 without the clamp. */
+static inline __attribute__((target("avx2,fma"), always_inline)) unsigned
+halton_group_avx2(halton_lanes *restrict L,
+                  const qmc__halton_group *restrict G, double *y,
+                  int with_tail, __m256i flip)
+{
+    const __m256i magic = _mm256_set1_epi64x(0x4330000000000000LL);
+    const __m256d two52 = _mm256_set1_pd(0x1p52);
+    const __m256d below1 = _mm256_set1_pd(QMC__ONE_MINUS_EPS);
+    const __m256i zero = _mm256_setzero_si256();
+    __m256i r = QMC__LD(L->R);
+    __m256d a =
+        _mm256_sub_pd(_mm256_castsi256_pd(_mm256_or_si256(r, magic)), two52);
+    if (with_tail)
+        a = _mm256_add_pd(a, _mm256_loadu_pd(L->t));
+    __m256d inv = _mm256_loadu_pd(G->inv_bK);
+    __m256d q = _mm256_mul_pd(a, inv);
+    __m256d e = _mm256_fnmadd_pd(q, _mm256_loadu_pd(G->bK), a);
+    __m256d x = _mm256_fmadd_pd(e, inv, q);
+    if (with_tail)
+        x = _mm256_min_pd(x, below1);
+    _mm256_storeu_pd(y, x);
+    /* R < 2^52, so the signed compares are right */
+    __m256i m0 = _mm256_cmpgt_epi64(r, QMC__LD(G->wrap));
+    r = _mm256_add_epi64(
+        r, _mm256_castpd_si256(_mm256_blendv_pd(
+               _mm256_castsi256_pd(QMC__LD(G->w0)),
+               _mm256_castsi256_pd(QMC__LD(G->d0)), _mm256_castsi256_pd(m0))));
+    __m256i c = _mm256_add_epi64(QMC__LD(L->cnt1), m0);
+    __m256i m1 = _mm256_cmpgt_epi64(zero, c);
+    r = _mm256_add_epi64(r, _mm256_and_si256(m1, QMC__LD(G->c1)));
+    const __m256d bm1 = _mm256_castsi256_pd(QMC__LD(G->bm1));
+    c = _mm256_castpd_si256(_mm256_blendv_pd(_mm256_castsi256_pd(c), bm1,
+                                             _mm256_castsi256_pd(m1)));
+    __m256i c2 = _mm256_add_epi64(QMC__LD(L->cnt2), m1);
+    __m256i m2 = _mm256_cmpgt_epi64(zero, c2);
+    r = _mm256_add_epi64(r, _mm256_and_si256(m2, QMC__LD(G->c2)));
+    c2 = _mm256_castpd_si256(_mm256_blendv_pd(_mm256_castsi256_pd(c2), bm1,
+                                              _mm256_castsi256_pd(m2)));
+    _mm256_storeu_si256((__m256i *)(void *)L->cnt2, c2);
+    r = _mm256_xor_si256(r, flip);
+    _mm256_storeu_si256((__m256i *)(void *)L->R, r);
+    _mm256_storeu_si256((__m256i *)(void *)L->cnt1, c);
+    return (unsigned)_mm256_movemask_pd(_mm256_castsi256_pd(m2));
+}
+
+/* halton_coord_step four coordinates at a time from coordinate j0 (a
+ * multiple of 4), then the last n % 4 one by one. */
 static inline __attribute__((target("avx2,fma"), always_inline)) void
-halton_groups_avx2(const qmc_seq *s, halton_cursor *v, unsigned n,
-                   double *y, int with_tail, uint64_t flip0)
+halton_groups_avx2(const qmc_seq *s, halton_cursor *v, unsigned j0,
+                   unsigned n, double *y, int with_tail, uint64_t flip0)
 {
     /* coordinate 0's base-2 flip goes into the first group's vector:
      * a 64-bit store into the 256-bit group just stored would keep the
      * next call's load of it from being forwarded (a stall every step) */
     __m256i flip = _mm256_set_epi64x(0, 0, 0, (long long)flip0);
-    const __m256i magic = _mm256_set1_epi64x(0x4330000000000000LL);
-    const __m256d two52 = _mm256_set1_pd(0x1p52);
-    const __m256d below1 = _mm256_set1_pd(QMC__ONE_MINUS_EPS);
-    const __m256i zero = _mm256_setzero_si256();
-#define QMC__LD(p) _mm256_loadu_si256((const __m256i *)(const void *)(p))
     /* pointers walked in locals: the stores could otherwise alias the
      * handle's fields and force reloads every group */
-    halton_lanes *restrict L = v->L;
-    const qmc__halton_group *restrict G = s->halton_grp;
+    halton_lanes *restrict L = v->L + j0 / 4;
+    const qmc__halton_group *restrict G = s->halton_grp + j0 / 4;
     const unsigned full = n & ~3u;
-    for (unsigned j = 0; j < full; j += 4, L++, G++) {
-        __m256i r = QMC__LD(L->R);
-        __m256d a = _mm256_sub_pd(
-            _mm256_castsi256_pd(_mm256_or_si256(r, magic)), two52);
-        if (with_tail)
-            a = _mm256_add_pd(a, _mm256_loadu_pd(L->t));
-        __m256d inv = _mm256_loadu_pd(G->inv_bK);
-        __m256d q = _mm256_mul_pd(a, inv);
-        __m256d e = _mm256_fnmadd_pd(q, _mm256_loadu_pd(G->bK), a);
-        __m256d x = _mm256_fmadd_pd(e, inv, q);
-        if (with_tail)
-            x = _mm256_min_pd(x, below1);
-        _mm256_storeu_pd(y + j, x);
-        /* R < 2^52, so the signed compares are right */
-        __m256i m0 = _mm256_cmpgt_epi64(r, QMC__LD(G->wrap));
-        r = _mm256_add_epi64(
-            r, _mm256_castpd_si256(_mm256_blendv_pd(
-                   _mm256_castsi256_pd(QMC__LD(G->w0)),
-                   _mm256_castsi256_pd(QMC__LD(G->d0)),
-                   _mm256_castsi256_pd(m0))));
-        __m256i c = _mm256_add_epi64(QMC__LD(L->cnt1), m0);
-        __m256i m1 = _mm256_cmpgt_epi64(zero, c);
-        r = _mm256_add_epi64(r, _mm256_and_si256(m1, QMC__LD(G->c1)));
-        const __m256d bm1 = _mm256_castsi256_pd(QMC__LD(G->bm1));
-        c = _mm256_castpd_si256(
-            _mm256_blendv_pd(_mm256_castsi256_pd(c), bm1,
-                             _mm256_castsi256_pd(m1)));
-        __m256i c2 = _mm256_add_epi64(QMC__LD(L->cnt2), m1);
-        __m256i m2 = _mm256_cmpgt_epi64(zero, c2);
-        r = _mm256_add_epi64(r, _mm256_and_si256(m2, QMC__LD(G->c2)));
-        c2 = _mm256_castpd_si256(
-            _mm256_blendv_pd(_mm256_castsi256_pd(c2), bm1,
-                             _mm256_castsi256_pd(m2)));
-        _mm256_storeu_si256((__m256i *)(void *)L->cnt2, c2);
-        r = _mm256_xor_si256(r, flip);
-        flip = zero;
-        _mm256_storeu_si256((__m256i *)(void *)L->R, r);
-        _mm256_storeu_si256((__m256i *)(void *)L->cnt1, c);
-        unsigned bits =
-            (unsigned)_mm256_movemask_pd(_mm256_castsi256_pd(m2));
+    for (unsigned j = j0; j < full; j += 4, L++, G++) {
+        unsigned bits = halton_group_avx2(L, G, y + j, with_tail, flip);
+        flip = _mm256_setzero_si256();
         if (__builtin_expect(bits != 0, 0))
             halton_carry_bits(s, v->L, j, bits);
     }
-#undef QMC__LD
-    for (unsigned j = full; j < n; j++)
+    for (unsigned j = full > j0 ? full : j0; j < n; j++)
         halton_coord_scalar(s, v, j, y, 1);
     if (!full)
         HR(v, 0) ^= flip0;
@@ -723,9 +731,9 @@ halton_step_avx2_body(const qmc_seq *s, void *cursor, uint64_t i, double *y)
         return;
     const uint64_t flip0 = halton_base2_flip(s, i);
     if (i < s->halton_min_bK)
-        halton_groups_avx2(s, &v, n, y, 0, flip0);
+        halton_groups_avx2(s, &v, 0, n, y, 0, flip0);
     else
-        halton_groups_avx2(s, &v, n, y, 1, flip0);
+        halton_groups_avx2(s, &v, 0, n, y, 1, flip0);
     halton_base2_far(s, &v, i);
 }
 
@@ -747,6 +755,56 @@ halton_next_avx2(qmc_seq *s, double *x)
     s->cursor_index = i + 1;
     return QMC_OK;
 }
+
+/* The rest of halton_next_fast_avx2's step from coordinate j on (its
+ * group of four carried past digit 2 in the coordinates of bits, or j is
+ * the first of the last n % 4 coordinates), out of line. */
+__attribute__((target("avx2,fma"), noinline)) static qmc_status
+halton_next_rest_avx2(qmc_seq *s, double *x, uint64_t i, unsigned j,
+                      unsigned bits)
+{
+    halton_cursor v = halton_cursor_view(s, s->cursor);
+    if (bits) {
+        halton_carry_bits(s, v.L, j, bits);
+        j += 4;
+    }
+    halton_groups_avx2(s, &v, j, s->dims, x, 0,
+                       j ? 0 : halton_base2_flip(s, i));
+    s->cursor_index = i + 1;
+    return QMC_OK;
+}
+
+/* The whole of qmc_seq_next for Halton (not Hammersley) while the index
+ * is below every b^K - 1 (no tails, and base 2 is still reversing bits):
+ * the groups of four in a loop that calls nothing, so that the common
+ * step saves no registers; a carry past digit 2 and the last n % 4
+ * coordinates go on in halton_next_rest_avx2, as a tail call. */
+__attribute__((target("avx2,fma"))) static qmc_status
+halton_next_fast_avx2(qmc_seq *s, double *x)
+{
+    const uint64_t i = s->cursor_index;
+    if (__builtin_expect(i >= s->halton_fast_limit, 0))
+        return halton_next_avx2(s, x);
+    /* i + 1 < 2^52: flip the top ctz(i+1) + 1 of base 2's 52 bits */
+    const unsigned c = (unsigned)__builtin_ctzll(i + 1);
+    __m256i flip = _mm256_set_epi64x(
+        0, 0, 0,
+        (long long)((UINT64_C(1) << 52) - (UINT64_C(1) << (51 - c))));
+    halton_lanes *restrict L = s->cursor;
+    const qmc__halton_group *restrict G = s->halton_grp;
+    const unsigned full = s->dims & ~3u;
+    for (unsigned j = 0; j < full; j += 4, L++, G++) {
+        unsigned bits = halton_group_avx2(L, G, x + j, 0, flip);
+        flip = _mm256_setzero_si256();
+        if (__builtin_expect(bits != 0, 0))
+            return halton_next_rest_avx2(s, x, i, j, bits);
+    }
+    if (__builtin_expect(full != s->dims, 0))
+        return halton_next_rest_avx2(s, x, i, full, 0);
+    s->cursor_index = i + 1;
+    return QMC_OK;
+}
+#undef QMC__LD
 
 /* qmc_seq_points' path: the steps in one function. */
 __attribute__((target("avx2,fma"))) static void
@@ -936,11 +994,14 @@ qmc_status qmc__halton_init(qmc_seq *s)
 #if QMC__X86_DISPATCH
         if (s->halton_step == halton_step_avx2) {
             s->steps = halton_steps_avx2;
-            s->next = halton_next_avx2;
+            s->next = s->kind == QMC_SEQ_HALTON ? halton_next_fast_avx2
+                                                : halton_next_avx2;
         }
 #endif
     }
-    return n ? halton_tables(s, n) : QMC_OK;
+    qmc_status st = n ? halton_tables(s, n) : QMC_OK;
+    s->halton_fast_limit = s->halton_min_bK ? s->halton_min_bK - 1 : 0;
+    return st;
 }
 
 /* ---- Faure ---------------------------------------------------------------

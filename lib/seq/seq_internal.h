@@ -234,6 +234,8 @@ struct qmc_seq {
     struct qmc__halton_group *halton_grp;
     uint64_t *halton_bK_int; /* b^K                                      */
     uint64_t halton_min_bK;  /* the smallest b^K of the coordinates      */
+    uint64_t halton_fast_limit; /* halton_min_bK - 1: the fast cursor
+                                 * step below it (see digits.c)          */
     /* the unscrambled cursor step, chosen for the CPU at creation */
     void (*halton_step)(const struct qmc_seq *s, void *cursor, uint64_t i,
                         double *y);
