@@ -777,8 +777,9 @@ halton_next_rest_avx2(qmc_seq *s, double *x, uint64_t i, unsigned j,
 /* The whole of qmc_seq_next for Halton (not Hammersley) while the index
  * is below every b^K - 1 (no tails, and base 2 is still reversing bits):
  * the groups of four in a loop that calls nothing, so that the common
- * step saves no registers; a carry past digit 2 and the last n % 4
- * coordinates go on in halton_next_rest_avx2, as a tail call. */
+ * step saves no registers; a carry past digit 2 (and the last n % 4
+ * coordinates, though it is installed only for dims % 4 == 0) goes on in
+ * halton_next_rest_avx2, as a tail call. */
 __attribute__((target("avx2,fma"))) static qmc_status
 halton_next_fast_avx2(qmc_seq *s, double *x)
 {
@@ -994,8 +995,11 @@ qmc_status qmc__halton_init(qmc_seq *s)
 #if QMC__X86_DISPATCH
         if (s->halton_step == halton_step_avx2) {
             s->steps = halton_steps_avx2;
-            s->next = s->kind == QMC_SEQ_HALTON ? halton_next_fast_avx2
-                                                : halton_next_avx2;
+            /* dims % 4 != 0: the last coordinates would take the tail
+             * call on every step, slower than halton_next_avx2 (d = 2) */
+            s->next = s->kind == QMC_SEQ_HALTON && s->dims % 4 == 0
+                          ? halton_next_fast_avx2
+                          : halton_next_avx2;
         }
 #endif
     }
