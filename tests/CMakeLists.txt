@@ -22,6 +22,13 @@ foreach(_src IN LISTS _qmc_test_sources)
   set_tests_properties(${_name} PROPERTIES TIMEOUT 600)
 endforeach()
 
+# The ray caster's tests again, on its other structure (QMC_BSP_BVH8).
+if(TARGET test_bsp)
+  add_test(NAME test_bsp_bvh8 COMMAND test_bsp)
+  set_tests_properties(test_bsp_bvh8 PROPERTIES TIMEOUT 600
+                       ENVIRONMENT QMC_BSP_STRUCTURE=bvh8)
+endif()
+
 # Only qmc_* symbols may leave the shared library.
 if(TARGET qmcgi_shared)
   find_program(QMCGI_NM NAMES nm)

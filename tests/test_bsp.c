@@ -424,6 +424,23 @@ static scene scene_concat(const scene *a, const scene *b)
     return s;
 }
 
+/* The structure every test builds: the kd-tree, or the BVH when
+ * QMC_BSP_STRUCTURE=bvh8 (ctest runs the binary both ways). */
+static int g_structure = QMC_BSP_KDTREE;
+
+static void test_options(qmc_bsp_options *o)
+{
+    qmc_bsp_options_default(o);
+    o->structure = g_structure;
+}
+
+static const qmc_bsp_options *structure_options(void)
+{
+    static qmc_bsp_options o;
+    test_options(&o);
+    return &o;
+}
+
 static qmc_bsp *build(const scene *s, const qmc_bsp_options *o)
 {
     qmc_bsp *t = NULL;
@@ -431,6 +448,64 @@ static qmc_bsp *build(const scene *s, const qmc_bsp_options *o)
         qmc_bsp_create(&t, s->xyz, s->nverts, s->tri, s->ntris, o), QMC_OK);
     assert_non_null(t);
     return t;
+}
+
+/* The BVH's structure: every lane's box holds what lies below it (the
+ * boxes of its node's lanes, or its leaf's triangles), every node is
+ * reached once, leaves hold at most QMC__BVH_MAX_LEAF valid triangles,
+ * each leaf's copy is its triangle. Marks the triangles seen; returns
+ * the references. */
+static size_t check_bvh(const qmc_bsp *t, const ref_scene *rs,
+                        unsigned char *seen)
+{
+    size_t refs = 0, reached = 1;
+    unsigned char *visited = calloc(t->nbvh + 1, 1);
+    assert_non_null(visited);
+    visited[0] = 1;
+    for (size_t i = 0; i < t->nbvh; i++) {
+        const qmc__bvh_node *nd = &t->bvh[i];
+        for (int l = 0; l < 8; l++) {
+            int empty = !(nd->lo[0][l] <= nd->hi[0][l]);
+            if (empty) {
+                assert_int_equal(nd->count[l], 0);
+                continue;
+            }
+            if (nd->count[l] == 0) {
+                uint32_t c = nd->child[l];
+                assert_true(c > i && c < t->nbvh);
+                assert_int_equal(visited[c], 0);
+                visited[c] = 1;
+                reached++;
+                const qmc__bvh_node *cn = &t->bvh[c];
+                for (int m = 0; m < 8; m++)
+                    for (int k = 0; k < 3; k++)
+                        if (cn->lo[0][m] <= cn->hi[0][m]) {
+                            assert_true(cn->lo[k][m] >= nd->lo[k][l]);
+                            assert_true(cn->hi[k][m] <= nd->hi[k][l]);
+                        }
+                continue;
+            }
+            assert_true(nd->count[l] <= QMC__BVH_MAX_LEAF);
+            for (uint32_t j = 0; j < nd->count[l]; j++) {
+                const qmc__bsp_tri *pt = &t->tris[nd->child[l] + j];
+                uint32_t p = pt->prim;
+                assert_true(p < rs->n);
+                assert_true(rs->t[p].valid);
+                for (int v = 0; v < 9; v++) {
+                    assert_true(pt->v[v] >= nd->lo[v % 3][l]);
+                    assert_true(pt->v[v] <= nd->hi[v % 3][l]);
+                }
+                for (int k = 0; k < 3; k++)
+                    assert_true(pt->v[k] == (float)rs->t[p].v0[k]);
+                assert_int_equal(seen[p], 0); /* once each */
+                seen[p] = 1;
+                refs++;
+            }
+        }
+    }
+    assert_int_equal(reached, t->nbvh);
+    free(visited);
+    return refs;
 }
 
 /* Structural checks of a built tree that the reference cannot see. */
@@ -444,7 +519,10 @@ static void check_tree(const qmc_bsp *t, const ref_scene *rs)
         valid += (size_t)rs->t[i].valid;
     assert_int_equal(st.triangles, rs->n);
     assert_int_equal(st.degenerate, rs->n - valid);
-    assert_int_equal(st.nodes, 2 * st.leaves - 1);
+    if (t->bvh)
+        assert_true(st.nodes >= st.leaves + 1);
+    else
+        assert_int_equal(st.nodes, 2 * st.leaves - 1);
     assert_true(st.references >= valid);
     assert_true(st.depth <= QMC_BSP_MAX_DEPTH);
     assert_true(st.empty_leaves <= st.leaves);
@@ -461,6 +539,14 @@ static void check_tree(const qmc_bsp *t, const ref_scene *rs)
     unsigned char *seen = calloc(rs->n + 1, 1);
     assert_non_null(seen);
     size_t refs = 0;
+    if (t->bvh) {
+        refs = check_bvh(t, rs, seen);
+        assert_int_equal(refs, st.references);
+        for (size_t i = 0; i < rs->n; i++)
+            assert_int_equal(seen[i], rs->t[i].valid);
+        free(seen);
+        return;
+    }
     for (size_t i = 0; i < st.nodes; i++) {
         qmc__bsp_node nd = t->nodes[i];
         if ((nd.word & 3u) != QMC__BSP_LEAF) {
@@ -571,7 +657,7 @@ static void check_scene(const scene *s, const qmc_bsp_options *o,
     ref_build(&rs, s->xyz, s->tri, s->ntris);
     qmc_bsp *t = build(s, o);
     check_tree(t, &rs);
-    if (o && o->max_depth) {
+    if (o && o->max_depth && o->structure == QMC_BSP_KDTREE) {
         qmc_bsp_stats st;
         st.struct_size = sizeof st;
         assert_int_equal(qmc_bsp_stats_get(t, &st), QMC_OK);
@@ -590,7 +676,7 @@ static void one_triangle_by_hand(void **state)
     const float v[] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
     const uint32_t ix[] = {0, 1, 2};
     qmc_bsp *t = NULL;
-    assert_int_equal(qmc_bsp_create(&t, v, 3, ix, 1, NULL), QMC_OK);
+    assert_int_equal(qmc_bsp_create(&t, v, 3, ix, 1, structure_options()), QMC_OK);
     qmc_ray r = {{0.25f, 0.5f, 2.0f}, {0, 0, -1}, 0.0f, INFINITY};
     qmc_hit h;
     assert_int_equal(qmc_bsp_intersect(t, &r, &h), 1);
@@ -636,7 +722,7 @@ static void empty_scene(void **state)
 {
     (void)state;
     qmc_bsp *t = NULL;
-    assert_int_equal(qmc_bsp_create(&t, NULL, 0, NULL, 0, NULL), QMC_OK);
+    assert_int_equal(qmc_bsp_create(&t, NULL, 0, NULL, 0, structure_options()), QMC_OK);
     qmc_ray r = {{0, 0, 0}, {1, 0, 0}, 0.0f, INFINITY};
     qmc_hit h;
     h.prim = 7;
@@ -649,7 +735,7 @@ static void empty_scene(void **state)
     assert_int_equal(st.triangles, 0);
     assert_int_equal(st.references, 0);
     assert_int_equal(st.nodes, 1);
-    assert_int_equal(st.leaves, 1);
+    assert_int_equal(st.leaves, g_structure == QMC_BSP_BVH8 ? 0 : 1);
     assert_true(st.sah_cost == 0.0);
     unsigned char occ = 9;
     assert_int_equal(qmc_bsp_intersect_stream(t, &r, 1, &h), 0);
@@ -660,7 +746,7 @@ static void empty_scene(void **state)
     /* only degenerate triangles: also empty */
     const float v[] = {0, 0, 0, 1, 1, 1, 2, 2, 2};
     const uint32_t ix[] = {0, 1, 2, 0, 0, 1};
-    assert_int_equal(qmc_bsp_create(&t, v, 3, ix, 2, NULL), QMC_OK);
+    assert_int_equal(qmc_bsp_create(&t, v, 3, ix, 2, structure_options()), QMC_OK);
     assert_int_equal(qmc_bsp_stats_get(t, &st), QMC_OK);
     assert_int_equal(st.degenerate, 2);
     qmc_ray r2 = {{1, 1, 5}, {0, 0, -1}, 0.0f, INFINITY};
@@ -689,7 +775,7 @@ static void every_option_gives_the_same_answers(void **state)
     scene s = soup(5, 2000, 0.08f, 1.0f, 0.0f);
     qmc_bsp_options o[7];
     for (int i = 0; i < 7; i++)
-        qmc_bsp_options_default(&o[i]);
+        test_options(&o[i]);
     o[1].perfect_splits = 0;
     o[2].leaf_size = 0;
     o[2].reference_cost = 0.0f; /* the pure SAH */
@@ -709,8 +795,8 @@ static void copied_vertices_outlive_the_callers_arrays(void **state)
     (void)state;
     scene s = soup(6, 500, 0.1f, 1.0f, 0.0f);
     qmc_bsp_options o;
-    qmc_bsp_options_default(&o);
-    qmc_bsp *shared = build(&s, NULL);
+    test_options(&o);
+    qmc_bsp *shared = build(&s, structure_options());
     o.copy_vertices = 1;
     qmc_bsp *own = build(&s, &o);
     rng r = {7};
@@ -802,7 +888,7 @@ static void degenerate_triangles_are_skipped(void **state)
     }
     ref_scene rs;
     ref_build(&rs, s.xyz, s.tri, s.ntris);
-    qmc_bsp *t = build(&s, NULL);
+    qmc_bsp *t = build(&s, structure_options());
     qmc_bsp_stats st;
     st.struct_size = sizeof st;
     assert_int_equal(qmc_bsp_stats_get(t, &st), QMC_OK);
@@ -1016,14 +1102,14 @@ static void closed_meshes_do_not_leak(void **state)
     /* the box: origins on grid lines and planes of the splits */
     scene box = grid_box(16);
     assert_int_equal(box.nverts, 6 * 17 * 17);
-    qmc_bsp *t = build(&box, NULL);
+    qmc_bsp *t = build(&box, structure_options());
     float org[][3] = {{0, 0, 0},         {0.125f, -0.5f, 0.25f},
                       {0.5f, 0.5f, 0.5f}, {-0.875f, 0.0f, 0.375f},
                       {0.1f, 0.2f, 0.3f}, {-0.9f, -0.9f, -0.9f},
                       {0.0f, 0.0f, 0.99f}};
     shoot_at_edges(&box, t, n, &org[0][0], 7, 41, 1);
     qmc_bsp_options o;
-    qmc_bsp_options_default(&o);
+    test_options(&o);
     o.perfect_splits = 0;
     o.leaf_size = 0;
     qmc_bsp *t2 = build(&box, &o);
@@ -1036,7 +1122,7 @@ static void closed_meshes_do_not_leak(void **state)
      * and from random inner points */
     scene sp = bumpy_sphere(5, 43);
     assert_int_equal(sp.ntris, 20480);
-    t = build(&sp, NULL);
+    t = build(&sp, structure_options());
     float inner[64][3];
     rng r = {44};
     for (int i = 0; i < 64; i++)
@@ -1054,7 +1140,7 @@ static void rays_parallel_to_axes(void **state)
     scene box = grid_box(8);
     ref_scene rs;
     ref_build(&rs, box.xyz, box.tri, box.ntris);
-    qmc_bsp *t = build(&box, NULL);
+    qmc_bsp *t = build(&box, structure_options());
     check_tree(t, &rs);
     rng r = {51};
     check_stats cs = {0, 0, 0, 0};
@@ -1111,7 +1197,7 @@ static void boundary_rays_hit_the_far_face(void **state)
                             0.75f, 0.3f};
     const int ncoords = (int)(sizeof coords / sizeof coords[0]);
     qmc_bsp_options lone;
-    qmc_bsp_options_default(&lone);
+    test_options(&lone);
     lone.leaf_size = 0;
     lone.perfect_splits = 0;
     for (int n = 1; n <= 4; n *= 2) {
@@ -1119,7 +1205,7 @@ static void boundary_rays_hit_the_far_face(void **state)
         for (size_t i = 0; i < 3 * cube.nverts; i++)
             cube.xyz[i] = (cube.xyz[i] + 1.0f) * 0.5f;
         for (int variant = 0; variant < 2; variant++) {
-            qmc_bsp *t = build(&cube, variant ? &lone : NULL);
+            qmc_bsp *t = build(&cube, variant ? &lone : structure_options());
             rng r = {61 + (uint64_t)n};
             size_t rays = 0, wrong = 0;
             for (int i = 0; i < 6000; i++) {
@@ -1228,7 +1314,7 @@ static void room_with_big_occluders(void **state)
     scene room = grid_box(1);
     scene inner = soup(71, 2000, 0.05f, 1.6f, -0.8f);
     scene s = scene_concat(&inner, &room);
-    qmc_bsp *t = build(&s, NULL);
+    qmc_bsp *t = build(&s, structure_options());
     /* the twelve walls and nothing else are on the list */
     assert_int_equal(t->nbig, 12);
     for (uint32_t i = 0; i < t->nbig; i++)
@@ -1238,7 +1324,7 @@ static void room_with_big_occluders(void **state)
                 0.9);
     /* with the list as built (AVX2 filter where the machine has it),
      * with the portable path, and without the list */
-    t = build(&s, NULL);
+    t = build(&s, structure_options());
     const uint32_t nbig = t->nbig;
     for (int mode = 0; mode < 3; mode++) {
         if (mode > 0)
@@ -1289,7 +1375,7 @@ static void offset_rays_leave_their_surface(const scene *s, float move,
     assert_non_null(m.xyz);
     for (size_t i = 0; i < 3 * s->nverts; i++)
         m.xyz[i] = s->xyz[i] + move;
-    qmc_bsp *t = build(&m, NULL);
+    qmc_bsp *t = build(&m, structure_options());
     qmc_bsp_stats st;
     st.struct_size = sizeof st;
     assert_int_equal(qmc_bsp_stats_get(t, &st), QMC_OK);
@@ -1364,7 +1450,7 @@ static void bad_rays_hit_nothing(void **state)
 {
     (void)state;
     scene s = soup(71, 500, 0.3f, 1.0f, 0.0f);
-    qmc_bsp *t = build(&s, NULL);
+    qmc_bsp *t = build(&s, structure_options());
     const float nan = NAN, inf = INFINITY;
     qmc_ray good = {{0.5f, 0.5f, -1.0f}, {0.0f, 0.0f, 1.0f}, 0.0f, inf};
     qmc_hit h;
@@ -1430,22 +1516,22 @@ static void bad_arguments(void **state)
     const float v[] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
     const uint32_t ix[] = {0, 1, 2}, bad_ix[] = {0, 1, 3};
     qmc_bsp *t = (qmc_bsp *)0x1;
-    assert_int_equal(qmc_bsp_create(NULL, v, 3, ix, 1, NULL),
+    assert_int_equal(qmc_bsp_create(NULL, v, 3, ix, 1, structure_options()),
                      QMC_ERR_INVALID_ARG);
-    assert_int_equal(qmc_bsp_create(&t, NULL, 3, ix, 1, NULL),
+    assert_int_equal(qmc_bsp_create(&t, NULL, 3, ix, 1, structure_options()),
                      QMC_ERR_INVALID_ARG);
     assert_null(t);
     t = (qmc_bsp *)0x1;
-    assert_int_equal(qmc_bsp_create(&t, v, 3, NULL, 1, NULL),
+    assert_int_equal(qmc_bsp_create(&t, v, 3, NULL, 1, structure_options()),
                      QMC_ERR_INVALID_ARG);
     assert_null(t);
-    assert_int_equal(qmc_bsp_create(&t, v, 3, bad_ix, 1, NULL),
+    assert_int_equal(qmc_bsp_create(&t, v, 3, bad_ix, 1, structure_options()),
                      QMC_ERR_INVALID_ARG);
-    assert_int_equal(qmc_bsp_create(&t, v, 2, ix, 1, NULL),
+    assert_int_equal(qmc_bsp_create(&t, v, 2, ix, 1, structure_options()),
                      QMC_ERR_INVALID_ARG);
-    assert_int_equal(qmc_bsp_create(&t, v, (size_t)UINT32_MAX, ix, 1, NULL),
+    assert_int_equal(qmc_bsp_create(&t, v, (size_t)UINT32_MAX, ix, 1, structure_options()),
                      QMC_ERR_RANGE);
-    assert_int_equal(qmc_bsp_create(&t, v, 3, ix, (size_t)1 << 31, NULL),
+    assert_int_equal(qmc_bsp_create(&t, v, 3, ix, (size_t)1 << 31, structure_options()),
                      QMC_ERR_RANGE);
     qmc_bsp_options o;
     struct {
@@ -1455,7 +1541,7 @@ static void bad_arguments(void **state)
                 {1, NAN},  {2, 0.0f},  {2, 1.5f}, {2, NAN},     {3, 65.0f},
                 {4, -1.0f}, {4, NAN},  {4, INFINITY}};
     for (size_t i = 0; i < sizeof bads / sizeof bads[0]; i++) {
-        qmc_bsp_options_default(&o);
+        test_options(&o);
         switch (bads[i].field) {
         case 0:
             o.cost_traversal = bads[i].value;
@@ -1478,13 +1564,13 @@ static void bad_arguments(void **state)
                          QMC_ERR_INVALID_ARG);
         assert_null(t);
     }
-    qmc_bsp_options_default(&o);
+    test_options(&o);
     o.struct_size = sizeof o + 8;
     assert_int_equal(qmc_bsp_create(&t, v, 3, ix, 1, &o), QMC_ERR_INVALID_ARG);
     o.struct_size = 4;
     assert_int_equal(qmc_bsp_create(&t, v, 3, ix, 1, &o), QMC_ERR_INVALID_ARG);
     /* an older, smaller options struct is fine: the rest are defaults */
-    qmc_bsp_options_default(&o);
+    test_options(&o);
     o.struct_size = offsetof(qmc_bsp_options, empty_bonus);
     assert_int_equal(qmc_bsp_create(&t, v, 3, ix, 1, &o), QMC_OK);
     qmc_bsp_destroy(t);
@@ -1492,13 +1578,13 @@ static void bad_arguments(void **state)
     qmc_test_alloc ta = {0, 0, 0};
     qmc_allocator half = qmc_test_allocator(&ta);
     half.free = NULL;
-    qmc_bsp_options_default(&o);
+    test_options(&o);
     o.allocator = &half;
     assert_int_equal(qmc_bsp_create(&t, v, 3, ix, 1, &o), QMC_ERR_INVALID_ARG);
     assert_int_equal(ta.live, 0);
 
     /* stats and hit point */
-    assert_int_equal(qmc_bsp_create(&t, v, 3, ix, 1, NULL), QMC_OK);
+    assert_int_equal(qmc_bsp_create(&t, v, 3, ix, 1, structure_options()), QMC_OK);
     qmc_bsp_stats st;
     st.struct_size = sizeof st + 1;
     assert_int_equal(qmc_bsp_stats_get(t, &st), QMC_ERR_INVALID_ARG);
@@ -1539,7 +1625,7 @@ static void allocation_failures_are_clean(void **state)
         qmc_test_alloc ta = {0, 0, 0};
         qmc_allocator hooks = qmc_test_allocator(&ta);
         qmc_bsp_options o;
-        qmc_bsp_options_default(&o);
+        test_options(&o);
         o.allocator = &hooks;
         o.copy_vertices = copy;
         qmc_bsp *t = build(&s, &o);
@@ -1553,7 +1639,7 @@ static void allocation_failures_are_clean(void **state)
         assert_int_equal(ta.calls, calls);
         qmc_bsp_destroy(t);
         assert_int_equal(ta.live, 0);
-        assert_true(calls > 10);
+        assert_true(calls > (g_structure == QMC_BSP_BVH8 ? 5 : 10));
         for (long n = 1; n <= calls; n++) {
             qmc_test_alloc f = {0, 0, n};
             qmc_allocator fh = qmc_test_allocator(&f);
@@ -1596,7 +1682,7 @@ static void many_threads_same_answers(void **state)
     scene all = scene_concat(&sp, &s);
     scene_free(&sp);
     scene_free(&s);
-    qmc_bsp *t = build(&all, NULL);
+    qmc_bsp *t = build(&all, structure_options());
     ref_scene rs;
     ref_build(&rs, all.xyz, all.tri, all.ntris);
     enum { N = 40000, T = 8 };
@@ -1687,13 +1773,16 @@ static void coplanar_and_identical_triangles(void **state)
     }
     ref_scene rs;
     ref_build(&rs, s.xyz, s.tri, s.ntris);
-    qmc_bsp *t = build(&s, NULL);
+    qmc_bsp *t = build(&s, structure_options());
     qmc_bsp_stats st;
     st.struct_size = sizeof st;
     assert_int_equal(qmc_bsp_stats_get(t, &st), QMC_OK);
     /* memory in proportion to the input */
     assert_true(st.references < 40 * (size_t)N);
-    assert_true(st.bytes < 48 * st.references + 16 * st.nodes + 4096);
+    /* a BVH node is 256 bytes, a kd-tree node 8 */
+    assert_true(st.bytes < 48 * st.references +
+                               (g_structure == QMC_BSP_BVH8 ? 256 : 16) * st.nodes +
+                               4096);
     check_tree(t, &rs);
     compare_random(t, &rs, 102, 600, 0.0);
     qmc_bsp_destroy(t);
@@ -1712,7 +1801,7 @@ static void coplanar_and_identical_triangles(void **state)
     s.xyz[6] = 0.0f;
     s.xyz[7] = 1.0f;
     s.xyz[8] = 0.4f;
-    t = build(&s, NULL);
+    t = build(&s, structure_options());
     assert_int_equal(qmc_bsp_stats_get(t, &st), QMC_OK);
     assert_true(st.references < 4 * (size_t)N);
     assert_true(st.bytes < 64 * (size_t)N);
@@ -1761,7 +1850,7 @@ static void shared_meshes_match_brute_force(void **state)
         const scene s = mesh;
         ref_scene rs;
         ref_build(&rs, s.xyz, s.tri, s.ntris);
-        qmc_bsp *t = build(&s, NULL);
+        qmc_bsp *t = build(&s, structure_options());
         check_tree(t, &rs);
         qmc_bsp_stats st;
         st.struct_size = sizeof st;
@@ -1803,5 +1892,12 @@ int main(void)
     const char *filter = getenv("QMC_TEST_FILTER");
     if (filter && *filter)
         cmocka_set_test_filter(filter);
+    const char *structure = getenv("QMC_BSP_STRUCTURE");
+    if (structure && !strcmp(structure, "bvh8"))
+        g_structure = QMC_BSP_BVH8;
+    else if (structure && *structure && strcmp(structure, "kdtree")) {
+        fprintf(stderr, "QMC_BSP_STRUCTURE: kdtree or bvh8\n");
+        return 2;
+    }
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

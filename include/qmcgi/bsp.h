@@ -57,6 +57,26 @@ typedef struct qmc_hit {
 
 /* Build options. Fill with qmc_bsp_options_default() and change what you
  * need; struct_size lets the struct grow without breaking the ABI. */
+/* The two structures a tree can be built as. Both answer every query
+ * the same way (the same closest triangle, t, u, v and normal, the same
+ * any-hit answer); they differ in speed and memory:
+ *
+ * QMC_BSP_KDTREE: the SAH kd-tree described below (Wald & Havran 2006),
+ *   with perfect splits. Compact nodes; fastest on rays that start
+ *   outside the model (camera rays).
+ * QMC_BSP_BVH8: an eight-wide bounding volume hierarchy built with the
+ *   binned SAH, whose nodes test a ray against eight boxes at once
+ *   (AVX2 where the processor has it). Each triangle is stored once;
+ *   faster on incoherent rays from surfaces (bounces, shadow rays) on
+ *   large meshes. Of the options below it uses cost_traversal,
+ *   cost_intersect, leaf_size (at most 8: nodes of up to this many
+ *   triangles become leaves without a split), copy_vertices and
+ *   allocator; the others are kd-tree options. */
+typedef enum qmc_bsp_structure {
+    QMC_BSP_KDTREE = 0,
+    QMC_BSP_BVH8 = 1
+} qmc_bsp_structure;
+
 typedef struct qmc_bsp_options {
     size_t struct_size;
     /* SAH cost of one traversal step and of one ray/triangle test
@@ -94,6 +114,9 @@ typedef struct qmc_bsp_options {
     int copy_vertices;
     /* Memory hooks for everything the tree allocates (NULL = malloc). */
     const qmc_allocator *allocator;
+    /* Which structure to build (default QMC_BSP_KDTREE). See
+     * qmc_bsp_structure. */
+    int structure;
 } qmc_bsp_options;
 
 /* The deepest tree the traversal supports (its stack size). */

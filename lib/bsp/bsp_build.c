@@ -589,6 +589,7 @@ void qmc_bsp_destroy(qmc_bsp *t)
         return;
     qmc__alloc a = t->alloc;
     qmc__free(&a, t->nodes);
+    qmc__free(&a, t->bvh_mem);
     qmc__free(&a, t->tris);
     qmc__free(&a, t->verts9);
     qmc__free(&a, t);
@@ -661,7 +662,8 @@ qmc_status qmc_bsp_create(qmc_bsp **out, const float *xyz, size_t nverts,
         !isfinite(o.cost_traversal) || !isfinite(o.cost_intersect) ||
         !(o.empty_bonus > 0.0f && o.empty_bonus <= 1.0f) ||
         !(o.reference_cost >= 0.0f) || !isfinite(o.reference_cost) ||
-        o.max_depth > QMC_BSP_MAX_DEPTH)
+        o.max_depth > QMC_BSP_MAX_DEPTH ||
+        (o.structure != QMC_BSP_KDTREE && o.structure != QMC_BSP_BVH8))
         return QMC_ERR_INVALID_ARG;
     if (ntris >= (size_t)1 << 30 || nverts >= UINT32_MAX)
         return QMC_ERR_RANGE;
@@ -737,6 +739,15 @@ qmc_status qmc_bsp_create(qmc_bsp **out, const float *xyz, size_t nverts,
                 }
             }
         nvalid++;
+    }
+
+    if (o.structure == QMC_BSP_BVH8) {
+        st = qmc__bvh_build(t, &o, valid, nvalid);
+        qmc__free(&t->alloc, valid);
+        valid = NULL;
+        if (st != QMC_OK)
+            goto fail;
+        goto finish;
     }
 
     if (o.max_depth == 0) {
@@ -850,7 +861,17 @@ qmc_status qmc_bsp_create(qmc_bsp **out, const float *xyz, size_t nverts,
     }
     qmc__free(b.a, b.refs);
     b.refs = NULL;
+    t->stats.nodes = b.nnodes;
+    t->stats.leaves = b.leaves;
+    t->stats.empty_leaves = b.empty_leaves;
+    t->stats.references = b.nrefs;
+    t->stats.depth = b.depth;
+    t->stats.max_leaf = b.max_leaf;
+    t->stats.sah_cost = b.sah;
+    t->stats.bytes = sizeof *t + b.nnodes * sizeof(qmc__bsp_node) +
+                     (b.nrefs ? b.nrefs : 1) * sizeof(qmc__bsp_tri);
 
+finish:
     if (o.copy_vertices && ntris > 0) {
         t->verts9 = (float *)qmc__malloc(b.a, 9 * ntris * sizeof(float));
         if (!t->verts9) {
@@ -886,22 +907,14 @@ qmc_status qmc_bsp_create(qmc_bsp **out, const float *xyz, size_t nverts,
         }
 #if QMC__BSP_X86
         t->big_avx2 = __builtin_cpu_supports("avx2") != 0;
+        t->bvh_avx2 = t->big_avx2;
 #endif
     }
     qmc_bsp_stats *sp = &t->stats;
     sp->struct_size = sizeof *sp;
     sp->triangles = ntris;
     sp->degenerate = degenerate;
-    sp->nodes = b.nnodes;
-    sp->leaves = b.leaves;
-    sp->empty_leaves = b.empty_leaves;
-    sp->references = b.nrefs;
-    sp->depth = b.depth;
-    sp->max_leaf = b.max_leaf;
-    sp->sah_cost = b.sah;
-    sp->bytes = sizeof *t + b.nnodes * sizeof(qmc__bsp_node) +
-                (b.nrefs ? b.nrefs : 1) * sizeof(qmc__bsp_tri) +
-                (t->verts9 ? 9 * ntris * sizeof(float) : 0);
+    sp->bytes += t->verts9 ? 9 * ntris * sizeof(float) : 0;
     memcpy(sp->bounds_min, bx, sizeof sp->bounds_min);
     memcpy(sp->bounds_max, bx + 3, sizeof sp->bounds_max);
     *out = t;

@@ -31,6 +31,24 @@ typedef struct qmc__bsp_tri {
     uint32_t prim;
 } qmc__bsp_tri;
 
+/* One node of the eight-wide BVH (QMC_BSP_BVH8), 256 bytes, aligned to
+ * cache lines: the boxes of its children by axis (lo[k][i], hi[k][i] of
+ * child i), and for each child either a node (count = 0: child is its
+ * index) or a leaf (count > 0 triangles from child in qmc_bsp.tris).
+ * Unused lanes have an empty box (lo = +inf, hi = -inf), which no ray
+ * enters. */
+typedef struct qmc__bvh_node {
+    float lo[3][8];
+    float hi[3][8];
+    uint32_t child[8];
+    uint32_t count[8];
+} qmc__bvh_node;
+
+/* Most triangles in one BVH leaf, and a bound on the BVH's depth (the
+ * build's median splits keep it below). */
+#define QMC__BVH_MAX_LEAF 8u
+#define QMC__BVH_MAX_DEPTH 72
+
 #define QMC__BSP_LEAF 3u
 #define QMC__BSP_BIG_SCALAR 8u
 #ifndef QMC__BSP_BIG
@@ -50,7 +68,11 @@ typedef struct qmc__bsp_tri {
 
 struct qmc_bsp {
     qmc__alloc alloc;
-    qmc__bsp_node *nodes;
+    qmc__bsp_node *nodes; /* the kd-tree, or NULL */
+    qmc__bvh_node *bvh;   /* the BVH (nbvh nodes, root 0), or NULL   */
+    size_t nbvh;
+    void *bvh_mem;        /* the block bvh is aligned in             */
+    int bvh_avx2;         /* its node test may use AVX2              */
     qmc__bsp_tri *tris;
     /* Triangle data for qmc_bsp_hit_point: either a private copy (9
      * floats per triangle) or the caller's arrays. */
@@ -75,5 +97,12 @@ struct qmc_bsp {
     float bigsoa[9][QMC__BSP_BIG];
     qmc_bsp_stats stats;
 };
+
+/* Build the BVH over the triangles marked in valid (nvalid of them):
+ * t->bvh, t->tris and the tree's fields of t->stats. t->xyz, t->tri and
+ * t->ntris must be set. On failure what it allocated is in t (freed by
+ * qmc_bsp_destroy). */
+qmc_status qmc__bvh_build(qmc_bsp *t, const qmc_bsp_options *o,
+                          const uint8_t *valid, size_t nvalid);
 
 #endif /* QMCGI_BSP_INTERNAL_H */

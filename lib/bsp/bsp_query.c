@@ -319,6 +319,277 @@ static inline uint32_t traverse(const qmc_bsp *t, const rayx *x, float tnear,
     return best;
 }
 
+/* ---- the BVH (QMC_BSP_BVH8) ----
+ *
+ * A node's eight boxes are tested at once: per axis the distances to the
+ * near and far slab planes, (plane - org) / dir; the box's interval is
+ * the largest near and the smallest far distance, clipped to the ray's
+ * [tnear, best t]. A zero direction component gives infinite distances,
+ * or NaN where the origin lies in the plane: NaN drops out of the max and
+ * min (each takes the running value when the new one is NaN, in SIMD and
+ * in the portable loop alike), so the box's slab along that axis does not
+ * limit the ray, as in the kd-tree. The interval is widened by SLACK at
+ * both ends, so that rounding never loses a box the ray enters, and a
+ * box is entered when its widened near end is at most the far end:
+ * triangles at exactly the best t are still tested (ties go to the
+ * smaller index). */
+
+typedef struct bvh_ray {
+    float org[3], inv[3];
+    unsigned nearo[3], faro[3]; /* float offsets of the near/far planes */
+} bvh_ray;
+
+static void bvh_ray_setup(const rayx *x, bvh_ray *b)
+{
+    for (int k = 0; k < 3; k++) {
+        b->org[k] = x->org[k];
+        b->inv[k] = x->inv[k];
+        /* lo[k] is at float offset 8 k, hi[k] at 24 + 8 k */
+        b->nearo[k] = x->neg[k] ? 24u + 8u * (unsigned)k : 8u * (unsigned)k;
+        b->faro[k] = x->neg[k] ? 8u * (unsigned)k : 24u + 8u * (unsigned)k;
+    }
+}
+
+static inline float max_keep(float v, float acc)
+{
+    return v > acc ? v : acc; /* NaN: acc */
+}
+
+static inline float min_keep(float v, float acc)
+{
+    return v < acc ? v : acc; /* NaN: acc */
+}
+
+/* The lanes of nd the ray enters in [tmin, tmax], as a bit mask, and
+ * their widened entry distances in dist. */
+static inline unsigned bvh_test_portable(const qmc__bvh_node *nd,
+                                         const bvh_ray *r, float tmin,
+                                         float tmax, float *dist)
+{
+    const float *f = (const float *)(const void *)nd;
+    unsigned mask = 0;
+    for (int i = 0; i < 8; i++) {
+        float lo = tmin, hi = tmax;
+        for (int k = 2; k >= 0; k--) {
+            lo = max_keep((f[r->nearo[k] + i] - r->org[k]) * r->inv[k], lo);
+            hi = min_keep((f[r->faro[k] + i] - r->org[k]) * r->inv[k], hi);
+        }
+        lo -= SLACK * fabsf(lo);
+        hi += SLACK * fabsf(hi);
+        dist[i] = lo;
+        mask |= (unsigned)(lo <= hi) << i;
+    }
+    return mask;
+}
+
+#if QMC__BSP_X86
+__attribute__((target("avx2"))) static inline unsigned
+bvh_test_avx2(const qmc__bvh_node *nd, const bvh_ray *r, float tmin,
+              float tmax, float *dist)
+{
+    const float *f = (const float *)(const void *)nd;
+    __m256 lo = _mm256_set1_ps(tmin), hi = _mm256_set1_ps(tmax);
+    for (int k = 2; k >= 0; k--) {
+        const __m256 o = _mm256_set1_ps(r->org[k]);
+        const __m256 iv = _mm256_set1_ps(r->inv[k]);
+        const __m256 a = _mm256_mul_ps(
+            _mm256_sub_ps(_mm256_load_ps(f + r->nearo[k]), o), iv);
+        const __m256 b = _mm256_mul_ps(
+            _mm256_sub_ps(_mm256_load_ps(f + r->faro[k]), o), iv);
+        /* max_ps / min_ps return their second operand when one is NaN */
+        lo = _mm256_max_ps(a, lo);
+        hi = _mm256_min_ps(b, hi);
+    }
+    const __m256 slack = _mm256_set1_ps(SLACK);
+    const __m256 absmask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    lo = _mm256_sub_ps(lo, _mm256_mul_ps(slack, _mm256_and_ps(lo, absmask)));
+    hi = _mm256_add_ps(hi, _mm256_mul_ps(slack, _mm256_and_ps(hi, absmask)));
+    _mm256_storeu_ps(dist, lo);
+    return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(lo, hi, _CMP_LE_OQ));
+}
+#endif
+
+typedef struct bvh_entry {
+    uint32_t child, count;
+    float dist;
+} bvh_entry;
+
+/* The closest (any = 0) or any (any = 1) hit of x in [tnear, tfar]:
+ * nodes near to far, each node's entered children pushed farthest
+ * first. Instantiated with avx2 constant. */
+static inline __attribute__((always_inline)) uint32_t
+bvh_traverse(const qmc_bsp *t, const rayx *x, float tnear, float tfar,
+             const int any, const int avx2, float *out_t, float *out_u,
+             float *out_v, const float **out_tri)
+{
+    bvh_ray r;
+    bvh_ray_setup(x, &r);
+    bvh_entry stack[7 * QMC__BVH_MAX_DEPTH + 8];
+    int sp = 0;
+    uint32_t node = 0, count = 0;
+    float best_t = tfar, best_u = 0.0f, best_v = 0.0f;
+    uint32_t best = QMC_NO_HIT;
+    for (;;) {
+        if (count == 0) {
+            const qmc__bvh_node *nd = t->bvh + node;
+            float dist[8];
+            unsigned mask;
+#if QMC__BSP_X86
+            mask = avx2 ? bvh_test_avx2(nd, &r, tnear, best_t, dist)
+                        : bvh_test_portable(nd, &r, tnear, best_t, dist);
+#else
+            (void)avx2;
+            mask = bvh_test_portable(nd, &r, tnear, best_t, dist);
+#endif
+            if (mask) {
+                unsigned ids[8], k = 0;
+                for (; mask; mask &= mask - 1)
+                    ids[k++] = (unsigned)__builtin_ctz(mask);
+                if (!any) /* by entry distance, farthest first */
+                    for (unsigned i = 1; i < k; i++) {
+                        unsigned v = ids[i], j = i;
+                        for (; j > 0 && dist[ids[j - 1]] < dist[v]; j--)
+                            ids[j] = ids[j - 1];
+                        ids[j] = v;
+                    }
+                for (unsigned i = 0; i + 1 < k; i++) {
+                    stack[sp].child = nd->child[ids[i]];
+                    stack[sp].count = nd->count[ids[i]];
+                    stack[sp].dist = dist[ids[i]];
+                    sp++;
+                }
+                node = nd->child[ids[k - 1]];
+                count = nd->count[ids[k - 1]];
+                continue;
+            }
+        } else {
+            const qmc__bsp_tri *leaf = t->tris + node;
+            for (uint32_t i = 0; i < count; i++) {
+                const float *v = leaf[i].v;
+                const uint32_t q = leaf[i].prim;
+                float tt, uu, vv;
+                if (tri_test(x, v, v + 3, v + 6, tnear, best_t, &tt, &uu,
+                             &vv)) {
+                    if (any)
+                        return q;
+                    if (tt < best_t || q < best) {
+                        best_t = tt;
+                        best_u = uu;
+                        best_v = vv;
+                        best = q;
+                        *out_tri = v;
+                    }
+                }
+            }
+        }
+        /* the next entry that begins before the best hit */
+        for (;;) {
+            if (sp == 0)
+                goto done;
+            sp--;
+            if (any || stack[sp].dist <= best_t)
+                break;
+        }
+        node = stack[sp].child;
+        count = stack[sp].count;
+    }
+done:
+    *out_t = best_t;
+    *out_u = best_u;
+    *out_v = best_v;
+    return best;
+}
+
+static uint32_t bvh_traverse_portable(const qmc_bsp *t, const rayx *x,
+                                      float tnear, float tfar, int any,
+                                      float *out_t, float *out_u,
+                                      float *out_v, const float **out_tri)
+{
+    return any ? bvh_traverse(t, x, tnear, tfar, 1, 0, out_t, out_u, out_v,
+                              out_tri)
+               : bvh_traverse(t, x, tnear, tfar, 0, 0, out_t, out_u, out_v,
+                              out_tri);
+}
+
+#if QMC__BSP_X86
+__attribute__((target("avx2"))) static uint32_t
+bvh_traverse_avx2(const qmc_bsp *t, const rayx *x, float tnear, float tfar,
+                  int any, float *out_t, float *out_u, float *out_v,
+                  const float **out_tri)
+{
+    return any ? bvh_traverse(t, x, tnear, tfar, 1, 1, out_t, out_u, out_v,
+                              out_tri)
+               : bvh_traverse(t, x, tnear, tfar, 0, 1, out_t, out_u, out_v,
+                              out_tri);
+}
+#endif
+
+/* The hit of x on a tree of either kind. */
+static inline uint32_t traverse_any_kind(const qmc_bsp *t, const rayx *x,
+                                         float tnear, float tfar, float t0,
+                                         float t1, const int any,
+                                         float *out_t, float *out_u,
+                                         float *out_v, const float **out_tri)
+{
+    if (!t->bvh)
+        return traverse(t, x, tnear, tfar, t0, t1, any, out_t, out_u, out_v,
+                        out_tri);
+#if QMC__BSP_X86
+    if (t->bvh_avx2)
+        return bvh_traverse_avx2(t, x, tnear, tfar, any, out_t, out_u, out_v,
+                                 out_tri);
+#endif
+    return bvh_traverse_portable(t, x, tnear, tfar, any, out_t, out_u, out_v,
+                                 out_tri);
+}
+
+/* The caller's record of a closest hit: the unit geometric normal from
+ * the triangle's copy in the leaf, in double. */
+static void fill_hit(uint32_t prim, float t, float u, float v,
+                     const float *tri, qmc_hit *h)
+{
+    const float *a = tri, *b = tri + 3, *c = tri + 6;
+    double e1[3], e2[3];
+    for (int k = 0; k < 3; k++) {
+        e1[k] = (double)b[k] - a[k];
+        e2[k] = (double)c[k] - a[k];
+    }
+    double ng[3] = {e1[1] * e2[2] - e1[2] * e2[1],
+                    e1[2] * e2[0] - e1[0] * e2[2],
+                    e1[0] * e2[1] - e1[1] * e2[0]};
+    double len = sqrt(ng[0] * ng[0] + ng[1] * ng[1] + ng[2] * ng[2]);
+    double il = len > 0.0 ? 1.0 / len : 0.0;
+    h->t = t;
+    h->u = u;
+    h->v = v;
+    h->ng[0] = (float)(ng[0] * il);
+    h->ng[1] = (float)(ng[1] * il);
+    h->ng[2] = (float)(ng[2] * il);
+    h->prim = prim;
+}
+
+/* The occluder list (see bsp_internal.h): 1 when one of the scene's
+ * largest triangles ends the ray in [tnear, tfar]. */
+static int occluder_list_hit(const qmc_bsp *t, const rayx *x, float tnear,
+                             float tfar)
+{
+    if (t->nbig == 0)
+        return 0;
+    uint64_t m;
+#if QMC__BSP_X86
+    m = t->big_avx2 ? big_candidates_avx2(t, x) : big_candidates(t, x);
+#else
+    m = big_candidates(t, x);
+#endif
+    float bt, bu, bv;
+    for (uint32_t i = 0; m; i++, m >>= 1) {
+        const float *g = t->big[i].v;
+        if ((m & 1u) && tri_test(x, g, g + 3, g + 6, tnear, tfar, &bt, &bu, &bv))
+            return 1;
+    }
+    return 0;
+}
+
 /* Set up the ray and clip it to the root box: 0 when it cannot hit. */
 static inline int begin(const qmc_bsp *t, const qmc_ray *r, rayx *x,
                         float *t0, float *t1)
@@ -339,28 +610,11 @@ int qmc_bsp_intersect(const qmc_bsp *t, const qmc_ray *r, qmc_hit *h)
         return 0;
     float bt, bu, bv;
     const float *v = NULL;
-    uint32_t best = traverse(t, &x, r->tnear, r->tfar, t0, t1, 0, &bt, &bu,
-                             &bv, &v);
+    uint32_t best = traverse_any_kind(t, &x, r->tnear, r->tfar, t0, t1, 0,
+                                      &bt, &bu, &bv, &v);
     if (best == QMC_NO_HIT)
         return 0;
-    const float *a = v, *b = v + 3, *c = v + 6;
-    double e1[3], e2[3];
-    for (int k = 0; k < 3; k++) {
-        e1[k] = (double)b[k] - a[k];
-        e2[k] = (double)c[k] - a[k];
-    }
-    double ng[3] = {e1[1] * e2[2] - e1[2] * e2[1],
-                    e1[2] * e2[0] - e1[0] * e2[2],
-                    e1[0] * e2[1] - e1[1] * e2[0]};
-    double len = sqrt(ng[0] * ng[0] + ng[1] * ng[1] + ng[2] * ng[2]);
-    double il = len > 0.0 ? 1.0 / len : 0.0;
-    h->t = bt;
-    h->u = bu;
-    h->v = bv;
-    h->ng[0] = (float)(ng[0] * il);
-    h->ng[1] = (float)(ng[1] * il);
-    h->ng[2] = (float)(ng[2] * il);
-    h->prim = best;
+    fill_hit(best, bt, bu, bv, v, h);
     return 1;
 }
 
@@ -372,25 +626,12 @@ int qmc_bsp_occluded(const qmc_bsp *t, const qmc_ray *r)
     float t0, t1;
     if (!begin(t, r, &x, &t0, &t1))
         return 0;
+    if (occluder_list_hit(t, &x, r->tnear, r->tfar))
+        return 1;
     float bt, bu, bv;
-    if (t->nbig > 0) {
-        /* the occluder list first (see bsp_internal.h) */
-        uint64_t m;
-#if QMC__BSP_X86
-        m = t->big_avx2 ? big_candidates_avx2(t, &x) : big_candidates(t, &x);
-#else
-        m = big_candidates(t, &x);
-#endif
-        for (uint32_t i = 0; m; i++, m >>= 1) {
-            const float *g = t->big[i].v;
-            if ((m & 1u) &&
-                tri_test(&x, g, g + 3, g + 6, r->tnear, r->tfar, &bt, &bu, &bv))
-                return 1;
-        }
-    }
     const float *v = NULL;
-    return traverse(t, &x, r->tnear, r->tfar, t0, t1, 1, &bt, &bu, &bv,
-                    &v) != QMC_NO_HIT;
+    return traverse_any_kind(t, &x, r->tnear, r->tfar, t0, t1, 1, &bt, &bu,
+                             &bv, &v) != QMC_NO_HIT;
 }
 
 size_t qmc_bsp_intersect_stream(const qmc_bsp *t, const qmc_ray *rays,

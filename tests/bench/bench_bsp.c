@@ -20,6 +20,11 @@
  *             [--eye X Y Z --at X Y Z --fov DEG]
  *             [--ct C] [--ci C] [--empty-bonus L] [--reference-cost R]
  *             [--leaf-size N] [--max-depth D]     (qmc_bsp_options)
+ *             [--bvh] [--warm K]        (--bvh: QMC_BSP_BVH8)
+ *
+ * Both libraries are also timed on streams of STREAM_BATCH rays
+ * (qmc_bsp_*_stream against rtcIntersect1M / rtcOccluded1M). --warm K adds
+ * the cache-warm figures of warm_runs().
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -216,7 +221,12 @@ static qmc_ray *bounce_rays(const qmc_bsp *t, const qmc_ray *prim,
 
 /* ---- timed runs ---- */
 
-typedef enum { OURS, EMBREE } lib;
+/* OURS, EMBREE: one call per ray (qmc_bsp_intersect / rtcIntersect1);
+ * the streams: batches of STREAM_BATCH rays (qmc_bsp_intersect_stream /
+ * rtcIntersect1M, Embree's rays converted inside the timed loop as in
+ * its one-ray runs) */
+typedef enum { OURS, EMBREE, OURS_STREAM, EMBREE_STREAM } lib;
+#define STREAM_BATCH 256
 
 typedef struct job {
     lib which;
@@ -229,11 +239,73 @@ typedef struct job {
     uint32_t *prim; /* closest-hit triangles, may be NULL */
 } job;
 
+/* Embree's record of one of our rays. */
+static void to_rtc_ray(const qmc_ray *q, struct RTCRay *r)
+{
+    r->org_x = q->org[0];
+    r->org_y = q->org[1];
+    r->org_z = q->org[2];
+    r->dir_x = q->dir[0];
+    r->dir_y = q->dir[1];
+    r->dir_z = q->dir[2];
+    r->tnear = q->tnear;
+    r->tfar = q->tfar;
+    r->time = 0.0f;
+    r->mask = UINT32_MAX;
+    r->id = 0;
+    r->flags = 0;
+}
+
+static void to_rtc_rayhit(const qmc_ray *q, struct RTCRayHit *rh)
+{
+    to_rtc_ray(q, &rh->ray);
+    rh->hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh->hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+}
+
 static void *run(void *arg)
 {
     job *j = (job *)arg;
     size_t hits = 0;
-    if (j->which == OURS) {
+    if (j->which == OURS_STREAM) {
+        qmc_hit hb[STREAM_BATCH];
+        unsigned char ob[STREAM_BATCH];
+        for (size_t i = 0; i < j->n; i += STREAM_BATCH) {
+            size_t m = j->n - i < STREAM_BATCH ? j->n - i : STREAM_BATCH;
+            if (j->any) {
+                hits += qmc_bsp_occluded_stream(j->t, j->rays + i, m, ob);
+            } else {
+                hits += qmc_bsp_intersect_stream(j->t, j->rays + i, m, hb);
+                if (j->prim)
+                    for (size_t k = 0; k < m; k++)
+                        j->prim[i + k] = hb[k].prim;
+            }
+        }
+    } else if (j->which == EMBREE_STREAM) {
+        struct RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        struct RTCRayHit rb[STREAM_BATCH];
+        for (size_t i = 0; i < j->n; i += STREAM_BATCH) {
+            size_t m = j->n - i < STREAM_BATCH ? j->n - i : STREAM_BATCH;
+            for (size_t k = 0; k < m; k++)
+                to_rtc_rayhit(&j->rays[i + k], &rb[k]);
+            if (j->any) {
+                /* an RTCRayHit starts with its RTCRay */
+                rtcOccluded1M(j->scene, &ctx, &rb[0].ray, (unsigned)m,
+                              sizeof rb[0]);
+                for (size_t k = 0; k < m; k++)
+                    hits += rb[k].ray.tfar < 0.0f;
+            } else {
+                rtcIntersect1M(j->scene, &ctx, rb, (unsigned)m, sizeof rb[0]);
+                for (size_t k = 0; k < m; k++) {
+                    int hit = rb[k].hit.geomID != RTC_INVALID_GEOMETRY_ID;
+                    hits += (size_t)hit;
+                    if (j->prim)
+                        j->prim[i + k] = hit ? rb[k].hit.primID : QMC_NO_HIT;
+                }
+            }
+        }
+    } else if (j->which == OURS) {
         if (j->any) {
             for (size_t i = 0; i < j->n; i++)
                 hits += (size_t)qmc_bsp_occluded(j->t, &j->rays[i]);
@@ -252,36 +324,12 @@ static void *run(void *arg)
             const qmc_ray *q = &j->rays[i];
             if (j->any) {
                 struct RTCRay r;
-                r.org_x = q->org[0];
-                r.org_y = q->org[1];
-                r.org_z = q->org[2];
-                r.dir_x = q->dir[0];
-                r.dir_y = q->dir[1];
-                r.dir_z = q->dir[2];
-                r.tnear = q->tnear;
-                r.tfar = q->tfar;
-                r.time = 0.0f;
-                r.mask = UINT32_MAX;
-                r.id = 0;
-                r.flags = 0;
+                to_rtc_ray(q, &r);
                 rtcOccluded1(j->scene, &ctx, &r);
                 hits += r.tfar < 0.0f;
             } else {
                 struct RTCRayHit rh;
-                rh.ray.org_x = q->org[0];
-                rh.ray.org_y = q->org[1];
-                rh.ray.org_z = q->org[2];
-                rh.ray.dir_x = q->dir[0];
-                rh.ray.dir_y = q->dir[1];
-                rh.ray.dir_z = q->dir[2];
-                rh.ray.tnear = q->tnear;
-                rh.ray.tfar = q->tfar;
-                rh.ray.time = 0.0f;
-                rh.ray.mask = UINT32_MAX;
-                rh.ray.id = 0;
-                rh.ray.flags = 0;
-                rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-                rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+                to_rtc_rayhit(q, &rh);
                 rtcIntersect1(j->scene, &ctx, &rh);
                 hits += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
                 if (j->prim)
@@ -329,6 +377,43 @@ static double timed(lib which, int any, const qmc_bsp *t, RTCScene sc,
     return (double)n / (t1 - t0) * 1e-6;
 }
 
+/* --warm K: K of the incoherent rays, spread over the set, each cast
+ * again and again (as many casts in all as the set has rays), so that
+ * what they read stays in the caches: the figures without the memory
+ * latency of the large trees, for both libraries. One thread, closest
+ * and any hit. */
+static void warm_runs(const qmc_bsp *t, RTCScene sc, const qmc_ray *inc,
+                      size_t ni, size_t k, int repeat)
+{
+    if (k > ni)
+        k = ni;
+    qmc_ray *r = (qmc_ray *)malloc(ni * sizeof *r);
+    double *x[2][2] = {{NULL, NULL}, {NULL, NULL}};
+    for (int a = 0; a < 2; a++)
+        for (int l = 0; l < 2; l++)
+            if (!(x[a][l] = (double *)calloc((size_t)repeat, sizeof(double))))
+                die("out of memory");
+    if (!r)
+        die("out of memory");
+    for (size_t i = 0; i < ni; i++)
+        r[i] = inc[(i % k) * (ni / k)];
+    size_t hh;
+    for (int rep = 0; rep < repeat; rep++)
+        for (int any = 0; any < 2; any++)
+            for (int l = 0; l < 2; l++)
+                x[any][l][rep] = timed((lib)l, any, t, sc, r, ni, 1, &hh, NULL);
+    printf("cache-warm: %zu incoherent rays, each cast %zu times, 1 thread:\n",
+           k, ni / k);
+    const char *names[2] = {"warm closest", "warm any"};
+    for (int any = 0; any < 2; any++) {
+        double a = median(x[any][0], repeat), b = median(x[any][1], repeat);
+        printf("%-22s %10.2f %10.2f %7.2f\n", names[any], a, b, a / b);
+        free(x[any][0]);
+        free(x[any][1]);
+    }
+    free(r);
+}
+
 static void default_camera(const char *path, const qmc_bsp_stats *st,
                            camera *c)
 {
@@ -362,6 +447,7 @@ int main(int argc, char **argv)
     int w = 1024, repeat = 5, nthreads = (int)sysconf(_SC_NPROCESSORS_ONLN);
     camera cam = {{0, 0, 0}, {0, 0, 1}, 45.0f};
     int have_cam = 0, qmcgi_only = 0;
+    size_t warm = 0;
     qmc_bsp_options bo_opt;
     qmc_bsp_options_default(&bo_opt);
     for (int i = 1; i < argc; i++) {
@@ -377,6 +463,10 @@ int main(int argc, char **argv)
             bo_opt.leaf_size = (unsigned)atoi(argv[++i]);
         else if (!strcmp(argv[i], "--max-depth") && i + 1 < argc)
             bo_opt.max_depth = (unsigned)atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--bvh"))
+            bo_opt.structure = QMC_BSP_BVH8;
+        else if (!strcmp(argv[i], "--warm") && i + 1 < argc)
+            warm = (size_t)strtoull(argv[++i], NULL, 10);
         else if (!strcmp(argv[i], "--qmcgi-only"))
             qmcgi_only = 1; /* for profiling: skip Embree's ray runs */
         else if (!strcmp(argv[i], "--size") && i + 1 < argc)
@@ -472,12 +562,12 @@ int main(int argc, char **argv)
     free(pb);
 
     /* the timed runs: [set][any][threads][lib] */
-    double *v[2][2][2][2];
-    size_t nh[2][2][2] = {{{0}}};
+    double *v[2][2][2][4];
+    size_t nh[2][2][4] = {{{0}}};
     for (int a = 0; a < 2; a++)
         for (int b = 0; b < 2; b++)
             for (int c = 0; c < 2; c++)
-                for (int d = 0; d < 2; d++) {
+                for (int d = 0; d < 4; d++) {
                     v[a][b][c][d] =
                         (double *)calloc((size_t)repeat, sizeof(double));
                     if (!v[a][b][c][d])
@@ -487,7 +577,9 @@ int main(int argc, char **argv)
         for (int s = 0; s < 2; s++)
             for (int any = 0; any < 2; any++)
                 for (int th = 0; th < 2; th++)
-                    for (int l = 0; l < 2 - qmcgi_only; l++) {
+                    for (int l = 0; l < 4; l++) {
+                        if (qmcgi_only && (l == EMBREE || l == EMBREE_STREAM))
+                            continue;
                         const qmc_ray *rays = s ? inc : prim;
                         size_t n = s ? ni : np;
                         v[s][any][th][l][r] =
@@ -498,9 +590,10 @@ int main(int argc, char **argv)
     printf("mesh %s: %zu triangles (%zu degenerate), %d repetitions, "
            "medians\n",
            path, m.ntris, st.degenerate, repeat);
-    printf("kd-tree: %zu nodes, %zu leaves, %zu references, depth %u, "
+    printf("%s: %zu nodes, %zu leaves, %zu references, depth %u, "
            "SAH cost %.1f, %.1f MB\n",
-           st.nodes, st.leaves, st.references, st.depth, st.sah_cost,
+           bo_opt.structure == QMC_BSP_BVH8 ? "BVH8" : "kd-tree", st.nodes,
+           st.leaves, st.references, st.depth, st.sah_cost,
            (double)st.bytes / 1048576.0);
     double bo = median(tb_ours, repeat), b1 = median(tb_emb1, repeat),
            bn = median(tb_embn, repeat);
@@ -518,22 +611,30 @@ int main(int argc, char **argv)
            nthreads);
     const char *names[2][2] = {{"coherent closest", "coherent any"},
                                {"incoherent closest", "incoherent any"}};
-    for (int s = 0; s < 2; s++)
-        for (int any = 0; any < 2; any++) {
-            double x[2][2];
-            for (int th = 0; th < 2; th++)
-                for (int l = 0; l < 2; l++)
-                    x[th][l] = median(v[s][any][th][l], repeat);
-            printf("%-22s %10.2f %10.2f %7.2f | %10.2f %10.2f %7.2f   "
-                   "(hits %zu / %zu)\n",
-                   names[s][any], x[0][0], x[0][1], x[0][0] / x[0][1],
-                   x[1][0], x[1][1], x[1][0] / x[1][1], nh[s][any][0],
-                   nh[s][any][1]);
-        }
+    for (int st = 0; st < 2; st++) {
+        if (st)
+            printf("streams of %d rays (qmc_bsp_*_stream, rtcIntersect1M / "
+                   "rtcOccluded1M):\n",
+                   STREAM_BATCH);
+        for (int s = 0; s < 2; s++)
+            for (int any = 0; any < 2; any++) {
+                double x[2][2];
+                for (int th = 0; th < 2; th++)
+                    for (int l = 0; l < 2; l++)
+                        x[th][l] = median(v[s][any][th][2 * st + l], repeat);
+                printf("%-22s %10.2f %10.2f %7.2f | %10.2f %10.2f %7.2f   "
+                       "(hits %zu / %zu)\n",
+                       names[s][any], x[0][0], x[0][1], x[0][0] / x[0][1],
+                       x[1][0], x[1][1], x[1][0] / x[1][1],
+                       nh[s][any][2 * st], nh[s][any][2 * st + 1]);
+            }
+    }
+    if (warm > 0 && ni > 0)
+        warm_runs(t, e.scene, inc, ni, warm, repeat);
     for (int a = 0; a < 2; a++)
         for (int b = 0; b < 2; b++)
             for (int c = 0; c < 2; c++)
-                for (int d = 0; d < 2; d++)
+                for (int d = 0; d < 4; d++)
                     free(v[a][b][c][d]);
     free(tb_ours);
     free(tb_emb1);
