@@ -594,6 +594,11 @@ static int occluder_list_hit(const qmc_bsp *t, const rayx *x, float tnear,
 static inline int begin(const qmc_bsp *t, const qmc_ray *r, rayx *x,
                         float *t0, float *t1)
 {
+    if (t->bvh) { /* the root's node test clips the ray */
+        *t0 = r->tnear;
+        *t1 = r->tfar;
+        return t->stats.references > 0 && ray_setup(r, x);
+    }
     return t->stats.references > 0 && ray_setup(r, x) &&
            clip_root(t, x, r->tnear, r->tfar, t0, t1);
 }
