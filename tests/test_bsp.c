@@ -451,16 +451,18 @@ static qmc_bsp *build(const scene *s, const qmc_bsp_options *o)
 }
 
 /* The BVH's structure: every lane's box holds what lies below it (the
- * boxes of its node's lanes, or its leaf's triangles), every node is
- * reached once, leaves hold at most QMC__BVH_MAX_LEAF valid triangles,
- * each leaf's copy is its triangle. Marks the triangles seen; returns
- * the references. */
+ * boxes of its node's lanes, or its leaves' parts of triangles), every
+ * node is reached once, leaves hold at most QMC__BVH_MAX_LEAF valid
+ * triangles, each leaf's copy is its triangle. Marks the triangles seen;
+ * returns the references. */
 static size_t check_bvh(const qmc_bsp *t, const ref_scene *rs,
                         unsigned char *seen)
 {
     size_t refs = 0, reached = 1;
     unsigned char *visited = calloc(t->nbvh + 1, 1);
+    unsigned char *covered = calloc(rs->n + 1, 1);
     assert_non_null(visited);
+    assert_non_null(covered);
     visited[0] = 1;
     for (size_t i = 0; i < t->nbvh; i++) {
         const qmc__bvh_node *nd = &t->bvh[i];
@@ -491,20 +493,35 @@ static size_t check_bvh(const qmc_bsp *t, const ref_scene *rs,
                 uint32_t p = pt->prim;
                 assert_true(p < rs->n);
                 assert_true(rs->t[p].valid);
-                for (int v = 0; v < 9; v++) {
-                    assert_true(pt->v[v] >= nd->lo[v % 3][l]);
-                    assert_true(pt->v[v] <= nd->hi[v % 3][l]);
-                }
                 for (int k = 0; k < 3; k++)
                     assert_true(pt->v[k] == (float)rs->t[p].v0[k]);
-                assert_int_equal(seen[p], 0); /* once each */
+                /* a triangle split spatially lies in several leaves,
+                 * each box holding a part of it: together they must
+                 * hold its vertices, edge midpoints and centroid */
+                for (int q = 0; q < 7; q++) {
+                    static const double w[7][3] = {
+                        {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {0.5, 0.5, 0},
+                        {0, 0.5, 0.5}, {0.5, 0, 0.5}, {1 / 3.0, 1 / 3.0, 1 / 3.0}};
+                    int in = 1;
+                    for (int k = 0; k < 3; k++) {
+                        float x = (float)(w[q][0] * pt->v[k] + w[q][1] * pt->v[3 + k] +
+                                          w[q][2] * pt->v[6 + k]);
+                        in &= x >= nd->lo[k][l] && x <= nd->hi[k][l];
+                    }
+                    if (in)
+                        covered[p] |= (unsigned char)(1u << q);
+                }
                 seen[p] = 1;
                 refs++;
             }
         }
     }
     assert_int_equal(reached, t->nbvh);
+    for (size_t i = 0; i < rs->n; i++)
+        if (rs->t[i].valid)
+            assert_int_equal(covered[i], 0x7f);
     free(visited);
+    free(covered);
     return refs;
 }
 

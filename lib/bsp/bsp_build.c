@@ -162,7 +162,7 @@ static inline float round_up(double d)
 /* Bounds of triangle v clipped to the box bx (Sutherland-Hodgman in
  * double), rounded outwards to float and intersected with bx. Returns 0
  * when nothing is left. */
-static int clip_bounds(double v[3][3], const float bx[6], float out[6])
+int qmc__bsp_clip_bounds(double v[3][3], const float bx[6], float out[6])
 {
     double buf[2][16][3];
     int n = 3;
@@ -484,8 +484,8 @@ static qmc_status build_node(builder *b, uint32_t node, evlist *E, size_t n,
         if (b->perfect) {
             double v[3][3];
             tri_verts(b, q, v);
-            okl = clip_bounds(v, lbx, cl);
-            okr = clip_bounds(v, rbx, cr);
+            okl = qmc__bsp_clip_bounds(v, lbx, cl);
+            okr = qmc__bsp_clip_bounds(v, rbx, cr);
         }
         if (!okl) { /* fall back on the (conservative) box */
             memcpy(cl, pb, sizeof cl);

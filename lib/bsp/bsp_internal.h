@@ -98,6 +98,11 @@ struct qmc_bsp {
     qmc_bsp_stats stats;
 };
 
+/* The box (lo[3], hi[3] in out) of the part of triangle v inside box bx
+ * (same layout), rounded outwards to float and clamped to bx; 0 when the
+ * triangle misses bx. */
+int qmc__bsp_clip_bounds(double v[3][3], const float bx[6], float out[6]);
+
 /* Build the BVH over the triangles marked in valid (nvalid of them):
  * t->bvh, t->tris and the tree's fields of t->stats. t->xyz, t->tri and
  * t->ntris must be set. On failure what it allocated is in t (freed by

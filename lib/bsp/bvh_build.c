@@ -16,6 +16,15 @@
 #include "bsp/bsp_internal.h"
 
 #define BINS 32
+/* Spatial splits may add 1/SPATIAL_BUDGET of the triangles as extra
+ * references, and are tried where the two children of the best object
+ * split overlap in more than SPATIAL_MIN_SHARE of the root's area. */
+#ifndef SPATIAL_BUDGET
+#define SPATIAL_BUDGET 4
+#endif
+#ifndef SPATIAL_MIN_SHARE
+#define SPATIAL_MIN_SHARE 1e-3f
+#endif
 /* Past this depth of the binary tree, nodes are split at the median
  * of their longest axis, so the depth stays below 2 x this. */
 #define SAH_DEPTH 40
@@ -36,9 +45,17 @@ typedef struct bnode {
 
 typedef struct bvh_builder {
     const qmc__alloc *a;
+    const float *xyz;
+    const uint32_t *tri;
     item *items;
+    item *out;       /* the leaves' items, in leaf order */
+    size_t nout;
+    size_t refs;     /* items in all lists (a spatial split adds some) */
+    size_t cap;      /* most items: out's size */
     bnode *nodes;
     size_t nnodes;
+    float spatial_limit; /* nodes of less half-area try no spatial split */
+    qmc_status status;
     float ct, ci;
     unsigned leaf_size;
     unsigned depth; /* of the deepest leaf of the wide tree */
@@ -46,8 +63,8 @@ typedef struct bvh_builder {
     unsigned max_leaf;
     double sah;
     double inv_root_area;
-    qmc__bvh_node *wide;
-    size_t nwide;
+    qmc__bvh_node *wide; /* growing; copied aligned at the end */
+    size_t nwide, cap_wide;
 } bvh_builder;
 
 static float half_area(const float *lo, const float *hi)
@@ -86,10 +103,11 @@ static int bin_of(float c, float lo, float scale)
 /* The best binned SAH split of items[first .. first+n-1]: its axis and
  * bin (items of bins below go left), or axis -1 when no split beats a
  * leaf; *cost the split's cost in units of the node's area. */
-static int best_split(const bvh_builder *b, uint32_t first, uint32_t n,
+static int best_split(const bvh_builder *b, const item *v, uint32_t n,
                       const float *clo, const float *chi, float node_area,
-                      int *bin, float *cost)
+                      int *bin, float *cost, float *overlap)
 {
+    *overlap = 0.0f;
     int best_axis = -1;
     float best = INFINITY;
     for (int k = 0; k < 3; k++) {
@@ -101,14 +119,14 @@ static int best_split(const bvh_builder *b, uint32_t first, uint32_t n,
         float blo[BINS][3], bhi[BINS][3];
         for (int i = 0; i < BINS; i++)
             box_empty(blo[i], bhi[i]);
-        for (uint32_t i = first; i < first + n; i++) {
-            const item *it = &b->items[i];
+        for (uint32_t i = 0; i < n; i++) {
+            const item *it = &v[i];
             int j = bin_of(centroid(it, k), clo[k], scale);
             cnt[j]++;
             box_grow(blo[j], bhi[j], it->lo, it->hi);
         }
         /* areas and counts of the right sides, then sweep from the left */
-        float rarea[BINS];
+        float rarea[BINS], rlo[BINS][3], rhi[BINS][3];
         uint32_t rcnt[BINS];
         float lo[3], hi[3];
         box_empty(lo, hi);
@@ -118,6 +136,8 @@ static int best_split(const bvh_builder *b, uint32_t first, uint32_t n,
             box_grow(lo, hi, blo[i], bhi[i]);
             rcnt[i] = c;
             rarea[i] = c ? half_area(lo, hi) : 0.0f;
+            memcpy(rlo[i], lo, sizeof lo);
+            memcpy(rhi[i], hi, sizeof hi);
         }
         box_empty(lo, hi);
         c = 0;
@@ -131,6 +151,15 @@ static int best_split(const bvh_builder *b, uint32_t first, uint32_t n,
                 best = s;
                 best_axis = k;
                 *bin = i;
+                /* the two children's common box */
+                float olo[3], ohi[3];
+                int empty = 0;
+                for (int j = 0; j < 3; j++) {
+                    olo[j] = lo[j] > rlo[i][j] ? lo[j] : rlo[i][j];
+                    ohi[j] = hi[j] < rhi[i][j] ? hi[j] : rhi[i][j];
+                    empty |= !(olo[j] <= ohi[j]);
+                }
+                *overlap = empty ? 0.0f : half_area(olo, ohi);
             }
         }
     }
@@ -187,69 +216,263 @@ static void partition_median(item *items, uint32_t first, uint32_t n, int k)
     }
 }
 
-/* Build the binary subtree of items[first .. first+n-1] into node id. */
-static void build_binary(bvh_builder *b, uint32_t id, uint32_t first,
-                         uint32_t n, unsigned depth)
+/* The best spatial split of v[0 .. n-1] (Stich, Friedrich & Dietrich
+ * 2009, "Spatial splits in bounding volume hierarchies"): planes at SBINS
+ * equal steps across the node's box; each item is clipped to the slabs it
+ * spans, so a triangle across a plane counts on both sides with the boxes
+ * of its two parts. Returns the axis (-1: none) and sets *plane and
+ * *cost (as in best_split). */
+#define SBINS 16
+static int best_spatial(const bvh_builder *b, const item *v, uint32_t n,
+                        const float *nlo, const float *nhi, float node_area,
+                        float *plane, float *cost)
 {
+    int best_axis = -1;
+    float best = INFINITY;
+    for (int k = 0; k < 3; k++) {
+        float ext = nhi[k] - nlo[k];
+        if (!(ext > 0.0f))
+            continue;
+        float pos[SBINS + 1];
+        for (int j = 0; j <= SBINS; j++)
+            pos[j] = nlo[k] + ext * (float)j / (float)SBINS;
+        pos[SBINS] = nhi[k];
+        float scale = (float)SBINS / ext;
+        uint32_t enter[SBINS] = {0}, leave[SBINS] = {0};
+        float blo[SBINS][3], bhi[SBINS][3];
+        for (int j = 0; j < SBINS; j++)
+            box_empty(blo[j], bhi[j]);
+        for (uint32_t i = 0; i < n; i++) {
+            const item *it = &v[i];
+            int ba = (int)((it->lo[k] - nlo[k]) * scale);
+            int bb = (int)((it->hi[k] - nlo[k]) * scale);
+            ba = ba < 0 ? 0 : (ba >= SBINS ? SBINS - 1 : ba);
+            bb = bb < ba ? ba : (bb >= SBINS ? SBINS - 1 : bb);
+            enter[ba]++;
+            leave[bb]++;
+            if (ba == bb) {
+                box_grow(blo[ba], bhi[ba], it->lo, it->hi);
+                continue;
+            }
+            double tv[3][3];
+            for (int j = 0; j < 3; j++)
+                for (int c = 0; c < 3; c++)
+                    tv[j][c] = b->xyz[3 * (size_t)b->tri[3 * (size_t)it->prim + j] + c];
+            for (int j = ba; j <= bb; j++) {
+                float box[6], part[6];
+                memcpy(box, it->lo, sizeof it->lo);
+                memcpy(box + 3, it->hi, sizeof it->hi);
+                box[k] = pos[j] > box[k] ? pos[j] : box[k];
+                box[3 + k] = pos[j + 1] < box[3 + k] ? pos[j + 1] : box[3 + k];
+                if (box[k] <= box[3 + k] && qmc__bsp_clip_bounds(tv, box, part))
+                    box_grow(blo[j], bhi[j], part, part + 3);
+            }
+        }
+        float rarea[SBINS];
+        uint32_t rcnt[SBINS];
+        float lo[3], hi[3];
+        box_empty(lo, hi);
+        uint32_t c = 0;
+        for (int j = SBINS - 1; j > 0; j--) {
+            c += leave[j];
+            box_grow(lo, hi, blo[j], bhi[j]);
+            rcnt[j] = c;
+            rarea[j] = c ? half_area(lo, hi) : 0.0f;
+        }
+        box_empty(lo, hi);
+        c = 0;
+        for (int j = 1; j < SBINS; j++) {
+            c += enter[j - 1];
+            box_grow(lo, hi, blo[j - 1], bhi[j - 1]);
+            if (c == 0 || rcnt[j] == 0)
+                continue;
+            float sc = half_area(lo, hi) * (float)c + rarea[j] * (float)rcnt[j];
+            if (sc < best) {
+                best = sc;
+                best_axis = k;
+                *plane = pos[j];
+            }
+        }
+    }
+    *cost = node_area > 0.0f ? b->ct + b->ci * best / node_area : INFINITY;
+    return best_axis;
+}
+
+/* Items of v split at the plane x_k = p into a new array: those left of
+ * it first (*nl of them), then those right of it; an item across it goes
+ * to both sides, each with the box of its part there. NULL when out of
+ * memory. */
+static item *split_spatial(bvh_builder *b, const item *v, uint32_t n, int k,
+                           float p, uint32_t *nl, uint32_t *nr)
+{
+    uint32_t cl = 0, cr = 0;
+    for (uint32_t i = 0; i < n; i++) {
+        cl += v[i].lo[k] < p || (v[i].lo[k] == p && v[i].hi[k] == p);
+        cr += v[i].hi[k] > p;
+    }
+    item *w = (item *)qmc__malloc(b->a, (size_t)(cl + cr) * sizeof *w);
+    if (!w)
+        return NULL;
+    uint32_t l = 0, r = cl;
+    for (uint32_t i = 0; i < n; i++) {
+        const item *it = &v[i];
+        int left = it->lo[k] < p || (it->lo[k] == p && it->hi[k] == p);
+        int right = it->hi[k] > p;
+        if (left && right) {
+            double tv[3][3];
+            for (int j = 0; j < 3; j++)
+                for (int c = 0; c < 3; c++)
+                    tv[j][c] = b->xyz[3 * (size_t)b->tri[3 * (size_t)it->prim + j] + c];
+            float box[6], part[6];
+            memcpy(box, it->lo, sizeof it->lo);
+            memcpy(box + 3, it->hi, sizeof it->hi);
+            box[3 + k] = p;
+            left = qmc__bsp_clip_bounds(tv, box, part);
+            if (left) {
+                w[l] = *it;
+                memcpy(w[l].lo, part, sizeof w[l].lo);
+                memcpy(w[l].hi, part + 3, sizeof w[l].hi);
+                l++;
+            }
+            box[3 + k] = it->hi[k];
+            box[k] = p;
+            right = qmc__bsp_clip_bounds(tv, box, part);
+            if (right || !left) { /* the clip lost it: keep its box */
+                w[r] = *it;
+                if (right) {
+                    memcpy(w[r].lo, part, sizeof w[r].lo);
+                    memcpy(w[r].hi, part + 3, sizeof w[r].hi);
+                }
+                r++;
+            }
+        } else if (left) {
+            w[l++] = *it;
+        } else {
+            w[r++] = *it;
+        }
+    }
+    /* parts the clip lost leave holes at the end of the left side */
+    if (l < cl) {
+        memmove(w + l, w + cl, (size_t)(r - cl) * sizeof *w);
+        r -= cl - l;
+    }
+    *nl = l;
+    *nr = r - l;
+    return w;
+}
+
+/* A leaf of v[0 .. n-1] at node id: its items go to the output. */
+static void make_leaf(bvh_builder *b, bnode *nd, const item *v, uint32_t n)
+{
+    nd->first = (uint32_t)b->nout;
+    nd->n = n;
+    memcpy(b->out + b->nout, v, (size_t)n * sizeof *v);
+    b->nout += n;
+}
+
+static int longest_axis(const float *lo, const float *hi)
+{
+    int axis = 0;
+    for (int k = 1; k < 3; k++)
+        if (hi[k] - lo[k] > hi[axis] - lo[axis])
+            axis = k;
+    return axis;
+}
+
+/* Build the binary subtree of v[0 .. n-1] into node id. */
+static void build_binary(bvh_builder *b, uint32_t id, item *v, uint32_t n,
+                         unsigned depth)
+{
+    if (b->status != QMC_OK)
+        return;
     bnode *nd = &b->nodes[id];
-    float clo[3], chi[3];
-    box_empty(nd->lo, nd->hi);
+    float clo[3], chi[3], lo[3], hi[3];
+    box_empty(lo, hi);
     box_empty(clo, chi);
-    for (uint32_t i = first; i < first + n; i++) {
-        const item *it = &b->items[i];
-        box_grow(nd->lo, nd->hi, it->lo, it->hi);
+    for (uint32_t i = 0; i < n; i++) {
+        const item *it = &v[i];
+        box_grow(lo, hi, it->lo, it->hi);
         float c[3] = {centroid(it, 0), centroid(it, 1), centroid(it, 2)};
         box_grow(clo, chi, c, c);
     }
-    nd->first = first;
-    nd->n = n;
-    if (n <= b->leaf_size || n == 1)
+    memcpy(nd->lo, lo, sizeof lo);
+    memcpy(nd->hi, hi, sizeof hi);
+    if (n <= b->leaf_size || n == 1) {
+        make_leaf(b, nd, v, n);
         return;
-    uint32_t nleft;
-    int axis = 0;
-    for (int k = 1; k < 3; k++)
-        if (chi[k] - clo[k] > chi[axis] - clo[axis])
-            axis = k;
+    }
+    uint32_t nleft = 0, nright = 0;
+    item *w = NULL; /* the children's items, when split spatially */
+    int axis = longest_axis(clo, chi);
     if (depth >= SAH_DEPTH || !(chi[axis] - clo[axis] > 0.0f)) {
         /* all centroids in one point (identical or stacked triangles),
          * or deep enough: halve by count */
-        if (n <= QMC__BVH_MAX_LEAF && !(chi[axis] - clo[axis] > 0.0f))
+        if (n <= QMC__BVH_MAX_LEAF && !(chi[axis] - clo[axis] > 0.0f)) {
+            make_leaf(b, nd, v, n);
             return;
-        partition_median(b->items, first, n, axis);
+        }
+        partition_median(v, 0, n, axis);
         nleft = n / 2;
     } else {
         int bin = 0;
-        float cost;
-        float area = half_area(nd->lo, nd->hi);
-        axis = best_split(b, first, n, clo, chi, area, &bin, &cost);
-        if (axis >= 0 && n <= QMC__BVH_MAX_LEAF && cost >= b->ci * (float)n)
-            return; /* a leaf is cheaper */
-        if (axis < 0) {
-            if (n <= QMC__BVH_MAX_LEAF)
+        float cost, scost = INFINITY, plane = 0.0f, overlap;
+        float area = half_area(lo, hi);
+        axis = best_split(b, v, n, clo, chi, area, &bin, &cost, &overlap);
+        int saxis = -1;
+        /* spatial splits where the object split's children overlap
+         * (Stich et al.'s alpha criterion), while the budget lasts */
+        if (overlap > b->spatial_limit && b->refs + n / 4 + 1 <= b->cap)
+            saxis = best_spatial(b, v, n, lo, hi, area, &plane, &scost);
+        if (saxis >= 0 && scost < cost) {
+            if (n <= QMC__BVH_MAX_LEAF && scost >= b->ci * (float)n) {
+                make_leaf(b, nd, v, n);
                 return;
-            axis = 0;
-            for (int k = 1; k < 3; k++)
-                if (chi[k] - clo[k] > chi[axis] - clo[axis])
-                    axis = k;
-            partition_median(b->items, first, n, axis);
+            }
+            w = split_spatial(b, v, n, saxis, plane, &nleft, &nright);
+            if (!w) {
+                b->status = QMC_ERR_OUT_OF_MEMORY;
+                return;
+            }
+            if (nleft == 0 || nright == 0 ||
+                b->refs + nleft + nright - n > b->cap) {
+                qmc__free(b->a, w); /* no use, or no room: split by objects */
+                w = NULL;
+            }
+        }
+        if (w) {
+            b->refs += nleft + nright - n;
+        } else if (axis >= 0 && n <= QMC__BVH_MAX_LEAF &&
+                   cost >= b->ci * (float)n) {
+            make_leaf(b, nd, v, n); /* a leaf is cheaper */
+            return;
+        } else if (axis < 0) {
+            if (n <= QMC__BVH_MAX_LEAF) {
+                make_leaf(b, nd, v, n);
+                return;
+            }
+            axis = longest_axis(clo, chi);
+            partition_median(v, 0, n, axis);
             nleft = n / 2;
         } else {
             float scale = (float)BINS / (chi[axis] - clo[axis]);
-            nleft = partition_bins(b->items, first, n, axis, clo[axis], scale,
-                                   bin);
+            nleft = partition_bins(v, 0, n, axis, clo[axis], scale, bin);
             if (nleft == 0 || nleft == n) { /* rounding at a bin edge */
-                partition_median(b->items, first, n, axis);
+                partition_median(v, 0, n, axis);
                 nleft = n / 2;
             }
         }
     }
+    if (!w)
+        nright = n - nleft;
     uint32_t l = (uint32_t)b->nnodes, r = l + 1;
     b->nnodes += 2;
     nd->n = 0;
     nd->left = l;
     nd->right = r;
-    build_binary(b, l, first, nleft, depth + 1);
-    build_binary(b, r, first + nleft, n - nleft, depth + 1);
+    item *base = w ? w : v;
+    build_binary(b, l, base, nleft, depth + 1);
+    build_binary(b, r, base + nleft, nright, depth + 1);
+    qmc__free(b->a, w);
 }
 
 /* The wide node of binary node id, and its subtree after it; returns
@@ -276,6 +499,21 @@ static uint32_t collapse(bvh_builder *b, uint32_t id, unsigned depth)
         const bnode *c = &b->nodes[kids[open]];
         kids[open] = c->left;
         kids[nk++] = c->right;
+    }
+    if (b->status != QMC_OK)
+        return 0;
+    if (b->nwide == b->cap_wide) {
+        size_t cap = b->cap_wide ? 2 * b->cap_wide : 256;
+        qmc__bvh_node *g = (qmc__bvh_node *)qmc__malloc(b->a, cap * sizeof *g);
+        if (!g) {
+            b->status = QMC_ERR_OUT_OF_MEMORY;
+            return 0;
+        }
+        if (b->nwide)
+            memcpy(g, b->wide, b->nwide * sizeof *g);
+        qmc__free(b->a, b->wide);
+        b->wide = g;
+        b->cap_wide = cap;
     }
     uint32_t w = (uint32_t)b->nwide++;
     qmc__bvh_node *nd = &b->wide[w];
@@ -320,6 +558,21 @@ static uint32_t collapse(bvh_builder *b, uint32_t id, unsigned depth)
     return w;
 }
 
+/* A root node of empty lanes but lane 0, which gets the box lo, hi and
+ * the leaf of n items from 0 (n = 0: no lane is used). */
+static void root_of_one_leaf(qmc__bvh_node *nd, const float *lo,
+                             const float *hi, uint32_t n)
+{
+    for (uint32_t i = 0; i < 8; i++) {
+        for (int k = 0; k < 3; k++) {
+            nd->lo[k][i] = i || !n ? INFINITY : lo[k];
+            nd->hi[k][i] = i || !n ? -INFINITY : hi[k];
+        }
+        nd->child[i] = 0;
+        nd->count[i] = i ? 0 : n;
+    }
+}
+
 qmc_status qmc__bvh_build(qmc_bsp *t, const qmc_bsp_options *o,
                           const uint8_t *valid, size_t nvalid)
 {
@@ -328,24 +581,27 @@ qmc_status qmc__bvh_build(qmc_bsp *t, const qmc_bsp_options *o,
     bvh_builder b;
     memset(&b, 0, sizeof b);
     b.a = &t->alloc;
+    b.xyz = xyz;
+    b.tri = tri;
     b.ct = o->cost_traversal;
     b.ci = o->cost_intersect;
     b.leaf_size = o->leaf_size < QMC__BVH_MAX_LEAF ? o->leaf_size
                                                    : QMC__BVH_MAX_LEAF;
-    qmc_status st = QMC_OK;
-    size_t n = nvalid ? nvalid : 1;
-    b.items = (item *)qmc__malloc(b.a, n * sizeof *b.items);
+    b.status = QMC_OK;
+    /* spatial splits may add a quarter to the references */
+    b.cap = nvalid + nvalid / SPATIAL_BUDGET;
+    b.refs = nvalid;
+    const size_t n = b.cap ? b.cap : 1;
+    b.items = (item *)qmc__malloc(b.a, (nvalid ? nvalid : 1) * sizeof *b.items);
+    b.out = (item *)qmc__malloc(b.a, n * sizeof *b.out);
     b.nodes = (bnode *)qmc__malloc(b.a, 2 * n * sizeof *b.nodes);
-    /* a wide node has at least two children, or is the root */
-    t->bvh_mem = qmc__malloc(b.a, n * sizeof *b.wide + 63);
-    t->tris = (qmc__bsp_tri *)qmc__malloc(b.a, n * sizeof(qmc__bsp_tri));
-    if (!b.items || !b.nodes || !t->bvh_mem || !t->tris) {
-        st = QMC_ERR_OUT_OF_MEMORY;
+    if (!b.items || !b.out || !b.nodes) {
+        b.status = QMC_ERR_OUT_OF_MEMORY;
         goto done;
     }
-    b.wide = (qmc__bvh_node *)(void *)(((uintptr_t)t->bvh_mem + 63) &
-                                       ~(uintptr_t)63);
     size_t m = 0;
+    float lo[3], hi[3];
+    box_empty(lo, hi);
     for (size_t i = 0; i < t->ntris; i++) {
         if (!valid[i])
             continue;
@@ -356,78 +612,67 @@ qmc_status qmc__bvh_build(qmc_bsp *t, const qmc_bsp_options *o,
             const float *v = xyz + 3 * (size_t)tri[3 * i + j];
             box_grow(it->lo, it->hi, v, v);
         }
+        box_grow(lo, hi, it->lo, it->hi);
+    }
+    {
+        float ra = half_area(lo, hi);
+        b.inv_root_area = ra > 0.0f ? 1.0 / ra : 0.0;
+        b.spatial_limit = ra * SPATIAL_MIN_SHARE;
     }
     b.nnodes = 1;
-    if (nvalid > 0) {
-        build_binary(&b, 0, 0, (uint32_t)nvalid, 0);
-        float ra = half_area(b.nodes[0].lo, b.nodes[0].hi);
-        b.inv_root_area = ra > 0.0f ? 1.0 / ra : 0.0;
-    }
-    if (nvalid > 0 && b.nodes[0].n > 0) {
-        /* one leaf: a root whose only child it is */
-        qmc__bvh_node *nd = &b.wide[b.nwide++];
-        for (uint32_t i = 0; i < 8; i++) {
-            for (int k = 0; k < 3; k++) {
-                nd->lo[k][i] = i ? INFINITY : b.nodes[0].lo[k];
-                nd->hi[k][i] = i ? -INFINITY : b.nodes[0].hi[k];
-            }
-            nd->child[i] = 0;
-            nd->count[i] = i ? 0 : b.nodes[0].n;
-        }
-        b.leaves = 1;
-        b.max_leaf = b.nodes[0].n;
-        b.sah = b.ci * (double)b.nodes[0].n;
-    } else if (nvalid > 0) {
+    if (nvalid > 0)
+        build_binary(&b, 0, b.items, (uint32_t)nvalid, 0);
+    if (b.status != QMC_OK)
+        goto done;
+    if (nvalid > 0 && b.nodes[0].n == 0)
         collapse(&b, 0, 0);
-    } else {
-        /* no triangle: a root of empty lanes */
-        qmc__bvh_node *nd = &b.wide[b.nwide++];
-        for (uint32_t i = 0; i < 8; i++) {
-            for (int k = 0; k < 3; k++) {
-                nd->lo[k][i] = INFINITY;
-                nd->hi[k][i] = -INFINITY;
-            }
-            nd->child[i] = 0;
-            nd->count[i] = 0;
+    if (b.status != QMC_OK)
+        goto done;
+
+    /* the wide nodes, aligned to cache lines */
+    size_t nwide = b.nwide ? b.nwide : 1;
+    t->bvh_mem = qmc__malloc(b.a, nwide * sizeof(qmc__bvh_node) + 63);
+    t->tris = (qmc__bsp_tri *)qmc__malloc(
+        b.a, (b.nout ? b.nout : 1) * sizeof(qmc__bsp_tri));
+    if (!t->bvh_mem || !t->tris) {
+        b.status = QMC_ERR_OUT_OF_MEMORY;
+        goto done;
+    }
+    t->bvh = (qmc__bvh_node *)(void *)(((uintptr_t)t->bvh_mem + 63) &
+                                       ~(uintptr_t)63);
+    if (b.nwide) {
+        memcpy(t->bvh, b.wide, b.nwide * sizeof *b.wide);
+    } else { /* no triangle, or all in one leaf */
+        root_of_one_leaf(t->bvh, b.nodes[0].lo, b.nodes[0].hi,
+                         nvalid ? b.nodes[0].n : 0);
+        if (nvalid) {
+            b.leaves = 1;
+            b.max_leaf = b.nodes[0].n;
+            b.sah = b.ci * (double)b.nodes[0].n;
         }
     }
-    /* keep only the wide nodes used */
-    {
-        size_t bytes = (b.nwide ? b.nwide : 1) * sizeof *b.wide;
-        void *mem = qmc__malloc(b.a, bytes + 63);
-        if (!mem) {
-            st = QMC_ERR_OUT_OF_MEMORY;
-            goto done;
-        }
-        qmc__bvh_node *w = (qmc__bvh_node *)(void *)(((uintptr_t)mem + 63) &
-                                                     ~(uintptr_t)63);
-        if (b.nwide)
-            memcpy(w, b.wide, b.nwide * sizeof *b.wide);
-        qmc__free(b.a, t->bvh_mem);
-        t->bvh_mem = mem;
-        b.wide = w;
-    }
-    for (size_t i = 0; i < nvalid; i++) {
-        uint32_t q = b.items[i].prim;
+    t->nbvh = nwide;
+    for (size_t i = 0; i < b.nout; i++) {
+        uint32_t q = b.out[i].prim;
         for (int j = 0; j < 3; j++)
             memcpy(t->tris[i].v + 3 * j, xyz + 3 * (size_t)tri[3 * (size_t)q + j],
                    3 * sizeof(float));
         t->tris[i].prim = q;
     }
-    t->bvh = b.wide;
-    t->nbvh = b.nwide;
     qmc_bsp_stats *sp = &t->stats;
-    sp->nodes = b.nwide + b.leaves;
+    sp->nodes = nwide + b.leaves;
     sp->leaves = b.leaves;
     sp->empty_leaves = 0;
-    sp->references = nvalid;
+    sp->references = b.nout;
     sp->depth = nvalid ? b.depth + 1 : 0;
     sp->max_leaf = b.max_leaf;
     sp->sah_cost = b.sah;
-    sp->bytes = sizeof *t + (b.nwide ? b.nwide : 1) * sizeof *b.wide + 63 +
-                n * sizeof(qmc__bsp_tri);
+    sp->bytes = sizeof *t + nwide * sizeof(qmc__bvh_node) + 63 +
+                (b.nout ? b.nout : 1) * sizeof(qmc__bsp_tri);
 done:
     qmc__free(b.a, b.items);
+    qmc__free(b.a, b.out);
     qmc__free(b.a, b.nodes);
-    return st;
+    qmc__free(b.a, b.wide);
+    return b.status;
 }
