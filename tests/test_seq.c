@@ -924,6 +924,67 @@ static void halton_random_access_at_chunk_edges(void **state)
     qmc_seq_destroy(b);
 }
 
+/* Random access of four coordinates at once from chunk tables (base 2: a
+ * 12-bit one) takes two reads below every lane's B^2 and three below
+ * B^3 (B = b^c the largest power with c >= 2 not above 4096), then the
+ * general path: indices at B^2 - 1, B^2, B^3 - 1 and B^3 of every
+ * coordinate with a table, in dimension counts whose smallest B^2, B^3
+ * differ (4: 2^24 and 2^36 from base 2; 8 and more: 17^4, 17^6), for
+ * Halton and Hammersley (digit coordinates one place on), whole points
+ * and slices, against qmc_radical_inverse and the portable handle. */
+static void halton_random_access_at_table_limits(void **state)
+{
+    (void)state;
+    const unsigned dims[] = {4, 5, 8, 12, 16, 17, 20, 40};
+    for (unsigned kk = 0; kk < 2; kk++) {
+        const qmc_seq_kind kind = kk ? QMC_SEQ_HAMMERSLEY : QMC_SEQ_HALTON;
+        const uint64_t N = UINT64_C(1) << 40;
+        for (size_t di = 0; di < sizeof dims / sizeof dims[0]; di++) {
+            const unsigned d = dims[di], f = kk; /* first digit coord */
+            qmc_seq *a, *b;
+            make_cpu_and_portable(kind, d, QMC_SCRAMBLE_NONE, 0, N, &a, &b);
+            double x[40], y[40], ref[40];
+            uint64_t idx[4 * 40];
+            size_t n = 0;
+            for (unsigned j = 0; j + f < d; j++) {
+                const uint64_t p = nth_prime(j);
+                uint64_t B = 1;
+                unsigned c = 0;
+                while (B * p <= 4096) {
+                    B *= p;
+                    c++;
+                }
+                if (p != 2 && c < 2)
+                    continue;
+                idx[n++] = B * B - 1;
+                idx[n++] = B * B;
+                idx[n++] = B * B * B - 1;
+                idx[n++] = B * B * B;
+            }
+            for (size_t k = 0; k < n; k++) {
+                for (unsigned j = 0; j < d; j++)
+                    ref[j] = j < f ? (double)idx[k] / (double)N
+                                   : qmc_radical_inverse(nth_prime(j - f),
+                                                         idx[k]);
+                assert_int_equal(qmc_seq_point(a, idx[k], x), QMC_OK);
+                assert_int_equal(qmc_seq_point(b, idx[k], y), QMC_OK);
+                assert_memory_equal(x, ref, d * sizeof *x);
+                assert_memory_equal(y, ref, d * sizeof *y);
+                /* slices: from the start (a group and a rest), and one
+                 * that starts one coordinate in */
+                assert_int_equal(qmc_seq_point_range(a, idx[k], 0, d - 1, x),
+                                 QMC_OK);
+                assert_memory_equal(x, ref, (d - 1) * sizeof *x);
+                assert_int_equal(qmc_seq_point_range(a, idx[k], 1, d - 1, x),
+                                 QMC_OK);
+                assert_memory_equal(x, ref + 1, (d - 1) * sizeof *x);
+            }
+            qmc_seq_destroy(a);
+            qmc_seq_destroy(b);
+        }
+    }
+}
+
 /* qmc_seq_next_n gives what as many qmc_seq_next calls give, in blocks
  * of any size, up to and including the last point; a block that does not
  * fit is refused whole. */
@@ -1439,6 +1500,7 @@ int main(void)
         cmocka_unit_test(halton_long_run_simd_equals_portable),
         cmocka_unit_test(sobol_cursor_forms_meet_at_2_32),
         cmocka_unit_test(halton_random_access_at_chunk_edges),
+        cmocka_unit_test(halton_random_access_at_table_limits),
         cmocka_unit_test(next_n_equals_next),
         cmocka_unit_test(point_range_is_a_slice_of_the_point),
         cmocka_unit_test(cursor_exhausts_cleanly),

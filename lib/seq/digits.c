@@ -404,6 +404,80 @@ halton_assemble_avx2(const qmc_seq *s, const uint64_t *restrict R,
 }
 #endif
 
+#if QMC__X86_DISPATCH
+/* Random access of ng groups of four coordinates (qmc__halton_ra4), i
+ * below every lane's B^3 (B^2 when !three, r_1 = i / B then). The
+ * divisions in double: with invB >= 1/B within 2^-52 relative, the
+ * product is above i/B by less than (i/B) 2^-51 < 1/B (i < 2^51), and
+ * never below it, so its floor is the quotient, without a correction
+ * (every r_k, q_k an integer below 2^36). The table indices go through
+ * the stack as the low words of 2^52 + index; the reads are put into
+ * the 32-bit lanes of a vector as they come, and R is summed in double
+ * (exact integers below b^K <= 2^52). */
+static inline __attribute__((target("avx2,fma"), always_inline)) void
+halton_ra4_body(const qmc_seq *s, uint64_t i, unsigned ng,
+                double *restrict y, int three)
+{
+    const __m256d nd = _mm256_set1_pd((double)(int64_t)i); /* < 2^36 */
+    const __m256d two52 = _mm256_set1_pd(0x1p52);
+    const uint16_t *restrict tab = s->halton_rev;
+    const qmc__halton_ra4 *restrict G = s->halton_ra4;
+    for (unsigned g = 0; g < ng; g++, G++, y += 4) {
+        const __m256d B = _mm256_loadu_pd(G->B);
+        const __m256d inv = _mm256_loadu_pd(G->invB);
+        const __m256d off = _mm256_add_pd(_mm256_loadu_pd(G->off), two52);
+        __m256d q1 = _mm256_floor_pd(_mm256_mul_pd(nd, inv));
+        __m256d r0 = _mm256_fnmadd_pd(q1, B, nd), r1 = q1, q2 = q1;
+        if (three) {
+            q2 = _mm256_floor_pd(_mm256_mul_pd(q1, inv));
+            r1 = _mm256_fnmadd_pd(q2, B, q1);
+        }
+        union {
+            __m256d v[3];
+            uint32_t w[24];
+        } k;
+        k.v[0] = _mm256_add_pd(r0, off);
+        k.v[1] = _mm256_add_pd(r1, off);
+        if (three)
+            k.v[2] = _mm256_add_pd(q2, off);
+        __m128i v0 = _mm_cvtsi32_si128(tab[k.w[0]]);
+        __m128i v1 = _mm_cvtsi32_si128(tab[k.w[8]]);
+        v0 = _mm_insert_epi16(v0, tab[k.w[2]], 2);
+        v1 = _mm_insert_epi16(v1, tab[k.w[10]], 2);
+        v0 = _mm_insert_epi16(v0, tab[k.w[4]], 4);
+        v1 = _mm_insert_epi16(v1, tab[k.w[12]], 4);
+        v0 = _mm_insert_epi16(v0, tab[k.w[6]], 6);
+        v1 = _mm_insert_epi16(v1, tab[k.w[14]], 6);
+        __m256d a = _mm256_mul_pd(_mm256_cvtepi32_pd(v1),
+                                  _mm256_loadu_pd(G->w2));
+        a = _mm256_fmadd_pd(_mm256_cvtepi32_pd(v0), _mm256_loadu_pd(G->w1),
+                            a);
+        if (three) {
+            __m128i v2 = _mm_cvtsi32_si128(tab[k.w[16]]);
+            v2 = _mm_insert_epi16(v2, tab[k.w[18]], 2);
+            v2 = _mm_insert_epi16(v2, tab[k.w[20]], 4);
+            v2 = _mm_insert_epi16(v2, tab[k.w[22]], 6);
+            a = _mm256_fmadd_pd(_mm256_cvtepi32_pd(v2),
+                                _mm256_loadu_pd(G->w3), a);
+        }
+        /* as halton_assemble_avx2: RN(a / b^K) */
+        const __m256d ib = _mm256_loadu_pd(G->inv_bK);
+        __m256d q = _mm256_mul_pd(a, ib);
+        __m256d e = _mm256_fnmadd_pd(q, _mm256_loadu_pd(G->bK), a);
+        _mm256_storeu_pd(y, _mm256_fmadd_pd(e, ib, q));
+    }
+}
+
+__attribute__((target("avx2,fma"))) static void
+halton_ra4_avx2(const qmc_seq *s, uint64_t i, unsigned ng, double *y)
+{
+    if (i < s->halton_ra4_lim2)
+        halton_ra4_body(s, i, ng, y, 0);
+    else
+        halton_ra4_body(s, i, ng, y, 1);
+}
+#endif
+
 static void halton_point(const qmc_seq *s, uint64_t i, unsigned first,
                          unsigned count, double *x)
 {
@@ -415,6 +489,16 @@ static void halton_point(const qmc_seq *s, uint64_t i, unsigned first,
         unsigned j = first;
         for (; j < first + count && j < s->first_digit_coord; j++)
             hammersley_first(s, i, x + (j - first));
+        if (s->halton_ra4_run && j == s->first_digit_coord &&
+            i < s->halton_ra4_lim3) {
+            unsigned ng = (first + count - j) / 4;
+            if (ng > s->halton_ra4_groups)
+                ng = s->halton_ra4_groups;
+            if (ng) {
+                s->halton_ra4_run(s, i, ng, x + (j - first));
+                j += 4 * ng;
+            }
+        }
         while (j < first + count) {
             unsigned n = first + count - j < CHUNK ? first + count - j : CHUNK;
             unsigned jd = j - s->first_digit_coord;
@@ -883,10 +967,27 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
         if (chunk_digits(s->dd[j].base, &size))
             table += size;
     }
+    /* the leading groups of four whose lanes all have a table (base 2:
+     * one of 12 bits, for qmc__halton_ra4 only) */
+    enum { BASE2_BITS = 12 };
+    unsigned nra4 = 0;
+    if (s->scramble == QMC_SCRAMBLE_NONE) {
+        unsigned j = 0;
+        while (j < n) {
+            uint64_t size;
+            if (s->dd[j].base != 2 && !chunk_digits(s->dd[j].base, &size))
+                break;
+            j++;
+        }
+        nra4 = j / 4;
+        if (nra4)
+            table += (size_t)1 << BASE2_BITS;
+    }
     const size_t ng = groups4(n);
     size_t hot = ng * sizeof(qmc__halton_group) +
                  lanes8(n) * (4 * sizeof(double) + sizeof(uint64_t) +
-                              sizeof(qmc__halton_ra));
+                              sizeof(qmc__halton_ra)) +
+                 nra4 * sizeof(qmc__halton_ra4);
     void *start;
     s->halton_mem = qmc__aligned_calloc(&s->alloc,
                                         hot + table * sizeof(uint16_t), &start);
@@ -900,7 +1001,16 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
     s->halton_sinv = s->halton_sB + lanes8(n);
     s->halton_bK_int = (uint64_t *)(void *)(s->halton_sinv + lanes8(n));
     s->halton_ra = (qmc__halton_ra *)(void *)(s->halton_bK_int + lanes8(n));
+    s->halton_ra4 = (qmc__halton_ra4 *)(void *)(s->halton_ra + lanes8(n));
+    s->halton_ra4_groups = nra4;
     uint16_t *rev = (uint16_t *)(void *)(p + hot);
+    s->halton_rev = rev;
+    s->halton_ra4_lim2 = s->halton_ra4_lim3 = 0;
+    if (nra4) { /* base 2's table first */
+        for (uint32_t m = 0; m < (UINT32_C(1) << BASE2_BITS); m++)
+            rev[m] = (uint16_t)(qmc__reverse_bits64(m) >> (64 - BASE2_BITS));
+        rev += (size_t)1 << BASE2_BITS;
+    }
     for (unsigned j = 0; j < n; j++) {
         qmc__digit_dim *dd = &s->dd[j];
         const uint64_t b = dd->base, *w = dd->weight;
@@ -946,6 +1056,33 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
         }
         rev += size;
     }
+    for (unsigned j = 0; j < 4 * nra4; j++) {
+        const qmc__digit_dim *dd = &s->dd[j];
+        const uint32_t c = dd->base == 2 ? BASE2_BITS : dd->chunk;
+        const uint64_t B = dd->base == 2 ? UINT64_C(1) << BASE2_BITS
+                                         : dd->chunk_div.d;
+        qmc__halton_ra4 *G = &s->halton_ra4[j / 4];
+        const unsigned l = j % 4;
+        /* 3c <= K: b^(3c) <= 4096^3 = 2^36 */
+        G->B[l] = (double)B;
+        double inv = 1.0 / (double)B;
+        if (fma(inv, (double)B, -1.0) < 0.0) /* below 1/B: one ulp up */
+            inv = nextafter(inv, 1.0);
+        G->invB[l] = inv;
+        G->off[l] = dd->base == 2
+                        ? 0.0
+                        : (double)(size_t)(dd->chunk_rev - s->halton_rev);
+        G->w1[l] = (double)dd->weight[c - 1];
+        G->w2[l] = (double)dd->weight[2 * c - 1];
+        G->w3[l] = (double)dd->weight[3 * c - 1];
+        G->inv_bK[l] = s->halton_inv_bK[j];
+        G->bK[l] = dd->bK;
+        const uint64_t B2 = B * B, B3 = B2 * B;
+        if (!j || B2 < s->halton_ra4_lim2)
+            s->halton_ra4_lim2 = B2;
+        if (!j || B3 < s->halton_ra4_lim3)
+            s->halton_ra4_lim3 = B3;
+    }
     return QMC_OK;
 }
 
@@ -954,6 +1091,7 @@ void qmc__halton_use_portable(qmc_seq *s)
     s->halton_step = halton_step_generic;
     s->halton_assemble = halton_assemble_generic;
     s->halton_split = halton_split_generic;
+    s->halton_ra4_run = NULL;
     s->next = NULL;
     if (s->steps)
         s->steps = halton_steps_unscrambled;
@@ -1004,6 +1142,11 @@ qmc_status qmc__halton_init(qmc_seq *s)
 #endif
     }
     qmc_status st = n ? halton_tables(s, n) : QMC_OK;
+#if QMC__X86_DISPATCH
+    if (st == QMC_OK && s->halton_ra4_groups &&
+        s->halton_split == halton_split_avx2)
+        s->halton_ra4_run = halton_ra4_avx2;
+#endif
     s->halton_fast_limit = s->halton_min_bK ? s->halton_min_bK - 1 : 0;
     return st;
 }

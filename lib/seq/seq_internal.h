@@ -172,6 +172,22 @@ typedef struct qmc__halton_group {
     uint64_t bm1[4];   /* b - 1                                         */
 } qmc__halton_group;
 
+/* Unscrambled random access of four coordinates at once (AVX2), for
+ * indices below every lane's B^3: i = r_0 + B r_1 + B^2 q_2 (r_0, r_1 <
+ * B, q_2 < B), R = rev[r_0] w1 + rev[r_1] w2 + rev[q_2] w3 (w_k the
+ * weights of the last digit of each chunk), and the quotient R / b^K.
+ * Base 2 has a 12-bit table of its own here. 256 bytes. */
+typedef struct qmc__halton_ra4 {
+    double B[4];      /* b^c                                          */
+    double invB[4];   /* the smallest double >= 1/B                   */
+    double off[4];    /* where the lane's table starts in halton_rev  */
+    double w1[4];     /* b^(K-c)                                      */
+    double w2[4];     /* b^(K-2c)                                     */
+    double w3[4];     /* b^(K-3c)                                     */
+    double inv_bK[4]; /* RN(1/b^K)                                    */
+    double bK[4];     /* b^K                                          */
+} qmc__halton_ra4;
+
 #define QMC__ALIGN 64 /* cache line: cursors and tables start on one */
 
 /* bytes zeroed bytes starting on a QMC__ALIGN boundary: *aligned gets the
@@ -242,6 +258,15 @@ struct qmc_seq {
     /* q[k], r[k] = i / B and i mod B of digit coordinates j0.. */
     void (*halton_split)(const struct qmc_seq *s, uint64_t i, unsigned j0,
                          unsigned n, uint64_t *q, uint64_t *r);
+    /* random access of the first ng groups of four digit coordinates
+     * for i < halton_ra4_lim3 (qmc__halton_ra4), or NULL; the groups
+     * that have tables, B^2 and B^3 the smallest of their lanes' */
+    void (*halton_ra4_run)(const struct qmc_seq *s, uint64_t i, unsigned ng,
+                           double *y);
+    struct qmc__halton_ra4 *halton_ra4;
+    const uint16_t *halton_rev; /* every chunk table, one after another */
+    unsigned halton_ra4_groups;
+    uint64_t halton_ra4_lim2, halton_ra4_lim3;
     /* y[k] = R[k] / b^K of digit coordinates j0.. (random access) */
     void (*halton_assemble)(const struct qmc_seq *s, const uint64_t *R,
                             unsigned j0, unsigned n, double *y);
