@@ -929,7 +929,7 @@ static void halton_random_access_at_chunk_edges(void **state)
  * B^3 (B = b^c the largest power with c >= 2 not above 4096), then the
  * general path: indices at B^2 - 1, B^2, B^3 - 1 and B^3 of every
  * coordinate with a table, in dimension counts whose smallest B^2, B^3
- * differ (4: 2^24 and 2^36 from base 2; 8 and more: 17^4, 17^6), for
+ * differ (4 to 7: 3^14 and 3^21; 8 and more: 17^4 and 17^6), for
  * Halton and Hammersley (digit coordinates one place on), whole points
  * and slices, against qmc_radical_inverse and the portable handle. */
 static void halton_random_access_at_table_limits(void **state)
