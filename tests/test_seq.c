@@ -925,13 +925,15 @@ static void halton_random_access_at_chunk_edges(void **state)
 }
 
 /* Random access of four coordinates at once from chunk tables (base 2: a
- * 12-bit one) takes two reads below every lane's B^2 and three below
- * B^3 (B = b^c the largest power with c >= 2 not above 4096), then the
- * general path: indices at B^2 - 1, B^2, B^3 - 1 and B^3 of every
- * coordinate with a table, in dimension counts whose smallest B^2, B^3
- * differ (4 to 7: 3^14 and 3^21; 8 and more: 17^4 and 17^6), for
- * Halton and Hammersley (digit coordinates one place on), whole points
- * and slices, against qmc_radical_inverse and the portable handle. */
+ * 12-bit one; a base above 64 reads single digits, B = b) takes two reads
+ * below every lane's B^2 and three below B^3 (B = b^c the largest power
+ * with c >= 2 not above 4096), then, for that group of four, the general
+ * path: indices at B^2 - 1, B^2, B^3 - 1 and B^3 of every coordinate, in
+ * dimension counts whose groups' smallest B^2, B^3 differ (4 to 7: 3^14
+ * and 3^21; 8 and more: 17^4 and 17^6 in the second group; 20 and more:
+ * 67^2 and 67^3 in the fifth), for Halton and Hammersley (digit
+ * coordinates one place on), whole points and slices, against
+ * qmc_radical_inverse and the portable handle. */
 static void halton_random_access_at_table_limits(void **state)
 {
     (void)state;
@@ -954,8 +956,8 @@ static void halton_random_access_at_table_limits(void **state)
                     B *= p;
                     c++;
                 }
-                if (p != 2 && c < 2)
-                    continue;
+                if (p != 2 && c < 2) /* no chunk table: digit by digit */
+                    B = p;
                 idx[n++] = B * B - 1;
                 idx[n++] = B * B;
                 idx[n++] = B * B * B - 1;

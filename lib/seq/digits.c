@@ -405,8 +405,8 @@ halton_assemble_avx2(const qmc_seq *s, const uint64_t *restrict R,
 #endif
 
 #if QMC__X86_DISPATCH
-/* Random access of ng groups of four coordinates (qmc__halton_ra4), i
- * below every lane's B^3 (B^2 when !three, r_1 = i / B then). The
+/* Random access of group g of four coordinates (qmc__halton_ra4) into
+ * y + 4g, i below every lane's B^3 (B^2 when !three, r_1 = i / B). The
  * divisions in double: with invB >= 1/B within 2^-52 relative, the
  * product is above i/B by less than (i/B) 2^-51 < 1/B (i < 2^51), and
  * never below it, so its floor is the quotient, without a correction
@@ -415,14 +415,15 @@ halton_assemble_avx2(const qmc_seq *s, const uint64_t *restrict R,
  * the 32-bit lanes of a vector as they come, and R is summed in double
  * (exact integers below b^K <= 2^52). */
 static inline __attribute__((target("avx2,fma"), always_inline)) void
-halton_ra4_body(const qmc_seq *s, uint64_t i, unsigned ng,
+halton_ra4_body(const qmc_seq *s, uint64_t i, unsigned g,
                 double *restrict y, int three)
 {
     const __m256d nd = _mm256_set1_pd((double)(int64_t)i); /* < 2^36 */
     const __m256d two52 = _mm256_set1_pd(0x1p52);
     const uint16_t *restrict tab = s->halton_rev;
-    const qmc__halton_ra4 *restrict G = s->halton_ra4;
-    for (unsigned g = 0; g < ng; g++, G++, y += 4) {
+    const qmc__halton_ra4 *restrict G = s->halton_ra4 + g;
+    y += 4 * (size_t)g;
+    {
         const __m256d B = _mm256_loadu_pd(G->B);
         const __m256d inv = _mm256_loadu_pd(G->invB);
         const __m256d off = _mm256_add_pd(_mm256_loadu_pd(G->off), two52);
@@ -468,57 +469,77 @@ halton_ra4_body(const qmc_seq *s, uint64_t i, unsigned ng,
     }
 }
 
-__attribute__((target("avx2,fma"))) static void
-halton_ra4_avx2(const qmc_seq *s, uint64_t i, unsigned ng, double *y)
+__attribute__((target("avx2,fma"))) static unsigned
+halton_ra4_avx2(const qmc_seq *s, uint64_t i, unsigned g, unsigned ng,
+                double *y)
 {
-    if (i < s->halton_ra4_lim2)
-        halton_ra4_body(s, i, ng, y, 0);
-    else
-        halton_ra4_body(s, i, ng, y, 1);
+    const uint64_t *lim = s->halton_ra4_lim;
+    for (; g < ng; g++) {
+        if (i < lim[2 * g])
+            halton_ra4_body(s, i, g, y, 0);
+        else if (i < lim[2 * g + 1])
+            halton_ra4_body(s, i, g, y, 1);
+        else
+            break;
+    }
+    return g;
 }
 #endif
+
+/* Digit coordinates jd .. jd+n-1 of point i (unscrambled, i below every
+ * b^K) into y: the digits first, the quotients after, side by side. */
+static void halton_digits_exact(const qmc_seq *s, uint64_t i, unsigned jd,
+                                unsigned n, double *y)
+{
+    enum { CHUNK = 64 };
+    uint64_t R[CHUNK], q[CHUNK], r[CHUNK];
+    while (n) {
+        unsigned m = n < CHUNK ? n : CHUNK;
+        if (m < 4) { /* too few to share the divisions */
+            for (unsigned k = 0; k < m; k++)
+                R[k] = unscrambled_R(&s->dd[jd + k], i);
+        } else {
+            s->halton_split(s, i, jd, m, q, r);
+            for (unsigned k = 0; k < m; k++) {
+                const qmc__halton_ra *a = &s->halton_ra[jd + k];
+                if (a->rev && q[k] < a->B) /* two chunks: no division */
+                    R[k] = a->rev[r[k]] * a->w1 + a->rev[q[k]] * a->w2;
+                else
+                    R[k] = unscrambled_R_split(&s->dd[jd + k], i, q[k],
+                                               r[k]);
+            }
+        }
+        s->halton_assemble(s, R, jd, m, y);
+        jd += m;
+        y += m;
+        n -= m;
+    }
+}
 
 static void halton_point(const qmc_seq *s, uint64_t i, unsigned first,
                          unsigned count, double *x)
 {
     if (s->scramble == QMC_SCRAMBLE_NONE && i < s->halton_min_bK) {
-        /* every coordinate exact: the digits first, the quotients after,
-         * side by side */
-        enum { CHUNK = 64 };
-        uint64_t R[CHUNK], q[CHUNK], r[CHUNK];
+        const unsigned f = s->first_digit_coord;
         unsigned j = first;
-        for (; j < first + count && j < s->first_digit_coord; j++)
+        for (; j < first + count && j < f; j++)
             hammersley_first(s, i, x + (j - first));
-        if (s->halton_ra4_run && j == s->first_digit_coord &&
-            i < s->halton_ra4_lim3) {
-            unsigned ng = (first + count - j) / 4;
+        if (s->halton_ra4_run && j == f) {
+            /* whole groups four at a time, a group past its B^3 apart */
+            double *y = x + (f - first);
+            unsigned ng = (first + count - f) / 4;
             if (ng > s->halton_ra4_groups)
                 ng = s->halton_ra4_groups;
-            if (ng) {
-                s->halton_ra4_run(s, i, ng, x + (j - first));
-                j += 4 * ng;
+            for (unsigned g = 0; g < ng; g++) {
+                g = s->halton_ra4_run(s, i, g, ng, y);
+                if (g < ng)
+                    halton_digits_exact(s, i, 4 * g, 4, y + 4 * g);
             }
+            j += 4 * ng;
         }
-        while (j < first + count) {
-            unsigned n = first + count - j < CHUNK ? first + count - j : CHUNK;
-            unsigned jd = j - s->first_digit_coord;
-            if (n < 4) { /* too few to share the divisions */
-                for (unsigned k = 0; k < n; k++)
-                    R[k] = unscrambled_R(&s->dd[jd + k], i);
-            } else {
-                s->halton_split(s, i, jd, n, q, r);
-                for (unsigned k = 0; k < n; k++) {
-                    const qmc__halton_ra *a = &s->halton_ra[jd + k];
-                    if (a->rev && q[k] < a->B) /* two chunks: no division */
-                        R[k] = a->rev[r[k]] * a->w1 + a->rev[q[k]] * a->w2;
-                    else
-                        R[k] = unscrambled_R_split(&s->dd[jd + k], i, q[k],
-                                                   r[k]);
-                }
-            }
-            s->halton_assemble(s, R, jd, n, x + (j - first));
-            j += n;
-        }
+        if (j < first + count)
+            halton_digits_exact(s, i, j - f, first + count - j,
+                                x + (j - first));
         return;
     }
     for (unsigned j = first; j < first + count; j++) {
@@ -967,27 +988,24 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
         if (chunk_digits(s->dd[j].base, &size))
             table += size;
     }
-    /* the leading groups of four whose lanes all have a table (base 2:
-     * one of 12 bits, for qmc__halton_ra4 only) */
-    enum { BASE2_BITS = 12 };
-    unsigned nra4 = 0;
-    if (s->scramble == QMC_SCRAMBLE_NONE) {
-        unsigned j = 0;
-        while (j < n) {
-            uint64_t size;
-            if (s->dd[j].base != 2 && !chunk_digits(s->dd[j].base, &size))
-                break;
-            j++;
-        }
-        nra4 = j / 4;
-        if (nra4)
-            table += (size_t)1 << BASE2_BITS;
+    /* the groups of four for qmc__halton_ra4: base 2 and the bases
+     * without a chunk table read tables of their own there */
+    enum { BASE2_BITS = 12, IDENTITY = 8192 /* > the 1024th prime */ };
+    const unsigned nra4 = s->scramble == QMC_SCRAMBLE_NONE ? n / 4 : 0;
+    int identity = 0;
+    for (unsigned j = 0; j < 4 * nra4; j++) {
+        uint64_t size;
+        if (s->dd[j].base != 2 && !chunk_digits(s->dd[j].base, &size))
+            identity = 1;
     }
+    if (nra4)
+        table += ((size_t)1 << BASE2_BITS) + (identity ? IDENTITY : 0);
     const size_t ng = groups4(n);
     size_t hot = ng * sizeof(qmc__halton_group) +
                  lanes8(n) * (4 * sizeof(double) + sizeof(uint64_t) +
                               sizeof(qmc__halton_ra)) +
-                 nra4 * sizeof(qmc__halton_ra4);
+                 nra4 * sizeof(qmc__halton_ra4) +
+                 lanes8(2 * (size_t)nra4) * sizeof(uint64_t);
     void *start;
     s->halton_mem = qmc__aligned_calloc(&s->alloc,
                                         hot + table * sizeof(uint16_t), &start);
@@ -1003,13 +1021,20 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
     s->halton_ra = (qmc__halton_ra *)(void *)(s->halton_bK_int + lanes8(n));
     s->halton_ra4 = (qmc__halton_ra4 *)(void *)(s->halton_ra + lanes8(n));
     s->halton_ra4_groups = nra4;
+    s->halton_ra4_lim = (uint64_t *)(void *)(s->halton_ra4 + nra4);
     uint16_t *rev = (uint16_t *)(void *)(p + hot);
     s->halton_rev = rev;
-    s->halton_ra4_lim2 = s->halton_ra4_lim3 = 0;
-    if (nra4) { /* base 2's table first */
+    size_t identity_at = 0;
+    if (nra4) { /* base 2's table first, then m -> m */
         for (uint32_t m = 0; m < (UINT32_C(1) << BASE2_BITS); m++)
             rev[m] = (uint16_t)(qmc__reverse_bits64(m) >> (64 - BASE2_BITS));
         rev += (size_t)1 << BASE2_BITS;
+        if (identity) {
+            identity_at = (size_t)(rev - s->halton_rev);
+            for (uint32_t m = 0; m < IDENTITY; m++)
+                rev[m] = (uint16_t)m;
+            rev += IDENTITY;
+        }
     }
     for (unsigned j = 0; j < n; j++) {
         qmc__digit_dim *dd = &s->dd[j];
@@ -1058,30 +1083,38 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
     }
     for (unsigned j = 0; j < 4 * nra4; j++) {
         const qmc__digit_dim *dd = &s->dd[j];
-        const uint32_t c = dd->base == 2 ? BASE2_BITS : dd->chunk;
-        const uint64_t B = dd->base == 2 ? UINT64_C(1) << BASE2_BITS
-                                         : dd->chunk_div.d;
+        uint32_t c = dd->chunk;
+        uint64_t B = dd->chunk_div.d;
+        double off = (double)(size_t)(dd->chunk_rev - s->halton_rev);
+        if (dd->base == 2) {
+            c = BASE2_BITS;
+            B = UINT64_C(1) << BASE2_BITS;
+            off = 0.0;
+        } else if (!c) { /* digit by digit: B = b, rev m = m */
+            c = 1;
+            B = dd->base;
+            off = (double)identity_at;
+        }
         qmc__halton_ra4 *G = &s->halton_ra4[j / 4];
         const unsigned l = j % 4;
-        /* 3c <= K: b^(3c) <= 4096^3 = 2^36 */
+        /* 3c <= K: b^(3c) <= 4096^3 = 2^36, or b^3 <= 8161^3 < b^4 */
         G->B[l] = (double)B;
         double inv = 1.0 / (double)B;
         if (fma(inv, (double)B, -1.0) < 0.0) /* below 1/B: one ulp up */
             inv = nextafter(inv, 1.0);
         G->invB[l] = inv;
-        G->off[l] = dd->base == 2
-                        ? 0.0
-                        : (double)(size_t)(dd->chunk_rev - s->halton_rev);
+        G->off[l] = off;
         G->w1[l] = (double)dd->weight[c - 1];
         G->w2[l] = (double)dd->weight[2 * c - 1];
         G->w3[l] = (double)dd->weight[3 * c - 1];
         G->inv_bK[l] = s->halton_inv_bK[j];
         G->bK[l] = dd->bK;
         const uint64_t B2 = B * B, B3 = B2 * B;
-        if (!j || B2 < s->halton_ra4_lim2)
-            s->halton_ra4_lim2 = B2;
-        if (!j || B3 < s->halton_ra4_lim3)
-            s->halton_ra4_lim3 = B3;
+        uint64_t *lim = s->halton_ra4_lim + 2 * (j / 4);
+        if (!l || B2 < lim[0])
+            lim[0] = B2;
+        if (!l || B3 < lim[1])
+            lim[1] = B3;
     }
     return QMC_OK;
 }

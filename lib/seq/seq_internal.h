@@ -176,7 +176,8 @@ typedef struct qmc__halton_group {
  * indices below every lane's B^3: i = r_0 + B r_1 + B^2 q_2 (r_0, r_1 <
  * B, q_2 < B), R = rev[r_0] w1 + rev[r_1] w2 + rev[q_2] w3 (w_k the
  * weights of the last digit of each chunk), and the quotient R / b^K.
- * Base 2 has a 12-bit table of its own here. 256 bytes. */
+ * Base 2 has a 12-bit table of its own here, and a base without a chunk
+ * table (c = 1, B = b) reads a shared table of m -> m. 256 bytes. */
 typedef struct qmc__halton_ra4 {
     double B[4];      /* b^c                                          */
     double invB[4];   /* the smallest double >= 1/B                   */
@@ -258,15 +259,15 @@ struct qmc_seq {
     /* q[k], r[k] = i / B and i mod B of digit coordinates j0.. */
     void (*halton_split)(const struct qmc_seq *s, uint64_t i, unsigned j0,
                          unsigned n, uint64_t *q, uint64_t *r);
-    /* random access of the first ng groups of four digit coordinates
-     * for i < halton_ra4_lim3 (qmc__halton_ra4), or NULL; the groups
-     * that have tables, B^2 and B^3 the smallest of their lanes' */
-    void (*halton_ra4_run)(const struct qmc_seq *s, uint64_t i, unsigned ng,
-                           double *y);
+    /* random access of the groups of four digit coordinates g.. < ng
+     * (qmc__halton_ra4) into y + 4g, up to the first whose lanes' B^3
+     * is not above i: returns that group (or ng); NULL without AVX2 */
+    unsigned (*halton_ra4_run)(const struct qmc_seq *s, uint64_t i,
+                               unsigned g, unsigned ng, double *y);
     struct qmc__halton_ra4 *halton_ra4;
     const uint16_t *halton_rev; /* every chunk table, one after another */
     unsigned halton_ra4_groups;
-    uint64_t halton_ra4_lim2, halton_ra4_lim3;
+    uint64_t *halton_ra4_lim; /* per group: the smallest B^2, B^3        */
     /* y[k] = R[k] / b^K of digit coordinates j0.. (random access) */
     void (*halton_assemble)(const struct qmc_seq *s, const uint64_t *R,
                             unsigned j0, unsigned n, double *y);
