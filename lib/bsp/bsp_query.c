@@ -409,6 +409,61 @@ bvh_test_avx2(const qmc__bvh_node *nd, const bvh_ray *r, float tmin,
 }
 #endif
 
+#if QMC__BSP_X86
+/* The triangles of a BVH leaf (count <= 8) that tri_test might accept,
+ * as a bit mask: four at a time, the same float edge functions as
+ * tri_test (same operations, no fused multiply-add), and out only those
+ * whose three edge functions are all nonzero with opposite signs, which
+ * tri_test rejects too. The triangles are read in place (40-byte
+ * records) and turned into lanes by transposes. */
+__attribute__((target("avx2"))) static inline uint32_t
+leaf_candidates_sse(const rayx *x, const qmc__bsp_tri *leaf, uint32_t count)
+{
+    const int kx = x->kx, ky = x->ky, kz = x->kz;
+    const __m128 zero = _mm_setzero_ps();
+    const __m128 sx = _mm_set1_ps(x->sx), sy = _mm_set1_ps(x->sy);
+    const __m128 o[3] = {_mm_set1_ps(x->org[0]), _mm_set1_ps(x->org[1]),
+                         _mm_set1_ps(x->org[2])};
+    uint32_t mask = 0;
+    for (uint32_t g = 0; g < count; g += 4) {
+        /* lanes past the leaf repeat its last triangle */
+        const float *p[4];
+        for (uint32_t j = 0; j < 4; j++)
+            p[j] = leaf[g + j < count ? g + j : count - 1].v;
+        __m128 a0 = _mm_loadu_ps(p[0]), a1 = _mm_loadu_ps(p[1]),
+               a2 = _mm_loadu_ps(p[2]), a3 = _mm_loadu_ps(p[3]);
+        __m128 b0 = _mm_loadu_ps(p[0] + 4), b1 = _mm_loadu_ps(p[1] + 4),
+               b2 = _mm_loadu_ps(p[2] + 4), b3 = _mm_loadu_ps(p[3] + 4);
+        _MM_TRANSPOSE4_PS(a0, a1, a2, a3); /* v0x v0y v0z v1x */
+        _MM_TRANSPOSE4_PS(b0, b1, b2, b3); /* v1y v1z v2x v2y */
+        const __m128 c = _mm_setr_ps(p[0][8], p[1][8], p[2][8], p[3][8]);
+        const __m128 V[3][3] = {{a0, a1, a2}, {a3, b0, b1}, {b2, b3, c}};
+        __m128 px[3], py[3];
+        for (int j = 0; j < 3; j++) {
+            const __m128 X = _mm_sub_ps(V[j][kx], o[kx]);
+            const __m128 Y = _mm_sub_ps(V[j][ky], o[ky]);
+            const __m128 Z = _mm_sub_ps(V[j][kz], o[kz]);
+            px[j] = _mm_sub_ps(X, _mm_mul_ps(sx, Z));
+            py[j] = _mm_sub_ps(Y, _mm_mul_ps(sy, Z));
+        }
+        /* U = c x b, V = a x c, W = b x a (p x q = px qy - py qx) */
+        const __m128 U = _mm_sub_ps(_mm_mul_ps(px[2], py[1]), _mm_mul_ps(py[2], px[1]));
+        const __m128 W1 = _mm_sub_ps(_mm_mul_ps(px[0], py[2]), _mm_mul_ps(py[0], px[2]));
+        const __m128 W2 = _mm_sub_ps(_mm_mul_ps(px[1], py[0]), _mm_mul_ps(py[1], px[0]));
+        const __m128 neg = _mm_or_ps(_mm_or_ps(_mm_cmplt_ps(U, zero), _mm_cmplt_ps(W1, zero)),
+                                     _mm_cmplt_ps(W2, zero));
+        const __m128 pos = _mm_or_ps(_mm_or_ps(_mm_cmpgt_ps(U, zero), _mm_cmpgt_ps(W1, zero)),
+                                     _mm_cmpgt_ps(W2, zero));
+        const __m128 nul = _mm_or_ps(_mm_or_ps(_mm_cmpeq_ps(U, zero), _mm_cmpeq_ps(W1, zero)),
+                                     _mm_cmpeq_ps(W2, zero));
+        const uint32_t out = (uint32_t)_mm_movemask_ps(
+            _mm_andnot_ps(nul, _mm_and_ps(neg, pos)));
+        mask |= (~out & 0xfu) << g;
+    }
+    return mask & ((1u << count) - 1u);
+}
+#endif
+
 typedef struct bvh_entry {
     uint32_t child, count;
     float dist;
@@ -464,7 +519,13 @@ bvh_traverse(const qmc_bsp *t, const rayx *x, float tnear, float tfar,
             }
         } else {
             const qmc__bsp_tri *leaf = t->tris + node;
-            for (uint32_t i = 0; i < count; i++) {
+            uint32_t cand = (1u << count) - 1u;
+#if QMC__BSP_X86
+            if (avx2 && count > 1)
+                cand = leaf_candidates_sse(x, leaf, count);
+#endif
+            for (; cand; cand &= cand - 1) {
+                const uint32_t i = (uint32_t)__builtin_ctz(cand);
                 const float *v = leaf[i].v;
                 const uint32_t q = leaf[i].prim;
                 float tt, uu, vv;

@@ -67,6 +67,19 @@ typedef struct bvh_builder {
     size_t nwide, cap_wide;
 } bvh_builder;
 
+/* The SAH counts a leaf's triangles in pairs: the traversal rules out
+ * four at a time (bsp_query.c), but a test that passes the filter costs
+ * a triangle each. Pairs gave the best of 1, 2, 3 and 4 over the three
+ * meshes of docs/bsp.md (fours: the bunny's bounce rays 10 % faster,
+ * the conference room's camera rays 25 % slower). */
+#ifndef LEAF_BLOCK
+#define LEAF_BLOCK 2u
+#endif
+static float blocks(uint32_t n)
+{
+    return (float)((n + LEAF_BLOCK - 1) / LEAF_BLOCK);
+}
+
 static float half_area(const float *lo, const float *hi)
 {
     float d0 = hi[0] - lo[0], d1 = hi[1] - lo[1], d2 = hi[2] - lo[2];
@@ -146,7 +159,7 @@ static int best_split(const bvh_builder *b, const item *v, uint32_t n,
             box_grow(lo, hi, blo[i - 1], bhi[i - 1]);
             if (c == 0 || rcnt[i] == 0)
                 continue;
-            float s = half_area(lo, hi) * (float)c + rarea[i] * (float)rcnt[i];
+            float s = half_area(lo, hi) * blocks(c) + rarea[i] * blocks(rcnt[i]);
             if (s < best) {
                 best = s;
                 best_axis = k;
@@ -286,7 +299,7 @@ static int best_spatial(const bvh_builder *b, const item *v, uint32_t n,
             box_grow(lo, hi, blo[j - 1], bhi[j - 1]);
             if (c == 0 || rcnt[j] == 0)
                 continue;
-            float sc = half_area(lo, hi) * (float)c + rarea[j] * (float)rcnt[j];
+            float sc = half_area(lo, hi) * blocks(c) + rarea[j] * blocks(rcnt[j]);
             if (sc < best) {
                 best = sc;
                 best_axis = k;
@@ -424,7 +437,7 @@ static void build_binary(bvh_builder *b, uint32_t id, item *v, uint32_t n,
         if (overlap > b->spatial_limit && b->refs + n / 4 + 1 <= b->cap)
             saxis = best_spatial(b, v, n, lo, hi, area, &plane, &scost);
         if (saxis >= 0 && scost < cost) {
-            if (n <= QMC__BVH_MAX_LEAF && scost >= b->ci * (float)n) {
+            if (n <= QMC__BVH_MAX_LEAF && scost >= b->ci * blocks(n)) {
                 make_leaf(b, nd, v, n);
                 return;
             }
@@ -442,7 +455,7 @@ static void build_binary(bvh_builder *b, uint32_t id, item *v, uint32_t n,
         if (w) {
             b->refs += nleft + nright - n;
         } else if (axis >= 0 && n <= QMC__BVH_MAX_LEAF &&
-                   cost >= b->ci * (float)n) {
+                   cost >= b->ci * blocks(n)) {
             make_leaf(b, nd, v, n); /* a leaf is cheaper */
             return;
         } else if (axis < 0) {
@@ -542,7 +555,7 @@ static uint32_t collapse(bvh_builder *b, uint32_t id, unsigned depth)
             b->leaves++;
             if (c->n > b->max_leaf)
                 b->max_leaf = c->n;
-            b->sah += b->ci * (double)c->n * half_area(c->lo, c->hi) *
+            b->sah += b->ci * (double)blocks(c->n) * half_area(c->lo, c->hi) *
                       b->inv_root_area;
         } else {
             nd->count[i] = 0;
@@ -648,7 +661,7 @@ qmc_status qmc__bvh_build(qmc_bsp *t, const qmc_bsp_options *o,
         if (nvalid) {
             b.leaves = 1;
             b.max_leaf = b.nodes[0].n;
-            b.sah = b.ci * (double)b.nodes[0].n;
+            b.sah = b.ci * (double)blocks(b.nodes[0].n);
         }
     }
     t->nbvh = nwide;
