@@ -410,63 +410,61 @@ halton_assemble_avx2(const qmc_seq *s, const uint64_t *restrict R,
  * divisions in double: with invB >= 1/B within 2^-52 relative, the
  * product is above i/B by less than (i/B) 2^-51 < 1/B (i < 2^51), and
  * never below it, so its floor is the quotient, without a correction
- * (every r_k, q_k an integer below 2^36). The table indices go through
- * the stack as the low words of 2^52 + index; the reads are put into
+ * (every r_k, q_k an integer below 2^40). The table indices are the
+ * low words of 2^52 + index (read through a union); the reads go into
  * the 32-bit lanes of a vector as they come, and R is summed in double
  * (exact integers below b^K <= 2^52). */
 static inline __attribute__((target("avx2,fma"), always_inline)) void
 halton_ra4_body(const qmc_seq *s, uint64_t i, unsigned g,
                 double *restrict y, int three)
 {
-    const __m256d nd = _mm256_set1_pd((double)(int64_t)i); /* < 2^36 */
+    const __m256d nd = _mm256_set1_pd((double)(int64_t)i); /* < 2^51 */
     const __m256d two52 = _mm256_set1_pd(0x1p52);
     const uint16_t *restrict tab = s->halton_rev;
     const qmc__halton_ra4 *restrict G = s->halton_ra4 + g;
     y += 4 * (size_t)g;
-    {
-        const __m256d B = _mm256_loadu_pd(G->B);
-        const __m256d inv = _mm256_loadu_pd(G->invB);
-        const __m256d off = _mm256_add_pd(_mm256_loadu_pd(G->off), two52);
-        __m256d q1 = _mm256_floor_pd(_mm256_mul_pd(nd, inv));
-        __m256d r0 = _mm256_fnmadd_pd(q1, B, nd), r1 = q1, q2 = q1;
-        if (three) {
-            q2 = _mm256_floor_pd(_mm256_mul_pd(q1, inv));
-            r1 = _mm256_fnmadd_pd(q2, B, q1);
-        }
-        union {
-            __m256d v[3];
-            uint32_t w[24];
-        } k;
-        k.v[0] = _mm256_add_pd(r0, off);
-        k.v[1] = _mm256_add_pd(r1, off);
-        if (three)
-            k.v[2] = _mm256_add_pd(q2, off);
-        __m128i v0 = _mm_cvtsi32_si128(tab[k.w[0]]);
-        __m128i v1 = _mm_cvtsi32_si128(tab[k.w[8]]);
-        v0 = _mm_insert_epi16(v0, tab[k.w[2]], 2);
-        v1 = _mm_insert_epi16(v1, tab[k.w[10]], 2);
-        v0 = _mm_insert_epi16(v0, tab[k.w[4]], 4);
-        v1 = _mm_insert_epi16(v1, tab[k.w[12]], 4);
-        v0 = _mm_insert_epi16(v0, tab[k.w[6]], 6);
-        v1 = _mm_insert_epi16(v1, tab[k.w[14]], 6);
-        __m256d a = _mm256_mul_pd(_mm256_cvtepi32_pd(v1),
-                                  _mm256_loadu_pd(G->w2));
-        a = _mm256_fmadd_pd(_mm256_cvtepi32_pd(v0), _mm256_loadu_pd(G->w1),
-                            a);
-        if (three) {
-            __m128i v2 = _mm_cvtsi32_si128(tab[k.w[16]]);
-            v2 = _mm_insert_epi16(v2, tab[k.w[18]], 2);
-            v2 = _mm_insert_epi16(v2, tab[k.w[20]], 4);
-            v2 = _mm_insert_epi16(v2, tab[k.w[22]], 6);
-            a = _mm256_fmadd_pd(_mm256_cvtepi32_pd(v2),
-                                _mm256_loadu_pd(G->w3), a);
-        }
-        /* as halton_assemble_avx2: RN(a / b^K) */
-        const __m256d ib = _mm256_loadu_pd(G->inv_bK);
-        __m256d q = _mm256_mul_pd(a, ib);
-        __m256d e = _mm256_fnmadd_pd(q, _mm256_loadu_pd(G->bK), a);
-        _mm256_storeu_pd(y, _mm256_fmadd_pd(e, ib, q));
+    const __m256d B = _mm256_loadu_pd(G->B);
+    const __m256d inv = _mm256_loadu_pd(G->invB);
+    const __m256d off = _mm256_add_pd(_mm256_loadu_pd(G->off), two52);
+    __m256d q1 = _mm256_floor_pd(_mm256_mul_pd(nd, inv));
+    __m256d r0 = _mm256_fnmadd_pd(q1, B, nd), r1 = q1, q2 = q1;
+    if (three) {
+        q2 = _mm256_floor_pd(_mm256_mul_pd(q1, inv));
+        r1 = _mm256_fnmadd_pd(q2, B, q1);
     }
+    union {
+        __m256d v[3];
+        uint32_t w[24];
+    } k;
+    k.v[0] = _mm256_add_pd(r0, off);
+    k.v[1] = _mm256_add_pd(r1, off);
+    if (three)
+        k.v[2] = _mm256_add_pd(q2, off);
+    __m128i v0 = _mm_cvtsi32_si128(tab[k.w[0]]);
+    __m128i v1 = _mm_cvtsi32_si128(tab[k.w[8]]);
+    v0 = _mm_insert_epi16(v0, tab[k.w[2]], 2);
+    v1 = _mm_insert_epi16(v1, tab[k.w[10]], 2);
+    v0 = _mm_insert_epi16(v0, tab[k.w[4]], 4);
+    v1 = _mm_insert_epi16(v1, tab[k.w[12]], 4);
+    v0 = _mm_insert_epi16(v0, tab[k.w[6]], 6);
+    v1 = _mm_insert_epi16(v1, tab[k.w[14]], 6);
+    __m256d a = _mm256_mul_pd(_mm256_cvtepi32_pd(v1),
+                              _mm256_loadu_pd(G->w2));
+    a = _mm256_fmadd_pd(_mm256_cvtepi32_pd(v0), _mm256_loadu_pd(G->w1),
+                        a);
+    if (three) {
+        __m128i v2 = _mm_cvtsi32_si128(tab[k.w[16]]);
+        v2 = _mm_insert_epi16(v2, tab[k.w[18]], 2);
+        v2 = _mm_insert_epi16(v2, tab[k.w[20]], 4);
+        v2 = _mm_insert_epi16(v2, tab[k.w[22]], 6);
+        a = _mm256_fmadd_pd(_mm256_cvtepi32_pd(v2),
+                            _mm256_loadu_pd(G->w3), a);
+    }
+    /* as halton_assemble_avx2: RN(a / b^K) */
+    const __m256d ib = _mm256_loadu_pd(G->inv_bK);
+    __m256d q = _mm256_mul_pd(a, ib);
+    __m256d e = _mm256_fnmadd_pd(q, _mm256_loadu_pd(G->bK), a);
+    _mm256_storeu_pd(y, _mm256_fmadd_pd(e, ib, q));
 }
 
 __attribute__((target("avx2,fma"))) static unsigned
