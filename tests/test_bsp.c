@@ -1599,6 +1599,16 @@ static void bad_arguments(void **state)
     o.allocator = &half;
     assert_int_equal(qmc_bsp_create(&t, v, 3, ix, 1, &o), QMC_ERR_INVALID_ARG);
     assert_int_equal(ta.live, 0);
+    /* an unknown structure */
+    const int structures[] = {-1, 2, 1000};
+    for (int i = 0; i < 3; i++) {
+        test_options(&o);
+        o.structure = structures[i];
+        t = (qmc_bsp *)0x1;
+        assert_int_equal(qmc_bsp_create(&t, v, 3, ix, 1, &o),
+                         QMC_ERR_INVALID_ARG);
+        assert_null(t);
+    }
 
     /* stats and hit point */
     assert_int_equal(qmc_bsp_create(&t, v, 3, ix, 1, structure_options()), QMC_OK);

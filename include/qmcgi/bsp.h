@@ -55,28 +55,30 @@ typedef struct qmc_hit {
     uint32_t prim;
 } qmc_hit;
 
-/* Build options. Fill with qmc_bsp_options_default() and change what you
- * need; struct_size lets the struct grow without breaking the ABI. */
 /* The two structures a tree can be built as. Both answer every query
  * the same way (the same closest triangle, t, u, v and normal, the same
  * any-hit answer); they differ in speed and memory:
  *
  * QMC_BSP_KDTREE: the SAH kd-tree described below (Wald & Havran 2006),
- *   with perfect splits. Compact nodes; fastest on rays that start
- *   outside the model (camera rays).
+ *   with perfect splits: 8-byte nodes, a triangle referenced in every
+ *   leaf it crosses. The default.
  * QMC_BSP_BVH8: an eight-wide bounding volume hierarchy built with the
- *   binned SAH, whose nodes test a ray against eight boxes at once
- *   (AVX2 where the processor has it). Each triangle is stored once;
- *   faster on incoherent rays from surfaces (bounces, shadow rays) on
- *   large meshes. Of the options below it uses cost_traversal,
- *   cost_intersect, leaf_size (at most 8: nodes of up to this many
- *   triangles become leaves without a split), copy_vertices and
- *   allocator; the others are kd-tree options. */
+ *   binned SAH and spatial splits, whose nodes test a ray against eight
+ *   boxes at once (AVX2 where the processor has it). A triangle has at
+ *   most 1.25 references on average. About twice as fast as the kd-tree
+ *   on incoherent rays from surfaces (bounces, shadow rays) of large
+ *   meshes, and faster on their camera rays too; the kd-tree wins on
+ *   tiny scenes (docs/bsp.md). Of the options below it uses
+ *   cost_traversal, cost_intersect, leaf_size (at most 8: nodes of up to
+ *   this many triangles become leaves without a split), copy_vertices
+ *   and allocator; the others are kd-tree options. */
 typedef enum qmc_bsp_structure {
     QMC_BSP_KDTREE = 0,
     QMC_BSP_BVH8 = 1
 } qmc_bsp_structure;
 
+/* Build options. Fill with qmc_bsp_options_default() and change what you
+ * need; struct_size lets the struct grow without breaking the ABI. */
 typedef struct qmc_bsp_options {
     size_t struct_size;
     /* SAH cost of one traversal step and of one ray/triangle test
@@ -114,8 +116,8 @@ typedef struct qmc_bsp_options {
     int copy_vertices;
     /* Memory hooks for everything the tree allocates (NULL = malloc). */
     const qmc_allocator *allocator;
-    /* Which structure to build (default QMC_BSP_KDTREE). See
-     * qmc_bsp_structure. */
+    /* Which structure to build: a qmc_bsp_structure (default
+     * QMC_BSP_KDTREE). */
     int structure;
 } qmc_bsp_options;
 
@@ -138,7 +140,8 @@ QMC_API void qmc_bsp_options_default(qmc_bsp_options *opt);
  *
  * Errors: QMC_ERR_INVALID_ARG (out NULL; xyz or tri NULL with ntris > 0;
  * an index >= nverts; bad options, including an allocator with only one
- * hook); QMC_ERR_RANGE (ntris or nverts >= 2^32 - 1, or the tree would be
+ * hook and a structure other than QMC_BSP_KDTREE or QMC_BSP_BVH8);
+ * QMC_ERR_RANGE (ntris or nverts >= 2^32 - 1, or the tree would be
  * larger than its 32-bit node and reference indices allow);
  * QMC_ERR_OUT_OF_MEMORY. On failure *out = NULL and nothing is leaked.
  *
