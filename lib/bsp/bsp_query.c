@@ -176,6 +176,27 @@ static inline int tri_test(const rayx *x, const float *a, const float *b,
     return 1;
 }
 
+/* One triangle of a leaf against x in [tnear, *best_t]: on a hit, 1,
+ * and the hit becomes the best one if it is nearer, or as near and of a
+ * smaller triangle index (so the answer does not depend on the order
+ * the leaves are visited in). */
+static inline int leaf_hit(const rayx *x, const qmc__bsp_tri *r, float tnear,
+                           float *best_t, float *best_u, float *best_v,
+                           uint32_t *best, const float **best_tri)
+{
+    float tt, uu, vv;
+    if (!tri_test(x, r->v, r->v + 3, r->v + 6, tnear, *best_t, &tt, &uu, &vv))
+        return 0;
+    if (tt < *best_t || r->prim < *best) {
+        *best_t = tt;
+        *best_u = uu;
+        *best_v = vv;
+        *best = r->prim;
+        *best_tri = r->v;
+    }
+    return 1;
+}
+
 /* Which of the occluder list's triangles to try with tri_test: the
  * first QMC__BSP_BIG_SCALAR here; with AVX2, all of them but those whose
  * three float edge functions, computed exactly as in tri_test (no fused
@@ -286,22 +307,11 @@ static inline uint32_t traverse(const qmc_bsp *t, const rayx *x, float tnear,
         }
         const uint32_t n = nd.word >> 2;
         const qmc__bsp_tri *leaf = tris + nd.u.first;
-        for (uint32_t i = 0; i < n; i++) {
-            const float *v = leaf[i].v;
-            const uint32_t q = leaf[i].prim;
-            float tt, uu, vv;
-            if (tri_test(x, v, v + 3, v + 6, tnear, best_t, &tt, &uu, &vv)) {
-                if (any)
-                    return q;
-                if (tt < best_t || q < best) {
-                    best_t = tt;
-                    best_u = uu;
-                    best_v = vv;
-                    best = q;
-                    *out_tri = v;
-                }
-            }
-        }
+        for (uint32_t i = 0; i < n; i++)
+            if (leaf_hit(x, &leaf[i], tnear, &best_t, &best_u, &best_v, &best,
+                         out_tri) &&
+                any)
+                return leaf[i].prim;
         /* pop the next cell; cells beyond the best hit are done */
         if (sp == 0)
             break;
@@ -526,21 +536,10 @@ bvh_traverse(const qmc_bsp *t, const rayx *x, float tnear, float tfar,
 #endif
             for (; cand; cand &= cand - 1) {
                 const uint32_t i = (uint32_t)__builtin_ctz(cand);
-                const float *v = leaf[i].v;
-                const uint32_t q = leaf[i].prim;
-                float tt, uu, vv;
-                if (tri_test(x, v, v + 3, v + 6, tnear, best_t, &tt, &uu,
-                             &vv)) {
-                    if (any)
-                        return q;
-                    if (tt < best_t || q < best) {
-                        best_t = tt;
-                        best_u = uu;
-                        best_v = vv;
-                        best = q;
-                        *out_tri = v;
-                    }
-                }
+                if (leaf_hit(x, &leaf[i], tnear, &best_t, &best_u, &best_v,
+                             &best, out_tri) &&
+                    any)
+                    return leaf[i].prim;
             }
         }
         /* the next entry that begins before the best hit */

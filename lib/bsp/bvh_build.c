@@ -113,6 +113,54 @@ static int bin_of(float c, float lo, float scale)
     return b < 0 ? 0 : (b >= BINS ? BINS - 1 : b);
 }
 
+/* The SAH sweep over nb bins (nb <= BINS) of one axis: a plane between
+ * bins i-1 and i has left[0..i-1] items on its left and right[i..nb-1]
+ * on its right, in the bins' boxes. Where its cost (areas times leaf
+ * blocks) beats *best, sets *best, *at = i and *overlap, the half-area
+ * of the two sides' common box (0 if none). Returns 1 if it did. */
+static int sweep(const uint32_t *left, const uint32_t *right,
+                 float (*blo)[3], float (*bhi)[3], int nb, float *best,
+                 int *at, float *overlap)
+{
+    float rarea[BINS], rlo[BINS][3], rhi[BINS][3];
+    uint32_t rcnt[BINS];
+    float lo[3], hi[3];
+    box_empty(lo, hi);
+    uint32_t c = 0;
+    for (int i = nb - 1; i > 0; i--) {
+        c += right[i];
+        box_grow(lo, hi, blo[i], bhi[i]);
+        rcnt[i] = c;
+        rarea[i] = c ? half_area(lo, hi) : 0.0f;
+        memcpy(rlo[i], lo, sizeof lo);
+        memcpy(rhi[i], hi, sizeof hi);
+    }
+    box_empty(lo, hi);
+    c = 0;
+    int found = 0;
+    for (int i = 1; i < nb; i++) {
+        c += left[i - 1];
+        box_grow(lo, hi, blo[i - 1], bhi[i - 1]);
+        if (c == 0 || rcnt[i] == 0)
+            continue;
+        float sc = half_area(lo, hi) * blocks(c) + rarea[i] * blocks(rcnt[i]);
+        if (!(sc < *best))
+            continue;
+        *best = sc;
+        *at = i;
+        found = 1;
+        float olo[3], ohi[3];
+        int empty = 0;
+        for (int j = 0; j < 3; j++) {
+            olo[j] = lo[j] > rlo[i][j] ? lo[j] : rlo[i][j];
+            ohi[j] = hi[j] < rhi[i][j] ? hi[j] : rhi[i][j];
+            empty |= !(olo[j] <= ohi[j]);
+        }
+        *overlap = empty ? 0.0f : half_area(olo, ohi);
+    }
+    return found;
+}
+
 /* The best binned SAH split of items[first .. first+n-1]: its axis and
  * bin (items of bins below go left), or axis -1 when no split beats a
  * leaf; *cost the split's cost in units of the node's area. */
@@ -138,43 +186,8 @@ static int best_split(const bvh_builder *b, const item *v, uint32_t n,
             cnt[j]++;
             box_grow(blo[j], bhi[j], it->lo, it->hi);
         }
-        /* areas and counts of the right sides, then sweep from the left */
-        float rarea[BINS], rlo[BINS][3], rhi[BINS][3];
-        uint32_t rcnt[BINS];
-        float lo[3], hi[3];
-        box_empty(lo, hi);
-        uint32_t c = 0;
-        for (int i = BINS - 1; i > 0; i--) {
-            c += cnt[i];
-            box_grow(lo, hi, blo[i], bhi[i]);
-            rcnt[i] = c;
-            rarea[i] = c ? half_area(lo, hi) : 0.0f;
-            memcpy(rlo[i], lo, sizeof lo);
-            memcpy(rhi[i], hi, sizeof hi);
-        }
-        box_empty(lo, hi);
-        c = 0;
-        for (int i = 1; i < BINS; i++) {
-            c += cnt[i - 1];
-            box_grow(lo, hi, blo[i - 1], bhi[i - 1]);
-            if (c == 0 || rcnt[i] == 0)
-                continue;
-            float s = half_area(lo, hi) * blocks(c) + rarea[i] * blocks(rcnt[i]);
-            if (s < best) {
-                best = s;
-                best_axis = k;
-                *bin = i;
-                /* the two children's common box */
-                float olo[3], ohi[3];
-                int empty = 0;
-                for (int j = 0; j < 3; j++) {
-                    olo[j] = lo[j] > rlo[i][j] ? lo[j] : rlo[i][j];
-                    ohi[j] = hi[j] < rhi[i][j] ? hi[j] : rhi[i][j];
-                    empty |= !(olo[j] <= ohi[j]);
-                }
-                *overlap = empty ? 0.0f : half_area(olo, ohi);
-            }
-        }
+        if (sweep(cnt, cnt, blo, bhi, BINS, &best, bin, overlap))
+            best_axis = k;
     }
     *cost = node_area > 0.0f ? b->ct + b->ci * best / node_area : INFINITY;
     return best_axis;
@@ -229,6 +242,14 @@ static void partition_median(item *items, uint32_t first, uint32_t n, int k)
     }
 }
 
+/* The vertices of triangle prim in double, for clipping. */
+static void tri_double(const bvh_builder *b, uint32_t prim, double tv[3][3])
+{
+    for (int j = 0; j < 3; j++)
+        for (int c = 0; c < 3; c++)
+            tv[j][c] = b->xyz[3 * (size_t)b->tri[3 * (size_t)prim + j] + c];
+}
+
 /* The best spatial split of v[0 .. n-1] (Stich, Friedrich & Dietrich
  * 2009, "Spatial splits in bounding volume hierarchies"): planes at SBINS
  * equal steps across the node's box; each item is clipped to the slabs it
@@ -268,9 +289,7 @@ static int best_spatial(const bvh_builder *b, const item *v, uint32_t n,
                 continue;
             }
             double tv[3][3];
-            for (int j = 0; j < 3; j++)
-                for (int c = 0; c < 3; c++)
-                    tv[j][c] = b->xyz[3 * (size_t)b->tri[3 * (size_t)it->prim + j] + c];
+            tri_double(b, it->prim, tv);
             for (int j = ba; j <= bb; j++) {
                 float box[6], part[6];
                 memcpy(box, it->lo, sizeof it->lo);
@@ -281,30 +300,11 @@ static int best_spatial(const bvh_builder *b, const item *v, uint32_t n,
                     box_grow(blo[j], bhi[j], part, part + 3);
             }
         }
-        float rarea[SBINS];
-        uint32_t rcnt[SBINS];
-        float lo[3], hi[3];
-        box_empty(lo, hi);
-        uint32_t c = 0;
-        for (int j = SBINS - 1; j > 0; j--) {
-            c += leave[j];
-            box_grow(lo, hi, blo[j], bhi[j]);
-            rcnt[j] = c;
-            rarea[j] = c ? half_area(lo, hi) : 0.0f;
-        }
-        box_empty(lo, hi);
-        c = 0;
-        for (int j = 1; j < SBINS; j++) {
-            c += enter[j - 1];
-            box_grow(lo, hi, blo[j - 1], bhi[j - 1]);
-            if (c == 0 || rcnt[j] == 0)
-                continue;
-            float sc = half_area(lo, hi) * blocks(c) + rarea[j] * blocks(rcnt[j]);
-            if (sc < best) {
-                best = sc;
-                best_axis = k;
-                *plane = pos[j];
-            }
+        int at;
+        float overlap;
+        if (sweep(enter, leave, blo, bhi, SBINS, &best, &at, &overlap)) {
+            best_axis = k;
+            *plane = pos[at];
         }
     }
     *cost = node_area > 0.0f ? b->ct + b->ci * best / node_area : INFINITY;
@@ -333,9 +333,7 @@ static item *split_spatial(bvh_builder *b, const item *v, uint32_t n, int k,
         int right = it->hi[k] > p;
         if (left && right) {
             double tv[3][3];
-            for (int j = 0; j < 3; j++)
-                for (int c = 0; c < 3; c++)
-                    tv[j][c] = b->xyz[3 * (size_t)b->tri[3 * (size_t)it->prim + j] + c];
+            tri_double(b, it->prim, tv);
             float box[6], part[6];
             memcpy(box, it->lo, sizeof it->lo);
             memcpy(box + 3, it->hi, sizeof it->hi);
