@@ -987,6 +987,69 @@ static void halton_random_access_at_table_limits(void **state)
     }
 }
 
+/* Quotients next to a rounding midpoint. A coordinate is RN(R / b^K)
+ * (R < B = b^K, the largest power of b not above 2^52), which the AVX2
+ * loops form as q = R y, y = RN(1/B), corrected by fma(fma(-q, B, R),
+ * y, q) instead of a division. For odd B, R / B lies at least
+ * |N| ulp / (2B) from the nearest midpoint between two doubles, N the
+ * odd integer R 2^(53-e) - (2m+1) B (R / B in [2^e, 2^(e+1))): the R
+ * with N = +-1, +-3, found from R = N 2^-(53-e) mod B by halving mod B,
+ * are the quotients that a one-ulp error, a slightly wrong reciprocal or
+ * a missing correction get wrong. For every base of a 1024-dimensional
+ * Halton handle, the index whose mirrored digits are such an R, stepped
+ * onto by the cursor and read by random access, CPU and portable loops,
+ * against the division R / B. */
+static void halton_quotients_next_to_midpoints(void **state)
+{
+    (void)state;
+    enum { D = 1024 };
+    qmc_seq *h[2];
+    make_cpu_and_portable(QMC_SEQ_HALTON, D, QMC_SCRAMBLE_NONE, 0, 0, &h[0],
+                          &h[1]);
+    double *x = malloc(D * sizeof *x), *z = malloc(D * sizeof *z);
+    size_t cases = 0;
+    for (unsigned j = 1; j < D; j++) { /* base 2: B = 2^52, exact */
+        const uint64_t b = nth_prime(j);
+        uint64_t B = 1;
+        unsigned K = 0;
+        while (B <= (UINT64_C(1) << 52) / b) {
+            B *= b;
+            K++;
+        }
+        const long Ns[] = {1, -1, 3, -3};
+        for (int e = -52; e <= -1; e++) {
+            for (size_t t = 0; t < sizeof Ns / sizeof Ns[0]; t++) {
+                uint64_t R = Ns[t] > 0 ? (uint64_t)Ns[t] : B - (uint64_t)-Ns[t];
+                for (int k = 0; k < 53 - e; k++) /* R / 2 mod B */
+                    R = R % 2 ? (R + B) / 2 : R / 2;
+                if ((double)R < ldexp((double)B, e) ||
+                    (double)R >= ldexp((double)B, e + 1))
+                    continue;
+                uint64_t i = 0, r = R; /* the index: R's K digits mirrored */
+                for (unsigned k = 0; k < K; k++, r /= b)
+                    i = i * b + r % b;
+                const double want = (double)R / (double)B;
+                for (int p = 0; p < 2; p++) {
+                    assert_int_equal(qmc_seq_seek(h[p], i ? i - 1 : 0), QMC_OK);
+                    if (i)
+                        assert_int_equal(qmc_seq_next(h[p], x), QMC_OK);
+                    assert_int_equal(qmc_seq_next(h[p], x), QMC_OK);
+                    assert_true(x[j] == want);
+                    assert_int_equal(qmc_seq_point(h[p], i, z), QMC_OK);
+                    assert_memory_equal(x, z, D * sizeof *x);
+                    assert_true(qmc_radical_inverse((unsigned)b, i) == want);
+                }
+                cases++;
+            }
+        }
+    }
+    assert_true(cases > 2 * (D - 1)); /* about four a base */
+    free(x);
+    free(z);
+    qmc_seq_destroy(h[0]);
+    qmc_seq_destroy(h[1]);
+}
+
 /* qmc_seq_next_n gives what as many qmc_seq_next calls give, in blocks
  * of any size, up to and including the last point; a block that does not
  * fit is refused whole. */
@@ -1503,6 +1566,7 @@ int main(void)
         cmocka_unit_test(sobol_cursor_forms_meet_at_2_32),
         cmocka_unit_test(halton_random_access_at_chunk_edges),
         cmocka_unit_test(halton_random_access_at_table_limits),
+        cmocka_unit_test(halton_quotients_next_to_midpoints),
         cmocka_unit_test(next_n_equals_next),
         cmocka_unit_test(point_range_is_a_slice_of_the_point),
         cmocka_unit_test(cursor_exhausts_cleanly),

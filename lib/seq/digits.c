@@ -712,9 +712,17 @@ halton_base2_far(const qmc_seq *s, halton_cursor *v, uint64_t i)
 
 /* The unscrambled step of coordinate j: write it to y[j], step it, and
  * carry past digit 2 when needed. The value RN(a/b^K) is one division,
- * or, with a fused multiply-add, the product by the rounded reciprocal
- * y = RN(1/b^K) and Markstein's correction q + (a - b^K q) y: the same
- * correctly rounded quotient, as q is within one ulp (Markstein 1990). */
+ * or, with a fused multiply-add, the product q = RN(a y) by the rounded
+ * reciprocal y = RN(1/B), B = b^K, and Markstein's correction
+ * RN(q + (a - B q) y): the same correctly rounded quotient. q is not
+ * always within one ulp of a/B (Markstein's hypothesis), but within
+ * (2^53 |By - 1| + 1/2) ulp; the remainder is then exact, and the
+ * corrected value is within |a/B - q| |By - 1| of a/B, while a/B (B odd)
+ * lies at least ulp / (2B) from any midpoint. That settles every B = b^K
+ * of the first 1024 primes but 401, 1327, 8053 and 8093, where only
+ * quotients one unit of ulp / (2B) from a midpoint could round wrongly;
+ * all of those were checked in exact arithmetic (test_seq checks such
+ * quotients for every base). */
 static inline __attribute__((always_inline)) void
 halton_coord_scalar(const qmc_seq *s, halton_cursor *v, unsigned j,
                     double *restrict y, int use_fma)
