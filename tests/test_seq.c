@@ -698,8 +698,8 @@ static void simd_and_portable_steps_agree(void **state)
  * where carries pile up: past digit 1 and 2 in base 3 and 5, into the
  * high digits (3^20, 5^13), at 2^32, past b^K into the tail digits (3^32,
  * 5^22), at 2^52 (base 2 leaves its bit
- * reversal, other bases get tails) and, for Sobol', where the two-slot
- * cursor runs out at 2^64 - 1. */
+ * reversal, other bases get tails) and, for Sobol', at the cursor's end,
+ * 2^64 - 1. */
 static void simd_and_portable_agree_in_every_dimension_count(void **state)
 {
     (void)state;
@@ -773,6 +773,40 @@ static void simd_and_portable_agree_in_every_dimension_count(void **state)
  * points that span it; and the high part of the cursor changing by a
  * direction number past bit 32 (at 2^33 and 2^40). CPU loops and portable
  * loops, dimension counts around the vectors of 4 and 8. */
+/* Halton with dims a multiple of 4 steps in a fast loop below the
+ * smallest b^K - 1 and in the general one from there: stepping and
+ * seeking across that index give the points of random access, on the
+ * CPU's handle and the portable one, scrambled too. */
+static void halton_cursor_leaves_its_fast_step(void **state)
+{
+    (void)state;
+    const unsigned dims[] = {4, 8, 16, 40};
+    double x[40], z[40];
+    for (int scr = 0; scr <= 1; scr++)
+        for (size_t di = 0; di < sizeof dims / sizeof dims[0]; di++) {
+            const unsigned d = dims[di];
+            qmc_seq *h[2];
+            make_cpu_and_portable(QMC_SEQ_HALTON, d, (qmc_scramble)scr, 7, 0,
+                                  &h[0], &h[1]);
+            const uint64_t L = h[0]->halton_fast_limit;
+            assert_true(L > 1000 && L == h[0]->halton_min_bK - 1);
+            for (int p = 0; p < 2; p++) {
+                qmc_seq *s = h[p];
+                const uint64_t starts[] = {L - 40, L - 1, L, L + 1};
+                for (size_t t = 0; t < 4; t++) {
+                    assert_int_equal(qmc_seq_seek(s, starts[t]), QMC_OK);
+                    for (uint64_t i = starts[t]; i < starts[t] + 80; i++) {
+                        assert_int_equal(qmc_seq_next(s, x), QMC_OK);
+                        assert_int_equal(qmc_seq_point(s, i, z), QMC_OK);
+                        assert_memory_equal(x, z, d * sizeof *x);
+                    }
+                }
+            }
+            qmc_seq_destroy(h[0]);
+            qmc_seq_destroy(h[1]);
+        }
+}
+
 static void sobol_cursor_forms_meet_at_2_32(void **state)
 {
     (void)state;
@@ -1564,6 +1598,7 @@ int main(void)
         cmocka_unit_test(simd_and_portable_agree_in_every_dimension_count),
         cmocka_unit_test(halton_long_run_simd_equals_portable),
         cmocka_unit_test(sobol_cursor_forms_meet_at_2_32),
+        cmocka_unit_test(halton_cursor_leaves_its_fast_step),
         cmocka_unit_test(halton_random_access_at_chunk_edges),
         cmocka_unit_test(halton_random_access_at_table_limits),
         cmocka_unit_test(halton_quotients_next_to_midpoints),

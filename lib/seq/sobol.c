@@ -492,7 +492,7 @@ static void direction_numbers(unsigned dim, const uint32_t *m, uint64_t *v)
 
 void qmc__sobol_use_portable(qmc_seq *s)
 {
-    s->next = NULL;
+    s->next = qmc__seq_next_general;
     if (s->steps)
         s->steps = sobol_steps_generic;
 }
