@@ -444,6 +444,8 @@ static const qmc_bsp_options *structure_options(void)
 static qmc_bsp *build(const scene *s, const qmc_bsp_options *o)
 {
     qmc_bsp *t = NULL;
+    if (!o) /* the structure under test, with its defaults */
+        o = structure_options();
     assert_int_equal(
         qmc_bsp_create(&t, s->xyz, s->nverts, s->tri, s->ntris, o), QMC_OK);
     assert_non_null(t);
@@ -1340,12 +1342,13 @@ static void room_with_big_occluders(void **state)
     check_scene(&s, NULL, 72, env_count("QMC_BSP_RAYS", QMC_RAYS(100000)),
                 0.9);
     /* with the list as built (AVX2 filter where the machine has it),
-     * with the portable path, and without the list */
+     * with the portable paths (the list's filter, and the BVH's node
+     * and leaf tests), and without the list */
     t = build(&s, structure_options());
     const uint32_t nbig = t->nbig;
     for (int mode = 0; mode < 3; mode++) {
         if (mode > 0)
-            t->big_avx2 = 0;
+            t->avx2 = 0;
         t->nbig = mode == 2 ? 0 : nbig;
         room_rays(t, &s, inner.ntris, 73 + 2 * (uint64_t)mode);
     }

@@ -906,8 +906,7 @@ finish:
                 t->bigsoa[r][i] = g->v[r];
         }
 #if QMC__BSP_X86
-        t->big_avx2 = __builtin_cpu_supports("avx2") != 0;
-        t->bvh_avx2 = t->big_avx2;
+        t->avx2 = __builtin_cpu_supports("avx2") != 0;
 #endif
     }
     qmc_bsp_stats *sp = &t->stats;

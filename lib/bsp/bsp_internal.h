@@ -72,7 +72,6 @@ struct qmc_bsp {
     qmc__bvh_node *bvh;   /* the BVH (nbvh nodes, root 0), or NULL   */
     size_t nbvh;
     void *bvh_mem;        /* the block bvh is aligned in             */
-    int bvh_avx2;         /* its node test may use AVX2              */
     qmc__bsp_tri *tris;
     /* Triangle data for qmc_bsp_hit_point: either a private copy (9
      * floats per triangle) or the caller's arrays. */
@@ -90,7 +89,7 @@ struct qmc_bsp {
      * too. Without AVX2 only the first QMC__BSP_BIG_SCALAR are tried. */
     qmc__bsp_tri big[QMC__BSP_BIG];
     uint32_t nbig;
-    int big_avx2; /* the AVX2 filter below may be used */
+    int avx2; /* AVX2 may be used: the filter below, the BVH's tests */
     /* the same vertices laid out by coordinate (row 3 j + k: coordinate
      * k of vertex j), lanes past nbig zero, for a filter that rules out
      * eight of them at once */

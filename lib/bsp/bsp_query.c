@@ -595,7 +595,7 @@ static inline uint32_t traverse_any_kind(const qmc_bsp *t, const rayx *x,
         return traverse(t, x, tnear, tfar, t0, t1, any, out_t, out_u, out_v,
                         out_tri);
 #if QMC__BSP_X86
-    if (t->bvh_avx2)
+    if (t->avx2)
         return bvh_traverse_avx2(t, x, tnear, tfar, any, out_t, out_u, out_v,
                                  out_tri);
 #endif
@@ -637,7 +637,7 @@ static int occluder_list_hit(const qmc_bsp *t, const rayx *x, float tnear,
         return 0;
     uint64_t m;
 #if QMC__BSP_X86
-    m = t->big_avx2 ? big_candidates_avx2(t, x) : big_candidates(t, x);
+    m = t->avx2 ? big_candidates_avx2(t, x) : big_candidates(t, x);
 #else
     m = big_candidates(t, x);
 #endif

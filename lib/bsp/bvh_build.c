@@ -5,8 +5,9 @@
  * of the triangles' boxes in 32 bins on each axis, as in Wald 2007, "On
  * fast construction of SAH-based bounding volume hierarchies"), then
  * collapsed into nodes of up to eight children by opening, again and
- * again, the child of largest area. A node holds its children's boxes,
- * so one ray tests all eight at once.
+ * again, the child of largest area. Where the best object split leaves
+ * two overlapping children, a spatial split is tried too (best_spatial).
+ * A node holds its children's boxes, so one ray tests all eight at once.
  *
  * SPDX-License-Identifier: MIT
  */
@@ -29,14 +30,15 @@
  * of their longest axis, so the depth stays below 2 x this. */
 #define SAH_DEPTH 40
 
-/* a valid triangle during the build: its box and its index */
+/* a valid triangle, or a part of one cut by a spatial split, during the
+ * build: its box and its index */
 typedef struct item {
     float lo[3], hi[3];
     uint32_t prim;
 } item;
 
-/* a node of the binary tree: leaf (n > 0: items first .. first+n-1)
- * or inner (n = 0: children left, right) */
+/* a node of the binary tree: leaf (n > 0: the builder's out[first ..
+ * first+n-1]) or inner (n = 0: children left, right) */
 typedef struct bnode {
     float lo[3], hi[3];
     uint32_t first, n;
@@ -54,7 +56,8 @@ typedef struct bvh_builder {
     size_t cap;      /* most items: out's size */
     bnode *nodes;
     size_t nnodes;
-    float spatial_limit; /* nodes of less half-area try no spatial split */
+    float spatial_limit; /* least overlap of an object split's children
+                          * (half-area) that tries a spatial split */
     qmc_status status;
     float ct, ci;
     unsigned leaf_size;
