@@ -208,18 +208,15 @@ double qmc_radical_inverse(unsigned base, uint64_t i)
  * The cursor keeps, per coordinate, the digits of the index, the integer
  * R and the tail t of the assembly formula, so that a step costs one digit
  * increment (rarely a carry) and one division. Scrambled, digits[] holds
- * every digit. Unscrambled, the three lowest digits live elsewhere, so
+ * every digit. Unscrambled, the three lowest digits are read off R, so
  * that the common step, carries of digits 0 and 1 included, is one
- * branch-free pass over plain arrays: digit 0 is read off R (it is b-1
- * when R >= (b-1) b^(K-1)), digits 1 and 2 are the countdowns
- * cnt1 = b-1-d_1 and cnt2 = b-1-d_2; only digits 3.. are in digits[]
- * (see halton_coord_step).
+ * branch-free pass over plain arrays: digits 0 .. k are all b-1 exactly
+ * when R >= b^K - w_k (w_k = b^(K-1-k), the weight of digit k in R);
+ * only digits 3.. are kept in digits[] (see halton_coord_step).
  */
-typedef struct halton_lanes { /* coordinates 4g .. 4g+3, 128 bytes */
+typedef struct halton_lanes { /* coordinates 4g .. 4g+3, 64 bytes */
     uint64_t R[4];
-    int64_t cnt1[4]; /* unscrambled: b-1 - digit 1                    */
     double t[4];
-    int64_t cnt2[4]; /* unscrambled: b-1 - digit 2                    */
 } halton_lanes;
 
 typedef struct halton_cursor {
@@ -227,10 +224,8 @@ typedef struct halton_cursor {
     uint32_t *digits; /* QMC__MAX_DIGITS per coordinate */
 } halton_cursor;
 
-/* R, cnt1, cnt2 and t of coordinate j, and a constant of its step */
+/* R and t of coordinate j, and a constant of its step */
 #define HR(v, j) ((v)->L[(j) >> 2].R[(j) & 3])
-#define HC(v, j) ((v)->L[(j) >> 2].cnt1[(j) & 3])
-#define HC2(v, j) ((v)->L[(j) >> 2].cnt2[(j) & 3])
 #define HT(v, j) ((v)->L[(j) >> 2].t[(j) & 3])
 #define HG(s, j, field) ((s)->halton_grp[(j) >> 2].field[(j) & 3])
 
@@ -584,8 +579,6 @@ static void halton_seek_coord(const qmc_seq *s, halton_cursor *v, unsigned j,
     HR(v, j) = R;
     HT(v, j) = i < dd->bK_int ? dd->tail0
                              : qmc__digits_tail(dd, s->scramble, digits);
-    HC(v, j) = (int64_t)(dd->base - 1) - (int64_t)digits[1];
-    HC2(v, j) = (int64_t)(dd->base - 1) - (int64_t)digits[2];
 }
 
 static void halton_cursor_seek(const qmc_seq *s, void *c, uint64_t i)
@@ -648,34 +641,23 @@ static void halton_carry_high(const qmc_seq *s, halton_cursor *v, unsigned j)
 
 /* The unscrambled step of coordinate j, without a branch, in the form
  * the vector loop takes four at a time (w_k = b^(K-1-k)):
- *     m0 = digit 0 wraps (R > (b-1) w_0 - 1):
- *          R += w_1 - (b-1) w_0, cnt1 -= 1          (else R += w_0)
- *     m1 = digit 1 wraps too (cnt1 < 0):
- *          R += w_2 - b w_1, cnt1 = b-1, cnt2 -= 1
- *     m2 = digit 2 wraps too (cnt2 < 0):
- *          R += w_3 - b w_2, cnt2 = b-1
+ *     m0 = digit 0 wraps (R >= b^K - w_0):
+ *          R += w_1 - (b-1) w_0                     (else R += w_0)
+ *     m1 = digit 1 wraps too (R >= b^K - w_1):  R += w_2 - b w_1
+ *     m2 = digit 2 wraps too (R >= b^K - w_2):  R += w_3 - b w_2
  * Returns m2, which happens in 1/b^3 of the steps; then
  * halton_carry_high goes on with digit 3 (R counts it as incremented).
  * K >= 4 for every prime base up to the 1024th (8161^4 < 2^52), so
  * w_0 .. w_3 exist. Coordinate 0 (base 2) has all constants 0 and its
- * wrap test never fires: halton_base2_flip steps it. */
+ * wrap tests never fire: halton_base2_flip steps it. */
 static inline __attribute__((always_inline)) int
 halton_coord_step(const qmc_seq *s, halton_cursor *v, unsigned j)
 {
-    uint64_t r = HR(v, j);
-    uint64_t m0 = -(uint64_t)(r > HG(s, j, wrap));
-    r += m0 ? HG(s, j, d0) : HG(s, j, w0);
-    int64_t c = HC(v, j) + (int64_t)m0;
-    uint64_t m1 = -(uint64_t)(c < 0);
-    r += HG(s, j, c1) & m1;
-    c = m1 ? (int64_t)HG(s, j, bm1) : c;
-    int64_t c2 = HC2(v, j) + (int64_t)m1;
-    uint64_t m2 = -(uint64_t)(c2 < 0);
-    r += HG(s, j, c2) & m2;
-    c2 = m2 ? (int64_t)HG(s, j, bm1) : c2;
-    HR(v, j) = r;
-    HC(v, j) = c;
-    HC2(v, j) = c2;
+    const uint64_t r = HR(v, j);
+    const uint64_t m1 = -(uint64_t)(r > HG(s, j, wrap1));
+    const uint64_t m2 = -(uint64_t)(r > HG(s, j, wrap2));
+    HR(v, j) = r + (r > HG(s, j, wrap0) ? HG(s, j, d0) : HG(s, j, w0)) +
+               (HG(s, j, c1) & m1) + (HG(s, j, c2) & m2);
     return (int)(m2 & 1);
 }
 
@@ -755,55 +737,73 @@ static void halton_step_generic(const qmc_seq *s, void *cursor, uint64_t i,
 #if QMC__X86_DISPATCH
 #define QMC__LD(p) _mm256_loadu_si256((const __m256i *)(const void *)(p))
 
-/* halton_coord_step for the four coordinates of L (constants G): writes
- * them to y[0..3], steps them, XORs flip into R (coordinate 0's base-2
- * step, see halton_groups_avx2) and returns the mask of the coordinates
- * whose digit 2 wrapped (their carry past it is the caller's). with_tail
- * = 0 when every tail is 0 (all indices below every b^K): then
- * a < b^K - 1/2 and the quotient rounds below 1 without the clamp. */
+/* A group's constants (qmc__halton_group) in registers. */
+typedef struct halton_consts {
+    __m256d inv_bK, bK;
+    __m256i wrap0, wrap1, wrap2, w0, d0, c1, c2;
+} halton_consts;
+
+static inline __attribute__((target("avx2,fma"), always_inline)) halton_consts
+halton_consts_load(const qmc__halton_group *G)
+{
+    halton_consts c = {_mm256_loadu_pd(G->inv_bK), _mm256_loadu_pd(G->bK),
+                       QMC__LD(G->wrap0),          QMC__LD(G->wrap1),
+                       QMC__LD(G->wrap2),          QMC__LD(G->w0),
+                       QMC__LD(G->d0),             QMC__LD(G->c1),
+                       QMC__LD(G->c2)};
+    return c;
+}
+
+/* halton_coord_step for the four coordinates of R (constants G, tails
+ * t): writes them to y[0..3], steps R, XORs flip into it (coordinate 0's
+ * base-2 step, see halton_groups_avx2) and returns the mask of the
+ * coordinates whose digit 2 wrapped (their carry past it is the
+ * caller's). t NULL when every tail is 0 (all indices below every b^K):
+ * then a < b^K - 1/2 and the quotient rounds below 1 without the clamp. */
+static inline __attribute__((target("avx2,fma"), always_inline)) unsigned
+halton_group_regs(__m256i *restrict R, const halton_consts *restrict G,
+                  const double *t, double *y, __m256i flip)
+{
+    const __m256i magic = _mm256_set1_epi64x(0x4330000000000000LL);
+    const __m256d two52 = _mm256_set1_pd(0x1p52);
+    const __m256d below1 = _mm256_set1_pd(QMC__ONE_MINUS_EPS);
+    __m256i r = *R;
+    __m256d a =
+        _mm256_sub_pd(_mm256_castsi256_pd(_mm256_or_si256(r, magic)), two52);
+    if (t)
+        a = _mm256_add_pd(a, _mm256_loadu_pd(t));
+    __m256d inv = G->inv_bK;
+    __m256d q = _mm256_mul_pd(a, inv);
+    __m256d e = _mm256_fnmadd_pd(q, G->bK, a);
+    __m256d x = _mm256_fmadd_pd(e, inv, q);
+    if (t)
+        x = _mm256_min_pd(x, below1);
+    _mm256_storeu_pd(y, x);
+    /* R < 2^52, so the signed compares are right */
+    const __m256i m0 = _mm256_cmpgt_epi64(r, G->wrap0);
+    const __m256i m1 = _mm256_cmpgt_epi64(r, G->wrap1);
+    const __m256i m2 = _mm256_cmpgt_epi64(r, G->wrap2);
+    const __m256i step0 = _mm256_castpd_si256(_mm256_blendv_pd(
+        _mm256_castsi256_pd(G->w0), _mm256_castsi256_pd(G->d0),
+        _mm256_castsi256_pd(m0)));
+    const __m256i carry = _mm256_add_epi64(_mm256_and_si256(m1, G->c1),
+                                           _mm256_and_si256(m2, G->c2));
+    r = _mm256_add_epi64(_mm256_add_epi64(r, step0), carry);
+    *R = _mm256_xor_si256(r, flip);
+    return (unsigned)_mm256_movemask_pd(_mm256_castsi256_pd(m2));
+}
+
+/* halton_group_regs on the group L, through memory. */
 static inline __attribute__((target("avx2,fma"), always_inline)) unsigned
 halton_group_avx2(halton_lanes *restrict L,
                   const qmc__halton_group *restrict G, double *y,
                   int with_tail, __m256i flip)
 {
-    const __m256i magic = _mm256_set1_epi64x(0x4330000000000000LL);
-    const __m256d two52 = _mm256_set1_pd(0x1p52);
-    const __m256d below1 = _mm256_set1_pd(QMC__ONE_MINUS_EPS);
-    const __m256i zero = _mm256_setzero_si256();
-    __m256i r = QMC__LD(L->R);
-    __m256d a =
-        _mm256_sub_pd(_mm256_castsi256_pd(_mm256_or_si256(r, magic)), two52);
-    if (with_tail)
-        a = _mm256_add_pd(a, _mm256_loadu_pd(L->t));
-    __m256d inv = _mm256_loadu_pd(G->inv_bK);
-    __m256d q = _mm256_mul_pd(a, inv);
-    __m256d e = _mm256_fnmadd_pd(q, _mm256_loadu_pd(G->bK), a);
-    __m256d x = _mm256_fmadd_pd(e, inv, q);
-    if (with_tail)
-        x = _mm256_min_pd(x, below1);
-    _mm256_storeu_pd(y, x);
-    /* R < 2^52, so the signed compares are right */
-    __m256i m0 = _mm256_cmpgt_epi64(r, QMC__LD(G->wrap));
-    r = _mm256_add_epi64(
-        r, _mm256_castpd_si256(_mm256_blendv_pd(
-               _mm256_castsi256_pd(QMC__LD(G->w0)),
-               _mm256_castsi256_pd(QMC__LD(G->d0)), _mm256_castsi256_pd(m0))));
-    __m256i c = _mm256_add_epi64(QMC__LD(L->cnt1), m0);
-    __m256i m1 = _mm256_cmpgt_epi64(zero, c);
-    r = _mm256_add_epi64(r, _mm256_and_si256(m1, QMC__LD(G->c1)));
-    const __m256d bm1 = _mm256_castsi256_pd(QMC__LD(G->bm1));
-    c = _mm256_castpd_si256(_mm256_blendv_pd(_mm256_castsi256_pd(c), bm1,
-                                             _mm256_castsi256_pd(m1)));
-    __m256i c2 = _mm256_add_epi64(QMC__LD(L->cnt2), m1);
-    __m256i m2 = _mm256_cmpgt_epi64(zero, c2);
-    r = _mm256_add_epi64(r, _mm256_and_si256(m2, QMC__LD(G->c2)));
-    c2 = _mm256_castpd_si256(_mm256_blendv_pd(_mm256_castsi256_pd(c2), bm1,
-                                              _mm256_castsi256_pd(m2)));
-    _mm256_storeu_si256((__m256i *)(void *)L->cnt2, c2);
-    r = _mm256_xor_si256(r, flip);
-    _mm256_storeu_si256((__m256i *)(void *)L->R, r);
-    _mm256_storeu_si256((__m256i *)(void *)L->cnt1, c);
-    return (unsigned)_mm256_movemask_pd(_mm256_castsi256_pd(m2));
+    __m256i R = QMC__LD(L->R);
+    const halton_consts C = halton_consts_load(G);
+    unsigned bits = halton_group_regs(&R, &C, with_tail ? L->t : NULL, y, flip);
+    _mm256_storeu_si256((__m256i *)(void *)L->R, R);
+    return bits;
 }
 
 /* halton_coord_step four coordinates at a time from coordinate j0 (a
@@ -916,18 +916,88 @@ halton_next_fast_avx2(qmc_seq *s, double *x)
     s->cursor_index = i + 1;
     return QMC_OK;
 }
-#undef QMC__LD
+
+/* The mask halton_group_avx2 XORs into base 2's R going from i to i + 1
+ * (i + 1 < 2^52): its top ctz(i+1) + 1 bits, in lane 0. */
+static inline __attribute__((target("avx2,fma"), always_inline)) __m256i
+halton_base2_lane(uint64_t i)
+{
+    const unsigned c = (unsigned)__builtin_ctzll(i + 1);
+    return _mm256_set_epi64x(
+        0, 0, 0,
+        (long long)((UINT64_C(1) << 52) - (UINT64_C(1) << (51 - c))));
+}
+
+/* Points i .. i+count-1 of group g (coordinates 4g .. 4g+3) into y + 4g,
+ * y + 4g + stride, ...: the group's R and counters stay in registers from
+ * one point to the next. base2: g = 0, whose lane 0 is base 2. */
+static inline __attribute__((target("avx2,fma"), always_inline)) void
+halton_run_group(const qmc_seq *s, halton_lanes *lanes, unsigned g,
+                 uint64_t i, size_t count, double *y, size_t stride,
+                 int base2)
+{
+    halton_lanes *L = lanes + g;
+    /* the constants in locals: the stores to y could otherwise alias
+     * them and force reloads every step */
+    const halton_consts C = halton_consts_load(s->halton_grp + g);
+    __m256i R = QMC__LD(L->R);
+    y += 4 * (size_t)g;
+    for (size_t k = 0; k < count; k++, y += stride) {
+        __m256i flip =
+            base2 ? halton_base2_lane(i + k) : _mm256_setzero_si256();
+        unsigned bits = halton_group_regs(&R, &C, NULL, y, flip);
+        if (__builtin_expect(bits != 0, 0)) {
+            _mm256_storeu_si256((__m256i *)(void *)L->R, R);
+            halton_carry_bits(s, lanes, 4 * g, bits);
+            R = QMC__LD(L->R);
+        }
+    }
+    _mm256_storeu_si256((__m256i *)(void *)L->R, R);
+}
+
+/* Points i .. i+count-1 of the unscrambled cursor (at i) into y,
+ * y + stride, ... (digit coordinates only), leaving the cursor at i +
+ * count; for i + count <= halton_fast_limit (no tails, base 2 reversing
+ * bits) and at least four digit coordinates. Group by group, so that a
+ * step loads and stores no state. */
+__attribute__((target("avx2,fma"))) static void
+halton_run_avx2(const qmc_seq *s, void *cursor, uint64_t i, size_t count,
+                double *y, size_t stride)
+{
+    halton_cursor v = halton_cursor_view(s, cursor);
+    const unsigned n = digit_coords(s), full = n & ~3u;
+    halton_run_group(s, v.L, 0, i, count, y, stride, 1);
+    for (unsigned g = 1; g < full / 4; g++)
+        halton_run_group(s, v.L, g, i, count, y, stride, 0);
+    for (unsigned j = full; j < n; j++)
+        for (size_t k = 0; k < count; k++)
+            halton_coord_scalar(s, &v, j, y + k * stride, 1);
+}
 
 /* qmc_seq_points' path: the steps in one function. */
 __attribute__((target("avx2,fma"))) static void
 halton_steps_avx2(const qmc_seq *s, void *cursor, uint64_t i, size_t count,
                   double *x)
 {
+    /* chunks of points small enough that the group passes over them
+     * find them in the cache */
+    enum { CHUNK = 16 };
+    if (digit_coords(s) >= 4)
+        while (count >= CHUNK && i + CHUNK <= s->halton_fast_limit) {
+            for (size_t k = 0; k < CHUNK; k++)
+                hammersley_first(s, i + k, x + k * s->dims);
+            halton_run_avx2(s, cursor, i, CHUNK, x + s->first_digit_coord,
+                            s->dims);
+            i += CHUNK;
+            count -= CHUNK;
+            x += CHUNK * (size_t)s->dims;
+        }
     for (size_t k = 0; k < count; k++, i++, x += s->dims) {
         hammersley_first(s, i, x);
         halton_step_avx2_body(s, cursor, i, x + s->first_digit_coord);
     }
 }
+#undef QMC__LD
 #endif
 
 /* The steps of the unscrambled Halton and Hammersley cursor. */
@@ -1050,12 +1120,14 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
         s->halton_bK_int[j] = dd->bK_int;
         HG(s, j, inv_bK) = s->halton_inv_bK[j];
         HG(s, j, bK) = dd->bK;
-        HG(s, j, bm1) = b - 1;
         if (j == 0) { /* base 2: stepped apart, see halton_base2_flip */
-            HG(s, j, wrap) = (uint64_t)INT64_MAX;
+            HG(s, j, wrap0) = HG(s, j, wrap1) = HG(s, j, wrap2) =
+                (uint64_t)INT64_MAX;
         } else {
             HG(s, j, w0) = w[0];
-            HG(s, j, wrap) = (b - 1) * w[0] - 1;
+            HG(s, j, wrap0) = dd->bK_int - w[0] - 1;
+            HG(s, j, wrap1) = dd->bK_int - w[1] - 1;
+            HG(s, j, wrap2) = dd->bK_int - w[2] - 1;
             HG(s, j, d0) = w[1] - (b - 1) * w[0];
             HG(s, j, c1) = w[2] - b * w[1];
             HG(s, j, c2) = w[3] - b * w[2];

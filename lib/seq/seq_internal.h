@@ -159,17 +159,18 @@ typedef struct qmc__halton_ra {
 /* The constants of the unscrambled Halton cursor step of coordinates
  * 4g .. 4g+3 side by side (w_k = b^(K-1-k)), so that the vector loop walks
  * one pointer. Coordinate 0 (base 2) is stepped apart: its w0, d0, c1 and
- * c2 are 0 and its wrap is INT64_MAX, so the loop leaves it alone. 256
- * bytes, on cache lines. */
+ * c2 are 0 and its wraps are INT64_MAX, so the loop leaves it alone. 288
+ * bytes, every array on a 32-byte boundary. */
 typedef struct qmc__halton_group {
     double inv_bK[4];  /* RN(1/b^K)                                     */
     double bK[4];      /* b^K                                           */
-    uint64_t wrap[4];  /* (b-1) w_0 - 1: R above it, digit 0 wraps      */
+    uint64_t wrap0[4]; /* b^K - w_0 - 1: R above it, digit 0 wraps      */
+    uint64_t wrap1[4]; /* b^K - w_1 - 1: R above it, digits 0, 1 wrap   */
+    uint64_t wrap2[4]; /* b^K - w_2 - 1: R above it, digits 0 .. 2 wrap */
     uint64_t w0[4];    /* w_0, added when digit 0 does not wrap         */
     uint64_t d0[4];    /* w_1 - (b-1) w_0, added when it wraps          */
     uint64_t c1[4];    /* w_2 - b w_1, added too when digit 1 wraps     */
     uint64_t c2[4];    /* w_3 - b w_2, added too when digit 2 wraps     */
-    uint64_t bm1[4];   /* b - 1                                         */
 } qmc__halton_group;
 
 /* Unscrambled random access of four coordinates at once (AVX2), for
