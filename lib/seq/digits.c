@@ -214,8 +214,14 @@ double qmc_radical_inverse(unsigned base, uint64_t i)
  * when R >= b^K - w_k (w_k = b^(K-1-k), the weight of digit k in R);
  * only digits 3.. are kept in digits[] (see halton_coord_step).
  */
+/* R is kept as the bits of the double 2^52 + R (R < 2^52, so the high
+ * twelve bits are QMC__R_HIGH and sums of digit weights leave them
+ * alone): the vector step converts it with one subtraction, and
+ * qmc__u52_to_double reads it as it reads plain R. */
+#define QMC__R_HIGH UINT64_C(0x4330000000000000)
+
 typedef struct halton_lanes { /* coordinates 4g .. 4g+3, 64 bytes */
-    uint64_t R[4];
+    uint64_t R[4]; /* QMC__R_HIGH | R */
     double t[4];
 } halton_lanes;
 
@@ -576,7 +582,7 @@ static void halton_seek_coord(const qmc_seq *s, halton_cursor *v, unsigned j,
         R = R * dd->base + (s->scramble == QMC_SCRAMBLE_NONE
                                 ? digits[k]
                                 : qmc__permute_digit(dd, k, digits[k]));
-    HR(v, j) = R;
+    HR(v, j) = QMC__R_HIGH | R;
     HT(v, j) = i < dd->bK_int ? dd->tail0
                              : qmc__digits_tail(dd, s->scramble, digits);
 }
@@ -764,12 +770,10 @@ static inline __attribute__((target("avx2,fma"), always_inline)) unsigned
 halton_group_regs(__m256i *restrict R, const halton_consts *restrict G,
                   const double *t, double *y, __m256i flip)
 {
-    const __m256i magic = _mm256_set1_epi64x(0x4330000000000000LL);
     const __m256d two52 = _mm256_set1_pd(0x1p52);
     const __m256d below1 = _mm256_set1_pd(QMC__ONE_MINUS_EPS);
     __m256i r = *R;
-    __m256d a =
-        _mm256_sub_pd(_mm256_castsi256_pd(_mm256_or_si256(r, magic)), two52);
+    __m256d a = _mm256_sub_pd(_mm256_castsi256_pd(r), two52);
     if (t)
         a = _mm256_add_pd(a, _mm256_loadu_pd(t));
     __m256d inv = G->inv_bK;
@@ -779,7 +783,7 @@ halton_group_regs(__m256i *restrict R, const halton_consts *restrict G,
     if (t)
         x = _mm256_min_pd(x, below1);
     _mm256_storeu_pd(y, x);
-    /* R < 2^52, so the signed compares are right */
+    /* 2^52 + R < 2^63, so the signed compares are right */
     const __m256i m0 = _mm256_cmpgt_epi64(r, G->wrap0);
     const __m256i m1 = _mm256_cmpgt_epi64(r, G->wrap1);
     const __m256i m2 = _mm256_cmpgt_epi64(r, G->wrap2);
@@ -867,6 +871,17 @@ halton_next_avx2(qmc_seq *s, double *x)
     return QMC_OK;
 }
 
+/* The mask halton_group_avx2 XORs into base 2's R going from i to i + 1
+ * (i + 1 < 2^52): its top ctz(i+1) + 1 bits, in lane 0. */
+static inline __attribute__((target("avx2,fma"), always_inline)) __m256i
+halton_base2_lane(uint64_t i)
+{
+    const unsigned c = (unsigned)__builtin_ctzll(i + 1);
+    return _mm256_set_epi64x(
+        0, 0, 0,
+        (long long)((UINT64_C(1) << 52) - (UINT64_C(1) << (51 - c))));
+}
+
 /* The rest of halton_next_fast_avx2's step from coordinate j on (its
  * group of four carried past digit 2 in the coordinates of bits, or j is
  * the first of the last n % 4 coordinates), out of line. */
@@ -897,35 +912,24 @@ halton_next_fast_avx2(qmc_seq *s, double *x)
     const uint64_t i = s->cursor_index;
     if (__builtin_expect(i >= s->halton_fast_limit, 0))
         return halton_next_avx2(s, x);
-    /* i + 1 < 2^52: flip the top ctz(i+1) + 1 of base 2's 52 bits */
-    const unsigned c = (unsigned)__builtin_ctzll(i + 1);
-    __m256i flip = _mm256_set_epi64x(
-        0, 0, 0,
-        (long long)((UINT64_C(1) << 52) - (UINT64_C(1) << (51 - c))));
     halton_lanes *restrict L = s->cursor;
     const qmc__halton_group *restrict G = s->halton_grp;
-    const unsigned full = s->dims & ~3u;
-    for (unsigned j = 0; j < full; j += 4, L++, G++) {
-        unsigned bits = halton_group_avx2(L, G, x + j, 0, flip);
-        flip = _mm256_setzero_si256();
-        if (__builtin_expect(bits != 0, 0))
-            return halton_next_rest_avx2(s, x, i, j, bits);
+    const unsigned full = s->dims & ~3u; /* >= 4 */
+    /* group 0 apart, the only one with base 2's flip (i + 1 < 2^52) */
+    unsigned j = 0;
+    unsigned bits = halton_group_avx2(L, G, x, 0, halton_base2_lane(i));
+    while (__builtin_expect(bits == 0, 1)) {
+        j += 4;
+        if (j == full) {
+            if (__builtin_expect(full != s->dims, 0))
+                return halton_next_rest_avx2(s, x, i, full, 0);
+            s->cursor_index = i + 1;
+            return QMC_OK;
+        }
+        bits = halton_group_avx2(L + j / 4, G + j / 4, x + j, 0,
+                                 _mm256_setzero_si256());
     }
-    if (__builtin_expect(full != s->dims, 0))
-        return halton_next_rest_avx2(s, x, i, full, 0);
-    s->cursor_index = i + 1;
-    return QMC_OK;
-}
-
-/* The mask halton_group_avx2 XORs into base 2's R going from i to i + 1
- * (i + 1 < 2^52): its top ctz(i+1) + 1 bits, in lane 0. */
-static inline __attribute__((target("avx2,fma"), always_inline)) __m256i
-halton_base2_lane(uint64_t i)
-{
-    const unsigned c = (unsigned)__builtin_ctzll(i + 1);
-    return _mm256_set_epi64x(
-        0, 0, 0,
-        (long long)((UINT64_C(1) << 52) - (UINT64_C(1) << (51 - c))));
+    return halton_next_rest_avx2(s, x, i, j, bits);
 }
 
 /* Points i .. i+count-1 of group g (coordinates 4g .. 4g+3) into y + 4g,
@@ -1125,9 +1129,9 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
                 (uint64_t)INT64_MAX;
         } else {
             HG(s, j, w0) = w[0];
-            HG(s, j, wrap0) = dd->bK_int - w[0] - 1;
-            HG(s, j, wrap1) = dd->bK_int - w[1] - 1;
-            HG(s, j, wrap2) = dd->bK_int - w[2] - 1;
+            HG(s, j, wrap0) = QMC__R_HIGH | (dd->bK_int - w[0] - 1);
+            HG(s, j, wrap1) = QMC__R_HIGH | (dd->bK_int - w[1] - 1);
+            HG(s, j, wrap2) = QMC__R_HIGH | (dd->bK_int - w[2] - 1);
             HG(s, j, d0) = w[1] - (b - 1) * w[0];
             HG(s, j, c1) = w[2] - b * w[1];
             HG(s, j, c2) = w[3] - b * w[2];

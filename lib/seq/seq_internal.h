@@ -164,6 +164,7 @@ typedef struct qmc__halton_ra {
 typedef struct qmc__halton_group {
     double inv_bK[4];  /* RN(1/b^K)                                     */
     double bK[4];      /* b^K                                           */
+    /* in the cursor's form of R, 2^52 + R (see digits.c) */
     uint64_t wrap0[4]; /* b^K - w_0 - 1: R above it, digit 0 wraps      */
     uint64_t wrap1[4]; /* b^K - w_1 - 1: R above it, digits 0, 1 wrap   */
     uint64_t wrap2[4]; /* b^K - w_2 - 1: R above it, digits 0 .. 2 wrap */
