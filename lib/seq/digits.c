@@ -797,6 +797,31 @@ halton_group_regs(__m256i *restrict R, const halton_consts *restrict G,
     return (unsigned)_mm256_movemask_pd(_mm256_castsi256_pd(m2));
 }
 
+/* halton_group_regs, no tails and no flip, for a group of bases >= 11,
+ * whose digit 1 wraps in at most one step in 121: the common step tests
+ * digit 0 alone. Returns 0 with R stepped, or, when some digit 1 wraps,
+ * 1 with R as it was, for halton_group_regs to step. */
+static inline __attribute__((target("avx2,fma"), always_inline)) unsigned
+halton_group_digit0(__m256i *restrict R, const halton_consts *restrict G,
+                    double *y)
+{
+    const __m256d two52 = _mm256_set1_pd(0x1p52);
+    const __m256i r = *R;
+    const __m256d a = _mm256_sub_pd(_mm256_castsi256_pd(r), two52);
+    const __m256d q = _mm256_mul_pd(a, G->inv_bK);
+    const __m256d e = _mm256_fnmadd_pd(q, G->bK, a);
+    _mm256_storeu_pd(y, _mm256_fmadd_pd(e, G->inv_bK, q));
+    const __m256i m1 = _mm256_cmpgt_epi64(r, G->wrap1);
+    if (__builtin_expect(_mm256_movemask_pd(_mm256_castsi256_pd(m1)) != 0, 0))
+        return 1;
+    const __m256i m0 = _mm256_cmpgt_epi64(r, G->wrap0);
+    *R = _mm256_add_epi64(
+        r, _mm256_castpd_si256(_mm256_blendv_pd(_mm256_castsi256_pd(G->w0),
+                                                _mm256_castsi256_pd(G->d0),
+                                                _mm256_castsi256_pd(m0))));
+    return 0;
+}
+
 /* halton_group_regs on the group L, through memory. */
 static inline __attribute__((target("avx2,fma"), always_inline)) unsigned
 halton_group_avx2(halton_lanes *restrict L,
@@ -926,8 +951,14 @@ halton_next_fast_avx2(qmc_seq *s, double *x)
             s->cursor_index = i + 1;
             return QMC_OK;
         }
-        bits = halton_group_avx2(L + j / 4, G + j / 4, x + j, 0,
-                                 _mm256_setzero_si256());
+        /* groups 1..: bases >= 11 */
+        halton_lanes *Lg = L + j / 4;
+        __m256i R = QMC__LD(Lg->R);
+        const halton_consts C = halton_consts_load(G + j / 4);
+        if (__builtin_expect(halton_group_digit0(&R, &C, x + j), 0))
+            bits = halton_group_regs(&R, &C, NULL, x + j,
+                                     _mm256_setzero_si256());
+        _mm256_storeu_si256((__m256i *)(void *)Lg->R, R);
     }
     return halton_next_rest_avx2(s, x, i, j, bits);
 }
@@ -947,9 +978,11 @@ halton_run_group(const qmc_seq *s, halton_lanes *lanes, unsigned g,
     __m256i R = QMC__LD(L->R);
     y += 4 * (size_t)g;
     for (size_t k = 0; k < count; k++, y += stride) {
-        __m256i flip =
-            base2 ? halton_base2_lane(i + k) : _mm256_setzero_si256();
-        unsigned bits = halton_group_regs(&R, &C, NULL, y, flip);
+        unsigned bits = 0;
+        if (base2)
+            bits = halton_group_regs(&R, &C, NULL, y, halton_base2_lane(i + k));
+        else if (__builtin_expect(halton_group_digit0(&R, &C, y), 0))
+            bits = halton_group_regs(&R, &C, NULL, y, _mm256_setzero_si256());
         if (__builtin_expect(bits != 0, 0)) {
             _mm256_storeu_si256((__m256i *)(void *)L->R, R);
             halton_carry_bits(s, lanes, 4 * g, bits);
