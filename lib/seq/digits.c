@@ -1114,7 +1114,10 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
     if (nra4)
         table += ((size_t)1 << BASE2_BITS) + (identity ? IDENTITY : 0);
     const size_t ng = groups4(n);
-    size_t hot = ng * sizeof(qmc__halton_group) +
+    /* the arrays after the groups start on a cache line too */
+    const size_t grp_bytes =
+        (ng * sizeof(qmc__halton_group) + QMC__ALIGN - 1) & ~(size_t)(QMC__ALIGN - 1);
+    size_t hot = grp_bytes +
                  lanes8(n) * (4 * sizeof(double) + sizeof(uint64_t) +
                               sizeof(qmc__halton_ra)) +
                  nra4 * sizeof(qmc__halton_ra4) +
@@ -1126,7 +1129,7 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
         return QMC_ERR_OUT_OF_MEMORY;
     unsigned char *p = start;
     s->halton_grp = (qmc__halton_group *)(void *)p;
-    s->halton_bK = (double *)(void *)(s->halton_grp + ng);
+    s->halton_bK = (double *)(void *)(p + grp_bytes);
     s->halton_inv_bK = s->halton_bK + lanes8(n);
     s->halton_sB = s->halton_inv_bK + lanes8(n);
     s->halton_sinv = s->halton_sB + lanes8(n);
