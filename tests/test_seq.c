@@ -888,26 +888,42 @@ static void sobol_cursor_forms_meet_at_2_32(void **state)
 
 /* A long unscrambled Halton run, CPU steps against portable ones: in
  * 400000 steps base 3 carries past digit 2 about 15000 times and up to
- * digit 11, base 5 up to digit 8. */
+ * digit 11, base 5 up to digit 8, and digit 1 wraps in every base up to
+ * 631 (at d = 40, the fast step's events in bases 11 to 173). Point by
+ * point, and in blocks of next_n of every length up to 40. */
 static void halton_long_run_simd_equals_portable(void **state)
 {
     (void)state;
-    const unsigned d = 21;
-    qmc_seq *a, *b;
-    make_cpu_and_portable(QMC_SEQ_HALTON, d, QMC_SCRAMBLE_NONE, 0, 0, &a,
-                          &b);
-    double x[21], y[21];
-    for (uint64_t i = 0; i < 400000; i++) {
-        assert_int_equal(qmc_seq_next(a, x), QMC_OK);
-        assert_int_equal(qmc_seq_next(b, y), QMC_OK);
-        assert_memory_equal(x, y, sizeof x);
+    const unsigned dims[] = {21, 40};
+    enum { STEPS = 400000 };
+    double x[40 * 40], y[40 * 40];
+    for (size_t di = 0; di < 2; di++) {
+        const unsigned d = dims[di];
+        for (int blocks = 0; blocks <= 1; blocks++) {
+            qmc_seq *a, *b;
+            make_cpu_and_portable(QMC_SEQ_HALTON, d, QMC_SCRAMBLE_NONE, 0, 0,
+                                  &a, &b);
+            for (size_t i = 0, c = 1; i < STEPS; i += c) {
+                c = blocks ? i % 40 + 1 : 1; /* block lengths 1 .. 40 */
+                if (blocks)
+                    assert_int_equal(qmc_seq_next_n(a, c, x), QMC_OK);
+                else
+                    assert_int_equal(qmc_seq_next(a, x), QMC_OK);
+                for (size_t p = 0; p < c; p++)
+                    assert_int_equal(qmc_seq_next(b, y + p * d), QMC_OK);
+                assert_memory_equal(x, y, c * d * sizeof *x);
+            }
+            /* and where it ended, the radical inverses themselves */
+            const uint64_t end = qmc_seq_tell(a);
+            assert_int_equal(qmc_seq_tell(b), end);
+            assert_true(end >= STEPS);
+            assert_int_equal(qmc_seq_next(a, x), QMC_OK);
+            for (unsigned j = 0; j < d; j++)
+                assert_true(x[j] == qmc_radical_inverse(nth_prime(j), end));
+            qmc_seq_destroy(a);
+            qmc_seq_destroy(b);
+        }
     }
-    /* and where it ended, the radical inverses themselves */
-    assert_int_equal(qmc_seq_next(a, x), QMC_OK);
-    for (unsigned j = 0; j < d; j++)
-        assert_true(x[j] == qmc_radical_inverse(nth_prime(j), 400000));
-    qmc_seq_destroy(a);
-    qmc_seq_destroy(b);
 }
 
 /* Random access at the edges of its paths: around every power b^k of the

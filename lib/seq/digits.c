@@ -225,9 +225,21 @@ typedef struct halton_lanes { /* coordinates 4g .. 4g+3, 64 bytes */
     double t[4];
 } halton_lanes;
 
+/* The coordinates that halton_next_fast_avx2 steps in full, digits 0 .. 2
+ * without a branch: bases 2 to 19, whose digit 1 wraps too often for a
+ * branch on it (in base 3 every ninth step). */
+#define HALTON_FULL 8
+
 typedef struct halton_cursor {
     halton_lanes *L;  /* one per group of four coordinates            */
     uint32_t *digits; /* QMC__MAX_DIGITS per coordinate */
+    /* Unscrambled: events[j], j >= HALTON_FULL (bases >= 23), is an
+     * index at which digit 1 of coordinate j wraps (a multiple of b^2),
+     * and events[n] the smallest; no such wrap lies between the cursor
+     * and events[n].
+     * Set by seek and by halton_events_past; a step that does not set
+     * them leaves them behind the cursor, never ahead of a wrap. */
+    uint64_t *events;
 } halton_cursor;
 
 /* R and t of coordinate j, and a constant of its step */
@@ -555,20 +567,43 @@ static void halton_point(const qmc_seq *s, uint64_t i, unsigned first,
 static size_t groups4(size_t n) { return (n + 3) / 4; }
 static size_t lanes8(size_t n) { return (n + 7) & ~(size_t)7; }
 
-/* The cursor (on a cache line): the groups, then the digits. */
+/* The cursor (on a cache line): the groups, the digits, the events. */
 static size_t halton_cursor_bytes(const qmc_seq *s)
 {
     size_t n = digit_coords(s);
     return groups4(n) * sizeof(halton_lanes) +
-           n * QMC__MAX_DIGITS * sizeof(uint32_t);
+           n * QMC__MAX_DIGITS * sizeof(uint32_t) +
+           (n + 1) * sizeof(uint64_t);
 }
 
 static halton_cursor halton_cursor_view(const qmc_seq *s, void *c)
 {
     halton_cursor v;
+    const unsigned n = digit_coords(s);
     v.L = c;
-    v.digits = (uint32_t *)(void *)(v.L + groups4(digit_coords(s)));
+    v.digits = (uint32_t *)(void *)(v.L + groups4(n));
+    v.events = (uint64_t *)(void *)(v.digits + (size_t)n * QMC__MAX_DIGITS);
     return v;
+}
+
+/* The cursor at index i: every event not above i moves to the next wrap
+ * of its digit 1 above i (one division, about once in b^2 steps), and
+ * events[n] to the smallest. */
+static void halton_events_past(const qmc_seq *s, uint64_t *events,
+                               uint64_t i)
+{
+    const unsigned n = digit_coords(s);
+    uint64_t first = UINT64_MAX;
+    for (unsigned j = HALTON_FULL; j < n; j++) {
+        if (events[j] <= i) {
+            const uint64_t b2 = (uint64_t)s->dd[j].base * s->dd[j].base;
+            const uint64_t q = i / b2 + 1;
+            events[j] = q > UINT64_MAX / b2 ? UINT64_MAX : q * b2;
+        }
+        if (events[j] < first)
+            first = events[j];
+    }
+    events[n] = first;
 }
 
 static void halton_seek_coord(const qmc_seq *s, halton_cursor *v, unsigned j,
@@ -593,6 +628,9 @@ static void halton_cursor_seek(const qmc_seq *s, void *c, uint64_t i)
     unsigned n = digit_coords(s);
     for (unsigned j = 0; j < n; j++)
         halton_seek_coord(s, &v, j, i);
+    for (unsigned j = 0; j <= n; j++)
+        v.events[j] = 0;
+    halton_events_past(s, v.events, i);
 }
 
 /* Add one to the digits k0.. of coordinate j (digits below k0 have just
@@ -799,11 +837,12 @@ halton_group_regs(__m256i *restrict R, const halton_consts *restrict G,
 
 /* halton_group_regs, no tails and no flip, for a group of bases >= 11,
  * whose digit 1 wraps in at most one step in 121: the common step tests
- * digit 0 alone. Returns 0 with R stepped, or, when some digit 1 wraps,
- * 1 with R as it was, for halton_group_regs to step. */
+ * digit 0 alone. Returns 0 with R stepped, or, when some digit 1 wraps
+ * (tested only if test_digit1: the caller may know that none does), 1
+ * with R as it was, for halton_group_regs to step. */
 static inline __attribute__((target("avx2,fma"), always_inline)) unsigned
 halton_group_digit0(__m256i *restrict R, const halton_consts *restrict G,
-                    double *y)
+                    double *y, int test_digit1)
 {
     const __m256d two52 = _mm256_set1_pd(0x1p52);
     const __m256i r = *R;
@@ -811,8 +850,10 @@ halton_group_digit0(__m256i *restrict R, const halton_consts *restrict G,
     const __m256d q = _mm256_mul_pd(a, G->inv_bK);
     const __m256d e = _mm256_fnmadd_pd(q, G->bK, a);
     _mm256_storeu_pd(y, _mm256_fmadd_pd(e, G->inv_bK, q));
-    const __m256i m1 = _mm256_cmpgt_epi64(r, G->wrap1);
-    if (__builtin_expect(_mm256_movemask_pd(_mm256_castsi256_pd(m1)) != 0, 0))
+    if (test_digit1 &&
+        __builtin_expect(_mm256_movemask_pd(_mm256_castsi256_pd(
+                             _mm256_cmpgt_epi64(r, G->wrap1))) != 0,
+                         0))
         return 1;
     const __m256i m0 = _mm256_cmpgt_epi64(r, G->wrap0);
     *R = _mm256_add_epi64(
@@ -907,30 +948,29 @@ halton_base2_lane(uint64_t i)
         (long long)((UINT64_C(1) << 52) - (UINT64_C(1) << (51 - c))));
 }
 
-/* The rest of halton_next_fast_avx2's step from coordinate j on (its
- * group of four carried past digit 2 in the coordinates of bits, or j is
- * the first of the last n % 4 coordinates), out of line. */
+/* The rest of halton_next_fast_avx2's step when groups 0 and 1 carried
+ * past digit 2 in the coordinates of bits or a digit 1 of groups 2.. may
+ * wrap (an event): the carries, groups 2.. in full, and the events past
+ * i + 1. Out of line. */
 __attribute__((target("avx2,fma"), noinline)) static qmc_status
-halton_next_rest_avx2(qmc_seq *s, double *x, uint64_t i, unsigned j,
-                      unsigned bits)
+halton_next_events_avx2(qmc_seq *s, double *x, uint64_t i, unsigned bits)
 {
     halton_cursor v = halton_cursor_view(s, s->cursor);
-    if (bits) {
-        halton_carry_bits(s, v.L, j, bits);
-        j += 4;
-    }
-    halton_groups_avx2(s, &v, j, s->dims, x, 0,
-                       j ? 0 : halton_base2_flip(s, i));
+    if (bits)
+        halton_carry_bits(s, v.L, 0, bits);
+    if (s->dims > HALTON_FULL)
+        halton_groups_avx2(s, &v, HALTON_FULL, s->dims, x, 0, 0);
+    halton_events_past(s, v.events, i + 1);
     s->cursor_index = i + 1;
     return QMC_OK;
 }
 
-/* The whole of qmc_seq_next for Halton (not Hammersley) while the index
- * is below every b^K - 1 (no tails, and base 2 is still reversing bits):
- * the groups of four in a loop that calls nothing, so that the common
- * step saves no registers; a carry past digit 2 (and the last n % 4
- * coordinates, though it is installed only for dims % 4 == 0) goes on in
- * halton_next_rest_avx2, as a tail call. */
+/* The whole of qmc_seq_next for Halton (not Hammersley), dims a multiple
+ * of 4, while the index is below every b^K - 1 (no tails, and base 2 is
+ * still reversing bits): groups 0 and 1 (bases 2 to 19) in full, and,
+ * between events, groups 2.. for digit 0 alone, in a loop that calls
+ * nothing, so that the common step saves no registers; the rest goes on
+ * in halton_next_events_avx2, as a tail call. */
 __attribute__((target("avx2,fma"))) static qmc_status
 halton_next_fast_avx2(qmc_seq *s, double *x)
 {
@@ -939,33 +979,30 @@ halton_next_fast_avx2(qmc_seq *s, double *x)
         return halton_next_avx2(s, x);
     halton_lanes *restrict L = s->cursor;
     const qmc__halton_group *restrict G = s->halton_grp;
-    const unsigned full = s->dims & ~3u; /* >= 4 */
-    /* group 0 apart, the only one with base 2's flip (i + 1 < 2^52) */
-    unsigned j = 0;
+    const unsigned n = s->dims; /* a multiple of 4 */
+    const uint64_t next_event = halton_cursor_view(s, L).events[n];
+    /* i + 1 < 2^52 */
     unsigned bits = halton_group_avx2(L, G, x, 0, halton_base2_lane(i));
-    while (__builtin_expect(bits == 0, 1)) {
-        j += 4;
-        if (j == full) {
-            if (__builtin_expect(full != s->dims, 0))
-                return halton_next_rest_avx2(s, x, i, full, 0);
-            s->cursor_index = i + 1;
-            return QMC_OK;
-        }
-        /* groups 1..: bases >= 11 */
+    if (n >= HALTON_FULL)
+        bits |= halton_group_avx2(L + 1, G + 1, x + 4, 0,
+                                  _mm256_setzero_si256())
+                << 4;
+    if (__builtin_expect(bits != 0 || i + 1 >= next_event, 0))
+        return halton_next_events_avx2(s, x, i, bits);
+    for (unsigned j = HALTON_FULL; j < n; j += 4) {
         halton_lanes *Lg = L + j / 4;
         __m256i R = QMC__LD(Lg->R);
         const halton_consts C = halton_consts_load(G + j / 4);
-        if (__builtin_expect(halton_group_digit0(&R, &C, x + j), 0))
-            bits = halton_group_regs(&R, &C, NULL, x + j,
-                                     _mm256_setzero_si256());
+        halton_group_digit0(&R, &C, x + j, 0);
         _mm256_storeu_si256((__m256i *)(void *)Lg->R, R);
     }
-    return halton_next_rest_avx2(s, x, i, j, bits);
+    s->cursor_index = i + 1;
+    return QMC_OK;
 }
 
 /* Points i .. i+count-1 of group g (coordinates 4g .. 4g+3) into y + 4g,
- * y + 4g + stride, ...: the group's R and counters stay in registers from
- * one point to the next. base2: g = 0, whose lane 0 is base 2. */
+ * y + 4g + stride, ...: the group's R and constants stay in registers
+ * from one point to the next. base2: g = 0, whose lane 0 is base 2. */
 static inline __attribute__((target("avx2,fma"), always_inline)) void
 halton_run_group(const qmc_seq *s, halton_lanes *lanes, unsigned g,
                  uint64_t i, size_t count, double *y, size_t stride,
@@ -981,7 +1018,7 @@ halton_run_group(const qmc_seq *s, halton_lanes *lanes, unsigned g,
         unsigned bits = 0;
         if (base2)
             bits = halton_group_regs(&R, &C, NULL, y, halton_base2_lane(i + k));
-        else if (__builtin_expect(halton_group_digit0(&R, &C, y), 0))
+        else if (__builtin_expect(halton_group_digit0(&R, &C, y, 1), 0))
             bits = halton_group_regs(&R, &C, NULL, y, _mm256_setzero_si256());
         if (__builtin_expect(bits != 0, 0)) {
             _mm256_storeu_si256((__m256i *)(void *)L->R, R);
