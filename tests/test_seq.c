@@ -889,26 +889,29 @@ static void sobol_cursor_forms_meet_at_2_32(void **state)
 /* A long unscrambled Halton run, CPU steps against portable ones: in
  * 400000 steps base 3 carries past digit 2 about 15000 times and up to
  * digit 11, base 5 up to digit 8, and digit 1 wraps in every base up to
- * 631 (at d = 40, the fast step's events in bases 11 to 173). Point by
- * point, and in blocks of next_n of every length up to 40. */
+ * 631 (at d = 12 and 40, the fast step's events in bases 23 to 37 and 23
+ * to 173). Point by point, in blocks of next_n of every length from 1
+ * to 40, and in both taking turns (next_n does not keep the fast step's
+ * events, which next then finds behind the cursor). */
 static void halton_long_run_simd_equals_portable(void **state)
 {
     (void)state;
-    const unsigned dims[] = {21, 40};
-    enum { STEPS = 400000 };
+    const unsigned dims[] = {12, 21, 40};
+    enum { STEPS = 400000, NEXT = 0, BLOCKS = 1, TURNS = 2 };
     double x[40 * 40], y[40 * 40];
-    for (size_t di = 0; di < 2; di++) {
+    for (size_t di = 0; di < 3; di++) {
         const unsigned d = dims[di];
-        for (int blocks = 0; blocks <= 1; blocks++) {
+        for (int mode = NEXT; mode <= TURNS; mode++) {
             qmc_seq *a, *b;
             make_cpu_and_portable(QMC_SEQ_HALTON, d, QMC_SCRAMBLE_NONE, 0, 0,
                                   &a, &b);
-            for (size_t i = 0, c = 1; i < STEPS; i += c) {
-                c = blocks ? i % 40 + 1 : 1; /* block lengths 1 .. 40 */
-                if (blocks)
+            for (size_t i = 0, k = 0, c; i < STEPS; i += c, k++) {
+                c = mode == NEXT ? 1 : k % 40 + 1;
+                if (mode == BLOCKS || (mode == TURNS && k % 2 == 0))
                     assert_int_equal(qmc_seq_next_n(a, c, x), QMC_OK);
                 else
-                    assert_int_equal(qmc_seq_next(a, x), QMC_OK);
+                    for (size_t p = 0; p < c; p++)
+                        assert_int_equal(qmc_seq_next(a, x + p * d), QMC_OK);
                 for (size_t p = 0; p < c; p++)
                     assert_int_equal(qmc_seq_next(b, y + p * d), QMC_OK);
                 assert_memory_equal(x, y, c * d * sizeof *x);

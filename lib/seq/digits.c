@@ -218,7 +218,6 @@ double qmc_radical_inverse(unsigned base, uint64_t i)
  * twelve bits are QMC__R_HIGH and sums of digit weights leave them
  * alone): the vector step converts it with one subtraction, and
  * qmc__u52_to_double reads it as it reads plain R. */
-#define QMC__R_HIGH UINT64_C(0x4330000000000000)
 
 typedef struct halton_lanes { /* coordinates 4g .. 4g+3, 64 bytes */
     uint64_t R[4]; /* QMC__R_HIGH | R */
@@ -234,9 +233,9 @@ typedef struct halton_cursor {
     halton_lanes *L;  /* one per group of four coordinates            */
     uint32_t *digits; /* QMC__MAX_DIGITS per coordinate */
     /* Unscrambled: events[j], j >= HALTON_FULL (bases >= 23), is an
-     * index at which digit 1 of coordinate j wraps (a multiple of b^2),
-     * and events[n] the smallest; no such wrap lies between the cursor
-     * and events[n].
+     * index at which digit 1 of coordinate j wraps (a multiple of b^2;
+     * UINT64_MAX when the next one is past it), and events[n] the
+     * smallest; no such wrap lies between the cursor and events[n].
      * Set by seek and by halton_events_past; a step that does not set
      * them leaves them behind the cursor, never ahead of a wrap. */
     uint64_t *events;
@@ -338,7 +337,7 @@ halton_split_avx2(const qmc_seq *s, uint64_t i, unsigned j0, unsigned n,
 {
     const __m256d nd = _mm256_set1_pd((double)i), zero = _mm256_setzero_pd();
     const __m256d one = _mm256_set1_pd(1.0), two52 = _mm256_set1_pd(0x1p52);
-    const __m256i magic = _mm256_set1_epi64x(0x4330000000000000LL);
+    const __m256i magic = _mm256_set1_epi64x((long long)QMC__R_HIGH);
     const double *restrict B = s->halton_sB + j0;
     const double *restrict inv = s->halton_sinv + j0;
     unsigned k = 0;
@@ -887,9 +886,10 @@ halton_groups_avx2(const qmc_seq *s, halton_cursor *v, unsigned j0,
      * next call's load of it from being forwarded (a stall every step) */
     __m256i flip = _mm256_set_epi64x(0, 0, 0, (long long)flip0);
     /* pointers walked in locals: the stores could otherwise alias the
-     * handle's fields and force reloads every group */
-    halton_lanes *restrict L = v->L + j0 / 4;
-    const qmc__halton_group *restrict G = s->halton_grp + j0 / 4;
+     * handle's fields and force reloads every group (not restrict: the
+     * carries go on through v->L) */
+    halton_lanes *L = v->L + j0 / 4;
+    const qmc__halton_group *G = s->halton_grp + j0 / 4;
     const unsigned full = n & ~3u;
     for (unsigned j = j0; j < full; j += 4, L++, G++) {
         unsigned bits = halton_group_avx2(L, G, y + j, with_tail, flip);
@@ -960,7 +960,8 @@ halton_next_events_avx2(qmc_seq *s, double *x, uint64_t i, unsigned bits)
         halton_carry_bits(s, v.L, 0, bits);
     if (s->dims > HALTON_FULL)
         halton_groups_avx2(s, &v, HALTON_FULL, s->dims, x, 0, 0);
-    halton_events_past(s, v.events, i + 1);
+    if (i + 1 >= v.events[s->dims]) /* not when only a carry led here */
+        halton_events_past(s, v.events, i + 1);
     s->cursor_index = i + 1;
     return QMC_OK;
 }
@@ -969,16 +970,18 @@ halton_next_events_avx2(qmc_seq *s, double *x, uint64_t i, unsigned bits)
  * of 4, while the index is below every b^K - 1 (no tails, and base 2 is
  * still reversing bits): groups 0 and 1 (bases 2 to 19) in full, and,
  * between events, groups 2.. for digit 0 alone, in a loop that calls
- * nothing, so that the common step saves no registers; the rest goes on
- * in halton_next_events_avx2, as a tail call. */
+ * nothing (a call in it would make the step save and restore the values
+ * it keeps across the call); the rest goes on in halton_next_events_avx2,
+ * as a tail call. */
 __attribute__((target("avx2,fma"))) static qmc_status
 halton_next_fast_avx2(qmc_seq *s, double *x)
 {
     const uint64_t i = s->cursor_index;
     if (__builtin_expect(i >= s->halton_fast_limit, 0))
         return halton_next_avx2(s, x);
-    halton_lanes *restrict L = s->cursor;
-    const qmc__halton_group *restrict G = s->halton_grp;
+    /* not restrict: the tail call goes on through s->cursor */
+    halton_lanes *L = s->cursor;
+    const qmc__halton_group *G = s->halton_grp;
     const unsigned n = s->dims; /* a multiple of 4 */
     const uint64_t next_event = halton_cursor_view(s, L).events[n];
     /* i + 1 < 2^52 */
@@ -1152,8 +1155,8 @@ static qmc_status halton_tables(qmc_seq *s, unsigned n)
         table += ((size_t)1 << BASE2_BITS) + (identity ? IDENTITY : 0);
     const size_t ng = groups4(n);
     /* the arrays after the groups start on a cache line too */
-    const size_t grp_bytes =
-        (ng * sizeof(qmc__halton_group) + QMC__ALIGN - 1) & ~(size_t)(QMC__ALIGN - 1);
+    const size_t grp_bytes = (ng * sizeof(qmc__halton_group) + QMC__ALIGN - 1) &
+                             ~(size_t)(QMC__ALIGN - 1);
     size_t hot = grp_bytes +
                  lanes8(n) * (4 * sizeof(double) + sizeof(uint64_t) +
                               sizeof(qmc__halton_ra)) +

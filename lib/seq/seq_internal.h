@@ -116,10 +116,14 @@ double qmc__digits_value(const qmc__digit_dim *dd, qmc_scramble scramble,
 double qmc__digits_tail(const qmc__digit_dim *dd, qmc_scramble scramble,
                         const uint32_t *digits);
 
-/* R < 2^52 as a double, exactly: R becomes the mantissa of 2^52 + R. */
+/* The high twelve bits of the double 2^52 + R, R < 2^52. */
+#define QMC__R_HIGH UINT64_C(0x4330000000000000)
+
+/* R < 2^52 as a double, exactly: R becomes the mantissa of 2^52 + R
+ * (R may carry the bits QMC__R_HIGH already). */
 static inline double qmc__u52_to_double(uint64_t R)
 {
-    uint64_t b = R | UINT64_C(0x4330000000000000);
+    uint64_t b = R | QMC__R_HIGH;
     double y;
     memcpy(&y, &b, sizeof y);
     return y - 0x1p52;
