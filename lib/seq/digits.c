@@ -715,6 +715,13 @@ halton_carry_bits(const qmc_seq *s, void *cursor, unsigned j0,
         halton_carry_high(s, &v, j0 + (unsigned)__builtin_ctz(bits));
 }
 
+/* The top ctz(i+1) + 1 of base 2's 52 bits (i + 1 < 2^52). */
+static inline uint64_t halton_base2_mask(uint64_t i)
+{
+    const unsigned c = (unsigned)__builtin_ctzll(i + 1);
+    return (UINT64_C(1) << 52) - (UINT64_C(1) << (51 - c));
+}
+
 /* Coordinate 0 is base 2; below 2^52 (its b^K) its R is the index with
  * its bits reversed, so going from i to i+1 flips the top c+1 of its 52
  * bits, c = ctz(i+1): the mask returned, to XOR into R; from 2^52 on it
@@ -722,10 +729,7 @@ halton_carry_bits(const qmc_seq *s, void *cursor, unsigned j0,
 static inline __attribute__((always_inline)) uint64_t
 halton_base2_flip(const qmc_seq *s, uint64_t i)
 {
-    if (i + 1 >= s->halton_bK_int[0])
-        return 0;
-    unsigned c = (unsigned)__builtin_ctzll(i + 1);
-    return ((UINT64_C(1) << 52) - 1) & ~((UINT64_C(1) << (51 - c)) - 1);
+    return i + 1 < s->halton_bK_int[0] ? halton_base2_mask(i) : 0;
 }
 
 static inline __attribute__((always_inline)) void
@@ -937,15 +941,12 @@ halton_next_avx2(qmc_seq *s, double *x)
     return QMC_OK;
 }
 
-/* The mask halton_group_avx2 XORs into base 2's R going from i to i + 1
- * (i + 1 < 2^52): its top ctz(i+1) + 1 bits, in lane 0. */
+/* halton_base2_mask(i) in lane 0, for halton_group_avx2 to XOR into base
+ * 2's R going from i to i + 1 (i + 1 < 2^52). */
 static inline __attribute__((target("avx2,fma"), always_inline)) __m256i
 halton_base2_lane(uint64_t i)
 {
-    const unsigned c = (unsigned)__builtin_ctzll(i + 1);
-    return _mm256_set_epi64x(
-        0, 0, 0,
-        (long long)((UINT64_C(1) << 52) - (UINT64_C(1) << (51 - c))));
+    return _mm256_set_epi64x(0, 0, 0, (long long)halton_base2_mask(i));
 }
 
 /* The rest of halton_next_fast_avx2's step when groups 0 and 1 carried
