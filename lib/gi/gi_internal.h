@@ -196,7 +196,6 @@ void qmc__gi_emitter_point(const qmc_gi *g, const qmc__gi_emitter *e,
  * dir) in direction dir; returns 1 on a hit. */
 int qmc__gi_cast(const qmc_gi *g, const double p[3], const double n[3],
                  const double dir[3], float tfar, qmc_hit *h);
-/* Shadow ray from p to q (both on surfaces with normals np, nq). */
 /* Shadow ray from p to q (both on surfaces with normals np, nq): 0 when
  * blocked, else 1 and the transmittance of the thin transmitting surfaces
  * crossed (1 without them) in t[3]. */
@@ -208,6 +207,22 @@ void qmc__gi_hit_point(const qmc_gi *g, const qmc_hit *h, double p[3]);
 /* Cosine-distributed direction about n from (u0, u1). */
 void qmc__gi_cosine_dir(const double n[3], double u0, double u1,
                         double out[3]);
+
+/* The pinhole camera of an image: eye, and the view direction and the
+ * image plane's half-extents scaled so that pixel (px, py) maps to
+ * dir + (px/w - 1/2) right + (1/2 - py/h) up. */
+typedef struct qmc__gi_view {
+    uint32_t w, h;
+    double org[3], dir[3], right[3], up[3];
+} qmc__gi_view;
+/* 0 for a degenerate camera (non-finite, vd zero, vu parallel to vd,
+ * angles outside (0, 180)). */
+int qmc__gi_view_init(qmc__gi_view *v, const qmc_camera *cam, uint32_t w,
+                      uint32_t h);
+/* Unit direction through image point (px, py), in pixels from the top
+ * left corner. */
+void qmc__gi_view_ray(const qmc__gi_view *v, double px, double py,
+                      double dir[3]);
 
 /* Run fn(ctx, item) for item in 0..count-1 on the solver's threads; each
  * worker gets its index in 0..threads-1. Returns QMC_ERR_OUT_OF_MEMORY

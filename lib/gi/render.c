@@ -48,7 +48,7 @@ typedef struct worker_stats {
 typedef struct render_ctx {
     qmc_gi *g;
     uint32_t w, h;
-    double org[3], dir[3], right[3], up[3];
+    qmc__gi_view view;
     float *rgb;
     pixel_info *info;
     double *u;          /* PIXEL_DIMS doubles per worker                 */
@@ -604,15 +604,6 @@ static void specular(const render_ctx *ctx, const surface *s, const double *u,
         out[c] += r.weight[c] * L[c];
 }
 
-static void camera_ray(const render_ctx *ctx, double px, double py,
-                       double dir[3])
-{
-    double sx = px / ctx->w - 0.5, sy = 0.5 - py / ctx->h;
-    for (int k = 0; k < 3; k++)
-        dir[k] = ctx->dir[k] + sx * ctx->right[k] + sy * ctx->up[k];
-    qmc__normalize3(dir);
-}
-
 static void render_row(void *arg, unsigned worker, size_t item)
 {
     render_ctx *ctx = arg;
@@ -636,11 +627,11 @@ static void render_row(void *arg, unsigned worker, size_t item)
             for (unsigned d = 0; d < PIXEL_DIMS(g); d++)
                 u[d] = wrap01(u[d] + shift_of((key << 8) ^ d));
             double dir[3];
-            camera_ray(ctx, x + u[0], (double)row + u[1], dir);
+            qmc__gi_view_ray(&ctx->view, x + u[0], (double)row + u[1], dir);
             surface s;
             float t;
             ws->rays++;
-            if (!hit_surface(g, ctx->org, dir, &s, &t))
+            if (!hit_surface(g, ctx->view.org, dir, &s, &t))
                 continue;
             double L[3] = {0, 0, 0};
             shade(ctx, &s, u, 0, 1, NULL, L, ws);
@@ -724,37 +715,6 @@ static void filter_row(void *arg, unsigned worker, size_t item)
     }
 }
 
-static int setup_camera(render_ctx *ctx, const qmc_camera *cam)
-{
-    double vd[3], vu[3];
-    memcpy(vd, cam->vd, sizeof vd);
-    memcpy(vu, cam->vu, sizeof vu);
-    for (int k = 0; k < 3; k++)
-        if (!isfinite(cam->vp[k]) || !isfinite(vd[k]) || !isfinite(vu[k]))
-            return 0;
-    if (!(cam->vh > 0 && cam->vh < 180) ||
-        !(cam->vv == 0 || (cam->vv > 0 && cam->vv < 180)))
-        return 0;
-    if (!qmc__normalize3(vd))
-        return 0;
-    double right[3], up[3];
-    qmc__cross3(vd, vu, right);
-    if (!qmc__normalize3(right))
-        return 0;
-    qmc__cross3(right, vd, up);
-    qmc__normalize3(up);
-    double hx = 2.0 * tan(cam->vh * QMC__GI_PI / 360.0);
-    double vy = cam->vv > 0 ? 2.0 * tan(cam->vv * QMC__GI_PI / 360.0)
-                            : hx * ctx->h / ctx->w;
-    for (int k = 0; k < 3; k++) {
-        ctx->org[k] = cam->vp[k];
-        ctx->dir[k] = vd[k];
-        ctx->right[k] = right[k] * hx;
-        ctx->up[k] = up[k] * vy;
-    }
-    return 1;
-}
-
 /* Render rows y0 .. y0 + rows - 1 of the width x height image into out
  * (rows * width * 3 floats). Pass 1 covers the rows the discontinuity
  * buffer reads too, so that a band equals the same rows of the whole
@@ -768,7 +728,7 @@ static qmc_status render_band(qmc_gi *g, const qmc_camera *cam,
     ctx.g = g;
     ctx.w = width;
     ctx.h = height;
-    if (!setup_camera(&ctx, cam))
+    if (!qmc__gi_view_init(&ctx.view, cam, width, height))
         return QMC_ERR_INVALID_ARG;
     if (!g->pixel_seq) {
         qmc_seq_options so;
@@ -905,11 +865,8 @@ qmc_status qmc_gi_render(qmc_gi *g, const qmc_camera *cam, uint32_t width,
     qmc_status st = check_image(g, cam, width, height, rgb);
     if (st != QMC_OK)
         return st;
-    render_ctx probe;
-    memset(&probe, 0, sizeof probe);
-    probe.w = width;
-    probe.h = height;
-    if (!setup_camera(&probe, cam))
+    qmc__gi_view probe;
+    if (!qmc__gi_view_init(&probe, cam, width, height))
         return QMC_ERR_INVALID_ARG;
     if (!g->simulated) {
         st = qmc_gi_simulate(g, NULL);
