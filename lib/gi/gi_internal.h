@@ -208,6 +208,21 @@ void qmc__gi_hit_point(const qmc_gi *g, const qmc_hit *h, double p[3]);
 void qmc__gi_cosine_dir(const double n[3], double u0, double u1,
                         double out[3]);
 
+/* A point where a ray met a surface: n is the normal on the side the
+ * ray came from (the side of wo). */
+typedef struct qmc__gi_surface {
+    double p[3], n[3], wo[3];
+    uint32_t element, material, triangle;
+    int front;
+} qmc__gi_surface;
+/* First hit of a ray from org along dir (org not on a surface; t: the
+ * distance along the unit dir). 0 when it leaves the scene. */
+int qmc__gi_first_surface(const qmc_gi *g, const double org[3],
+                          const double dir[3], qmc__gi_surface *s, float *t);
+/* The same from a point on the surface `from` (offset off it). */
+int qmc__gi_next_surface(const qmc_gi *g, const qmc__gi_surface *from,
+                         const double dir[3], qmc__gi_surface *s);
+
 /* The pinhole camera of an image: eye, and the view direction and the
  * image plane's half-extents scaled so that pixel (px, py) maps to
  * dir + (px/w - 1/2) right + (1/2 - py/h) up. */

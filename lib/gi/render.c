@@ -62,57 +62,19 @@ typedef struct render_ctx {
     size_t row0;        /* info[] and rgb[] hold rows row0 .. row0+rows-1 */
 } render_ctx;
 
-typedef struct surface {
-    double p[3], n[3], wo[3]; /* n on the side of wo                     */
-    uint32_t element, material, triangle;
-    int front;
-} surface;
+typedef qmc__gi_surface surface;
 
-/* The surface record of a closest hit of a ray along dir. */
-static void fill_surface(const qmc_gi *g, const qmc_hit *h,
-                         const double dir[3], surface *s)
-{
-    s->triangle = h->prim;
-    s->element = qmc__gi_element_of(g, h->prim);
-    s->material = qmc__gi_material_of(g, s->element);
-    double ng[3] = {h->ng[0], h->ng[1], h->ng[2]};
-    s->front = qmc__dot3(ng, dir) < 0;
-    for (int k = 0; k < 3; k++) {
-        s->n[k] = s->front ? ng[k] : -ng[k];
-        s->wo[k] = -dir[k];
-    }
-    qmc__gi_hit_point(g, h, s->p);
-}
-
-/* First hit of a ray from org along dir (org not on a surface). */
 static int hit_surface(const qmc_gi *g, const double org[3],
                        const double dir[3], surface *s, float *t)
 {
-    qmc_ray r;
-    for (int k = 0; k < 3; k++) {
-        r.org[k] = (float)org[k];
-        r.dir[k] = (float)dir[k];
-    }
-    r.tnear = 0.0f;
-    r.tfar = INFINITY;
-    qmc_hit h;
-    if (!qmc_bsp_intersect(g->bsp, &r, &h))
-        return 0;
-    *t = h.t;
-    fill_surface(g, &h, dir, s);
-    return 1;
+    return qmc__gi_first_surface(g, org, dir, s, t);
 }
 
-/* The same from a point on a surface. */
 static int next_surface(const qmc_gi *g, const surface *from,
                         const double dir[3], surface *s, uint64_t *rays)
 {
-    qmc_hit h;
     (*rays)++;
-    if (!qmc__gi_cast(g, from->p, from->n, dir, INFINITY, &h))
-        return 0;
-    fill_surface(g, &h, dir, s);
-    return 1;
+    return qmc__gi_next_surface(g, from, dir, s);
 }
 
 static int visible_side(const qmc_gi *g, const surface *s)

@@ -173,3 +173,47 @@ void qmc__gi_view_ray(const qmc__gi_view *v, double px, double py,
         dir[k] = v->dir[k] + sx * v->right[k] + sy * v->up[k];
     qmc__normalize3(dir);
 }
+
+/* The surface record of a closest hit of a ray along dir. */
+static void fill_surface(const qmc_gi *g, const qmc_hit *h,
+                         const double dir[3], qmc__gi_surface *s)
+{
+    s->triangle = h->prim;
+    s->element = qmc__gi_element_of(g, h->prim);
+    s->material = qmc__gi_material_of(g, s->element);
+    double ng[3] = {h->ng[0], h->ng[1], h->ng[2]};
+    s->front = qmc__dot3(ng, dir) < 0;
+    for (int k = 0; k < 3; k++) {
+        s->n[k] = s->front ? ng[k] : -ng[k];
+        s->wo[k] = -dir[k];
+    }
+    qmc__gi_hit_point(g, h, s->p);
+}
+
+int qmc__gi_first_surface(const qmc_gi *g, const double org[3],
+                          const double dir[3], qmc__gi_surface *s, float *t)
+{
+    qmc_ray r;
+    for (int k = 0; k < 3; k++) {
+        r.org[k] = (float)org[k];
+        r.dir[k] = (float)dir[k];
+    }
+    r.tnear = 0.0f;
+    r.tfar = INFINITY;
+    qmc_hit h;
+    if (!qmc_bsp_intersect(g->bsp, &r, &h))
+        return 0;
+    *t = h.t;
+    fill_surface(g, &h, dir, s);
+    return 1;
+}
+
+int qmc__gi_next_surface(const qmc_gi *g, const qmc__gi_surface *from,
+                         const double dir[3], qmc__gi_surface *s)
+{
+    qmc_hit h;
+    if (!qmc__gi_cast(g, from->p, from->n, dir, INFINITY, &h))
+        return 0;
+    fill_surface(g, &h, dir, s);
+    return 1;
+}
