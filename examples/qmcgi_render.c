@@ -1,29 +1,67 @@
 /*
- * qmcgi-render: render an MGF scene with the paper's solver.
+ * qmcgi-render: render an MGF scene with the paper's solver or the path
+ * tracer.
  *
  *   qmcgi-render SCENE.mgf -o OUT.{png,hdr} [-x W] [-y H]
  *                [-vp X Y Z] [-vd X Y Z] [-vu X Y Z] [-vh DEG] [-vv DEG]
- *                [--sampler K] [--eps E] [--paths N] [--spp S]
+ *                [--method solver|path] [--target-error E] [--time S]
+ *                [--passes N] [--single-pass] [--error-image ERR.hdr]
+ *                [--sampler K] [--seed X] [--eps E] [--paths N] [--spp S]
  *                [--threads T] [--report FILE.json] [--exposure X]
  *                [--elements EDGE | --element-count N]
  *                [--indirect elements|photons] [--gather K] [--direct D]
+ *                [--indirect-rays N]
  *
  * View options as in Radiance's rpict. Without -vp the camera stands
  * inside the scene's bounds near the wall behind it, looking along vd. The .hdr
  * output is Radiance RGBE (linear); .png is tone mapped to sRGB (needs
  * libpng at build time; the exposure is automatic unless --exposure is
- * given). A progress bar goes to stderr when it is a
- * terminal. --elements meshes the scene's faces into surface elements
- * of at most EDGE metres, --element-count into about N elements
- * (qmc_scene_remesh); --indirect photons reads the indirect light from
- * the K nearest photons (default 64) instead of the elements; --direct
- * sets the shadow rays per pixel sample (default 1).
+ * given).
+ *
+ * The image is rendered by passes (qmc_gi_render_progressive) until its
+ * estimated relative RMSE is at most --target-error (default 0.02), or
+ * --time seconds have passed, or --passes passes (default 256) have run;
+ * --error-image writes the per-pixel standard error, and a line on
+ * stderr (when it is a terminal) shows the estimate after every pass.
+ * --single-pass renders once with the fixed randomisation of
+ * qmc_gi_render (as qmcgi-render-mpi does), without an estimate.
+ * --method path uses the reference path tracer instead of the solver.
+ * --elements meshes the scene's faces into surface elements of at most
+ * EDGE metres, --element-count into about N elements (qmc_scene_remesh);
+ * --indirect photons reads the indirect light from the K nearest photons
+ * (default 64) instead of the elements; --direct sets the shadow rays per
+ * pixel sample (default 1), --indirect-rays the SCR rays a pixel's
+ * indirect term averages (default 81).
  * Exit status: 0 success, 1 failure, 2 usage error.
  *
  * Modules: gi image scene
  */
 #define _POSIX_C_SOURCE 200809L
 #include "render_cli.h"
+
+/* The per-pixel standard error as an .hdr. 1 on success, else 0,
+ * reported. */
+static int write_error_image(const char *path, uint32_t w, uint32_t h,
+                             const float *err, const char *prog)
+{
+    qmc_image *img = NULL;
+    if (qmc_image_create(&img, w, h, NULL) != QMC_OK) {
+        fprintf(stderr, "%s: out of memory\n", prog);
+        return 0;
+    }
+    float *d = qmc_image_data(img);
+    for (size_t i = 0; i < (size_t)w * h * 3; i++)
+        d[i] = isfinite(err[i]) ? err[i] : 0.0f;
+    qmc_error_info e;
+    int ok = qmc_image_write_hdr(img, path, &e) == QMC_OK;
+    if (!ok) {
+        char msg[600];
+        qmc_error_format(&e, msg, sizeof msg);
+        fprintf(stderr, "%s: %s\n", prog, msg);
+    }
+    qmc_image_destroy(img);
+    return ok;
+}
 
 int main(int argc, char **argv)
 {
@@ -40,32 +78,50 @@ int main(int argc, char **argv)
         qmc_scene_destroy(scene);
         return 1;
     }
+    const uint32_t w = (uint32_t)a.w, h = (uint32_t)a.h;
     qmc_gi_report rep;
     memset(&rep, 0, sizeof rep);
     rep.struct_size = sizeof rep;
+    qmc_gi_image_report ir;
+    memset(&ir, 0, sizeof ir);
+    ir.struct_size = sizeof ir;
     qmc_image *img = NULL;
-    qmc_status st = qmc_gi_simulate(g, &rep);
-    if (st == QMC_OK)
-        st = qmc_image_create(&img, (uint32_t)a.w, (uint32_t)a.h, NULL);
-    if (st == QMC_OK)
-        st = qmc_gi_render(g, &a.cam, (uint32_t)a.w, (uint32_t)a.h,
-                           qmc_image_data(img));
+    float *err = NULL;
+    qmc_status st = qmc_image_create(&img, w, h, NULL);
+    if (st == QMC_OK && a.single_pass) {
+        if (a.method == QMC_GI_METHOD_SOLVER)
+            st = qmc_gi_simulate(g, &rep);
+        if (st == QMC_OK)
+            st = qmc_gi_render(g, &a.cam, w, h, qmc_image_data(img));
+    } else if (st == QMC_OK) {
+        if (a.error_image && !(err = malloc((size_t)w * h * 3 * sizeof *err)))
+            st = QMC_ERR_OUT_OF_MEMORY;
+        if (st == QMC_OK)
+            st = qmc_gi_render_progressive(g, &a.cam, w, h,
+                                           qmc_image_data(img), err, &ir);
+        if (isatty(fileno(stderr)))
+            fputc('\n', stderr);
+        qmc_gi_report_get(g, &rep);
+    }
     rc = 0;
     if (st != QMC_OK) {
         fprintf(stderr, "%s: %s\n", prog, qmc_status_string(st));
         rc = 1;
-    } else if (!write_image(&a, img, prog)) {
+    } else if (!write_image(&a, img, prog) ||
+               (err && !write_error_image(a.error_image, w, h, err, prog))) {
         rc = 1;
     }
     qmc_gi_render_stats rs;
     memset(&rs, 0, sizeof rs);
     rs.struct_size = sizeof rs;
     qmc_gi_render_stats_get(g, &rs);
-    if (rc == 0 && a.report && !write_report(a.report, g, &rep, &rs, 1)) {
+    if (rc == 0 && a.report &&
+        !write_report(a.report, g, &rep, &rs, 1, a.single_pass ? NULL : &ir,
+                      a.method)) {
         fprintf(stderr, "%s: cannot write %s\n", prog, a.report);
         rc = 1;
     }
-    if (rc == 0)
+    if (rc == 0 && a.single_pass)
         fprintf(stderr,
                 "%s: %zu elements, %llu paths (%s), %.2f s particles, "
                 "%.2f s render -> %s\n",
@@ -73,6 +129,14 @@ int main(int argc, char **argv)
                 rep.converged ? "converged" : "budget",
                 rep.seconds_paths + rep.seconds_reduce + rep.seconds_balance,
                 rs.seconds_total, a.out);
+    else if (rc == 0)
+        fprintf(stderr,
+                "%s: %s, %zu elements, %u passes, estimated error %.2f %%, "
+                "%.2f s -> %s\n",
+                prog, a.method == QMC_GI_METHOD_PATH ? "path tracer" : "solver",
+                rep.elements, ir.passes, 100.0 * ir.estimated_rmse, ir.seconds,
+                a.out);
+    free(err);
     qmc_image_destroy(img);
     qmc_gi_destroy(g);
     qmc_scene_destroy(scene);

@@ -222,7 +222,7 @@ int main(int argc, char **argv)
         rs.thread_seconds_caustics = secs_all[4];
         if (!write_image(&a, img, prog))
             rc = 1;
-        else if (a.report && !write_report(a.report, g, &rep, &rs, P)) {
+        else if (a.report && !write_report(a.report, g, &rep, &rs, P, NULL, a.method)) {
             fprintf(stderr, "%s: cannot write %s\n", prog, a.report);
             rc = 1;
         }

@@ -26,8 +26,12 @@
 #include "cli_parse.h"
 
 typedef struct render_args {
-    const char *scene_path, *out, *report;
+    const char *scene_path, *out, *report, *error_image;
     unsigned long long w, h, threads, paths, spp;
+    unsigned long long passes, indirect_rays, seed;
+    double target_error, time_budget;
+    int single_pass; /* one qmc_gi_render, no passes (as the MPI driver) */
+    int uniform;     /* --adaptive off                                    */
     unsigned long long element_count, gather, direct, nearest;
     double eps, exposure, edge;
     qmc_gi_indirect indirect;
@@ -36,6 +40,7 @@ typedef struct render_args {
     qmc_seq_kind sampler;
     int png; /* -o ends in .png (else .hdr) */
     qmc_gi_lamps lamps;
+    qmc_gi_method method;
 } render_args;
 
 static void usage(FILE *f, const char *prog)
@@ -47,7 +52,10 @@ static void usage(FILE *f, const char *prog)
             "         [--paths N] [--spp S] [--threads T] [--report FILE.json]\n"
             "         [--exposure X] [--elements EDGE | --element-count N]\n"
             "         [--indirect elements|photons] [--gather K] [--direct D]\n"
-            "         [--photon-nearest K] [--lamps guided|power]\n",
+            "         [--photon-nearest K] [--lamps guided|power]\n"
+            "         [--method solver|path] [--target-error E] [--time S]\n"
+            "         [--passes N] [--single-pass] [--error-image FILE.hdr]\n"
+            "         [--indirect-rays N] [--seed X] [--adaptive on|off]\n",
             prog);
 }
 
@@ -57,9 +65,36 @@ static int ends_with(const char *s, const char *suffix)
     return n >= m && strcmp(s + n - m, suffix) == 0;
 }
 
+/* What the progress line needs: the solver (for the estimate of the
+ * passes) and whether the render goes by passes. */
+typedef struct progress_state {
+    const qmc_gi *g;
+    int by_passes;
+    double target;
+} progress_state;
+
 static int progress(void *user, int phase, uint64_t done, uint64_t total)
 {
-    (void)user;
+    const progress_state *ps = user;
+    if (ps && ps->by_passes) { /* one line a pass, with the estimate */
+        qmc_gi_image_report r;
+        memset(&r, 0, sizeof r);
+        r.struct_size = sizeof r;
+        if (phase != 2 || qmc_gi_image_report_get(ps->g, &r) != QMC_OK)
+            return 0;
+        if (done < 2)
+            fprintf(stderr, "\rpass %3llu  estimated error   --      "
+                            "%6.1f s",
+                    (unsigned long long)done, r.seconds);
+        else
+            fprintf(stderr, "\rpass %3llu  estimated error %6.2f %%  "
+                            "%6.1f s",
+                    (unsigned long long)done, 100.0 * r.estimated_rmse,
+                    r.seconds);
+        if (ps->target > 0)
+            fprintf(stderr, "  (target %.2f %%)", 100.0 * ps->target);
+        return 0;
+    }
     const char *what = phase ? "render   " : "particles";
     int width = 40, filled = total ? (int)(width * (double)done / total) : 0;
     if (filled > width)
@@ -130,6 +165,7 @@ static int parse_args(int argc, char **argv, const char *prog, render_args *a)
     a->w = 512;
     a->h = 512;
     a->eps = -1;
+    a->target_error = -1;
     a->indirect = QMC_GI_INDIRECT_ELEMENTS;
     a->sampler = QMC_SEQ_HALTON;
     qmc_camera_default(&a->cam);
@@ -190,7 +226,32 @@ static int parse_args(int argc, char **argv, const char *prog, render_args *a)
             if (ok)
                 a->lamps = !strcmp(v, "power") ? QMC_GI_LAMPS_BY_POWER
                                                : QMC_GI_LAMPS_GUIDED;
-        } else if (!strcmp(o, "--photon-nearest"))
+        } else if (!strcmp(o, "--method")) {
+            ok = v && (!strcmp(v, "solver") || !strcmp(v, "path"));
+            if (ok)
+                a->method = !strcmp(v, "path") ? QMC_GI_METHOD_PATH
+                                               : QMC_GI_METHOD_SOLVER;
+        } else if (!strcmp(o, "--target-error"))
+            ok = parse_double(v, &a->target_error) && a->target_error >= 0;
+        else if (!strcmp(o, "--time"))
+            ok = parse_double(v, &a->time_budget) && a->time_budget > 0;
+        else if (!strcmp(o, "--passes"))
+            ok = parse_uint(v, &a->passes) && a->passes > 0 &&
+                 a->passes <= 65536;
+        else if (!strcmp(o, "--single-pass")) {
+            a->single_pass = 1;
+            used = 0;
+        } else if (!strcmp(o, "--error-image"))
+            ok = (a->error_image = v) != NULL && ends_with(v, ".hdr");
+        else if (!strcmp(o, "--indirect-rays"))
+            ok = parse_uint(v, &a->indirect_rays) && a->indirect_rays > 0 &&
+                 a->indirect_rays <= 65536;
+        else if (!strcmp(o, "--adaptive")) {
+            ok = v && (!strcmp(v, "on") || !strcmp(v, "off"));
+            a->uniform = ok && !strcmp(v, "off");
+        } else if (!strcmp(o, "--seed"))
+            ok = parse_uint(v, &a->seed);
+        else if (!strcmp(o, "--photon-nearest"))
             ok = parse_uint(v, &a->nearest) && a->nearest <= 4096;
         else if (!strcmp(o, "--gather"))
             ok = parse_uint(v, &a->gather) && a->gather > 0 && a->gather <= 4096;
@@ -259,6 +320,8 @@ static qmc_scene *load_scene(render_args *a, const char *prog)
 }
 
 /* The solver the arguments ask for. NULL on failure, reported. */
+static progress_state the_progress;
+
 static qmc_gi *create_solver(const render_args *a, const qmc_scene *scene,
                              int show_progress, const char *prog)
 {
@@ -272,8 +335,10 @@ static qmc_gi *create_solver(const render_args *a, const qmc_scene *scene,
         o.max_paths = a->paths;
     if (a->spp)
         o.samples_per_pixel = (unsigned)a->spp;
-    if (show_progress && isatty(fileno(stderr)))
+    if (show_progress && isatty(fileno(stderr))) {
         o.progress = progress;
+        o.progress_user = &the_progress;
+    }
     o.indirect = a->indirect;
     if (a->gather)
         o.gather_photons = (unsigned)a->gather;
@@ -281,6 +346,16 @@ static qmc_gi *create_solver(const render_args *a, const qmc_scene *scene,
         o.direct_samples = (unsigned)a->direct;
     o.photon_nearest = (unsigned)a->nearest;
     o.lamps = a->lamps;
+    o.method = a->method;
+    o.seed = a->seed;
+    o.adaptive_samples = !a->uniform;
+    if (a->target_error >= 0)
+        o.target_error = a->target_error;
+    o.time_budget = a->time_budget;
+    if (a->passes)
+        o.max_passes = (unsigned)a->passes;
+    if (a->indirect_rays)
+        o.indirect_rays = (unsigned)a->indirect_rays;
     qmc_scene_mesh_options mo;
     qmc_scene_mesh_options_default(&mo);
     mo.max_edge = a->edge;
@@ -289,6 +364,9 @@ static qmc_gi *create_solver(const render_args *a, const qmc_scene *scene,
         o.mesh = &mo;
     qmc_gi *g = NULL;
     qmc_status st = qmc_gi_create(&g, scene, &o);
+    the_progress.g = g;
+    the_progress.by_passes = !a->single_pass;
+    the_progress.target = o.target_error;
     if (st != QMC_OK)
         fprintf(stderr, "%s: %s: %s\n", prog, a->scene_path,
                 st == QMC_ERR_UNSUPPORTED ? "the scene has no light source"
@@ -337,10 +415,14 @@ static int write_image(const render_args *a, qmc_image *img, const char *prog)
 }
 
 /* The JSON report of --report: what the pass and the render did, and the
- * solution's hash. 1 on success. */
+ * solution's hash; with ir (a render by passes) the passes, the estimated
+ * error and why they stopped. "seconds" is the wall clock of the work,
+ * "seconds_by_phase" splits the last particle pass and render. 1 on
+ * success. */
 static int write_report(const char *path, const qmc_gi *g,
                         const qmc_gi_report *r, const qmc_gi_render_stats *rs,
-                        int ranks)
+                        int ranks, const qmc_gi_image_report *ir,
+                        qmc_gi_method method)
 {
     unsigned effects = qmc_gi_effects(g);
     FILE *f = fopen(path, "w");
@@ -372,7 +454,27 @@ static int write_report(const char *path, const qmc_gi *g,
             (unsigned long long)r->rays, (unsigned long long)r->hits,
             (unsigned long long)r->photons,
             (unsigned long long)r->caustic_photons);
-    fprintf(f, "  \"seconds\": {\"paths\": %.17g, \"reduce\": %.17g, "
+    double seconds = ir ? ir->seconds
+                        : r->seconds_paths + r->seconds_reduce +
+                              r->seconds_balance + rs->seconds_total;
+    fprintf(f, "  \"method\": \"%s\",\n",
+            method == QMC_GI_METHOD_PATH ? "path" : "solver");
+    if (ir) {
+        static const char *why[] = {"running", "target", "time", "passes"};
+        fprintf(f, "  \"passes\": %u,\n  \"stop\": \"%s\",\n",
+                ir->passes, why[ir->stop < 4 ? ir->stop : 0]);
+        if (isfinite(ir->estimated_rmse))
+            fprintf(f, "  \"estimated_rmse\": %.17g,\n", ir->estimated_rmse);
+        else
+            fprintf(f, "  \"estimated_rmse\": null,\n");
+        fprintf(f, "  \"mean_luminance\": %.17g,\n  \"paths_all_passes\": "
+                   "%llu,\n",
+                ir->mean_luminance, (unsigned long long)ir->paths);
+    } else {
+        fprintf(f, "  \"passes\": 1,\n  \"estimated_rmse\": null,\n");
+    }
+    fprintf(f, "  \"seconds\": %.17g,\n", seconds);
+    fprintf(f, "  \"seconds_by_phase\": {\"paths\": %.17g, \"reduce\": %.17g, "
                "\"balance\": %.17g, \"render\": %.17g, "
                "\"render_filter\": %.17g},\n",
             r->seconds_paths, r->seconds_reduce, r->seconds_balance,

@@ -1,4 +1,5 @@
-# One cmocka binary per module: tests/test_<module>.c -> test_<module>.
+# cmocka binaries: tests/test_<module>.c -> test_<module>, and
+# tests/test_<module>_<part>.c for a module's tests in several binaries.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
 find_package(Threads REQUIRED)
@@ -6,7 +7,7 @@ find_package(Threads REQUIRED)
 file(GLOB _qmc_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 foreach(_src IN LISTS _qmc_test_sources)
   get_filename_component(_name ${_src} NAME_WE)
-  string(REGEX REPLACE "^test_" "" _module ${_name})
+  string(REGEX REPLACE "^test_([a-z]+).*$" "\\1" _module ${_name})
   if(NOT _module IN_LIST QMCGI_BUILT_MODULES)
     continue()
   endif()

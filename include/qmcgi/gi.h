@@ -121,8 +121,30 @@ typedef enum qmc_gi_lamps {
     QMC_GI_LAMPS_BY_POWER = 1
 } qmc_gi_lamps;
 
+/* How an image is computed (qmc_gi_options.method). */
+typedef enum qmc_gi_method {
+    /* Keller's method: the particle pass estimates L_Ak, the rendering
+     * reads it through the indirect term (see the top of this header).
+     * The default. */
+    QMC_GI_METHOD_SOLVER = 0,
+    /* A plain path tracer from the camera, the reference integrator: at
+     * every hit next-event estimation (one shadow ray to an emitter point
+     * chosen by power, weighed against the BRDF-sampled direction by the
+     * power heuristic), then a direction from the full Ward BRDF (diffuse,
+     * glossy, mirror) or through a thin surface (tau_s straight on,
+     * tau_d diffusely to the other side), Russian roulette on the
+     * material's albedo, at most max_depth surfaces after the first.
+     * Unbiased but for that cap. No particle pass, no elements, no
+     * photons: the path's coordinates come from an Owen-scrambled Sobol'
+     * sequence (2 + 6 max_depth dimensions; point k of a pixel is the
+     * pixel's k-th sample, shifted modulo 1 by a hash of the pixel). */
+    QMC_GI_METHOD_PATH = 1
+} qmc_gi_method;
+
 /* Progress: phase 0 = particle pass (done/total in paths, total = the
- * path budget), phase 1 = rendering (done/total in rows). Called from the
+ * path budget), phase 1 = rendering (done/total in rows), phase 2 = the
+ * passes of qmc_gi_render_progressive (done = passes ended, total =
+ * max_passes; qmc_gi_image_report_get gives the estimate so far). Called from the
  * thread that called qmc_gi_simulate / qmc_gi_render, between steps of
  * work. Return non-zero to cancel: the call then returns QMC_ERR_STATE. */
 typedef int (*qmc_gi_progress_fn)(void *user, int phase, uint64_t done,
@@ -179,6 +201,24 @@ typedef struct qmc_gi_options {
      * their own). */
     unsigned photon_nearest;
     qmc_gi_lamps lamps;       /* default QMC_GI_LAMPS_GUIDED                */
+    qmc_gi_method method;     /* default QMC_GI_METHOD_SOLVER               */
+    /* qmc_gi_render_progressive: independent passes until the estimated
+     * relative RMSE of the image is at most target_error (0: no target),
+     * or time_budget seconds of wall clock have passed (0: none), or
+     * max_passes passes have run; the first reached wins. The estimate
+     * needs min_passes passes (2..65536) before a target can stop. */
+    double target_error;      /* default 0.02                               */
+    double time_budget;       /* default 0                                  */
+    unsigned max_passes;      /* default 256 (1..65536)                     */
+    unsigned min_passes;      /* default 4                                  */
+    /* qmc_gi_render_progressive: from the third pass on, a pixel gets
+     * samples_per_pixel times 2^s samples (s = 0..8), about in proportion
+     * to how much its pass values varied so far (the allocation of least
+     * MSE for the cost): the edges of lamps and of bright reflections,
+     * which hold most of an image's error, get up to 256 times the
+     * samples, and a pass costs at most about 2.4 times a plain one. 1
+     * (default) on, 0 off. */
+    int adaptive_samples;
 } qmc_gi_options;
 
 /* Fill *opt with the defaults above. NULL is a no-op. Thread-safe. */
@@ -258,6 +298,14 @@ QMC_API unsigned qmc_gi_effects(const qmc_gi *g);
  * opt.threads threads; the result does not depend on their number.
  * Not thread-safe on one solver. */
 QMC_API qmc_status qmc_gi_simulate(qmc_gi *g, qmc_gi_report *rep);
+
+/* The report of the last particle pass (of qmc_gi_simulate, of
+ * qmc_gi_pass_end, or of the last pass of qmc_gi_render_progressive) into
+ * *rep, as qmc_gi_simulate fills it; all zero but the effects and the
+ * element count before one. Errors: QMC_ERR_INVALID_ARG (NULL,
+ * struct_size below sizeof(size_t)). Thread-safe, not while another
+ * thread runs a pass on g. */
+QMC_API qmc_status qmc_gi_report_get(const qmc_gi *g, qmc_gi_report *rep);
 
 /* ------------------------------------------------------------------------
  * The particle pass in steps, for drivers that spread it over processes
@@ -373,8 +421,11 @@ typedef struct qmc_camera {
 QMC_API void qmc_camera_default(qmc_camera *c);
 
 /* Render a width x height image into rgb (width*height*3 floats, row 0 at
- * the top, linear radiance in the scene's units). Runs the particle pass
- * first if it has not run. Errors: QMC_ERR_INVALID_ARG (NULL, zero size,
+ * the top, linear radiance in the scene's units). The solver runs the
+ * particle pass first if it has not run; QMC_GI_METHOD_PATH traces
+ * samples_per_pixel camera paths a pixel and needs no particle pass. One
+ * fixed randomisation: the same call gives the same image (for images
+ * with an error estimate, qmc_gi_render_progressive). Errors: QMC_ERR_INVALID_ARG (NULL, zero size,
  * a degenerate camera: vd zero, vu parallel to vd, angles outside
  * (0,180)), QMC_ERR_RANGE (width*height above 2^28), QMC_ERR_STATE
  * (cancelled), QMC_ERR_OUT_OF_MEMORY. Multi-threaded by rows; the image
@@ -421,6 +472,85 @@ typedef struct qmc_gi_render_stats {
  * Thread-safe, not while qmc_gi_render runs on g. */
 QMC_API qmc_status qmc_gi_render_stats_get(const qmc_gi *g,
                                            qmc_gi_render_stats *st);
+
+/* ------------------------------------------------------------------------
+ * Images that converge. qmc_gi_render_progressive renders independent
+ * passes and returns their mean. A pass is one randomisation of the whole
+ * method: for QMC_GI_METHOD_PATH samples_per_pixel path-traced samples per
+ * pixel from a freshly seeded Owen scrambling; for the solver a particle
+ * pass of its own (the sampler scrambled with a seed of the pass: Owen's
+ * scrambling when options.scramble is QMC_SCRAMBLE_NONE) and a render
+ * with pixel samples, shadow rays and SCR directions seeded by the pass.
+ * The passes are independent, so the spread of the P pass images around
+ * their mean estimates the error of the mean: per pixel, the standard
+ * error s / sqrt(W) of each channel (s^2: the variance over the passes
+ * of a pass value of one unit of samples, W the units summed over the
+ * passes; each pass value weighs by its units, 1 without
+ * adaptive_samples, so that W = P and s / sqrt(P) is the textbook
+ * error); over the image, the estimated relative RMSE
+ *   sqrt(mean over pixels of s_Y^2 / W) / (mean over pixels of Y)
+ * of the luminance Y = 0.2126 R + 0.7152 G + 0.0722 B. What the passes
+ * share is not in it: the solver's discretisation into elements (the
+ * element bias, which re-meshing reduces, docs/accuracy.md) and the
+ * photon density estimates' blur. The image is bit-identical for any
+ * thread count at the same number of passes; a time budget may end after
+ * a different number of passes from run to run.
+ * ---------------------------------------------------------------------- */
+
+/* Why qmc_gi_render_progressive stopped (qmc_gi_image_report.stop). */
+#define QMC_GI_STOP_TARGET 1u /* the estimate reached target_error         */
+#define QMC_GI_STOP_TIME 2u   /* the next pass would pass time_budget      */
+#define QMC_GI_STOP_PASSES 3u /* max_passes passes                         */
+
+/* What qmc_gi_render_progressive did, or has done so far. */
+typedef struct qmc_gi_image_report {
+    size_t struct_size;
+    unsigned passes;          /* passes in the image                       */
+    unsigned stop;            /* QMC_GI_STOP_*, 0 while running            */
+    double estimated_rmse;    /* relative, over the image (above); +Inf
+                                 before two passes                         */
+    double mean_luminance;    /* of the image                              */
+    double seconds;           /* wall clock since the call began           */
+    uint64_t paths;           /* particle paths, summed over the passes    */
+    uint64_t rays;            /* rays of the renders, summed               */
+} qmc_gi_image_report;
+
+/* Render a width x height image by passes (above) into rgb (width *
+ * height * 3 floats, as qmc_gi_render) and, when error is not NULL, the
+ * per-pixel standard error of each channel into error (same layout; +Inf
+ * after a single pass); fill *rep (may be NULL; set rep->struct_size).
+ * Options: method, target_error, time_budget, max_passes, min_passes and
+ * those of the method. The time includes the particle passes; a budget
+ * stops before a pass that the passes so far say would overrun it (at
+ * least one pass runs). Errors: as qmc_gi_render; QMC_ERR_STATE when
+ * cancelled by the progress callback (rgb then holds the mean of the
+ * passes done, if any). Not thread-safe on one solver; runs the solver's
+ * particle pass again (qmc_gi_element_radiance then gives the last
+ * pass's). */
+QMC_API qmc_status qmc_gi_render_progressive(qmc_gi *g, const qmc_camera *cam,
+                                             uint32_t width, uint32_t height,
+                                             float *rgb, float *error,
+                                             qmc_gi_image_report *rep);
+
+/* The report of the running or last qmc_gi_render_progressive (all zero
+ * before one): callable from its progress callback (phase 2). Errors:
+ * QMC_ERR_INVALID_ARG (NULL, struct_size below sizeof(size_t)). Fields
+ * past rep->struct_size are not written. Thread-safe, not while another
+ * thread renders on g. */
+QMC_API qmc_status qmc_gi_image_report_get(const qmc_gi *g,
+                                           qmc_gi_image_report *rep);
+
+/* The image of the passes so far, while qmc_gi_render_progressive runs:
+ * from its progress callback (phase 2), the mean into rgb and, when error
+ * is not NULL, the standard errors into error (count floats each:
+ * width * height * 3 of that render), as the call will return them if it
+ * stops now. For showing an image as it converges, or recording its
+ * error against a reference pass by pass. Errors: QMC_ERR_INVALID_ARG
+ * (NULL g or rgb, count not the image's), QMC_ERR_STATE (no progressive
+ * render running, or no pass ended yet). Not thread-safe: call it on the
+ * thread that runs the render (the callback's). */
+QMC_API qmc_status qmc_gi_image_current(const qmc_gi *g, float *rgb,
+                                        float *error, size_t count);
 
 #ifdef __cplusplus
 }

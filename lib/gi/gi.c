@@ -32,6 +32,11 @@ void qmc_gi_options_default(qmc_gi_options *opt)
     opt->specular_depth = 3;
     opt->indirect = QMC_GI_INDIRECT_ELEMENTS;
     opt->gather_photons = 64;
+    opt->method = QMC_GI_METHOD_SOLVER;
+    opt->target_error = 0.02;
+    opt->max_passes = 256;
+    opt->min_passes = 4;
+    opt->adaptive_samples = 1;
 }
 
 void qmc_camera_default(qmc_camera *c)
@@ -83,6 +88,16 @@ static int options_valid(const qmc_gi_options *o)
         return 0;
     if (o->gather_photons < 1 || o->gather_photons > 4096 ||
         !(o->gather_radius >= 0) || !isfinite(o->gather_radius))
+        return 0;
+    if (o->method != QMC_GI_METHOD_SOLVER && o->method != QMC_GI_METHOD_PATH)
+        return 0;
+    if (!(o->target_error >= 0) || !isfinite(o->target_error) ||
+        !(o->time_budget >= 0) || !isfinite(o->time_budget))
+        return 0;
+    if (o->max_passes < 1 || o->max_passes > 65536 || o->min_passes < 2 ||
+        o->min_passes > 65536)
+        return 0;
+    if (o->adaptive_samples != 0 && o->adaptive_samples != 1)
         return 0;
     return 1;
 }
@@ -443,6 +458,7 @@ void qmc_gi_destroy(qmc_gi *g)
     qmc_bsp_destroy(g->bsp);
     qmc_seq_destroy(g->seq);
     qmc_seq_destroy(g->pixel_seq);
+    qmc_seq_destroy(g->path_seq);
     qmc__free(&a, g->elem_material);
     qmc__free(&a, g->elem_area);
     qmc__free(&a, g->lamp_entry);

@@ -129,8 +129,23 @@ struct qmc_gi {
 
     /* rendering */
     qmc_seq *pixel_seq;
+    uint64_t pixel_seed;       /* the seed pixel_seq was made with        */
     qmc_gi_render_stats rstats;
+    /* The randomisation of the render: 0 for qmc_gi_render's fixed one,
+     * else a key per pass of qmc_gi_render_progressive that seeds the
+     * pixel samples and every Cranley-Patterson shift. */
+    uint64_t pass_key;
+    /* NULL, or per pixel of the image being rendered: its samples are
+     * samples_per_pixel << spp_shift[pixel] (the progressive driver sends
+     * more samples where the passes so far varied most). */
+    const uint8_t *spp_shift;
+    qmc_seq *path_seq;         /* QMC_GI_METHOD_PATH's camera paths       */
+    uint64_t path_seed;
+    qmc_gi_image_report irep;  /* of qmc_gi_render_progressive            */
+    struct accum *acc;         /* its sums while it runs, else NULL       */
 };
+
+
 
 /* Small vector helpers in double. */
 static inline double qmc__gi_mean3(const double v[3])
@@ -208,6 +223,22 @@ void qmc__gi_hit_point(const qmc_gi *g, const qmc_hit *h, double p[3]);
 void qmc__gi_cosine_dir(const double n[3], double u0, double u1,
                         double out[3]);
 
+/* What a particle or a camera path does at a surface of material m, from
+ * one coordinate v: Russian roulette first (when `roulette`, survival
+ * m->survival), then reflection or transmission (probability
+ * m->p_reflect), then straight through (tau_s) or diffusely through
+ * (tau_d). w (the path's weight) takes the factors that keep the estimate
+ * unbiased; on QMC__GI_REFLECT, *v is what is left of the coordinate
+ * (uniform in [0,1)) for the choice of the Ward lobe. */
+enum {
+    QMC__GI_ABSORBED = 0,
+    QMC__GI_REFLECT = 1,
+    QMC__GI_STRAIGHT = 2,
+    QMC__GI_DIFFUSE_THROUGH = 3
+};
+int qmc__gi_choose_scatter(const qmc__gi_material *m, int roulette, double *v,
+                           double w[3]);
+
 /* A point where a ray met a surface: n is the normal on the side the
  * ray came from (the side of wo). */
 typedef struct qmc__gi_surface {
@@ -247,6 +278,30 @@ qmc_status qmc__gi_parallel(unsigned threads, size_t count,
                             qmc__gi_work_fn fn, void *ctx);
 
 double qmc__gi_now(void);
+
+/* QMC_GI_METHOD_PATH: rows y0 .. y0 + rows - 1 of the view's image into
+ * rgb (rows * w * 3 floats), samples_per_pixel camera paths a pixel,
+ * seeded by pass_key. Errors: QMC_ERR_OUT_OF_MEMORY, QMC_ERR_STATE
+ * (cancelled). */
+qmc_status qmc__gi_path_render(qmc_gi *g, const qmc__gi_view *view,
+                               uint32_t y0, uint32_t rows, float *rgb);
+/* The arguments of an image call: QMC_ERR_INVALID_ARG (NULL, a zero
+ * size), QMC_ERR_RANGE (more than 2^28 pixels), else QMC_OK. */
+qmc_status qmc__gi_check_image(const qmc_gi *g, const qmc_camera *cam,
+                               uint32_t width, uint32_t height,
+                               const float *rgb);
+/* The solver's render of rows y0 .. y0 + rows - 1 (qmc_gi_render_rows
+ * without its checks; the particle pass must have ended). */
+qmc_status qmc__gi_solver_render(qmc_gi *g, const qmc_camera *cam,
+                                 uint32_t width, uint32_t height, uint32_t y0,
+                                 uint32_t rows, float *rgb);
+/* The particle pass's sequence for a pass of qmc_gi_render_progressive:
+ * pass 0 the options' own (sampler, scramble, seed), pass p > 0 seeded
+ * by p and scrambled (Owen's scrambling when the options ask for none;
+ * drand48 and EICG by their seed alone). On failure the old one stays. */
+qmc_status qmc__gi_particle_seed(qmc_gi *g, uint64_t pass);
+/* (Re)create path_seq for the current pass_key. */
+qmc_status qmc__gi_path_seq(qmc_gi *g);
 
 /* Free what qmc_gi_trace keeps between calls. */
 void qmc__gi_trace_cache_free(qmc_gi *g);

@@ -155,42 +155,19 @@ static void trace_path(qmc_gi *g, block_buf *b, uint64_t i, double *u)
 
         /* Russian roulette and the lobe choice share one coordinate. */
         double v = u[7 + 3 * j];
-        if (!fixed) {
-            double q = m->survival;
-            if (!(v < q))
-                return;
-            v /= q;
-            for (int c = 0; c < 3; c++)
-                power[c] /= q;
-        }
-        if (v >= 1.0)
-            v = 0x1.fffffffffffffp-1;
-        if (m->transmits) {
-            /* reflection or transmission, by the same coordinate again */
-            if (v >= m->p_reflect) {
-                double t = (v - m->p_reflect) / (1.0 - m->p_reflect);
-                double pt = 1.0 - m->p_reflect;
-                if (t < m->p_straight) { /* straight through: a thin pane */
-                    for (int c = 0; c < 3; c++)
-                        power[c] *= m->tau_s[c] / (pt * m->p_straight);
-                    /* a pane changes nothing of where the light came
-                     * from: straight through it, the light of a lamp is
-                     * still direct (the shadow rays pass panes), and
-                     * that of a diffuse surface still indirect */
-                } else { /* diffusely, to the other side */
-                    double back_n[3] = {-n[0], -n[1], -n[2]};
-                    for (int c = 0; c < 3; c++)
-                        power[c] *= m->tau_d[c] / (pt * (1.0 - m->p_straight));
-                    qmc__gi_cosine_dir(back_n, u[5 + 3 * j], u[6 + 3 * j], dir);
-                    after_specular = 0;
-                }
-                continue;
-            }
-            v /= m->p_reflect;
-            for (int c = 0; c < 3; c++)
-                power[c] /= m->p_reflect;
-            if (!m->full)
-                return;
+        int how = qmc__gi_choose_scatter(m, !fixed, &v, power);
+        if (how == QMC__GI_ABSORBED)
+            return;
+        if (how == QMC__GI_STRAIGHT)
+            continue; /* a pane changes nothing of where the light came
+                       * from: straight through it, the light of a lamp
+                       * is still direct (the shadow rays pass panes), and
+                       * that of a diffuse surface still indirect */
+        if (how == QMC__GI_DIFFUSE_THROUGH) {
+            double back_n[3] = {-n[0], -n[1], -n[2]};
+            qmc__gi_cosine_dir(back_n, u[5 + 3 * j], u[6 + 3 * j], dir);
+            after_specular = 0;
+            continue;
         }
         qmc_ward_frame f;
         qmc_ward_frame_from_normal(&f, n);
@@ -856,5 +833,38 @@ qmc_status qmc_gi_estimate_get(const qmc_gi *g, double *rgb, size_t count)
             rgb[3 * k + c] =
                 m->emission[c] + g->L[qmc__gi_side_index((uint32_t)k, 0) + c];
     }
+    return QMC_OK;
+}
+
+qmc_status qmc__gi_particle_seed(qmc_gi *g, uint64_t pass)
+{
+    const qmc_gi_options *o = &g->opt;
+    qmc_seq_options so;
+    qmc_seq_options_default(&so);
+    so.scramble = o->scramble;
+    so.seed = o->seed;
+    so.point_count = o->max_paths;
+    so.allocator = o->allocator;
+    if (pass) {
+        so.seed = qmc__hash3(o->seed, 0x50415254u, pass);
+        /* the pseudo-random baselines are randomised by their seed alone */
+        if (so.scramble == QMC_SCRAMBLE_NONE && o->sampler != QMC_SEQ_DRAND48 &&
+            o->sampler != QMC_SEQ_EICG)
+            so.scramble = QMC_SCRAMBLE_OWEN;
+    }
+    qmc_seq *s = NULL;
+    qmc_status st = qmc_seq_create(&s, o->sampler, g->dims, &so);
+    if (st != QMC_OK)
+        return st;
+    qmc_seq_destroy(g->seq);
+    g->seq = s;
+    return QMC_OK;
+}
+
+qmc_status qmc_gi_report_get(const qmc_gi *g, qmc_gi_report *rep)
+{
+    if (!g || !rep || rep->struct_size < sizeof(size_t))
+        return QMC_ERR_INVALID_ARG;
+    fill_report(g, rep);
     return QMC_OK;
 }

@@ -59,6 +59,7 @@ typedef struct render_ctx {
     float gather_radius; /* QMC_GI_GATHER: bound of the k-nearest ball   */
     float nearest_radius;/* photon_nearest: bound of its k-nearest ball  */
     size_t y0;          /* first row of the band being rendered          */
+    uint64_t pass_mix;  /* 0, or a hash of the pass: into every shift    */
     size_t row0;        /* info[] and rgb[] hold rows row0 .. row0+rows-1 */
 } render_ctx;
 
@@ -488,8 +489,9 @@ static void shade(const render_ctx *ctx, const surface *s, const double *u,
         unsigned total = g->opt.indirect_rays;
         unsigned stride = g->opt.buffer_size * g->opt.buffer_size;
         uint64_t before = ws->rays;
-        indirect_mean(ctx, s, 0, stride, total, shift_of(s->element),
-                      shift_of(~(uint64_t)s->element), mean, ws, &count);
+        uint64_t key = s->element ^ ctx->pass_mix;
+        indirect_mean(ctx, s, 0, stride, total, shift_of(key),
+                      shift_of(~key), mean, ws, &count);
         ws->indirect_rays += ws->rays - before;
         for (int c = 0; c < 3; c++)
             out[c] += m->rho_d[c] * mean[c];
@@ -574,7 +576,7 @@ static void render_row(void *arg, unsigned worker, size_t item)
     double *u = ctx->u + (size_t)worker * PIXEL_DIMS(g);
     worker_stats *ws = &ctx->ws[worker];
     double t_row = qmc__gi_now();
-    const unsigned spp = g->opt.samples_per_pixel;
+    const unsigned spp0 = g->opt.samples_per_pixel;
     const unsigned n = g->opt.buffer_size, B = n * n;
     for (uint32_t x = 0; x < ctx->w; x++) {
         size_t pix = (row - ctx->row0) * ctx->w + x; /* in the band */
@@ -583,11 +585,12 @@ static void render_row(void *arg, unsigned worker, size_t item)
         pixel_info *pi = &ctx->info[pix];
         pi->material = UINT32_MAX;
         pi->has_indirect = 0;
+        const unsigned spp = g->spp_shift ? spp0 << g->spp_shift[key] : spp0;
         for (unsigned k = 0; k < spp; k++) {
             /* point k of the pixel's own shifted copy of the sequence */
             qmc_seq_point(g->pixel_seq, k, u);
             for (unsigned d = 0; d < PIXEL_DIMS(g); d++)
-                u[d] = wrap01(u[d] + shift_of((key << 8) ^ d));
+                u[d] = wrap01(u[d] + shift_of(((key << 8) ^ d) ^ ctx->pass_mix));
             double dir[3];
             qmc__gi_view_ray(&ctx->view, x + u[0], (double)row + u[1], dir);
             surface s;
@@ -611,7 +614,8 @@ static void render_row(void *arg, unsigned worker, size_t item)
                     double t0 = qmc__gi_now();
                     /* one shift per n x n tile: its pixels together cast
                      * the whole shifted set */
-                    uint64_t tile = ((uint64_t)(row / n) << 32) ^ (x / n);
+                    uint64_t tile = ((uint64_t)(row / n) << 32) ^ (x / n) ^
+                                    ctx->pass_mix;
                     indirect_mean(ctx, &s, first, B, g->opt.indirect_rays,
                                   shift_of(tile * 2 + 1), shift_of(tile * 2),
                                   pi->indirect, ws, &count);
@@ -692,11 +696,19 @@ static qmc_status render_band(qmc_gi *g, const qmc_camera *cam,
     ctx.h = height;
     if (!qmc__gi_view_init(&ctx.view, cam, width, height))
         return QMC_ERR_INVALID_ARG;
+    const uint64_t pixel_seed =
+        g->pass_key ? qmc__hash3(g->opt.seed, 0x5049584cULL, g->pass_key)
+                    : g->opt.seed ^ 0x5049584cULL;
+    if (g->pixel_seq && g->pixel_seed != pixel_seed) {
+        qmc_seq_destroy(g->pixel_seq);
+        g->pixel_seq = NULL;
+    }
     if (!g->pixel_seq) {
         qmc_seq_options so;
         qmc_seq_options_default(&so);
         so.scramble = QMC_SCRAMBLE_OWEN;
-        so.seed = g->opt.seed ^ 0x5049584cULL;
+        so.seed = pixel_seed;
+        g->pixel_seed = pixel_seed;
         so.allocator = g->opt.allocator;
         qmc_status st =
             qmc_seq_create(&g->pixel_seq, QMC_SEQ_SOBOL, PIXEL_DIMS(g), &so);
@@ -713,6 +725,7 @@ static qmc_status render_band(qmc_gi *g, const qmc_camera *cam,
     if (!(ctx.radius > 0))
         ctx.radius = 1e-3f;
     ctx.photon_scale = 1.0 / (double)g->paths;
+    ctx.pass_mix = g->pass_key ? qmc__mix64(g->pass_key) : 0;
     ctx.gather_radius = g->opt.gather_radius > 0 ? (float)g->opt.gather_radius
                                                  : g->diag / 10.0f;
     if (!(ctx.gather_radius > 0))
@@ -810,7 +823,14 @@ static qmc_status render_band(qmc_gi *g, const qmc_camera *cam,
     return st;
 }
 
-static qmc_status check_image(const qmc_gi *g, const qmc_camera *cam,
+qmc_status qmc__gi_solver_render(qmc_gi *g, const qmc_camera *cam,
+                                 uint32_t width, uint32_t height, uint32_t y0,
+                                 uint32_t rows, float *rgb)
+{
+    return render_band(g, cam, width, height, y0, rows, rgb);
+}
+
+qmc_status qmc__gi_check_image(const qmc_gi *g, const qmc_camera *cam,
                               uint32_t width, uint32_t height,
                               const float *rgb)
 {
@@ -824,12 +844,14 @@ static qmc_status check_image(const qmc_gi *g, const qmc_camera *cam,
 qmc_status qmc_gi_render(qmc_gi *g, const qmc_camera *cam, uint32_t width,
                          uint32_t height, float *rgb)
 {
-    qmc_status st = check_image(g, cam, width, height, rgb);
+    qmc_status st = qmc__gi_check_image(g, cam, width, height, rgb);
     if (st != QMC_OK)
         return st;
     qmc__gi_view probe;
     if (!qmc__gi_view_init(&probe, cam, width, height))
         return QMC_ERR_INVALID_ARG;
+    if (g->opt.method == QMC_GI_METHOD_PATH)
+        return qmc__gi_path_render(g, &probe, 0, height, rgb);
     if (!g->simulated) {
         st = qmc_gi_simulate(g, NULL);
         if (st != QMC_OK)
@@ -842,11 +864,17 @@ qmc_status qmc_gi_render_rows(qmc_gi *g, const qmc_camera *cam,
                               uint32_t width, uint32_t height, uint32_t y0,
                               uint32_t rows, float *rgb)
 {
-    qmc_status st = check_image(g, cam, width, height, rgb);
+    qmc_status st = qmc__gi_check_image(g, cam, width, height, rgb);
     if (st != QMC_OK)
         return st;
     if (rows == 0 || y0 >= height || rows > height - y0)
         return QMC_ERR_INVALID_ARG;
+    if (g->opt.method == QMC_GI_METHOD_PATH) {
+        qmc__gi_view view;
+        if (!qmc__gi_view_init(&view, cam, width, height))
+            return QMC_ERR_INVALID_ARG;
+        return qmc__gi_path_render(g, &view, y0, rows, rgb);
+    }
     if (!g->simulated)
         return QMC_ERR_STATE;
     return render_band(g, cam, width, height, y0, rows, rgb);

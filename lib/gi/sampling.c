@@ -217,3 +217,40 @@ int qmc__gi_next_surface(const qmc_gi *g, const qmc__gi_surface *from,
     fill_surface(g, &h, dir, s);
     return 1;
 }
+
+int qmc__gi_choose_scatter(const qmc__gi_material *m, int roulette, double *v,
+                           double w[3])
+{
+    double x = *v;
+    if (roulette) {
+        double q = m->survival;
+        if (!(x < q))
+            return QMC__GI_ABSORBED;
+        x /= q;
+        for (int c = 0; c < 3; c++)
+            w[c] /= q;
+    }
+    if (x >= 1.0)
+        x = 0x1.fffffffffffffp-1;
+    if (m->transmits) {
+        if (x >= m->p_reflect) {
+            double t = (x - m->p_reflect) / (1.0 - m->p_reflect);
+            double pt = 1.0 - m->p_reflect;
+            if (t < m->p_straight) {
+                for (int c = 0; c < 3; c++)
+                    w[c] *= m->tau_s[c] / (pt * m->p_straight);
+                return QMC__GI_STRAIGHT;
+            }
+            for (int c = 0; c < 3; c++)
+                w[c] *= m->tau_d[c] / (pt * (1.0 - m->p_straight));
+            return QMC__GI_DIFFUSE_THROUGH;
+        }
+        x /= m->p_reflect;
+        for (int c = 0; c < 3; c++)
+            w[c] /= m->p_reflect;
+        if (!m->full)
+            return QMC__GI_ABSORBED;
+    }
+    *v = x;
+    return QMC__GI_REFLECT;
+}

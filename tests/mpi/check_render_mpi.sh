@@ -32,7 +32,7 @@ hash_of() {
 run() { # name scene options...
     name=$1 scene=$2
     shift 2
-    "$render" "$src/examples/scenes/$scene" -o "$tmp/$name.hdr" --threads 1 \
+    "$render" "$src/examples/scenes/$scene" -o "$tmp/$name.hdr" --threads 1 --single-pass \
         --report "$tmp/$name.json" "$@" 2>/dev/null || {
         fail "$name: qmcgi-render failed"
         return

@@ -1,0 +1,272 @@
+/*
+ * Images that converge: independent passes of the chosen method, their
+ * mean, and the error of that mean estimated from their spread.
+ *
+ * Pass p (p = 1, 2, ...) is one randomisation of the whole method, keyed
+ * by p: the solver runs a particle pass of its own (qmc__gi_particle_seed)
+ * and renders with pixel samples and shifts of the pass (pass_key); the
+ * path tracer draws its camera paths from a scrambling of the pass. The
+ * pass images are then independent and identically distributed, and per
+ * pixel (Welford's update, in double, in pass order, so the result does
+ * not depend on the thread count) the sample variance s^2 of the pass
+ * values over P gives the variance of their mean. The image's estimate
+ * is sqrt(mean s_Y^2 / P) / mean Y over the pixels, Y the luminance.
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#include "gi/gi_internal.h"
+
+/* Rec. 709 luminance, as qmcgi-hdr-diff and the docs measure it. */
+static double luminance(const float *rgb)
+{
+    return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
+}
+
+/* Per pixel: the weighted running means and sums of squared deviations
+ * (West's weighted form of Welford's update) of the pass values, each
+ * pass weighed by its samples (1 << shift: a pixel that got 2^s times
+ * the samples counts 2^s times). m2 / (P - 1) estimates the variance of
+ * a pass value of weight 1, m2 / (P - 1) / W that of the weighted mean. */
+typedef struct accum {
+    size_t n;           /* pixels                                        */
+    double *w;          /* n: summed weights W                           */
+    double *mean;       /* 3 n: running mean of each channel             */
+    double *m2;         /* 3 n                                           */
+    double *ymean, *ym2;/* n each: the same for the luminance            */
+    uint8_t *shift;     /* n: the next pass's samples, log2 of the factor */
+} accum;
+
+static qmc_status accum_init(qmc_gi *g, accum *a, size_t n)
+{
+    a->n = n;
+    a->w = qmc__calloc(&g->alloc, n, sizeof *a->w);
+    a->mean = qmc__calloc(&g->alloc, 3 * n, sizeof *a->mean);
+    a->m2 = qmc__calloc(&g->alloc, 3 * n, sizeof *a->m2);
+    a->ymean = qmc__calloc(&g->alloc, n, sizeof *a->ymean);
+    a->ym2 = qmc__calloc(&g->alloc, n, sizeof *a->ym2);
+    a->shift = qmc__calloc(&g->alloc, n, sizeof *a->shift);
+    return a->w && a->mean && a->m2 && a->ymean && a->ym2 && a->shift
+               ? QMC_OK
+               : QMC_ERR_OUT_OF_MEMORY;
+}
+
+static void accum_free(qmc_gi *g, accum *a)
+{
+    qmc__free(&g->alloc, a->w);
+    qmc__free(&g->alloc, a->mean);
+    qmc__free(&g->alloc, a->m2);
+    qmc__free(&g->alloc, a->ymean);
+    qmc__free(&g->alloc, a->ym2);
+    qmc__free(&g->alloc, a->shift);
+}
+
+static void welford(double *mean, double *m2, double x, double w, double W)
+{
+    double d = x - *mean;
+    *mean += d * w / W;
+    *m2 += w * d * (x - *mean);
+}
+
+/* Add pass image img, whose pixels had 1 << a->shift[i] times the
+ * samples, to the sums. */
+static void accum_add(accum *a, const float *img)
+{
+    for (size_t i = 0; i < a->n; i++) {
+        double w = (double)(1u << a->shift[i]);
+        double W = a->w[i] += w;
+        for (int c = 0; c < 3; c++)
+            welford(&a->mean[3 * i + c], &a->m2[3 * i + c], img[3 * i + c],
+                    w, W);
+        welford(&a->ymean[i], &a->ym2[i], luminance(img + 3 * i), w, W);
+    }
+}
+
+/* The estimated relative RMSE of the mean image after `passes` passes,
+ * and its mean luminance. */
+static double accum_estimate(const accum *a, unsigned passes, double *mean_y)
+{
+    double mse = 0, y = 0;
+    for (size_t i = 0; i < a->n; i++) {
+        mse += a->ym2[i] / a->w[i];
+        y += a->ymean[i];
+    }
+    *mean_y = y / (double)a->n;
+    if (passes < 2)
+        return INFINITY;
+    mse /= (double)a->n * (passes - 1.0);
+    if (!(*mean_y > 0))
+        return mse > 0 ? INFINITY : 0;
+    return sqrt(mse) / *mean_y;
+}
+
+/* Samples where the passes varied most: a pixel whose pass values spread
+ * sigma gets about sigma / (mean sigma over the pixels) times the
+ * samples (at least 1, at most 256 times, a power of two), the allocation
+ * that minimises the image's MSE for its cost (n proportional to sigma);
+ * the next pass then costs at most about 2.4 times a plain one. */
+static void accum_allocate(accum *a, unsigned passes, unsigned spp)
+{
+    if (passes < 2)
+        return;
+    double typical = 0;
+    for (size_t i = 0; i < a->n; i++)
+        typical += sqrt(a->ym2[i] / (passes - 1.0));
+    typical /= (double)a->n;
+    unsigned most = 8;
+    while (most > 0 && ((size_t)spp << most) > 65536)
+        most--;
+    for (size_t i = 0; i < a->n; i++) {
+        double r = typical > 0 ? sqrt(a->ym2[i] / (passes - 1.0)) / typical
+                               : 0;
+        unsigned s = 0;
+        while (s < most && r >= 1.4142135623730951 * (double)(1u << s))
+            s++;
+        a->shift[i] = (uint8_t)s;
+    }
+}
+
+static void accum_write(const accum *a, unsigned passes, float *rgb,
+                        float *error)
+{
+    for (size_t i = 0; i < a->n; i++)
+        for (int c = 0; c < 3; c++) {
+            rgb[3 * i + c] = (float)a->mean[3 * i + c];
+            if (error)
+                error[3 * i + c] =
+                    passes < 2 ? INFINITY
+                               : (float)sqrt(a->m2[3 * i + c] /
+                                             (passes - 1.0) / a->w[i]);
+        }
+}
+
+/* One pass of the method into img; adds the particle paths it ran to
+ * *paths. */
+static qmc_status run_pass(qmc_gi *g, const qmc_camera *cam,
+                           const qmc__gi_view *view, unsigned pass,
+                           float *img, uint64_t *paths)
+{
+    g->pass_key = pass;
+    if (g->opt.method == QMC_GI_METHOD_PATH)
+        return qmc__gi_path_render(g, view, 0, view->h, img);
+    qmc_status st = qmc__gi_particle_seed(g, pass);
+    qmc_gi_report rep;
+    memset(&rep, 0, sizeof rep);
+    rep.struct_size = sizeof rep;
+    if (st == QMC_OK)
+        st = qmc_gi_simulate(g, &rep);
+    *paths += rep.paths;
+    if (st == QMC_OK)
+        st = qmc__gi_solver_render(g, cam, view->w, view->h, 0, view->h, img);
+    return st;
+}
+
+/* Why to stop after the passes so far, or 0 to go on. */
+static unsigned stop_reason(const qmc_gi_options *o,
+                            const qmc_gi_image_report *r)
+{
+    if (o->target_error > 0 && r->passes >= o->min_passes &&
+        r->estimated_rmse <= o->target_error)
+        return QMC_GI_STOP_TARGET;
+    if (r->passes >= o->max_passes)
+        return QMC_GI_STOP_PASSES;
+    /* the next pass, at the mean cost of those so far, would overrun */
+    if (o->time_budget > 0 &&
+        r->seconds + r->seconds / r->passes > o->time_budget)
+        return QMC_GI_STOP_TIME;
+    return 0;
+}
+
+static void copy_report(const qmc_gi_image_report *from,
+                        qmc_gi_image_report *to)
+{
+    if (!to || to->struct_size < sizeof(size_t))
+        return;
+    size_t n = to->struct_size < sizeof *to ? to->struct_size : sizeof *to;
+    qmc_gi_image_report r = *from;
+    r.struct_size = to->struct_size;
+    memcpy(to, &r, n);
+}
+
+qmc_status qmc_gi_render_progressive(qmc_gi *g, const qmc_camera *cam,
+                                     uint32_t width, uint32_t height,
+                                     float *rgb, float *error,
+                                     qmc_gi_image_report *rep)
+{
+    qmc_status st = qmc__gi_check_image(g, cam, width, height, rgb);
+    if (st != QMC_OK)
+        return st;
+    qmc__gi_view view;
+    if (!qmc__gi_view_init(&view, cam, width, height))
+        return QMC_ERR_INVALID_ARG;
+    const double t0 = qmc__gi_now();
+    qmc_gi_image_report *r = &g->irep;
+    memset(r, 0, sizeof *r);
+    r->struct_size = sizeof *r;
+    r->estimated_rmse = INFINITY;
+    const size_t n = (size_t)width * height;
+    accum a;
+    memset(&a, 0, sizeof a);
+    float *img = qmc__malloc(&g->alloc, 3 * n * sizeof *img);
+    st = img ? accum_init(g, &a, n) : QMC_ERR_OUT_OF_MEMORY;
+    g->acc = &a;
+    while (st == QMC_OK) {
+        st = run_pass(g, cam, &view, r->passes + 1, img, &r->paths);
+        if (st != QMC_OK)
+            break;
+        r->passes++;
+        r->rays += g->rstats.rays;
+        accum_add(&a, img);
+        if (g->opt.adaptive_samples) {
+            accum_allocate(&a, r->passes, g->opt.samples_per_pixel);
+            g->spp_shift = a.shift;
+        }
+        r->estimated_rmse = accum_estimate(&a, r->passes, &r->mean_luminance);
+        r->seconds = qmc__gi_now() - t0;
+        unsigned why = stop_reason(&g->opt, r);
+        if (g->opt.progress &&
+            g->opt.progress(g->opt.progress_user, 2, r->passes,
+                            g->opt.max_passes))
+            st = QMC_ERR_STATE;
+        if (why) {
+            r->stop = why;
+            break;
+        }
+    }
+    if (r->passes)
+        accum_write(&a, r->passes, rgb, error);
+    /* leave the solver as qmc_gi_render knows it */
+    g->pass_key = 0;
+    g->spp_shift = NULL;
+    g->acc = NULL;
+    if (g->opt.method == QMC_GI_METHOD_SOLVER && r->passes) {
+        qmc_status sr = qmc__gi_particle_seed(g, 0);
+        if (st == QMC_OK)
+            st = sr;
+    }
+    r->seconds = qmc__gi_now() - t0;
+    accum_free(g, &a);
+    qmc__free(&g->alloc, img);
+    copy_report(r, rep);
+    return st;
+}
+
+qmc_status qmc_gi_image_report_get(const qmc_gi *g, qmc_gi_image_report *rep)
+{
+    if (!g || !rep || rep->struct_size < sizeof(size_t))
+        return QMC_ERR_INVALID_ARG;
+    copy_report(&g->irep, rep);
+    return QMC_OK;
+}
+
+qmc_status qmc_gi_image_current(const qmc_gi *g, float *rgb, float *error,
+                                size_t count)
+{
+    if (!g || !rgb)
+        return QMC_ERR_INVALID_ARG;
+    if (!g->acc || g->irep.passes == 0)
+        return QMC_ERR_STATE;
+    if (count != 3 * g->acc->n)
+        return QMC_ERR_INVALID_ARG;
+    accum_write(g->acc, g->irep.passes, rgb, error);
+    return QMC_OK;
+}

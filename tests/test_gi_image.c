@@ -1,0 +1,530 @@
+/*
+ * Tests of the images: the path tracer (QMC_GI_METHOD_PATH) against the
+ * analytic furnaces and against the solver, and the progressive driver
+ * (qmc_gi_render_progressive): its error estimate against the exact
+ * answer, its stops (target, time, passes), its determinism, its errors.
+ *
+ * A closed box whose walls emit L0 and reflect an albedo rho that does
+ * not depend on the direction (Lambertian, a mirror, a thin pane that
+ * lets tau_s straight through) has L = L0 / (1 - rho - tau) everywhere.
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "qmc_test.h"
+#include "qmcgi/bsp.h"
+#include "qmcgi/gi.h"
+#include "qmcgi/scene.h"
+
+static qmc_camera camera_at(double x, double y, double z, double vh)
+{
+    qmc_camera cam;
+    qmc_camera_default(&cam);
+    cam.vp[0] = x;
+    cam.vp[1] = y;
+    cam.vp[2] = z;
+    cam.vh = vh;
+    cam.vv = 0;
+    return cam;
+}
+
+/* The six inward faces of [0,1]^3 in material mw, and, when mp is not
+ * UINT32_MAX, a two-sided pane across the box at z = 0.6 in material mp. */
+static qmc_scene *box_of(const qmc_material *wall, const qmc_material *pane)
+{
+    qmc_scene *s;
+    assert_int_equal(qmc_scene_create(&s, NULL), QMC_OK);
+    uint32_t mw, mp;
+    assert_int_equal(qmc_scene_add_material(s, wall, &mw), QMC_OK);
+    static const float faces[6][12] = {
+        {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, {0, 0, 1, 0, 1, 1, 1, 1, 1, 1, 0, 1},
+        {0, 0, 0, 0, 0, 1, 1, 0, 1, 1, 0, 0}, {0, 1, 0, 1, 1, 0, 1, 1, 1, 0, 1, 1},
+        {0, 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1}, {1, 0, 0, 1, 0, 1, 1, 1, 1, 1, 1, 0},
+    };
+    for (int f = 0; f < 6; f++)
+        assert_int_equal(qmc_scene_add_polygon(s, mw, faces[f], NULL, 4,
+                                               NULL, 0),
+                         QMC_OK);
+    if (pane) {
+        static const float across[12] = {0, 0, 0.6f, 1, 0, 0.6f,
+                                         1, 1, 0.6f, 0, 1, 0.6f};
+        assert_int_equal(qmc_scene_add_material(s, pane, &mp), QMC_OK);
+        assert_int_equal(qmc_scene_add_polygon(s, mp, across, NULL, 4, NULL, 0),
+                         QMC_OK);
+    }
+    assert_int_equal(qmc_scene_finish(s), QMC_OK);
+    return s;
+}
+
+static double luminance(const float *rgb)
+{
+    return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
+}
+
+typedef struct image_error {
+    double mean;     /* mean luminance                                 */
+    double rmse;     /* relative RMSE of the luminance against `exact`  */
+} image_error;
+
+static image_error against(const float *img, size_t pixels, double exact)
+{
+    image_error e = {0, 0};
+    for (size_t i = 0; i < pixels; i++) {
+        double y = luminance(img + 3 * i);
+        assert_true(isfinite(y) && y >= 0);
+        e.mean += y;
+        e.rmse += (y - exact) * (y - exact);
+    }
+    e.mean /= (double)pixels;
+    e.rmse = sqrt(e.rmse / (double)pixels) / exact;
+    return e;
+}
+
+/* A furnace rendered by the path tracer in passes to a target error of
+ * 1 %: the image's mean is exact to `tol`, and the estimated RMSE agrees
+ * with the measured one (the exact image is known) within 25 %. */
+static void path_furnace(const qmc_material *wall, const qmc_material *pane,
+                         double exact, const char *what, double tol)
+{
+    qmc_scene *s = box_of(wall, pane);
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    o.method = QMC_GI_METHOD_PATH;
+    o.threads = 2;
+    o.target_error = 0.01;
+    o.max_passes = 2000;
+    o.seed = 7;
+    qmc_gi *g;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+    enum { W = 24, H = 24 };
+    static float img[W * H * 3], err[W * H * 3];
+    qmc_camera cam = camera_at(0.5, 0.05, 0.3, 100);
+    qmc_gi_image_report r;
+    memset(&r, 0, sizeof r);
+    r.struct_size = sizeof r;
+    assert_int_equal(qmc_gi_render_progressive(g, &cam, W, H, img, err, &r),
+                     QMC_OK);
+    image_error e = against(img, W * H, exact);
+    printf("path tracer, %s furnace: mean %.5f (exact %.5f), %u passes, "
+           "RMSE %.4f measured, %.4f estimated\n",
+           what, e.mean, exact, r.passes, e.rmse, r.estimated_rmse);
+    assert_int_equal(r.stop, QMC_GI_STOP_TARGET);
+    assert_true(r.estimated_rmse <= o.target_error);
+    assert_true(fabs(e.mean - exact) < tol * exact);
+    assert_true(e.rmse > 0.75 * r.estimated_rmse &&
+                e.rmse < 1.25 * r.estimated_rmse);
+    for (size_t i = 0; i < W * H * 3; i++)
+        assert_true(isfinite(err[i]) && err[i] >= 0);
+    qmc_gi_destroy(g);
+    qmc_scene_destroy(s);
+}
+
+static void path_tracer_furnaces(void **state)
+{
+    (void)state;
+    qmc_material wall, pane;
+    qmc_material_default(&wall);
+    for (int c = 0; c < 3; c++) {
+        wall.emission[c] = 0.5;
+        wall.rho_d[c] = 0.5;
+    }
+    path_furnace(&wall, NULL, 1.0, "diffuse", 1e-3);
+    /* half of the albedo a mirror (alpha 0: a delta lobe) */
+    for (int c = 0; c < 3; c++) {
+        wall.rho_d[c] = 0.25;
+        wall.rho_s[c] = 0.25;
+    }
+    wall.alpha = 0;
+    path_furnace(&wall, NULL, 1.0, "mirror", 1e-3);
+    /* a two-sided pane across the box that emits 1/2, reflects 1/4
+     * diffusely and lets 1/8 straight and 1/8 diffusely through: with 1
+     * around it, it leaves 1 too, so the image is 1 everywhere */
+    qmc_material_default(&wall);
+    qmc_material_default(&pane);
+    for (int c = 0; c < 3; c++) {
+        wall.emission[c] = 0.5;
+        wall.rho_d[c] = 0.5;
+        pane.emission[c] = 0.5;
+        pane.rho_d[c] = 0.25;
+        pane.tau_s[c] = 0.125;
+        pane.tau_d[c] = 0.125;
+    }
+    pane.sides = 2;
+    path_furnace(&wall, &pane, 1.0, "pane", 1e-3);
+}
+
+/* The Cornell box of examples/scenes, its camera, and the original face
+ * every pixel sees whole (centre and four corners on the same face; -1
+ * for the pixels on an edge, whose means mix two surfaces). */
+enum { CW = 64, CH = 64 };
+static const char cbox_path[] = QMC_SOURCE_DIR "/examples/scenes/cbox.mgf";
+
+static qmc_camera cbox_camera(void)
+{
+    qmc_camera cam;
+    qmc_camera_default(&cam);
+    double vp[3] = {0.278, 0.273, -0.8}, vd[3] = {0, 0, 1}, vu[3] = {0, 1, 0};
+    memcpy(cam.vp, vp, sizeof vp);
+    memcpy(cam.vd, vd, sizeof vd);
+    memcpy(cam.vu, vu, sizeof vu);
+    cam.vh = 39.3;
+    cam.vv = 0;
+    return cam;
+}
+
+static int face_seen(const qmc_scene *s, const qmc_bsp *bsp,
+                     const qmc_camera *cam, double px, double py)
+{
+    /* the camera of gi.c: vh across the width, the aspect for vv */
+    double hx = 2.0 * tan(cam->vh * 3.14159265358979323846 / 360.0);
+    double sx = px / CW - 0.5, sy = 0.5 - py / CH;
+    /* right = vd x vu = (0,0,1) x (0,1,0) = (-1, 0, 0); up = (0, 1, 0) */
+    qmc_ray r;
+    for (int k = 0; k < 3; k++)
+        r.org[k] = (float)cam->vp[k];
+    double d[3] = {-sx * hx, sy * hx * CH / CW, 1};
+    double n = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    for (int k = 0; k < 3; k++)
+        r.dir[k] = (float)(d[k] / n);
+    r.tnear = 0;
+    r.tfar = INFINITY;
+    qmc_hit h;
+    if (!qmc_bsp_intersect(bsp, &r, &h))
+        return -1;
+    size_t nt;
+    const uint32_t *te = qmc_scene_triangle_elements(s, &nt);
+    return (int)qmc_scene_element_get(s, te[h.prim])->face;
+}
+
+static void cbox_faces(const qmc_scene *s, int *face)
+{
+    size_t nv, nt;
+    const float *xyz = qmc_scene_vertices(s, &nv);
+    const uint32_t *tri = qmc_scene_triangles(s, &nt);
+    qmc_bsp *bsp;
+    assert_int_equal(qmc_bsp_create(&bsp, xyz, nv, tri, nt, NULL), QMC_OK);
+    qmc_camera cam = cbox_camera();
+    for (int y = 0; y < CH; y++)
+        for (int x = 0; x < CW; x++) {
+            int f = face_seen(s, bsp, &cam, x + 0.5, y + 0.5);
+            static const double corner[4][2] = {
+                {0.02, 0.02}, {0.98, 0.02}, {0.02, 0.98}, {0.98, 0.98}};
+            for (int c = 0; c < 4; c++)
+                if (face_seen(s, bsp, &cam, x + corner[c][0],
+                              y + corner[c][1]) != f)
+                    f = -1;
+            face[y * CW + x] = f;
+        }
+    qmc_bsp_destroy(bsp);
+}
+
+/* Mean luminance per face over the pixels that see it whole. */
+static void face_means(const float *img, const int *face, int nfaces,
+                       double *mean, int *count)
+{
+    for (int f = 0; f < nfaces; f++) {
+        mean[f] = 0;
+        count[f] = 0;
+    }
+    for (int i = 0; i < CW * CH; i++)
+        if (face[i] >= 0 && face[i] < nfaces) {
+            mean[face[i]] += luminance(img + 3 * i);
+            count[face[i]]++;
+        }
+    for (int f = 0; f < nfaces; f++)
+        if (count[f])
+            mean[f] /= count[f];
+}
+
+/* The path tracer and the solver (elements of 1.5 cm, 2 million paths)
+ * agree on the mean of every surface of the Cornell box that the camera
+ * sees over 40 pixels or more, to 1 % (0.5 % when this was written: the
+ * elements' bias; with 3 cm elements the tall block's front is 1 % low). */
+static void path_and_solver_agree_on_the_cornell_box(void **state)
+{
+    (void)state;
+    qmc_scene *s;
+    qmc_error_info err;
+    assert_int_equal(qmc_scene_load_mgf(&s, cbox_path, &err), QMC_OK);
+    qmc_scene_info info;
+    memset(&info, 0, sizeof info);
+    info.struct_size = sizeof info;
+    assert_int_equal(qmc_scene_get_info(s, &info), QMC_OK);
+    int nfaces = (int)info.face_count;
+    int *face = malloc(CW * CH * sizeof *face);
+    cbox_faces(s, face);
+    qmc_camera cam = cbox_camera();
+    static float path[CW * CH * 3], solver[CW * CH * 3];
+
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    o.method = QMC_GI_METHOD_PATH;
+    o.threads = 2;
+    o.target_error = 0.01;
+    o.max_passes = 4000;
+    qmc_gi *g;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+    qmc_gi_image_report r;
+    memset(&r, 0, sizeof r);
+    r.struct_size = sizeof r;
+    assert_int_equal(qmc_gi_render_progressive(g, &cam, CW, CH, path, NULL, &r),
+                     QMC_OK);
+    assert_int_equal(r.stop, QMC_GI_STOP_TARGET);
+    qmc_gi_destroy(g);
+
+    qmc_gi_options_default(&o);
+    o.threads = 2;
+    qmc_scene_mesh_options mo;
+    qmc_scene_mesh_options_default(&mo);
+    mo.max_edge = 0.015;
+    o.mesh = &mo;
+    o.eps = 0;
+    o.max_paths = 2000000;
+    o.samples_per_pixel = 64;
+    o.direct_samples = 4;
+    /* without the discontinuity buffer: at 64 x 64 its 3 x 3 window
+     * spans much of a wall seen at a grazing angle, and its mean of the
+     * neighbours' indirect light there is 2.3 % low on the ceiling
+     * (docs/accuracy.md) */
+    o.buffer_size = 1;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+    assert_int_equal(qmc_gi_render(g, &cam, CW, CH, solver), QMC_OK);
+    qmc_gi_destroy(g);
+
+    double *mp = malloc(nfaces * sizeof *mp), *ms = malloc(nfaces * sizeof *ms);
+    int *np = malloc(nfaces * sizeof *np), *ns = malloc(nfaces * sizeof *ns);
+    face_means(path, face, nfaces, mp, np);
+    face_means(solver, face, nfaces, ms, ns);
+    int compared = 0;
+    double worst = 0;
+    for (int f = 0; f < nfaces; f++) {
+        if (np[f] < 40)
+            continue;
+        double dev = ms[f] / mp[f] - 1;
+        printf("face %2d: %4d pixels, path %.1f, solver %.1f (%+.2f %%)\n", f,
+               np[f], mp[f], ms[f], 100 * dev);
+        worst = fmax(worst, fabs(dev));
+        compared++;
+    }
+    assert_true(worst < 0.01);
+    assert_true(compared >= 6);
+    free(mp);
+    free(ms);
+    free(np);
+    free(ns);
+    free(face);
+    qmc_scene_destroy(s);
+}
+
+/* The stops of qmc_gi_render_progressive: a target (reached, with at
+ * least min_passes passes), a pass count, a time budget (held to 10 %). */
+static void progressive_stops(void **state)
+{
+    (void)state;
+    qmc_material wall;
+    qmc_material_default(&wall);
+    for (int c = 0; c < 3; c++) {
+        wall.emission[c] = 0.5;
+        wall.rho_d[c] = 0.5;
+    }
+    qmc_scene *s = box_of(&wall, NULL);
+    qmc_camera cam = camera_at(0.5, 0.05, 0.3, 100);
+    enum { W = 16, H = 16 };
+    static float img[W * H * 3];
+    for (int method = 0; method < 2; method++) {
+        qmc_gi_options o;
+        qmc_gi_options_default(&o);
+        o.method = method ? QMC_GI_METHOD_PATH : QMC_GI_METHOD_SOLVER;
+        o.threads = 2;
+        o.max_paths = 20000;
+        o.eps = 0;
+        o.target_error = 0.05;
+        qmc_gi *g;
+        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+        qmc_gi_image_report r;
+        memset(&r, 0, sizeof r);
+        r.struct_size = sizeof r;
+        assert_int_equal(
+            qmc_gi_render_progressive(g, &cam, W, H, img, NULL, &r), QMC_OK);
+        printf("%s: target 0.05 reached after %u passes: %.4f, %.2f s\n",
+               method ? "path" : "solver", r.passes, r.estimated_rmse,
+               r.seconds);
+        assert_int_equal(r.stop, QMC_GI_STOP_TARGET);
+        assert_true(r.estimated_rmse <= 0.05 && r.passes >= o.min_passes);
+        assert_true(r.seconds > 0 && r.mean_luminance > 0.9);
+        assert_true(method || r.paths == (uint64_t)r.passes * o.max_paths);
+        /* the report again, as the progress callback reads it */
+        qmc_gi_image_report again;
+        memset(&again, 0, sizeof again);
+        again.struct_size = sizeof again;
+        assert_int_equal(qmc_gi_image_report_get(g, &again), QMC_OK);
+        assert_int_equal(again.passes, r.passes);
+        qmc_gi_destroy(g);
+
+        /* a pass count: 3 passes, whatever the target */
+        o.target_error = 1e-9;
+        o.max_passes = 3;
+        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+        assert_int_equal(
+            qmc_gi_render_progressive(g, &cam, W, H, img, NULL, &r), QMC_OK);
+        assert_int_equal(r.stop, QMC_GI_STOP_PASSES);
+        assert_int_equal(r.passes, 3);
+        qmc_gi_destroy(g);
+
+        /* a time budget of 2 s: the passes are short, so it ends within
+         * 10 % of it, having run many */
+        o.max_passes = 65536;
+        o.time_budget = 2.0;
+        o.max_paths = 2000; /* short passes, also under the sanitizers */
+        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+        assert_int_equal(
+            qmc_gi_render_progressive(g, &cam, W, H, img, NULL, &r), QMC_OK);
+        printf("%s: 2 s budget: %.3f s, %u passes\n", method ? "path" : "solver",
+               r.seconds, r.passes);
+        assert_int_equal(r.stop, QMC_GI_STOP_TIME);
+        assert_true(r.seconds >= 1.8 && r.seconds <= 2.2);
+        assert_true(r.passes > 10);
+        qmc_gi_destroy(g);
+    }
+    qmc_scene_destroy(s);
+}
+
+/* At a fixed number of passes, the image and its errors are the same bit
+ * for bit on 1 and 2 threads, for both methods, and differ for another
+ * seed. */
+static void progressive_is_deterministic(void **state)
+{
+    (void)state;
+    qmc_scene *s;
+    qmc_error_info err;
+    assert_int_equal(qmc_scene_load_mgf(&s, cbox_path, &err), QMC_OK);
+    qmc_camera cam = cbox_camera();
+    enum { W = 24, H = 20, N = W * H * 3 };
+    static float img[3][N], e[3][N];
+    for (int method = 0; method < 2; method++) {
+        for (int run = 0; run < 3; run++) {
+            qmc_gi_options o;
+            qmc_gi_options_default(&o);
+            o.method = method ? QMC_GI_METHOD_PATH : QMC_GI_METHOD_SOLVER;
+            o.threads = run == 1 ? 2 : 1;
+            o.seed = run == 2 ? 5 : 0;
+            o.max_paths = 20000;
+            o.target_error = 0;
+            o.max_passes = 4;
+            qmc_gi *g;
+            assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+            assert_int_equal(qmc_gi_render_progressive(g, &cam, W, H, img[run],
+                                                       e[run], NULL),
+                             QMC_OK);
+            qmc_gi_destroy(g);
+        }
+        assert_memory_equal(img[0], img[1], sizeof img[0]);
+        assert_memory_equal(e[0], e[1], sizeof e[0]);
+        assert_memory_not_equal(img[0], img[2], sizeof img[0]);
+    }
+    qmc_scene_destroy(s);
+}
+
+static int count_passes(void *user, int phase, uint64_t done, uint64_t total)
+{
+    (void)total;
+    unsigned *calls = user;
+    if (phase == 2) {
+        calls[0]++;
+        calls[1] = (unsigned)done;
+    }
+    return phase == 2 && done == 3; /* cancel after the third pass */
+}
+
+/* Bad options and arguments give clear errors; the image of the passes
+ * so far is there inside the callback and not outside; cancelling keeps
+ * the mean of the passes done. */
+static void progressive_errors(void **state)
+{
+    (void)state;
+    qmc_material wall;
+    qmc_material_default(&wall);
+    for (int c = 0; c < 3; c++) {
+        wall.emission[c] = 0.5;
+        wall.rho_d[c] = 0.5;
+    }
+    qmc_scene *s = box_of(&wall, NULL);
+    qmc_gi_options o;
+    qmc_gi *g = NULL;
+    qmc_gi_options_default(&o);
+    o.method = (qmc_gi_method)7;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    qmc_gi_options_default(&o);
+    o.target_error = NAN;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    qmc_gi_options_default(&o);
+    o.time_budget = -1;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    qmc_gi_options_default(&o);
+    o.max_passes = 0;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    qmc_gi_options_default(&o);
+    o.min_passes = 1;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    qmc_gi_options_default(&o);
+    o.adaptive_samples = 2;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    assert_null(g);
+
+    unsigned calls[2] = {0, 0};
+    qmc_gi_options_default(&o);
+    o.method = QMC_GI_METHOD_PATH;
+    o.progress = count_passes;
+    o.progress_user = calls;
+    o.threads = 1;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+    enum { W = 8, H = 8 };
+    static float img[W * H * 3];
+    qmc_camera cam = camera_at(0.5, 0.05, 0.3, 100);
+    assert_int_equal(qmc_gi_render_progressive(NULL, &cam, W, H, img, NULL,
+                                               NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_render_progressive(g, NULL, W, H, img, NULL, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_render_progressive(g, &cam, 0, H, img, NULL, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_render_progressive(g, &cam, 1u << 15, 1u << 15,
+                                               img, NULL, NULL),
+                     QMC_ERR_RANGE);
+    qmc_camera bad = cam;
+    bad.vh = 0;
+    assert_int_equal(qmc_gi_render_progressive(g, &bad, W, H, img, NULL, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_image_current(g, img, NULL, W * H * 3),
+                     QMC_ERR_STATE);
+    assert_int_equal(qmc_gi_image_report_get(g, NULL), QMC_ERR_INVALID_ARG);
+    qmc_gi_image_report r;
+    memset(&r, 0, sizeof r);
+    r.struct_size = sizeof r;
+    for (size_t i = 0; i < W * H * 3; i++)
+        img[i] = -1;
+    assert_int_equal(qmc_gi_render_progressive(g, &cam, W, H, img, NULL, &r),
+                     QMC_ERR_STATE);
+    assert_int_equal(calls[0], 3);
+    assert_int_equal(r.passes, 3);
+    image_error e = against(img, W * H, 1.0); /* the mean of 3 passes */
+    assert_true(fabs(e.mean - 1) < 0.2);
+    qmc_gi_destroy(g);
+    qmc_scene_destroy(s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(path_tracer_furnaces),
+        cmocka_unit_test(path_and_solver_agree_on_the_cornell_box),
+        cmocka_unit_test(progressive_stops),
+        cmocka_unit_test(progressive_is_deterministic),
+        cmocka_unit_test(progressive_errors),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
