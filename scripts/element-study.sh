@@ -27,18 +27,18 @@ field() { # JSON file, python expression on r
     for n in 0 100 300 1000 3000 10000; do
         m=""; [ "$n" = 0 ] || m="--element-count $n"
         # shellcheck disable=SC2086
-        "$render" $cbox -o "$tmp/x.hdr" -x 8 -y 8 $m --eps 0.0001 \
+        "$render" $cbox -o "$tmp/x.hdr" --single-pass -x 8 -y 8 $m --eps 0.0001 \
             --paths 8000000 --threads 2 --report "$tmp/p.json" 2>/dev/null
         echo "| cbox | 1e-4 | $(field "$tmp/p.json" 'r["elements"]') |" \
              "$(field "$tmp/p.json" 'r["paths"]') |" \
-             "$(field "$tmp/p.json" '"%.2f" % (r["seconds"]["paths"] + r["seconds"]["reduce"])') |"
+             "$(field "$tmp/p.json" '"%.2f" % (r["seconds_by_phase"]["paths"] + r["seconds_by_phase"]["reduce"])') |"
     done
     for e in 1 0.5 0.25 0.125 0.0625; do
-        "$render" $furnace -o "$tmp/x.hdr" -x 8 -y 8 --elements $e --eps 0.004 \
+        "$render" $furnace -o "$tmp/x.hdr" --single-pass -x 8 -y 8 --elements $e --eps 0.004 \
             --paths 8000000 --threads 2 --report "$tmp/p.json" 2>/dev/null
         echo "| furnace | 4e-3 | $(field "$tmp/p.json" 'r["elements"]') |" \
              "$(field "$tmp/p.json" 'r["paths"]') |" \
-             "$(field "$tmp/p.json" '"%.2f" % (r["seconds"]["paths"] + r["seconds"]["reduce"])') |"
+             "$(field "$tmp/p.json" '"%.2f" % (r["seconds_by_phase"]["paths"] + r["seconds_by_phase"]["reduce"])') |"
     done
 } > "$tmp/paths.md"
 
@@ -52,9 +52,9 @@ one() { # name, options...
     name=$1
     shift
     # shellcheck disable=SC2086
-    "$render" $cbox -o "$tmp/$name.hdr" $size $view --direct 16 "$@" \
+    "$render" $cbox -o "$tmp/$name.hdr" --single-pass $size $view --direct 16 "$@" \
         --threads 2 --report "$tmp/$name.json" 2>/dev/null
-    "$render" $cbox -o "$out/$name.png" $size $view --direct 16 "$@" \
+    "$render" $cbox -o "$out/$name.png" --single-pass $size $view --direct 16 "$@" \
         --threads 2 --exposure 0.00002 2>/dev/null
 }
 one reference --element-count 12000 --eps 0 --paths 8000000
@@ -69,8 +69,8 @@ one photons --indirect photons --eps 0 --paths 1000000
         j="$tmp/$name.json"
         echo "| $name | $(field "$j" 'r["elements"] if r["indirect"] == "elements" else "none (photons)"') |" \
              "$(field "$j" 'r["paths"]') |" \
-             "$(field "$j" '"%.2f" % (r["seconds"]["paths"] + r["seconds"]["reduce"] + r["seconds"]["balance"])') |" \
-             "$(field "$j" '"%.2f" % r["seconds"]["render"]') |" \
+             "$(field "$j" '"%.2f" % (r["seconds_by_phase"]["paths"] + r["seconds_by_phase"]["reduce"] + r["seconds_by_phase"]["balance"])') |" \
+             "$(field "$j" '"%.2f" % r["seconds_by_phase"]["render"]') |" \
              "$("$diff" "$tmp/$name.hdr" "$tmp/reference.hdr" | awk '{print $2}') |" \
              "$("$diff" "$tmp/$name.hdr" "$tmp/coarse.hdr" | awk '{print $2}') |" \
              "$("$diff" "$tmp/$name.hdr" "$tmp/fine.hdr" | awk '{print $2}') |"

@@ -25,7 +25,7 @@ one() { # name file view...
 import json, sys
 r = json.load(open(sys.argv[1]))
 e = ", ".join(k for k, v in r["effects"].items() if v)
-s = r["seconds"]
+s = r["seconds_by_phase"]
 print("| %s | `%s` | %d | %.2f | %.1f | %.2f | %s |" % (
     sys.argv[2], sys.argv[3], r["paths"], s["paths"] + s["reduce"] + s["balance"],
     s["render"], r["render_rays"] / 1e6, e))

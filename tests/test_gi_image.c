@@ -16,7 +16,6 @@
 #include <string.h>
 
 #include "qmc_test.h"
-#include "qmcgi/bsp.h"
 #include "qmcgi/gi.h"
 #include "qmcgi/scene.h"
 
@@ -176,50 +175,29 @@ static qmc_camera cbox_camera(void)
     return cam;
 }
 
-static int face_seen(const qmc_scene *s, const qmc_bsp *bsp,
-                     const qmc_camera *cam, double px, double py)
+static int face_seen(const qmc_gi *g, const qmc_camera *cam, double px,
+                     double py)
 {
-    /* the camera of gi.c: vh across the width, the aspect for vv */
-    double hx = 2.0 * tan(cam->vh * 3.14159265358979323846 / 360.0);
-    double sx = px / CW - 0.5, sy = 0.5 - py / CH;
-    /* right = vd x vu = (0,0,1) x (0,1,0) = (-1, 0, 0); up = (0, 1, 0) */
-    qmc_ray r;
-    for (int k = 0; k < 3; k++)
-        r.org[k] = (float)cam->vp[k];
-    double d[3] = {-sx * hx, sy * hx * CH / CW, 1};
-    double n = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    for (int k = 0; k < 3; k++)
-        r.dir[k] = (float)(d[k] / n);
-    r.tnear = 0;
-    r.tfar = INFINITY;
-    qmc_hit h;
-    if (!qmc_bsp_intersect(bsp, &r, &h))
-        return -1;
-    size_t nt;
-    const uint32_t *te = qmc_scene_triangle_elements(s, &nt);
-    return (int)qmc_scene_element_get(s, te[h.prim])->face;
+    uint32_t k;
+    assert_int_equal(qmc_gi_pick(g, cam, CW, CH, px, py, &k, NULL), QMC_OK);
+    return k == UINT32_MAX
+               ? -1
+               : (int)qmc_scene_element_get(qmc_gi_scene(g), k)->face;
 }
 
-static void cbox_faces(const qmc_scene *s, int *face)
+static void cbox_faces(const qmc_gi *g, int *face)
 {
-    size_t nv, nt;
-    const float *xyz = qmc_scene_vertices(s, &nv);
-    const uint32_t *tri = qmc_scene_triangles(s, &nt);
-    qmc_bsp *bsp;
-    assert_int_equal(qmc_bsp_create(&bsp, xyz, nv, tri, nt, NULL), QMC_OK);
     qmc_camera cam = cbox_camera();
     for (int y = 0; y < CH; y++)
         for (int x = 0; x < CW; x++) {
-            int f = face_seen(s, bsp, &cam, x + 0.5, y + 0.5);
+            int f = face_seen(g, &cam, x + 0.5, y + 0.5);
             static const double corner[4][2] = {
                 {0.02, 0.02}, {0.98, 0.02}, {0.02, 0.98}, {0.98, 0.98}};
             for (int c = 0; c < 4; c++)
-                if (face_seen(s, bsp, &cam, x + corner[c][0],
-                              y + corner[c][1]) != f)
+                if (face_seen(g, &cam, x + corner[c][0], y + corner[c][1]) != f)
                     f = -1;
             face[y * CW + x] = f;
         }
-    qmc_bsp_destroy(bsp);
 }
 
 /* Mean luminance per face over the pixels that see it whole. */
@@ -256,7 +234,6 @@ static void path_and_solver_agree_on_the_cornell_box(void **state)
     assert_int_equal(qmc_scene_get_info(s, &info), QMC_OK);
     int nfaces = (int)info.face_count;
     int *face = malloc(CW * CH * sizeof *face);
-    cbox_faces(s, face);
     qmc_camera cam = cbox_camera();
     static float path[CW * CH * 3], solver[CW * CH * 3];
 
@@ -268,6 +245,7 @@ static void path_and_solver_agree_on_the_cornell_box(void **state)
     o.max_passes = 4000;
     qmc_gi *g;
     assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+    cbox_faces(g, face);
     qmc_gi_image_report r;
     memset(&r, 0, sizeof r);
     r.struct_size = sizeof r;
@@ -502,6 +480,19 @@ static void progressive_errors(void **state)
     assert_int_equal(qmc_gi_image_current(g, img, NULL, W * H * 3),
                      QMC_ERR_STATE);
     assert_int_equal(qmc_gi_image_report_get(g, NULL), QMC_ERR_INVALID_ARG);
+    /* picking: the centre sees a wall from inside (front side); bad
+     * arguments are refused */
+    uint32_t k = 0;
+    int front = 0;
+    assert_int_equal(qmc_gi_pick(g, &cam, W, H, W / 2.0, H / 2.0, &k, &front),
+                     QMC_OK);
+    assert_true(k < 6 && front == 1);
+    assert_int_equal(qmc_gi_pick(NULL, &cam, W, H, 0, 0, &k, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_pick(g, &cam, W, H, NAN, 0, &k, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_pick(g, &bad, W, H, 0, 0, &k, NULL),
+                     QMC_ERR_INVALID_ARG);
     qmc_gi_image_report r;
     memset(&r, 0, sizeof r);
     r.struct_size = sizeof r;

@@ -434,6 +434,18 @@ QMC_API void qmc_camera_default(qmc_camera *c);
 QMC_API qmc_status qmc_gi_render(qmc_gi *g, const qmc_camera *cam,
                                  uint32_t width, uint32_t height, float *rgb);
 
+/* What the camera sees at image point (px, py) of a width x height image
+ * (in pixels from the top left corner: pixel (x, y) spans [x, x+1) x
+ * [y, y+1)), the ray of qmc_gi_render's samples: the element of
+ * qmc_gi_scene it meets first into *element (UINT32_MAX when the ray
+ * leaves the scene) and, when front is not NULL, 1 when it meets the
+ * element's front side. For picking, and for per-surface statistics of
+ * images. Errors: QMC_ERR_INVALID_ARG (NULL g, cam or element, a zero
+ * size, a non-finite point, a degenerate camera). Thread-safe. */
+QMC_API qmc_status qmc_gi_pick(const qmc_gi *g, const qmc_camera *cam,
+                               uint32_t width, uint32_t height, double px,
+                               double py, uint32_t *element, int *front);
+
 /* Rows y0 .. y0 + rows - 1 of the width x height image of qmc_gi_render,
  * into rgb (rows * width * 3 floats), bit for bit the same as those rows
  * of the whole image (the rows next to the band that the discontinuity

@@ -254,3 +254,26 @@ int qmc__gi_choose_scatter(const qmc__gi_material *m, int roulette, double *v,
     *v = x;
     return QMC__GI_REFLECT;
 }
+
+qmc_status qmc_gi_pick(const qmc_gi *g, const qmc_camera *cam, uint32_t width,
+                       uint32_t height, double px, double py,
+                       uint32_t *element, int *front)
+{
+    if (!g || !cam || !element || width == 0 || height == 0 ||
+        !isfinite(px) || !isfinite(py))
+        return QMC_ERR_INVALID_ARG;
+    qmc__gi_view v;
+    if (!qmc__gi_view_init(&v, cam, width, height))
+        return QMC_ERR_INVALID_ARG;
+    double dir[3];
+    qmc__gi_view_ray(&v, px, py, dir);
+    qmc__gi_surface s;
+    float t;
+    *element = UINT32_MAX;
+    if (!qmc__gi_first_surface(g, v.org, dir, &s, &t))
+        return QMC_OK;
+    *element = s.element;
+    if (front)
+        *front = s.front;
+    return QMC_OK;
+}
