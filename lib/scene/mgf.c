@@ -61,14 +61,39 @@ typedef struct {
     size_t nslots;
 } mgf_table;
 
+/* A transform line parsed once. The local transform of instance
+ * (k0, k1, ...) is  pre G0^k0 B0 G1^k1 B1 ...  (row vectors, applied left
+ * to right): pre is what comes before the first -a, Gd what the d-th -a
+ * repeats and Bd the fixed -i part that follows it. */
+typedef struct {
+    double pre[4][4];
+    double g[MGF_MAXARRAY][4][4], b[MGF_MAXARRAY][4][4];
+    int ndim;
+    long count[MGF_MAXARRAY];
+} xf_args;
+
+/* The state of an array's replay, kept so that the next instance costs a
+ * constant number of matrix products whatever its index (re-deriving
+ * Gd^kd from the arguments made instance k cost k products):
+ *   lp = pre G0^k0 (one product to step k0),
+ *   pw[d] = Gd^kd (d >= 1),
+ *   s[d] = Bd G(d+1)^k(d+1) B(d+1) ... M_parent,
+ * so that the total transform is lp s[0]. When dimension d >= 1 steps,
+ * s[d-1] ... s[0] are rebuilt, which happens once every k0 ... k(d-1). */
+typedef struct {
+    xf_args a;
+    double lp[4][4];
+    double pw[MGF_MAXARRAY][4][4];
+    double s[MGF_MAXARRAY][4][4];
+} xf_array;
+
 typedef struct xf_entry {
     double m[4][4]; /* total transform, row vectors: p' = p M */
     double scale;
     int rev;
     int ndim;
     long count[MGF_MAXARRAY], k[MGF_MAXARRAY];
-    char **args;
-    int nargs;
+    xf_array *arr;    /* arrays only (ndim > 0) */
     unsigned file_id; /* file that pushed it (0 = an include's transform) */
     size_t pos;       /* replay point: just after the xf line */
     unsigned long line;
@@ -512,6 +537,7 @@ static void mat_ident(double m[4][4])
         m[i][i] = 1.0;
 }
 
+/* r = a b; r may be a or b. */
 static void mat_mul(double r[4][4], double a[4][4], double b[4][4])
 {
     double t[4][4];
@@ -525,24 +551,72 @@ static void mat_mul(double r[4][4], double a[4][4], double b[4][4])
     memcpy(r, t, sizeof t);
 }
 
-static void mat_pow_apply(double ret[4][4], double g[4][4], long n)
+/* m = m g^n, by squaring: -i takes counts up to 10^9, which n products
+ * one after the other would take minutes to apply. */
+static void mat_mul_pow(double m[4][4], double g[4][4], long n)
 {
-    for (long i = 0; i < n; i++)
-        mat_mul(ret, ret, g);
+    if (n == 1) {
+        mat_mul(m, m, g);
+        return;
+    }
+    double sq[4][4], acc[4][4];
+    memcpy(sq, g, sizeof sq);
+    mat_ident(acc);
+    for (; n > 0; n >>= 1) {
+        if (n & 1)
+            mat_mul(acc, acc, sq);
+        if (n > 1)
+            mat_mul(sq, sq, sq);
+    }
+    mat_mul(m, m, acc);
 }
 
-/* Parse transform arguments argv[i0..argc-1] (all must be consumed).
- * k: array counters (NULL: all 0). Fills m, ndim and count. */
-static qmc_status xf_parse(mgf *P, int i0, const long *k, double m[4][4],
-                           int *ndim, long *count)
+/* Parse transform arguments argv[i0..argc-1] (all must be consumed) into
+ * *xa. Each -a or -i ends the run of transforms before it and sets the
+ * exponent of the run after it: -i n a fixed n, the d-th -a the array
+ * counter kd. */
+static qmc_status xf_parse(mgf *P, int i0, xf_args *xa)
 {
     double g[4][4];
-    mat_ident(m);
+    double(*dst)[4] = xa->pre; /* where a fixed run is multiplied in */
+    mat_ident(xa->pre);
     mat_ident(g);
-    long gcount = 1;
+    long gcount = 1; /* exponent of the run in g; -1: array dimension */
     int nd = 0;
-    for (int i = i0; i < P->argc; i++) {
-        const char *a = P->argv[i];
+    for (int i = i0;; i++) {
+        const char *a = i < P->argc ? P->argv[i] : NULL;
+        int marker = a && (!strcmp(a, "-i") || !strcmp(a, "-a"));
+        if (!a || marker) {
+            /* the run in g is complete */
+            if (gcount < 0)
+                memcpy(xa->g[nd - 1], g, sizeof g);
+            else
+                mat_mul_pow(dst, g, gcount);
+            mat_ident(g);
+            if (!a)
+                break;
+            long n;
+            TRY(get_int(P, i + 1,
+                        a[1] == 'i' ? "iteration count" : "array size", &n));
+            if (a[1] == 'i' && n < 0)
+                return fail_arg(P, i + 1, "-i count must be >= 0");
+            if (a[1] == 'a' && n < 1)
+                return fail_arg(P, i + 1, "-a array size must be >= 1");
+            if (a[1] == 'a') {
+                if (nd == MGF_MAXARRAY)
+                    return fail_arg(P, i, "more than %d array dimensions",
+                                    MGF_MAXARRAY);
+                xa->count[nd] = n;
+                mat_ident(xa->b[nd]);
+                dst = xa->b[nd];
+                nd++;
+                gcount = -1;
+            } else {
+                gcount = n;
+            }
+            i++;
+            continue;
+        }
         double t[4][4];
         mat_ident(t);
         if (a[0] != '-')
@@ -578,50 +652,37 @@ static qmc_status xf_parse(mgf *P, int i0, const long *k, double m[4][4],
                    !strcmp(a, "-mz")) {
             int ax = a[2] - 'x';
             t[ax][ax] = -1.0;
-        } else if (!strcmp(a, "-i") || !strcmp(a, "-a")) {
-            long n;
-            TRY(get_int(P, i + 1,
-                        a[1] == 'i' ? "iteration count" : "array size", &n));
-            if (a[1] == 'i' && n < 0)
-                return fail_arg(P, i + 1, "-i count must be >= 0");
-            if (a[1] == 'a' && n < 1)
-                return fail_arg(P, i + 1, "-a array size must be >= 1");
-            mat_pow_apply(m, g, gcount);
-            mat_ident(g);
-            if (a[1] == 'a') {
-                if (nd == MGF_MAXARRAY)
-                    return fail_arg(P, i, "more than %d array dimensions",
-                                    MGF_MAXARRAY);
-                count[nd] = n;
-                gcount = k ? k[nd] : 0;
-                nd++;
-            } else {
-                gcount = n;
-            }
-            i++;
-            continue;
         } else {
             return fail_arg(P, i, "unknown transform option '%.40s'", a);
         }
         mat_mul(g, g, t);
     }
-    mat_pow_apply(m, g, gcount);
-    *ndim = nd;
+    xa->ndim = nd;
     return QMC_OK;
 }
 
-static void xf_finish(xf_entry *x, double local[4][4], const xf_entry *parent)
+/* Set x->m = local and what follows from it. */
+static void xf_finish(xf_entry *x, double local[4][4])
 {
-    if (parent)
-        mat_mul(x->m, local, (double(*)[4])parent->m);
-    else
-        memcpy(x->m, local, sizeof x->m);
+    memcpy(x->m, local, sizeof x->m);
     double(*m)[4] = x->m;
     double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
                  m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
                  m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
     x->rev = det < 0;
     x->scale = cbrt(fabs(det));
+}
+
+/* Rebuild s[from] ... s[0] of an array, from < ndim - 1 (pw and s above
+ * from are current; s[ndim - 1], which holds the parent, is set once at
+ * the push). */
+static void xf_suffix(xf_array *r, int from)
+{
+    for (int d = from; d >= 0; d--) {
+        double t[4][4];
+        mat_mul(t, r->pw[d + 1], r->s[d + 1]);
+        mat_mul(r->s[d], r->a.b[d], t);
+    }
 }
 
 static const xf_entry *xf_top(const mgf *P)
@@ -635,13 +696,16 @@ static qmc_status xf_push(mgf *P, int i0, unsigned file_id)
     if (qmc__grow(P->a, (void **)&P->xf, &P->cap_xf, P->nxf + 1, sizeof *P->xf,
                   P->nxf))
         return oom(P);
+    xf_args xa;
+    TRY(xf_parse(P, i0, &xa));
     xf_entry x;
     memset(&x, 0, sizeof x);
-    double local[4][4];
-    TRY(xf_parse(P, i0, NULL, local, &x.ndim, x.count));
+    x.ndim = xa.ndim;
     double inst = 1.0;
-    for (int d = 0; d < x.ndim; d++)
+    for (int d = 0; d < x.ndim; d++) {
+        x.count[d] = xa.count[d];
         inst *= (double)x.count[d];
+    }
     const xf_entry *par = xf_top(P);
     x.instances = inst * (par ? par->instances : 1.0);
     if (x.instances > MGF_MAX_INSTANCES)
@@ -649,24 +713,29 @@ static qmc_status xf_push(mgf *P, int i0, unsigned file_id)
                         "array of %.0f instances (with enclosing "
                         "arrays) is more than %.0f",
                         x.instances, MGF_MAX_INSTANCES);
+    double pm[4][4];
+    if (par)
+        memcpy(pm, par->m, sizeof pm);
+    else
+        mat_ident(pm);
+    double local[4][4];
     if (x.ndim) {
-        int n = P->argc - i0;
-        size_t bytes = (size_t)n * sizeof(char *);
-        for (int i = i0; i < P->argc; i++)
-            bytes += strlen(P->argv[i]) + 1;
-        x.args = qmc__malloc(P->a, bytes);
-        if (!x.args)
+        xf_array *r = qmc__malloc(P->a, sizeof *r);
+        if (!r)
             return oom(P);
-        char *store = (char *)(x.args + n);
-        for (int i = 0; i < n; i++) {
-            size_t l = strlen(P->argv[i0 + i]) + 1;
-            memcpy(store, P->argv[i0 + i], l);
-            x.args[i] = store;
-            store += l;
-        }
-        x.nargs = n;
+        r->a = xa;
+        /* instance 0: every counter 0, every power the identity */
+        memcpy(r->lp, xa.pre, sizeof r->lp);
+        for (int d = 0; d < x.ndim; d++)
+            mat_ident(r->pw[d]);
+        mat_mul(r->s[x.ndim - 1], xa.b[x.ndim - 1], pm);
+        xf_suffix(r, x.ndim - 2);
+        mat_mul(local, r->lp, r->s[0]);
+        x.arr = r;
+    } else {
+        mat_mul(local, xa.pre, pm);
     }
-    xf_finish(&x, local, par);
+    xf_finish(&x, local);
     x.file_id = file_id;
     x.pos = P->file->pos;
     x.line = P->file->line;
@@ -677,12 +746,14 @@ static qmc_status xf_push(mgf *P, int i0, unsigned file_id)
 }
 
 /* Advance the array of the top entry: 1 = next instance (matrix
- * recomputed), 0 = done. */
+ * updated), 0 = done. Two matrix products when k0 steps; when dimension
+ * d >= 1 steps, 2d + 2 more, once every count0 ... count(d-1) instances. */
 static int xf_advance(mgf *P)
 {
     xf_entry *x = &P->xf[P->nxf - 1];
     if (!x->ndim)
         return 0;
+    xf_array *r = x->arr;
     int d = 0;
     for (; d < x->ndim; d++) {
         if (++x->k[d] < x->count[d])
@@ -691,31 +762,25 @@ static int xf_advance(mgf *P)
     }
     if (d == x->ndim)
         return 0;
-    /* re-parse the saved arguments with the new counters; they parsed
-     * before, so this cannot fail */
-    char *sv_argv[MGF_MAXARGS + 1];
-    int sv_argc = P->argc;
-    memcpy(sv_argv, P->argv, sizeof(char *) * (size_t)sv_argc);
-    for (int i = 0; i < x->nargs; i++)
-        P->argv[i] = x->args[i];
-    P->argc = x->nargs;
+    if (d == 0) {
+        mat_mul(r->lp, r->lp, r->a.g[0]);
+    } else {
+        mat_mul(r->pw[d], r->pw[d], r->a.g[d]);
+        for (int j = 1; j < d; j++)
+            mat_ident(r->pw[j]);
+        memcpy(r->lp, r->a.pre, sizeof r->lp);
+        xf_suffix(r, d - 1);
+    }
     double local[4][4];
-    int nd;
-    long cnt[MGF_MAXARRAY];
-    qmc_error_info *e = P->err;
-    P->err = NULL;
-    (void)xf_parse(P, 0, x->k, local, &nd, cnt);
-    P->err = e;
-    P->argc = sv_argc;
-    memcpy(P->argv, sv_argv, sizeof(char *) * (size_t)sv_argc);
-    xf_finish(x, local, P->nxf > 1 ? &P->xf[P->nxf - 2] : NULL);
+    mat_mul(local, r->lp, r->s[0]);
+    xf_finish(x, local);
     return 1;
 }
 
 static void xf_pop(mgf *P)
 {
     xf_entry *x = &P->xf[--P->nxf];
-    qmc__free(P->a, x->args);
+    qmc__free(P->a, x->arr);
 }
 
 static void apply_point(const xf_entry *x, const double p[3], double out[3])
@@ -1580,6 +1645,18 @@ static qmc_status load_file(mgf *P, const char *path, const char *text,
                             size_t len, int argi);
 static qmc_status parse_file(mgf *P);
 
+/* One more unit of work (a line read, or an include instance) against
+ * max_entities; line:col is where an overrun is reported. */
+static qmc_status count_entity(mgf *P, unsigned long line, unsigned long col)
+{
+    if (P->s->opt.max_entities && ++P->entities > P->s->opt.max_entities)
+        return fail_at(P, QMC_ERR_RANGE, line, col,
+                       "more than %zu entities (array instances and "
+                       "includes counted): max_entities reached",
+                       P->s->opt.max_entities);
+    return QMC_OK;
+}
+
 /* The directory of base joined with rel, "." and "dir/.." folded
  * (leading ".." kept). */
 static char *join_path(mgf *P, const char *base, const char *rel)
@@ -1714,15 +1791,22 @@ static qmc_status e_include(mgf *P)
         pushed = 1;
     }
     /* keep the line's position for messages: load_file replaces argv */
-    unsigned long l1 = P->tl[1], c1 = P->tc[1];
-    do {
+    unsigned long l0 = P->tl[0], c0 = P->tc[0], l1 = P->tl[1], c1 = P->tc[1];
+    for (int first = 1;; first = 0) {
+        /* an instance of an empty file reads no line, yet costs a read:
+         * count each instance after the first (the first is the i line) */
+        if (!first) {
+            st = count_entity(P, l0, c0);
+            if (st != QMC_OK)
+                goto out;
+        }
         P->tl[1] = l1;
         P->tc[1] = c1;
         P->argc = 2;
         st = load_file(P, path, NULL, 0, 1);
-        if (st != QMC_OK)
-            goto out;
-    } while (pushed && xf_advance(P));
+        if (st != QMC_OK || !pushed || !xf_advance(P))
+            break;
+    }
 out:
     if (pushed && st == QMC_OK)
         xf_pop(P);
@@ -1741,10 +1825,8 @@ static qmc_status e_ies(mgf *P)
     }
     if (i < P->argc) {
         /* validate the transform without keeping it */
-        double m[4][4];
-        int nd;
-        long cnt[MGF_MAXARRAY];
-        TRY(xf_parse(P, i, NULL, m, &nd, cnt));
+        xf_args xa;
+        TRY(xf_parse(P, i, &xa));
     }
     warn_arg(P, 0, "ies luminaire '%.60s' not supported; ignored", P->argv[1]);
     return QMC_OK;
@@ -1905,11 +1987,7 @@ static qmc_status parse_file(mgf *P)
             return st;
         if (r == 0)
             break;
-        if (P->s->opt.max_entities && ++P->entities > P->s->opt.max_entities)
-            return fail_at(P, QMC_ERR_RANGE, P->tl[0], P->tc[0],
-                           "more than %zu entities (array instances and "
-                           "includes counted): max_entities reached",
-                           P->s->opt.max_entities);
+        TRY(count_entity(P, P->tl[0], P->tc[0]));
         st = entity(P);
         if (st != QMC_OK)
             return st;
