@@ -1386,6 +1386,105 @@ static void mirrored_primitives(void **state)
     }
 }
 
+/* ---- arrays against a brute-force reference ------------------------------ */
+
+/* One transform of an MGF xf line, applied to a point directly (not as a
+ * matrix): the reference for the loader's composed matrices. */
+typedef struct {
+    char op; /* 't', 'x', 'y', 'z' (rotations), 's' */
+    double a[3];
+} ref_op;
+
+static void ref_apply(const ref_op *o, double p[3])
+{
+    if (o->op == 't') {
+        for (int j = 0; j < 3; j++)
+            p[j] += o->a[j];
+    } else if (o->op == 's') {
+        for (int j = 0; j < 3; j++)
+            p[j] *= o->a[0];
+    } else {
+        /* MGF's right-handed rotation about an axis, counter-clockwise
+         * looking down the axis */
+        int ax = o->op - 'x', u = (ax + 1) % 3, v = (ax + 2) % 3;
+        double r = o->a[0] * PI / 180, c = cos(r), sn = sin(r);
+        double pu = p[u], pv = p[v];
+        p[u] = pu * c - pv * sn;
+        p[v] = pu * sn + pv * c;
+    }
+}
+
+static void ref_run(const ref_op *ops, int n, long times, double p[3])
+{
+    for (long t = 0; t < times; t++)
+        for (int i = 0; i < n; i++)
+            ref_apply(&ops[i], p);
+}
+
+static void arrays_brute_force(void **state)
+{
+    (void)state;
+    /* inner: pre, then three dimensions with a fixed -i run after the
+     * first; rotations about different axes, so that no two runs
+     * commute. Outer: a 2-array around it (inner before outer). */
+    static const char text[] =
+        "v a =\n p 0 0 0\nv b =\n p .5 0 0\nv c =\n p 0 .5 0\n"
+        "xf -a 2 -rz 30 -t 0 0 1\n"
+        "xf -rz 10 -t 1 0 0 -a 3 -rx 25 -t 1 0 0 -i 2 -ry 15 "
+        "-a 4 -rz 40 -t 0 1 0 -a 2 -s 1.5 -t 0 0 2\n"
+        "f a b c\nxf\nxf\n";
+    static const ref_op pre[] = {{'z', {10}}, {'t', {1, 0, 0}}};
+    static const ref_op g0[] = {{'x', {25}}, {'t', {1, 0, 0}}};
+    static const ref_op b0[] = {{'y', {15}}};
+    static const ref_op g1[] = {{'z', {40}}, {'t', {0, 1, 0}}};
+    static const ref_op g2[] = {{'s', {1.5}}, {'t', {0, 0, 2}}};
+    static const ref_op outer[] = {{'z', {30}}, {'t', {0, 0, 1}}};
+    qmc_scene *s = load_ok(text, NULL);
+    assert_int_equal(info_of(s).element_count, 48);
+    size_t k = 0;
+    for (long j = 0; j < 2; j++)
+        for (long k2 = 0; k2 < 2; k2++)
+            for (long k1 = 0; k1 < 4; k1++)
+                for (long k0 = 0; k0 < 3; k0++, k++) {
+                    /* the face's centroid moves as its vertices do */
+                    double p[3] = {1.0 / 6, 1.0 / 6, 0}, c[3];
+                    ref_run(pre, 2, 1, p);
+                    ref_run(g0, 2, k0, p);
+                    ref_run(b0, 1, 2, p);
+                    ref_run(g1, 2, k1, p);
+                    ref_run(g2, 2, k2, p);
+                    ref_run(outer, 2, j, p);
+                    element_centroid(s, k, c);
+                    for (int d = 0; d < 3; d++)
+                        assert_float_equal(c[d], p[d], 1e-5);
+                }
+    qmc_scene_destroy(s);
+
+    /* a long array: instance 9999 of a 0.036-degree step is 359.964
+     * degrees round, as many steps applied one by one give */
+    s = load_ok("v a =\n p 10 0 0\nv b =\n p 10.1 0 0\nv c =\n p 10 .1 0\n"
+                "xf -a 10000 -rz .036\nf a b c\nxf\n",
+                NULL);
+    assert_int_equal(info_of(s).element_count, 10000);
+    double p[3] = {10 + .1 / 3, .1 / 3, 0}, c[3];
+    static const ref_op step[] = {{'z', {.036}}};
+    ref_run(step, 1, 9999, p);
+    element_centroid(s, 9999, c);
+    for (int d = 0; d < 3; d++)
+        assert_float_equal(c[d], p[d], 1e-4);
+    qmc_scene_destroy(s);
+
+    /* -i takes counts up to 10^9 (computed by squaring): 10^9 turns of
+     * 360 degrees leave the point where it was, within rounding */
+    s = load_ok("v a =\n p 1 0 0\nv b =\n p 2 0 0\nv c =\n p 1 1 0\n"
+                "xf -rz 360 -i 1000000000\nf a b c\nxf\n",
+                NULL);
+    element_centroid(s, 0, c);
+    assert_float_equal(c[0], 4.0 / 3, 1e-4);
+    assert_float_equal(c[1], 1.0 / 3, 1e-4);
+    qmc_scene_destroy(s);
+}
+
 static void arrays_replay(void **state)
 {
     (void)state;
@@ -1784,6 +1883,22 @@ static void includes(void **state)
     snprintf(p, sizeof p, "%s/none.mgf", dir);
     assert_int_equal(qmc_scene_load_mgf(&s, p, &e), QMC_ERR_IO);
     assert_null(s);
+    /* an array of an empty include reads no line, yet each instance
+     * counts against max_entities: the i line and 49 more instances */
+    write_file(dir, "empty.mgf", "");
+    write_file(dir, "arr.mgf", "# x\n i empty.mgf -a 50 -t 1 0 0\n");
+    snprintf(p, sizeof p, "%s/arr.mgf", dir);
+    qmc_scene_options lim;
+    qmc_scene_options_default(&lim);
+    lim.max_entities = 51;
+    assert_int_equal(qmc_scene_load_mgf_opt(&s, p, &lim, &e), QMC_OK);
+    qmc_scene_destroy(s);
+    lim.max_entities = 50;
+    assert_int_equal(qmc_scene_load_mgf_opt(&s, p, &lim, &e), QMC_ERR_RANGE);
+    assert_null(s);
+    assert_int_equal(e.line, 2);
+    assert_int_equal(e.column, 2);
+    assert_non_null(strstr(e.message, "max_entities"));
     /* an include cycle a -> b -> a, reported in b */
     write_file(dir, "ca.mgf", "i cb.mgf\n");
     write_file(dir, "cb.mgf", "\n\ni ./ca.mgf\n");
@@ -1847,7 +1962,7 @@ static void includes(void **state)
     const char *names[] = {"tri.mgf",  "sub/part.mgf", "main.mgf", "miss.mgf",
                            "ca.mgf",   "cb.mgf",       "bad.mgf",  "top.mgf",
                            "open.mgf", "top2.mgf",     "d1.mgf",   "d2.mgf",
-                           "d3.mgf",   "dir.mgf"};
+                           "d3.mgf",   "dir.mgf",      "empty.mgf", "arr.mgf"};
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
         snprintf(p, sizeof p, "%s/%s", dir, names[i]);
         remove(p);
@@ -3683,6 +3798,7 @@ int main(void)
         cmocka_unit_test(transforms),
         cmocka_unit_test(mirrored_primitives),
         cmocka_unit_test(arrays_replay),
+        cmocka_unit_test(arrays_brute_force),
         cmocka_unit_test(objects_and_unknowns),
         cmocka_unit_test(warning_callback),
         cmocka_unit_test(lexical),
