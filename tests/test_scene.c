@@ -1386,6 +1386,57 @@ static void mirrored_primitives(void **state)
     }
 }
 
+/* ---- the gamut warning ------------------------------------------------------ */
+
+/* Warnings of a one-face scene in colour `cxy` with reflectance `rd`. */
+static qmc_scene *gamut_scene(const char *cxy, const char *rd)
+{
+    char text[300];
+    snprintf(text, sizeof text,
+             "c\n cxy %s\nm x =\n rd %s\n"
+             "v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n p 0 1 0\nf a b c\n",
+             cxy, rd);
+    return load_ok(text, NULL);
+}
+
+static void gamut_tolerance(void **state)
+{
+    (void)state;
+    /* the default primaries and white exactly: their other channels come
+     * out within rounding of 0 (and white's within rounding of rd = 1),
+     * which is no gamut problem; rd keeps the primary's own channel in
+     * [0, 1] */
+    static const char *on_edge[] = {".64 .33", ".29 .60", ".15 .06",
+                                    ".333333333333333 .333333333333333"};
+    static const char *rd[] = {".2", ".5", ".05", "1"};
+    for (size_t i = 0; i < 4; i++) {
+        qmc_scene *s = gamut_scene(on_edge[i], rd[i]);
+        for (size_t w = 0; w < qmc_scene_warning_kept(s); w++)
+            print_error("%s: %s\n", on_edge[i], qmc_scene_warning(s, w)->message);
+        assert_int_equal(qmc_scene_warning_kept(s), 0);
+        qmc_scene_destroy(s);
+    }
+    /* beyond red: the warning names the colour and how far it lies
+     * outside, which is the negative channel of its RGB */
+    double rgb[3];
+    assert_int_equal(qmc_xy_to_rgb(.7, .29, .1, NULL, rgb), QMC_OK);
+    double lo = fmin(rgb[0], fmin(rgb[1], rgb[2]));
+    assert_true(lo < -1e-3);
+    qmc_scene *s = gamut_scene(".7 .29", ".1");
+    assert_int_equal(qmc_scene_warning_kept(s), 1);
+    const qmc_error_info *w = qmc_scene_warning(s, 0);
+    char want[64];
+    snprintf(want, sizeof want, "%.3g outside", -lo);
+    assert_non_null(strstr(w->message, want));
+    assert_non_null(strstr(w->message, "rd colour (x 0.7, y 0.29)"));
+    assert_int_equal(w->line, 11); /* the face that uses it */
+    qmc_scene_destroy(s);
+    /* a hair outside, well above rounding, still warns */
+    s = gamut_scene(".641 .33", ".2");
+    assert_int_equal(qmc_scene_warning_kept(s), 1);
+    qmc_scene_destroy(s);
+}
+
 /* ---- arrays against a brute-force reference ------------------------------ */
 
 /* One transform of an MGF xf line, applied to a point directly (not as a
@@ -3797,6 +3848,7 @@ int main(void)
         cmocka_unit_test(prism),
         cmocka_unit_test(transforms),
         cmocka_unit_test(mirrored_primitives),
+        cmocka_unit_test(gamut_tolerance),
         cmocka_unit_test(arrays_replay),
         cmocka_unit_test(arrays_brute_force),
         cmocka_unit_test(objects_and_unknowns),

@@ -11,6 +11,7 @@
  * SPDX-License-Identifier: MIT
  */
 #include <errno.h>
+#include <float.h>
 #include <locale.h>
 #include <math.h>
 #include <stdio.h>
@@ -809,19 +810,54 @@ static void apply_normal(const xf_entry *x, const double n[3], double out[3])
 
 /* ---- materials to the scene ------------------------------------------ */
 
+/* The colour that lies farthest outside [0, 1] (or below 0 for an
+ * emitter), for the warning. */
+typedef struct {
+    double far; /* how far outside; 0 = inside */
+    const char *field;
+    double x, y;   /* its chromaticity */
+    double rgb[3]; /* before clipping */
+} gamut_report;
+
+/* out = the RGB of colour c with luminance v, clipped to [0, 1] (upper
+ * = 0: to [0, inf)). A channel is computed as a sum of three products, so
+ * a colour on the gamut's boundary (cxy .64 .33 is the red primary) comes
+ * out a few ulps of the terms' magnitude to either side: within that,
+ * clipping is rounding, not a gamut problem, and goes unreported. */
 static void color_rgb(mgf *P, const mgf_color *c, double v, double out[3],
-                      int *gamut)
+                      int upper, const char *field, gamut_report *rep)
 {
     double m[3][3];
     qmc__rgb_matrix(P->s->opt.primaries, m);
     double XYZ[3] = {c->X / c->Y, 1.0, c->Z / c->Y};
+    double raw[3], far = 0;
     for (int r = 0; r < 3; r++) {
-        double t = v * (m[r][0] * XYZ[0] + m[r][1] * XYZ[1] + m[r][2] * XYZ[2]);
+        double t = 0, mag = 0;
+        for (int j = 0; j < 3; j++) {
+            t += m[r][j] * XYZ[j];
+            mag += fabs(m[r][j] * XYZ[j]);
+        }
+        t *= v;
+        double tol = 8 * DBL_EPSILON * (v * mag + (upper ? 1.0 : 0.0));
+        raw[r] = t;
         if (t < 0) {
+            if (-t > tol && -t > far)
+                far = -t;
             t = 0;
-            *gamut = 1;
+        } else if (upper && t > 1.0) {
+            if (t - 1.0 > tol && t - 1.0 > far)
+                far = t - 1.0;
+            t = 1.0;
         }
         out[r] = t;
+    }
+    if (far > rep->far) {
+        double sum = c->X + c->Y + c->Z;
+        rep->far = far;
+        rep->field = field;
+        rep->x = c->X / sum;
+        rep->y = c->Y / sum;
+        memcpy(rep->rgb, raw, sizeof raw);
     }
 }
 
@@ -844,25 +880,19 @@ static qmc_status current_material(mgf *P, int argi, uint32_t *id)
     }
     qmc_material q;
     qmc_material_default(&q);
-    int gamut = 0;
-    color_rgb(P, &m->rd_c, rd, q.rho_d, &gamut);
-    color_rgb(P, &m->td_c, td, q.tau_d, &gamut);
-    color_rgb(P, &m->rs_c, rs, q.rho_s, &gamut);
-    color_rgb(P, &m->ts_c, ts, q.tau_s, &gamut);
-    color_rgb(P, &m->ed_c, m->ed / PI, q.emission, &gamut);
-    for (int c = 0; c < 3; c++) {
-        double *v[4] = {&q.rho_d[c], &q.tau_d[c], &q.rho_s[c], &q.tau_s[c]};
-        for (int j = 0; j < 4; j++)
-            if (*v[j] > 1.0) {
-                *v[j] = 1.0;
-                gamut = 1;
-            }
-    }
-    if (gamut)
+    gamut_report rep;
+    memset(&rep, 0, sizeof rep);
+    color_rgb(P, &m->rd_c, rd, q.rho_d, 1, "rd", &rep);
+    color_rgb(P, &m->td_c, td, q.tau_d, 1, "td", &rep);
+    color_rgb(P, &m->rs_c, rs, q.rho_s, 1, "rs", &rep);
+    color_rgb(P, &m->ts_c, ts, q.tau_s, 1, "ts", &rep);
+    color_rgb(P, &m->ed_c, m->ed / PI, q.emission, 0, "ed", &rep);
+    if (rep.far > 0)
         warn_arg(P, argi,
-                 "material '%s': a colour lies outside the RGB gamut; "
-                 "clipped",
-                 name ? name : "(unnamed)");
+                 "material '%s': the %s colour (x %.4g, y %.4g) is RGB "
+                 "(%.4g, %.4g, %.4g), %.3g outside the RGB gamut; clipped",
+                 name ? name : "(unnamed)", rep.field, rep.x, rep.y,
+                 rep.rgb[0], rep.rgb[1], rep.rgb[2], rep.far);
     q.alpha = m->rs_a;
     q.alpha_t = m->ts_a;
     q.sides = m->sides;
