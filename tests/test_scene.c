@@ -1386,6 +1386,34 @@ static void mirrored_primitives(void **state)
     }
 }
 
+/* An o or xf left open is reported where it opened, not past the end of
+ * the file. */
+static void unclosed_at_opening(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *text;
+        unsigned long line, col;
+    } cases[] = {
+        {"# x\n\n  o box\n   o inner\n   o\n# ten\n\n\n\n\n", 3, 3},
+        {"o a\n o b\n o\n", 1, 1},
+        {"# x\n\to last", 2, 2}, /* no newline at the end */
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        qmc_scene *s = load_ok(cases[i].text, NULL);
+        assert_int_equal(qmc_scene_warning_kept(s), 1);
+        const qmc_error_info *w = qmc_scene_warning(s, 0);
+        assert_non_null(strstr(w->message, "o not closed"));
+        assert_int_equal(w->line, cases[i].line);
+        assert_int_equal(w->column, cases[i].col);
+        qmc_scene_destroy(s);
+    }
+    /* the xf still open is the outer one, the inner having closed */
+    load_fails("  xf -t 1 0 0\nxf -t 0 1 0\nxf\n\n", QMC_ERR_PARSE, 1, 3,
+               "not closed");
+    load_fails("xf -a 2\n xf -t 0 1 0", QMC_ERR_PARSE, 2, 2, "not closed");
+}
+
 /* ---- the gamut warning ------------------------------------------------------ */
 
 /* Warnings of a one-face scene in colour `cxy` with reflectance `rd`. */
@@ -3848,6 +3876,7 @@ int main(void)
         cmocka_unit_test(prism),
         cmocka_unit_test(transforms),
         cmocka_unit_test(mirrored_primitives),
+        cmocka_unit_test(unclosed_at_opening),
         cmocka_unit_test(gamut_tolerance),
         cmocka_unit_test(arrays_replay),
         cmocka_unit_test(arrays_brute_force),

@@ -124,6 +124,8 @@ typedef struct {
     xf_entry *xf;
     size_t nxf, cap_xf;
     size_t obj_depth;
+    unsigned long (*obj_at)[2]; /* line, column of each open o */
+    size_t cap_obj;
     mgf_file *file;
     unsigned next_id;
     unsigned depth;
@@ -222,17 +224,20 @@ static void warn_arg(mgf *P, int i, const char *fmt, ...)
     va_end(ap);
 }
 
-static void warn_file(mgf *P, unsigned long line, const char *fmt, ...)
+static void warn_file(mgf *P, unsigned long line, unsigned long col,
+                      const char *fmt, ...)
 #if defined(__GNUC__)
-    __attribute__((format(printf, 3, 4)))
+    __attribute__((format(printf, 4, 5)))
 #endif
     ;
 
-static void warn_file(mgf *P, unsigned long line, const char *fmt, ...)
+static void warn_file(mgf *P, unsigned long line, unsigned long col,
+                      const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
-    qmc__scene_warn_at(P->s, P->file ? P->file->path : NULL, line, 0, fmt, ap);
+    qmc__scene_warn_at(P->s, P->file ? P->file->path : NULL, line, col, fmt,
+                       ap);
     va_end(ap);
 }
 
@@ -1883,6 +1888,12 @@ static qmc_status e_obj(mgf *P)
     if (P->argc > 2)
         return fail_arg(P, 2, "too many arguments: expected 'o [name]'");
     if (P->argc == 2) {
+        /* kept so that an o left open is reported where it opened */
+        if (qmc__grow(P->a, (void **)&P->obj_at, &P->cap_obj,
+                      P->obj_depth + 1, sizeof *P->obj_at, P->obj_depth))
+            return oom(P);
+        P->obj_at[P->obj_depth][0] = P->tl[0];
+        P->obj_at[P->obj_depth][1] = P->tc[0];
         P->obj_depth++;
         return QMC_OK;
     }
@@ -2029,7 +2040,8 @@ static qmc_status parse_file(mgf *P)
                        "xf not closed before the end of the file");
     }
     if (P->obj_depth > F->obj_depth0) {
-        warn_file(P, F->line, "o not closed before the end of the file");
+        const unsigned long *at = P->obj_at[P->obj_depth - 1];
+        warn_file(P, at[0], at[1], "o not closed before the end of the file");
         P->obj_depth = F->obj_depth0;
     }
     return QMC_OK;
@@ -2137,6 +2149,7 @@ static qmc_status load(qmc_scene **out, const char *path, const char *text,
     table_free(P, &P->ct);
     table_free(P, &P->mt);
     qmc__free(P->a, P->xf);
+    qmc__free(P->a, P->obj_at);
     qmc__free(P->a, P->pts);
     qmc__free(P->a, P->nrm);
     qmc__free(P->a, P->holes);
