@@ -21,6 +21,25 @@ if("image" IN_LIST QMCGI_BUILT_MODULES)
   endif()
 endif()
 
+# Fuzzing of the photon-map file reader (photonmap module):
+# fuzz_photonmap_replay replays tests/fuzz/corpus_photonmap under ctest;
+# fuzz_photonmap is the libFuzzer binary. photonmap_corpus wrote that
+# corpus (photonmap_corpus DIR), with the library's own writer.
+if("photonmap" IN_LIST QMCGI_BUILT_MODULES)
+  add_executable(fuzz_photonmap_replay fuzz_photonmap.c replay.c)
+  target_link_libraries(fuzz_photonmap_replay PRIVATE qmcgi_static)
+  add_test(NAME fuzz_photonmap_replay
+    COMMAND fuzz_photonmap_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus_photonmap)
+  add_executable(photonmap_corpus photonmap_corpus.c)
+  target_link_libraries(photonmap_corpus PRIVATE qmcgi_static)
+  if(QMCGI_BUILD_FUZZERS AND CMAKE_C_COMPILER_ID MATCHES "Clang")
+    add_executable(fuzz_photonmap fuzz_photonmap.c)
+    target_link_libraries(fuzz_photonmap PRIVATE qmcgi_static)
+    target_compile_options(fuzz_photonmap PRIVATE -fsanitize=fuzzer)
+    target_link_options(fuzz_photonmap PRIVATE -fsanitize=fuzzer)
+  endif()
+endif()
+
 if(NOT "scene" IN_LIST QMCGI_BUILT_MODULES)
   return()
 endif()
