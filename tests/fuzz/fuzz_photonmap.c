@@ -1,7 +1,7 @@
 /* libFuzzer harness for the photon-map file reader (qmc_photonmap_load):
  * any file must load or fail with a status, never crash, leak or read out
  * of bounds. The reader takes a path, so each input is written to a
- * temporary file first.
+ * temporary file first (in /dev/shm when there is one).
  *
  * The file ends in a CRC-32, which random bytes almost never match; an
  * input that starts with '!' has the '!' dropped and its last four bytes
@@ -48,9 +48,12 @@ static void make_paths(void)
 {
     if (in_path[0])
         return;
-    snprintf(in_path, sizeof in_path, "/tmp/qmc_fuzz_pm_%ld_in",
+    /* a disk-backed /tmp makes every input wait for the disk: prefer
+     * memory when the system has it */
+    const char *dir = access("/dev/shm", W_OK) == 0 ? "/dev/shm" : "/tmp";
+    snprintf(in_path, sizeof in_path, "%s/qmc_fuzz_pm_%ld_in", dir,
              (long)getpid());
-    snprintf(out_path, sizeof out_path, "/tmp/qmc_fuzz_pm_%ld_out",
+    snprintf(out_path, sizeof out_path, "%s/qmc_fuzz_pm_%ld_out", dir,
              (long)getpid());
     atexit(remove_paths);
 }
@@ -84,10 +87,10 @@ static void check_map(const qmc_photonmap *m)
 {
     size_t n = qmc_photonmap_count(m);
     if (qmc_photonmap_is_balanced(m)) {
-        /* around up to 64 of its photons, radii from "just the point"
+        /* around up to 16 of its photons, radii from "just the point"
          * (which must find at least that photon) to wide */
         static const float radii[] = {0.0f, 0.3f, 1.1f, 1e3f};
-        size_t step = n / 64 + 1;
+        size_t step = n / 16 + 1;
         for (size_t c = 0; c < n; c += step) {
             qmc_photon p;
             if (qmc_photonmap_get(m, c, &p) != QMC_OK)

@@ -1,36 +1,74 @@
 #!/bin/sh
-# A bounded libFuzzer session on the MGF loader, from the corpus.
-# usage: tests/fuzz/run-fuzz.sh [SECONDS [RUNS SEED]]   (default 60 s)
-# With RUNS and SEED the session is reproducible: the same seed and number
-# of inputs give the same inputs (CI uses this, so that it cannot turn red
-# by chance; SECONDS then only bounds a slow machine).
+# libFuzzer sessions of every harness (fuzz_mgf, fuzz_hdr, fuzz_photonmap),
+# each from its checked-in corpus.
+# usage: tests/fuzz/run-fuzz.sh [SECONDS [RUNS SEED]]
+#        tests/fuzz/run-fuzz.sh --campaign [RUNS]
+# The first form gives each harness at most SECONDS (default 60). With RUNS
+# and SEED the sessions are reproducible: the same seed and number of
+# inputs give the same inputs (CI uses this, so that it cannot turn red by
+# chance; SECONDS then only bounds a slow machine).
+# --campaign: RUNS executions per harness (default 1000000) with no time
+# bound, growing build/fuzz/corpus-NAME across campaigns.
+# FUZZERS="mgf hdr" picks harnesses; JOBS sets the build's parallelism
+# (default 2).
 # Builds build/fuzz with clang, the library instrumented for coverage and
-# ASan/UBSan; new inputs go to build/fuzz/corpus (the checked-in corpus is
-# only read). Any crash leaves a crash-* file in build/fuzz and fails.
+# ASan/UBSan; new inputs go to build/fuzz (the checked-in corpora are only
+# read). Any crash leaves a crash-* file in build/fuzz and fails. Each
+# session ends with a line "fuzz_NAME: N executions, cov C, ft F, corpus
+# K, crashes 0", the figures of docs/scene.md's fuzzing section.
 set -eu
 cd "$(dirname "$0")/../.."
-secs=${1:-60}
-runs=${2:-}
-seed=${3:-}
-extra=
-[ -n "$runs" ] && extra="-runs=$runs"
-[ -n "$seed" ] && extra="$extra -seed=$seed"
+campaign=
+if [ "${1:-}" = "--campaign" ]; then
+  campaign=1
+  secs=0
+  runs=${2:-1000000}
+  seed=
+else
+  secs=${1:-60}
+  runs=${2:-}
+  seed=${3:-}
+fi
+fuzzers=${FUZZERS:-mgf hdr photonmap}
 cmake -S . -B build/fuzz -DCMAKE_C_COMPILER=clang -DCMAKE_BUILD_TYPE=Debug \
   -DCMAKE_C_FLAGS="-O1 -g -fsanitize=fuzzer-no-link" \
-  -DQMCGI_SANITIZE=ON -DQMCGI_MODULES=scene -DQMCGI_BUILD_FUZZERS=ON \
+  -DQMCGI_SANITIZE=ON "-DQMCGI_MODULES=scene;image;photonmap" \
+  -DQMCGI_BUILD_FUZZERS=ON -DQMCGI_BUILD_TESTS=ON \
   -DQMCGI_BUILD_EXAMPLES=OFF -DQMCGI_BUILD_BENCHMARKS=OFF \
   -DQMCGI_BUILD_SHARED=OFF >/dev/null
-cmake --build build/fuzz --target fuzz_mgf -j 2 >/dev/null
-# A seeded session starts from the checked-in corpus alone, so that it is
-# the same session everywhere.
-corpus=corpus
-if [ -n "$seed" ]; then
-  corpus=corpus-seed-$seed
-  rm -rf "build/fuzz/$corpus"
-fi
-mkdir -p "build/fuzz/$corpus"
-cd build/fuzz
+targets=
+for f in $fuzzers; do targets="$targets fuzz_$f"; done
 # shellcheck disable=SC2086
-./tests/fuzz/fuzz_mgf -max_total_time="$secs" $extra -max_len=8192 -timeout=20 \
-  -rss_limit_mb=2048 -print_final_stats=1 \
-  "$corpus" ../../tests/fuzz/corpus ../../examples/scenes
+cmake --build build/fuzz --target $targets -j "${JOBS:-2}" >/dev/null
+cd build/fuzz
+status=0
+for f in $fuzzers; do
+  case $f in
+  mgf) seeds="../../tests/fuzz/corpus ../../examples/scenes" ;;
+  hdr) seeds=../../tests/fuzz/corpus_hdr ;;
+  photonmap) seeds=../../tests/fuzz/corpus_photonmap ;;
+  *) echo "run-fuzz.sh: no harness fuzz_$f" >&2; exit 2 ;;
+  esac
+  # A seeded session starts from the checked-in corpus alone, so that it
+  # is the same session everywhere.
+  corpus=corpus-$f
+  [ -n "$seed" ] && corpus=corpus-$f-seed-$seed && rm -rf "$corpus"
+  mkdir -p "$corpus"
+  extra=
+  [ -n "$runs" ] && extra="-runs=$runs"
+  [ -n "$seed" ] && extra="$extra -seed=$seed"
+  [ -z "$campaign" ] && extra="$extra -max_total_time=$secs"
+  log=fuzz_$f.log
+  # shellcheck disable=SC2086
+  if ./tests/fuzz/fuzz_$f $extra -max_len=8192 -timeout=20 \
+    -rss_limit_mb=2048 -print_final_stats=1 "$corpus" $seeds >"$log" 2>&1
+  then crashes=0; else crashes=1; status=1; tail -40 "$log"; fi
+  done_line=$(grep -E '^#[0-9]+[[:space:]]+DONE' "$log" | tail -1)
+  execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+  cov=$(echo "$done_line" | sed -n 's/.*cov: \([0-9]*\).*/\1/p')
+  ft=$(echo "$done_line" | sed -n 's/.*ft: \([0-9]*\).*/\1/p')
+  corp=$(echo "$done_line" | sed -n 's/.*corp: \([0-9]*\).*/\1/p')
+  echo "fuzz_$f: ${execs:-?} executions, cov ${cov:-?}, ft ${ft:-?}," \
+    "corpus ${corp:-?}, crashes $crashes"
+done
+exit $status
