@@ -37,7 +37,7 @@ option(QMCGI_BUILD_BENCHMARKS "Build the benchmarks (need peer libraries)" ${_qm
 set(QMCGI_MODULES "all" CACHE STRING
   "Modules to build (folders of lib/, ;-separated), or all; common is always built")
 option(QMCGI_WERROR "Treat warnings as errors (-Wall -Wextra -Wpedantic -Werror)" OFF)
-option(QMCGI_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(QMCGI_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (ON), or ThreadSanitizer (thread)" OFF)
 
 if(NOT QMCGI_BUILD_SHARED AND NOT QMCGI_BUILD_STATIC)
   message(FATAL_ERROR "qmcgi: enable QMCGI_BUILD_SHARED or QMCGI_BUILD_STATIC")
@@ -48,7 +48,11 @@ if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
   if(QMCGI_WERROR)
     add_compile_options(-Werror)
   endif()
-  if(QMCGI_SANITIZE)
+  # TSan cannot be combined with ASan: it gets a build tree of its own.
+  if(QMCGI_SANITIZE STREQUAL "thread")
+    add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+    add_link_options(-fsanitize=thread)
+  elseif(QMCGI_SANITIZE)
     add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
                         -fno-omit-frame-pointer)
     add_link_options(-fsanitize=address,undefined)

@@ -41,10 +41,16 @@ endif()
 # pkg-config and with find_package(qmcgi): packaging proven, not assumed.
 # (The example uses the sequences.)
 if("seq" IN_LIST QMCGI_BUILT_MODULES)
+set(_qmc_san_link)
+if(QMCGI_SANITIZE STREQUAL "thread")
+  set(_qmc_san_link -fsanitize=thread)
+elseif(QMCGI_SANITIZE)
+  set(_qmc_san_link -fsanitize=address -fsanitize=undefined)
+endif()
 add_test(NAME install_and_link
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_C_COMPILER}
-          "${CMAKE_C_FLAGS}" $<IF:$<BOOL:${QMCGI_SANITIZE}>,-fsanitize=address$<SEMICOLON>-fsanitize=undefined,>)
+          "${CMAKE_C_FLAGS}" ${_qmc_san_link})
 set_tests_properties(install_and_link PROPERTIES TIMEOUT 600)
 endif()
 
