@@ -2422,6 +2422,45 @@ static void check_furnace(const qmc_scene *s, unsigned n)
     assert_float_equal(signed_volume(s), -1, 1e-6);
 }
 
+/* qmc_scene_make_furnace with an allocator that fails at each allocation
+ * in turn: out of memory, *out NULL, nothing leaked. The exception is
+ * qmc_scene_finish's four shrink-to-fit copies of the faces, which keep
+ * the larger block when there is no memory: the scene is then whole. */
+static void furnace_allocation_failures(void **state)
+{
+    (void)state;
+    qmc_test_alloc t = {0, 0, 0};
+    qmc_allocator hooks = qmc_test_allocator(&t);
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    o.allocator = &hooks;
+    qmc_scene *s = NULL;
+    assert_int_equal(qmc_scene_make_furnace(&s, 3, .5, .5, &o), QMC_OK);
+    check_furnace(s, 3);
+    qmc_scene_destroy(s);
+    assert_int_equal(t.live, 0);
+    long calls = t.calls, kept = 0;
+    assert_true(calls > 2);
+    for (long n = 1; n <= calls; n++) {
+        qmc_test_alloc f = {0, 0, n};
+        qmc_allocator fh = qmc_test_allocator(&f);
+        o.allocator = &fh;
+        s = (qmc_scene *)&s;
+        qmc_status st = qmc_scene_make_furnace(&s, 3, .5, .5, &o);
+        if (st == QMC_OK) {
+            kept++;
+            check_furnace(s, 3);
+            qmc_scene_destroy(s);
+        } else {
+            assert_int_equal(st, QMC_ERR_OUT_OF_MEMORY);
+            assert_null(s);
+        }
+        assert_int_equal(f.live, 0);
+    }
+    assert_true(kept <= 4);
+    assert_true(kept < calls);
+}
+
 static void furnace(void **state)
 {
     (void)state;
@@ -3893,6 +3932,7 @@ int main(void)
         cmocka_unit_test(programmatic_validation),
         cmocka_unit_test(meshing_preserves_area),
         cmocka_unit_test(furnace),
+        cmocka_unit_test(furnace_allocation_failures),
         cmocka_unit_test(example_scenes),
         cmocka_unit_test(random_polygons),
         cmocka_unit_test(random_holes),
