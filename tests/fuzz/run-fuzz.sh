@@ -59,12 +59,18 @@ for f in $fuzzers; do
   [ -n "$seed" ] && extra="$extra -seed=$seed"
   [ -z "$campaign" ] && extra="$extra -max_total_time=$secs"
   log=fuzz_$f.log
+  before=$(ls | grep -cE '^(crash|leak|timeout|oom)-' || true)
   # shellcheck disable=SC2086
   if ./tests/fuzz/fuzz_$f $extra -max_len=8192 -timeout=20 \
     -rss_limit_mb=2048 -print_final_stats=1 "$corpus" $seeds >"$log" 2>&1
-  then crashes=0; else crashes=1; status=1; tail -40 "$log"; fi
+  then :; else status=1; tail -40 "$log"; fi
+  # what libFuzzer kept as a finding (an interrupted run keeps none)
+  crashes=$(($(ls | grep -cE '^(crash|leak|timeout|oom)-' || true) - before))
   done_line=$(grep -E '^#[0-9]+[[:space:]]+DONE' "$log" | tail -1)
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+  # an interrupted run has no DONE line: its last status line then
+  [ -n "$done_line" ] ||
+    done_line=$(grep -E '^#[0-9]+[[:space:]]+(NEW|REDUCE|pulse)' "$log" | tail -1)
   cov=$(echo "$done_line" | sed -n 's/.*cov: \([0-9]*\).*/\1/p')
   ft=$(echo "$done_line" | sed -n 's/.*ft: \([0-9]*\).*/\1/p')
   corp=$(echo "$done_line" | sed -n 's/.*corp: \([0-9]*\).*/\1/p')
