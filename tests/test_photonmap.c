@@ -1692,6 +1692,36 @@ static void allocator_counts_and_failures(void **state)
         qmc_photonmap_destroy(m);
         assert_int_equal(t.live, 0);
     }
+    /* qmc_photonmap_reserve: fail each of its allocations in turn; the
+     * map stays as it was (its photons, its capacity to store more) */
+    for (int mode = 0; mode < 2; mode++) {
+        qmc_photonmap_options_default(&o);
+        o.allocator = &hooks;
+        o.mode = (qmc_photonmap_mode)mode;
+        qmc_photonmap *m = NULL;
+        assert_int_equal(qmc_photonmap_create(&m, &o), QMC_OK);
+        const float p[3] = {1, 2, 3};
+        assert_int_equal(qmc_photonmap_store(m, p, UP, ONE), QMC_OK);
+        long live = t.live, failures = 0;
+        for (long f = 1;; f++) {
+            t.fail_at = t.calls + f;
+            qmc_status st = qmc_photonmap_reserve(m, 5000);
+            t.fail_at = 0;
+            if (st == QMC_OK)
+                break;
+            assert_int_equal(st, QMC_ERR_OUT_OF_MEMORY);
+            assert_int_equal(t.live, live);
+            assert_int_equal(qmc_photonmap_count(m), 1);
+            qmc_photon got;
+            assert_int_equal(qmc_photonmap_get(m, 0, &got), QMC_OK);
+            assert_true(got.pos[0] == 1 && got.pos[1] == 2 && got.pos[2] == 3);
+            failures++;
+        }
+        assert_true(failures >= 1);
+        assert_int_equal(qmc_photonmap_store(m, p, UP, ONE), QMC_OK);
+        qmc_photonmap_destroy(m);
+        assert_int_equal(t.live, 0);
+    }
     qmc_photonmap *m = NULL;
     qmc_allocator half = {qmc_test_alloc_fn, NULL, &t};
     o.allocator = &half;
