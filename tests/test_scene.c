@@ -1386,6 +1386,184 @@ static void mirrored_primitives(void **state)
     }
 }
 
+/* An o or xf left open is reported where it opened, not past the end of
+ * the file. */
+static void unclosed_at_opening(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *text;
+        unsigned long line, col;
+    } cases[] = {
+        {"# x\n\n  o box\n   o inner\n   o\n# ten\n\n\n\n\n", 3, 3},
+        {"o a\n o b\n o\n", 1, 1},
+        {"# x\n\to last", 2, 2}, /* no newline at the end */
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        qmc_scene *s = load_ok(cases[i].text, NULL);
+        assert_int_equal(qmc_scene_warning_kept(s), 1);
+        const qmc_error_info *w = qmc_scene_warning(s, 0);
+        assert_non_null(strstr(w->message, "o not closed"));
+        assert_int_equal(w->line, cases[i].line);
+        assert_int_equal(w->column, cases[i].col);
+        qmc_scene_destroy(s);
+    }
+    /* the xf still open is the outer one, the inner having closed */
+    load_fails("  xf -t 1 0 0\nxf -t 0 1 0\nxf\n\n", QMC_ERR_PARSE, 1, 3,
+               "not closed");
+    load_fails("xf -a 2\n xf -t 0 1 0", QMC_ERR_PARSE, 2, 2, "not closed");
+}
+
+/* ---- the gamut warning ------------------------------------------------------ */
+
+/* Warnings of a one-face scene in colour `cxy` with reflectance `rd`. */
+static qmc_scene *gamut_scene(const char *cxy, const char *rd)
+{
+    char text[300];
+    snprintf(text, sizeof text,
+             "c\n cxy %s\nm x =\n rd %s\n"
+             "v a =\n p 0 0 0\nv b =\n p 1 0 0\nv c =\n p 0 1 0\nf a b c\n",
+             cxy, rd);
+    return load_ok(text, NULL);
+}
+
+static void gamut_tolerance(void **state)
+{
+    (void)state;
+    /* the default primaries and white exactly: their other channels come
+     * out within rounding of 0 (and white's within rounding of rd = 1),
+     * which is no gamut problem; rd keeps the primary's own channel in
+     * [0, 1] */
+    static const char *on_edge[] = {".64 .33", ".29 .60", ".15 .06",
+                                    ".333333333333333 .333333333333333"};
+    static const char *rd[] = {".2", ".5", ".05", "1"};
+    for (size_t i = 0; i < 4; i++) {
+        qmc_scene *s = gamut_scene(on_edge[i], rd[i]);
+        for (size_t w = 0; w < qmc_scene_warning_kept(s); w++)
+            print_error("%s: %s\n", on_edge[i], qmc_scene_warning(s, w)->message);
+        assert_int_equal(qmc_scene_warning_kept(s), 0);
+        qmc_scene_destroy(s);
+    }
+    /* beyond red: the warning names the colour and how far it lies
+     * outside, which is the negative channel of its RGB */
+    double rgb[3];
+    assert_int_equal(qmc_xy_to_rgb(.7, .29, .1, NULL, rgb), QMC_OK);
+    double lo = fmin(rgb[0], fmin(rgb[1], rgb[2]));
+    assert_true(lo < -1e-3);
+    qmc_scene *s = gamut_scene(".7 .29", ".1");
+    assert_int_equal(qmc_scene_warning_kept(s), 1);
+    const qmc_error_info *w = qmc_scene_warning(s, 0);
+    char want[64];
+    snprintf(want, sizeof want, "%.3g outside", -lo);
+    assert_non_null(strstr(w->message, want));
+    assert_non_null(strstr(w->message, "rd colour (x 0.7, y 0.29)"));
+    assert_int_equal(w->line, 11); /* the face that uses it */
+    qmc_scene_destroy(s);
+    /* a hair outside, well above rounding, still warns */
+    s = gamut_scene(".641 .33", ".2");
+    assert_int_equal(qmc_scene_warning_kept(s), 1);
+    qmc_scene_destroy(s);
+}
+
+/* ---- arrays against a brute-force reference ------------------------------ */
+
+/* One transform of an MGF xf line, applied to a point directly (not as a
+ * matrix): the reference for the loader's composed matrices. */
+typedef struct {
+    char op; /* 't', 'x', 'y', 'z' (rotations), 's' */
+    double a[3];
+} ref_op;
+
+static void ref_apply(const ref_op *o, double p[3])
+{
+    if (o->op == 't') {
+        for (int j = 0; j < 3; j++)
+            p[j] += o->a[j];
+    } else if (o->op == 's') {
+        for (int j = 0; j < 3; j++)
+            p[j] *= o->a[0];
+    } else {
+        /* MGF's right-handed rotation about an axis, counter-clockwise
+         * looking down the axis */
+        int ax = o->op - 'x', u = (ax + 1) % 3, v = (ax + 2) % 3;
+        double r = o->a[0] * PI / 180, c = cos(r), sn = sin(r);
+        double pu = p[u], pv = p[v];
+        p[u] = pu * c - pv * sn;
+        p[v] = pu * sn + pv * c;
+    }
+}
+
+static void ref_run(const ref_op *ops, int n, long times, double p[3])
+{
+    for (long t = 0; t < times; t++)
+        for (int i = 0; i < n; i++)
+            ref_apply(&ops[i], p);
+}
+
+static void arrays_brute_force(void **state)
+{
+    (void)state;
+    /* inner: pre, then three dimensions with a fixed -i run after the
+     * first; rotations about different axes, so that no two runs
+     * commute. Outer: a 2-array around it (inner before outer). */
+    static const char text[] =
+        "v a =\n p 0 0 0\nv b =\n p .5 0 0\nv c =\n p 0 .5 0\n"
+        "xf -a 2 -rz 30 -t 0 0 1\n"
+        "xf -rz 10 -t 1 0 0 -a 3 -rx 25 -t 1 0 0 -i 2 -ry 15 "
+        "-a 4 -rz 40 -t 0 1 0 -a 2 -s 1.5 -t 0 0 2\n"
+        "f a b c\nxf\nxf\n";
+    static const ref_op pre[] = {{'z', {10}}, {'t', {1, 0, 0}}};
+    static const ref_op g0[] = {{'x', {25}}, {'t', {1, 0, 0}}};
+    static const ref_op b0[] = {{'y', {15}}};
+    static const ref_op g1[] = {{'z', {40}}, {'t', {0, 1, 0}}};
+    static const ref_op g2[] = {{'s', {1.5}}, {'t', {0, 0, 2}}};
+    static const ref_op outer[] = {{'z', {30}}, {'t', {0, 0, 1}}};
+    qmc_scene *s = load_ok(text, NULL);
+    assert_int_equal(info_of(s).element_count, 48);
+    size_t k = 0;
+    for (long j = 0; j < 2; j++)
+        for (long k2 = 0; k2 < 2; k2++)
+            for (long k1 = 0; k1 < 4; k1++)
+                for (long k0 = 0; k0 < 3; k0++, k++) {
+                    /* the face's centroid moves as its vertices do */
+                    double p[3] = {1.0 / 6, 1.0 / 6, 0}, c[3];
+                    ref_run(pre, 2, 1, p);
+                    ref_run(g0, 2, k0, p);
+                    ref_run(b0, 1, 2, p);
+                    ref_run(g1, 2, k1, p);
+                    ref_run(g2, 2, k2, p);
+                    ref_run(outer, 2, j, p);
+                    element_centroid(s, k, c);
+                    for (int d = 0; d < 3; d++)
+                        assert_float_equal(c[d], p[d], 1e-5);
+                }
+    qmc_scene_destroy(s);
+
+    /* a long array: instance 9999 of a 0.036-degree step is 359.964
+     * degrees round, as many steps applied one by one give */
+    s = load_ok("v a =\n p 10 0 0\nv b =\n p 10.1 0 0\nv c =\n p 10 .1 0\n"
+                "xf -a 10000 -rz .036\nf a b c\nxf\n",
+                NULL);
+    assert_int_equal(info_of(s).element_count, 10000);
+    double p[3] = {10 + .1 / 3, .1 / 3, 0}, c[3];
+    static const ref_op step[] = {{'z', {.036}}};
+    ref_run(step, 1, 9999, p);
+    element_centroid(s, 9999, c);
+    for (int d = 0; d < 3; d++)
+        assert_float_equal(c[d], p[d], 1e-4);
+    qmc_scene_destroy(s);
+
+    /* -i takes counts up to 10^9 (computed by squaring): 10^9 turns of
+     * 360 degrees leave the point where it was, within rounding */
+    s = load_ok("v a =\n p 1 0 0\nv b =\n p 2 0 0\nv c =\n p 1 1 0\n"
+                "xf -rz 360 -i 1000000000\nf a b c\nxf\n",
+                NULL);
+    element_centroid(s, 0, c);
+    assert_float_equal(c[0], 4.0 / 3, 1e-4);
+    assert_float_equal(c[1], 1.0 / 3, 1e-4);
+    qmc_scene_destroy(s);
+}
+
 static void arrays_replay(void **state)
 {
     (void)state;
@@ -1784,6 +1962,22 @@ static void includes(void **state)
     snprintf(p, sizeof p, "%s/none.mgf", dir);
     assert_int_equal(qmc_scene_load_mgf(&s, p, &e), QMC_ERR_IO);
     assert_null(s);
+    /* an array of an empty include reads no line, yet each instance
+     * counts against max_entities: the i line and 49 more instances */
+    write_file(dir, "empty.mgf", "");
+    write_file(dir, "arr.mgf", "# x\n i empty.mgf -a 50 -t 1 0 0\n");
+    snprintf(p, sizeof p, "%s/arr.mgf", dir);
+    qmc_scene_options lim;
+    qmc_scene_options_default(&lim);
+    lim.max_entities = 51;
+    assert_int_equal(qmc_scene_load_mgf_opt(&s, p, &lim, &e), QMC_OK);
+    qmc_scene_destroy(s);
+    lim.max_entities = 50;
+    assert_int_equal(qmc_scene_load_mgf_opt(&s, p, &lim, &e), QMC_ERR_RANGE);
+    assert_null(s);
+    assert_int_equal(e.line, 2);
+    assert_int_equal(e.column, 2);
+    assert_non_null(strstr(e.message, "max_entities"));
     /* an include cycle a -> b -> a, reported in b */
     write_file(dir, "ca.mgf", "i cb.mgf\n");
     write_file(dir, "cb.mgf", "\n\ni ./ca.mgf\n");
@@ -1847,7 +2041,7 @@ static void includes(void **state)
     const char *names[] = {"tri.mgf",  "sub/part.mgf", "main.mgf", "miss.mgf",
                            "ca.mgf",   "cb.mgf",       "bad.mgf",  "top.mgf",
                            "open.mgf", "top2.mgf",     "d1.mgf",   "d2.mgf",
-                           "d3.mgf",   "dir.mgf"};
+                           "d3.mgf",   "dir.mgf",      "empty.mgf", "arr.mgf"};
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
         snprintf(p, sizeof p, "%s/%s", dir, names[i]);
         remove(p);
@@ -2226,6 +2420,45 @@ static void check_furnace(const qmc_scene *s, unsigned n)
         assert_float_equal(dot3(d, nn), -.5, 1e-6); /* inward, on the face */
     }
     assert_float_equal(signed_volume(s), -1, 1e-6);
+}
+
+/* qmc_scene_make_furnace with an allocator that fails at each allocation
+ * in turn: out of memory, *out NULL, nothing leaked. The exception is
+ * qmc_scene_finish's four shrink-to-fit copies of the faces, which keep
+ * the larger block when there is no memory: the scene is then whole. */
+static void furnace_allocation_failures(void **state)
+{
+    (void)state;
+    qmc_test_alloc t = {0, 0, 0};
+    qmc_allocator hooks = qmc_test_allocator(&t);
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    o.allocator = &hooks;
+    qmc_scene *s = NULL;
+    assert_int_equal(qmc_scene_make_furnace(&s, 3, .5, .5, &o), QMC_OK);
+    check_furnace(s, 3);
+    qmc_scene_destroy(s);
+    assert_int_equal(t.live, 0);
+    long calls = t.calls, kept = 0;
+    assert_true(calls > 2);
+    for (long n = 1; n <= calls; n++) {
+        qmc_test_alloc f = {0, 0, n};
+        qmc_allocator fh = qmc_test_allocator(&f);
+        o.allocator = &fh;
+        s = (qmc_scene *)&s;
+        qmc_status st = qmc_scene_make_furnace(&s, 3, .5, .5, &o);
+        if (st == QMC_OK) {
+            kept++;
+            check_furnace(s, 3);
+            qmc_scene_destroy(s);
+        } else {
+            assert_int_equal(st, QMC_ERR_OUT_OF_MEMORY);
+            assert_null(s);
+        }
+        assert_int_equal(f.live, 0);
+    }
+    assert_true(kept <= 4);
+    assert_true(kept < calls);
 }
 
 static void furnace(void **state)
@@ -3682,7 +3915,10 @@ int main(void)
         cmocka_unit_test(prism),
         cmocka_unit_test(transforms),
         cmocka_unit_test(mirrored_primitives),
+        cmocka_unit_test(unclosed_at_opening),
+        cmocka_unit_test(gamut_tolerance),
         cmocka_unit_test(arrays_replay),
+        cmocka_unit_test(arrays_brute_force),
         cmocka_unit_test(objects_and_unknowns),
         cmocka_unit_test(warning_callback),
         cmocka_unit_test(lexical),
@@ -3696,6 +3932,7 @@ int main(void)
         cmocka_unit_test(programmatic_validation),
         cmocka_unit_test(meshing_preserves_area),
         cmocka_unit_test(furnace),
+        cmocka_unit_test(furnace_allocation_failures),
         cmocka_unit_test(example_scenes),
         cmocka_unit_test(random_polygons),
         cmocka_unit_test(random_holes),
