@@ -38,6 +38,7 @@ set(QMCGI_MODULES "all" CACHE STRING
   "Modules to build (folders of lib/, ;-separated), or all; common is always built")
 option(QMCGI_WERROR "Treat warnings as errors (-Wall -Wextra -Wpedantic -Werror)" OFF)
 option(QMCGI_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(QMCGI_BUILD_PYTHON "Build and install the Python package (python/; needs NumPy)" ON)
 
 if(NOT QMCGI_BUILD_SHARED AND NOT QMCGI_BUILD_STATIC)
   message(FATAL_ERROR "qmcgi: enable QMCGI_BUILD_SHARED or QMCGI_BUILD_STATIC")
@@ -89,6 +90,10 @@ endif()
 
 if(QMCGI_BUILD_BENCHMARKS)
   add_subdirectory(tests/bench)
+endif()
+
+if(QMCGI_BUILD_PYTHON AND TARGET qmcgi_shared)
+  add_subdirectory(python)
 endif()
 
 # ---- install: headers, pkg-config, CMake package --------------------------
