@@ -32,7 +32,9 @@ assert PHOTON_DTYPE.itemsize == ctypes.sizeof(Photon)
 def _vectors(a, name, n=None):
     """a as a C-contiguous (n, 3) float32 array of finite values."""
     try:
-        v = np.ascontiguousarray(a, dtype=np.float32)
+        # Values beyond float's range become inf, refused below.
+        with np.errstate(over="ignore"):
+            v = np.ascontiguousarray(a, dtype=np.float32)
     except (TypeError, ValueError) as e:
         raise TypeError(f"{name} must be an (n, 3) array of numbers: {e}") from None
     if v.ndim != 2 or v.shape[1] != 3:
@@ -48,7 +50,8 @@ def _vectors(a, name, n=None):
 def _queries(q, name="q"):
     """(array (m, 3) float32, whether q was one point)."""
     try:
-        a = np.asarray(q, dtype=np.float32)
+        with np.errstate(over="ignore"):
+            a = np.asarray(q, dtype=np.float32)
     except (TypeError, ValueError) as e:
         raise TypeError(f"{name} must be a point or an (m, 3) array: {e}") from None
     single = a.ndim == 1

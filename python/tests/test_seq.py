@@ -1,0 +1,183 @@
+"""Sequences: bit for bit against qmcgi-seq (another process, the C
+API's own printing), drand48 against glibc's, the discrepancy against
+Warnock's formula in NumPy."""
+
+import ctypes
+
+import numpy as np
+import pytest
+
+import qmcgi
+from conftest import run
+
+
+def seq_tool_points(tool, kind, d, n, start=0, scramble="none", seed=0):
+    out = run([tool, "--kind", kind, "--dims", str(d), "--count", str(n),
+               "--start", str(start), "--scramble", scramble,
+               "--seed", str(seed)])
+    # %.17g round-trips every double exactly.
+    return np.array([[float(v) for v in line.split(",")]
+                     for line in out.splitlines()])
+
+
+def same_bits(a, b):
+    return a.shape == b.shape and np.array_equal(a.view(np.uint64),
+                                                 b.view(np.uint64))
+
+
+@pytest.mark.parametrize("cls,kind,d", [(qmcgi.Sobol, "sobol", 16),
+                                        (qmcgi.Sobol, "sobol", 3),
+                                        (qmcgi.Halton, "halton", 16),
+                                        (qmcgi.Halton, "halton", 5)])
+def test_equal_to_qmcgi_seq(seq_tool, cls, kind, d):
+    ref = seq_tool_points(seq_tool, kind, d, 600)
+    s = cls(d)
+    # the cursor in uneven chunks, and random access
+    got = np.vstack([s.random(1), s.random(199), s.random(400)])
+    assert same_bits(got, ref)
+    assert same_bits(s.points(0, 600), ref)
+    # from an offset: fast_forward and points(first, n)
+    ref2 = seq_tool_points(seq_tool, kind, d, 100, start=12345)
+    assert same_bits(cls(d).fast_forward(12345).random(100), ref2)
+    assert same_bits(cls(d).points(12345, 100), ref2)
+
+
+@pytest.mark.parametrize("scramble", ["digit", "owen"])
+@pytest.mark.parametrize("cls,kind", [(qmcgi.Sobol, "sobol"),
+                                      (qmcgi.Halton, "halton")])
+def test_scrambled_equal_to_qmcgi_seq(seq_tool, cls, kind, scramble):
+    ref = seq_tool_points(seq_tool, kind, 7, 256, scramble=scramble, seed=42)
+    assert same_bits(cls(7, scramble=scramble, seed=42).random(256), ref)
+
+
+def test_owen_reproducible_by_seed():
+    a = qmcgi.Sobol(8, scramble="owen", seed=2024).random(1024)
+    b = qmcgi.Sobol(8, scramble="owen", seed=2024).random(1024)
+    c = qmcgi.Sobol(8, scramble="owen", seed=2025).random(1024)
+    plain = qmcgi.Sobol(8).random(1024)
+    assert same_bits(a, b)
+    assert not np.array_equal(a, c)
+    assert not np.array_equal(a, plain)
+    # still a net: each of the 1024 intervals [i/1024, (i+1)/1024) of
+    # every coordinate holds one point (Owen scrambling keeps that)
+    for j in range(8):
+        assert np.array_equal(np.sort(np.floor(a[:, j] * 1024)),
+                              np.arange(1024))
+
+
+def test_cursor_reset_and_num_generated():
+    s = qmcgi.Faure(4, scramble="digit", seed=5)
+    first = s.random(50)
+    assert s.num_generated == 50
+    s.reset()
+    assert s.num_generated == 0
+    assert same_bits(s.random(50), first)
+    assert same_bits(s.points(10, 5), first[10:15])
+    assert s.num_generated == 50  # points() leaves the cursor
+    assert s.random(0).shape == (0, 4)
+
+
+def test_hammersley():
+    h = qmcgi.Hammersley(3, 64)
+    x = h.random(64)
+    assert np.array_equal(x[:, 0], np.arange(64) / 64)
+    assert same_bits(x[:, 1:], qmcgi.Halton(2).random(64))
+    with pytest.raises(qmcgi.QmcValueError) as e:
+        h.random(1)  # past the 64 points
+    assert e.value.status == 3 and e.value.status_name == "QMC_ERR_RANGE"
+    with pytest.raises(ValueError):
+        h.points(60, 5)
+    with pytest.raises(ValueError):
+        qmcgi.Hammersley(2, 0)
+
+
+def test_drand48_equals_glibc():
+    libc = ctypes.CDLL(None)
+    libc.drand48.restype = ctypes.c_double
+    libc.srand48.argtypes = [ctypes.c_long]
+    libc.srand48(77)
+    ref = np.array([libc.drand48() for _ in range(3 * 100)]).reshape(100, 3)
+    assert same_bits(qmcgi.Drand48(3, seed=77).random(100), ref)
+
+
+def test_eicg_in_unit_cube_and_seeded():
+    a = qmcgi.EICG(5, seed=1).random(1000)
+    assert a.dtype == np.float64 and a.shape == (1000, 5)
+    assert np.all((a >= 0) & (a < 1))
+    assert same_bits(a, qmcgi.EICG(5, seed=1).random(1000))
+    assert not np.array_equal(a, qmcgi.EICG(5, seed=2).random(1000))
+
+
+def warnock_l2_star(x):
+    n, d = x.shape
+    t1 = 3.0 ** -d
+    t2 = 2.0 ** (1 - d) / n * np.sum(np.prod(1 - x * x, axis=1))
+    m = np.maximum(x[:, None, :], x[None, :, :])
+    t3 = np.sum(np.prod(1 - m, axis=2)) / n ** 2
+    return np.sqrt(t1 - t2 + t3)
+
+
+def test_discrepancy():
+    x = qmcgi.Halton(3).random(300)
+    assert qmcgi.discrepancy(x) == pytest.approx(warnock_l2_star(x), rel=1e-12)
+    # 1-d star discrepancy: 1/(2n) + max |x_(i) - (2i - 1)/(2n)|
+    y = np.sort(np.random.default_rng(3).random(200))
+    i = np.arange(1, 201)
+    exact = 1 / 400 + np.max(np.abs(y - (2 * i - 1) / 400))
+    assert qmcgi.discrepancy(y[:, None], "star") == pytest.approx(exact, rel=1e-12)
+
+
+def test_discrepancy_equals_qmcgi_seq(seq_tool):
+    out = run([seq_tool, "--kind", "sobol", "--dims", "2", "--count", "128",
+               "--discrepancy", "star"])
+    x = qmcgi.Sobol(2).random(128)
+    assert qmcgi.discrepancy(x, "star") == float(out)
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError):
+        qmcgi.Sobol(0)
+    with pytest.raises(ValueError):
+        qmcgi.Sobol(100000)
+    with pytest.raises(TypeError):
+        qmcgi.Sobol(2.5)
+    with pytest.raises(TypeError):
+        qmcgi.Sobol(2, scramble=True)
+    with pytest.raises(ValueError):
+        qmcgi.Sobol(2, scramble="lms")
+    with pytest.raises(ValueError):
+        qmcgi.Sobol(2, seed=-1)
+    with pytest.raises(ValueError):
+        qmcgi.Sobol(2, seed=2**64)
+    with pytest.raises(TypeError):
+        qmcgi.Drand48(2, scramble="owen")
+    s = qmcgi.Sobol(2)
+    with pytest.raises(TypeError):
+        s.random("3")
+    with pytest.raises(ValueError):
+        s.random(-1)
+    with pytest.raises(ValueError):
+        s.random(2**62)  # refused before any allocation
+    with pytest.raises(ValueError):
+        qmcgi.Hammersley(2, 10).fast_forward(11)
+    s.fast_forward(2**64 - 1)  # Sobol' takes any 64-bit index
+    with pytest.raises(ValueError):
+        s.fast_forward(1)
+    with pytest.raises(ValueError):
+        qmcgi.discrepancy(np.zeros(4))
+    with pytest.raises(ValueError):
+        qmcgi.discrepancy(np.zeros((4, 2)), "cd")
+    # the library's own refusals, as exceptions with the status
+    with pytest.raises(qmcgi.QmcValueError) as e:
+        qmcgi.discrepancy(np.full((4, 2), 1.5))
+    assert e.value.status == 1
+    with pytest.raises(qmcgi.QmcError) as e:
+        qmcgi.discrepancy(np.zeros((4, 3)), "star")
+    assert e.value.status_name == "QMC_ERR_UNSUPPORTED"
+    with pytest.raises(ValueError):
+        qmcgi.discrepancy(np.array([[np.nan, 0.5]]))
+
+
+def test_version():
+    major, minor, patch = (int(v) for v in qmcgi.__version__.split("."))
+    assert qmcgi._lib.lib.qmc_version() == major * 10000 + minor * 100 + patch
