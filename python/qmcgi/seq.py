@@ -76,26 +76,38 @@ class _Sequence:
         name)."""
         return lib.qmc_seq_tell(self._h)
 
-    def _array(self, n):
+    def _array(self, n, out):
         n = _args.integer(n, "n", 0, 2**63 - 1)
+        if out is not None:
+            # A caller's array to fill: reused arrays skip the kernel's
+            # zeroing of fresh pages, most of the cost of a large call.
+            if not isinstance(out, np.ndarray):
+                raise TypeError("out must be a NumPy array")
+            if (out.dtype != np.float64 or out.shape != (n, self.d)
+                    or not out.flags.c_contiguous or not out.flags.writeable):
+                raise ValueError(f"out must be a writeable C-contiguous "
+                                 f"float64 array of shape ({n}, {self.d})")
+            return out
         if n and n > (2**62) // (8 * self.d):
             raise ValueError(f"n = {n} points of {self.d} doubles do not fit "
                              "in memory")
         return np.empty((n, self.d), dtype=np.float64)
 
-    def random(self, n=1):
-        """The next n points at the cursor, as an (n, d) float64 array;
-        the cursor moves past them."""
-        x = self._array(n)
+    def random(self, n=1, *, out=None):
+        """The next n points at the cursor, as an (n, d) float64 array
+        (out, when given, is filled and returned); the cursor moves past
+        them."""
+        x = self._array(n, out)
         check(lib.qmc_seq_next_n(self._h, x.shape[0], x.ctypes.data),
               f"random({x.shape[0]})")
         return x
 
-    def points(self, first, n):
+    def points(self, first, n, *, out=None):
         """Points first .. first + n - 1 (random access, bit for bit the
-        points random() gives there); the cursor does not move."""
+        points random() gives there); the cursor does not move. out as in
+        random()."""
         first = _args.integer(first, "first")
-        x = self._array(n)
+        x = self._array(n, out)
         check(lib.qmc_seq_points(self._h, first, x.shape[0], x.ctypes.data),
               f"points({first}, {x.shape[0]})")
         return x

@@ -75,6 +75,18 @@ def test_cursor_reset_and_num_generated():
     assert same_bits(s.points(10, 5), first[10:15])
     assert s.num_generated == 50  # points() leaves the cursor
     assert s.random(0).shape == (0, 4)
+    # into the caller's array
+    buf = np.full((5, 4), -1.0)
+    assert s.reset().random(5, out=buf) is buf and same_bits(buf, first[:5])
+    assert same_bits(s.points(20, 5, out=buf), first[20:25])
+    with pytest.raises(ValueError):
+        s.random(4, out=buf)
+    with pytest.raises(ValueError):
+        s.random(5, out=buf.astype(np.float32))
+    with pytest.raises(ValueError):
+        s.random(5, out=np.zeros((4, 5)).T)  # not C-contiguous
+    with pytest.raises(TypeError):
+        s.random(5, out=[[0.0] * 4] * 5)
 
 
 def test_hammersley():

@@ -1,0 +1,98 @@
+#!/usr/bin/env python3
+"""Throughput of qmcgi's sequences against scipy.stats.qmc (docs/python.md).
+
+    PYTHONPATH=build/release/python python3 tests/bench/bench_python_seq.py [--repeat R]
+
+For each engine: R timed runs (after one untimed warm-up) of a fresh
+engine's random(2^20) in d = 16, one thread; prints the median, the
+minimum and the maximum seconds, the median rate in points per second and
+the speed-up of the medians, for qmcgi both into a new array per call
+(as SciPy) and into one reused array (random(n, out=...)). Checks first
+that both sides give the same points where the sequences are the same
+(unscrambled Sobol' and Halton).
+"""
+
+import argparse
+import os
+import platform
+import statistics
+import time
+
+import numpy as np
+import qmcgi
+from scipy.stats import qmc
+
+D, N = 16, 2**20
+
+
+def cpu_name():
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def timed(make, repeat, out=None):
+    """Seconds of random(N) of a fresh engine, repeat times. out: an
+    array filled by each call instead of a new one (qmcgi only)."""
+    kw = {} if out is None else {"out": out}
+    make().random(N, **kw)  # warm-up: caches, lazy imports
+    t = []
+    for _ in range(repeat):
+        e = make()
+        t0 = time.perf_counter()
+        e.random(N, **kw)
+        t.append(time.perf_counter() - t0)
+    return t
+
+
+CASES = [
+    ("Sobol' d=16", lambda: qmcgi.Sobol(D),
+     lambda: qmc.Sobol(D, scramble=False)),
+    ("Sobol' d=16 scrambled", lambda: qmcgi.Sobol(D, scramble="owen", seed=1),
+     lambda: qmc.Sobol(D, scramble=True, seed=1)),
+    ("Halton d=16", lambda: qmcgi.Halton(D),
+     lambda: qmc.Halton(D, scramble=False)),
+    ("Halton d=16 scrambled", lambda: qmcgi.Halton(D, scramble="digit", seed=1),
+     lambda: qmc.Halton(D, scramble=True, seed=1)),
+]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=11)
+    args = ap.parse_args()
+    # the same points, or the comparison would be of different work
+    a, b = qmcgi.Sobol(D).random(4096), qmc.Sobol(D, scramble=False).random(4096)
+    assert np.array_equal(a, b), "Sobol' differs from SciPy's"
+    a, b = qmcgi.Halton(D).random(4096), qmc.Halton(D, scramble=False).random(4096)
+    assert np.allclose(a, b, rtol=0, atol=1e-15), "Halton differs from SciPy's"
+
+    print(f"qmcgi {qmcgi.__version__}, numpy {np.__version__}, "
+          f"scipy {__import__('scipy').__version__}")
+    print(f"CPU: {cpu_name()}, {os.cpu_count()} logical CPUs, "
+          f"load average {os.getloadavg()[0]:.2f}")
+    print(f"random({N}) in d = {D}, {args.repeat} runs each, seconds "
+          "median [min, max]")
+    # A new (N, D) array per call costs the kernel's zeroing of 128 MiB
+    # of fresh pages on both sides; the "out=" rows fill one array again
+    # and again, as a caller that reuses its buffer does.
+    buf = np.zeros((N, D))
+    for name, ours, theirs in CASES:
+        t2 = timed(theirs, args.repeat)
+        m2 = statistics.median(t2)
+        for how, out in (("new array", None), ("out=", buf)):
+            t1 = timed(ours, args.repeat, out)
+            m1 = statistics.median(t1)
+            print(f"{name:22s} {how:9s} qmcgi {m1:.4f} [{min(t1):.4f}, "
+                  f"{max(t1):.4f}]  scipy {m2:.4f} [{min(t2):.4f}, "
+                  f"{max(t2):.4f}]  qmcgi {N / m1 / 1e6:.1f} Mpts/s  "
+                  f"speed-up {m2 / m1:.1f}x")
+
+
+if __name__ == "__main__":
+    main()
