@@ -53,11 +53,15 @@ def timed(make, repeat, out=None):
 CASES = [
     ("Sobol' d=16", lambda: qmcgi.Sobol(D),
      lambda: qmc.Sobol(D, scramble=False)),
-    ("Sobol' d=16 scrambled", lambda: qmcgi.Sobol(D, scramble="owen", seed=1),
+    # SciPy's scramble (a linear matrix scramble and a digital shift)
+    # against each of ours: a digital shift alone, and Owen's
+    ("Sobol' d=16 digit", lambda: qmcgi.Sobol(D, scramble="digit", seed=1),
+     lambda: qmc.Sobol(D, scramble=True, seed=1)),
+    ("Sobol' d=16 owen", lambda: qmcgi.Sobol(D, scramble="owen", seed=1),
      lambda: qmc.Sobol(D, scramble=True, seed=1)),
     ("Halton d=16", lambda: qmcgi.Halton(D),
      lambda: qmc.Halton(D, scramble=False)),
-    ("Halton d=16 scrambled", lambda: qmcgi.Halton(D, scramble="digit", seed=1),
+    ("Halton d=16 digit", lambda: qmcgi.Halton(D, scramble="digit", seed=1),
      lambda: qmc.Halton(D, scramble=True, seed=1)),
 ]
 
