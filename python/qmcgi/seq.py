@@ -9,6 +9,7 @@ n) gives random access without moving the cursor.
 """
 
 import ctypes
+import threading
 
 import numpy as np
 
@@ -51,6 +52,9 @@ class _Sequence:
         opt.scramble = code
         opt.seed = self.seed
         opt.point_count = point_count
+        # The C cursor serves one thread at a time (seq.h), and ctypes
+        # lets other Python threads run during a call.
+        self._lock = threading.Lock()
         self._h = ctypes.c_void_p()
         check(lib.qmc_seq_create(byref(self._h), kind, self.d, byref(opt)),
               f"{type(self).__name__}({self.d})")
@@ -98,8 +102,9 @@ class _Sequence:
         (out, when given, is filled and returned); the cursor moves past
         them."""
         x = self._array(n, out)
-        check(lib.qmc_seq_next_n(self._h, x.shape[0], x.ctypes.data),
-              f"random({x.shape[0]})")
+        with self._lock:
+            st = lib.qmc_seq_next_n(self._h, x.shape[0], x.ctypes.data)
+        check(st, f"random({x.shape[0]})")
         return x
 
     def points(self, first, n, *, out=None):
@@ -115,16 +120,18 @@ class _Sequence:
     def fast_forward(self, n):
         """Skip the next n points (the cursor moves by n). Returns self."""
         n = _args.integer(n, "n")
-        target = lib.qmc_seq_tell(self._h) + n
-        if target > self.max_index:
-            raise ValueError(f"fast_forward({n}) goes past the last point, "
-                             f"{self.max_index}")
-        check(lib.qmc_seq_seek(self._h, target), f"fast_forward({n})")
+        with self._lock:
+            target = lib.qmc_seq_tell(self._h) + n
+            if target > self.max_index:
+                raise ValueError(f"fast_forward({n}) goes past the last "
+                                 f"point, {self.max_index}")
+            check(lib.qmc_seq_seek(self._h, target), f"fast_forward({n})")
         return self
 
     def reset(self):
         """Back to point 0. Returns self."""
-        check(lib.qmc_seq_seek(self._h, 0), "reset()")
+        with self._lock:
+            check(lib.qmc_seq_seek(self._h, 0), "reset()")
         return self
 
 

@@ -193,3 +193,26 @@ def test_bad_arguments():
 def test_version():
     major, minor, patch = (int(v) for v in qmcgi.__version__.split("."))
     assert qmcgi._lib.lib.qmc_version() == major * 10000 + minor * 100 + patch
+
+
+def test_one_cursor_many_threads():
+    # random() from several threads: every point once, none twice (the
+    # cursor is taken in turn)
+    import threading
+    s = qmcgi.Sobol(4)
+    parts = []
+
+    def work():
+        for _ in range(50):
+            parts.append(s.random(100))
+
+    threads = [threading.Thread(target=work) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    got = np.vstack(parts)
+    ref = qmcgi.Sobol(4).points(0, 20000)
+    assert got.shape == ref.shape
+    order = np.lexsort(got.T), np.lexsort(ref.T)
+    assert same_bits(got[order[0]], ref[order[1]])
