@@ -2,7 +2,7 @@
 # ThreadSanitizer: the threaded code (the solver's thread pool, the BSP
 # builds and queries) in a build tree of its own, since TSan cannot be
 # combined with ASan: test_gi, test_bsp and a 4-thread render of the
-# Cornell box. Any report fails (halt_on_error), so a clean run is one
+# Cornell box by passes. Any report fails (halt_on_error), so a clean run is one
 # with no report.
 # usage: tests/tsan/run-tsan.sh   (JOBS sets the build's parallelism, 2)
 set -eu
@@ -16,5 +16,5 @@ export TSAN_OPTIONS="halt_on_error=1 exitcode=66 second_deadlock_stack=1"
 cd build/tsan
 ctest -R '^test_(gi|bsp)$' --output-on-failure
 ./examples/qmcgi-render ../../examples/scenes/cbox.mgf -o tsan-cbox.hdr \
-  -x 48 -y 48 --spp 2 --threads 4
+  -x 48 -y 48 --spp 2 --threads 4 --passes 4 --target-error 0
 echo "tsan: test_gi, test_bsp and a 4-thread render, no report"
