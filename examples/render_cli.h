@@ -25,6 +25,10 @@
 
 #include "cli_parse.h"
 
+/* The solver's default element size, a fraction of the scene's
+ * diagonal (--elements). */
+#define DEFAULT_RELATIVE_EDGE (1.0 / 64)
+
 typedef struct render_args {
     const char *scene_path, *out, *report, *error_image;
     unsigned long long w, h, threads, paths, spp;
@@ -50,7 +54,7 @@ static void usage(FILE *f, const char *prog)
             "         [-vp X Y Z] [-vd X Y Z] [-vu X Y Z] [-vh DEG] [-vv DEG]\n"
             "         [--sampler halton|sobol|faure|drand48|eicg] [--eps E]\n"
             "         [--paths N] [--spp S] [--threads T] [--report FILE.json]\n"
-            "         [--exposure X] [--elements EDGE | --element-count N]\n"
+            "         [--exposure X] [--elements EDGE|none | --element-count N]\n"
             "         [--indirect elements|photons] [--gather K] [--direct D]\n"
             "         [--photon-nearest K] [--lamps guided|power]\n"
             "         [--method solver|path] [--target-error E] [--time S]\n"
@@ -209,6 +213,8 @@ static int parse_args(int argc, char **argv, const char *prog, render_args *a)
             ok = (a->report = v) != NULL;
         else if (!strcmp(o, "--exposure"))
             ok = parse_double(v, &a->exposure) && a->exposure > 0;
+        else if (!strcmp(o, "--elements") && v && !strcmp(v, "none"))
+            a->edge = -1; /* the scene's elements as they are */
         else if (!strcmp(o, "--elements"))
             ok = parse_double(v, &a->edge) && a->edge > 0 && !a->element_count;
         else if (!strcmp(o, "--element-count"))
@@ -358,10 +364,20 @@ static qmc_gi *create_solver(const render_args *a, const qmc_scene *scene,
         o.indirect_rays = (unsigned)a->indirect_rays;
     qmc_scene_mesh_options mo;
     qmc_scene_mesh_options_default(&mo);
-    mo.max_edge = a->edge;
+    mo.max_edge = a->edge > 0 ? a->edge : 0;
     mo.target_elements = (size_t)a->element_count;
     if (a->edge > 0 || a->element_count)
         o.mesh = &mo;
+    /* By default the solver's elements are at most 1/64 of the scene's
+     * diagonal: on the Cornell box that brings every surface within
+     * 0.2 % of the path-traced reference, where one element per face is
+     * off by up to 88 % (docs/accuracy.md, "Images"). */
+    if (a->edge == 0 && !a->element_count &&
+        a->method == QMC_GI_METHOD_SOLVER &&
+        a->indirect == QMC_GI_INDIRECT_ELEMENTS) {
+        mo.relative_edge = DEFAULT_RELATIVE_EDGE;
+        o.mesh = &mo;
+    }
     qmc_gi *g = NULL;
     qmc_status st = qmc_gi_create(&g, scene, &o);
     the_progress.g = g;

@@ -11,7 +11,10 @@
  * reads the image so far (qmc_gi_image_current) and prints one CSV row:
  *   label,seed,pass,seconds,estimated,measured,corrected
  * estimated: the driver's own relative RMSE; measured: the relative RMSE
- * of the luminance against the reference (over the reference's mean);
+ * of the luminance against the reference (over the reference's mean),
+ * the image rounded to RGBE as the reference is (qmc_rgbe_encode): the
+ * rounding of a bright constant, a lamp 100 times the mean, would
+ * otherwise count as error (1.8 % of the Cornell box's RMSE);
  * corrected: measured with the reference's own error (REF_ERROR, its
  * estimated relative RMSE, 0 if not given) taken out in quadrature. The
  * time of these comparisons is left out of `seconds`. At the end, lines
@@ -65,6 +68,16 @@ static double relative_rmse(const float *a, const float *ref, size_t n,
     return sqrt(s / (double)n) / ref_mean;
 }
 
+/* img rounded to RGBE precision, in place. */
+static void as_rgbe(float *img, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        unsigned char e[4];
+        qmc_rgbe_encode(img + 3 * i, e);
+        qmc_rgbe_decode(e, img + 3 * i);
+    }
+}
+
 static int on_pass(void *user, int phase, uint64_t done, uint64_t total)
 {
     (void)total;
@@ -78,6 +91,7 @@ static int on_pass(void *user, int phase, uint64_t done, uint64_t total)
     if (qmc_gi_image_report_get(r->g, &rep) != QMC_OK ||
         qmc_gi_image_current(r->g, r->cur, NULL, 3 * r->n) != QMC_OK)
         return 1;
+    as_rgbe(r->cur, r->n);
     double m = relative_rmse(r->cur, r->ref, r->n, r->ref_mean);
     double c2 = m * m - r->ref_error * r->ref_error;
     printf("%s,%llu,%llu,%.4f,%.6g,%.6g,%.6g\n", r->label, r->seed,
@@ -259,8 +273,10 @@ int main(int argc, char **argv)
     r.g = g;
     if (st == QMC_OK)
         st = qmc_gi_render_progressive(g, &cam, w, h, img, NULL, NULL);
-    if (st == QMC_OK)
+    if (st == QMC_OK) {
+        as_rgbe(img, r.n);
         face_table(g, &cam, w, h, img, r.ref);
+    }
     else
         fprintf(stderr, "bench_image_error: %s\n", qmc_status_string(st));
     qmc_gi_destroy(g);
