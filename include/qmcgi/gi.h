@@ -490,9 +490,11 @@ QMC_API qmc_status qmc_gi_render_stats_get(const qmc_gi *g,
  * passes and returns their mean. A pass is one randomisation of the whole
  * method: for QMC_GI_METHOD_PATH samples_per_pixel path-traced samples per
  * pixel from a freshly seeded Owen scrambling; for the solver a particle
- * pass of its own (the sampler scrambled with a seed of the pass: Owen's
- * scrambling when options.scramble is QMC_SCRAMBLE_NONE) and a render
- * with pixel samples, shadow rays and SCR directions seeded by the pass.
+ * pass of its own (the sampler scrambled with a seed of the pass; when
+ * options.scramble is QMC_SCRAMBLE_NONE, by Owen's scrambling for Sobol'
+ * and random digit permutations for Halton, Faure and Hammersley) and a
+ * render with pixel samples, shadow rays and SCR directions seeded by the
+ * pass.
  * The passes are independent, so the spread of the P pass images around
  * their mean estimates the error of the mean: per pixel, the standard
  * error s / sqrt(W) of each channel (s^2: the variance over the passes

@@ -297,8 +297,9 @@ qmc_status qmc__gi_solver_render(qmc_gi *g, const qmc_camera *cam,
                                  uint32_t rows, float *rgb);
 /* The particle pass's sequence for a pass of qmc_gi_render_progressive:
  * pass 0 the options' own (sampler, scramble, seed), pass p > 0 seeded
- * by p and scrambled (Owen's scrambling when the options ask for none;
- * drand48 and EICG by their seed alone). On failure the old one stays. */
+ * by p and scrambled (when the options ask for none: Owen's scrambling
+ * for Sobol', random digit permutations for the others; drand48 and EICG
+ * by their seed alone). On failure the old one stays. */
 qmc_status qmc__gi_particle_seed(qmc_gi *g, uint64_t pass);
 /* (Re)create path_seq for the current pass_key. */
 qmc_status qmc__gi_path_seq(qmc_gi *g);

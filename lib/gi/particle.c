@@ -847,10 +847,15 @@ qmc_status qmc__gi_particle_seed(qmc_gi *g, uint64_t pass)
     so.allocator = o->allocator;
     if (pass) {
         so.seed = qmc__hash3(o->seed, 0x50415254u, pass);
-        /* the pseudo-random baselines are randomised by their seed alone */
+        /* the pseudo-random baselines are randomised by their seed alone;
+         * Sobol' by Owen's scrambling (about as fast as the plain one),
+         * the others by random digit permutations (Owen's costs Halton
+         * four times its plain speed, docs/accuracy.md) */
         if (so.scramble == QMC_SCRAMBLE_NONE && o->sampler != QMC_SEQ_DRAND48 &&
             o->sampler != QMC_SEQ_EICG)
-            so.scramble = QMC_SCRAMBLE_OWEN;
+            so.scramble = o->sampler == QMC_SEQ_SOBOL
+                              ? QMC_SCRAMBLE_OWEN
+                              : QMC_SCRAMBLE_DIGIT_PERMUTATION;
     }
     qmc_seq *s = NULL;
     qmc_status st = qmc_seq_create(&s, o->sampler, g->dims, &so);
