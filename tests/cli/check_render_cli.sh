@@ -35,6 +35,12 @@ expect_status "edge and count together" 2 "$furnace" -o "$tmp/x.hdr" \
     --elements 0.5 --element-count 100
 expect_status "bad indirect mode" 2 "$furnace" -o "$tmp/x.hdr" --indirect nope
 expect_status "gather 0" 2 "$furnace" -o "$tmp/x.hdr" --gather 0
+expect_status "bad method" 2 "$furnace" -o "$tmp/x.hdr" --method nope
+expect_status "zero time budget" 2 "$furnace" -o "$tmp/x.hdr" --time 0
+expect_status "negative target" 2 "$furnace" -o "$tmp/x.hdr" --target-error -1
+expect_status "error image not .hdr" 2 "$furnace" -o "$tmp/x.hdr" \
+    --error-image "$tmp/e.png"
+expect_status "zero passes" 2 "$furnace" -o "$tmp/x.hdr" --passes 0
 # failures: 1
 expect_status "missing scene" 1 "$tmp/none.mgf" -o "$tmp/x.hdr"
 
@@ -43,8 +49,25 @@ field() {
     sed -n "s/^  \"$2\": \\(.*\\),\$/\\1/p" "$1"
 }
 
+# by passes (the default) to a target: the report says how it stopped and
+# what it estimates, and the error image is written; the path tracer too
 # shellcheck disable=SC2086
-"$render" "$furnace" -o "$tmp/e.hdr" $view --elements 0.5 --eps 0 \
+"$render" "$furnace" -o "$tmp/t.hdr" $view --elements 0.5 --eps 0 \
+    --paths 5000 --target-error 0.2 --error-image "$tmp/t-err.hdr" \
+    --report "$tmp/t.json" 2>/dev/null || fail "render to a target"
+[ "$(field "$tmp/t.json" stop)" = '"target"' ] ||
+    fail "stop: $(field "$tmp/t.json" stop)"
+awk -v e="$(field "$tmp/t.json" estimated_rmse)" 'BEGIN { exit !(e > 0 && e <= 0.2) }' ||
+    fail "estimated_rmse $(field "$tmp/t.json" estimated_rmse) above the target"
+[ -s "$tmp/t-err.hdr" ] || fail "no error image"
+# shellcheck disable=SC2086
+"$render" "$furnace" -o "$tmp/pt.hdr" $view --method path --passes 3 \
+    --target-error 0 --report "$tmp/pt.json" 2>/dev/null ||
+    fail "path tracer render"
+[ "$(field "$tmp/pt.json" method)" = '"path"' ] && [ "$(field "$tmp/pt.json" passes)" = 3 ] &&
+    [ "$(field "$tmp/pt.json" stop)" = '"passes"' ] || fail "path tracer report"
+# shellcheck disable=SC2086
+"$render" "$furnace" -o "$tmp/e.hdr" $view --elements 0.5 --eps 0 --single-pass \
     --paths 40000 --report "$tmp/e.json" 2>/dev/null ||
     fail "furnace render with elements"
 [ "$(field "$tmp/e.json" elements)" = 24 ] ||
@@ -53,7 +76,7 @@ field() {
     fail "element_max_edge $(field "$tmp/e.json" element_max_edge)"
 [ "$(field "$tmp/e.json" indirect)" = '"elements"' ] || fail "indirect mode"
 # shellcheck disable=SC2086
-"$render" "$furnace" -o "$tmp/p.hdr" $view --indirect photons --gather 32 \
+"$render" "$furnace" -o "$tmp/p.hdr" $view --indirect photons --gather 32 --single-pass \
     --elements 0.5 \
     --eps 0 --paths 40000 --report "$tmp/p.json" 2>/dev/null ||
     fail "furnace render without elements"
