@@ -22,14 +22,15 @@ out="$here/docs/accuracy"
 . "$here/scripts/image-views.sh"
 py=${PYTHON:-python3}
 
-# The methods: name and options. "solver" are the solver's defaults
-# (the elements as the scene has them), "solver-fine" elements of 1/64 of
-# the scene's diagonal, "element-free" the indirect light from the
-# photons, "path" the path tracer.
+# The methods: name and options. "solver": elements of at most 1/64 of
+# the scene's diagonal, as qmcgi-render meshes by default; "solver-own":
+# the elements as the scene has them (qmc_gi_options' default, mesh NULL);
+# "element-free": the indirect light from the photons; "path": the path
+# tracer. Otherwise the library's default options.
 methods() { # scene diagonal
     fine=$(awk -v d="$1" 'BEGIN { printf "%.4g", d / 64 }')
-    echo "solver|--method solver"
-    echo "solver-fine|--method solver --elements $fine"
+    echo "solver|--method solver --elements $fine"
+    echo "solver-own|--method solver"
     echo "element-free|--method solver --indirect photons"
     echo "path|--method path"
 }
@@ -71,9 +72,9 @@ set xlabel "seconds (wall clock, 2 threads)"
 set ylabel "relative RMSE of the luminance"
 set title "$s (${size}x$size): error against time, medians of $runs runs"
 set output "$out/images-$s.png"
-plot for [m in "solver solver-fine element-free path"] "$out/images-$s-medians.csv" \
+plot for [m in "solver solver-own element-free path"] "$out/images-$s-medians.csv" \
      using (strcol(1) eq m ? \$2 : NaN):3 with linespoints title m, \
-     for [m in "solver solver-fine element-free path"] "$out/images-$s-medians.csv" \
+     for [m in "solver solver-own element-free path"] "$out/images-$s-medians.csv" \
      using (strcol(1) eq m ? \$2 : NaN):4 with lines dt 2 title m." (estimated)"
 GP
 done

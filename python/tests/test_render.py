@@ -35,8 +35,13 @@ def test_render_equals_qmcgi_render(tmp_path, render_tool, source_dir, name,
                                     cli, kw):
     scene = os.path.join(source_dir, "examples", "scenes", name + ".mgf")
     hdr, rep_path = tmp_path / "out.hdr", tmp_path / "report.json"
+    # one render with qmc_gi_render's fixed randomisation (--single-pass),
+    # the scene's own elements unless the case meshes it (--elements none:
+    # qmcgi-render meshes finely by default)
     common = ["-x", "32", "-y", "24", "--threads", "2", "--eps", "0",
-              "--paths", "20000"]
+              "--paths", "20000", "--single-pass"]
+    if "--elements" not in cli:
+        common += ["--elements", "none"]
     run([render_tool, scene, "-o", str(hdr), "--report", str(rep_path)]
         + common + cli)
     cli_report = json.loads(rep_path.read_text())
