@@ -167,6 +167,15 @@ int main(int argc, char **argv)
     MPI_Comm_size(MPI_COMM_WORLD, &P);
     render_args a;
     int rc = parse_args(argc, argv, prog, &a);
+    if (rc < 0 && (a.target_error >= 0 || a.time_budget > 0 || a.passes ||
+                   a.error_image)) {
+        /* one pass, with qmc_gi_render's randomisation: what
+         * qmcgi-render --single-pass gives */
+        fprintf(stderr, "%s: renders one pass; --target-error, --time, "
+                        "--passes and --error-image are qmcgi-render's\n",
+                prog);
+        rc = 2;
+    }
     if (rc >= 0 || (long long)a.w * (long long)a.h * 3 > INT_MAX) {
         MPI_Finalize();
         return rc >= 0 ? rc : 2;

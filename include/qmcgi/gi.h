@@ -168,7 +168,8 @@ typedef struct qmc_gi_options {
     uint64_t max_paths;       /* default 10^6                              */
     unsigned threads;         /* 0 = one per online CPU (default)          */
     /* Rendering. */
-    unsigned samples_per_pixel;  /* antialiasing samples, default 4        */
+    unsigned samples_per_pixel;  /* antialiasing samples, default 4; the
+                                    path tracer's camera paths a pixel     */
     unsigned direct_samples;     /* shadow rays per pixel sample, default 1 */
     unsigned indirect_rays;      /* SCR, cosine rays per pixel, default 81  */
     unsigned buffer_size;        /* discontinuity buffer n (n x n subsets),

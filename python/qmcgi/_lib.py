@@ -177,6 +177,25 @@ class GiOptions(ctypes.Structure):
         ("mesh", POINTER(MeshOptions)),
         ("photon_nearest", c_uint),
         ("lamps", c_int),
+        ("method", c_int),
+        ("target_error", c_double),
+        ("time_budget", c_double),
+        ("max_passes", c_uint),
+        ("min_passes", c_uint),
+        ("adaptive_samples", c_int),
+    ]
+
+
+class ImageReport(ctypes.Structure):
+    _fields_ = [
+        ("struct_size", c_size_t),
+        ("passes", c_uint),
+        ("stop", c_uint),
+        ("estimated_rmse", c_double),
+        ("mean_luminance", c_double),
+        ("seconds", c_double),
+        ("paths", c_uint64),
+        ("rays", c_uint64),
     ]
 
 
@@ -300,6 +319,9 @@ _proto("qmc_gi_element_side_radiance", c_int, vp, c_size_t, c_int,
 _proto("qmc_camera_default", None, POINTER(Camera))
 _proto("qmc_gi_render", c_int, vp, POINTER(Camera), c_uint32, c_uint32, vp)
 _proto("qmc_gi_render_stats_get", c_int, vp, POINTER(RenderStats))
+_proto("qmc_gi_render_progressive", c_int, vp, POINTER(Camera), c_uint32,
+       c_uint32, vp, vp, POINTER(ImageReport))
+_proto("qmc_gi_report_get", c_int, vp, POINTER(GiReport))
 # image.h
 _proto("qmc_image_options_default", None, POINTER(ImageOptions))
 _proto("qmc_image_read_hdr", c_int, POINTER(vp), c_char_p, POINTER(ImageOptions),

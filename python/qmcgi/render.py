@@ -8,8 +8,8 @@ import numpy as np
 
 from . import _args
 from ._lib import (Camera as _CCamera, ErrorInfo, GiOptions, GiReport,
-                   ImageOptions, MeshOptions, QmcError, RenderStats,
-                   SceneInfo, byref, check, lib, new_struct)
+                   ImageOptions, ImageReport, MeshOptions, QmcError,
+                   RenderStats, SceneInfo, byref, check, lib, new_struct)
 from .seq import _KINDS, _SCRAMBLES
 
 _ERR_UNSUPPORTED = 6
@@ -62,6 +62,12 @@ GI_OPTIONS = {
     "gather_radius": ("gather_radius", _real(0.0)),
     "photon_nearest": ("photon_nearest", _u32(0, 4096)),
     "lamps": ("lamps", _enum({"guided": 0, "power": 1})),
+    "method": ("method", _enum({"solver": 0, "path": 1})),
+    "target_error": ("target_error", _real(0.0)),
+    "time": ("time_budget", _real(0.0)),
+    "passes": ("max_passes", _u32(1, 65536)),
+    "min_passes": ("min_passes", _u32(2, 65536)),
+    "adaptive": ("adaptive_samples", lambda v, name: int(bool(v))),
 }
 
 # The surface elements (qmc_scene_mesh_options), as qmcgi-render's
@@ -193,10 +199,13 @@ def _report(g, rep, rs):
         "photons": rep.photons,
         "caustic_photons": rep.caustic_photons,
         "emitter_radiance": rep.emitter_radiance,
-        "seconds": {"paths": rep.seconds_paths, "reduce": rep.seconds_reduce,
-                    "balance": rep.seconds_balance,
-                    "render": rs.seconds_total,
-                    "render_filter": rs.seconds_indirect_filter},
+        "seconds": rep.seconds_paths + rep.seconds_reduce +
+        rep.seconds_balance + rs.seconds_total,
+        "seconds_by_phase": {"paths": rep.seconds_paths,
+                             "reduce": rep.seconds_reduce,
+                             "balance": rep.seconds_balance,
+                             "render": rs.seconds_total,
+                             "render_filter": rs.seconds_indirect_filter},
         "render_thread_seconds": {
             "camera": rs.thread_seconds_camera,
             "direct": rs.thread_seconds_direct,
@@ -208,13 +217,22 @@ def _report(g, rep, rs):
     }
 
 
-def render(scene_or_path, width, height, camera=None, **options):
+_STOPS = {0: "running", 1: "target", 2: "time", 3: "passes"}
+
+
+def render(scene_or_path, width, height, camera=None, progressive=False,
+           **options):
     """Render a scene (a Scene or an MGF path): (image, report).
 
     image: (height, width, 3) float32, linear radiance, row 0 at the top;
     report: a dict of what the particle pass and the render did (the
     fields of qmcgi-render --report). options: the keys of GI_OPTIONS and
     MESH_OPTIONS (docs/python.md), as qmcgi-render's options.
+    progressive=False: one qmc_gi_render (qmcgi-render --single-pass);
+    True: passes until target_error, time or passes stops them
+    (qmc_gi_render_progressive, qmcgi-render's default), and the report
+    adds passes, stop, estimated_rmse, seconds and "error", the per-pixel
+    standard error as an array like the image.
     """
     width = _args.integer(width, "width", 1, 16384)
     height = _args.integer(height, "height", 1, 16384)
@@ -252,13 +270,28 @@ def render(scene_or_path, width, height, camera=None, **options):
             raise QmcError(st, f"{scene.path}: the scene has no light source")
         check(st, "render: qmc_gi_create")
         rep = new_struct(GiReport)
-        check(lib.qmc_gi_simulate(g, byref(rep)), "render: qmc_gi_simulate")
         img = np.empty((height, width, 3), dtype=np.float32)
-        check(lib.qmc_gi_render(g, byref(cam), width, height, img.ctypes.data),
-              "render: qmc_gi_render")
+        if progressive:
+            err = np.empty_like(img)
+            ir = new_struct(ImageReport)
+            check(lib.qmc_gi_render_progressive(g, byref(cam), width, height,
+                                                img.ctypes.data,
+                                                err.ctypes.data, byref(ir)),
+                  "render: qmc_gi_render_progressive")
+            check(lib.qmc_gi_report_get(g, byref(rep)), "render")
+        else:
+            check(lib.qmc_gi_simulate(g, byref(rep)),
+                  "render: qmc_gi_simulate")
+            check(lib.qmc_gi_render(g, byref(cam), width, height,
+                                    img.ctypes.data), "render: qmc_gi_render")
         rs = new_struct(RenderStats)
         check(lib.qmc_gi_render_stats_get(g, byref(rs)), "render")
-        return img, _report(g, rep, rs)
+        out = _report(g, rep, rs)
+        if progressive:
+            out.update(passes=ir.passes, stop=_STOPS.get(ir.stop, "running"),
+                       estimated_rmse=ir.estimated_rmse, seconds=ir.seconds,
+                       mean_luminance=ir.mean_luminance, error=err)
+        return img, out
     finally:
         lib.qmc_gi_destroy(g)
         if own:

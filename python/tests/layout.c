@@ -115,6 +115,22 @@ int main(void)
     FIELD("GiOptions", qmc_gi_options, mesh);
     FIELD("GiOptions", qmc_gi_options, photon_nearest);
     FIELD("GiOptions", qmc_gi_options, lamps);
+    FIELD("GiOptions", qmc_gi_options, method);
+    FIELD("GiOptions", qmc_gi_options, target_error);
+    FIELD("GiOptions", qmc_gi_options, time_budget);
+    FIELD("GiOptions", qmc_gi_options, max_passes);
+    FIELD("GiOptions", qmc_gi_options, min_passes);
+    FIELD("GiOptions", qmc_gi_options, adaptive_samples);
+
+    SIZE("ImageReport", qmc_gi_image_report);
+    FIELD("ImageReport", qmc_gi_image_report, struct_size);
+    FIELD("ImageReport", qmc_gi_image_report, passes);
+    FIELD("ImageReport", qmc_gi_image_report, stop);
+    FIELD("ImageReport", qmc_gi_image_report, estimated_rmse);
+    FIELD("ImageReport", qmc_gi_image_report, mean_luminance);
+    FIELD("ImageReport", qmc_gi_image_report, seconds);
+    FIELD("ImageReport", qmc_gi_image_report, paths);
+    FIELD("ImageReport", qmc_gi_image_report, rays);
 
     SIZE("GiReport", qmc_gi_report);
     FIELD("GiReport", qmc_gi_report, struct_size);

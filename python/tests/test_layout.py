@@ -15,7 +15,7 @@ def test_struct_layout(layout_tool):
             c_size[struct] = int(value)
         else:
             c_offset[(struct, field)] = int(value)
-    assert len(c_size) == 12
+    assert len(c_size) == 13
     for struct in c_size:
         cls = getattr(L, struct)
         names = [f[0] for f in cls._fields_]

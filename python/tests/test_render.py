@@ -115,3 +115,33 @@ def test_errors(tmp_path, source_dir):
     with pytest.raises(qmcgi.QmcValueError):
         qmcgi.render(furnace, 4, 4, camera=dict(vd=(0, 0, 1), vu=(0, 0, 1)),
                      paths=1000)
+
+
+def test_progressive_equals_qmcgi_render(tmp_path, render_tool, source_dir):
+    """By passes (qmcgi-render's default): the same passes give the same
+    image as qmcgi-render's, and the report its estimate and its stop."""
+    scene = os.path.join(source_dir, "examples", "scenes", "cbox.mgf")
+    hdr, rep_path = tmp_path / "out.hdr", tmp_path / "report.json"
+    view = ["-vp", "0.278", "0.273", "-0.8", "-vd", "0", "0", "1", "-vu", "0",
+            "1", "0", "-vh", "39.3"]
+    run([render_tool, scene, "-o", str(hdr), "--report", str(rep_path),
+         "-x", "24", "-y", "16", "--threads", "2", "--paths", "20000",
+         "--elements", "none", "--passes", "3", "--target-error", "0"]
+        + view)
+    cli = json.loads(rep_path.read_text())
+    img, rep = qmcgi.render(
+        scene, 24, 16, camera=dict(vp=(0.278, 0.273, -0.8), vd=(0, 0, 1),
+                                   vu=(0, 1, 0), vh=39.3),
+        progressive=True, threads=2, paths=20000, passes=3, target_error=0)
+    assert rep["passes"] == cli["passes"] == 3 and rep["stop"] == "passes"
+    assert abs(rep["estimated_rmse"] - cli["estimated_rmse"]) < 1e-12
+    assert rep["error"].shape == img.shape and np.all(rep["error"] >= 0)
+    ref = qmcgi.read_hdr(hdr)
+    bound = np.max(img, axis=2, keepdims=True) * 2.0**-8
+    assert np.all(np.abs(ref - img) <= bound * (1 + 1e-6))
+    # the path tracer to a target: it stops there
+    img, rep = qmcgi.render(scene, 16, 16, progressive=True, method="path",
+                            target_error=0.3, threads=2)
+    assert rep["stop"] == "target" and rep["estimated_rmse"] <= 0.3
+    with pytest.raises(ValueError):
+        qmcgi.render(scene, 8, 8, method="nope")
