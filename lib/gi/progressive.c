@@ -34,18 +34,23 @@ typedef struct accum {
     double *m2;         /* 3 n                                           */
     double *ymean, *ym2;/* n each: the same for the luminance            */
     uint8_t *shift;     /* n: the next pass's samples, log2 of the factor */
+    uint8_t *own;       /* n: the same from the pixel's own spread        */
+    uint32_t width;     /* of the image (n / width rows)                  */
 } accum;
 
-static qmc_status accum_init(qmc_gi *g, accum *a, size_t n)
+static qmc_status accum_init(qmc_gi *g, accum *a, uint32_t width, size_t n)
 {
     a->n = n;
+    a->width = width;
+    a->own = qmc__calloc(&g->alloc, n, sizeof *a->own);
     a->w = qmc__calloc(&g->alloc, n, sizeof *a->w);
     a->mean = qmc__calloc(&g->alloc, 3 * n, sizeof *a->mean);
     a->m2 = qmc__calloc(&g->alloc, 3 * n, sizeof *a->m2);
     a->ymean = qmc__calloc(&g->alloc, n, sizeof *a->ymean);
     a->ym2 = qmc__calloc(&g->alloc, n, sizeof *a->ym2);
     a->shift = qmc__calloc(&g->alloc, n, sizeof *a->shift);
-    return a->w && a->mean && a->m2 && a->ymean && a->ym2 && a->shift
+    return a->w && a->mean && a->m2 && a->ymean && a->ym2 && a->shift &&
+                   a->own
                ? QMC_OK
                : QMC_ERR_OUT_OF_MEMORY;
 }
@@ -58,6 +63,7 @@ static void accum_free(qmc_gi *g, accum *a)
     qmc__free(&g->alloc, a->ymean);
     qmc__free(&g->alloc, a->ym2);
     qmc__free(&g->alloc, a->shift);
+    qmc__free(&g->alloc, a->own);
 }
 
 static void welford(double *mean, double *m2, double x, double w, double W)
@@ -103,7 +109,9 @@ static double accum_estimate(const accum *a, unsigned passes, double *mean_y)
  * sigma gets about sigma / (mean sigma over the pixels) times the
  * samples (at least 1, at most 256 times, a power of two), the allocation
  * that minimises the image's MSE for its cost (n proportional to sigma);
- * the next pass then costs at most about 2.4 times a plain one. */
+ * and its neighbours (3 x 3) as many: a pixel that a lamp's edge crosses
+ * in a thin sliver can miss it in every pass so far and look certain,
+ * while the pixel next to it has seen the edge. */
 static void accum_allocate(accum *a, unsigned passes, unsigned spp)
 {
     if (passes < 2)
@@ -121,8 +129,18 @@ static void accum_allocate(accum *a, unsigned passes, unsigned spp)
         unsigned s = 0;
         while (s < most && r >= 1.4142135623730951 * (double)(1u << s))
             s++;
-        a->shift[i] = (uint8_t)s;
+        a->own[i] = (uint8_t)s;
     }
+    const size_t w = a->width, h = a->n / w;
+    for (size_t y = 0; y < h; y++)
+        for (size_t x = 0; x < w; x++) {
+            uint8_t s = 0;
+            for (size_t yy = y ? y - 1 : 0; yy <= y + 1 && yy < h; yy++)
+                for (size_t xx = x ? x - 1 : 0; xx <= x + 1 && xx < w; xx++)
+                    if (a->own[yy * w + xx] > s)
+                        s = a->own[yy * w + xx];
+            a->shift[y * w + x] = s;
+        }
 }
 
 static void accum_write(const accum *a, unsigned passes, float *rgb,
@@ -207,7 +225,7 @@ qmc_status qmc_gi_render_progressive(qmc_gi *g, const qmc_camera *cam,
     accum a;
     memset(&a, 0, sizeof a);
     float *img = qmc__malloc(&g->alloc, 3 * n * sizeof *img);
-    st = img ? accum_init(g, &a, n) : QMC_ERR_OUT_OF_MEMORY;
+    st = img ? accum_init(g, &a, width, n) : QMC_ERR_OUT_OF_MEMORY;
     g->acc = &a;
     while (st == QMC_OK) {
         st = run_pass(g, cam, &view, r->passes + 1, img, &r->paths);
