@@ -1,7 +1,9 @@
 #!/bin/sh
 # Render every example scene and, when ../shared/scenes is present, the
 # shared ones, at 512 x 512 into docs/renders/, with a table of the times
-# (docs/renders/times.md). usage: render-gallery.sh BUILD_DIR [SHARED_DIR]
+# (docs/renders/times.md): one pass each (--single-pass) with the scene's
+# own elements (--elements none), the solver as qmc_gi_render runs it.
+# usage: render-gallery.sh BUILD_DIR [SHARED_DIR]
 set -eu
 b=${1:-build/release}
 shared=${2:-../shared/scenes}
@@ -20,6 +22,7 @@ one() { # name file view...
     [ -f "$file" ] || { echo "skip $name: $file not found"; return 0; }
     echo "== $name"
     "$render" "$file" -o "$out/$name.png" -x 512 -y 512 --threads 2 \
+        --single-pass --elements none \
         --report "$out/$name.json" "$@"
     python3 - "$out/$name.json" "$name" "$*" >> "$table.tmp" <<'PY'
 import json, sys
