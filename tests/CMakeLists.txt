@@ -64,6 +64,10 @@ if(TARGET qmcgi-converge)
   add_test(NAME cli_qmcgi_converge
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_converge_cli.sh
             $<TARGET_FILE:qmcgi-converge> ${PROJECT_SOURCE_DIR})
+  # two rows of docs/accuracy.md's Table 1 against their documented figures
+  add_test(NAME accuracy_table1_row
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_accuracy_row.sh
+            $<TARGET_FILE:qmcgi-converge> ${PROJECT_SOURCE_DIR})
 endif()
 
 if(TARGET qmcgi-render AND TARGET qmcgi-hdr-diff)
