@@ -3,7 +3,7 @@
 # for every column named in `values`, prints the mean over the seeds, the
 # sample standard deviation s, the normal-approximation 95 % interval of
 # the mean, mean -/+ 1.96 s / sqrt(k) over k seeds, and the smallest and
-# largest value. Rows with seed 0 are the unscrambled (deterministic)
+# largest value and the median. Rows with seed 0 are the unscrambled (deterministic)
 # sequences: one run, s = 0, the interval is the value itself. A group of
 # one randomised run (seed >= 1) has no interval (nan).
 # Usage: awk -F, -v keys=sampler -v values=N,delta_w -f seed-intervals.awk T.csv
@@ -44,7 +44,7 @@ END {
     for (i = 1; i <= nv; i++) {
         v = vname[i]
         line = line OFS v "_mean" OFS v "_sd" OFS v "_lo95" OFS v "_hi95" \
-            OFS v "_min" OFS v "_max"
+            OFS v "_min" OFS v "_max" OFS v "_median"
     }
     print line
     for (j = 1; j <= ng; j++) {
@@ -61,7 +61,7 @@ END {
                 if (hi == "" || v + 0 > hi + 0) hi = v
             }
             if (nanv) {
-                line = line OFS "nan,nan,nan,nan,nan,nan"
+                line = line OFS "nan,nan,nan,nan,nan,nan,nan"
                 continue
             }
             m = s / n
@@ -76,7 +76,14 @@ END {
             } else {
                 line = line OFS num(m) OFS "nan,nan,nan"
             }
-            line = line OFS num(lo) OFS num(hi)
+            for (r = 1; r <= n; r++) y[r] = x[g, i, r] + 0
+            for (r = 2; r <= n; r++) {   # insertion sort, n is small
+                t = y[r]
+                for (q = r - 1; q >= 1 && y[q] > t; q--) y[q + 1] = y[q]
+                y[q + 1] = t
+            }
+            med = (n % 2) ? y[(n + 1) / 2] : (y[n / 2] + y[n / 2 + 1]) / 2
+            line = line OFS num(lo) OFS num(hi) OFS num(med)
         }
         print line
     }
