@@ -8,7 +8,9 @@
 #    the summary keeps (its interval has width 0);
 #  - sobol:owen over the documented seeds 1..K: the documented mean N and
 #    mean Delta_w must lie inside the 95 % interval of the rerun's mean,
-#    mean -/+ 1.96 s/sqrt(K) (scripts/seed-intervals.awk).
+#    mean -/+ 1.96 s/sqrt(K) (scripts/seed-intervals.awk);
+#  - docs/accuracy.md's fixed-depth table (the first one of "Table 1"
+#    with these rows) must quote the N of the summary file.
 # Usage: check_accuracy_row.sh path/to/qmcgi-converge SOURCE_DIR
 set -u
 bin=$1
@@ -73,6 +75,19 @@ if [ "${k:-0}" -ge 2 ] 2>/dev/null; then
 else
     fail "sobol:owen: documented seeds '$k', need at least 2"
 fi
+
+# the table in docs/accuracy.md quotes the summary's N (digits grouped by
+# spaces, the interval in brackets after it)
+for s in halton sobol:owen; do
+    want=$(field "$doc" "$s" N_mean)
+    got=$(awk -F'|' -v s="$s" '
+        /^## Table 1/ { t = 1; next }
+        /^## / { t = 0 }
+        t && $2 == " " s " " { n = $3; sub(/\[.*/, "", n); gsub(/ /, "", n); print n; exit }
+        ' "$src/docs/accuracy.md")
+    [ "$got" = "$want" ] ||
+        fail "docs/accuracy.md, Table 1: $s N '$got', $(basename "$doc") $want"
+done
 
 [ "$failures" -eq 0 ] || { echo "$failures failure(s)" >&2; exit 1; }
 echo "Table 1 rows (halton, sobol:owen): the documented figures hold"
