@@ -19,7 +19,8 @@
 #   SCENES_DIR: the shared test scenes (cornell/, renderpark/).
 # Environment:
 #   STEPS    the steps to run, default all, in this order:
-#            "table1 timing refs table2 curves image"
+#            "table1 timing refs table2 scenes curves image"
+#            (scenes: the element and emitter counts of Table 2's scenes)
 #   SEEDS1   seeds of Table 1 (default 10)
 #   SEEDS2   seeds of Table 2's inversion rows (default 5)
 #   SEEDS_CURVES, SEEDS_IMAGE  seeds of the furnace and Cornell box curves
@@ -30,7 +31,7 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 build=$(cd "$1" && pwd)
 scenes=$(cd "$2" && pwd)
 B=$build/examples/qmcgi-converge
-steps=${STEPS:-table1 timing refs table2 curves image}
+steps=${STEPS:-table1 timing refs table2 scenes curves image}
 seeds1=${SEEDS1:-10}
 seeds2=${SEEDS2:-5}
 seeds_curves=${SEEDS_CURVES:-6}
@@ -134,6 +135,20 @@ for step in $steps; do
             table2-office-brdf.csv table2-office-cosine.csv \
             table2-soda-brdf.csv table2-soda-cosine.csv
         provenance table2 "inversion rows seeds 1-$seeds2, cosine rows seed 1, one thread"
+        ;;
+    scenes)
+        {
+            echo "# commit $commit: the scenes of Table 2 as qmcgi-converge meshes them"
+            for f in ../../examples/scenes/cbox.mgf "$scenes/renderpark/cube.mgf" \
+                "$scenes/renderpark/corridor.mgf" "$scenes/renderpark/hospital/main.mgf" \
+                "$scenes/renderpark/office3/office.mgf" "$scenes/renderpark/soda.mgf"; do
+                es=0
+                case $f in *cbox.mgf) es=0.1 ;; esac
+                "$B" --scene "$f" --element-size $es --samplers sobol --M rr \
+                    --eps 0 --max-paths 1000 | head -1
+            done
+        } | sed "s|$scenes|\$SCENES|" >table2-scenes.txt
+        provenance scenes "counts only"
         ;;
     curves)
         "$B" --scene furnace --M rr --dn 8192 --budget 524288 --seeds "$seeds_curves" \
