@@ -215,10 +215,11 @@ typedef struct qmc_gi_options {
     /* qmc_gi_render_progressive: from the third pass on, a pixel gets
      * samples_per_pixel times 2^s samples (s = 0..8), about in proportion
      * to how much its pass values varied so far (the allocation of least
-     * MSE for the cost): the edges of lamps and of bright reflections,
-     * which hold most of an image's error, get up to 256 times the
-     * samples, and a pass costs at most about 2.4 times a plain one. 1
-     * (default) on, 0 off. */
+     * MSE for the cost), and at least as many as its 3 x 3 neighbours:
+     * the edges of lamps and of bright reflections, which hold most of an
+     * image's error, get up to 256 times the samples. On the Cornell box
+     * at 128 x 128 a pass then casts 1.4 (solver) to 1.8 (path tracer)
+     * times the rays of a plain one (docs/gi.md). 1 (default) on, 0 off. */
     int adaptive_samples;
 } qmc_gi_options;
 

@@ -168,7 +168,7 @@ static int trace_camera_path(const qmc_gi *g, const qmc__gi_view *view,
             for (int c = 0; c < 3; c++)
                 L[c] += beta[c] * w * m->emission[c];
         }
-        if (j > g->opt.max_depth || (!m->full && !m->transmits))
+        if (!m->full && !m->transmits)
             return 1;
         const unsigned base = 2 + 6 * j;
         if (!fetch(cs, base + 6))
