@@ -430,6 +430,16 @@ static int write_image(const render_args *a, qmc_image *img, const char *prog)
     return 0;
 }
 
+/* "key": value, or null when the value is not finite (JSON has neither
+ * infinities nor NaN). */
+static void json_number(FILE *f, const char *key, double v)
+{
+    if (isfinite(v))
+        fprintf(f, "  \"%s\": %.17g,\n", key, v);
+    else
+        fprintf(f, "  \"%s\": null,\n", key);
+}
+
 /* The JSON report of --report: what the pass and the render did, and the
  * solution's hash; with ir (a render by passes) the passes, the estimated
  * error and why they stopped. "seconds" is the wall clock of the work,
@@ -479,10 +489,9 @@ static int write_report(const char *path, const qmc_gi *g,
         static const char *why[] = {"running", "target", "time", "passes"};
         fprintf(f, "  \"passes\": %u,\n  \"stop\": \"%s\",\n",
                 ir->passes, why[ir->stop < 4 ? ir->stop : 0]);
-        if (isfinite(ir->estimated_rmse))
-            fprintf(f, "  \"estimated_rmse\": %.17g,\n", ir->estimated_rmse);
-        else
-            fprintf(f, "  \"estimated_rmse\": null,\n");
+        json_number(f, "estimated_rmse", ir->estimated_rmse);
+        json_number(f, "estimated_noise", ir->estimated_noise);
+        json_number(f, "estimated_bias", ir->estimated_bias);
         fprintf(f, "  \"mean_luminance\": %.17g,\n  \"paths_all_passes\": "
                    "%llu,\n",
                 ir->mean_luminance, (unsigned long long)ir->paths);

@@ -43,7 +43,7 @@ for s in cbox office cube; do
         "$out/ref/$s-$size.json")
     csv="$out/images-$s.csv"
     echo "# $s, ${size}x$size, $runs runs of $seconds s, reference error $ref_error" > "$csv"
-    echo "label,seed,pass,seconds,estimated,measured,corrected" >> "$csv"
+    echo "label,seed,pass,seconds,estimated,measured,corrected,noise,bias" >> "$csv"
     methods "$diag" | while IFS='|' read -r name opts; do
         run=1
         while [ "$run" -le "$runs" ]; do

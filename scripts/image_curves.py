@@ -25,7 +25,7 @@ def main(path, summary, medians):
                 continue
             if line.startswith("label,"):
                 continue
-            label, seed, p, sec, est, meas, corr = line.strip().split(",")
+            label, seed, p, sec, est, meas, corr = line.strip().split(",")[:7]
             rows.setdefault(label, {}).setdefault(seed, []).append(
                 (float(sec), int(p), float(est), float(corr)))
     out = []

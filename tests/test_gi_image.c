@@ -334,6 +334,9 @@ static void progressive_stops(void **state)
         assert_int_equal(r.stop, QMC_GI_STOP_TARGET);
         assert_true(r.estimated_rmse <= 0.05 && r.passes >= o.min_passes);
         assert_true(r.seconds > 0 && r.mean_luminance > 0.9);
+        /* the path tracer has no bias to estimate; the solver with the
+         * box's own elements cannot estimate its own */
+        assert_true(method ? r.estimated_bias == 0 : isnan(r.estimated_bias));
         assert_true(method || r.paths == (uint64_t)r.passes * o.max_paths);
         /* the report again, as the progress callback reads it */
         qmc_gi_image_report again;
@@ -393,6 +396,10 @@ static void progressive_is_deterministic(void **state)
             o.max_paths = 20000;
             o.target_error = 0;
             o.max_passes = 4;
+            qmc_scene_mesh_options mo; /* with the bias estimate */
+            qmc_scene_mesh_options_default(&mo);
+            mo.max_edge = 0.1;
+            o.mesh = method ? NULL : &mo;
             qmc_gi *g;
             assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
             assert_int_equal(qmc_gi_render_progressive(g, &cam, W, H, img[run],
@@ -404,6 +411,83 @@ static void progressive_is_deterministic(void **state)
         assert_memory_equal(e[0], e[1], sizeof e[0]);
         assert_memory_not_equal(img[0], img[2], sizeof img[0]);
     }
+    qmc_scene_destroy(s);
+}
+
+/* A progressive solver render of the Cornell box at 32 x 32 with
+ * elements of at most `edge` metres (0: the scene's own, one a face). */
+static void cbox_by_passes(const qmc_scene *s, double edge, unsigned passes,
+                           uint64_t seed, float *img, qmc_gi_image_report *r)
+{
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    qmc_scene_mesh_options mo;
+    qmc_scene_mesh_options_default(&mo);
+    mo.max_edge = edge;
+    o.mesh = edge > 0 ? &mo : NULL;
+    o.threads = 2;
+    o.seed = seed;
+    o.eps = 0;
+    o.max_paths = 40000;
+    o.samples_per_pixel = 8;
+    o.direct_samples = 2;
+    o.target_error = 0;
+    o.max_passes = passes;
+    qmc_camera cam = cbox_camera();
+    qmc_gi *g;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+    memset(r, 0, sizeof *r);
+    r->struct_size = sizeof *r;
+    assert_int_equal(qmc_gi_render_progressive(g, &cam, 32, 32, img, NULL, r),
+                     QMC_OK);
+    qmc_gi_destroy(g);
+}
+
+/* The estimate of the element bias (bias.c). Against the same render
+ * with elements eight times finer (seeded apart, so that the two noises
+ * are independent), the difference of the images bounds the coarse one's
+ * bias from above (it holds the noise too), and the estimate must stay
+ * under twice that; and the finer render's must be smaller by half at
+ * least (eight times smaller at first order in the element size, but in
+ * 8 noisy passes the part of the probes' noise that is left over counts
+ * at 5 cm, about 1 % of the 3 % noise). (How close the
+ * estimate comes to the measured bias, at full size and against
+ * path-traced references: docs/accuracy.md, "Images".) The parts add up,
+ * and with one element a face there is nothing coarser to estimate from. */
+static void element_bias_is_estimated(void **state)
+{
+    (void)state;
+    qmc_scene *s;
+    qmc_error_info err;
+    assert_int_equal(qmc_scene_load_mgf(&s, cbox_path, &err), QMC_OK);
+    enum { N = 32 * 32 };
+    static float coarse[N * 3], fine[N * 3];
+    qmc_gi_image_report rc, rf;
+    cbox_by_passes(s, 0.4, 8, 1, coarse, &rc);
+    cbox_by_passes(s, 0.05, 8, 2, fine, &rf);
+    double d2 = 0, mean = 0;
+    for (int i = 0; i < N; i++) {
+        double d = luminance(coarse + 3 * i) - luminance(fine + 3 * i);
+        d2 += d * d;
+        mean += luminance(fine + 3 * i);
+    }
+    mean /= N;
+    double difference = sqrt(d2 / N) / mean;
+    printf("40 cm elements: estimated bias %.4f, noise %.4f; 5 cm: %.4f, "
+           "%.4f; the images differ by %.4f\n",
+           rc.estimated_bias, rc.estimated_noise, rf.estimated_bias,
+           rf.estimated_noise, difference);
+    assert_true(rc.estimated_bias > 0 && rc.estimated_bias < 2 * difference);
+    assert_true(rf.estimated_bias >= 0 &&
+                rf.estimated_bias < rc.estimated_bias / 2);
+    double total = sqrt(rc.estimated_noise * rc.estimated_noise +
+                        rc.estimated_bias * rc.estimated_bias);
+    assert_true(fabs(rc.estimated_rmse - total) <= 1e-12 * total);
+
+    /* one element a face: nothing coarser, no estimate */
+    cbox_by_passes(s, 0, 3, 1, coarse, &rc);
+    assert_true(isnan(rc.estimated_bias));
+    assert_true(rc.estimated_rmse == rc.estimated_noise);
     qmc_scene_destroy(s);
 }
 
@@ -515,6 +599,7 @@ int main(void)
         cmocka_unit_test(path_and_solver_agree_on_the_cornell_box),
         cmocka_unit_test(progressive_stops),
         cmocka_unit_test(progressive_is_deterministic),
+        cmocka_unit_test(element_bias_is_estimated),
         cmocka_unit_test(progressive_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -505,12 +505,25 @@ QMC_API qmc_status qmc_gi_render_stats_get(const qmc_gi *g,
  * adaptive_samples, so that W = P and s / sqrt(P) is the textbook
  * error); over the image, the estimated relative RMSE
  *   sqrt(mean over pixels of s_Y^2 / W) / (mean over pixels of Y)
- * of the luminance Y = 0.2126 R + 0.7152 G + 0.0722 B. What the passes
- * share is not in it: the solver's discretisation into elements (the
- * element bias, which re-meshing reduces, docs/accuracy.md) and the
- * photon density estimates' blur. The image is bit-identical for any
- * thread count at the same number of passes; a time budget may end after
- * a different number of passes from run to run.
+ * of the luminance Y = 0.2126 R + 0.7152 G + 0.0722 B (estimated_noise).
+ * What the passes share is not in it: the solver's discretisation into
+ * elements and the photon density estimates' blur. The element part is
+ * estimated when the mesh has a bound h (opt.mesh, or a scene meshed by
+ * its loader): every SCR ray of the first surface also reads the mean L
+ * of a coarse element, the union of the elements of its face within a
+ * cell of 2h. The change D of the indirect term from h to 2h, averaged
+ * over the passes, is a pixel's bias (Richardson's estimate for an error
+ * of first order in h; D^2 less the variance of D's mean, so that its
+ * noise does not count). The image's estimated_bias is the root mean
+ * square of that over the pixels, relative to the mean luminance, and
+ *   estimated_rmse = sqrt(estimated_noise^2 + estimated_bias^2);
+ * the error image adds each pixel's bias in quadrature. First order is
+ * the cautious choice: measured, the estimate is about right on the
+ * Cornell box and 1.6 times the bias on the RenderPark office, whose
+ * elements converge faster (docs/accuracy.md, "Images"). The photon blur
+ * is not estimated. The image is bit-identical for any thread count at
+ * the same number of passes; a time budget may end after a different
+ * number of passes from run to run.
  * ---------------------------------------------------------------------- */
 
 /* Why qmc_gi_render_progressive stopped (qmc_gi_image_report.stop). */
@@ -529,6 +542,12 @@ typedef struct qmc_gi_image_report {
     double seconds;           /* wall clock since the call began           */
     uint64_t paths;           /* particle paths, summed over the passes    */
     uint64_t rays;            /* rays of the renders, summed               */
+    /* The two parts of estimated_rmse (its square is the sum of theirs):
+     * the spread of the passes, and the solver's element bias (above);
+     * estimated_bias is 0 for the path tracer and NaN where it cannot be
+     * estimated (the scene's own elements, QMC_GI_INDIRECT_PHOTONS). */
+    double estimated_noise;
+    double estimated_bias;
 } qmc_gi_image_report;
 
 /* Render a width x height image by passes (above) into rgb (width *

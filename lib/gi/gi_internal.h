@@ -75,6 +75,16 @@ static inline size_t qmc__gi_side_index(uint32_t element, int back)
     return 3 * (2 * (size_t)element + (back ? 1 : 0));
 }
 
+/* Coarse elements of the bias estimate (bias.c): they unite the elements
+ * of a face within a cell of twice the mesh bound. */
+#define QMC__GI_COARSE_LEVELS 1
+typedef struct qmc__gi_coarse {
+    uint32_t *of;              /* per element: its coarse element          */
+    size_t n;
+    double *L;                 /* 6 per coarse element, as qmc_gi.L        */
+    double *area;
+} qmc__gi_coarse;
+
 struct qmc_gi {
     qmc__alloc alloc;
     qmc_gi_options opt;
@@ -143,6 +153,13 @@ struct qmc_gi {
     uint64_t path_seed;
     qmc_gi_image_report irep;  /* of qmc_gi_render_progressive            */
     struct accum *acc;         /* its sums while it runs, else NULL       */
+    /* The element bias estimate (bias.c): coarse elements; coarse[0].of
+     * NULL when the mesh has no bound or nothing coarser can be formed. */
+    qmc__gi_coarse coarse[QMC__GI_COARSE_LEVELS];
+    /* NULL, or per pixel of the image being rendered: the luminance of
+     * the indirect term read from the coarse elements less the one read
+     * from the elements (per level j, at j * pixels) */
+    float *bias_probe;
 };
 
 
@@ -304,6 +321,13 @@ qmc_status qmc__gi_particle_seed(qmc_gi *g, uint64_t pass);
 /* (Re)create path_seq for the current pass_key. */
 qmc_status qmc__gi_path_seq(qmc_gi *g);
 
+/* Form the coarse elements of the bias estimate once (none when the mesh
+ * has no bound or a level would not be coarser). Errors:
+ * QMC_ERR_OUT_OF_MEMORY. */
+qmc_status qmc__gi_coarse_build(qmc_gi *g);
+/* The coarse elements' L from L, after a particle pass. */
+void qmc__gi_coarse_update(qmc_gi *g);
+void qmc__gi_coarse_free(qmc_gi *g);
 /* Free what qmc_gi_trace keeps between calls. */
 void qmc__gi_trace_cache_free(qmc_gi *g);
 

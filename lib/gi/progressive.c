@@ -22,6 +22,11 @@ static double luminance(const float *rgb)
     return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
 }
 
+static double luminance_of(const double *rgb)
+{
+    return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
+}
+
 /* Per pixel: the weighted running means and sums of squared deviations
  * (West's weighted form of Welford's update) of the pass values, each
  * pass weighed by its samples (1 << shift: a pixel that got 2^s times
@@ -36,7 +41,16 @@ typedef struct accum {
     uint8_t *shift;     /* n: the next pass's samples, log2 of the factor */
     uint8_t *own;       /* n: the same from the pixel's own spread        */
     uint32_t width;     /* of the image (n / width rows)                  */
+    /* The element bias (bias.c): per pixel the pass's probe,
+     * and the running mean and squared deviations of it over the passes
+     * (each pass counts once: the probe comes from the first sample). */
+    float *probe;       /* n (a level), or NULL: no estimate              */
+    double *dmean, *dm2;/* n                                              */
 } accum;
+
+/* 2^p - 1 for the order p = 1 of the element error (bias.c). */
+#define RICHARDSON_DIVISOR 1.0
+#define LEVELS QMC__GI_COARSE_LEVELS
 
 static qmc_status accum_init(qmc_gi *g, accum *a, uint32_t width, size_t n)
 {
@@ -49,10 +63,18 @@ static qmc_status accum_init(qmc_gi *g, accum *a, uint32_t width, size_t n)
     a->ymean = qmc__calloc(&g->alloc, n, sizeof *a->ymean);
     a->ym2 = qmc__calloc(&g->alloc, n, sizeof *a->ym2);
     a->shift = qmc__calloc(&g->alloc, n, sizeof *a->shift);
-    return a->w && a->mean && a->m2 && a->ymean && a->ym2 && a->shift &&
-                   a->own
-               ? QMC_OK
-               : QMC_ERR_OUT_OF_MEMORY;
+    if (!(a->w && a->mean && a->m2 && a->ymean && a->ym2 && a->shift &&
+          a->own))
+        return QMC_ERR_OUT_OF_MEMORY;
+    if (g->opt.method != QMC_GI_METHOD_SOLVER || (g->effects & QMC_GI_GATHER))
+        return QMC_OK;
+    qmc_status st = qmc__gi_coarse_build(g);
+    if (st != QMC_OK || !g->coarse[0].of)
+        return st;
+    a->probe = qmc__calloc(&g->alloc, LEVELS * n, sizeof *a->probe);
+    a->dmean = qmc__calloc(&g->alloc, LEVELS * n, sizeof *a->dmean);
+    a->dm2 = qmc__calloc(&g->alloc, LEVELS * n, sizeof *a->dm2);
+    return a->probe && a->dmean && a->dm2 ? QMC_OK : QMC_ERR_OUT_OF_MEMORY;
 }
 
 static void accum_free(qmc_gi *g, accum *a)
@@ -64,6 +86,9 @@ static void accum_free(qmc_gi *g, accum *a)
     qmc__free(&g->alloc, a->ym2);
     qmc__free(&g->alloc, a->shift);
     qmc__free(&g->alloc, a->own);
+    qmc__free(&g->alloc, a->probe);
+    qmc__free(&g->alloc, a->dmean);
+    qmc__free(&g->alloc, a->dm2);
 }
 
 static void welford(double *mean, double *m2, double x, double w, double W)
@@ -87,22 +112,58 @@ static void accum_add(accum *a, const float *img)
     }
 }
 
-/* The estimated relative RMSE of the mean image after `passes` passes,
- * and its mean luminance. */
-static double accum_estimate(const accum *a, unsigned passes, double *mean_y)
+/* Add the pass's bias probes: pass `passes` (1, 2, ...) counts once. */
+static void accum_add_probe(accum *a, unsigned passes)
 {
-    double mse = 0, y = 0;
+    for (size_t i = 0; a->probe && i < LEVELS * a->n; i++)
+        welford(&a->dmean[i], &a->dm2[i], a->probe[i], 1.0, (double)passes);
+}
+
+/* The square of the mean probe of pixel i, less
+ * the variance of that mean, so that the probe's noise does not count:
+ * an unbiased estimate of the square of its expectation, which can be
+ * negative. */
+static double probe2(const accum *a, size_t i, unsigned passes)
+{
+    double m = a->dmean[i];
+    return m * m - a->dm2[i] / ((passes - 1.0) * passes);
+}
+
+static double relative(double mse, double mean_y)
+{
+    if (!(mean_y > 0))
+        return mse > 0 ? INFINITY : 0;
+    return sqrt(mse) / mean_y;
+}
+
+/* The estimates after `passes` passes into r: the relative RMSE of the
+ * mean image from the spread of the passes (noise), the element bias
+ * where the probe gives it (else NaN; 0 for the unbiased path tracer),
+ * the two together, and the mean luminance. */
+static void accum_estimate(const accum *a, unsigned passes, int unbiased,
+                           qmc_gi_image_report *r)
+{
+    double mse = 0, y = 0, b2 = 0;
     for (size_t i = 0; i < a->n; i++) {
         mse += a->ym2[i] / a->w[i];
         y += a->ymean[i];
     }
-    *mean_y = y / (double)a->n;
-    if (passes < 2)
-        return INFINITY;
+    r->mean_luminance = y / (double)a->n;
+    r->estimated_bias = unbiased ? 0 : NAN;
+    if (passes < 2) {
+        r->estimated_noise = r->estimated_rmse = INFINITY;
+        return;
+    }
     mse /= (double)a->n * (passes - 1.0);
-    if (!(*mean_y > 0))
-        return mse > 0 ? INFINITY : 0;
-    return sqrt(mse) / *mean_y;
+    r->estimated_noise = relative(mse, r->mean_luminance);
+    if (a->probe) {
+        const double div = RICHARDSON_DIVISOR;
+        for (size_t i = 0; i < a->n; i++)
+            b2 += probe2(a, i, passes);
+        b2 = b2 > 0 ? b2 / (double)a->n / (div * div) : 0;
+        r->estimated_bias = relative(b2, r->mean_luminance);
+    }
+    r->estimated_rmse = relative(mse + b2, r->mean_luminance);
 }
 
 /* Samples where the passes varied most: a pixel whose pass values spread
@@ -143,18 +204,33 @@ static void accum_allocate(accum *a, unsigned passes, unsigned spp)
         }
 }
 
+/* The mean image, and per channel its standard error with the pixel's
+ * bias (where estimated) added in quadrature, shared out over the
+ * channels as the pixel's colour. */
 static void accum_write(const accum *a, unsigned passes, float *rgb,
                         float *error)
 {
-    for (size_t i = 0; i < a->n; i++)
+    const double div = RICHARDSON_DIVISOR;
+    for (size_t i = 0; i < a->n; i++) {
+        double b2 = a->probe && passes >= 2
+                        ? probe2(a, i, passes) / (div * div)
+                        : 0;
+        double y = luminance_of(a->mean + 3 * i);
         for (int c = 0; c < 3; c++) {
             rgb[3 * i + c] = (float)a->mean[3 * i + c];
-            if (error)
-                error[3 * i + c] =
-                    passes < 2 ? INFINITY
-                               : (float)sqrt(a->m2[3 * i + c] /
-                                             (passes - 1.0) / a->w[i]);
+            if (!error)
+                continue;
+            if (passes < 2) {
+                error[3 * i + c] = INFINITY;
+                continue;
+            }
+            double share = y > 0 ? a->mean[3 * i + c] / y : 1.0;
+            double e2 = a->m2[3 * i + c] / (passes - 1.0) / a->w[i];
+            if (b2 > 0)
+                e2 += b2 * share * share;
+            error[3 * i + c] = (float)sqrt(e2);
         }
+    }
 }
 
 /* One pass of the method into img; adds the particle paths it ran to
@@ -173,8 +249,14 @@ static qmc_status run_pass(qmc_gi *g, const qmc_camera *cam,
     if (st == QMC_OK)
         st = qmc_gi_simulate(g, &rep);
     *paths += rep.paths;
+    if (st == QMC_OK && g->acc->probe) {
+        qmc__gi_coarse_update(g);
+        memset(g->acc->probe, 0, LEVELS * g->acc->n * sizeof *g->acc->probe);
+        g->bias_probe = g->acc->probe;
+    }
     if (st == QMC_OK)
         st = qmc__gi_solver_render(g, cam, view->w, view->h, 0, view->h, img);
+    g->bias_probe = NULL;
     return st;
 }
 
@@ -220,7 +302,8 @@ qmc_status qmc_gi_render_progressive(qmc_gi *g, const qmc_camera *cam,
     qmc_gi_image_report *r = &g->irep;
     memset(r, 0, sizeof *r);
     r->struct_size = sizeof *r;
-    r->estimated_rmse = INFINITY;
+    r->estimated_rmse = r->estimated_noise = INFINITY;
+    r->estimated_bias = g->opt.method == QMC_GI_METHOD_PATH ? 0 : NAN;
     const size_t n = (size_t)width * height;
     accum a;
     memset(&a, 0, sizeof a);
@@ -234,11 +317,12 @@ qmc_status qmc_gi_render_progressive(qmc_gi *g, const qmc_camera *cam,
         r->passes++;
         r->rays += g->rstats.rays;
         accum_add(&a, img);
+        accum_add_probe(&a, r->passes);
         if (g->opt.adaptive_samples) {
             accum_allocate(&a, r->passes, g->opt.samples_per_pixel);
             g->spp_shift = a.shift;
         }
-        r->estimated_rmse = accum_estimate(&a, r->passes, &r->mean_luminance);
+        accum_estimate(&a, r->passes, g->opt.method == QMC_GI_METHOD_PATH, r);
         r->seconds = qmc__gi_now() - t0;
         unsigned why = stop_reason(&g->opt, r);
         if (g->opt.progress &&

@@ -27,6 +27,7 @@
 
 typedef struct pixel_info {
     double indirect[3]; /* mean L_Ak over the pixel's SCR rays          */
+    double coarse[QMC__GI_COARSE_LEVELS][3]; /* the same, coarse elements */
     float normal[3];
     float depth;
     uint32_t material;  /* UINT32_MAX: no surface                       */
@@ -61,6 +62,7 @@ typedef struct render_ctx {
     size_t y0;          /* first row of the band being rendered          */
     uint64_t pass_mix;  /* 0, or a hash of the pass: into every shift    */
     size_t row0;        /* info[] and rgb[] hold rows row0 .. row0+rows-1 */
+    int probe;          /* fill g->bias_probe (the first surface's SCR)  */
 } render_ctx;
 
 typedef qmc__gi_surface surface;
@@ -367,11 +369,11 @@ static void gathered_radiance(const render_ctx *ctx, const surface *y,
 static void indirect_mean(const render_ctx *ctx, const surface *s,
                           unsigned first,
                           unsigned stride, unsigned total, double s0,
-                          double s1, double out[3], worker_stats *ws,
-                          int *count)
+                          double s1, double out[3],
+                          double (*coarse)[3], worker_stats *ws, int *count)
 {
     const qmc_gi *g = ctx->g;
-    double sum[3] = {0, 0, 0};
+    double sum[3] = {0, 0, 0}, csum[QMC__GI_COARSE_LEVELS][3] = {{0}};
     int n = 0;
     for (unsigned j = first; j < total; j += stride) {
         double dir[3];
@@ -395,6 +397,13 @@ static void indirect_mean(const render_ctx *ctx, const surface *s,
                            1.0);
             for (int c = 0; c < 3; c++)
                 sum[c] += through[c] * here[c];
+            for (int j = 0; coarse && j < QMC__GI_COARSE_LEVELS; j++) {
+                const qmc__gi_coarse *cl = &g->coarse[j];
+                const double *lc =
+                    cl->L + qmc__gi_side_index(cl->of[y.element], !y.front);
+                for (int c = 0; c < 3; c++)
+                    csum[j][c] += through[c] * lc[c];
+            }
             const qmc__gi_material *my = &g->mat[y.material];
             if (!my->transmits || !(qmc__gi_mean3(my->tau_s) > 0))
                 break;
@@ -406,8 +415,11 @@ static void indirect_mean(const render_ctx *ctx, const surface *s,
         }
     }
     if (n)
-        for (int c = 0; c < 3; c++)
+        for (int c = 0; c < 3; c++) {
             out[c] = sum[c] / n;
+            for (int j = 0; coarse && j < QMC__GI_COARSE_LEVELS; j++)
+                coarse[j][c] = csum[j][c] / n;
+        }
     *count = n;
 }
 
@@ -491,7 +503,7 @@ static void shade(const render_ctx *ctx, const surface *s, const double *u,
         uint64_t before = ws->rays;
         uint64_t key = s->element ^ ctx->pass_mix;
         indirect_mean(ctx, s, 0, stride, total, shift_of(key),
-                      shift_of(~key), mean, ws, &count);
+                      shift_of(~key), mean, NULL, ws, &count);
         ws->indirect_rays += ws->rays - before;
         for (int c = 0; c < 3; c++)
             out[c] += m->rho_d[c] * mean[c];
@@ -618,7 +630,8 @@ static void render_row(void *arg, unsigned worker, size_t item)
                                     ctx->pass_mix;
                     indirect_mean(ctx, &s, first, B, g->opt.indirect_rays,
                                   shift_of(tile * 2 + 1), shift_of(tile * 2),
-                                  pi->indirect, ws, &count);
+                                  pi->indirect, ctx->probe ? pi->coarse : NULL,
+                                  ws, &count);
                     ws->indirect_rays += ws->rays - before;
                     ws->seconds[PH_INDIRECT] += qmc__gi_now() - t0;
                     pi->has_indirect = count > 0;
@@ -657,7 +670,7 @@ static void filter_row(void *arg, unsigned worker, size_t item)
         const pixel_info *pi = &ctx->info[pix];
         if (pi->material == UINT32_MAX || !pi->has_indirect)
             continue;
-        double sum[3] = {0, 0, 0};
+        double sum[3] = {0, 0, 0}, csum[QMC__GI_COARSE_LEVELS][3] = {{0}};
         int count = 0;
         for (int dy = lo; dy <= hi; dy++) {
             long yy = (long)row + dy;
@@ -672,12 +685,24 @@ static void filter_row(void *arg, unsigned worker, size_t item)
                 if (!same_surface(pi, q))
                     continue;
                 add_scaled(sum, q->indirect, 1.0);
+                for (int j = 0; ctx->probe && j < QMC__GI_COARSE_LEVELS; j++)
+                    add_scaled(csum[j], q->coarse[j], 1.0);
                 count++;
             }
         }
         const qmc__gi_material *m = &g->mat[pi->material];
         for (int c = 0; c < 3; c++)
             ctx->rgb[3 * pix + c] += (float)(m->rho_d[c] * sum[c] / count);
+        /* the change of the term from each level to the next coarser */
+        const double *below = sum;
+        for (int j = 0; ctx->probe && j < QMC__GI_COARSE_LEVELS; j++) {
+            double d[3];
+            for (int c = 0; c < 3; c++)
+                d[c] = m->rho_d[c] * (csum[j][c] - below[c]) / count;
+            below = csum[j];
+            g->bias_probe[(size_t)j * ctx->w * ctx->h + row * ctx->w + x] =
+                (float)(0.2126 * d[0] + 0.7152 * d[1] + 0.0722 * d[2]);
+        }
     }
 }
 
@@ -726,6 +751,8 @@ static qmc_status render_band(qmc_gi *g, const qmc_camera *cam,
         ctx.radius = 1e-3f;
     ctx.photon_scale = 1.0 / (double)g->paths;
     ctx.pass_mix = g->pass_key ? qmc__mix64(g->pass_key) : 0;
+    ctx.probe =
+        g->bias_probe && g->coarse[0].of && !(g->effects & QMC_GI_GATHER);
     ctx.gather_radius = g->opt.gather_radius > 0 ? (float)g->opt.gather_radius
                                                  : g->diag / 10.0f;
     if (!(ctx.gather_radius > 0))

@@ -196,6 +196,8 @@ class ImageReport(ctypes.Structure):
         ("seconds", c_double),
         ("paths", c_uint64),
         ("rays", c_uint64),
+        ("estimated_noise", c_double),
+        ("estimated_bias", c_double),
     ]
 
 

@@ -231,7 +231,9 @@ def render(scene_or_path, width, height, camera=None, progressive=False,
     progressive=False: one qmc_gi_render (qmcgi-render --single-pass);
     True: passes until target_error, time or passes stops them
     (qmc_gi_render_progressive, qmcgi-render's default), and the report
-    adds passes, stop, estimated_rmse, seconds and "error", the per-pixel
+    adds passes, stop, estimated_rmse (with its parts estimated_noise and
+    estimated_bias, NaN where not estimated), seconds and
+    "error", the per-pixel
     standard error as an array like the image.
     """
     width = _args.integer(width, "width", 1, 16384)
@@ -289,7 +291,10 @@ def render(scene_or_path, width, height, camera=None, progressive=False,
         out = _report(g, rep, rs)
         if progressive:
             out.update(passes=ir.passes, stop=_STOPS.get(ir.stop, "running"),
-                       estimated_rmse=ir.estimated_rmse, seconds=ir.seconds,
+                       estimated_rmse=ir.estimated_rmse,
+                       estimated_noise=ir.estimated_noise,
+                       estimated_bias=ir.estimated_bias,
+                       seconds=ir.seconds,
                        mean_luminance=ir.mean_luminance, error=err)
         return img, out
     finally:

@@ -131,6 +131,8 @@ int main(void)
     FIELD("ImageReport", qmc_gi_image_report, seconds);
     FIELD("ImageReport", qmc_gi_image_report, paths);
     FIELD("ImageReport", qmc_gi_image_report, rays);
+    FIELD("ImageReport", qmc_gi_image_report, estimated_noise);
+    FIELD("ImageReport", qmc_gi_image_report, estimated_bias);
 
     SIZE("GiReport", qmc_gi_report);
     FIELD("GiReport", qmc_gi_report, struct_size);

@@ -5,12 +5,14 @@
  *   bench_image_error SCENE.mgf REF.hdr [REF_ERROR] -x W -y H [view]
  *       [--method solver|path] [--elements EDGE] [--indirect photons]
  *       [--direct D] [--spp S] [--adaptive on|off] [--time S]
+ *       [--indirect-rays R] [--buffer N] [--passes P] [--lamps guided|power]
  *       [--target-error E] [--seed X] [--threads T] [--label NAME]
  *
  * Renders by passes (qmc_gi_render_progressive) and, after every pass,
  * reads the image so far (qmc_gi_image_current) and prints one CSV row:
- *   label,seed,pass,seconds,estimated,measured,corrected
- * estimated: the driver's own relative RMSE; measured: the relative RMSE
+ *   label,seed,pass,seconds,estimated,measured,corrected,noise,bias
+ * estimated: the driver's own relative RMSE (noise, bias: its two parts,
+ * qmc_gi_image_report; bias nan where not estimated); measured: the relative RMSE
  * of the luminance against the reference (over the reference's mean),
  * the image rounded to RGBE as the reference is (qmc_rgbe_encode): the
  * rounding of a bright constant, a lamp 100 times the mean, would
@@ -94,9 +96,10 @@ static int on_pass(void *user, int phase, uint64_t done, uint64_t total)
     as_rgbe(r->cur, r->n);
     double m = relative_rmse(r->cur, r->ref, r->n, r->ref_mean);
     double c2 = m * m - r->ref_error * r->ref_error;
-    printf("%s,%llu,%llu,%.4f,%.6g,%.6g,%.6g\n", r->label, r->seed,
-           (unsigned long long)done, rep.seconds - r->outside,
-           rep.estimated_rmse, m, c2 > 0 ? sqrt(c2) : 0.0);
+    printf("%s,%llu,%llu,%.4f,%.6g,%.6g,%.6g,%.6g,%.6g\n", r->label,
+           r->seed, (unsigned long long)done, rep.seconds - r->outside,
+           rep.estimated_rmse, m, c2 > 0 ? sqrt(c2) : 0.0,
+           rep.estimated_noise, rep.estimated_bias);
     fflush(stdout);
     r->outside += now() - t0;
     return 0;
@@ -161,6 +164,8 @@ static int usage(void)
             "  [-vp X Y Z] [-vd X Y Z] [-vu X Y Z] [-vh DEG]\n"
             "  [--method solver|path] [--elements EDGE] [--indirect photons]\n"
             "  [--direct D] [--spp S] [--adaptive on|off] [--time S]\n"
+            "  [--indirect-rays R] [--buffer N] [--passes P]\n"
+            "  [--lamps guided|power]\n"
             "  [--target-error E] [--seed X] [--threads T] [--label NAME]\n");
     return 2;
 }
@@ -216,6 +221,15 @@ int main(int argc, char **argv)
             o.samples_per_pixel = (unsigned)atoi(v);
         else if (!strcmp(a, "--adaptive"))
             o.adaptive_samples = strcmp(v, "off") != 0;
+        else if (!strcmp(a, "--indirect-rays"))
+            o.indirect_rays = (unsigned)atoi(v);
+        else if (!strcmp(a, "--lamps"))
+            o.lamps = !strcmp(v, "power") ? QMC_GI_LAMPS_BY_POWER
+                                          : QMC_GI_LAMPS_GUIDED;
+        else if (!strcmp(a, "--buffer"))
+            o.buffer_size = (unsigned)atoi(v);
+        else if (!strcmp(a, "--passes"))
+            o.max_passes = (unsigned)atoi(v);
         else if (!strcmp(a, "--time"))
             o.time_budget = atof(v);
         else if (!strcmp(a, "--target-error"))
