@@ -10,7 +10,7 @@
  *                [--threads T] [--report FILE.json] [--exposure X]
  *                [--elements EDGE | --element-count N]
  *                [--indirect elements|photons] [--gather K] [--direct D]
- *                [--indirect-rays N]
+ *                [--indirect-rays N] [--max-indirect-rays N]
  *
  * View options as in Radiance's rpict. Without -vp the camera stands
  * inside the scene's bounds near the wall behind it, looking along vd. The .hdr

@@ -32,7 +32,7 @@
 typedef struct render_args {
     const char *scene_path, *out, *report, *error_image;
     unsigned long long w, h, threads, paths, spp;
-    unsigned long long passes, indirect_rays, seed;
+    unsigned long long passes, indirect_rays, max_indirect_rays, seed;
     double target_error, time_budget;
     int single_pass; /* one qmc_gi_render, no passes (as the MPI driver) */
     int uniform;     /* --adaptive off                                    */
@@ -59,7 +59,8 @@ static void usage(FILE *f, const char *prog)
             "         [--photon-nearest K] [--lamps guided|power]\n"
             "         [--method solver|path] [--target-error E] [--time S]\n"
             "         [--passes N] [--single-pass] [--error-image FILE.hdr]\n"
-            "         [--indirect-rays N] [--seed X] [--adaptive on|off]\n",
+            "         [--indirect-rays N] [--max-indirect-rays N] [--seed X]\n"
+            "         [--adaptive on|off]\n",
             prog);
 }
 
@@ -252,6 +253,9 @@ static int parse_args(int argc, char **argv, const char *prog, render_args *a)
         else if (!strcmp(o, "--indirect-rays"))
             ok = parse_uint(v, &a->indirect_rays) && a->indirect_rays > 0 &&
                  a->indirect_rays <= 65536;
+        else if (!strcmp(o, "--max-indirect-rays"))
+            ok = parse_uint(v, &a->max_indirect_rays) &&
+                 a->max_indirect_rays > 0 && a->max_indirect_rays <= 1048576;
         else if (!strcmp(o, "--adaptive")) {
             ok = v && (!strcmp(v, "on") || !strcmp(v, "off"));
             a->uniform = ok && !strcmp(v, "off");
@@ -362,6 +366,8 @@ static qmc_gi *create_solver(const render_args *a, const qmc_scene *scene,
         o.max_passes = (unsigned)a->passes;
     if (a->indirect_rays)
         o.indirect_rays = (unsigned)a->indirect_rays;
+    if (a->max_indirect_rays)
+        o.max_indirect_rays = (unsigned)a->max_indirect_rays;
     qmc_scene_mesh_options mo;
     qmc_scene_mesh_options_default(&mo);
     mo.max_edge = a->edge > 0 ? a->edge : 0;

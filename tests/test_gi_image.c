@@ -414,6 +414,54 @@ static void progressive_is_deterministic(void **state)
     qmc_scene_destroy(s);
 }
 
+/* The SCR rays grow where the indirect term varies: with
+ * max_indirect_rays the last of 6 passes casts more of them than without
+ * (the same seed, pass for pass), at most max / indirect_rays times as
+ * many, and the image's mean stays where it was (both are unbiased). */
+static void scr_rays_grow(void **state)
+{
+    (void)state;
+    qmc_scene *s;
+    qmc_error_info err;
+    assert_int_equal(qmc_scene_load_mgf(&s, cbox_path, &err), QMC_OK);
+    qmc_camera cam = cbox_camera();
+    enum { W = 24, H = 24, N = W * H };
+    static float img[2][N * 3];
+    uint64_t rays[2];
+    for (int grow = 0; grow < 2; grow++) {
+        qmc_gi_options o;
+        qmc_gi_options_default(&o);
+        o.threads = 2;
+        o.max_paths = 20000;
+        o.eps = 0;
+        o.target_error = 0;
+        o.max_passes = 6;
+        o.max_indirect_rays = grow ? 16 * o.indirect_rays : o.indirect_rays;
+        qmc_gi *g;
+        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+        assert_int_equal(
+            qmc_gi_render_progressive(g, &cam, W, H, img[grow], NULL, NULL),
+            QMC_OK);
+        qmc_gi_render_stats rs;
+        memset(&rs, 0, sizeof rs);
+        rs.struct_size = sizeof rs;
+        assert_int_equal(qmc_gi_render_stats_get(g, &rs), QMC_OK);
+        rays[grow] = rs.indirect_rays;
+        qmc_gi_destroy(g);
+    }
+    double mean[2] = {0, 0};
+    for (int grow = 0; grow < 2; grow++)
+        for (int i = 0; i < N; i++)
+            mean[grow] += luminance(img[grow] + 3 * i) / N;
+    printf("SCR rays of the last pass: %llu without growth, %llu with; "
+           "mean %.4g and %.4g\n",
+           (unsigned long long)rays[0], (unsigned long long)rays[1], mean[0],
+           mean[1]);
+    assert_true(rays[1] > rays[0] && rays[1] <= 16 * rays[0]);
+    assert_true(fabs(mean[1] / mean[0] - 1) < 0.05);
+    qmc_scene_destroy(s);
+}
+
 /* A progressive solver render of the Cornell box at 32 x 32 with
  * elements of at most `edge` metres (0: the scene's own, one a face). */
 static void cbox_by_passes(const qmc_scene *s, double edge, unsigned passes,
@@ -535,6 +583,9 @@ static void progressive_errors(void **state)
     qmc_gi_options_default(&o);
     o.adaptive_samples = 2;
     assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
+    qmc_gi_options_default(&o);
+    o.max_indirect_rays = (1u << 20) + 1;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_ERR_INVALID_ARG);
     assert_null(g);
 
     unsigned calls[2] = {0, 0};
@@ -600,6 +651,7 @@ int main(void)
         cmocka_unit_test(progressive_stops),
         cmocka_unit_test(progressive_is_deterministic),
         cmocka_unit_test(element_bias_is_estimated),
+        cmocka_unit_test(scr_rays_grow),
         cmocka_unit_test(progressive_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

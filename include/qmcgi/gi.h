@@ -221,6 +221,13 @@ typedef struct qmc_gi_options {
      * at 128 x 128 a pass then casts 1.4 (solver) to 1.8 (path tracer)
      * times the rays of a plain one (docs/gi.md). 1 (default) on, 0 off. */
     int adaptive_samples;
+    /* With adaptive_samples, the solver's SCR rays likewise: from the
+     * third pass on, a pixel casts indirect_rays times 2^t (t = 0..8),
+     * about in proportion to how much its indirect term varied over the
+     * passes so far, and at most max_indirect_rays (default 1296, 16
+     * times the default indirect_rays; at most indirect_rays: no growth;
+     * at most 2^20). */
+    unsigned max_indirect_rays;
 } qmc_gi_options;
 
 /* Fill *opt with the defaults above. NULL is a no-op. Thread-safe. */

@@ -37,6 +37,7 @@ void qmc_gi_options_default(qmc_gi_options *opt)
     opt->max_passes = 256;
     opt->min_passes = 4;
     opt->adaptive_samples = 1;
+    opt->max_indirect_rays = 1296;
 }
 
 void qmc_camera_default(qmc_camera *c)
@@ -98,6 +99,8 @@ static int options_valid(const qmc_gi_options *o)
         o->min_passes > 65536)
         return 0;
     if (o->adaptive_samples != 0 && o->adaptive_samples != 1)
+        return 0;
+    if (o->max_indirect_rays > (1u << 20))
         return 0;
     return 1;
 }

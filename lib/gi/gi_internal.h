@@ -19,6 +19,7 @@
 #include "qmcgi/ward.h"
 
 #define QMC__GI_MAX_DEPTH 64u
+#define QMC__GI_SCR_SHIFT_MAX 8u
 #define QMC__GI_PI 3.14159265358979323846
 
 /* One side of one emitting triangle: an entry of the emission CDF. */
@@ -149,6 +150,12 @@ struct qmc_gi {
      * samples_per_pixel << spp_shift[pixel] (the progressive driver sends
      * more samples where the passes so far varied most). */
     const uint8_t *spp_shift;
+    /* NULL, or per pixel: its SCR rays are indirect_rays << scr_shift
+     * (at most QMC__GI_SCR_SHIFT_MAX); and NULL, or per pixel, where the
+     * render writes the luminance of the indirect term it added, for the
+     * progressive driver's allocation of them. */
+    const uint8_t *scr_shift;
+    float *indirect_out;
     qmc_seq *path_seq;         /* QMC_GI_METHOD_PATH's camera paths       */
     uint64_t path_seed;
     qmc_gi_image_report irep;  /* of qmc_gi_render_progressive            */

@@ -46,6 +46,13 @@ typedef struct accum {
      * (each pass counts once: the probe comes from the first sample). */
     float *probe;       /* n (a level), or NULL: no estimate              */
     double *dmean, *dm2;/* n                                              */
+    /* The SCR rays (max_indirect_rays): per pixel the pass's indirect
+     * term, its running mean and squared deviations, and the next pass's
+     * shift; NULL when they do not grow. */
+    float *ind;
+    double *imean, *im2;
+    uint8_t *scr;
+    unsigned scr_most;  /* the largest shift max_indirect_rays allows     */
 } accum;
 
 /* 2^p - 1 for the order p = 1 of the element error (bias.c). */
@@ -66,7 +73,23 @@ static qmc_status accum_init(qmc_gi *g, accum *a, uint32_t width, size_t n)
     if (!(a->w && a->mean && a->m2 && a->ymean && a->ym2 && a->shift &&
           a->own))
         return QMC_ERR_OUT_OF_MEMORY;
-    if (g->opt.method != QMC_GI_METHOD_SOLVER || (g->effects & QMC_GI_GATHER))
+    if (g->opt.method != QMC_GI_METHOD_SOLVER)
+        return QMC_OK;
+    if (g->opt.adaptive_samples && (g->effects & QMC_GI_INDIRECT)) {
+        while (a->scr_most < QMC__GI_SCR_SHIFT_MAX &&
+               ((uint64_t)g->opt.indirect_rays << (a->scr_most + 1)) <=
+                   g->opt.max_indirect_rays)
+            a->scr_most++;
+    }
+    if (a->scr_most) {
+        a->ind = qmc__calloc(&g->alloc, n, sizeof *a->ind);
+        a->imean = qmc__calloc(&g->alloc, n, sizeof *a->imean);
+        a->im2 = qmc__calloc(&g->alloc, n, sizeof *a->im2);
+        a->scr = qmc__calloc(&g->alloc, n, sizeof *a->scr);
+        if (!a->ind || !a->imean || !a->im2 || !a->scr)
+            return QMC_ERR_OUT_OF_MEMORY;
+    }
+    if (g->effects & QMC_GI_GATHER)
         return QMC_OK;
     qmc_status st = qmc__gi_coarse_build(g);
     if (st != QMC_OK || !g->coarse[0].of)
@@ -89,6 +112,10 @@ static void accum_free(qmc_gi *g, accum *a)
     qmc__free(&g->alloc, a->probe);
     qmc__free(&g->alloc, a->dmean);
     qmc__free(&g->alloc, a->dm2);
+    qmc__free(&g->alloc, a->ind);
+    qmc__free(&g->alloc, a->imean);
+    qmc__free(&g->alloc, a->im2);
+    qmc__free(&g->alloc, a->scr);
 }
 
 static void welford(double *mean, double *m2, double x, double w, double W)
@@ -207,6 +234,32 @@ static void accum_allocate(accum *a, unsigned passes, unsigned spp)
 /* The mean image, and per channel its standard error with the pixel's
  * bias (where estimated) added in quadrature, shared out over the
  * channels as the pixel's colour. */
+/* SCR rays where the indirect term varied most: a pixel whose term
+ * spread sigma over the passes gets about sigma / (mean sigma over the
+ * pixels) times the rays (a power of two, at most 2^scr_most), the same
+ * rule as the samples'. */
+static void accum_add_indirect(accum *a, unsigned passes)
+{
+    if (!a->ind)
+        return;
+    for (size_t i = 0; i < a->n; i++)
+        welford(&a->imean[i], &a->im2[i], a->ind[i], 1.0, (double)passes);
+    if (passes < 2)
+        return;
+    double typical = 0;
+    for (size_t i = 0; i < a->n; i++)
+        typical += sqrt(a->im2[i] / (passes - 1.0));
+    typical /= (double)a->n;
+    for (size_t i = 0; i < a->n; i++) {
+        double r = typical > 0 ? sqrt(a->im2[i] / (passes - 1.0)) / typical
+                               : 0;
+        unsigned t = 0;
+        while (t < a->scr_most && r >= 1.4142135623730951 * (double)(1u << t))
+            t++;
+        a->scr[i] = (uint8_t)t;
+    }
+}
+
 static void accum_write(const accum *a, unsigned passes, float *rgb,
                         float *error)
 {
@@ -254,9 +307,13 @@ static qmc_status run_pass(qmc_gi *g, const qmc_camera *cam,
         memset(g->acc->probe, 0, LEVELS * g->acc->n * sizeof *g->acc->probe);
         g->bias_probe = g->acc->probe;
     }
+    if (g->acc->ind)
+        memset(g->acc->ind, 0, g->acc->n * sizeof *g->acc->ind);
+    g->indirect_out = g->acc->ind;
     if (st == QMC_OK)
         st = qmc__gi_solver_render(g, cam, view->w, view->h, 0, view->h, img);
     g->bias_probe = NULL;
+    g->indirect_out = NULL;
     return st;
 }
 
@@ -321,6 +378,8 @@ qmc_status qmc_gi_render_progressive(qmc_gi *g, const qmc_camera *cam,
         if (g->opt.adaptive_samples) {
             accum_allocate(&a, r->passes, g->opt.samples_per_pixel);
             g->spp_shift = a.shift;
+            accum_add_indirect(&a, r->passes);
+            g->scr_shift = a.scr;
         }
         accum_estimate(&a, r->passes, g->opt.method == QMC_GI_METHOD_PATH, r);
         r->seconds = qmc__gi_now() - t0;
@@ -339,6 +398,7 @@ qmc_status qmc_gi_render_progressive(qmc_gi *g, const qmc_camera *cam,
     /* leave the solver as qmc_gi_render knows it */
     g->pass_key = 0;
     g->spp_shift = NULL;
+    g->scr_shift = NULL;
     g->acc = NULL;
     if (g->opt.method == QMC_GI_METHOD_SOLVER && r->passes) {
         qmc_status sr = qmc__gi_particle_seed(g, 0);

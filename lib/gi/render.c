@@ -628,7 +628,10 @@ static void render_row(void *arg, unsigned worker, size_t item)
                      * the whole shifted set */
                     uint64_t tile = ((uint64_t)(row / n) << 32) ^ (x / n) ^
                                     ctx->pass_mix;
-                    indirect_mean(ctx, &s, first, B, g->opt.indirect_rays,
+                    unsigned total = g->opt.indirect_rays;
+                    if (g->scr_shift)
+                        total <<= g->scr_shift[key];
+                    indirect_mean(ctx, &s, first, B, total,
                                   shift_of(tile * 2 + 1), shift_of(tile * 2),
                                   pi->indirect, ctx->probe ? pi->coarse : NULL,
                                   ws, &count);
@@ -691,8 +694,14 @@ static void filter_row(void *arg, unsigned worker, size_t item)
             }
         }
         const qmc__gi_material *m = &g->mat[pi->material];
-        for (int c = 0; c < 3; c++)
-            ctx->rgb[3 * pix + c] += (float)(m->rho_d[c] * sum[c] / count);
+        double ind[3];
+        for (int c = 0; c < 3; c++) {
+            ind[c] = m->rho_d[c] * sum[c] / count;
+            ctx->rgb[3 * pix + c] += (float)ind[c];
+        }
+        if (g->indirect_out)
+            g->indirect_out[row * ctx->w + x] =
+                (float)(0.2126 * ind[0] + 0.7152 * ind[1] + 0.0722 * ind[2]);
         /* the change of the term from each level to the next coarser */
         const double *below = sum;
         for (int j = 0; ctx->probe && j < QMC__GI_COARSE_LEVELS; j++) {
@@ -791,11 +800,14 @@ static qmc_status render_band(qmc_gi *g, const qmc_camera *cam,
         if (!ctx.ws[t].knn || !ctx.ws[t].knn_d2)
             st = QMC_ERR_OUT_OF_MEMORY;
     }
-    ctx.scr_v = qmc__calloc(&g->alloc, g->opt.indirect_rays + 1,
-                            sizeof *ctx.scr_v);
+    /* the most SCR rays a pixel casts (scr_shift) */
+    size_t scr_most = g->opt.indirect_rays;
+    if (g->scr_shift && g->opt.max_indirect_rays > scr_most)
+        scr_most = g->opt.max_indirect_rays;
+    ctx.scr_v = qmc__calloc(&g->alloc, scr_most + 1, sizeof *ctx.scr_v);
     if (!ctx.info || !ctx.u || !ctx.ws || !ctx.scr_v)
         st = QMC_ERR_OUT_OF_MEMORY;
-    for (unsigned j = 0; st == QMC_OK && j < g->opt.indirect_rays; j++)
+    for (size_t j = 0; st == QMC_OK && j < scr_most; j++)
         ctx.scr_v[j] = qmc_radical_inverse(2, j);
     double t0 = qmc__gi_now(), t1 = t0;
     if (st == QMC_OK) {

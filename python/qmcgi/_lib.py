@@ -183,6 +183,7 @@ class GiOptions(ctypes.Structure):
         ("max_passes", c_uint),
         ("min_passes", c_uint),
         ("adaptive_samples", c_int),
+        ("max_indirect_rays", c_uint),
     ]
 
 

@@ -53,6 +53,7 @@ GI_OPTIONS = {
     "spp": ("samples_per_pixel", _u32(1, 4096)),
     "direct": ("direct_samples", _u32(1, 1024)),
     "indirect_rays": ("indirect_rays", _u32(1)),
+    "max_indirect_rays": ("max_indirect_rays", _u32(1, 1 << 20)),
     "buffer_size": ("buffer_size", _u32(1)),
     "specular_depth": ("specular_depth", _u32(0)),
     "photon_radius": ("photon_radius", _real(0.0)),

@@ -121,6 +121,7 @@ int main(void)
     FIELD("GiOptions", qmc_gi_options, max_passes);
     FIELD("GiOptions", qmc_gi_options, min_passes);
     FIELD("GiOptions", qmc_gi_options, adaptive_samples);
+    FIELD("GiOptions", qmc_gi_options, max_indirect_rays);
 
     SIZE("ImageReport", qmc_gi_image_report);
     FIELD("ImageReport", qmc_gi_image_report, struct_size);

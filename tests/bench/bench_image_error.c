@@ -6,6 +6,7 @@
  *       [--method solver|path] [--elements EDGE] [--indirect photons]
  *       [--direct D] [--spp S] [--adaptive on|off] [--time S]
  *       [--indirect-rays R] [--buffer N] [--passes P] [--lamps guided|power]
+ *       [--max-indirect-rays R]
  *       [--target-error E] [--seed X] [--threads T] [--label NAME]
  *
  * Renders by passes (qmc_gi_render_progressive) and, after every pass,
@@ -165,7 +166,7 @@ static int usage(void)
             "  [--method solver|path] [--elements EDGE] [--indirect photons]\n"
             "  [--direct D] [--spp S] [--adaptive on|off] [--time S]\n"
             "  [--indirect-rays R] [--buffer N] [--passes P]\n"
-            "  [--lamps guided|power]\n"
+            "  [--lamps guided|power] [--max-indirect-rays R]\n"
             "  [--target-error E] [--seed X] [--threads T] [--label NAME]\n");
     return 2;
 }
@@ -226,6 +227,8 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--lamps"))
             o.lamps = !strcmp(v, "power") ? QMC_GI_LAMPS_BY_POWER
                                           : QMC_GI_LAMPS_GUIDED;
+        else if (!strcmp(a, "--max-indirect-rays"))
+            o.max_indirect_rays = (unsigned)atoi(v);
         else if (!strcmp(a, "--buffer"))
             o.buffer_size = (unsigned)atoi(v);
         else if (!strcmp(a, "--passes"))
