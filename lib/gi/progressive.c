@@ -200,25 +200,33 @@ static void accum_estimate(const accum *a, unsigned passes, int unbiased,
  * and its neighbours (3 x 3) as many: a pixel that a lamp's edge crosses
  * in a thin sliver can miss it in every pass so far and look certain,
  * while the pixel next to it has seen the edge. */
+/* out[i] = log2 of the factor for a pixel whose squared deviations over
+ * the passes sum to m2[i]: the power of two nearest to sigma_i / (mean
+ * sigma), at most 2^most. */
+static void shifts_by_spread(const double *m2, size_t n, unsigned passes,
+                             unsigned most, uint8_t *out)
+{
+    double typical = 0;
+    for (size_t i = 0; i < n; i++)
+        typical += sqrt(m2[i] / (passes - 1.0));
+    typical /= (double)n;
+    for (size_t i = 0; i < n; i++) {
+        double r = typical > 0 ? sqrt(m2[i] / (passes - 1.0)) / typical : 0;
+        unsigned s = 0;
+        while (s < most && r >= 1.4142135623730951 * (double)(1u << s))
+            s++;
+        out[i] = (uint8_t)s;
+    }
+}
+
 static void accum_allocate(accum *a, unsigned passes, unsigned spp)
 {
     if (passes < 2)
         return;
-    double typical = 0;
-    for (size_t i = 0; i < a->n; i++)
-        typical += sqrt(a->ym2[i] / (passes - 1.0));
-    typical /= (double)a->n;
     unsigned most = 8;
     while (most > 0 && ((size_t)spp << most) > 65536)
         most--;
-    for (size_t i = 0; i < a->n; i++) {
-        double r = typical > 0 ? sqrt(a->ym2[i] / (passes - 1.0)) / typical
-                               : 0;
-        unsigned s = 0;
-        while (s < most && r >= 1.4142135623730951 * (double)(1u << s))
-            s++;
-        a->own[i] = (uint8_t)s;
-    }
+    shifts_by_spread(a->ym2, a->n, passes, most, a->own);
     const size_t w = a->width, h = a->n / w;
     for (size_t y = 0; y < h; y++)
         for (size_t x = 0; x < w; x++) {
@@ -244,20 +252,8 @@ static void accum_add_indirect(accum *a, unsigned passes)
         return;
     for (size_t i = 0; i < a->n; i++)
         welford(&a->imean[i], &a->im2[i], a->ind[i], 1.0, (double)passes);
-    if (passes < 2)
-        return;
-    double typical = 0;
-    for (size_t i = 0; i < a->n; i++)
-        typical += sqrt(a->im2[i] / (passes - 1.0));
-    typical /= (double)a->n;
-    for (size_t i = 0; i < a->n; i++) {
-        double r = typical > 0 ? sqrt(a->im2[i] / (passes - 1.0)) / typical
-                               : 0;
-        unsigned t = 0;
-        while (t < a->scr_most && r >= 1.4142135623730951 * (double)(1u << t))
-            t++;
-        a->scr[i] = (uint8_t)t;
-    }
+    if (passes >= 2)
+        shifts_by_spread(a->im2, a->n, passes, a->scr_most, a->scr);
 }
 
 static void accum_write(const accum *a, unsigned passes, float *rgb,
