@@ -332,14 +332,16 @@ static void run_set(set_kind kind, size_t n, size_t nq)
             k = n + 5; /* k > count */
         if (k > kmax && kind == SET_IDENTICAL && q % 23 != 0)
             k = kmax;
-        float max_r = (q % 3 == 0) ? FLT_MAX : rad * 1.5f;
+        float max_r = q % 6 == 0   ? INFINITY
+                      : q % 6 == 3 ? FLT_MAX
+                                   : rad * 1.5f;
         size_t found = 0;
         if (k > n && kind == SET_IDENTICAL && !at_point)
             max_r = rad; /* bounded: keep the full scans rare */
         assert_int_equal(qmc_photonmap_knn(m, c, k, max_r, kout, kd2, &found),
                          QMC_OK);
         /* found = min(k, points within max_r) */
-        size_t within = max_r == FLT_MAX ? n : brute_range(&b, c, max_r,
+        size_t within = max_r >= FLT_MAX ? n : brute_range(&b, c, max_r,
                                                            NULL, NULL);
         assert_int_equal(found, within < k ? within : k);
         for (size_t j = 1; j < found; j++)
@@ -582,7 +584,7 @@ static void invalid_arguments(void **state)
                      QMC_ERR_INVALID_ARG);
     assert_int_equal(qmc_photonmap_range(m, ok, NAN, NULL, NULL, &cnt),
                      QMC_ERR_INVALID_ARG);
-    assert_int_equal(qmc_photonmap_range(m, ok, INFINITY, NULL, NULL, &cnt),
+    assert_int_equal(qmc_photonmap_range(m, ok, -INFINITY, NULL, NULL, &cnt),
                      QMC_ERR_INVALID_ARG);
     assert_int_equal(qmc_photonmap_range(m, ok, -1.0f, NULL, NULL, &cnt),
                      QMC_ERR_INVALID_ARG);
@@ -597,7 +599,9 @@ static void invalid_arguments(void **state)
     assert_int_equal(qmc_photonmap_knn(m, ok, 2, NAN, out, d2, &f),
                      QMC_ERR_INVALID_ARG);
     assert_int_equal(f, 0);
-    assert_int_equal(qmc_photonmap_knn(m, ok, 2, INFINITY, out, d2, &f),
+    assert_int_equal(qmc_photonmap_knn(m, ok, 2, -INFINITY, out, d2, &f),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_photonmap_knn_index(m, ok, 2, NAN, idx, d2, &f),
                      QMC_ERR_INVALID_ARG);
     assert_int_equal(qmc_photonmap_knn(m, bad, 2, 1.0f, out, d2, &f),
                      QMC_ERR_INVALID_ARG);
@@ -708,6 +712,9 @@ static void huge_coordinates(void **state)
     assert_int_equal(qmc_photonmap_range(m, o, FLT_MAX, NULL, NULL, &cnt),
                      QMC_OK);
     assert_int_equal(cnt, 3); /* r*r = Inf >= every dist2 */
+    assert_int_equal(qmc_photonmap_range(m, o, INFINITY, NULL, NULL, &cnt),
+                     QMC_OK);
+    assert_int_equal(cnt, 3);
     qmc_photon out[3];
     float d2[3];
     size_t found = 0;
@@ -715,7 +722,132 @@ static void huge_coordinates(void **state)
                      QMC_OK);
     assert_int_equal(found, 3);
     assert_true(out[0].pos[0] == 1e-30f);
+    assert_true(isinf(d2[1]) && isinf(d2[2]));
+    assert_int_equal(qmc_photonmap_knn(m, o, 3, INFINITY, out, d2, &found),
+                     QMC_OK);
+    assert_int_equal(found, 3);
+    assert_true(out[0].pos[0] == 1e-30f);
     qmc_photonmap_destroy(m);
+}
+
+/* INFINITY is "unbounded" for every query, as for qmc_ray.tfar; FLT_MAX
+ * (the old spelling) gives the same answers, bit for bit; NaN and
+ * negative radii stay errors. Queries inside and far outside the points,
+ * against a full sort. */
+static void unbounded_queries(void **state)
+{
+    (void)state;
+    enum { N = 3000, Q = 120 };
+    rng r = {4242};
+    float (*p)[3] = malloc(N * sizeof *p);
+    make_points(SET_CLUSTERED, N, p, &r);
+    float *all = malloc(N * sizeof *all);
+    qmc_photon *o1 = malloc((N + 3) * sizeof *o1),
+               *o2 = malloc((N + 3) * sizeof *o2);
+    float *d1 = malloc((N + 3) * sizeof *d1), *d2 = malloc((N + 3) * sizeof *d2);
+    uint32_t *i1 = malloc((N + 3) * sizeof *i1),
+             *i2 = malloc((N + 3) * sizeof *i2);
+    for (int md = 0; md < 2; md++) {
+        qmc_photonmap *m = new_map((qmc_photonmap_mode)md);
+        for (size_t i = 0; i < N; i++)
+            assert_int_equal(qmc_photonmap_store(m, p[i], UP, ONE), QMC_OK);
+        assert_int_equal(qmc_photonmap_balance(m), QMC_OK);
+        for (int q = 0; q < Q; q++) {
+            float c[3];
+            float far = q % 4 == 0 ? 1e6f : 1.0f; /* every cell far away */
+            for (int a = 0; a < 3; a++)
+                c[a] = (rng_f(&r) * 1.2f - 0.1f) * far;
+            size_t cnt = 0;
+            assert_int_equal(
+                qmc_photonmap_range(m, c, INFINITY, NULL, NULL, &cnt), QMC_OK);
+            assert_int_equal(cnt, N);
+            for (size_t i = 0; i < N; i++)
+                all[i] = ref_dist2(c, p[i]);
+            qsort(all, N, sizeof *all, cmp_f);
+            static const size_t ks[] = {1, 7, 50, N + 3};
+            size_t k = ks[q % 4], f1 = 0, f2 = 0;
+            assert_int_equal(qmc_photonmap_knn(m, c, k, INFINITY, o1, d1, &f1),
+                             QMC_OK);
+            assert_int_equal(qmc_photonmap_knn(m, c, k, FLT_MAX, o2, d2, &f2),
+                             QMC_OK);
+            assert_int_equal(f1, k < N ? k : N);
+            assert_int_equal(f2, f1);
+            for (size_t j = 0; j < f1; j++) {
+                assert_true(d1[j] == all[j]);
+                assert_true(d2[j] == d1[j]);
+                assert_memory_equal(o1[j].pos, o2[j].pos, sizeof o1[j].pos);
+            }
+            assert_int_equal(
+                qmc_photonmap_knn_index(m, c, k, INFINITY, i1, d1, &f1),
+                QMC_OK);
+            assert_int_equal(
+                qmc_photonmap_knn_index(m, c, k, FLT_MAX, i2, d2, &f2),
+                QMC_OK);
+            assert_int_equal(f1, f2);
+            assert_memory_equal(i1, i2, f1 * sizeof *i1);
+            for (size_t j = 0; j < f1; j++)
+                assert_true(d1[j] == all[j]);
+        }
+        /* still errors */
+        const float c[3] = {0.5f, 0.5f, 0.5f};
+        size_t f = 9;
+        assert_int_equal(qmc_photonmap_knn(m, c, 3, NAN, o1, d1, &f),
+                         QMC_ERR_INVALID_ARG);
+        assert_int_equal(qmc_photonmap_knn(m, c, 3, -INFINITY, o1, d1, &f),
+                         QMC_ERR_INVALID_ARG);
+        assert_int_equal(qmc_photonmap_knn_index(m, c, 3, -1e-30f, i1, d1, &f),
+                         QMC_ERR_INVALID_ARG);
+        assert_int_equal(f, 0);
+        assert_int_equal(qmc_photonmap_range(m, c, -INFINITY, NULL, NULL, &f),
+                         QMC_ERR_INVALID_ARG);
+        /* estimates: with k > 0 the radius may be unbounded, and gives the
+         * FLT_MAX answer; with k = 0 it is the ball and must be finite */
+        const float x[3] = {0.5f, 0.0f, 0.5f}, ny[3] = {0.0f, 0.0f, 1.0f};
+        qmc_photon_estimate_options eo;
+        qmc_photon_estimate_options_default(&eo);
+        eo.k = 40;
+        eo.scratch = o1;
+        eo.scratch_dist2 = d1;
+        double e1[3], e2[3];
+        size_t u1 = 0, u2 = 0;
+        eo.radius = INFINITY;
+        assert_int_equal(qmc_photonmap_irradiance(m, x, ny, &eo, e1, &u1),
+                         QMC_OK);
+        eo.radius = FLT_MAX;
+        assert_int_equal(qmc_photonmap_irradiance(m, x, ny, &eo, e2, &u2),
+                         QMC_OK);
+        assert_true(u1 == u2 && u1 > 0);
+        assert_true(e1[0] == e2[0] && e1[1] == e2[1] && e1[2] == e2[2]);
+        assert_true(e1[0] > 0.0);
+        /* fewer than k photons in an unbounded ball: their power spread
+         * over an infinite disc */
+        eo.k = N + 3;
+        eo.radius = INFINITY;
+        assert_int_equal(qmc_photonmap_irradiance(m, x, ny, &eo, e1, &u1),
+                         QMC_OK);
+        assert_int_equal(u1, N);
+        assert_true(e1[0] == 0.0 && e1[1] == 0.0 && e1[2] == 0.0);
+        eo.k = 40;
+        eo.radius = NAN;
+        assert_int_equal(qmc_photonmap_irradiance(m, x, ny, &eo, e1, NULL),
+                         QMC_ERR_INVALID_ARG);
+        eo.radius = -INFINITY;
+        assert_int_equal(qmc_photonmap_irradiance(m, x, ny, &eo, e1, NULL),
+                         QMC_ERR_INVALID_ARG);
+        eo.k = 0;
+        eo.radius = INFINITY;
+        assert_int_equal(qmc_photonmap_irradiance(m, x, ny, &eo, e1, NULL),
+                         QMC_ERR_INVALID_ARG);
+        qmc_photonmap_destroy(m);
+    }
+    free(p);
+    free(all);
+    free(o1);
+    free(o2);
+    free(d1);
+    free(d2);
+    free(i1);
+    free(i2);
 }
 
 /* ---- encodings ------------------------------------------------------- */
@@ -1736,6 +1868,7 @@ int main(void)
         cmocka_unit_test(every_small_size),
         cmocka_unit_test(store_after_balance_rebuilds),
         cmocka_unit_test(huge_coordinates),
+        cmocka_unit_test(unbounded_queries),
         cmocka_unit_test(compact_encoding_errors),
         cmocka_unit_test(octahedral_bound),
         cmocka_unit_test(full_mode_is_exact),

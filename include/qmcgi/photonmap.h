@@ -172,8 +172,9 @@ QMC_API qmc_status qmc_photonmap_get(const qmc_photonmap *m, size_t index,
  * float as dx*dx + dy*dy + dz*dz with dx = c[0] - pos[0] ...). The order of
  * the visits is unspecified. visit may be NULL: the photons are then only
  * counted (and not decoded). *count (may be NULL) receives the number of
- * photons found. r = 0 finds the photons exactly at c.
- * Errors: QMC_ERR_INVALID_ARG (m or c NULL, c or r NaN/Inf, r < 0),
+ * photons found. r = 0 finds the photons exactly at c; r = INFINITY (or
+ * FLT_MAX, or any r whose square overflows) finds every photon.
+ * Errors: QMC_ERR_INVALID_ARG (m or c NULL, c NaN/Inf, r NaN, r < 0),
  * QMC_ERR_STATE (map not balanced). An empty balanced map finds nothing.
  * Reentrant, thread-safe, no allocation. */
 QMC_API qmc_status qmc_photonmap_range(const qmc_photonmap *m,
@@ -185,10 +186,11 @@ QMC_API qmc_status qmc_photonmap_range(const qmc_photonmap *m,
  * out[0..found) and dist2[0..found) in increasing distance (ties in any
  * order); found = min(k, photons in the ball). out and dist2 must hold k
  * entries (both are used as the search's bounded max-heap: nothing else is
- * allocated). k = 0 finds nothing. There is no "infinite" max_r: pass
- * FLT_MAX for an unbounded search.
- * Errors: QMC_ERR_INVALID_ARG (NULL pointer with k > 0, c or max_r
- * NaN/Inf, max_r < 0), QMC_ERR_STATE (not balanced).
+ * allocated). k = 0 finds nothing. max_r = INFINITY is an unbounded
+ * search, as qmc_ray.tfar = INFINITY is an unbounded ray (FLT_MAX, whose
+ * square overflows to INFINITY, is one as well).
+ * Errors: QMC_ERR_INVALID_ARG (NULL pointer with k > 0, c NaN/Inf, max_r
+ * NaN, max_r < 0), QMC_ERR_STATE (not balanced).
  * Reentrant, thread-safe, no allocation. */
 QMC_API qmc_status qmc_photonmap_knn(const qmc_photonmap *m, const float c[3],
                                      size_t k, float max_r, qmc_photon *out,
@@ -228,11 +230,13 @@ typedef enum qmc_photon_kernel {
 typedef struct qmc_photon_estimate_options {
     size_t struct_size;       /* sizeof(qmc_photon_estimate_options)         */
     qmc_photon_kernel kernel; /* default QMC_KERNEL_BOX                      */
-    float radius;             /* ball radius r (> 0, finite); default 0.1f   */
+    float radius;             /* ball radius r (> 0); default 0.1f; finite
+                                 when k = 0, may be INFINITY when k > 0    */
     /* k = 0 (default): every photon in the ball of radius `radius`.
      * k > 0: the k nearest photons within `radius`; r becomes the distance
      * of the farthest of them when k were found (Jensen's adaptive
-     * radius), else stays `radius` (also when the k-th distance is 0).
+     * radius), else stays `radius` (also when the k-th distance is 0;
+     * with radius = INFINITY the estimate is then 0).
      * The k are chosen among all photons, then filtered as above (as
      * Jensen does). Needs the two scratch arrays of k entries each (the
      * caller's: the estimate allocates nothing). */
@@ -257,7 +261,8 @@ typedef void (*qmc_photon_brdf)(const float wi[3], const float wo[3],
 /* Irradiance estimate at x with unit normal n (it is normalised here; it
  * must be finite and not zero). E[3] receives the estimate, *used (may be
  * NULL) the number of photons that contributed. opt NULL = defaults.
- * Errors: QMC_ERR_INVALID_ARG (NULL, NaN/Inf, zero normal, radius <= 0,
+ * Errors: QMC_ERR_INVALID_ARG (NULL, NaN/Inf, zero normal, radius <= 0
+ * or NaN, radius INFINITY with k = 0,
  * k > 0 without scratch, cone_k < 1, plane_tol < 0 or NaN, unknown
  * kernel, bad struct_size), QMC_ERR_STATE (not balanced).
  * Reentrant, thread-safe (distinct scratch per thread), no allocation. */

@@ -150,7 +150,9 @@ static qmc_status estimate(const qmc_photonmap *m, const float x[3],
         o.kernel != QMC_KERNEL_EPANECHNIKOV &&
         o.kernel != QMC_KERNEL_GAUSSIAN)
         return QMC_ERR_INVALID_ARG;
-    if (!isfinite(o.radius) || !(o.radius > 0.0f))
+    /* With k > 0 the radius only bounds the search, and INFINITY leaves
+     * it unbounded as in the queries; with k = 0 it is the ball itself. */
+    if (!(o.radius > 0.0f) || (o.k == 0 && isinf(o.radius)))
         return QMC_ERR_INVALID_ARG;
     if (!(o.cone_k >= 1.0) || !isfinite(o.cone_k))
         return QMC_ERR_INVALID_ARG;
@@ -198,7 +200,9 @@ static qmc_status estimate(const qmc_photonmap *m, const float x[3],
         for (size_t j = 0; j < found; j++)
             gather_photon(&g, &o.scratch[j], o.scratch_dist2[j]);
     }
-    /* r >= the smallest float, so r^2 and norm stay finite in double */
+    /* r >= the smallest float, so r^2 stays finite in double; an
+     * unbounded search that found fewer than k photons (r = INFINITY)
+     * spreads their power over an infinite disc: norm = 0 */
     double norm = 1.0 / (kernel_mean(&o) * PM_PI * g.r2);
     for (int c = 0; c < 3; c++)
         out[c] = g.sum[c] * norm;

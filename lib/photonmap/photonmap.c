@@ -698,9 +698,12 @@ qmc_status qmc_photonmap_balance(qmc_photonmap *m)
 
 /* ---- queries --------------------------------------------------------- */
 
+/* A radius is a bound: INFINITY (as qmc_ray.tfar) or FLT_MAX means
+ * none. Its square overflows to INFINITY from about 1.8e19 on, which
+ * every finite squared distance, and an overflowed one, passes. */
 static int query_args_ok(const float c[3], float r)
 {
-    return qmc__pm_finite3(c) && isfinite(r) && r >= 0.0f;
+    return qmc__pm_finite3(c) && r >= 0.0f; /* NaN fails the comparison */
 }
 
 static inline float dist2_of(const float c[3], const float p[3])

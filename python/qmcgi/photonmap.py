@@ -61,7 +61,7 @@ def _queries(q, name="q"):
 def _radius(r, name):
     r = _args.real(r, name, lo=0.0, finite=False)
     if math.isinf(r):
-        return _FLT_MAX  # the C API's "unbounded" (photonmap.h)
+        return math.inf  # the C API's "unbounded" (photonmap.h)
     return min(r, _FLT_MAX)
 
 
@@ -212,11 +212,10 @@ class PhotonMap:
     def ball(self, q, r):
         """The photons with squared distance <= r*r of each query point (a
         closed ball): (indices, squared distances), lists of m arrays (or
-        two arrays for one point), each in increasing distance."""
+        two arrays for one point), each in increasing distance. r = inf
+        gives every photon."""
         qa, single = _queries(q)
         r = _radius(r, "r")
-        if r == _FLT_MAX:
-            raise ValueError("r must be finite")
         cnt = ctypes.c_size_t()
         found = ctypes.c_size_t()
         rng, knn, h = lib.qmc_photonmap_range, lib.qmc_photonmap_knn_index, self._h

@@ -172,8 +172,16 @@ def test_bad_arguments():
         pm.knn([np.nan, 0, 0], 1)
     with pytest.raises(ValueError):
         pm.ball([0, 0, 0], np.nan)
+    # unbounded, as in the C API: every photon, nearest first
+    bi, bd = pm.ball([0.5, 0.5, 0.5], np.inf)
+    pos_m = pm.positions
+    want = brute_dist2(pos_m, np.array([0.5, 0.5, 0.5], dtype=np.float32))
+    assert len(bi) == len(pm) and np.array_equal(bd, np.sort(want))
+    assert np.array_equal(bd, want[bi])
+    ki, kd = pm.knn([0.5, 0.5, 0.5], 7, max_r=np.inf)
+    assert np.array_equal(kd, bd[:7])
     with pytest.raises(ValueError):
-        pm.ball([0, 0, 0], np.inf)
+        pm.ball([0, 0, 0], -np.inf)
     with pytest.raises(ValueError):
         pm.irradiance_estimate([0, 0, 0], [0, 0, 1], radius=0)
     with pytest.raises(ValueError):
