@@ -50,10 +50,36 @@ static qmc_photonmap *new_map(qmc_photonmap_mode mode)
 /* ---- point sets ------------------------------------------------------ */
 
 typedef enum { SET_UNIFORM, SET_CLUSTERED, SET_PLANAR, SET_COLLINEAR,
-               SET_IDENTICAL, SET_COUNT } set_kind;
+               SET_IDENTICAL, SET_SURFACE, SET_COUNT } set_kind;
 
 static const char *set_name[SET_COUNT] = {"uniform", "clustered", "planar",
-                                          "collinear", "identical"};
+                                          "collinear", "identical",
+                                          "surface"};
+
+/* The surface set: a unit room and two blocks on its floor, as in
+ * tests/bench/bench_photonmap.cpp; photons lie on their faces. */
+static const float BLOCK_LO[2][3] = {{0.15f, 0.0f, 0.50f},
+                                     {0.55f, 0.0f, 0.15f}};
+static const float BLOCK_HI[2][3] = {{0.45f, 0.60f, 0.80f},
+                                     {0.85f, 0.30f, 0.45f}};
+
+/* A point on a face of the room (which = 0..5: axis which/2, at 0 or 1)
+ * or, for which = 6..15, on one of the five visible faces of a block. */
+static void surface_point(int which, float p[3], rng *r)
+{
+    if (which < 6) {
+        int a = which / 2;
+        p[a] = (float)(which % 2);
+        p[(a + 1) % 3] = rng_f(r);
+        p[(a + 2) % 3] = rng_f(r);
+        return;
+    }
+    int b = (which - 6) / 5, f = (which - 6) % 5; /* f = 4: the top */
+    int a = f == 4 ? 1 : f / 2 * 2; /* x or z sides, or the top (y) */
+    for (int t = 0; t < 3; t++)
+        p[t] = BLOCK_LO[b][t] + rng_f(r) * (BLOCK_HI[b][t] - BLOCK_LO[b][t]);
+    p[a] = f == 4 || f % 2 ? BLOCK_HI[b][a] : BLOCK_LO[b][a];
+}
 
 static void make_points(set_kind kind, size_t n, float (*p)[3], rng *r)
 {
@@ -86,6 +112,20 @@ static void make_points(set_kind kind, size_t n, float (*p)[3], rng *r)
             p[i][1] = rng_f(r);
             p[i][2] = 0.25f;
             break;
+        case SET_SURFACE: {
+            /* a renderer's photons: on surfaces only, denser on the floor
+             * under the light and on the blocks' tops */
+            float u = rng_f(r);
+            if (u < 0.3f) {
+                double rad = 0.3 * sqrt(rng_d(r)), ph = 6.2831853 * rng_d(r);
+                p[i][0] = (float)(0.5 + rad * cos(ph));
+                p[i][1] = 0.0f;
+                p[i][2] = (float)(0.5 + rad * sin(ph));
+            } else {
+                surface_point((int)(rng_u64(r) % 16), p[i], r);
+            }
+            break;
+        }
         case SET_COLLINEAR: {
             float t = rng_f(r);
             p[i][0] = p[i][1] = p[i][2] = t;
@@ -270,7 +310,8 @@ static void run_set(set_kind kind, size_t n, size_t nq)
     float rbase = kind == SET_UNIFORM ? 0.05f
                   : kind == SET_PLANAR ? 0.015f
                   : kind == SET_COLLINEAR ? 0.0005f
-                  : kind == SET_CLUSTERED ? 0.01f : 0.01f;
+                  : kind == SET_CLUSTERED ? 0.01f
+                  : kind == SET_SURFACE   ? 0.03f : 0.01f;
     size_t cap = n + 16;
     uint32_t *ids = malloc(cap * sizeof *ids);
     float *d2s = malloc(cap * sizeof *d2s);
@@ -292,6 +333,8 @@ static void run_set(set_kind kind, size_t n, size_t nq)
             if (rng_f(&r) < 0.5f)
                 for (int a = 0; a < 3; a++)
                     c[a] += (rng_f(&r) - 0.5f) * rbase * 0.2f;
+        } else if (kind == SET_SURFACE) {
+            surface_point((int)(rng_u64(&r) % 6), c, &r); /* on a wall */
         } else {
             for (int a = 0; a < 3; a++)
                 c[a] = rng_f(&r) * 1.2f - 0.1f;
@@ -326,8 +369,8 @@ static void run_set(set_kind kind, size_t n, size_t nq)
             zero_hits++;
 
         /* k nearest within max_r */
-        static const size_t ks[] = {1, 2, 7, 50, 200};
-        size_t k = ks[q % 5];
+        static const size_t ks[] = {1, 2, 7, 50, 200, 256, 257, 3};
+        size_t k = ks[q % 8];
         if (q % 23 == 0)
             k = n + 5; /* k > count */
         if (k > kmax && kind == SET_IDENTICAL && q % 23 != 0)
@@ -415,6 +458,12 @@ static void range_knn_collinear(void **state)
 {
     (void)state;
     run_set(SET_COLLINEAR, 100000, 10000);
+}
+
+static void range_knn_surface(void **state)
+{
+    (void)state;
+    run_set(SET_SURFACE, 100000, 10000);
 }
 
 static void range_knn_identical(void **state)
@@ -848,6 +897,99 @@ static void unbounded_queries(void **state)
     free(d2);
     free(i1);
     free(i2);
+}
+
+/* The queries decode their photons in batches (four at a time with SSE2);
+ * qmc_photonmap_get decodes one by one. Both must give the same bits, for
+ * directions all over the sphere (the axes and the faces' centres
+ * included) and powers from 0 over the subnormal scales up to 1e30. */
+typedef struct decoded_set {
+    qmc_photon *ref; /* by position x = stored index */
+    size_t n, seen, bad;
+} decoded_set;
+
+static void check_decoded(const qmc_photon *p, float dist2, void *user)
+{
+    (void)dist2;
+    decoded_set *d = user;
+    size_t i = (size_t)p->pos[0];
+    d->seen++;
+    d->bad += i >= d->n || memcmp(p, &d->ref[i], sizeof *p) != 0;
+}
+
+static void batch_decode_is_exact(void **state)
+{
+    (void)state;
+    enum { N = 4099 };
+    rng r = {99};
+    qmc_photonmap *m = new_map(QMC_PHOTONMAP_COMPACT);
+    for (size_t i = 0; i < N; i++) {
+        qmc_photon ph;
+        ph.pos[0] = (float)i;
+        ph.pos[1] = rng_f(&r);
+        ph.pos[2] = 0.0f;
+        if (i < 14) {
+            /* the six axes and eight face centres */
+            memset(ph.dir, 0, sizeof ph.dir);
+            if (i < 6)
+                ph.dir[i / 2] = i % 2 ? -1.0f : 1.0f;
+            else
+                for (int a = 0; a < 3; a++)
+                    ph.dir[a] = (i - 6) >> a & 1 ? -1.0f : 1.0f;
+        } else {
+            do {
+                for (int a = 0; a < 3; a++)
+                    ph.dir[a] = rng_f(&r) * 2.0f - 1.0f;
+            } while (ph.dir[0] == 0.0f && ph.dir[1] == 0.0f &&
+                     ph.dir[2] == 0.0f);
+        }
+        /* decades from 1e-44 to 1e30, some zero; runs of tiny ones so
+         * that whole groups of four meet the one-by-one path */
+        double e = i % 97 < 8 ? -44.0 + rng_d(&r) * 8.0
+                              : -40.0 + rng_d(&r) * 70.0;
+        for (int c = 0; c < 3; c++)
+            ph.power[c] = i % 31 == 0 ? 0.0f
+                                      : (float)(pow(10.0, e) * rng_d(&r));
+        ph.flags = (uint32_t)(i & 0xff);
+        assert_int_equal(qmc_photonmap_store_photon(m, &ph), QMC_OK);
+    }
+    assert_int_equal(qmc_photonmap_balance(m), QMC_OK);
+    decoded_set d = {calloc(N, sizeof(qmc_photon)), N, 0, 0};
+    size_t subnormal_scale = 0;
+    for (size_t j = 0; j < N; j++) {
+        qmc_photon g;
+        assert_int_equal(qmc_photonmap_get(m, j, &g), QMC_OK);
+        d.ref[(size_t)g.pos[0]] = g;
+        uint32_t E = m->rgbe[j] >> 24;
+        subnormal_scale += E > 0 && E < 10;
+    }
+    assert_true(subnormal_scale > 100); /* the one-by-one path was taken */
+    size_t cnt = 0;
+    const float c[3] = {2000.0f, 0.5f, 0.0f};
+    assert_int_equal(
+        qmc_photonmap_range(m, c, INFINITY, check_decoded, &d, &cnt), QMC_OK);
+    assert_int_equal(d.seen, N);
+    assert_int_equal(d.bad, 0);
+    /* and the k-nearest search's decode, for k = N and a k not a multiple
+     * of four */
+    qmc_photon *out = malloc(N * sizeof *out);
+    float *d2 = malloc(N * sizeof *d2);
+    static const size_t ks[] = {N, 203, 3};
+    for (int t = 0; t < 3; t++) {
+        size_t found = 0;
+        assert_int_equal(
+            qmc_photonmap_knn(m, c, ks[t], INFINITY, out, d2, &found),
+            QMC_OK);
+        assert_int_equal(found, ks[t]);
+        d.seen = d.bad = 0;
+        for (size_t j = 0; j < found; j++)
+            check_decoded(&out[j], d2[j], &d);
+        assert_int_equal(d.bad, 0);
+    }
+    free(out);
+    free(d2);
+    free(d.ref);
+    qmc_photonmap_destroy(m);
 }
 
 /* ---- encodings ------------------------------------------------------- */
@@ -1869,6 +2011,7 @@ int main(void)
         cmocka_unit_test(store_after_balance_rebuilds),
         cmocka_unit_test(huge_coordinates),
         cmocka_unit_test(unbounded_queries),
+        cmocka_unit_test(batch_decode_is_exact),
         cmocka_unit_test(compact_encoding_errors),
         cmocka_unit_test(octahedral_bound),
         cmocka_unit_test(full_mode_is_exact),
@@ -1884,6 +2027,7 @@ int main(void)
         cmocka_unit_test(range_knn_planar),
         cmocka_unit_test(range_knn_collinear),
         cmocka_unit_test(range_knn_identical),
+        cmocka_unit_test(range_knn_surface),
         cmocka_unit_test(million_at_one_point),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -6,6 +6,10 @@
  */
 #include "photonmap/pm_internal.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #define PM_MAX_COUNT ((size_t)UINT32_MAX)
 
 /* Deepest tree: 2^32 - 1 photons give 32 levels; the traversal stacks hold
@@ -767,6 +771,105 @@ static inline void far_cell(pm_pending *e, size_t far, const float off[3],
 #endif
 #define PM_SWEEP_WIDTH ((size_t)1 << (PM_SWEEP_LEVELS - 1))
 
+/* Decode the photons idx[0..n) into ph[0..n). With SSE2 (every x86-64),
+ * compact photons go four at a time through the same operations as
+ * qmc__oct_decode and qmc__rgbe_decode, in the same order and without
+ * fused multiply-adds, so they give the same bits (the test
+ * batch_decode_is_exact checks it); the rare group of four with a power
+ * whose scale 2^(E - 136) is not a normal float (channels below 2^-118)
+ * is decoded one by one.
+ * Measured: the decode took most of a ball query's time once the photons
+ * were found. */
+static void pm_decode_batch(const qmc_photonmap *m, const uint32_t *idx,
+                            size_t n, qmc_photon *ph)
+{
+    size_t t = 0;
+#if defined(__SSE2__)
+    if (m->rgbe) {
+        const __m128 step = _mm_set1_ps(1.0f / 1023.0f);
+        const __m128 one = _mm_set1_ps(1.0f), sign = _mm_set1_ps(-0.0f);
+        const __m128i c1023 = _mm_set1_epi32(1023);
+        const __m128i m11 = _mm_set1_epi32(0x7ff), m8 = _mm_set1_epi32(0xff);
+        const __m128i c9 = _mm_set1_epi32(9), c10 = _mm_set1_epi32(10);
+        for (; t + 4 <= n; t += 4) {
+            const qmc__pm_node *nd[4];
+            uint32_t meta[4], rg[4];
+            for (int l = 0; l < 4; l++) {
+                nd[l] = &m->nodes[idx[t + (size_t)l]];
+                meta[l] = nd[l]->meta;
+                rg[l] = m->rgbe[idx[t + (size_t)l]];
+            }
+            __m128i code = _mm_srli_epi32(
+                _mm_loadu_si128((const __m128i *)(const void *)meta),
+                QMC__PM_DIR_SHIFT);
+            __m128 x = _mm_mul_ps(
+                _mm_cvtepi32_ps(_mm_sub_epi32(_mm_and_si128(code, m11), c1023)),
+                step);
+            __m128 y = _mm_mul_ps(
+                _mm_cvtepi32_ps(_mm_sub_epi32(
+                    _mm_and_si128(_mm_srli_epi32(code, 11), m11), c1023)),
+                step);
+            __m128 ax = _mm_andnot_ps(sign, x), ay = _mm_andnot_ps(sign, y);
+            __m128 z = _mm_sub_ps(_mm_sub_ps(one, ax), ay);
+            __m128 fx = _mm_or_ps(_mm_sub_ps(one, ay), _mm_and_ps(sign, x));
+            __m128 fy = _mm_or_ps(_mm_sub_ps(one, ax), _mm_and_ps(sign, y));
+            __m128 low = _mm_cmplt_ps(z, _mm_setzero_ps());
+            x = _mm_or_ps(_mm_and_ps(low, fx), _mm_andnot_ps(low, x));
+            y = _mm_or_ps(_mm_and_ps(low, fy), _mm_andnot_ps(low, y));
+            __m128 len2 = _mm_add_ps(
+                _mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)),
+                _mm_mul_ps(z, z));
+            __m128 inv = _mm_div_ps(one, _mm_sqrt_ps(len2));
+            float dx[4], dy[4], dz[4], pr[4], pg[4], pb[4];
+            _mm_storeu_ps(dx, _mm_mul_ps(x, inv));
+            _mm_storeu_ps(dy, _mm_mul_ps(y, inv));
+            _mm_storeu_ps(dz, _mm_mul_ps(z, inv));
+            __m128i rgbe = _mm_loadu_si128((const __m128i *)(const void *)rg);
+            __m128i e = _mm_srli_epi32(rgbe, 24);
+            __m128i zero = _mm_cmpeq_epi32(e, _mm_setzero_si128());
+            /* 0 < E < 10: a scale below the normal floats */
+            __m128i tiny = _mm_andnot_si128(zero, _mm_cmplt_epi32(e, c10));
+            if (_mm_movemask_epi8(tiny)) {
+                for (int l = 0; l < 4; l++) {
+                    float rgb[3];
+                    qmc__rgbe_decode(rg[l], rgb);
+                    pr[l] = rgb[0];
+                    pg[l] = rgb[1];
+                    pb[l] = rgb[2];
+                }
+            } else {
+                /* 2^(E - 136) from its bits; E = 0 gives 0 */
+                __m128 f = _mm_andnot_ps(
+                    _mm_castsi128_ps(zero),
+                    _mm_castsi128_ps(_mm_slli_epi32(_mm_sub_epi32(e, c9), 23)));
+                _mm_storeu_ps(pr, _mm_mul_ps(
+                    _mm_cvtepi32_ps(_mm_and_si128(rgbe, m8)), f));
+                _mm_storeu_ps(pg, _mm_mul_ps(
+                    _mm_cvtepi32_ps(_mm_and_si128(_mm_srli_epi32(rgbe, 8), m8)),
+                    f));
+                _mm_storeu_ps(pb, _mm_mul_ps(
+                    _mm_cvtepi32_ps(_mm_and_si128(_mm_srli_epi32(rgbe, 16), m8)),
+                    f));
+            }
+            for (int l = 0; l < 4; l++) {
+                qmc_photon *p = &ph[t + (size_t)l];
+                memcpy(p->pos, nd[l]->pos, sizeof p->pos);
+                p->dir[0] = dx[l];
+                p->dir[1] = dy[l];
+                p->dir[2] = dz[l];
+                p->power[0] = pr[l];
+                p->power[1] = pg[l];
+                p->power[2] = pb[l];
+                p->flags = meta[l] >> QMC__PM_FLAGS_SHIFT &
+                           QMC_PHOTON_COMPACT_FLAGS;
+            }
+        }
+    }
+#endif
+    for (; t < n; t++)
+        qmc__pm_decode(m, idx[t], &ph[t]);
+}
+
 /* Photons found are collected in a batch, decoded together and handed to
  * the visitor when it fills up. */
 #define PM_BATCH 64
@@ -791,8 +894,13 @@ static void pm_flush(pm_found *f)
     if (!f->visit)
         return;
     qmc_photon ph[PM_BATCH_ROOM];
-    for (size_t t = 0; t < n; t++)
-        qmc__pm_decode(f->m, f->idx[t], &ph[t]);
+    for (size_t t = 0; t < n; t++) {
+        if (f->m->rgbe)
+            PM_PREFETCH(&f->m->rgbe[f->idx[t]]);
+        else
+            PM_PREFETCH(&f->m->full[f->idx[t]]);
+    }
+    pm_decode_batch(f->m, f->idx, n, ph);
     for (size_t t = 0; t < n; t++)
         f->visit(&ph[t], f->d2[t], f->user);
 }
@@ -851,7 +959,7 @@ static void pm_prefetch_subtree(const qmc__pm_node *nd, size_t n, size_t s,
 /* Every node of the subtree at s (at most PM_SWEEP_LEVELS deep). */
 static void pm_sweep(pm_found *f, const qmc__pm_node *nd, size_t n, size_t s)
 {
-    pm_prefetch_subtree(nd, n, s, f);
+    pm_prefetch_subtree(nd, n, s, NULL);
     size_t first, w;
     for (first = s, w = 1; first < n; first = 2 * first + 1, w *= 2) {
         size_t last = first + w < n ? first + w : n;
@@ -1017,7 +1125,7 @@ static inline int pm_heap_wants(const pm_heap *h, float cd)
  * heap (measured: a quarter faster than traversing them, for k = 50 and
  * 200 alike). */
 
-static size_t knn_core(const qmc_photonmap *m, const float c[3], size_t k,
+static size_t knn_heap(const qmc_photonmap *m, const float c[3], size_t k,
                        float max_r, float *hd, char *idx, size_t stride)
 {
     size_t n = m->count;
@@ -1084,6 +1192,225 @@ done:;
     return cnt;
 }
 
+/* ---- k nearest: a buffer of candidates ------------------------------
+
+   For k up to PM_KBUF_MAXK the search keeps no heap. It appends every
+   photon closer than its bound to a buffer of PM_KBUF candidates on the
+   stack, without a branch, and only now and then (when the buffer fills,
+   or first as soon as k are in) selects the k nearest of them, whose
+   farthest becomes the new bound. A heap pays a sift of log k steps with
+   unpredictable branches for every photon that beats its top, and in the
+   heap order of a sweep (depth by depth, not by distance) many do.
+
+   A candidate is one 64-bit word: the bits of its squared distance (a
+   float >= 0, so its bits order as the float does) above the photon's
+   index; so words are distinct, compare as (distance, index) and move as
+   one. The bound is kept as the bits of a squared distance too, and is
+   strict: a photon (or a cell) must be closer. Before k candidates are
+   in, it is one more than the bits of max_r^2 (max_r^2 itself passes;
+   INFINITY's bits plus one exceed every finite distance's and its own). */
+#define PM_KBUF 640
+#define PM_KBUF_MAXK 256
+/* The candidates a sweep or a node may add at most. */
+#define PM_SWEEP_NODES ((size_t)2 * PM_SWEEP_WIDTH - 1)
+
+static inline uint32_t pm_fbits(float f)
+{
+    uint32_t u;
+    memcpy(&u, &f, sizeof u);
+    return u;
+}
+
+static inline void pm_word_swap(uint64_t *a, uint64_t *b)
+{
+    uint64_t t = *a;
+    *a = *b;
+    *b = t;
+}
+
+/* Partition the distinct a[lo, hi) (hi - lo >= 3) around the median of
+ * its first, middle and last words: returns s with a[s] that median,
+ * smaller words before it and greater after. Lomuto's scheme with the
+ * swap done whatever the comparison (no branch). */
+static size_t pm_partition_words(uint64_t *a, size_t lo, size_t hi)
+{
+    size_t mid = lo + (hi - lo) / 2, last = hi - 1;
+    if (a[mid] < a[lo])
+        pm_word_swap(&a[mid], &a[lo]);
+    if (a[last] < a[mid])
+        pm_word_swap(&a[last], &a[mid]);
+    if (a[mid] < a[lo])
+        pm_word_swap(&a[mid], &a[lo]);
+    pm_word_swap(&a[mid], &a[last]); /* the median waits at the end */
+    uint64_t piv = a[last];
+    size_t sp = lo;
+    for (size_t i = lo; i < last; i++) {
+        uint64_t v = a[i];
+        size_t lt = v < piv;
+        a[i] = a[sp];
+        a[sp] = v;
+        sp += lt;
+    }
+    a[last] = a[sp];
+    a[sp] = piv;
+    return sp;
+}
+
+static void pm_insertion_words(uint64_t *a, size_t lo, size_t hi)
+{
+    for (size_t i = lo + 1; i < hi; i++) {
+        uint64_t x = a[i];
+        size_t j = i;
+        while (j > lo && a[j - 1] > x) {
+            a[j] = a[j - 1];
+            j--;
+        }
+        a[j] = x;
+    }
+}
+
+/* Rearrange the distinct a[0..n) (t < n) so that a[t] is the word of rank
+ * t, the smaller before it, the greater after: quickselect, in place. */
+static void pm_nth_words(uint64_t *a, size_t n, size_t t)
+{
+    size_t lo = 0, hi = n;
+    while (hi - lo > 12) {
+        size_t sp = pm_partition_words(a, lo, hi);
+        if (t == sp)
+            return;
+        if (t < sp)
+            hi = sp;
+        else
+            lo = sp + 1;
+    }
+    pm_insertion_words(a, lo, hi);
+}
+
+/* Sort the distinct a[lo, hi): quicksort, the smaller side first, so the
+ * recursion is at most log2(n) deep. */
+static void pm_sort_words(uint64_t *a, size_t lo, size_t hi)
+{
+    while (hi - lo > 12) {
+        size_t sp = pm_partition_words(a, lo, hi);
+        if (sp - lo < hi - sp) {
+            pm_sort_words(a, lo, sp);
+            lo = sp + 1;
+        } else {
+            pm_sort_words(a, sp + 1, hi);
+            hi = sp;
+        }
+    }
+    pm_insertion_words(a, lo, hi);
+}
+
+static inline void pm_cand(uint64_t *buf, size_t *cnt, uint32_t lim,
+                           const float q[3], const qmc__pm_node *nd, size_t j)
+{
+    uint32_t u = pm_fbits(dist2_of(q, nd[j].pos));
+    buf[*cnt] = (uint64_t)u << 32 | (uint32_t)j;
+    *cnt += u < lim;
+}
+
+/* Keep the k nearest of the cnt >= k candidates; returns the new bound. */
+static inline uint32_t pm_keep_k(uint64_t *buf, size_t *cnt, size_t k)
+{
+    pm_nth_words(buf, *cnt, k - 1); /* also for cnt = k: the farthest */
+    *cnt = k;
+    /* buf[k - 1] is the farthest of the k: only closer ones can replace
+     * one of them */
+    return (uint32_t)(buf[k - 1] >> 32);
+}
+
+static size_t knn_buffered(const qmc_photonmap *m, const float c[3],
+                           size_t k, float max_r, float *dist2, char *idx,
+                           size_t stride)
+{
+    size_t n = m->count;
+    const qmc__pm_node *nd = m->nodes;
+    const float q[3] = {c[0], c[1], c[2]};
+    uint64_t buf[PM_KBUF];
+    size_t cnt = 0;
+    int full = 0; /* k candidates were in: lim is the k-th distance */
+    uint32_t lim = pm_fbits(max_r * max_r) + 1u;
+    const size_t sweep_from = pm_sweep_from(n);
+    pm_pending stack[PM_STACK];
+    int sp = 0;
+    size_t i = 0;
+    float off[3] = {0.0f, 0.0f, 0.0f}; /* offsets of the current cell */
+    for (;;) {
+        /* room for what this step may add (PM_KBUF - PM_SWEEP_NODES >= k) */
+        if (cnt > PM_KBUF - PM_SWEEP_NODES) {
+            lim = pm_keep_k(buf, &cnt, k);
+            full = 1;
+        }
+        if (i >= sweep_from) {
+            pm_prefetch_subtree(nd, n, i, NULL);
+            size_t first, w;
+            for (first = i, w = 1; first < n; first = 2 * first + 1, w *= 2) {
+                size_t last = first + w < n ? first + w : n;
+                for (size_t j = first; j < last; j++)
+                    pm_cand(buf, &cnt, lim, q, nd, j);
+                if (first > (SIZE_MAX - 1) / 2)
+                    break;
+            }
+        } else {
+            /* above the swept subtrees every node has two children */
+            const qmc__pm_node *p = &nd[i];
+            PM_PREFETCH_GRANDCHILDREN(nd, i, n);
+            pm_cand(buf, &cnt, lim, q, nd, i);
+            size_t l = 2 * i + 1;
+            int a = (int)(p->meta & QMC__PM_AXIS_MASK);
+            float d = q[a] - p->pos[a];
+            size_t near = d < 0.0f ? l : l + 1, far = d < 0.0f ? l + 1 : l;
+            far_cell(&stack[sp], far, off, a, d);
+            sp += pm_fbits(stack[sp].dist2) < lim;
+            i = near; /* the near cell keeps the offsets */
+            continue;
+        }
+        /* a subtree swept: a bound as soon as k are in, and a tighter one
+         * once the candidates have doubled */
+        if (cnt >= k && (!full || cnt >= 2 * k)) {
+            lim = pm_keep_k(buf, &cnt, k);
+            full = 1;
+        }
+        /* pop the next subtree whose cell is still close enough (the bound
+         * may have shrunk since it was pushed) */
+        for (;;) {
+            if (sp == 0)
+                goto done;
+            sp--;
+            if (pm_fbits(stack[sp].dist2) < lim) {
+                i = stack[sp].node;
+                off[0] = stack[sp].off[0];
+                off[1] = stack[sp].off[1];
+                off[2] = stack[sp].off[2];
+                break;
+            }
+        }
+    }
+done:
+    if (cnt > k)
+        pm_nth_words(buf, cnt, k - 1);
+    cnt = cnt < k ? cnt : k;
+    pm_sort_words(buf, 0, cnt);
+    for (size_t j = 0; j < cnt; j++) {
+        uint32_t u = (uint32_t)(buf[j] >> 32);
+        memcpy(&dist2[j], &u, sizeof u);
+        HIDX(j) = (uint32_t)buf[j];
+    }
+    return cnt;
+}
+
+static size_t knn_core(const qmc_photonmap *m, const float c[3], size_t k,
+                       float max_r, float *dist2, char *idx, size_t stride)
+{
+    if (m->count == 0 || k == 0)
+        return 0;
+    if (k <= PM_KBUF_MAXK)
+        return knn_buffered(m, c, k, max_r, dist2, idx, stride);
+    return knn_heap(m, c, k, max_r, dist2, idx, stride);
+}
+
 static qmc_status knn_check(const qmc_photonmap *m, const float c[3],
                             size_t k, float max_r, const void *a,
                             const void *b)
@@ -1126,10 +1453,22 @@ qmc_status qmc_photonmap_knn(const qmc_photonmap *m, const float c[3],
     if (k > 0)
         cnt = knn_core(m, c, k, max_r, dist2, (char *)&out[0].flags,
                        sizeof *out);
-    /* decode in place: entry j's index sits in out[j].flags until then */
+    /* decode in place: entry j's index sits in out[j].flags until then.
+     * The payloads lie apart from the nodes the search read: their lines
+     * are all asked for first, so that their misses overlap. */
     for (size_t j = 0; j < cnt; j++) {
         uint32_t src = out[j].flags;
-        qmc__pm_decode(m, src, &out[j]);
+        if (m->rgbe)
+            PM_PREFETCH(&m->rgbe[src]);
+        else
+            PM_PREFETCH(&m->full[src]);
+    }
+    for (size_t j = 0; j < cnt; j += PM_BATCH) {
+        uint32_t src[PM_BATCH];
+        size_t len = cnt - j < PM_BATCH ? cnt - j : PM_BATCH;
+        for (size_t t = 0; t < len; t++)
+            src[t] = out[j + t].flags;
+        pm_decode_batch(m, src, len, &out[j]);
     }
     if (found)
         *found = cnt;
