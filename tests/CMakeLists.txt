@@ -23,11 +23,12 @@ foreach(_src IN LISTS _qmc_test_sources)
   set_tests_properties(${_name} PROPERTIES TIMEOUT 600)
 endforeach()
 
-# The ray caster's tests again, on its other structure (QMC_BSP_BVH8).
+# The ray caster's tests again, on its other structure (QMC_BSP_KDTREE;
+# test_bsp itself runs on the default, the BVH).
 if(TARGET test_bsp)
-  add_test(NAME test_bsp_bvh8 COMMAND test_bsp)
-  set_tests_properties(test_bsp_bvh8 PROPERTIES TIMEOUT 600
-                       ENVIRONMENT QMC_BSP_STRUCTURE=bvh8)
+  add_test(NAME test_bsp_kdtree COMMAND test_bsp)
+  set_tests_properties(test_bsp_kdtree PROPERTIES TIMEOUT 600
+                       ENVIRONMENT QMC_BSP_STRUCTURE=kdtree)
 endif()
 
 # Only qmc_* symbols may leave the shared library.

@@ -424,9 +424,10 @@ static scene scene_concat(const scene *a, const scene *b)
     return s;
 }
 
-/* The structure every test builds: the kd-tree, or the BVH when
- * QMC_BSP_STRUCTURE=bvh8 (ctest runs the binary both ways). */
-static int g_structure = QMC_BSP_KDTREE;
+/* The structure every test builds: the default (the BVH), or the
+ * kd-tree when QMC_BSP_STRUCTURE=kdtree (ctest runs the binary both
+ * ways). */
+static int g_structure = QMC_BSP_BVH8;
 
 static void test_options(qmc_bsp_options *o)
 {
@@ -771,6 +772,47 @@ static void empty_scene(void **state)
     qmc_ray r2 = {{1, 1, 5}, {0, 0, -1}, 0.0f, INFINITY};
     assert_int_equal(qmc_bsp_occluded(t, &r2), 0);
     qmc_bsp_destroy(t);
+}
+
+static void default_structure_is_the_bvh(void **state)
+{
+    (void)state;
+    qmc_bsp_options o;
+    qmc_bsp_options_default(&o);
+    assert_int_equal(o.structure, QMC_BSP_BVH8);
+    /* NULL options build the same tree as explicit BVH8 options, and not
+     * the kd-tree's (the two differ in nodes and bytes on any soup) */
+    scene s = soup(12, 400, 0.1f, 1.0f, 0.0f);
+    qmc_bsp *t[3] = {NULL, NULL, NULL};
+    assert_int_equal(qmc_bsp_create(&t[0], s.xyz, s.nverts, s.tri, s.ntris, NULL),
+                     QMC_OK);
+    t[1] = build(&s, &o);
+    o.structure = QMC_BSP_KDTREE;
+    t[2] = build(&s, &o);
+    qmc_bsp_stats st[3];
+    for (int i = 0; i < 3; i++) {
+        st[i].struct_size = sizeof st[i];
+        assert_int_equal(qmc_bsp_stats_get(t[i], &st[i]), QMC_OK);
+    }
+    assert_int_equal(st[0].nodes, st[1].nodes);
+    assert_int_equal(st[0].references, st[1].references);
+    assert_int_equal(st[0].bytes, st[1].bytes);
+    assert_true(st[0].nodes != st[2].nodes || st[0].bytes != st[2].bytes);
+    rng r = {13};
+    ref_scene rs;
+    ref_build(&rs, s.xyz, s.tri, s.ntris);
+    for (int i = 0; i < 2000; i++) {
+        qmc_ray ray = random_ray(&r, &rs, i & 1);
+        qmc_hit a, b;
+        int ha = qmc_bsp_intersect(t[0], &ray, &a);
+        assert_int_equal(ha, qmc_bsp_intersect(t[1], &ray, &b));
+        assert_int_equal(a.prim, b.prim);
+        assert_true(!ha || a.t == b.t);
+    }
+    ref_free(&rs);
+    for (int i = 0; i < 3; i++)
+        qmc_bsp_destroy(t[i]);
+    scene_free(&s);
 }
 
 static void random_soups_match_brute_force(void **state)
@@ -1901,6 +1943,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(one_triangle_by_hand),
+        cmocka_unit_test(default_structure_is_the_bvh),
         cmocka_unit_test(empty_scene),
         cmocka_unit_test(bad_arguments),
         cmocka_unit_test(bad_rays_hit_nothing),
@@ -1923,9 +1966,9 @@ int main(void)
     if (filter && *filter)
         cmocka_set_test_filter(filter);
     const char *structure = getenv("QMC_BSP_STRUCTURE");
-    if (structure && !strcmp(structure, "bvh8"))
-        g_structure = QMC_BSP_BVH8;
-    else if (structure && *structure && strcmp(structure, "kdtree")) {
+    if (structure && !strcmp(structure, "kdtree"))
+        g_structure = QMC_BSP_KDTREE;
+    else if (structure && *structure && strcmp(structure, "bvh8")) {
         fprintf(stderr, "QMC_BSP_STRUCTURE: kdtree or bvh8\n");
         return 2;
     }

@@ -1,11 +1,12 @@
 /*
  * libqmcgi: quasi-Monte Carlo global illumination.
  *
- * bsp.h: the library's own ray caster. A surface-area-heuristic kd-tree
- * (binary space partition) over triangles, built in O(N log N) after Wald &
- * Havran (2006), traversed front to back with a small stack, with the
- * watertight ray/triangle test of Woop, Benthin & Wald (2013). Closest hit
- * and any hit (shadow rays), one ray at a time or in streams.
+ * bsp.h: the library's own ray caster. An eight-wide bounding volume
+ * hierarchy over triangles (the default), or the paper's binary space
+ * partition, a surface-area-heuristic kd-tree built in O(N log N) after
+ * Wald & Havran (2006); both with the watertight ray/triangle test of
+ * Woop, Benthin & Wald (2013). Closest hit and any hit (shadow rays), one
+ * ray at a time or in streams.
  *
  * The module depends on common only and may be used on its own by a host
  * renderer on its own triangles. See docs/bsp.md.
@@ -60,18 +61,19 @@ typedef struct qmc_hit {
  * any-hit answer); they differ in speed and memory:
  *
  * QMC_BSP_KDTREE: the SAH kd-tree described below (Wald & Havran 2006),
- *   with perfect splits: 8-byte nodes, a triangle referenced in every
- *   leaf it crosses. The default.
- * QMC_BSP_BVH8: an eight-wide bounding volume hierarchy built with the
- *   binned SAH and spatial splits, whose nodes test a ray against eight
- *   boxes at once (AVX2 where the processor has it). A triangle has at
- *   most 1.25 references on average. About twice as fast as the kd-tree
- *   on incoherent rays from surfaces (bounces, shadow rays) of large
- *   meshes, and faster on their camera rays too; the kd-tree wins on
- *   tiny scenes (docs/bsp.md). Of the options below it uses
- *   cost_traversal, cost_intersect, leaf_size (at most 8: nodes of up to
- *   this many triangles become leaves without a split), copy_vertices
- *   and allocator; the others are kd-tree options. */
+ *   the paper's BSP, with perfect splits: 8-byte nodes, a triangle
+ *   referenced in every leaf it crosses. Half the BVH's speed or less on
+ *   incoherent rays of large meshes (docs/bsp.md gives the figures).
+ * QMC_BSP_BVH8: the default. An eight-wide bounding volume hierarchy
+ *   built with the binned SAH and spatial splits, whose nodes test a ray
+ *   against eight boxes at once (AVX2 where the processor has it). A
+ *   triangle has at most 1.25 references on average. About twice as fast
+ *   as the kd-tree on incoherent rays from surfaces (bounces, shadow
+ *   rays) of large meshes, and faster on their camera rays too
+ *   (docs/bsp.md). Of the options below it uses cost_traversal,
+ *   cost_intersect, leaf_size (at most 8: nodes of up to this many
+ *   triangles become leaves without a split), copy_vertices and
+ *   allocator; the others are kd-tree options. */
 typedef enum qmc_bsp_structure {
     QMC_BSP_KDTREE = 0,
     QMC_BSP_BVH8 = 1
@@ -117,7 +119,8 @@ typedef struct qmc_bsp_options {
     /* Memory hooks for everything the tree allocates (NULL = malloc). */
     const qmc_allocator *allocator;
     /* Which structure to build: a qmc_bsp_structure (default
-     * QMC_BSP_KDTREE). */
+     * QMC_BSP_BVH8, also for callers whose older, smaller struct ends
+     * before this field). */
     int structure;
 } qmc_bsp_options;
 

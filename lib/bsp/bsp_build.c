@@ -581,6 +581,7 @@ void qmc_bsp_options_default(qmc_bsp_options *opt)
     opt->perfect_splits = 1;
     opt->copy_vertices = 0;
     opt->allocator = NULL;
+    opt->structure = QMC_BSP_BVH8;
 }
 
 void qmc_bsp_destroy(qmc_bsp *t)

@@ -1,5 +1,5 @@
 /*
- * bench_bsp: build time and rays per second of the library's kd-tree next
+ * bench_bsp: build time and rays per second of the library's ray caster next
  * to Embree 3 (build quality high, rtcIntersect1 / rtcOccluded1) on the
  * same mesh and the same rays, in the same run:
  *
@@ -20,7 +20,10 @@
  *             [--eye X Y Z --at X Y Z --fov DEG]
  *             [--ct C] [--ci C] [--empty-bonus L] [--reference-cost R]
  *             [--leaf-size N] [--max-depth D]     (qmc_bsp_options)
- *             [--bvh] [--warm K]        (--bvh: QMC_BSP_BVH8)
+ *             [--kdtree] [--warm K]     (--kdtree: QMC_BSP_KDTREE)
+ *
+ * The tree is the default structure (QMC_BSP_BVH8; --bvh is accepted and
+ * changes nothing). With --threads 1 the all-thread runs are skipped.
  *
  * Both libraries are also timed on streams of STREAM_BATCH rays
  * (qmc_bsp_*_stream against rtcIntersect1M / rtcOccluded1M). --warm K adds
@@ -465,6 +468,8 @@ int main(int argc, char **argv)
             bo_opt.max_depth = (unsigned)atoi(argv[++i]);
         else if (!strcmp(argv[i], "--bvh"))
             bo_opt.structure = QMC_BSP_BVH8;
+        else if (!strcmp(argv[i], "--kdtree"))
+            bo_opt.structure = QMC_BSP_KDTREE;
         else if (!strcmp(argv[i], "--warm") && i + 1 < argc)
             warm = (size_t)strtoull(argv[++i], NULL, 10);
         else if (!strcmp(argv[i], "--qmcgi-only"))
@@ -580,6 +585,8 @@ int main(int argc, char **argv)
                     for (int l = 0; l < 4; l++) {
                         if (qmcgi_only && (l == EMBREE || l == EMBREE_STREAM))
                             continue;
+                        if (th && nthreads == 1)
+                            continue; /* the same as the one-thread run */
                         const qmc_ray *rays = s ? inc : prim;
                         size_t n = s ? ni : np;
                         v[s][any][th][l][r] =
@@ -595,11 +602,18 @@ int main(int argc, char **argv)
            bo_opt.structure == QMC_BSP_BVH8 ? "BVH8" : "kd-tree", st.nodes,
            st.leaves, st.references, st.depth, st.sah_cost,
            (double)st.bytes / 1048576.0);
+    /* per-repetition ratios first: median() sorts */
+    double blo = INFINITY, bhi = 0.0;
+    for (int r = 0; r < repeat; r++) {
+        double q = tb_ours[r] / tb_emb1[r];
+        blo = q < blo ? q : blo;
+        bhi = q > bhi ? q : bhi;
+    }
     double bo = median(tb_ours, repeat), b1 = median(tb_emb1, repeat),
            bn = median(tb_embn, repeat);
-    printf("build seconds: qmcgi %.3f, Embree 1 thread %.3f (ratio %.2f), "
-           "Embree %d threads %.3f\n",
-           bo, b1, bo / b1, nthreads, bn);
+    printf("build seconds: qmcgi %.3f, Embree 1 thread %.3f (ratio %.2f, "
+           "%.2f to %.2f), Embree %d threads %.3f\n",
+           bo, b1, bo / b1, blo, bhi, nthreads, bn);
     printf("camera %dx%d eye %g %g %g at %g %g %g fov %g; %zu incoherent "
            "rays; same closest triangle as Embree: primary %.3f%%, "
            "incoherent %.3f%%\n",
@@ -618,15 +632,25 @@ int main(int argc, char **argv)
                    STREAM_BATCH);
         for (int s = 0; s < 2; s++)
             for (int any = 0; any < 2; any++) {
+                /* the one-thread ratio of each repetition: its range */
+                double rlo = INFINITY, rhi = 0.0;
+                for (int r = 0; r < repeat; r++) {
+                    double q = v[s][any][0][2 * st][r] /
+                               v[s][any][0][2 * st + 1][r];
+                    rlo = q < rlo ? q : rlo;
+                    rhi = q > rhi ? q : rhi;
+                }
                 double x[2][2];
                 for (int th = 0; th < 2; th++)
                     for (int l = 0; l < 2; l++)
                         x[th][l] = median(v[s][any][th][2 * st + l], repeat);
-                printf("%-22s %10.2f %10.2f %7.2f | %10.2f %10.2f %7.2f   "
-                       "(hits %zu / %zu)\n",
-                       names[s][any], x[0][0], x[0][1], x[0][0] / x[0][1],
-                       x[1][0], x[1][1], x[1][0] / x[1][1],
-                       nh[s][any][2 * st], nh[s][any][2 * st + 1]);
+                printf("%-22s %10.2f %10.2f %7.2f", names[s][any], x[0][0],
+                       x[0][1], x[0][0] / x[0][1]);
+                if (nthreads > 1)
+                    printf(" | %10.2f %10.2f %7.2f", x[1][0], x[1][1],
+                           x[1][0] / x[1][1]);
+                printf("   (hits %zu / %zu; ratios %.2f to %.2f)\n",
+                       nh[s][any][2 * st], nh[s][any][2 * st + 1], rlo, rhi);
             }
     }
     if (warm > 0 && ni > 0)
