@@ -110,10 +110,18 @@ static float centroid(const item *it, int k)
     return 0.5f * (it->lo[k] + it->hi[k]);
 }
 
-static int bin_of(float c, float lo, float scale)
+static int bin_of(float c, float lo, float scale, int nb)
 {
     int b = (int)((c - lo) * scale);
-    return b < 0 ? 0 : (b >= BINS ? BINS - 1 : b);
+    return b < 0 ? 0 : (b >= nb ? nb - 1 : b);
+}
+
+/* Bins of a node of n items: BINS, or as many as the items (at least 4)
+ * below that. Small nodes are half of all nodes; with 32 bins each, the
+ * empty bins' sweeps took as long as the rest of the binning. */
+static int bins_for(uint32_t n)
+{
+    return n < BINS ? (n > 4 ? (int)n : 4) : BINS;
 }
 
 /* The SAH sweep over nb bins (nb <= BINS) of one axis: a plane between
@@ -174,35 +182,44 @@ static int best_split(const bvh_builder *b, const item *v, uint32_t n,
     *overlap = 0.0f;
     int best_axis = -1;
     float best = INFINITY;
+    const int nb = bins_for(n);
+    float scale[3];
+    uint32_t cnt[3][BINS];
+    float blo[3][BINS][3], bhi[3][BINS][3];
+    int use[3];
     for (int k = 0; k < 3; k++) {
         float ext = chi[k] - clo[k];
-        if (!(ext > 0.0f))
-            continue;
-        float scale = (float)BINS / ext;
-        uint32_t cnt[BINS] = {0};
-        float blo[BINS][3], bhi[BINS][3];
-        for (int i = 0; i < BINS; i++)
-            box_empty(blo[i], bhi[i]);
-        for (uint32_t i = 0; i < n; i++) {
-            const item *it = &v[i];
-            int j = bin_of(centroid(it, k), clo[k], scale);
-            cnt[j]++;
-            box_grow(blo[j], bhi[j], it->lo, it->hi);
+        use[k] = ext > 0.0f;
+        scale[k] = use[k] ? (float)nb / ext : 0.0f;
+        for (int i = 0; i < nb; i++) {
+            cnt[k][i] = 0;
+            box_empty(blo[k][i], bhi[k][i]);
         }
-        if (sweep(cnt, cnt, blo, bhi, BINS, &best, bin, overlap))
-            best_axis = k;
     }
+    /* one pass over the items for the three axes */
+    for (uint32_t i = 0; i < n; i++) {
+        const item *it = &v[i];
+        for (int k = 0; k < 3; k++) {
+            int j = bin_of(centroid(it, k), clo[k], scale[k], nb);
+            cnt[k][j]++;
+            box_grow(blo[k][j], bhi[k][j], it->lo, it->hi);
+        }
+    }
+    for (int k = 0; k < 3; k++)
+        if (use[k] && sweep(cnt[k], cnt[k], blo[k], bhi[k], nb, &best, bin,
+                            overlap))
+            best_axis = k;
     *cost = node_area > 0.0f ? b->ct + b->ci * best / node_area : INFINITY;
     return best_axis;
 }
 
 /* Items of bin < bin on axis k to the front; returns how many. */
 static uint32_t partition_bins(item *items, uint32_t first, uint32_t n, int k,
-                               float lo, float scale, int bin)
+                               float lo, float scale, int nb, int bin)
 {
     uint32_t i = first, j = first + n;
     while (i < j) {
-        if (bin_of(centroid(&items[i], k), lo, scale) < bin) {
+        if (bin_of(centroid(&items[i], k), lo, scale, nb) < bin) {
             i++;
         } else {
             item tmp = items[i];
@@ -253,6 +270,105 @@ static void tri_double(const bvh_builder *b, uint32_t prim, double tv[3][3])
             tv[j][c] = b->xyz[3 * (size_t)b->tri[3 * (size_t)prim + j] + c];
 }
 
+/* Double to float, downwards and upwards. */
+static float down_f(double d)
+{
+    float f = (float)d;
+    return (double)f > d ? nextafterf(f, -INFINITY) : f;
+}
+
+static float up_f(double d)
+{
+    float f = (float)d;
+    return (double)f < d ? nextafterf(f, INFINITY) : f;
+}
+
+/* Polygon P of n vertices cut at x_k = c: the part on x_k <= c into L
+ * (*nl vertices), the part on x_k >= c into R (*nr). */
+static void poly_cut(const double (*P)[3], int n, int k, double c,
+                     double (*L)[3], int *nl, double (*R)[3], int *nr)
+{
+    int a = 0, r = 0;
+    for (int i = 0; i < n; i++) {
+        const double *p = P[i], *q = P[i + 1 < n ? i + 1 : 0];
+        if (p[k] <= c)
+            memcpy(L[a++], p, sizeof(double) * 3);
+        if (p[k] >= c)
+            memcpy(R[r++], p, sizeof(double) * 3);
+        if ((p[k] < c && q[k] > c) || (p[k] > c && q[k] < c)) {
+            double t = (c - p[k]) / (q[k] - p[k]);
+            for (int j = 0; j < 3; j++)
+                L[a][j] = p[j] + t * (q[j] - p[j]);
+            L[a][k] = c;
+            memcpy(R[r++], L[a++], sizeof(double) * 3);
+        }
+    }
+    *nl = a;
+    *nr = r;
+}
+
+/* The spatial bins ba .. bb (planes pos) of item it, a part of triangle
+ * tv, on axis k: the triangle is cut at the planes one after the other,
+ * left to right, and each bin grows by the box of its piece, clamped to
+ * the item's box and the bin's slab. One cut a plane, where clipping
+ * each piece to its whole box took six; the boxes may be a little
+ * larger than the exact parts' (the item's box bounds them on the other
+ * axes), which only the cost estimate sees: split_spatial clips
+ * exactly. */
+static void sweep_bins(double tv[3][3], const item *it, int k,
+                       const float *pos, int ba, int bb, float (*blo)[3],
+                       float (*bhi)[3])
+{
+    double buf[3][16][3];
+    int n = 3, nl, nr;
+    double(*cur)[3] = buf[0], (*piece)[3] = buf[1], (*rest)[3] = buf[2];
+    memcpy(cur, tv, sizeof(double) * 9);
+    /* the part of the triangle inside the item's slab on axis k */
+    poly_cut((const double(*)[3])cur, n, k, it->lo[k], piece, &nl, rest, &nr);
+    poly_cut((const double(*)[3])rest, nr, k, it->hi[k], cur, &n, piece, &nl);
+    for (int j = ba; j <= bb && n > 0; j++) {
+        double c = j < bb && pos[j + 1] < it->hi[k] ? pos[j + 1] : INFINITY;
+        if (c < INFINITY) {
+            poly_cut((const double(*)[3])cur, n, k, c, piece, &nl, rest, &nr);
+            double(*sw)[3] = cur;
+            cur = rest;
+            rest = sw;
+        } else {
+            double(*sw)[3] = piece;
+            piece = cur;
+            cur = sw;
+            nl = n;
+            nr = 0;
+        }
+        n = nr;
+        if (nl == 0)
+            continue;
+        double lo[3], hi[3];
+        memcpy(lo, piece[0], sizeof lo);
+        memcpy(hi, piece[0], sizeof hi);
+        for (int i = 1; i < nl; i++)
+            for (int m = 0; m < 3; m++) {
+                lo[m] = piece[i][m] < lo[m] ? piece[i][m] : lo[m];
+                hi[m] = piece[i][m] > hi[m] ? piece[i][m] : hi[m];
+            }
+        float part[6];
+        int empty = 0;
+        for (int m = 0; m < 3; m++) {
+            float l = down_f(lo[m]), h = up_f(hi[m]);
+            float bl = it->lo[m], bh = it->hi[m];
+            if (m == k) {
+                bl = pos[j] > bl ? pos[j] : bl;
+                bh = pos[j + 1] < bh ? pos[j + 1] : bh;
+            }
+            part[m] = l < bl ? bl : l;
+            part[3 + m] = h > bh ? bh : h;
+            empty |= !(part[m] <= part[3 + m]);
+        }
+        if (!empty)
+            box_grow(blo[j], bhi[j], part, part + 3);
+    }
+}
+
 /* The best spatial split of v[0 .. n-1] (Stich, Friedrich & Dietrich
  * 2009, "Spatial splits in bounding volume hierarchies"): planes at SBINS
  * equal steps across the node's box; each item is clipped to the slabs it
@@ -293,15 +409,7 @@ static int best_spatial(const bvh_builder *b, const item *v, uint32_t n,
             }
             double tv[3][3];
             tri_double(b, it->prim, tv);
-            for (int j = ba; j <= bb; j++) {
-                float box[6], part[6];
-                memcpy(box, it->lo, sizeof it->lo);
-                memcpy(box + 3, it->hi, sizeof it->hi);
-                box[k] = pos[j] > box[k] ? pos[j] : box[k];
-                box[3 + k] = pos[j + 1] < box[3 + k] ? pos[j + 1] : box[3 + k];
-                if (box[k] <= box[3 + k] && qmc__bsp_clip_bounds(tv, box, part))
-                    box_grow(blo[j], bhi[j], part, part + 3);
-            }
+            sweep_bins(tv, it, k, pos, ba, bb, blo, bhi);
         }
         int at;
         float overlap;
@@ -468,8 +576,9 @@ static void build_binary(bvh_builder *b, uint32_t id, item *v, uint32_t n,
             partition_median(v, 0, n, axis);
             nleft = n / 2;
         } else {
-            float scale = (float)BINS / (chi[axis] - clo[axis]);
-            nleft = partition_bins(v, 0, n, axis, clo[axis], scale, bin);
+            const int nb = bins_for(n);
+            float scale = (float)nb / (chi[axis] - clo[axis]);
+            nleft = partition_bins(v, 0, n, axis, clo[axis], scale, nb, bin);
             if (nleft == 0 || nleft == n) { /* rounding at a bin edge */
                 partition_median(v, 0, n, axis);
                 nleft = n / 2;
