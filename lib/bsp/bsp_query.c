@@ -346,6 +346,8 @@ static inline uint32_t traverse(const qmc_bsp *t, const rayx *x, float tnear,
 
 typedef struct bvh_ray {
     float org[3], inv[3];
+    /* inv times 1 - SLACK and 1 + SLACK, for rays with tnear >= 0 */
+    float inv_lo[3], inv_hi[3];
     unsigned nearo[3], faro[3]; /* float offsets of the near/far planes */
 } bvh_ray;
 
@@ -354,6 +356,8 @@ static void bvh_ray_setup(const rayx *x, bvh_ray *b)
     for (int k = 0; k < 3; k++) {
         b->org[k] = x->org[k];
         b->inv[k] = x->inv[k];
+        b->inv_lo[k] = x->inv[k] * (1.0f - SLACK);
+        b->inv_hi[k] = x->inv[k] * (1.0f + SLACK);
         /* lo[k] is at float offset 8 k, hi[k] at 24 + 8 k */
         b->nearo[k] = x->neg[k] ? 24u + 8u * (unsigned)k : 8u * (unsigned)k;
         b->faro[k] = x->neg[k] ? 8u * (unsigned)k : 24u + 8u * (unsigned)k;
@@ -416,6 +420,77 @@ bvh_test_avx2(const qmc__bvh_node *nd, const bvh_ray *r, float tmin,
     hi = _mm256_add_ps(hi, _mm256_mul_ps(slack, _mm256_and_ps(hi, absmask)));
     _mm256_storeu_ps(dist, lo);
     return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(lo, hi, _CMP_LE_OQ));
+}
+#endif
+
+#if QMC__BSP_X86
+/* bvh_test_avx2 for a ray with tmin >= 0, which gives the same mask
+ * with fewer steps: every entry distance that counts is then >= 0, so
+ * widening by SLACK is a product by 1 - SLACK (entry) or 1 + SLACK
+ * (exit), and is folded into the inverse direction (inv_lo, inv_hi) and
+ * into the two ends. An entry distance below 0 only loses to tmin in the
+ * max; an exit below 0 stays below 0 and the box is not entered either
+ * way. The rounding of the folded products (half an ulp each) leaves
+ * the slack about 7 ulps. */
+__attribute__((target("avx2"))) static inline unsigned
+bvh_test_avx2_pos(const qmc__bvh_node *nd, const bvh_ray *r, float tmin,
+                  float tmax, float *dist)
+{
+    const float *f = (const float *)(const void *)nd;
+    __m256 lo = _mm256_set1_ps(tmin * (1.0f - SLACK)),
+           hi = _mm256_set1_ps(tmax * (1.0f + SLACK));
+    for (int k = 2; k >= 0; k--) {
+        const __m256 o = _mm256_set1_ps(r->org[k]);
+        const __m256 a = _mm256_mul_ps(
+            _mm256_sub_ps(_mm256_load_ps(f + r->nearo[k]), o),
+            _mm256_set1_ps(r->inv_lo[k]));
+        const __m256 b = _mm256_mul_ps(
+            _mm256_sub_ps(_mm256_load_ps(f + r->faro[k]), o),
+            _mm256_set1_ps(r->inv_hi[k]));
+        lo = _mm256_max_ps(a, lo);
+        hi = _mm256_min_ps(b, hi);
+    }
+    _mm256_storeu_ps(dist, lo);
+    return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(lo, hi, _CMP_LE_OQ));
+}
+
+/* The k >= 3 entered lanes of mask in order of their entry distances
+ * dist, nearest first, into ids: an odd-even merge sort of eight keys
+ * in one register (19 comparisons in 6 steps, no branch), each key the
+ * distance's bits made orderable as a signed integer with the lane in
+ * its three lowest bits (so equal keys cannot occur); lanes not entered
+ * sort last. The order only steers the traversal; the stack keeps the
+ * exact distances. */
+__attribute__((target("avx2"))) static inline void
+bvh_sort_avx2(const float *dist, unsigned mask, unsigned *ids)
+{
+    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    __m256i b = _mm256_loadu_si256((const __m256i *)(const void *)dist);
+    /* negative floats: flip the magnitude bits, so that signed integer
+     * order is float order */
+    b = _mm256_xor_si256(b, _mm256_and_si256(_mm256_srai_epi32(b, 31),
+                                             _mm256_set1_epi32(0x7fffffff)));
+    __m256i v = _mm256_or_si256(_mm256_and_si256(b, _mm256_set1_epi32(~7)), lane);
+    const __m256i bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    const __m256i in = _mm256_cmpeq_epi32(
+        _mm256_and_si256(_mm256_set1_epi32((int)mask), bits), bits);
+    v = _mm256_blendv_epi8(_mm256_set1_epi32(INT32_MAX), v, in);
+#define QMC__CMPSWAP(p0, p1, p2, p3, p4, p5, p6, p7, hi)                      \
+    do {                                                                      \
+        const __m256i q = _mm256_permutevar8x32_epi32(                        \
+            v, _mm256_setr_epi32(p0, p1, p2, p3, p4, p5, p6, p7));            \
+        v = _mm256_blend_epi32(_mm256_min_epi32(v, q), _mm256_max_epi32(v, q), \
+                               hi);                                           \
+    } while (0)
+    QMC__CMPSWAP(1, 0, 3, 2, 5, 4, 7, 6, 0xaa);
+    QMC__CMPSWAP(2, 3, 0, 1, 6, 7, 4, 5, 0xcc);
+    QMC__CMPSWAP(0, 2, 1, 3, 4, 6, 5, 7, 0x44);
+    QMC__CMPSWAP(4, 5, 6, 7, 0, 1, 2, 3, 0xf0);
+    QMC__CMPSWAP(0, 1, 4, 5, 2, 3, 6, 7, 0x30);
+    QMC__CMPSWAP(0, 2, 1, 4, 3, 6, 5, 7, 0x54);
+#undef QMC__CMPSWAP
+    _mm256_storeu_si256((__m256i *)(void *)ids,
+                        _mm256_and_si256(v, _mm256_set1_epi32(7)));
 }
 #endif
 
@@ -489,6 +564,8 @@ bvh_traverse(const qmc_bsp *t, const rayx *x, float tnear, float tfar,
 {
     bvh_ray r;
     bvh_ray_setup(x, &r);
+    const int pos = tnear >= 0.0f;
+    (void)pos;
     bvh_entry stack[7 * QMC__BVH_MAX_DEPTH + 8];
     int sp = 0;
     uint32_t node = 0, count = 0;
@@ -500,31 +577,79 @@ bvh_traverse(const qmc_bsp *t, const rayx *x, float tnear, float tfar,
             float dist[8];
             unsigned mask;
 #if QMC__BSP_X86
-            mask = avx2 ? bvh_test_avx2(nd, &r, tnear, best_t, dist)
+            mask = avx2 ? (pos ? bvh_test_avx2_pos(nd, &r, tnear, best_t, dist)
+                               : bvh_test_avx2(nd, &r, tnear, best_t, dist))
                         : bvh_test_portable(nd, &r, tnear, best_t, dist);
 #else
             (void)avx2;
             mask = bvh_test_portable(nd, &r, tnear, best_t, dist);
 #endif
             if (mask) {
-                unsigned ids[8], k = 0;
-                for (; mask; mask &= mask - 1)
-                    ids[k++] = (unsigned)__builtin_ctz(mask);
-                if (!any) /* by entry distance, farthest first */
-                    for (unsigned i = 1; i < k; i++) {
-                        unsigned v = ids[i], j = i;
-                        for (; j > 0 && dist[ids[j - 1]] < dist[v]; j--)
-                            ids[j] = ids[j - 1];
-                        ids[j] = v;
+                const unsigned rest = mask & (mask - 1);
+                if (rest == 0) { /* one child: nothing to order or push */
+                    const unsigned c = (unsigned)__builtin_ctz(mask);
+                    node = nd->child[c];
+                    count = nd->count[c];
+                    continue;
+                }
+                /* ids: the entered lanes, nearest first for the closest
+                 * hit, in lane order for any hit */
+                unsigned ids[8], k;
+                const unsigned rest2 = rest & (rest - 1);
+                if (!any && rest2 == 0) {
+                    const unsigned a = (unsigned)__builtin_ctz(mask),
+                                   c = (unsigned)__builtin_ctz(rest);
+                    const int swap = dist[c] < dist[a];
+                    ids[0] = swap ? c : a;
+                    ids[1] = swap ? a : c;
+                    k = 2;
+                } else if (!any && (rest2 & (rest2 - 1)) == 0) {
+                    /* three: three compare-exchanges, without branches */
+                    unsigned a = (unsigned)__builtin_ctz(mask),
+                             c = (unsigned)__builtin_ctz(rest),
+                             e = (unsigned)__builtin_ctz(rest2), w;
+                    w = dist[c] < dist[a] ? c : a;
+                    c = w == a ? c : a;
+                    a = w;
+                    w = dist[e] < dist[c] ? e : c;
+                    e = w == c ? e : c;
+                    c = w;
+                    w = dist[c] < dist[a] ? c : a;
+                    c = w == a ? c : a;
+                    a = w;
+                    ids[0] = a;
+                    ids[1] = c;
+                    ids[2] = e;
+                    k = 3;
+                } else {
+                    k = (unsigned)__builtin_popcount(mask);
+#if QMC__BSP_X86
+                    if (!any && avx2) {
+                        bvh_sort_avx2(dist, mask, ids);
+                    } else
+#endif
+                    {
+                        unsigned n = 0;
+                        for (; mask; mask &= mask - 1)
+                            ids[n++] = (unsigned)__builtin_ctz(mask);
+                        if (!any)
+                            for (unsigned i = 1; i < k; i++) {
+                                unsigned v = ids[i], j = i;
+                                for (; j > 0 && dist[ids[j - 1]] > dist[v]; j--)
+                                    ids[j] = ids[j - 1];
+                                ids[j] = v;
+                            }
                     }
-                for (unsigned i = 0; i + 1 < k; i++) {
+                }
+                /* the farthest deepest in the stack */
+                for (unsigned i = k - 1; i > 0; i--) {
                     stack[sp].child = nd->child[ids[i]];
                     stack[sp].count = nd->count[ids[i]];
                     stack[sp].dist = dist[ids[i]];
                     sp++;
                 }
-                node = nd->child[ids[k - 1]];
-                count = nd->count[ids[k - 1]];
+                node = nd->child[ids[0]];
+                count = nd->count[ids[0]];
                 continue;
             }
         } else {
