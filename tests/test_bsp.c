@@ -815,6 +815,41 @@ static void default_structure_is_the_bvh(void **state)
     scene_free(&s);
 }
 
+/* Rays whose interval starts behind the origin (tnear < 0; the BVH's
+ * box test takes its general form for them, a shorter one otherwise):
+ * against the reference, hits behind the origin found, and never a hit
+ * lost that the same ray with the shorter interval has. */
+static void negative_tnear_matches_brute_force(void **state)
+{
+    (void)state;
+    scene s = soup(14, 1500, 0.08f, 1.0f, 0.0f);
+    ref_scene rs;
+    ref_build(&rs, s.xyz, s.tri, s.ntris);
+    qmc_bsp *t = build(&s, NULL);
+    rng r = {15};
+    check_stats cs = {0, 0, 0, 0};
+    size_t behind = 0;
+    for (int i = 0; i < 20000; i++) {
+        qmc_ray ray = random_ray(&r, &rs, i & 1);
+        check_ray(t, &rs, &ray, &cs);
+        qmc_hit h0;
+        int hit0 = qmc_bsp_intersect(t, &ray, &h0);
+        ray.tnear = -(float)rnd(&r) * 2.0f;
+        check_ray(t, &rs, &ray, &cs);
+        qmc_hit h1;
+        if (qmc_bsp_intersect(t, &ray, &h1) && h1.t < 0.0f)
+            behind++;
+        /* a longer interval cannot lose the hit */
+        assert_true(!hit0 || qmc_bsp_occluded(t, &ray));
+    }
+    assert_true(cs.hits > 10000);
+    assert_true(behind > 1000);
+    assert_int_equal(cs.clear, cs.clear_same);
+    qmc_bsp_destroy(t);
+    ref_free(&rs);
+    scene_free(&s);
+}
+
 static void random_soups_match_brute_force(void **state)
 {
     (void)state;
@@ -1944,6 +1979,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(one_triangle_by_hand),
         cmocka_unit_test(default_structure_is_the_bvh),
+        cmocka_unit_test(negative_tnear_matches_brute_force),
         cmocka_unit_test(empty_scene),
         cmocka_unit_test(bad_arguments),
         cmocka_unit_test(bad_rays_hit_nothing),

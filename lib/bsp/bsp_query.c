@@ -453,45 +453,6 @@ bvh_test_avx2_pos(const qmc__bvh_node *nd, const bvh_ray *r, float tmin,
     _mm256_storeu_ps(dist, lo);
     return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(lo, hi, _CMP_LE_OQ));
 }
-
-/* The k >= 3 entered lanes of mask in order of their entry distances
- * dist, nearest first, into ids: an odd-even merge sort of eight keys
- * in one register (19 comparisons in 6 steps, no branch), each key the
- * distance's bits made orderable as a signed integer with the lane in
- * its three lowest bits (so equal keys cannot occur); lanes not entered
- * sort last. The order only steers the traversal; the stack keeps the
- * exact distances. */
-__attribute__((target("avx2"))) static inline void
-bvh_sort_avx2(const float *dist, unsigned mask, unsigned *ids)
-{
-    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-    __m256i b = _mm256_loadu_si256((const __m256i *)(const void *)dist);
-    /* negative floats: flip the magnitude bits, so that signed integer
-     * order is float order */
-    b = _mm256_xor_si256(b, _mm256_and_si256(_mm256_srai_epi32(b, 31),
-                                             _mm256_set1_epi32(0x7fffffff)));
-    __m256i v = _mm256_or_si256(_mm256_and_si256(b, _mm256_set1_epi32(~7)), lane);
-    const __m256i bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-    const __m256i in = _mm256_cmpeq_epi32(
-        _mm256_and_si256(_mm256_set1_epi32((int)mask), bits), bits);
-    v = _mm256_blendv_epi8(_mm256_set1_epi32(INT32_MAX), v, in);
-#define QMC__CMPSWAP(p0, p1, p2, p3, p4, p5, p6, p7, hi)                      \
-    do {                                                                      \
-        const __m256i q = _mm256_permutevar8x32_epi32(                        \
-            v, _mm256_setr_epi32(p0, p1, p2, p3, p4, p5, p6, p7));            \
-        v = _mm256_blend_epi32(_mm256_min_epi32(v, q), _mm256_max_epi32(v, q), \
-                               hi);                                           \
-    } while (0)
-    QMC__CMPSWAP(1, 0, 3, 2, 5, 4, 7, 6, 0xaa);
-    QMC__CMPSWAP(2, 3, 0, 1, 6, 7, 4, 5, 0xcc);
-    QMC__CMPSWAP(0, 2, 1, 3, 4, 6, 5, 7, 0x44);
-    QMC__CMPSWAP(4, 5, 6, 7, 0, 1, 2, 3, 0xf0);
-    QMC__CMPSWAP(0, 1, 4, 5, 2, 3, 6, 7, 0x30);
-    QMC__CMPSWAP(0, 2, 1, 4, 3, 6, 5, 7, 0x54);
-#undef QMC__CMPSWAP
-    _mm256_storeu_si256((__m256i *)(void *)ids,
-                        _mm256_and_si256(v, _mm256_set1_epi32(7)));
-}
 #endif
 
 #if QMC__BSP_X86
@@ -622,24 +583,17 @@ bvh_traverse(const qmc_bsp *t, const rayx *x, float tnear, float tfar,
                     ids[2] = e;
                     k = 3;
                 } else {
-                    k = (unsigned)__builtin_popcount(mask);
-#if QMC__BSP_X86
-                    if (!any && avx2) {
-                        bvh_sort_avx2(dist, mask, ids);
-                    } else
-#endif
-                    {
-                        unsigned n = 0;
-                        for (; mask; mask &= mask - 1)
-                            ids[n++] = (unsigned)__builtin_ctz(mask);
-                        if (!any)
-                            for (unsigned i = 1; i < k; i++) {
-                                unsigned v = ids[i], j = i;
-                                for (; j > 0 && dist[ids[j - 1]] > dist[v]; j--)
-                                    ids[j] = ids[j - 1];
-                                ids[j] = v;
-                            }
-                    }
+                    /* four or more (rare): by insertion */
+                    k = 0;
+                    for (; mask; mask &= mask - 1)
+                        ids[k++] = (unsigned)__builtin_ctz(mask);
+                    if (!any)
+                        for (unsigned i = 1; i < k; i++) {
+                            unsigned v = ids[i], j = i;
+                            for (; j > 0 && dist[ids[j - 1]] > dist[v]; j--)
+                                ids[j] = ids[j - 1];
+                            ids[j] = v;
+                        }
                 }
                 /* the farthest deepest in the stack */
                 for (unsigned i = k - 1; i > 0; i--) {
