@@ -850,6 +850,65 @@ static void negative_tnear_matches_brute_force(void **state)
     scene_free(&s);
 }
 
+/* Rays that graze a flat floor: nearly parallel to it (slopes 1e-2 down
+ * to 1e-7), from just above it, landing well inside it. The floor has no
+ * hole, so every one must hit it, closest and any hit, at the distance
+ * the slope gives, with the floor's normal, and agree with the
+ * reference. (Its boxes are flat: the ray enters each for one t.) */
+static void grazing_rays_hit_the_floor(void **state)
+{
+    (void)state;
+    enum { N = 33 };
+    scene s;
+    s.nverts = N * N;
+    s.ntris = 2 * (N - 1) * (N - 1);
+    s.xyz = malloc(3 * s.nverts * sizeof(float));
+    s.tri = malloc(3 * s.ntris * sizeof(uint32_t));
+    assert_true(s.xyz && s.tri);
+    for (int j = 0; j < N; j++)
+        for (int i = 0; i < N; i++) {
+            float *p = s.xyz + 3 * (j * N + i);
+            p[0] = (float)i / (N - 1);
+            p[1] = (float)j / (N - 1);
+            p[2] = 0.0f;
+        }
+    size_t m = 0;
+    for (uint32_t j = 0; j + 1 < N; j++)
+        for (uint32_t i = 0; i + 1 < N; i++) {
+            uint32_t a = j * N + i, b = a + 1, c = a + N, d = c + 1;
+            const uint32_t q[6] = {a, b, d, a, d, c};
+            memcpy(s.tri + m, q, sizeof q);
+            m += 6;
+        }
+    ref_scene rs;
+    ref_build(&rs, s.xyz, s.tri, s.ntris);
+    qmc_bsp *t = build(&s, NULL);
+    rng r = {16};
+    check_stats cs = {0, 0, 0, 0};
+    const float slopes[] = {1e-2f, 1e-3f, 1e-5f, 1e-7f};
+    for (int k = 0; k < 4; k++)
+        for (int i = 0; i < 2000; i++) {
+            float phi = rndf(&r, 0.0f, 6.2831853f), len = rndf(&r, 0.05f, 0.3f);
+            qmc_ray ray = {{rndf(&r, 0.35f, 0.65f), rndf(&r, 0.35f, 0.65f),
+                            len * slopes[k]},
+                           {cosf(phi), sinf(phi), -slopes[k]},
+                           0.0f,
+                           INFINITY};
+            qmc_hit h;
+            assert_int_equal(qmc_bsp_intersect(t, &ray, &h), 1);
+            assert_int_equal(qmc_bsp_occluded(t, &ray), 1);
+            const double want = (double)ray.org[2] / (double)slopes[k];
+            assert_true(fabs(h.t - want) <= 1e-5 * want);
+            assert_true(h.ng[0] == 0.0f && h.ng[1] == 0.0f && h.ng[2] == 1.0f);
+            check_ray(t, &rs, &ray, &cs);
+        }
+    assert_int_equal(cs.hits, 8000);
+    assert_int_equal(cs.clear, cs.clear_same);
+    qmc_bsp_destroy(t);
+    ref_free(&rs);
+    scene_free(&s);
+}
+
 static void random_soups_match_brute_force(void **state)
 {
     (void)state;
@@ -1980,6 +2039,7 @@ int main(void)
         cmocka_unit_test(one_triangle_by_hand),
         cmocka_unit_test(default_structure_is_the_bvh),
         cmocka_unit_test(negative_tnear_matches_brute_force),
+        cmocka_unit_test(grazing_rays_hit_the_floor),
         cmocka_unit_test(empty_scene),
         cmocka_unit_test(bad_arguments),
         cmocka_unit_test(bad_rays_hit_nothing),
