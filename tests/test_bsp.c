@@ -424,9 +424,10 @@ static scene scene_concat(const scene *a, const scene *b)
     return s;
 }
 
-/* The structure every test builds: the kd-tree, or the BVH when
- * QMC_BSP_STRUCTURE=bvh8 (ctest runs the binary both ways). */
-static int g_structure = QMC_BSP_KDTREE;
+/* The structure every test builds: the default (the BVH), or the
+ * kd-tree when QMC_BSP_STRUCTURE=kdtree (ctest runs the binary both
+ * ways). */
+static int g_structure = QMC_BSP_BVH8;
 
 static void test_options(qmc_bsp_options *o)
 {
@@ -771,6 +772,141 @@ static void empty_scene(void **state)
     qmc_ray r2 = {{1, 1, 5}, {0, 0, -1}, 0.0f, INFINITY};
     assert_int_equal(qmc_bsp_occluded(t, &r2), 0);
     qmc_bsp_destroy(t);
+}
+
+static void default_structure_is_the_bvh(void **state)
+{
+    (void)state;
+    qmc_bsp_options o;
+    qmc_bsp_options_default(&o);
+    assert_int_equal(o.structure, QMC_BSP_BVH8);
+    /* NULL options build the same tree as explicit BVH8 options, and not
+     * the kd-tree's (the two differ in nodes and bytes on any soup) */
+    scene s = soup(12, 400, 0.1f, 1.0f, 0.0f);
+    qmc_bsp *t[3] = {NULL, NULL, NULL};
+    assert_int_equal(qmc_bsp_create(&t[0], s.xyz, s.nverts, s.tri, s.ntris, NULL),
+                     QMC_OK);
+    t[1] = build(&s, &o);
+    o.structure = QMC_BSP_KDTREE;
+    t[2] = build(&s, &o);
+    qmc_bsp_stats st[3];
+    for (int i = 0; i < 3; i++) {
+        st[i].struct_size = sizeof st[i];
+        assert_int_equal(qmc_bsp_stats_get(t[i], &st[i]), QMC_OK);
+    }
+    assert_int_equal(st[0].nodes, st[1].nodes);
+    assert_int_equal(st[0].references, st[1].references);
+    assert_int_equal(st[0].bytes, st[1].bytes);
+    assert_true(st[0].nodes != st[2].nodes || st[0].bytes != st[2].bytes);
+    rng r = {13};
+    ref_scene rs;
+    ref_build(&rs, s.xyz, s.tri, s.ntris);
+    for (int i = 0; i < 2000; i++) {
+        qmc_ray ray = random_ray(&r, &rs, i & 1);
+        qmc_hit a, b;
+        int ha = qmc_bsp_intersect(t[0], &ray, &a);
+        assert_int_equal(ha, qmc_bsp_intersect(t[1], &ray, &b));
+        assert_int_equal(a.prim, b.prim);
+        assert_true(!ha || a.t == b.t);
+    }
+    ref_free(&rs);
+    for (int i = 0; i < 3; i++)
+        qmc_bsp_destroy(t[i]);
+    scene_free(&s);
+}
+
+/* Rays whose interval starts behind the origin (tnear < 0; the BVH's
+ * box test takes its general form for them, a shorter one otherwise):
+ * against the reference, hits behind the origin found, and never a hit
+ * lost that the same ray with the shorter interval has. */
+static void negative_tnear_matches_brute_force(void **state)
+{
+    (void)state;
+    scene s = soup(14, 1500, 0.08f, 1.0f, 0.0f);
+    ref_scene rs;
+    ref_build(&rs, s.xyz, s.tri, s.ntris);
+    qmc_bsp *t = build(&s, NULL);
+    rng r = {15};
+    check_stats cs = {0, 0, 0, 0};
+    size_t behind = 0;
+    for (int i = 0; i < 20000; i++) {
+        qmc_ray ray = random_ray(&r, &rs, i & 1);
+        check_ray(t, &rs, &ray, &cs);
+        qmc_hit h0;
+        int hit0 = qmc_bsp_intersect(t, &ray, &h0);
+        ray.tnear = -(float)rnd(&r) * 2.0f;
+        check_ray(t, &rs, &ray, &cs);
+        qmc_hit h1;
+        if (qmc_bsp_intersect(t, &ray, &h1) && h1.t < 0.0f)
+            behind++;
+        /* a longer interval cannot lose the hit */
+        assert_true(!hit0 || qmc_bsp_occluded(t, &ray));
+    }
+    assert_true(cs.hits > 10000);
+    assert_true(behind > 1000);
+    assert_int_equal(cs.clear, cs.clear_same);
+    qmc_bsp_destroy(t);
+    ref_free(&rs);
+    scene_free(&s);
+}
+
+/* Rays that graze a flat floor: nearly parallel to it (slopes 1e-2 down
+ * to 1e-7), from just above it, landing well inside it. The floor has no
+ * hole, so every one must hit it, closest and any hit, at the distance
+ * the slope gives, with the floor's normal, and agree with the
+ * reference. (Its boxes are flat: the ray enters each for one t.) */
+static void grazing_rays_hit_the_floor(void **state)
+{
+    (void)state;
+    enum { N = 33 };
+    scene s;
+    s.nverts = N * N;
+    s.ntris = 2 * (N - 1) * (N - 1);
+    s.xyz = malloc(3 * s.nverts * sizeof(float));
+    s.tri = malloc(3 * s.ntris * sizeof(uint32_t));
+    assert_true(s.xyz && s.tri);
+    for (int j = 0; j < N; j++)
+        for (int i = 0; i < N; i++) {
+            float *p = s.xyz + 3 * (j * N + i);
+            p[0] = (float)i / (N - 1);
+            p[1] = (float)j / (N - 1);
+            p[2] = 0.0f;
+        }
+    size_t m = 0;
+    for (uint32_t j = 0; j + 1 < N; j++)
+        for (uint32_t i = 0; i + 1 < N; i++) {
+            uint32_t a = j * N + i, b = a + 1, c = a + N, d = c + 1;
+            const uint32_t q[6] = {a, b, d, a, d, c};
+            memcpy(s.tri + m, q, sizeof q);
+            m += 6;
+        }
+    ref_scene rs;
+    ref_build(&rs, s.xyz, s.tri, s.ntris);
+    qmc_bsp *t = build(&s, NULL);
+    rng r = {16};
+    check_stats cs = {0, 0, 0, 0};
+    const float slopes[] = {1e-2f, 1e-3f, 1e-5f, 1e-7f};
+    for (int k = 0; k < 4; k++)
+        for (int i = 0; i < 2000; i++) {
+            float phi = rndf(&r, 0.0f, 6.2831853f), len = rndf(&r, 0.05f, 0.3f);
+            qmc_ray ray = {{rndf(&r, 0.35f, 0.65f), rndf(&r, 0.35f, 0.65f),
+                            len * slopes[k]},
+                           {cosf(phi), sinf(phi), -slopes[k]},
+                           0.0f,
+                           INFINITY};
+            qmc_hit h;
+            assert_int_equal(qmc_bsp_intersect(t, &ray, &h), 1);
+            assert_int_equal(qmc_bsp_occluded(t, &ray), 1);
+            const double want = (double)ray.org[2] / (double)slopes[k];
+            assert_true(fabs(h.t - want) <= 1e-5 * want);
+            assert_true(h.ng[0] == 0.0f && h.ng[1] == 0.0f && h.ng[2] == 1.0f);
+            check_ray(t, &rs, &ray, &cs);
+        }
+    assert_int_equal(cs.hits, 8000);
+    assert_int_equal(cs.clear, cs.clear_same);
+    qmc_bsp_destroy(t);
+    ref_free(&rs);
+    scene_free(&s);
 }
 
 static void random_soups_match_brute_force(void **state)
@@ -1901,6 +2037,9 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(one_triangle_by_hand),
+        cmocka_unit_test(default_structure_is_the_bvh),
+        cmocka_unit_test(negative_tnear_matches_brute_force),
+        cmocka_unit_test(grazing_rays_hit_the_floor),
         cmocka_unit_test(empty_scene),
         cmocka_unit_test(bad_arguments),
         cmocka_unit_test(bad_rays_hit_nothing),
@@ -1923,9 +2062,9 @@ int main(void)
     if (filter && *filter)
         cmocka_set_test_filter(filter);
     const char *structure = getenv("QMC_BSP_STRUCTURE");
-    if (structure && !strcmp(structure, "bvh8"))
-        g_structure = QMC_BSP_BVH8;
-    else if (structure && *structure && strcmp(structure, "kdtree")) {
+    if (structure && !strcmp(structure, "kdtree"))
+        g_structure = QMC_BSP_KDTREE;
+    else if (structure && *structure && strcmp(structure, "bvh8")) {
         fprintf(stderr, "QMC_BSP_STRUCTURE: kdtree or bvh8\n");
         return 2;
     }

@@ -346,6 +346,8 @@ static inline uint32_t traverse(const qmc_bsp *t, const rayx *x, float tnear,
 
 typedef struct bvh_ray {
     float org[3], inv[3];
+    /* inv times 1 - SLACK and 1 + SLACK, for rays with tnear >= 0 */
+    float inv_lo[3], inv_hi[3];
     unsigned nearo[3], faro[3]; /* float offsets of the near/far planes */
 } bvh_ray;
 
@@ -354,6 +356,8 @@ static void bvh_ray_setup(const rayx *x, bvh_ray *b)
     for (int k = 0; k < 3; k++) {
         b->org[k] = x->org[k];
         b->inv[k] = x->inv[k];
+        b->inv_lo[k] = x->inv[k] * (1.0f - SLACK);
+        b->inv_hi[k] = x->inv[k] * (1.0f + SLACK);
         /* lo[k] is at float offset 8 k, hi[k] at 24 + 8 k */
         b->nearo[k] = x->neg[k] ? 24u + 8u * (unsigned)k : 8u * (unsigned)k;
         b->faro[k] = x->neg[k] ? 8u * (unsigned)k : 24u + 8u * (unsigned)k;
@@ -414,6 +418,38 @@ bvh_test_avx2(const qmc__bvh_node *nd, const bvh_ray *r, float tmin,
     const __m256 absmask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
     lo = _mm256_sub_ps(lo, _mm256_mul_ps(slack, _mm256_and_ps(lo, absmask)));
     hi = _mm256_add_ps(hi, _mm256_mul_ps(slack, _mm256_and_ps(hi, absmask)));
+    _mm256_storeu_ps(dist, lo);
+    return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(lo, hi, _CMP_LE_OQ));
+}
+#endif
+
+#if QMC__BSP_X86
+/* bvh_test_avx2 for a ray with tmin >= 0, which gives the same mask
+ * with fewer steps: every entry distance that counts is then >= 0, so
+ * widening by SLACK is a product by 1 - SLACK (entry) or 1 + SLACK
+ * (exit), and is folded into the inverse direction (inv_lo, inv_hi) and
+ * into the two ends. An entry distance below 0 only loses to tmin in the
+ * max; an exit below 0 stays below 0 and the box is not entered either
+ * way. The rounding of the folded products (half an ulp each) leaves
+ * the slack about 7 ulps. */
+__attribute__((target("avx2"))) static inline unsigned
+bvh_test_avx2_pos(const qmc__bvh_node *nd, const bvh_ray *r, float tmin,
+                  float tmax, float *dist)
+{
+    const float *f = (const float *)(const void *)nd;
+    __m256 lo = _mm256_set1_ps(tmin * (1.0f - SLACK)),
+           hi = _mm256_set1_ps(tmax * (1.0f + SLACK));
+    for (int k = 2; k >= 0; k--) {
+        const __m256 o = _mm256_set1_ps(r->org[k]);
+        const __m256 a = _mm256_mul_ps(
+            _mm256_sub_ps(_mm256_load_ps(f + r->nearo[k]), o),
+            _mm256_set1_ps(r->inv_lo[k]));
+        const __m256 b = _mm256_mul_ps(
+            _mm256_sub_ps(_mm256_load_ps(f + r->faro[k]), o),
+            _mm256_set1_ps(r->inv_hi[k]));
+        lo = _mm256_max_ps(a, lo);
+        hi = _mm256_min_ps(b, hi);
+    }
     _mm256_storeu_ps(dist, lo);
     return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(lo, hi, _CMP_LE_OQ));
 }
@@ -489,6 +525,8 @@ bvh_traverse(const qmc_bsp *t, const rayx *x, float tnear, float tfar,
 {
     bvh_ray r;
     bvh_ray_setup(x, &r);
+    const int pos = tnear >= 0.0f;
+    (void)pos;
     bvh_entry stack[7 * QMC__BVH_MAX_DEPTH + 8];
     int sp = 0;
     uint32_t node = 0, count = 0;
@@ -500,31 +538,72 @@ bvh_traverse(const qmc_bsp *t, const rayx *x, float tnear, float tfar,
             float dist[8];
             unsigned mask;
 #if QMC__BSP_X86
-            mask = avx2 ? bvh_test_avx2(nd, &r, tnear, best_t, dist)
+            mask = avx2 ? (pos ? bvh_test_avx2_pos(nd, &r, tnear, best_t, dist)
+                               : bvh_test_avx2(nd, &r, tnear, best_t, dist))
                         : bvh_test_portable(nd, &r, tnear, best_t, dist);
 #else
             (void)avx2;
             mask = bvh_test_portable(nd, &r, tnear, best_t, dist);
 #endif
             if (mask) {
-                unsigned ids[8], k = 0;
-                for (; mask; mask &= mask - 1)
-                    ids[k++] = (unsigned)__builtin_ctz(mask);
-                if (!any) /* by entry distance, farthest first */
-                    for (unsigned i = 1; i < k; i++) {
-                        unsigned v = ids[i], j = i;
-                        for (; j > 0 && dist[ids[j - 1]] < dist[v]; j--)
-                            ids[j] = ids[j - 1];
-                        ids[j] = v;
-                    }
-                for (unsigned i = 0; i + 1 < k; i++) {
+                const unsigned rest = mask & (mask - 1);
+                if (rest == 0) { /* one child: nothing to order or push */
+                    const unsigned c = (unsigned)__builtin_ctz(mask);
+                    node = nd->child[c];
+                    count = nd->count[c];
+                    continue;
+                }
+                /* ids: the entered lanes, nearest first for the closest
+                 * hit, in lane order for any hit */
+                unsigned ids[8], k;
+                const unsigned rest2 = rest & (rest - 1);
+                if (!any && rest2 == 0) {
+                    const unsigned a = (unsigned)__builtin_ctz(mask),
+                                   c = (unsigned)__builtin_ctz(rest);
+                    const int swap = dist[c] < dist[a];
+                    ids[0] = swap ? c : a;
+                    ids[1] = swap ? a : c;
+                    k = 2;
+                } else if (!any && (rest2 & (rest2 - 1)) == 0) {
+                    /* three: three compare-exchanges, without branches */
+                    unsigned a = (unsigned)__builtin_ctz(mask),
+                             c = (unsigned)__builtin_ctz(rest),
+                             e = (unsigned)__builtin_ctz(rest2), w;
+                    w = dist[c] < dist[a] ? c : a;
+                    c = w == a ? c : a;
+                    a = w;
+                    w = dist[e] < dist[c] ? e : c;
+                    e = w == c ? e : c;
+                    c = w;
+                    w = dist[c] < dist[a] ? c : a;
+                    c = w == a ? c : a;
+                    a = w;
+                    ids[0] = a;
+                    ids[1] = c;
+                    ids[2] = e;
+                    k = 3;
+                } else {
+                    /* four or more (rare): by insertion */
+                    k = 0;
+                    for (; mask; mask &= mask - 1)
+                        ids[k++] = (unsigned)__builtin_ctz(mask);
+                    if (!any)
+                        for (unsigned i = 1; i < k; i++) {
+                            unsigned v = ids[i], j = i;
+                            for (; j > 0 && dist[ids[j - 1]] > dist[v]; j--)
+                                ids[j] = ids[j - 1];
+                            ids[j] = v;
+                        }
+                }
+                /* the farthest deepest in the stack */
+                for (unsigned i = k - 1; i > 0; i--) {
                     stack[sp].child = nd->child[ids[i]];
                     stack[sp].count = nd->count[ids[i]];
                     stack[sp].dist = dist[ids[i]];
                     sp++;
                 }
-                node = nd->child[ids[k - 1]];
-                count = nd->count[ids[k - 1]];
+                node = nd->child[ids[0]];
+                count = nd->count[ids[0]];
                 continue;
             }
         } else {
