@@ -314,7 +314,7 @@ static qmc_scene *load_scene(render_args *a, const char *prog)
 {
     qmc_error_info err;
     qmc_scene *scene = NULL;
-    if (qmc_scene_load_mgf(&scene, a->scene_path, &err) != QMC_OK) {
+    if (qmc_scene_load(&scene, a->scene_path, NULL, &err) != QMC_OK) {
         char msg[600];
         qmc_error_format(&err, msg, sizeof msg);
         fprintf(stderr, "%s: %s\n", prog, msg);

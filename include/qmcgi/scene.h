@@ -66,12 +66,13 @@ typedef struct qmc_scene_options {
      * within `tolerance` metres of the true surface. */
     unsigned quarter_divisions;
     double tolerance;
-    /* MGF: unknown entities are an error (QMC_ERR_PARSE) instead of a
-     * warning. Default 0. */
+    /* MGF, OBJ/MTL: unknown entities or statements are an error
+     * (QMC_ERR_PARSE) instead of a warning. Default 0. */
     int strict;
     /* MGF: deepest include nesting (default 64). */
     unsigned max_include_depth;
-    /* MGF: refuse includes (`i` is then a QMC_ERR_PARSE error), for input
+    /* MGF, OBJ: refuse includes (MGF's `i`, OBJ's mtllib are then a
+     * QMC_ERR_PARSE error), for input
      * from untrusted sources, which could otherwise name any readable
      * file. Default 0. */
     int no_includes;
@@ -385,6 +386,82 @@ QMC_API qmc_status qmc_scene_load_mgf_mem(qmc_scene **out, const char *text,
                                           size_t len, const char *name,
                                           const qmc_scene_options *opt,
                                           qmc_error_info *err);
+
+/* ------------------------------------------------------------------------
+ * Mesh formats: Wavefront OBJ with MTL material libraries, and PLY
+ * (ASCII, binary little- and big-endian). docs/scene.md, "OBJ and PLY",
+ * has the support tables. Both give a finished scene the caller owns
+ * (*out; NULL on failure, nothing leaked), one element per polygon
+ * (meshed when opt->element_size > 0, and re-meshable), lengths taken as
+ * metres. opt may be NULL (defaults); strict makes unknown statements
+ * errors, no_includes refuses OBJ's mtllib. Warnings (ignored statements,
+ * clamped values, degenerate faces) carry file:line:column like the MGF
+ * loader's. Thread-safe (no global state).
+ *
+ * OBJ: faces (f, fo) of 3 or more corners in any of the index forms
+ * v, v/t, v//n, v/t/n, negative indices counted back from the last
+ * vertex, '\' line continuation; vn become shading normals. Materials
+ * (newmtl in the libraries named by mtllib, relative to the OBJ file):
+ *   Kd -> rho_d, Ks -> rho_s (each clamped to [0,1] with a warning; a
+ *   sum above 1 is scaled as qmc_scene_add_material does),
+ *   Ns (Phong exponent n) -> Ward alpha = sqrt(2 / (n + 2)),
+ *   Ke -> emission (cd/m^2; an emitting material is one-sided, its front
+ *   the counter-clockwise side, every other material two-sided),
+ *   Ni -> ior_n. Ka and illum are ignored; textures, dissolve (d, Tr),
+ *   Tf and the PBR extension are ignored with a warning. Faces before any
+ *   usemtl get a two-sided grey of rho_d = 0.8.
+ * Errors: QMC_ERR_INVALID_ARG (NULL out/path, bad options), QMC_ERR_IO
+ * (the file or a material library cannot be read; for a library the
+ * location is the mtllib line), QMC_ERR_PARSE (a malformed number, an
+ * index 0 or out of range, a face of fewer than 3 corners, an undefined
+ * material, a coordinate beyond the float range, a NUL byte, mtllib
+ * with no_includes, with strict an unknown statement), QMC_ERR_RANGE
+ * (more than 2^32 - 2 vertices, triangles or elements), QMC_ERR_OUT_OF_MEMORY.
+ * ---------------------------------------------------------------------- */
+QMC_API qmc_status qmc_scene_load_obj(qmc_scene **out, const char *path,
+                                      const qmc_scene_options *opt,
+                                      qmc_error_info *err);
+/* From memory: obj_text[0..obj_len-1]. mtl_text: NULL (mtllib reads files
+ * relative to `name`'s folder, as qmc_scene_load_obj), or the text of the
+ * one material library that every mtllib then stands for (no file is
+ * opened). `name` is used in messages (NULL: "<memory>"). Neither text
+ * need be NUL-terminated. */
+QMC_API qmc_status qmc_scene_load_obj_mem(qmc_scene **out,
+                                          const char *obj_text, size_t obj_len,
+                                          const char *mtl_text, size_t mtl_len,
+                                          const char *name,
+                                          const qmc_scene_options *opt,
+                                          qmc_error_info *err);
+
+/* PLY: the element "vertex" with properties x, y, z (any numeric type)
+ * and optional nx, ny, nz (shading normals), and the element "face" with
+ * a list property vertex_indices (or vertex_index) of integers; any other
+ * elements and properties are read and skipped. Elements may come in any
+ * order. Every face gets one two-sided grey material of rho_d = 0.8 (PLY
+ * has no materials). Errors: as qmc_scene_load_obj, and QMC_ERR_PARSE
+ * for a malformed header (with line:column), a missing x, y, z or
+ * vertex_indices, a float list count or index, a negative or
+ * out-of-range index, and truncated or malformed data (ASCII: with
+ * line:column; binary: line and column 0 and the byte offset in the
+ * message). */
+QMC_API qmc_status qmc_scene_load_ply(qmc_scene **out, const char *path,
+                                      const qmc_scene_options *opt,
+                                      qmc_error_info *err);
+/* From memory: data[0..len-1]; `name` is used in messages (NULL:
+ * "<memory>"). */
+QMC_API qmc_status qmc_scene_load_ply_mem(qmc_scene **out, const void *data,
+                                          size_t len, const char *name,
+                                          const qmc_scene_options *opt,
+                                          qmc_error_info *err);
+
+/* Load a scene file by the extension of its name, in any letter case:
+ * .mgf (qmc_scene_load_mgf_opt), .obj (qmc_scene_load_obj), .ply
+ * (qmc_scene_load_ply). Any other name is QMC_ERR_UNSUPPORTED, with a
+ * message naming the formats read. Other errors: those of the loader
+ * chosen. Thread-safe. */
+QMC_API qmc_status qmc_scene_load(qmc_scene **out, const char *path,
+                                  const qmc_scene_options *opt,
+                                  qmc_error_info *err);
 
 /* ------------------------------------------------------------------------
  * Colour helpers (the loader's own conversions, exposed for checking).

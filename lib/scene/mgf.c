@@ -353,49 +353,6 @@ static int is_name(const char *s)
 
 /* ---- numbers --------------------------------------------------------- */
 
-static int num_chars(const char *s)
-{
-    if (!*s)
-        return 0;
-    for (const char *p = s; *p; p++)
-        if (!((*p >= '0' && *p <= '9') || *p == '.' || *p == '-' || *p == '+' ||
-              *p == 'e' || *p == 'E'))
-            return 0;
-    return 1;
-}
-
-/* strtod, with MGF's '.' whatever the C locale's decimal point is (a host
- * may have called setlocale). */
-static double c_strtod(const char *s, int *ok)
-{
-    const char *dp = localeconv()->decimal_point;
-    char buf[128];
-    const char *src = s;
-    if (dp && (dp[0] != '.' || dp[1]) && strchr(s, '.')) {
-        size_t dl = strlen(dp), w = 0;
-        for (const char *p = s; *p; p++) {
-            if (w + dl + 1 >= sizeof buf) {
-                *ok = 0;
-                return 0.0;
-            }
-            if (*p == '.') {
-                memcpy(buf + w, dp, dl);
-                w += dl;
-            } else {
-                buf[w++] = *p;
-            }
-        }
-        buf[w] = 0;
-        src = buf;
-    }
-    char *end = NULL;
-    errno = 0;
-    double v = strtod(src, &end);
-    *ok = end != src && !*end && isfinite(v) &&
-          !(errno == ERANGE && fabs(v) > 1.0);
-    return v;
-}
-
 static qmc_status get_num(mgf *P, int i, const char *what, double *out)
 {
     if (i >= P->argc)
@@ -403,7 +360,7 @@ static qmc_status get_num(mgf *P, int i, const char *what, double *out)
                         what);
     const char *s = P->argv[i];
     int ok = 0;
-    double v = num_chars(s) ? c_strtod(s, &ok) : 0.0;
+    double v = qmc__num_chars(s) ? qmc__c_strtod(s, &ok) : 0.0;
     if (!ok)
         return fail_arg(P, i, "expected a number (%s), got '%.40s'", what, s);
     *out = v;
@@ -1750,45 +1707,6 @@ static char *join_path(mgf *P, const char *base, const char *rel)
     return in;
 }
 
-static qmc_status read_whole(mgf *P, const char *path, char **buf, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return QMC_ERR_IO;
-    size_t cap = 0, n = 0;
-    char *b = NULL;
-    for (;;) {
-        if (n == cap) {
-            if (cap >= MGF_MAX_FILE) {
-                qmc__free(P->a, b);
-                fclose(f);
-                return QMC_ERR_RANGE;
-            }
-            size_t c = cap;
-            if (qmc__grow(P->a, (void **)&b, &c, cap ? cap * 2 : 65536, 1, n)) {
-                qmc__free(P->a, b);
-                fclose(f);
-                return QMC_ERR_OUT_OF_MEMORY;
-            }
-            cap = c;
-        }
-        size_t got = fread(b + n, 1, cap - n, f);
-        n += got;
-        if (got == 0) {
-            int bad = ferror(f);
-            fclose(f);
-            if (bad) {
-                qmc__free(P->a, b);
-                return QMC_ERR_IO;
-            }
-            break;
-        }
-    }
-    *buf = b;
-    *len = n;
-    return QMC_OK;
-}
-
 static qmc_status e_include(mgf *P)
 {
     TRY(want_argc(P, 2, -1, "i path [transform]"));
@@ -2063,7 +1981,7 @@ static qmc_status load_file(mgf *P, const char *path, const char *text,
         F.buf = text;
         F.len = len;
     } else {
-        qmc_status st = read_whole(P, path, &F.owned, &F.len);
+        qmc_status st = qmc__read_file(P->a, path, MGF_MAX_FILE, &F.owned, &F.len);
         if (st != QMC_OK) {
             const char *why = st == QMC_ERR_RANGE ? "is larger than 1 GiB"
                                                   : "cannot be opened or read";

@@ -168,4 +168,16 @@ void qmc__spectrum_xyz(const double *v, size_t n, double lo, double hi,
 /* CIE 1931 2-degree table, 380..780 nm in 10 nm steps (41 rows). */
 extern const double qmc__cie_xyz[41][3];
 
+/* Text loaders (text.c). Whether s is non-empty and made only of the
+ * characters of a decimal number. */
+int qmc__num_chars(const char *s);
+/* strtod of the whole of s with '.' as the decimal point whatever the C
+ * locale; *ok = 0 unless all of s is one finite number (overflow too). */
+double qmc__c_strtod(const char *s, int *ok);
+/* The whole file at path into *buf (owned by the caller, freed with a),
+ * *len bytes, not NUL-terminated. Errors: QMC_ERR_IO (cannot open or
+ * read), QMC_ERR_RANGE (max bytes or more), QMC_ERR_OUT_OF_MEMORY. */
+qmc_status qmc__read_file(const qmc__alloc *a, const char *path, size_t max,
+                          char **buf, size_t *len);
+
 #endif
