@@ -77,6 +77,14 @@ if(TARGET qmcgi-render AND TARGET qmcgi-hdr-diff)
             ${PROJECT_SOURCE_DIR})
 endif()
 
+# qmcgi-render on OBJ+MTL and PLY scenes (the shared Cornell box OBJ).
+if(TARGET qmcgi-render AND TARGET qmcgi-hdr-diff)
+  add_test(NAME cli_render_mesh
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_render_mesh.sh
+            $<TARGET_FILE:qmcgi-render> $<TARGET_FILE:qmcgi-hdr-diff>
+            ${PROJECT_SOURCE_DIR}/../shared)
+endif()
+
 # The distributed render against the single-process one (MPI on loopback).
 if(TARGET qmcgi-render-mpi AND TARGET qmcgi-render)
   find_package(MPI QUIET COMPONENTS C)
