@@ -6,8 +6,8 @@
 #   sessions from the corpora).
 # Harnesses: mgf (scene: tests/fuzz/corpus and examples/scenes), hdr
 # (image: corpus_hdr), photonmap (photonmap: corpus_photonmap, written by
-# photonmap_corpus DIR with the library's own writer). There are no OBJ or
-# PLY readers in the library, hence no harness for them.
+# photonmap_corpus DIR with the library's own writer), obj (scene:
+# corpus_obj, OBJ text, a NUL byte, MTL text) and ply (scene: corpus_ply).
 
 option(QMCGI_BUILD_FUZZERS "Build the libFuzzer harnesses (clang)" OFF)
 if(QMCGI_BUILD_FUZZERS AND NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
@@ -32,6 +32,8 @@ endfunction()
 
 set(_c ${CMAKE_CURRENT_SOURCE_DIR})
 qmc_fuzz_harness(mgf scene ${_c}/corpus ${PROJECT_SOURCE_DIR}/examples/scenes)
+qmc_fuzz_harness(obj scene ${_c}/corpus_obj)
+qmc_fuzz_harness(ply scene ${_c}/corpus_ply)
 qmc_fuzz_harness(hdr image ${_c}/corpus_hdr)
 qmc_fuzz_harness(photonmap photonmap ${_c}/corpus_photonmap)
 if("photonmap" IN_LIST QMCGI_BUILT_MODULES)

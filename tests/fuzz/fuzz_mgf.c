@@ -9,41 +9,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fuzz_budget.h"
 #include "qmcgi/scene.h"
-
-#define BUDGET ((size_t)256 << 20)
-
-typedef struct {
-    size_t used;
-} budget;
-
-typedef union {
-    size_t size;
-    max_align_t align;
-} header;
-
-static void *budget_alloc(void *user, size_t size)
-{
-    budget *b = user;
-    if (size > BUDGET - b->used || size > BUDGET)
-        return NULL;
-    header *h = malloc(sizeof(header) + size);
-    if (!h)
-        return NULL;
-    h->size = size;
-    b->used += size;
-    return h + 1;
-}
-
-static void budget_free(void *user, void *p)
-{
-    if (!p)
-        return;
-    budget *b = user;
-    header *h = (header *)p - 1;
-    b->used -= h->size;
-    free(h);
-}
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
