@@ -283,8 +283,9 @@ static int parse_args(int argc, char **argv, const char *prog, render_args *a)
         return 2;
     }
     a->png = ends_with(a->out, ".png");
-    if (!a->png && !ends_with(a->out, ".hdr")) {
-        fprintf(stderr, "%s: -o must end in .png or .hdr\n", prog);
+    if (!a->png && !ends_with(a->out, ".hdr") && !ends_with(a->out, ".pfm") &&
+        !ends_with(a->out, ".exr")) {
+        fprintf(stderr, "%s: -o must end in .png, .hdr, .pfm or .exr\n", prog);
         return 2;
     }
     return -1;
@@ -422,7 +423,9 @@ static int write_image(const render_args *a, qmc_image *img, const char *prog)
     }
     qmc_error_info err;
     qmc_image_set_exposure(img, 1.0);
-    if (qmc_image_write_hdr(img, a->out, &err) == QMC_OK)
+    qmc_image_set_view(img, a->cam.vp, a->cam.vd, a->cam.vu, a->cam.vh,
+                       a->cam.vv);
+    if (qmc_image_write(img, a->out, &err) == QMC_OK)
         return 1;
     char msg[600];
     qmc_error_format(&err, msg, sizeof msg);

@@ -23,6 +23,13 @@ foreach(_src IN LISTS _qmc_test_sources)
   set_tests_properties(${_name} PROPERTIES TIMEOUT 600)
 endforeach()
 
+# The OpenEXR tests read the files back through OpenEXR's own decoder.
+if(TARGET test_image_formats AND QMCGI_OPENEXR_CORE AND QMCGI_OPENEXR_INCLUDE_DIR
+   AND QMCGI_WITH_OPENEXR)
+  target_include_directories(test_image_formats SYSTEM PRIVATE ${QMCGI_OPENEXR_INCLUDE_DIR})
+  target_compile_definitions(test_image_formats PRIVATE QMC_HAVE_OPENEXR)
+endif()
+
 # The ray caster's tests again, on its other structure (QMC_BSP_BVH8).
 if(TARGET test_bsp)
   add_test(NAME test_bsp_bvh8 COMMAND test_bsp)

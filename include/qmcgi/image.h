@@ -1,5 +1,6 @@
 /*
- * libqmcgi: images. Radiance RGBE pictures (.hdr) and tone mapping.
+ * libqmcgi: images. Radiance RGBE pictures (.hdr), PFM and OpenEXR
+ * output, and tone mapping.
  *
  * A qmc_image holds width x height pixels of linear RGB radiance in float,
  * row-major, top row first, three floats per pixel (the layout a renderer
@@ -136,10 +137,15 @@ QMC_API qmc_status qmc_image_set_header(qmc_image *img, const char *text);
  * nothing leaks.
  * ---------------------------------------------------------------------- */
 
-/* Write img to `path` (replaced). On failure a partly written file is
- * removed. Errors (also in *err): QMC_ERR_INVALID_ARG (NULL),
- * QMC_ERR_IO (open, write or close failed), QMC_ERR_OUT_OF_MEMORY (a
- * scanline buffer). Thread-safe (const on img). */
+/* Write img to `path`. The picture goes to a new file beside `path`
+ * that replaces it only when it is complete: on failure whatever was at
+ * `path` (a file, or a symlink and its target) is left as it was. A
+ * symlink is followed: its target is replaced and the link stays. An
+ * existing file keeps its permissions. Errors (also in *err):
+ * QMC_ERR_INVALID_ARG (NULL), QMC_ERR_IO (the new file cannot be made
+ * in that folder, a write or the final rename failed),
+ * QMC_ERR_OUT_OF_MEMORY. Thread-safe (const on img). The writers of PFM
+ * and OpenEXR below do the same. */
 QMC_API qmc_status qmc_image_write_hdr(const qmc_image *img,
                                        const char *path,
                                        qmc_error_info *err);
@@ -177,6 +183,80 @@ QMC_API qmc_status qmc_image_read_hdr_memory(qmc_image **out,
                                              const char *name,
                                              const qmc_image_options *opt,
                                              qmc_error_info *err);
+
+/* ------------------------------------------------------------------------
+ * Other picture formats, and the header lines of a rendering.
+ * ---------------------------------------------------------------------- */
+
+/* Portable float map: "PF\n<width> <height>\n-1.0\n", then the pixels
+ * as 32-bit little-endian IEEE floats, R G B, rows from the BOTTOM up
+ * (the PFM convention). Values are written as they are (NaN and Inf
+ * too); the exposure and header lines are not kept. Errors as
+ * qmc_image_write_hdr. Thread-safe (const on img). */
+QMC_API qmc_status qmc_image_write_pfm(const qmc_image *img, const char *path,
+                                       qmc_error_info *err);
+
+/* Read a PFM ("PF" colour or "Pf" grey, which fills all three channels;
+ * the sign of the scale gives the byte order, its size is ignored).
+ * Bytes after the pixels are ignored. Errors (also in *err):
+ * QMC_ERR_INVALID_ARG, QMC_ERR_IO, QMC_ERR_PARSE (no magic, a bad size
+ * or scale, fewer pixel bytes than the size needs), QMC_ERR_RANGE (more
+ * than opt->max_pixels), QMC_ERR_OUT_OF_MEMORY. On failure *out is NULL.
+ * Thread-safe. */
+QMC_API qmc_status qmc_image_read_pfm(qmc_image **out, const char *path,
+                                      const qmc_image_options *opt,
+                                      qmc_error_info *err);
+/* The same from data[0..size-1]; `name` is used in messages (NULL:
+ * "<memory>"). */
+QMC_API qmc_status qmc_image_read_pfm_memory(qmc_image **out,
+                                             const void *data, size_t size,
+                                             const char *name,
+                                             const qmc_image_options *opt,
+                                             qmc_error_info *err);
+
+/* Pixel type of OpenEXR channels. */
+typedef enum qmc_image_pixel_type {
+    QMC_IMAGE_HALF = 1, /* 16-bit: 11 significant bits, up to 65504 */
+    QMC_IMAGE_FLOAT = 2 /* 32-bit IEEE float, the image's own values  */
+} qmc_image_pixel_type;
+
+/* OpenEXR: one scanline part, channels R, G, B of `type` (the values
+ * rounded to nearest by OpenEXR for half; beyond 65504 they become
+ * infinite), ZIP compression, written through OpenEXR's C library. The
+ * exposure and header lines are not kept. Errors as qmc_image_write_hdr
+ * (OpenEXR's message in *err), QMC_ERR_INVALID_ARG for an unknown type,
+ * and QMC_ERR_UNSUPPORTED when the library was built without OpenEXR
+ * (see qmc_image_exr_supported). OpenEXR's own buffers come from malloc,
+ * not from the image's allocator. Thread-safe (const on img). */
+QMC_API qmc_status qmc_image_write_exr(const qmc_image *img, const char *path,
+                                       qmc_image_pixel_type type,
+                                       qmc_error_info *err);
+
+/* 1 when this build writes OpenEXR, else 0. Thread-safe. */
+QMC_API int qmc_image_exr_supported(void);
+
+/* Write by the name's extension, in any letter case: .hdr or .pic
+ * (Radiance), .pfm, .exr (float channels). Anything else is
+ * QMC_ERR_UNSUPPORTED, with a message naming the formats. Other errors:
+ * those of the writer chosen. Thread-safe (const on img). */
+QMC_API qmc_status qmc_image_write(const qmc_image *img, const char *path,
+                                   qmc_error_info *err);
+
+/* Put in img's header lines the view it was rendered with and the
+ * software, as Radiance's rpict writes them:
+ *   VIEW= -vtv -vp X Y Z -vd X Y Z -vu X Y Z -vh H -vv V -vo 0 -va 0
+ *         -vs 0 -vl 0          (one line)
+ *   SOFTWARE= libqmcgi MAJOR.MINOR.PATCH
+ * replacing any VIEW= and SOFTWARE= lines already there (the others are
+ * kept). A perspective view: vh, vv in degrees; vv 0 derives it from vh
+ * and the image's aspect for square pixels (tan(vv/2) = tan(vh/2) *
+ * height / width). Errors: QMC_ERR_INVALID_ARG (NULL, a non-finite
+ * vector, vh outside (0, 180), vv outside [0, 180)),
+ * QMC_ERR_OUT_OF_MEMORY (the old lines are kept). Not thread-safe on one
+ * image. */
+QMC_API qmc_status qmc_image_set_view(qmc_image *img, const double vp[3],
+                                      const double vd[3], const double vu[3],
+                                      double vh, double vv);
 
 /* ------------------------------------------------------------------------
  * One pixel in Ward's shared-exponent encoding (bytes R, G, B, E).

@@ -116,21 +116,17 @@ qmc_status qmc_image_write_hdr(const qmc_image *img, const char *path,
     if (!img || !path)
         return qmc__error_set(err, QMC_ERR_INVALID_ARG, path, 0, 0,
                               "NULL argument");
-    FILE *fp = fopen(path, "wb");
-    if (!fp)
-        return qmc__error_set(err, QMC_ERR_IO, path, 0, 0,
-                              "cannot open the file for writing");
-    sink s = {fp, 0, NULL, 0, 0};
-    qmc_status st = encode(img, &s, err, path);
-    if (fclose(fp) != 0)
-        s.failed = 1;
+    qmc__outfile o;
+    qmc_status st = qmc__outfile_open(&o, &img->alloc, path, err);
+    if (st != QMC_OK)
+        return st;
+    sink s = {o.fp, 0, NULL, 0, 0};
+    st = encode(img, &s, err, path);
     if (st == QMC_OK && s.failed)
         st = qmc__error_set(err, QMC_ERR_IO, path, 0, 0,
                             "writing the file failed");
-    if (st != QMC_OK) {
-        remove(path);
-        return st;
-    }
-    qmc__image_error_clear(err);
-    return QMC_OK;
+    st = qmc__outfile_close(&o, st, err);
+    if (st == QMC_OK)
+        qmc__image_error_clear(err);
+    return st;
 }

@@ -6,6 +6,7 @@
 #ifndef QMCGI_IMAGE_INTERNAL_H
 #define QMCGI_IMAGE_INTERNAL_H
 
+#include <stdio.h>
 #include <string.h>
 
 #include "common/internal.h"
@@ -60,5 +61,23 @@ static inline int qmc__rgbe_rle_width(size_t n)
  * qmc__rgbe_scanline_bound(n) bytes; returns the bytes written. */
 size_t qmc__rgbe_encode_scanline(const unsigned char *rgbe, size_t n,
                                  unsigned char *out);
+
+/* A picture being written (outfile.c): to a new file beside the
+ * destination, renamed over it by a successful close. */
+typedef struct qmc__outfile {
+    FILE *fp;         /* write here                          */
+    const char *path; /* as the caller gave it (messages)    */
+    char *dest, *tmp; /* the file replaced, the one written  */
+    qmc__alloc alloc;
+} qmc__outfile;
+
+/* Create the temporary file. Errors (in *err too): QMC_ERR_IO,
+ * QMC_ERR_OUT_OF_MEMORY. */
+qmc_status qmc__outfile_open(qmc__outfile *o, const qmc__alloc *a,
+                             const char *path, qmc_error_info *err);
+/* Close; with st == QMC_OK put the file in place, else (or when closing
+ * or renaming fails) remove it. Returns the final status. */
+qmc_status qmc__outfile_close(qmc__outfile *o, qmc_status st,
+                              qmc_error_info *err);
 
 #endif /* QMCGI_IMAGE_INTERNAL_H */
