@@ -92,6 +92,15 @@ if(TARGET qmcgi-render AND TARGET qmcgi-hdr-diff)
             ${PROJECT_SOURCE_DIR}/../shared)
 endif()
 
+# .exr through OpenEXR's exrheader, .hdr's VIEW= line, .pfm, -o symlinks
+# (skipped without exrheader or without OpenEXR in the build).
+if(TARGET qmcgi-render)
+  add_test(NAME cli_picture_formats
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_exr.sh
+            $<TARGET_FILE:qmcgi-render> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli_picture_formats PROPERTIES SKIP_RETURN_CODE 77)
+endif()
+
 # The distributed render against the single-process one (MPI on loopback).
 if(TARGET qmcgi-render-mpi AND TARGET qmcgi-render)
   find_package(MPI QUIET COMPONENTS C)
