@@ -7,7 +7,8 @@
 # Harnesses: mgf (scene: tests/fuzz/corpus and examples/scenes), hdr
 # (image: corpus_hdr), photonmap (photonmap: corpus_photonmap, written by
 # photonmap_corpus DIR with the library's own writer), obj (scene:
-# corpus_obj, OBJ text, a NUL byte, MTL text) and ply (scene: corpus_ply).
+# corpus_obj, OBJ text, a NUL byte, MTL text), ply (scene: corpus_ply) and
+# pfm (image: corpus_pfm).
 
 option(QMCGI_BUILD_FUZZERS "Build the libFuzzer harnesses (clang)" OFF)
 if(QMCGI_BUILD_FUZZERS AND NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
@@ -35,6 +36,7 @@ qmc_fuzz_harness(mgf scene ${_c}/corpus ${PROJECT_SOURCE_DIR}/examples/scenes)
 qmc_fuzz_harness(obj scene ${_c}/corpus_obj)
 qmc_fuzz_harness(ply scene ${_c}/corpus_ply)
 qmc_fuzz_harness(hdr image ${_c}/corpus_hdr)
+qmc_fuzz_harness(pfm image ${_c}/corpus_pfm)
 qmc_fuzz_harness(photonmap photonmap ${_c}/corpus_photonmap)
 if("photonmap" IN_LIST QMCGI_BUILT_MODULES)
   add_executable(photonmap_corpus photonmap_corpus.c)

@@ -1,6 +1,6 @@
 #!/bin/sh
 # libFuzzer sessions of every harness (fuzz_mgf, fuzz_obj, fuzz_ply,
-# fuzz_hdr, fuzz_photonmap),
+# fuzz_hdr, fuzz_pfm, fuzz_photonmap),
 # each from its checked-in corpus.
 # usage: tests/fuzz/run-fuzz.sh [SECONDS [RUNS SEED]]
 #        tests/fuzz/run-fuzz.sh --campaign [RUNS]
@@ -30,7 +30,7 @@ else
   runs=${2:-}
   seed=${3:-}
 fi
-fuzzers=${FUZZERS:-mgf obj ply hdr photonmap}
+fuzzers=${FUZZERS:-mgf obj ply hdr pfm photonmap}
 cmake -S . -B build/fuzz -DCMAKE_C_COMPILER=clang -DCMAKE_BUILD_TYPE=Debug \
   -DCMAKE_C_FLAGS="-O1 -g -fsanitize=fuzzer-no-link" \
   -DQMCGI_SANITIZE=ON "-DQMCGI_MODULES=scene;image;photonmap" \
@@ -49,6 +49,7 @@ for f in $fuzzers; do
   obj) seeds=../../tests/fuzz/corpus_obj ;;
   ply) seeds=../../tests/fuzz/corpus_ply ;;
   hdr) seeds=../../tests/fuzz/corpus_hdr ;;
+  pfm) seeds=../../tests/fuzz/corpus_pfm ;;
   photonmap) seeds=../../tests/fuzz/corpus_photonmap ;;
   *) echo "run-fuzz.sh: no harness fuzz_$f" >&2; exit 2 ;;
   esac
