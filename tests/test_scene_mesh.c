@@ -880,6 +880,20 @@ static void ply_errors(void **state)
     ply_fails(B.b, B.n, 0, 0, "ends inside its list");
 }
 
+/* An element of no properties takes no bytes: 2^63 of them are read at
+ * once (a loop over them would never end). */
+static void ply_empty_elements(void **state)
+{
+    (void)state;
+    const char *t = "ply\nformat binary_little_endian 1.0\n"
+                    "element nothing 9223372036854775807\n"
+                    "element vertex 0\nproperty float x\nproperty float y\n"
+                    "property float z\nend_header\n";
+    qmc_scene *s = ply_ok(t, strlen(t));
+    assert_int_equal(info_of(s).triangle_count, 0);
+    qmc_scene_destroy(s);
+}
+
 /* The shared conference room (README: 331 179 triangles, 53 627 of them
  * of zero area). */
 static void ply_conference(void **state)
@@ -921,6 +935,7 @@ int main(void)
         cmocka_unit_test(ply_cube_every_encoding),
         cmocka_unit_test(ply_normals),
         cmocka_unit_test(ply_errors),
+        cmocka_unit_test(ply_empty_elements),
         cmocka_unit_test(ply_conference),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

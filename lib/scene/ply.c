@@ -466,6 +466,9 @@ static qmc_status read_element(ply *P, const ply_elem *el)
         P->have_normals = normals;
     }
     P->el_name = el->name;
+    /* an element of no properties takes no bytes, however many there are */
+    if (el->nprop == 0)
+        return QMC_OK;
     for (uint64_t e = 0; e < el->count; e++) {
         P->el_index = e;
         double vals[6] = {0, 0, 0, 0, 0, 0};
