@@ -53,6 +53,13 @@ if(QMCGI_BUILD_SHARED)
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_compile_definitions(qmcgi_shared INTERFACE QMC_USING_SHARED)
+  # Versioned symbols (lib/qmcgi.map), where the linker takes a script.
+  if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang" AND NOT APPLE AND NOT WIN32)
+    target_link_options(qmcgi_shared PRIVATE
+      -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/qmcgi.map)
+    set_target_properties(qmcgi_shared PROPERTIES
+      LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/qmcgi.map)
+  endif()
   if(QMCGI_LIBM)
     target_link_libraries(qmcgi_shared PRIVATE m)
   endif()

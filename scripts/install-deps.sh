@@ -4,7 +4,7 @@
 set -eu
 packages="cmake make gcc g++ pkg-config binutils libcmocka-dev libgsl-dev
 libembree-dev libnanoflann-dev clang libclang-rt-dev libpng-dev libstb-dev gnuplot-nox
-libopenexr-dev openexr
+libopenexr-dev openexr abigail-tools
 openmpi-bin libopenmpi-dev python3 python3-numpy python3-pytest python3-scipy"
 missing=
 for p in $packages; do
