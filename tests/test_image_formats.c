@@ -79,7 +79,7 @@ static void rm_dir(const char *dir)
     assert_int_equal(rmdir(dir), 0);
 }
 
-/* ---- PFM ------------------------------------------------------------------ */
+/* ---- PFM ----------------------------------------------------------------- */
 
 /* A 2 x 2 picture: the file holds the bottom row first, each float as
  * its four little-endian bytes (IEEE 754: 1.0 = 3f800000, 2.0 = 40000000,
@@ -100,8 +100,8 @@ static void pfm_hand_computed_bytes(void **state)
     static const unsigned char want[] = {
         'P', 'F', '\n', '2', ' ', '2', '\n', '-', '1', '.', '0', '\n',
         /* bottom row: (2, 2, 2), (0.5, 1, 0) */
-        0, 0, 0, 0x40, 0, 0, 0, 0x40, 0, 0, 0, 0x40, 0, 0, 0, 0x3f, 0, 0,
-        0x80, 0x3f, 0, 0, 0, 0,
+        0, 0, 0, 0x40, 0, 0, 0, 0x40, 0, 0, 0, 0x40, 0, 0, 0, 0x3f, 0, 0, 0x80,
+        0x3f, 0, 0, 0, 0,
         /* top row: (1, 2, 0.5), (-0, 0.1, 1) */
         0, 0, 0x80, 0x3f, 0, 0, 0, 0x40, 0, 0, 0, 0x3f, 0, 0, 0, 0x80, 0xcd,
         0xcc, 0xcc, 0x3d, 0, 0, 0x80, 0x3f};
@@ -152,12 +152,12 @@ static void pfm_round_trips(void **state)
     qmc_image_destroy(img);
     /* grey, big-endian (positive scale), 2 x 1: 1.5 = 3fc00000,
      * -2 = c0000000 */
-    static const unsigned char grey[] = {'P', 'f', '\n', '2', ' ', '1', '\n',
-                                         '1', '\n', 0x3f, 0xc0, 0, 0,
-                                         0xc0, 0, 0, 0};
-    assert_int_equal(qmc_image_read_pfm_memory(&back, grey, sizeof grey, "g",
-                                               NULL, &e),
-                     QMC_OK);
+    static const unsigned char grey[] = {'P',  'f',  '\n', '2',  ' ',  '1',
+                                         '\n', '1',  '\n', 0x3f, 0xc0, 0,
+                                         0,    0xc0, 0,    0,    0};
+    assert_int_equal(
+        qmc_image_read_pfm_memory(&back, grey, sizeof grey, "g", NULL, &e),
+        QMC_OK);
     const float *g = qmc_image_data_const(back);
     for (int c = 0; c < 3; c++) {
         assert_true(g[c] == 1.5f);
@@ -183,8 +183,8 @@ static void pfm_round_trips(void **state)
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         back = (qmc_image *)&back;
         assert_int_equal(qmc_image_read_pfm_memory(&back, bad[i].text,
-                                                   bad[i].len, "bad.pfm",
-                                                   NULL, &e),
+                                                   bad[i].len, "bad.pfm", NULL,
+                                                   &e),
                          bad[i].st);
         assert_null(back);
         assert_int_equal(e.status, bad[i].st);
@@ -335,7 +335,7 @@ static void view_header(void **state)
     qmc_image_destroy(img);
 }
 
-/* ---- OpenEXR -------------------------------------------------------------- */
+/* ---- OpenEXR ------------------------------------------------------------- */
 
 #if defined(QMC_HAVE_OPENEXR)
 /* Read R, G, B of part 0 as floats through OpenEXR's decoder. */
@@ -363,7 +363,7 @@ static float *exr_read(const char *path, int *w, int *h)
                          EXR_ERR_SUCCESS);
         for (int c = 0; c < dec.channel_count; c++) {
             exr_coding_channel_info_t *ch = &dec.channels[c];
-            int k = ch->channel_name[0] == 'R' ? 0
+            int k = ch->channel_name[0] == 'R'   ? 0
                     : ch->channel_name[0] == 'G' ? 1
                                                  : 2;
             ch->decode_to_ptr =
@@ -409,9 +409,9 @@ static void exr_round_trips(void **state)
         qmc_image *img = NULL;
         assert_int_equal(qmc_image_create(&img, 1, 1, NULL), QMC_OK);
         qmc_error_info e;
-        assert_int_equal(qmc_image_write_exr(img, "/tmp/x.exr",
-                                             QMC_IMAGE_FLOAT, &e),
-                         QMC_ERR_UNSUPPORTED);
+        assert_int_equal(
+            qmc_image_write_exr(img, "/tmp/x.exr", QMC_IMAGE_FLOAT, &e),
+            QMC_ERR_UNSUPPORTED);
         qmc_image_destroy(img);
         skip();
     }
@@ -423,11 +423,11 @@ static void exr_round_trips(void **state)
         px[i] = (float)(pow(10.0, -8 + 17 * t) * ((i % 7) == 3 ? -1 : 1));
     }
     px[0] = 0;
-    px[1] = 65504.0f;      /* the largest half */
-    px[2] = 65519.0f;      /* rounds down to it */
+    px[1] = 65504.0f;           /* the largest half */
+    px[2] = 65519.0f;           /* rounds down to it */
     px[3] = 1.0f + 1.0f / 2048; /* a tie: to even, 1 */
     px[4] = 1.0f + 3.0f / 2048; /* a tie: to even, 1 + 2/1024 */
-    px[5] = 1e-6f;         /* a half subnormal */
+    px[5] = 1e-6f;              /* a half subnormal */
     qmc_image *img = make(W, H, px);
     char dir[] = "/tmp/qmc_exr_XXXXXX";
     assert_non_null(mkdtemp(dir));

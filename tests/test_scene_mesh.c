@@ -16,7 +16,7 @@
 
 #define PI 3.14159265358979323846
 
-/* ---- helpers ------------------------------------------------------------ */
+/* ---- helpers ------------------------------------------------------------- */
 
 static qmc_scene_info info_of(const qmc_scene *s)
 {
@@ -41,9 +41,8 @@ static qmc_scene *obj_ok(const char *obj, const char *mtl,
 {
     qmc_scene *s = NULL;
     qmc_error_info e;
-    qmc_status st = qmc_scene_load_obj_mem(&s, obj, strlen(obj), mtl,
-                                           mtl ? strlen(mtl) : 0, "t.obj",
-                                           opt, &e);
+    qmc_status st = qmc_scene_load_obj_mem(
+        &s, obj, strlen(obj), mtl, mtl ? strlen(mtl) : 0, "t.obj", opt, &e);
     report(st, &e);
     assert_int_equal(st, QMC_OK);
     assert_non_null(s);
@@ -65,8 +64,8 @@ static qmc_scene *ply_ok(const void *data, size_t len)
  * message holding `word`, and the formatted text must lead with them. */
 static void check_error(qmc_status st, const qmc_scene *s,
                         const qmc_error_info *e, qmc_status status,
-                        const char *file, unsigned long line,
-                        unsigned long col, const char *word)
+                        const char *file, unsigned long line, unsigned long col,
+                        const char *word)
 {
     char b[600];
     qmc_error_format(e, b, sizeof b);
@@ -96,9 +95,8 @@ static void obj_fails(const char *obj, const char *mtl, qmc_status status,
 {
     qmc_scene *s = (qmc_scene *)&s; /* must be set to NULL */
     qmc_error_info e;
-    qmc_status st = qmc_scene_load_obj_mem(&s, obj, strlen(obj), mtl,
-                                           mtl ? strlen(mtl) : 0, "t.obj",
-                                           NULL, &e);
+    qmc_status st = qmc_scene_load_obj_mem(
+        &s, obj, strlen(obj), mtl, mtl ? strlen(mtl) : 0, "t.obj", NULL, &e);
     check_error(st, s, &e, status, file, line, col, word);
 }
 
@@ -117,8 +115,7 @@ static void ply_text_fails(const char *text, unsigned long line,
     ply_fails(text, strlen(text), line, col, word);
 }
 
-static const qmc_material *material_named(const qmc_scene *s,
-                                          const char *name)
+static const qmc_material *material_named(const qmc_scene *s, const char *name)
 {
     for (size_t i = 0;; i++) {
         const qmc_material *m = qmc_scene_material_get(s, i);
@@ -148,7 +145,7 @@ static void remove_file(const char *dir, const char *name)
     assert_int_equal(remove(p), 0);
 }
 
-/* ---- OBJ geometry --------------------------------------------------------- */
+/* ---- OBJ geometry -------------------------------------------------------- */
 
 /* A unit square as one quad: one element of two triangles, area 1, normal
  * +z (counter-clockwise), the default grey material. */
@@ -391,8 +388,7 @@ static void obj_shared_meshes(void **state)
     } m[] = {{"stanford-bunny.obj", 69451, 0}, {"sponza.obj", 66453, 1}};
     for (size_t i = 0; i < 2; i++) {
         char p[1024];
-        snprintf(p, sizeof p, "%s/scenes/meshes/%s", QMC_SHARED_DIR,
-                 m[i].file);
+        snprintf(p, sizeof p, "%s/scenes/meshes/%s", QMC_SHARED_DIR, m[i].file);
         qmc_scene *s = NULL;
         qmc_error_info e;
         qmc_status st = qmc_scene_load_obj(&s, p, NULL, &e);
@@ -406,7 +402,7 @@ static void obj_shared_meshes(void **state)
     }
 }
 
-/* ---- OBJ errors ----------------------------------------------------------- */
+/* ---- OBJ errors ---------------------------------------------------------- */
 
 static void obj_errors(void **state)
 {
@@ -472,8 +468,8 @@ static void obj_errors(void **state)
     qmc_scene_options_default(&o);
     o.strict = 1;
     s = (qmc_scene *)&s;
-    st = qmc_scene_load_obj_mem(&s, "v 0 0 0\n bogus 1\n", 17, NULL, 0,
-                                "t.obj", &o, &e);
+    st = qmc_scene_load_obj_mem(&s, "v 0 0 0\n bogus 1\n", 17, NULL, 0, "t.obj",
+                                &o, &e);
     check_error(st, s, &e, QMC_ERR_PARSE, "t.obj", 2, 2, "unknown statement");
     s = obj_ok("v 0 0 0\n bogus 1\n", NULL, NULL);
     assert_int_equal(info_of(s).warning_count, 1);
@@ -494,9 +490,9 @@ static void obj_errors(void **state)
     assert_int_equal(qmc_scene_load_obj(&s, NULL, NULL, NULL),
                      QMC_ERR_INVALID_ARG);
     assert_null(s);
-    assert_int_equal(qmc_scene_load_obj_mem(&s, NULL, 3, NULL, 0, NULL, NULL,
-                                            NULL),
-                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(
+        qmc_scene_load_obj_mem(&s, NULL, 3, NULL, 0, NULL, NULL, NULL),
+        QMC_ERR_INVALID_ARG);
     /* an empty file is an empty scene */
     s = obj_ok("", NULL, NULL);
     assert_int_equal(info_of(s).triangle_count, 0);
@@ -579,8 +575,8 @@ static void allocation_failures(void **state)
         qmc_status st =
             fmt ? qmc_scene_load_ply_mem(&s, ply, strlen(ply), "t.ply", &o,
                                          NULL)
-                : qmc_scene_load_obj_mem(&s, obj, strlen(obj), mtl,
-                                         strlen(mtl), "t.obj", &o, NULL);
+                : qmc_scene_load_obj_mem(&s, obj, strlen(obj), mtl, strlen(mtl),
+                                         "t.obj", &o, NULL);
         assert_int_equal(st, QMC_OK);
         size_t tris = info_of(s).triangle_count;
         qmc_scene_destroy(s);
@@ -593,8 +589,8 @@ static void allocation_failures(void **state)
             o.allocator = &fh;
             s = (qmc_scene *)&s;
             qmc_error_info e;
-            st = fmt ? qmc_scene_load_ply_mem(&s, ply, strlen(ply), "t.ply",
-                                              &o, &e)
+            st = fmt ? qmc_scene_load_ply_mem(&s, ply, strlen(ply), "t.ply", &o,
+                                              &e)
                      : qmc_scene_load_obj_mem(&s, obj, strlen(obj), mtl,
                                               strlen(mtl), "t.obj", &o, &e);
             if (st == QMC_OK) {
@@ -610,7 +606,7 @@ static void allocation_failures(void **state)
     }
 }
 
-/* ---- PLY ------------------------------------------------------------------ */
+/* ---- PLY ----------------------------------------------------------------- */
 
 /* The unit cube, faces outward: 8 vertices, 6 quads. */
 static const float cube_v[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
@@ -749,9 +745,9 @@ static void ply_cube_every_encoding(void **state)
             for (size_t cut = B.n - 1; cut > B.n - 40; cut--) {
                 qmc_scene *t = (qmc_scene *)&t;
                 qmc_error_info e;
-                assert_int_equal(qmc_scene_load_ply_mem(&t, B.b, cut, "t.ply",
-                                                        NULL, &e),
-                                 QMC_ERR_PARSE);
+                assert_int_equal(
+                    qmc_scene_load_ply_mem(&t, B.b, cut, "t.ply", NULL, &e),
+                    QMC_ERR_PARSE);
                 assert_null(t);
                 assert_non_null(strstr(e.message, "byte offset"));
             }
@@ -792,8 +788,7 @@ static void ply_errors(void **state)
     ply_text_fails("ply\nformat ascii 1.0\n", 3, 1, "no end_header");
     ply_text_fails("ply\nformat text 1.0\nend_header\n", 2, 8,
                    "unknown format");
-    ply_text_fails("ply\nelement vertex 1\nend_header\n", 2, 1,
-                   "format line");
+    ply_text_fails("ply\nelement vertex 1\nend_header\n", 2, 1, "format line");
     ply_text_fails("ply\nformat ascii 1.0\nproperty float x\n", 3, 1,
                    "before the first element");
     ply_text_fails("ply\nformat ascii 1.0\nelement vertex 1\n"
@@ -809,8 +804,8 @@ static void ply_errors(void **state)
                    5, 16, "declared twice");
     ply_text_fails("ply\nformat ascii 1.0\nmystery\n", 3, 1,
                    "unknown header keyword");
-    ply_text_fails("ply\nformat ascii 1.0\nelement vertex 0\nend_header x\n",
-                   4, 12, "after end_header");
+    ply_text_fails("ply\nformat ascii 1.0\nelement vertex 0\nend_header x\n", 4,
+                   12, "after end_header");
     snprintf(b, sizeof b, "%s0 0 0\n1 0 zero\n0 1 0\n3 0 1 2\n", head);
     ply_text_fails(b, 11, 5, "expected a number");
     snprintf(b, sizeof b, "%s0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n", head);
@@ -856,8 +851,7 @@ static void ply_errors(void **state)
             put_bytes(&B, &v[i], 4);
         qmc_scene *s = (qmc_scene *)&s;
         qmc_error_info e;
-        qmc_status st = qmc_scene_load_ply_mem(&s, B.b, B.n, "t.ply", NULL,
-                                               &e);
+        qmc_status st = qmc_scene_load_ply_mem(&s, B.b, B.n, "t.ply", NULL, &e);
         if (k == 2) {
             assert_int_equal(st, QMC_ERR_RANGE);
         } else {

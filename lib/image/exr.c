@@ -73,17 +73,17 @@ qmc_status qmc_image_write_exr(const qmc_image *img, const char *path,
     init.user_data = &sink;
     init.write_fn = on_write;
     exr_context_t ctx = NULL;
-    exr_pixel_type_t pt = type == QMC_IMAGE_HALF ? EXR_PIXEL_HALF
-                                                 : EXR_PIXEL_FLOAT;
+    exr_pixel_type_t pt =
+        type == QMC_IMAGE_HALF ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT;
     int part = 0;
-    exr_result_t r = exr_start_write(&ctx, path, EXR_WRITE_FILE_DIRECTLY,
-                                     &init);
+    exr_result_t r =
+        exr_start_write(&ctx, path, EXR_WRITE_FILE_DIRECTLY, &init);
     if (r == EXR_ERR_SUCCESS)
         r = exr_add_part(ctx, "rgb", EXR_STORAGE_SCANLINE, &part);
     if (r == EXR_ERR_SUCCESS)
-        r = exr_initialize_required_attr_simple(
-            ctx, part, (int32_t)img->width, (int32_t)img->height,
-            EXR_COMPRESSION_ZIP);
+        r = exr_initialize_required_attr_simple(ctx, part, (int32_t)img->width,
+                                                (int32_t)img->height,
+                                                EXR_COMPRESSION_ZIP);
     /* channels in the alphabetical order OpenEXR keeps them */
     static const char *const names[3] = {"B", "G", "R"};
     for (int c = 0; c < 3 && r == EXR_ERR_SUCCESS; c++)
@@ -127,18 +127,19 @@ qmc_status qmc_image_write_exr(const qmc_image *img, const char *path,
         r = fr;
     if (r != EXR_ERR_SUCCESS || sink.failed)
         st = qmc__error_set(err, QMC_ERR_IO, path, 0, 0, "%s",
-                            sink.msg[0] ? sink.msg
-                                        : sink.failed
-                                              ? "writing the file failed"
-                                              : exr_get_default_error_message(
-                                                    r));
+                            sink.msg[0]   ? sink.msg
+                            : sink.failed ? "writing the file failed"
+                                          : exr_get_default_error_message(r));
     st = qmc__outfile_close(&o, st, err);
     if (st == QMC_OK)
         qmc__image_error_clear(err);
     return st;
 }
 
-int qmc_image_exr_supported(void) { return 1; }
+int qmc_image_exr_supported(void)
+{
+    return 1;
+}
 
 #else
 
@@ -152,6 +153,9 @@ qmc_status qmc_image_write_exr(const qmc_image *img, const char *path,
                           "was not found at build time)");
 }
 
-int qmc_image_exr_supported(void) { return 0; }
+int qmc_image_exr_supported(void)
+{
+    return 0;
+}
 
 #endif

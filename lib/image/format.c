@@ -51,8 +51,8 @@ static int line_is(const char *s, const char *e, const char *key)
 }
 
 qmc_status qmc_image_set_view(qmc_image *img, const double vp[3],
-                              const double vd[3], const double vu[3],
-                              double vh, double vv)
+                              const double vd[3], const double vu[3], double vh,
+                              double vv)
 {
     if (!img || !vp || !vd || !vu)
         return QMC_ERR_INVALID_ARG;
@@ -62,8 +62,7 @@ qmc_status qmc_image_set_view(qmc_image *img, const double vp[3],
     if (!(vh > 0 && vh < 180) || !(vv >= 0 && vv < 180))
         return QMC_ERR_INVALID_ARG;
     if (vv == 0) /* square pixels, as rpict derives it */
-        vv = 2 * atan(tan(vh * PI / 360) * img->height / img->width) * 180 /
-             PI;
+        vv = 2 * atan(tan(vh * PI / 360) * img->height / img->width) * 180 / PI;
     char view[600];
     int n = snprintf(view, sizeof view,
                      "VIEW= -vtv -vp %.9g %.9g %.9g -vd %.9g %.9g %.9g "

@@ -56,8 +56,8 @@ qmc_status qmc_image_write_pfm(const qmc_image *img, const char *path,
 
 /* One header number: blanks, then digits (and for the scale a sign, a
  * point and an exponent). *pos moves past it. */
-static int header_word(const unsigned char *d, size_t n, size_t *pos,
-                       char *buf, size_t cap)
+static int header_word(const unsigned char *d, size_t n, size_t *pos, char *buf,
+                       size_t cap)
 {
     while (*pos < n && (d[*pos] == ' ' || d[*pos] == '\t' || d[*pos] == '\n' ||
                         d[*pos] == '\r'))
@@ -142,8 +142,7 @@ qmc_status qmc_image_read_pfm_memory(qmc_image **out, const void *data,
     qmc_image *img;
     qmc_status st = qmc__image_new(&img, w, h, &alloc, o.max_pixels);
     if (st != QMC_OK)
-        return qmc__error_set(err, st, name, 0, 0, "%s",
-                              qmc_status_string(st));
+        return qmc__error_set(err, st, name, 0, 0, "%s", qmc_status_string(st));
     int le = scale < 0;
     const unsigned char *p = d + pos;
     for (uint32_t y = h; y-- > 0;) {
@@ -168,8 +167,7 @@ qmc_status qmc_image_read_pfm_memory(qmc_image **out, const void *data,
 }
 
 qmc_status qmc_image_read_pfm(qmc_image **out, const char *path,
-                              const qmc_image_options *opt,
-                              qmc_error_info *err)
+                              const qmc_image_options *opt, qmc_error_info *err)
 {
     if (!out || !path)
         return qmc__error_set(err, QMC_ERR_INVALID_ARG, path, 0, 0,

@@ -1981,7 +1981,8 @@ static qmc_status load_file(mgf *P, const char *path, const char *text,
         F.buf = text;
         F.len = len;
     } else {
-        qmc_status st = qmc__read_file(P->a, path, MGF_MAX_FILE, &F.owned, &F.len);
+        qmc_status st =
+            qmc__read_file(P->a, path, MGF_MAX_FILE, &F.owned, &F.len);
         if (st != QMC_OK) {
             const char *why = st == QMC_ERR_RANGE ? "is larger than 1 GiB"
                                                   : "cannot be opened or read";

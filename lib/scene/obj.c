@@ -38,8 +38,15 @@ typedef struct {
     unsigned long line, col;
 } obj_tok;
 
-enum { W_FREEFORM = 1, W_LINES = 2, W_TEXTURE = 4, W_DISSOLVE = 8,
-       W_PBR = 16, W_TF = 32, W_COLOUR_FORM = 64 };
+enum {
+    W_FREEFORM = 1,
+    W_LINES = 2,
+    W_TEXTURE = 4,
+    W_DISSOLVE = 8,
+    W_PBR = 16,
+    W_TF = 32,
+    W_COLOUR_FORM = 64
+};
 
 typedef struct {
     char *name;
@@ -116,8 +123,8 @@ static qmc_status fail_tok(obj *P, const obj_cur *C, const obj_tok *T,
     va_start(ap, fmt);
     vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
-    return qmc__error_set(P->err, QMC_ERR_PARSE, C->path, T->line, T->col,
-                          "%s", msg);
+    return qmc__error_set(P->err, QMC_ERR_PARSE, C->path, T->line, T->col, "%s",
+                          msg);
 }
 
 static void warn_tok(obj *P, const obj_cur *C, const obj_tok *T,
@@ -244,7 +251,7 @@ static qmc_status line_nums(obj *P, obj_cur *C, const obj_tok *kw, int lo,
     return QMC_OK;
 }
 
-/* ---- materials ------------------------------------------------------------ */
+/* ---- materials ----------------------------------------------------------- */
 
 static obj_mat *find_mat(obj *P, const char *s, size_t n)
 {
@@ -270,8 +277,8 @@ static qmc_status mtl_commit(obj *P, const obj_cur *C, mtl_pending *M)
     if (!M->open)
         return QMC_OK;
     M->open = 0;
-    int emits = M->m.emission[0] > 0 || M->m.emission[1] > 0 ||
-                M->m.emission[2] > 0;
+    int emits =
+        M->m.emission[0] > 0 || M->m.emission[1] > 0 || M->m.emission[2] > 0;
     /* Emitters shine from their front (counter-clockwise) side only, as
      * area lights are modelled; everything else reflects on both sides,
      * since OBJ says nothing of sides and meshes are often wound
@@ -350,9 +357,8 @@ static qmc_status mtl_rgb(obj *P, obj_cur *C, const obj_tok *kw, double lo,
 static qmc_status mtl_one(obj *P, obj_cur *C, const obj_tok *kw, double *v)
 {
     int n = 0;
-    qmc_status st = line_nums(P, C, kw, 1, 1, kw->s[0] == 'N' ? "exponent"
-                                                               : "value",
-                              v, &n);
+    qmc_status st = line_nums(P, C, kw, 1, 1,
+                              kw->s[0] == 'N' ? "exponent" : "value", v, &n);
     if (st != QMC_OK)
         return st;
     return line_skip(P, C);
@@ -394,8 +400,10 @@ static qmc_status parse_mtl(obj *P, const char *path, const char *text,
                 return fail_tok(P, &C, &E, "newmtl needs a name");
             }
             if (T.n >= sizeof M.name)
-                return fail_tok(P, &C, &T, "material name longer than %zu "
-                                           "bytes", sizeof M.name - 1);
+                return fail_tok(P, &C, &T,
+                                "material name longer than %zu "
+                                "bytes",
+                                sizeof M.name - 1);
             qmc_material_default(&M.m);
             memcpy(M.name, T.s, T.n);
             M.name[T.n] = 0;
@@ -404,16 +412,18 @@ static qmc_status parse_mtl(obj *P, const char *path, const char *text,
             M.ns = 0;
             M.open = 1;
             if (find_mat(P, T.s, T.n))
-                warn_tok(P, &C, &T, "material '%s' defined again; the new "
-                                    "definition applies from here on",
+                warn_tok(P, &C, &T,
+                         "material '%s' defined again; the new "
+                         "definition applies from here on",
                          M.name);
             obj_tok X;
             r = tok_next(P, &C, &X, &st);
             if (r < 0)
                 return st;
             if (r > 0)
-                return fail_tok(P, &C, &X, "newmtl takes one name (names "
-                                           "with spaces are not supported)");
+                return fail_tok(P, &C, &X,
+                                "newmtl takes one name (names "
+                                "with spaces are not supported)");
             if ((st = line_skip(P, &C)) != QMC_OK)
                 return st;
             continue;
@@ -457,8 +467,7 @@ static qmc_status parse_mtl(obj *P, const char *path, const char *text,
                 if (v > 0)
                     M.m.ior_n = v;
                 else
-                    warn_tok(P, &C, &kw, "Ni %g is not positive; 1 is used",
-                             v);
+                    warn_tok(P, &C, &kw, "Ni %g is not positive; 1 is used", v);
             }
         } else if (tok_is(&kw, "d") || tok_is(&kw, "Tr")) {
             /* "d -halo f" exists too: read the last number */
@@ -471,14 +480,15 @@ static qmc_status parse_mtl(obj *P, const char *path, const char *text,
             if (r < 0)
                 return st;
             if (k == 0)
-                return fail_tok(P, &C, &kw, "'%.*s' needs a number",
-                                (int)kw.n, kw.s);
+                return fail_tok(P, &C, &kw, "'%.*s' needs a number", (int)kw.n,
+                                kw.s);
             if ((st = tok_num(P, &C, &last, "dissolve", &v)) != QMC_OK)
                 return st;
             double opaque = tok_is(&kw, "d") ? 1.0 : 0.0;
             if (v != opaque && !(P->warned_mtl & W_DISSOLVE)) {
-                warn_tok(P, &C, &kw, "dissolve (%.*s %g) is not supported: "
-                                     "surfaces are opaque",
+                warn_tok(P, &C, &kw,
+                         "dissolve (%.*s %g) is not supported: "
+                         "surfaces are opaque",
                          (int)kw.n, kw.s, v);
                 P->warned_mtl |= W_DISSOLVE;
             }
@@ -490,8 +500,9 @@ static qmc_status parse_mtl(obj *P, const char *path, const char *text,
                 !(tf[0] == 1 && tf[1] == 1 && tf[2] == 1) &&
                 !(tf[0] == 0 && tf[1] == 0 && tf[2] == 0) &&
                 !(P->warned_mtl & W_TF)) {
-                warn_tok(P, &save, &kw, "transmission filter (Tf) is not "
-                                        "supported; ignored");
+                warn_tok(P, &save, &kw,
+                         "transmission filter (Tf) is not "
+                         "supported; ignored");
                 P->warned_mtl |= W_TF;
             }
         } else if (tok_is(&kw, "Ka") || tok_is(&kw, "illum") ||
@@ -499,22 +510,22 @@ static qmc_status parse_mtl(obj *P, const char *path, const char *text,
             /* ambient colour and the illumination model of a shading
              * program: no meaning in a physical simulation */
             st = line_skip(P, &C);
-        } else if (is_mat_stmt && (starts(&kw, "map_") ||
-                                   tok_is(&kw, "bump") ||
-                                   tok_is(&kw, "disp") ||
-                                   tok_is(&kw, "decal") ||
-                                   tok_is(&kw, "refl") ||
-                                   tok_is(&kw, "norm"))) {
+        } else if (is_mat_stmt &&
+                   (starts(&kw, "map_") || tok_is(&kw, "bump") ||
+                    tok_is(&kw, "disp") || tok_is(&kw, "decal") ||
+                    tok_is(&kw, "refl") || tok_is(&kw, "norm"))) {
             if (!(P->warned_mtl & W_TEXTURE))
-                warn_tok(P, &C, &kw, "textures are not supported ('%.*s' "
-                                     "ignored)",
+                warn_tok(P, &C, &kw,
+                         "textures are not supported ('%.*s' "
+                         "ignored)",
                          (int)kw.n, kw.s);
             P->warned_mtl |= W_TEXTURE;
             st = line_skip(P, &C);
         } else if (is_mat_stmt) {
             if (!(P->warned_mtl & W_PBR))
-                warn_tok(P, &C, &kw, "PBR extension '%.*s' is not supported; "
-                                     "ignored",
+                warn_tok(P, &C, &kw,
+                         "PBR extension '%.*s' is not supported; "
+                         "ignored",
                          (int)kw.n, kw.s);
             P->warned_mtl |= W_PBR;
             st = line_skip(P, &C);
@@ -554,8 +565,9 @@ static qmc_status e_mtllib(obj *P, obj_cur *C, const obj_tok *kw)
             continue;
         }
         if (P->s->opt.no_includes)
-            return fail_tok(P, C, &T, "material libraries are disabled "
-                                      "(no_includes option)");
+            return fail_tok(P, C, &T,
+                            "material libraries are disabled "
+                            "(no_includes option)");
         const char *slash = strrchr(P->obj_path, '/');
         size_t dl = (slash && !(T.n && T.s[0] == '/'))
                         ? (size_t)(slash - P->obj_path) + 1
@@ -593,7 +605,7 @@ static qmc_status e_mtllib(obj *P, obj_cur *C, const obj_tok *kw)
     return QMC_OK;
 }
 
-/* ---- geometry --------------------------------------------------------------- */
+/* ---- geometry ------------------------------------------------------------ */
 
 static qmc_status e_vertex(obj *P, obj_cur *C, const obj_tok *kw, int normal)
 {
@@ -647,8 +659,9 @@ static qmc_status corner_index(obj *P, const obj_cur *C, const obj_tok *T,
     if (v == 0)
         return fail_tok(P, C, T, "%s index 0 (OBJ indices start at 1)", what);
     if (v > (double)count)
-        return fail_tok(P, C, T, "%s index %s%.0f out of range (%zu %ss so "
-                                 "far)",
+        return fail_tok(P, C, T,
+                        "%s index %s%.0f out of range (%zu %ss so "
+                        "far)",
                         what, neg ? "-" : "", v, count, what);
     *out = neg ? count - (size_t)v : (size_t)v - 1;
     return QMC_OK;
@@ -692,12 +705,12 @@ static qmc_status e_face(obj *P, obj_cur *C, const obj_tok *kw)
             const char *s2 = memchr(rest, '/', (size_t)(e - rest));
             size_t l1 = s2 ? (size_t)(s2 - rest) : (size_t)(e - rest);
             if (!s2 && l1 == 0)
-                return fail_tok(P, C, &T, "expected a texture index after "
-                                          "'/' in '%.*s'",
+                return fail_tok(P, C, &T,
+                                "expected a texture index after "
+                                "'/' in '%.*s'",
                                 (int)(T.n < 40 ? T.n : 40), T.s);
-            if (l1 > 0 &&
-                (st = corner_index(P, C, &T, rest, l1, P->nvt, "texture",
-                                   &it)) != QMC_OK)
+            if (l1 > 0 && (st = corner_index(P, C, &T, rest, l1, P->nvt,
+                                             "texture", &it)) != QMC_OK)
                 return st;
             if (s2) {
                 const char *nn = s2 + 1;
@@ -810,14 +823,16 @@ static qmc_status parse_obj(obj *P, const char *path, const char *text,
             st = line_skip(P, &C);
         } else if (tok_is(&kw, "l") || tok_is(&kw, "p")) {
             if (!(P->warned_obj & W_LINES))
-                warn_tok(P, &C, &kw, "points and lines have no area; "
-                                     "ignored");
+                warn_tok(P, &C, &kw,
+                         "points and lines have no area; "
+                         "ignored");
             P->warned_obj |= W_LINES;
             st = line_skip(P, &C);
         } else if (is_freeform(&kw)) {
             if (!(P->warned_obj & W_FREEFORM))
-                warn_tok(P, &C, &kw, "free-form geometry ('%.*s') is not "
-                                     "supported; ignored",
+                warn_tok(P, &C, &kw,
+                         "free-form geometry ('%.*s') is not "
+                         "supported; ignored",
                          (int)kw.n, kw.s);
             P->warned_obj |= W_FREEFORM;
             st = line_skip(P, &C);
@@ -835,7 +850,7 @@ static qmc_status parse_obj(obj *P, const char *path, const char *text,
     return QMC_OK;
 }
 
-/* ---- entry points ------------------------------------------------------ */
+/* ---- entry points -------------------------------------------------------- */
 
 static qmc_status load(qmc_scene **out, const char *path, const char *text,
                        size_t len, const char *mtl, size_t mtl_len,
@@ -904,8 +919,7 @@ static qmc_status load(qmc_scene **out, const char *path, const char *text,
 }
 
 qmc_status qmc_scene_load_obj(qmc_scene **out, const char *path,
-                              const qmc_scene_options *opt,
-                              qmc_error_info *err)
+                              const qmc_scene_options *opt, qmc_error_info *err)
 {
     if (!path) {
         if (out)

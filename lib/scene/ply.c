@@ -26,9 +26,9 @@ typedef enum { T_I8, T_U8, T_I16, T_U16, T_I32, T_U32, T_F32, T_F64 } ply_type;
 static const struct {
     const char *a, *b;
     size_t size;
-} ply_types[] = {{"char", "int8", 1},    {"uchar", "uint8", 1},
-                 {"short", "int16", 2},  {"ushort", "uint16", 2},
-                 {"int", "int32", 4},    {"uint", "uint32", 4},
+} ply_types[] = {{"char", "int8", 1},     {"uchar", "uint8", 1},
+                 {"short", "int16", 2},   {"ushort", "uint16", 2},
+                 {"int", "int32", 4},     {"uint", "uint32", 4},
                  {"float", "float32", 4}, {"double", "float64", 8}};
 
 typedef struct {
@@ -86,7 +86,10 @@ static qmc_status fail(ply *P, qmc_status st, unsigned long line,
     return qmc__error_set(P->err, st, P->path, line, col, "%s", msg);
 }
 
-static qmc_status oom(ply *P) { return fail(P, QMC_ERR_OUT_OF_MEMORY, 0, 0, "out of memory"); }
+static qmc_status oom(ply *P)
+{
+    return fail(P, QMC_ERR_OUT_OF_MEMORY, 0, 0, "out of memory");
+}
 
 /* An error in the data: ASCII at the token's line:column, binary with the
  * byte offset. */
@@ -101,7 +104,7 @@ static qmc_status fail_data(ply *P, unsigned long line, unsigned long col,
                 (unsigned long long)P->el_index, what, at);
 }
 
-/* ---- header ---------------------------------------------------------------- */
+/* ---- header -------------------------------------------------------------- */
 
 typedef struct {
     const char *s;
@@ -152,8 +155,7 @@ static qmc_status parse_header(ply *P)
         for (size_t i = ls; i < e;) {
             unsigned char c = P->d[i];
             if (c == 0)
-                return fail(P, QMC_ERR_PARSE, line,
-                            (unsigned long)(i - ls) + 1,
+                return fail(P, QMC_ERR_PARSE, line, (unsigned long)(i - ls) + 1,
                             "NUL byte in the header");
             if (c == ' ' || c == '\t' || c == '\r') {
                 i++;
@@ -169,8 +171,8 @@ static qmc_status parse_header(ply *P)
             }
             nw++;
             /* comments may say anything */
-            if (nw == 1 && (word_is(&w[0], "comment") ||
-                            word_is(&w[0], "obj_info")))
+            if (nw == 1 &&
+                (word_is(&w[0], "comment") || word_is(&w[0], "obj_info")))
                 break;
             i = j;
         }
@@ -245,8 +247,8 @@ static qmc_status parse_header(ply *P)
                 if (strlen(P->el[i].name) == w[1].n &&
                     memcmp(P->el[i].name, w[1].s, w[1].n) == 0)
                     return fail(P, QMC_ERR_PARSE, line, w[1].col,
-                                "element '%.*s' declared twice",
-                                (int)w[1].n, w[1].s);
+                                "element '%.*s' declared twice", (int)w[1].n,
+                                w[1].s);
             if (qmc__grow(P->a, (void **)&P->el, &P->cap_el, P->nel + 1,
                           sizeof *P->el, P->nel))
                 return oom(P);
@@ -302,8 +304,8 @@ static qmc_status parse_header(ply *P)
                 if (strlen(el->prop[i].name) == name->n &&
                     memcmp(el->prop[i].name, name->s, name->n) == 0)
                     return fail(P, QMC_ERR_PARSE, line, name->col,
-                                "property '%.*s' declared twice",
-                                (int)name->n, name->s);
+                                "property '%.*s' declared twice", (int)name->n,
+                                name->s);
             memcpy(p.name, name->s, name->n);
             if (qmc__grow(P->a, (void **)&el->prop, &el->cap_prop,
                           el->nprop + 1, sizeof *el->prop, el->nprop))
@@ -317,7 +319,7 @@ static qmc_status parse_header(ply *P)
     }
 }
 
-/* ---- data -------------------------------------------------------------- */
+/* ---- data ---------------------------------------------------------------- */
 
 /* Read one value of type t. ASCII values are checked against the type's
  * range; *line, *col (ASCII) and *at (binary) say where it was. */
@@ -337,12 +339,24 @@ static qmc_status get_value(ply *P, ply_type t, double *v, unsigned long *line,
         for (size_t i = n; i-- > 0;)
             u = (u << 8) | b[i];
         switch (t) {
-        case T_I8: *v = (double)(int8_t)u; break;
-        case T_U8: *v = (double)(uint8_t)u; break;
-        case T_I16: *v = (double)(int16_t)(uint16_t)u; break;
-        case T_U16: *v = (double)(uint16_t)u; break;
-        case T_I32: *v = (double)(int32_t)(uint32_t)u; break;
-        case T_U32: *v = (double)(uint32_t)u; break;
+        case T_I8:
+            *v = (double)(int8_t)u;
+            break;
+        case T_U8:
+            *v = (double)(uint8_t)u;
+            break;
+        case T_I16:
+            *v = (double)(int16_t)(uint16_t)u;
+            break;
+        case T_U16:
+            *v = (double)(uint16_t)u;
+            break;
+        case T_I32:
+            *v = (double)(int32_t)(uint32_t)u;
+            break;
+        case T_U32:
+            *v = (double)(uint32_t)u;
+            break;
         case T_F32: {
             uint32_t w = (uint32_t)u;
             float f;
@@ -376,8 +390,7 @@ static qmc_status get_value(ply *P, ply_type t, double *v, unsigned long *line,
     *col = P->col;
     *at = P->pos;
     if (P->pos == P->len)
-        return fail_data(P, P->line, P->col, P->pos,
-                         "the file ends inside it");
+        return fail_data(P, P->line, P->col, P->pos, "the file ends inside it");
     size_t s = P->pos;
     while (P->pos < P->len && P->d[P->pos] != ' ' && P->d[P->pos] != '\t' &&
            P->d[P->pos] != '\r' && P->d[P->pos] != '\n')
@@ -395,8 +408,8 @@ static qmc_status get_value(ply *P, ply_type t, double *v, unsigned long *line,
             *v = qmc__num_chars(b) ? qmc__c_strtod(b, &ok) : 0.0;
         } else {
             static const double lo[] = {-128, 0, -32768, 0, -2147483648.0, 0};
-            static const double hi[] = {127, 255, 32767, 65535, 2147483647.0,
-                                        4294967295.0};
+            static const double hi[] = {127,   255,          32767,
+                                        65535, 2147483647.0, 4294967295.0};
             size_t i = 0;
             int neg = 0;
             if (b[0] == '-' || b[0] == '+')
@@ -422,8 +435,9 @@ static qmc_status get_value(ply *P, ply_type t, double *v, unsigned long *line,
     if (!ok) {
         char m[96];
         snprintf(m, sizeof m, "expected %s %s, got '%.*s'",
-                 t == T_F32 || t == T_F64 ? "a number of type" : "an integer "
-                                                                 "of type",
+                 t == T_F32 || t == T_F64 ? "a number of type"
+                                          : "an integer "
+                                            "of type",
                  ply_types[t].a, (int)(n < 40 ? n : 40),
                  (const char *)P->d + s);
         return fail_data(P, *line, *col, s, m);
@@ -445,7 +459,8 @@ static qmc_status read_element(ply *P, const ply_elem *el)
                     ix[k] = (int)i;
         if (is_face && p->list &&
             (strcmp(p->name, "vertex_indices") == 0 ||
-             strcmp(p->name, "vertex_index") == 0) && iface < 0)
+             strcmp(p->name, "vertex_index") == 0) &&
+            iface < 0)
             iface = (int)i;
     }
     if (is_vertex && (ix[0] < 0 || ix[1] < 0 || ix[2] < 0))
@@ -460,8 +475,7 @@ static qmc_status read_element(ply *P, const ply_elem *el)
     int normals = is_vertex && ix[3] >= 0 && ix[4] >= 0 && ix[5] >= 0;
     if (is_vertex) {
         if (el->count > 4294967294u)
-            return fail(P, QMC_ERR_RANGE, 0, 0,
-                        "more than 2^32 - 2 vertices");
+            return fail(P, QMC_ERR_RANGE, 0, 0, "more than 2^32 - 2 vertices");
         P->have_vertex = 1;
         P->have_normals = normals;
     }
@@ -491,26 +505,24 @@ static qmc_status read_element(ply *P, const ply_elem *el)
                     }
                 continue;
             }
-            if ((st = get_value(P, p->count_t, &v, &line, &col, &at)) !=
-                QMC_OK)
+            if ((st = get_value(P, p->count_t, &v, &line, &col, &at)) != QMC_OK)
                 return st;
             if (v < 0)
                 return fail_data(P, line, col, at, "a negative list count");
             size_t n = (size_t)v;
             if (P->format != F_ASCII &&
                 n > (P->len - P->pos) / ply_types[p->t].size)
-                return fail_data(P, 0, 0, at,
-                                 "the file ends inside its list");
+                return fail_data(P, 0, 0, at, "the file ends inside its list");
             int keep = is_face && (int)i == iface;
             if (keep) {
                 if (n < 3)
                     return fail_data(P, line, col, at,
                                      "a face needs at least 3 vertices");
                 if (P->nidx > UINT32_MAX - n ||
-                    qmc__grow(P->a, (void **)&P->fidx, &P->cap_fi,
-                              P->nidx + n, sizeof *P->fidx, P->nidx) ||
-                    qmc__grow(P->a, (void **)&P->fcount, &P->cap_fc,
-                              P->nf + 1, sizeof *P->fcount, P->nf))
+                    qmc__grow(P->a, (void **)&P->fidx, &P->cap_fi, P->nidx + n,
+                              sizeof *P->fidx, P->nidx) ||
+                    qmc__grow(P->a, (void **)&P->fcount, &P->cap_fc, P->nf + 1,
+                              sizeof *P->fcount, P->nf))
                     return P->nidx > UINT32_MAX - n
                                ? fail(P, QMC_ERR_RANGE, 0, 0,
                                       "more than 2^32 face indices")
@@ -522,11 +534,13 @@ static qmc_status read_element(ply *P, const ply_elem *el)
                 if (!keep)
                     continue;
                 if (v < 0)
-                    return fail_data(P, line, col, at, "a negative vertex "
-                                                       "index");
+                    return fail_data(P, line, col, at,
+                                     "a negative vertex "
+                                     "index");
                 if (v > 4294967294.0 || (P->have_vertex && v >= (double)P->nv))
-                    return fail_data(P, line, col, at, "a vertex index past "
-                                                       "the last vertex");
+                    return fail_data(P, line, col, at,
+                                     "a vertex index past "
+                                     "the last vertex");
                 P->fidx[P->nidx++] = (uint32_t)v;
             }
             if (keep)
@@ -536,8 +550,8 @@ static qmc_status read_element(ply *P, const ply_elem *el)
             if (qmc__grow(P->a, (void **)&P->xyz, &P->cap_xyz, 3 * (P->nv + 1),
                           sizeof(float), 3 * P->nv) ||
                 (normals &&
-                 qmc__grow(P->a, (void **)&P->nrm, &P->cap_nrm,
-                           3 * (P->nv + 1), sizeof(float), 3 * P->nv)))
+                 qmc__grow(P->a, (void **)&P->nrm, &P->cap_nrm, 3 * (P->nv + 1),
+                           sizeof(float), 3 * P->nv)))
                 return oom(P);
             for (int k = 0; k < 3; k++) {
                 P->xyz[3 * P->nv + (size_t)k] = (float)vals[k];
@@ -597,8 +611,8 @@ static qmc_status add_faces(ply *P)
             uint32_t v = P->fidx[k + j];
             for (size_t c = 0; c < 3; c++) {
                 pts[3 * j + c] = P->xyz[3 * (size_t)v + c];
-                nrm[3 * j + c] = P->have_normals ? P->nrm[3 * (size_t)v + c]
-                                                 : 0.0;
+                nrm[3 * j + c] =
+                    P->have_normals ? P->nrm[3 * (size_t)v + c] : 0.0;
             }
         }
         k += n;
@@ -687,8 +701,7 @@ static qmc_status load(qmc_scene **out, const char *path,
 }
 
 qmc_status qmc_scene_load_ply(qmc_scene **out, const char *path,
-                              const qmc_scene_options *opt,
-                              qmc_error_info *err)
+                              const qmc_scene_options *opt, qmc_error_info *err)
 {
     if (!path) {
         if (out)
@@ -699,8 +712,8 @@ qmc_status qmc_scene_load_ply(qmc_scene **out, const char *path,
     return load(out, path, NULL, 0, opt, err);
 }
 
-qmc_status qmc_scene_load_ply_mem(qmc_scene **out, const void *data,
-                                  size_t len, const char *name,
+qmc_status qmc_scene_load_ply_mem(qmc_scene **out, const void *data, size_t len,
+                                  const char *name,
                                   const qmc_scene_options *opt,
                                   qmc_error_info *err)
 {
@@ -712,6 +725,6 @@ qmc_status qmc_scene_load_ply_mem(qmc_scene **out, const void *data,
     }
     static const unsigned char empty[1] = {0};
     return load(out, name ? name : "<memory>",
-                data ? (const unsigned char *)data : empty, data ? len : 0,
-                opt, err);
+                data ? (const unsigned char *)data : empty, data ? len : 0, opt,
+                err);
 }
