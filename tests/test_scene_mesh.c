@@ -519,6 +519,9 @@ static void obj_files_and_dispatch(void **state)
                       "end_header\n0 0 0\n2 0 0\n0 2 0\n3 0 1 2\n";
     write_file(dir, "c.ply", ply, strlen(ply));
     write_file(dir, "d.txt", ply, strlen(ply));
+    const char *mgf = "m white =\nc\nrd .5\nv a =\np 0 0 0\nv b =\np 3 0 0\n"
+                      "v c =\np 0 3 0\nf a b c\n";
+    write_file(dir, "e.MGF", mgf, strlen(mgf));
     char p[2300];
     qmc_scene *s = NULL;
     qmc_error_info e;
@@ -530,6 +533,11 @@ static void obj_files_and_dispatch(void **state)
     snprintf(p, sizeof p, "%s/c.ply", dir);
     assert_int_equal(qmc_scene_load(&s, p, NULL, &e), QMC_OK);
     assert_true(fabs(info_of(s).total_area - 2.0) < 1e-12);
+    qmc_scene_destroy(s);
+    snprintf(p, sizeof p, "%s/e.MGF", dir);
+    assert_int_equal(qmc_scene_load(&s, p, NULL, &e), QMC_OK);
+    assert_true(fabs(info_of(s).total_area - 4.5) < 1e-12);
+    assert_true(fabs(qmc_scene_material_get(s, 0)->rho_d[1] - 0.5) < 1e-9);
     qmc_scene_destroy(s);
     snprintf(p, sizeof p, "%s/b.obj", dir);
     s = (qmc_scene *)&s;
@@ -548,6 +556,7 @@ static void obj_files_and_dispatch(void **state)
     remove_file(dir, "b.obj");
     remove_file(dir, "c.ply");
     remove_file(dir, "d.txt");
+    remove_file(dir, "e.MGF");
     assert_int_equal(rmdir(dir), 0);
 }
 

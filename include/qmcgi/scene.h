@@ -6,8 +6,9 @@
  * elements A_k (one polygon = one element, or meshed to a chosen
  * resolution: qmc_scene_remesh), the materials (Ward's rho_d,
  * rho_s, alpha as RGB, emission L0, sides, transmission), the emitters with
- * their power, bounds, and a loader for Greg Ward's Materials and Geometry
- * Format (MGF 2.0) with file:line:column errors.
+ * their power, bounds, a loader for Greg Ward's Materials and Geometry
+ * Format (MGF 2.0) with file:line:column errors, and readers of Wavefront
+ * OBJ (with MTL materials) and PLY meshes.
  *
  * Units and colour (see docs/scene.md):
  * - Lengths are metres (MGF's unit). Geometry is stored in float.
