@@ -355,6 +355,9 @@ static int is_name(const char *s)
 
 static qmc_status get_num(mgf *P, int i, const char *what, double *out)
 {
+    /* set on every path: the number reader is in another file now, and
+     * callers are then not seen to use *out only after QMC_OK */
+    *out = 0.0;
     if (i >= P->argc)
         return fail_arg(P, i, "expected a number (%s), found end of line",
                         what);
