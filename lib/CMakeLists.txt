@@ -18,6 +18,24 @@ target_include_directories(qmcgi_objects
   PUBLIC  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
+# OpenEXR output (image module) through OpenEXR's C library, when found.
+option(QMCGI_WITH_OPENEXR "Write OpenEXR pictures (needs OpenEXRCore, Debian libopenexr-dev)" ON)
+set(_qmc_exr_lib)
+if(QMCGI_WITH_OPENEXR AND "image" IN_LIST QMCGI_BUILT_MODULES)
+  find_path(QMCGI_OPENEXR_INCLUDE_DIR openexr.h PATH_SUFFIXES OpenEXR)
+  find_library(QMCGI_OPENEXR_CORE NAMES OpenEXRCore-3_1 OpenEXRCore-3_2 OpenEXRCore)
+  if(QMCGI_OPENEXR_INCLUDE_DIR AND QMCGI_OPENEXR_CORE)
+    message(STATUS "qmcgi: OpenEXR output with ${QMCGI_OPENEXR_CORE}")
+    target_include_directories(qmcgi_objects SYSTEM PRIVATE ${QMCGI_OPENEXR_INCLUDE_DIR})
+    target_compile_definitions(qmcgi_objects PRIVATE QMC_HAVE_OPENEXR)
+    set(_qmc_exr_lib ${QMCGI_OPENEXR_CORE})
+    get_filename_component(_qmc_exr_name ${QMCGI_OPENEXR_CORE} NAME_WE)
+    string(REGEX REPLACE "^lib" "-l" QMCGI_PC_EXR "${_qmc_exr_name}")
+  else()
+    message(STATUS "qmcgi: no OpenEXRCore found: .exr output gives QMC_ERR_UNSUPPORTED")
+  endif()
+endif()
+
 find_library(QMCGI_LIBM m)
 # The solver runs its passes on a thread pool of its own.
 find_package(Threads REQUIRED)
@@ -35,10 +53,17 @@ if(QMCGI_BUILD_SHARED)
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_compile_definitions(qmcgi_shared INTERFACE QMC_USING_SHARED)
+  # Versioned symbols (lib/qmcgi.map), where the linker takes a script.
+  if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang" AND NOT APPLE AND NOT WIN32)
+    target_link_options(qmcgi_shared PRIVATE
+      -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/qmcgi.map)
+    set_target_properties(qmcgi_shared PROPERTIES
+      LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/qmcgi.map)
+  endif()
   if(QMCGI_LIBM)
     target_link_libraries(qmcgi_shared PRIVATE m)
   endif()
-  target_link_libraries(qmcgi_shared PRIVATE Threads::Threads)
+  target_link_libraries(qmcgi_shared PRIVATE Threads::Threads ${_qmc_exr_lib})
   add_library(qmcgi::shared ALIAS qmcgi_shared)
   list(APPEND _qmc_targets qmcgi_shared)
 endif()
@@ -54,7 +79,7 @@ if(QMCGI_BUILD_STATIC)
   if(QMCGI_LIBM)
     target_link_libraries(qmcgi_static PUBLIC m)
   endif()
-  target_link_libraries(qmcgi_static PUBLIC Threads::Threads)
+  target_link_libraries(qmcgi_static PUBLIC Threads::Threads ${_qmc_exr_lib})
   add_library(qmcgi::static ALIAS qmcgi_static)
   list(APPEND _qmc_targets qmcgi_static)
 endif()

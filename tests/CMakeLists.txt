@@ -23,6 +23,13 @@ foreach(_src IN LISTS _qmc_test_sources)
   set_tests_properties(${_name} PROPERTIES TIMEOUT 600)
 endforeach()
 
+# The OpenEXR tests read the files back through OpenEXR's own decoder.
+if(TARGET test_image_formats AND QMCGI_OPENEXR_CORE AND QMCGI_OPENEXR_INCLUDE_DIR
+   AND QMCGI_WITH_OPENEXR)
+  target_include_directories(test_image_formats SYSTEM PRIVATE ${QMCGI_OPENEXR_INCLUDE_DIR})
+  target_compile_definitions(test_image_formats PRIVATE QMC_HAVE_OPENEXR)
+endif()
+
 # The ray caster's tests again, on its other structure (QMC_BSP_KDTREE;
 # test_bsp itself runs on the default, the BVH).
 if(TARGET test_bsp)
@@ -76,6 +83,23 @@ if(TARGET qmcgi-render AND TARGET qmcgi-hdr-diff)
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_render_cli.sh
             $<TARGET_FILE:qmcgi-render> $<TARGET_FILE:qmcgi-hdr-diff>
             ${PROJECT_SOURCE_DIR})
+endif()
+
+# qmcgi-render on OBJ+MTL and PLY scenes (the shared Cornell box OBJ).
+if(TARGET qmcgi-render AND TARGET qmcgi-hdr-diff)
+  add_test(NAME cli_render_mesh
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_render_mesh.sh
+            $<TARGET_FILE:qmcgi-render> $<TARGET_FILE:qmcgi-hdr-diff>
+            ${PROJECT_SOURCE_DIR}/../shared)
+endif()
+
+# .exr through OpenEXR's exrheader, .hdr's VIEW= line, .pfm, -o symlinks
+# (skipped without exrheader or without OpenEXR in the build).
+if(TARGET qmcgi-render)
+  add_test(NAME cli_picture_formats
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_exr.sh
+            $<TARGET_FILE:qmcgi-render> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli_picture_formats PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 
 # The distributed render against the single-process one (MPI on loopback).
