@@ -1,6 +1,17 @@
 /*
- * cli_parse.h: the number parsers the example programs' command lines
- * share. Included by examples only; everything here is static.
+ * cli_parse.h: the command-line parser and number parsers that every
+ * example program shares, so that all of them read options the same way
+ * and print --help and --version the same way. Included by examples only;
+ * everything here is static.
+ *
+ * An option is a row of a table (cli_option): its spelling ("-o",
+ * "--sampler", or Radiance's "-vp"), an optional second spelling, how
+ * many values follow it (0..3), the values' names and a help text that
+ * says what it does and its default. cli_next walks argv and returns one
+ * option, or a positional argument, at a time; it accepts "--name VALUE",
+ * "--name=VALUE" (one value), "--" (the rest is positional) and takes
+ * values verbatim, so "-vd 0 -1 0" and "--elements -1" reach the program,
+ * which checks them. --help and --version print from the same table.
  *
  * SPDX-License-Identifier: MIT
  */
@@ -9,7 +20,11 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
+
+#include <qmcgi/common.h>
 
 /* A finite double filling all of s: 1 and *out, else 0. */
 static int parse_double(const char *s, double *out)
@@ -25,11 +40,11 @@ static int parse_double(const char *s, double *out)
     return 1;
 }
 
-/* A decimal unsigned integer filling all of s (no sign): 1 and *out,
- * else 0. */
+/* A decimal unsigned integer filling all of s (no sign, no space): 1 and
+ * *out, else 0 (also when it does not fit in 64 bits). */
 static int parse_uint(const char *s, unsigned long long *out)
 {
-    if (!s || !*s || *s == '-')
+    if (!s || *s < '0' || *s > '9')
         return 0;
     char *end;
     errno = 0;
@@ -38,6 +53,189 @@ static int parse_uint(const char *s, unsigned long long *out)
         return 0;
     *out = v;
     return 1;
+}
+
+/* One option of a program. */
+typedef struct cli_option {
+    int id;              /* returned by cli_next; > 0                     */
+    const char *name;    /* "-o", "--sampler", "-vp"                       */
+    const char *alias;   /* a second spelling ("-h"), or NULL              */
+    int nargs;           /* values that follow, 0..3                       */
+    const char *metavar; /* their names for --help ("X Y Z"), or NULL      */
+    const char *help;    /* meaning, valid values and default              */
+} cli_option;
+
+enum {
+    CLI_END = 0,         /* no more arguments                              */
+    CLI_POSITIONAL = -1, /* vals[0] is a positional argument               */
+    CLI_ERROR = -2       /* reported on stderr                             */
+};
+
+typedef struct cli_parser {
+    int argc;
+    char **argv;
+    int i;         /* next argument                                       */
+    int dashdash;  /* after "--": all positional                          */
+    const char *prog;
+    const cli_option *opts;
+    size_t count;
+    char inline_value[4096]; /* the VALUE of --name=VALUE                 */
+} cli_parser;
+
+static void cli_init(cli_parser *p, int argc, char **argv, const char *prog,
+                     const cli_option *opts, size_t count)
+{
+    memset(p, 0, sizeof *p);
+    p->argc = argc;
+    p->argv = argv;
+    p->i = 1;
+    p->prog = prog;
+    p->opts = opts;
+    p->count = count;
+}
+
+/* The next option's id with its values in vals[0 .. nargs-1] (pointers
+ * into argv, or to the parser's copy of an inline value), CLI_POSITIONAL,
+ * CLI_END, or CLI_ERROR after a message naming the option. *opt_out (may
+ * be NULL) gets the option's row. */
+static int cli_next(cli_parser *p, const char **vals,
+                    const cli_option **opt_out)
+{
+    if (opt_out)
+        *opt_out = NULL;
+    if (p->i >= p->argc)
+        return CLI_END;
+    const char *a = p->argv[p->i++];
+    if (p->dashdash || a[0] != '-' || a[1] == '\0') {
+        vals[0] = a;
+        return CLI_POSITIONAL;
+    }
+    if (!strcmp(a, "--")) {
+        p->dashdash = 1;
+        return cli_next(p, vals, opt_out);
+    }
+    const char *eq = strncmp(a, "--", 2) == 0 ? strchr(a, '=') : NULL;
+    size_t len = eq ? (size_t)(eq - a) : strlen(a);
+    for (size_t k = 0; k < p->count; k++) {
+        const cli_option *o = &p->opts[k];
+        int hit = (strlen(o->name) == len && !strncmp(o->name, a, len)) ||
+                  (o->alias && strlen(o->alias) == len &&
+                   !strncmp(o->alias, a, len));
+        if (!hit)
+            continue;
+        if (opt_out)
+            *opt_out = o;
+        if (eq) {
+            if (o->nargs != 1) {
+                fprintf(stderr, "%s: option %s takes %s\n", p->prog, o->name,
+                        o->nargs ? "its values as separate arguments"
+                                 : "no value");
+                return CLI_ERROR;
+            }
+            snprintf(p->inline_value, sizeof p->inline_value, "%s", eq + 1);
+            vals[0] = p->inline_value;
+            return o->id;
+        }
+        if (p->i + o->nargs > p->argc) {
+            fprintf(stderr, "%s: option %s needs %s%s\n", p->prog, o->name,
+                    o->nargs > 1 ? "the values " : "a value ",
+                    o->metavar ? o->metavar : "");
+            return CLI_ERROR;
+        }
+        for (int j = 0; j < o->nargs; j++)
+            vals[j] = p->argv[p->i++];
+        return o->id;
+    }
+    fprintf(stderr, "%s: unknown option '%.*s' (%s --help lists them)\n",
+            p->prog, (int)len, a, p->prog);
+    return CLI_ERROR;
+}
+
+/* Print text from column `col`, wrapped at 79 columns, every line after
+ * the first indented to `indent`. */
+static void cli_wrap(FILE *f, const char *text, int col, int indent)
+{
+    const char *s = text;
+    while (*s) {
+        const char *w = s;
+        while (*w && *w != ' ' && *w != '\n')
+            w++;
+        int n = (int)(w - s);
+        if (col > indent && col + 1 + n > 79) {
+            fprintf(f, "\n%*s", indent, "");
+            col = indent;
+        } else if (col > indent) {
+            fputc(' ', f);
+            col++;
+        }
+        fprintf(f, "%.*s", n, s);
+        col += n;
+        s = w;
+        if (*s == '\n') {
+            fprintf(f, "\n%*s", indent, "");
+            col = indent;
+            s++;
+        }
+        while (*s == ' ')
+            s++;
+    }
+    fputc('\n', f);
+}
+
+/* --help: the synopsis, a paragraph, every option of the table with its
+ * meaning and default, then a closing paragraph (may be NULL). */
+static void cli_help(FILE *f, const char *prog, const char *synopsis,
+                     const char *about, const cli_option *opts, size_t count,
+                     const char *footer)
+{
+    fprintf(f, "Usage: %s %s\n", prog, synopsis);
+    if (about) {
+        fputc('\n', f);
+        cli_wrap(f, about, 0, 0);
+    }
+    fputs("\nOptions:\n", f);
+    for (size_t k = 0; k < count; k++) {
+        const cli_option *o = &opts[k];
+        char head[96];
+        snprintf(head, sizeof head, "  %s%s%s%s%s", o->alias ? o->alias : "",
+                 o->alias ? ", " : "", o->name, o->metavar ? " " : "",
+                 o->metavar ? o->metavar : "");
+        fputs(head, f);
+        int col = (int)strlen(head);
+        if (col >= 26) {
+            fprintf(f, "\n%*s", 26, "");
+            col = 26;
+        } else {
+            fprintf(f, "%*s", 26 - col, "");
+            col = 26;
+        }
+        /* cli_wrap adds a space before the first word when col > indent */
+        cli_wrap(f, o->help, col, 26);
+    }
+    if (footer) {
+        fputc('\n', f);
+        cli_wrap(f, footer, 0, 0);
+    }
+    fprintf(f, "\nReport bugs at the libqmcgi issue tracker. libqmcgi %s.\n",
+            qmc_version_string());
+}
+
+/* --version: the program's and the library's version (they are built
+ * together, but the library is a shared object that may be replaced). */
+static void cli_version(FILE *f, const char *prog)
+{
+    fprintf(f, "%s (libqmcgi) %s\nlibrary %s, headers %s\n", prog,
+            QMC_VERSION_STRING, qmc_version_string(), QMC_VERSION_STRING);
+}
+
+/* The message of a bad value: "prog: -vh 0: must be in (0, 180)". */
+static void cli_bad_value(const char *prog, const cli_option *o,
+                          const char **vals, const char *why)
+{
+    fprintf(stderr, "%s: %s", prog, o ? o->name : "?");
+    for (int j = 0; o && j < o->nargs; j++)
+        fprintf(stderr, " %s", vals[j]);
+    fprintf(stderr, ": %s\n", why);
 }
 
 #endif

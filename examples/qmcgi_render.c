@@ -2,39 +2,22 @@
  * qmcgi-render: render an MGF scene with the paper's solver or the path
  * tracer.
  *
- *   qmcgi-render SCENE.mgf -o OUT.{png,hdr} [-x W] [-y H]
- *                [-vp X Y Z] [-vd X Y Z] [-vu X Y Z] [-vh DEG] [-vv DEG]
- *                [--method solver|path] [--target-error E] [--time S]
- *                [--passes N] [--single-pass] [--error-image ERR.hdr]
- *                [--sampler K] [--seed X] [--eps E] [--paths N] [--spp S]
- *                [--threads T] [--report FILE.json] [--exposure X]
- *                [--elements EDGE | --element-count N]
- *                [--indirect elements|photons] [--gather K] [--direct D]
- *                [--indirect-rays N]
+ *   qmcgi-render SCENE.mgf -o OUT.{hdr,png} [OPTIONS]
  *
- * View options as in Radiance's rpict. Without -vp the camera stands
- * inside the scene's bounds near the wall behind it, looking along vd. The .hdr
- * output is Radiance RGBE (linear); .png is tone mapped to sRGB (needs
- * libpng at build time; the exposure is automatic unless --exposure is
- * given).
+ * `qmcgi-render --help` lists every option with its meaning and default
+ * (the table is in render_cli.h; docs/gi.md has the guide). View options
+ * as in Radiance's rpict; without them the view is chosen from the scene
+ * and printed. The .hdr output is Radiance RGBE (linear); .png is tone
+ * mapped to sRGB (needs libpng at build time).
  *
  * The image is rendered by passes (qmc_gi_render_progressive) until its
  * estimated relative RMSE is at most --target-error (default 0.02), or
- * --time seconds have passed, or --passes passes (default 256) have run;
- * --error-image writes the per-pixel standard error, and a line on
- * stderr (when it is a terminal) shows the estimate after every pass.
+ * --time seconds have passed, or --passes passes (default 256) have run.
  * --single-pass renders once with the fixed randomisation of
  * qmc_gi_render (as qmcgi-render-mpi does), without an estimate.
- * --method path uses the reference path tracer instead of the solver.
- * --elements meshes the scene's faces into surface elements of at most
- * EDGE metres, --element-count into about N elements (qmc_scene_remesh);
- * --indirect photons reads the indirect light from the K nearest photons
- * (default 64) instead of the elements; --direct sets the shadow rays per
- * pixel sample (default 1), --indirect-rays the SCR rays a pixel's
- * indirect term averages (default 81).
  * Exit status: 0 success, 1 failure, 2 usage error.
  *
- * Modules: gi image scene
+ * Modules: gi image scene bsp seq
  */
 #define _POSIX_C_SOURCE 200809L
 #include "render_cli.h"
@@ -70,11 +53,22 @@ int main(int argc, char **argv)
     int rc = parse_args(argc, argv, prog, &a);
     if (rc >= 0)
         return rc;
-    qmc_scene *scene = load_scene(&a, prog);
+    view_scene vs;
+    qmc_scene *scene = load_scene(&a, prog, 1, &vs);
     if (!scene)
         return 1;
+    if (a.dry_run) {
+        fprintf(stderr, "%s: %s: %zu triangles, %zu elements, %zu emitters, "
+                        "%zu warnings; not rendered (--dry-run)\n",
+                prog, a.scene_path, a.triangles, a.scene_elements,
+                a.emitters, a.warnings);
+        qmc_bsp_destroy(vs.bsp);
+        qmc_scene_destroy(scene);
+        return 0;
+    }
     qmc_gi *g = create_solver(&a, scene, 1, prog);
     if (!g) {
+        qmc_bsp_destroy(vs.bsp);
         qmc_scene_destroy(scene);
         return 1;
     }
@@ -104,6 +98,8 @@ int main(int argc, char **argv)
         qmc_gi_report_get(g, &rep);
     }
     rc = 0;
+    if (st == QMC_OK && !measure_image(&a, &vs, img))
+        st = QMC_ERR_OUT_OF_MEMORY;
     if (st != QMC_OK) {
         fprintf(stderr, "%s: %s\n", prog, qmc_status_string(st));
         rc = 1;
@@ -116,7 +112,7 @@ int main(int argc, char **argv)
     rs.struct_size = sizeof rs;
     qmc_gi_render_stats_get(g, &rs);
     if (rc == 0 && a.report &&
-        !write_report(a.report, g, &rep, &rs, 1, a.single_pass ? NULL : &ir,
+        !write_report(a.report, &a, g, &rep, &rs, 1, a.single_pass ? NULL : &ir,
                       a.method)) {
         fprintf(stderr, "%s: cannot write %s\n", prog, a.report);
         rc = 1;
@@ -139,6 +135,7 @@ int main(int argc, char **argv)
     free(err);
     qmc_image_destroy(img);
     qmc_gi_destroy(g);
+    qmc_bsp_destroy(vs.bsp);
     qmc_scene_destroy(scene);
     return rc;
 }

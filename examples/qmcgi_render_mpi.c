@@ -14,7 +14,7 @@
  * qmcgi-render with the same arguments, for any P (the report's
  * solution_hash shows it). Exit status as qmcgi-render's, from rank 0.
  *
- * Modules: gi image scene
+ * Modules: gi image scene bsp seq
  */
 #define _POSIX_C_SOURCE 200809L
 #include <limits.h>
@@ -176,16 +176,32 @@ int main(int argc, char **argv)
                 prog);
         rc = 2;
     }
-    if (rc >= 0 || (long long)a.w * (long long)a.h * 3 > INT_MAX) {
-        MPI_Finalize();
-        return rc >= 0 ? rc : 2;
+    if (rc < 0 && (long long)a.w * (long long)a.h * 3 > INT_MAX) {
+        if (rank == 0)
+            fprintf(stderr, "%s: -x %llu -y %llu: at most %d pixels in a "
+                            "distributed render (MPI counts are int)\n",
+                    prog, a.w, a.h, INT_MAX / 3);
+        rc = 2;
     }
-    qmc_scene *scene = load_scene(&a, prog);
+    if (rc >= 0) {
+        MPI_Finalize();
+        return rc;
+    }
+    view_scene vs;
+    qmc_scene *scene = load_scene(&a, prog, rank == 0, &vs);
+    if (scene && a.dry_run) {
+        qmc_bsp_destroy(vs.bsp);
+        qmc_scene_destroy(scene);
+        MPI_Finalize();
+        return 0;
+    }
     qmc_gi *g = scene ? create_solver(&a, scene, 0, prog) : NULL;
     int ok = g != NULL, all_ok = 0;
     MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
     if (!all_ok) {
         qmc_gi_destroy(g);
+        if (scene)
+            qmc_bsp_destroy(vs.bsp);
         qmc_scene_destroy(scene);
         MPI_Finalize();
         return 1;
@@ -229,9 +245,13 @@ int main(int argc, char **argv)
         rs.thread_seconds_indirect = secs_all[2];
         rs.thread_seconds_specular = secs_all[3];
         rs.thread_seconds_caustics = secs_all[4];
-        if (!write_image(&a, img, prog))
+        if (!measure_image(&a, &vs, img)) {
+            fprintf(stderr, "%s: out of memory\n", prog);
             rc = 1;
-        else if (a.report && !write_report(a.report, g, &rep, &rs, P, NULL, a.method)) {
+        } else if (!write_image(&a, img, prog))
+            rc = 1;
+        else if (a.report &&
+                 !write_report(a.report, &a, g, &rep, &rs, P, NULL, a.method)) {
             fprintf(stderr, "%s: cannot write %s\n", prog, a.report);
             rc = 1;
         }
@@ -246,6 +266,7 @@ int main(int argc, char **argv)
     MPI_Bcast(&rc, 1, MPI_INT, 0, MPI_COMM_WORLD);
     qmc_image_destroy(img);
     qmc_gi_destroy(g);
+    qmc_bsp_destroy(vs.bsp);
     qmc_scene_destroy(scene);
     MPI_Finalize();
     return rc;

@@ -4,6 +4,12 @@
  * the two take the same arguments and write the same files. Included by
  * those two examples only; everything here is static.
  *
+ * Order of work: every argument, the view and the output paths are
+ * checked before the scene is read (a typo costs no render); then the
+ * scene is loaded with its warnings on stderr, the default view is chosen
+ * when none is given (view_choose), the solver is built and the image
+ * rendered.
+ *
  * SPDX-License-Identifier: MIT
  */
 #ifndef QMCGI_EXAMPLES_RENDER_CLI_H
@@ -14,11 +20,14 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <qmcgi/bsp.h>
 #include <qmcgi/gi.h>
 #include <qmcgi/image.h>
 #include <qmcgi/scene.h>
+#include <qmcgi/seq.h>
 #ifdef QMC_EXAMPLE_HAVE_PNG
 #include <png.h>
 #endif
@@ -28,9 +37,13 @@
 /* The solver's default element size, a fraction of the scene's
  * diagonal (--elements). */
 #define DEFAULT_RELATIVE_EDGE (1.0 / 64)
+/* The default horizontal view angles of the chosen views, degrees: wide
+ * enough inside a room to see two walls, narrower for an object. */
+#define VIEW_INSIDE_VH 60.0
+#define VIEW_OUTSIDE_VH 45.0
 
 typedef struct render_args {
-    const char *scene_path, *out, *report, *error_image;
+    const char *prog, *scene_path, *out, *report, *error_image;
     unsigned long long w, h, threads, paths, spp;
     unsigned long long passes, indirect_rays, seed;
     double target_error, time_budget;
@@ -40,33 +53,1059 @@ typedef struct render_args {
     double eps, exposure, edge;
     qmc_gi_indirect indirect;
     qmc_camera cam;
-    int have_vp;
+    int have_vp, have_vd, have_vu, have_vh, have_vv;
     qmc_seq_kind sampler;
+    qmc_scramble scramble;
+    char sampler_name[32];
     int png; /* -o ends in .png (else .hdr) */
     qmc_gi_lamps lamps;
     qmc_gi_method method;
+    int quiet;   /* --quiet: no loader warnings                          */
+    int dry_run; /* --dry-run: check, load, print the view, stop         */
+    /* filled on the way */
+    char view_how[200];       /* how the view was found (stderr, report) */
+    size_t warnings;          /* the loader's warnings, all of them      */
+    size_t triangles, scene_elements, emitters;
+    double coverage;          /* pixels whose centre sees geometry       */
+    double exposure_used;     /* the PNG's exposure                      */
+    qmc_gi_options gi;        /* what the solver was given               */
 } render_args;
 
-static void usage(FILE *f, const char *prog)
-{
-    fprintf(f,
-            "usage: %s SCENE.mgf -o OUT.{png,hdr} [-x W] [-y H]\n"
-            "         [-vp X Y Z] [-vd X Y Z] [-vu X Y Z] [-vh DEG] [-vv DEG]\n"
-            "         [--sampler halton|sobol|faure|drand48|eicg] [--eps E]\n"
-            "         [--paths N] [--spp S] [--threads T] [--report FILE.json]\n"
-            "         [--exposure X] [--elements EDGE|none | --element-count N]\n"
-            "         [--indirect elements|photons] [--gather K] [--direct D]\n"
-            "         [--photon-nearest K] [--lamps guided|power]\n"
-            "         [--method solver|path] [--target-error E] [--time S]\n"
-            "         [--passes N] [--single-pass] [--error-image FILE.hdr]\n"
-            "         [--indirect-rays N] [--seed X] [--adaptive on|off]\n",
-            prog);
-}
+/* The options, in the order --help lists them. A new option is a row
+ * here and a case in apply_option. */
+enum {
+    OPT_OUT = 1, OPT_W, OPT_H, OPT_VP, OPT_VD, OPT_VU, OPT_VH, OPT_VV,
+    OPT_METHOD, OPT_SAMPLER, OPT_SEED, OPT_EPS, OPT_PATHS, OPT_SPP,
+    OPT_DIRECT, OPT_INDIRECT_RAYS, OPT_INDIRECT, OPT_GATHER, OPT_NEAREST,
+    OPT_LAMPS, OPT_ELEMENTS, OPT_ELEMENT_COUNT, OPT_TARGET, OPT_TIME,
+    OPT_PASSES, OPT_SINGLE_PASS, OPT_ADAPTIVE, OPT_ERROR_IMAGE,
+    OPT_EXPOSURE, OPT_THREADS, OPT_REPORT, OPT_QUIET, OPT_DRY_RUN,
+    OPT_HELP, OPT_VERSION
+};
+
+static const cli_option render_options[] = {
+    {OPT_OUT, "-o", "--output", 1, "FILE",
+     "the image to write: FILE.hdr (Radiance RGBE, linear radiance) or "
+     "FILE.png (8-bit sRGB, tone mapped). Required. Its directory must "
+     "exist and be writable."},
+    {OPT_W, "-x", NULL, 1, "W", "image width in pixels, 1..16384 "
+     "(default 512); W x H at most 134217728 pixels"},
+    {OPT_H, "-y", NULL, 1, "H", "image height in pixels, 1..16384 "
+     "(default 512)"},
+    {OPT_VP, "-vp", NULL, 3, "X Y Z",
+     "view point, metres, as Radiance's rpict. Without -vp, -vd and -vu "
+     "the view is chosen from the scene (see VIEW below) and printed"},
+    {OPT_VD, "-vd", NULL, 3, "X Y Z",
+     "view direction, not zero. With -vd alone the view point is placed "
+     "inside the scene's bounds a tenth of the way from the wall behind"},
+    {OPT_VU, "-vu", NULL, 3, "X Y Z",
+     "view up vector, not parallel to -vd (default: the scene's up axis, "
+     "or 0 0 1 with -vp)"},
+    {OPT_VH, "-vh", NULL, 1, "DEG", "horizontal view angle, degrees, in "
+     "(0, 180) (default 60 inside a room, 45 for an object or with -vp)"},
+    {OPT_VV, "-vv", NULL, 1, "DEG", "vertical view angle, degrees, in "
+     "(0, 180) (default: from -vh and the aspect ratio W:H)"},
+    {OPT_METHOD, "--method", NULL, 1, "solver|path",
+     "solver: Keller's particle pass and rendering (default); path: the "
+     "reference path tracer"},
+    {OPT_SAMPLER, "--sampler", NULL, 1, "KIND[:SCRAMBLE]",
+     "the particle pass's sequence: halton (default, the paper's), sobol, "
+     "faure, drand48, eicg; SCRAMBLE none (default), digit or owen "
+     "(Halton, Faure, Sobol'), e.g. sobol:owen"},
+    {OPT_SEED, "--seed", NULL, 1, "X",
+     "seed of the scrambling and of the Monte Carlo samplers, 0..2^64-1 "
+     "(default 0)"},
+    {OPT_EPS, "--eps", NULL, 1, "E", "stop the particle pass once Delta "
+     "stays below E, >= 0; 0 runs --paths paths (default 0.002)"},
+    {OPT_PATHS, "--paths", NULL, 1, "N",
+     "most paths of the particle pass, >= 1 (default 1000000)"},
+    {OPT_SPP, "--spp", NULL, 1, "S",
+     "samples per pixel, 1..4096 (default 4); the path tracer's paths "
+     "per pixel and pass"},
+    {OPT_DIRECT, "--direct", NULL, 1, "D",
+     "shadow rays per pixel sample, 1..1024 (default 1); 16 takes most "
+     "speckle out of the direct light"},
+    {OPT_INDIRECT_RAYS, "--indirect-rays", NULL, 1, "N",
+     "rays a pixel's indirect term averages, 1..65536 (default 81)"},
+    {OPT_INDIRECT, "--indirect", NULL, 1, "elements|photons",
+     "where the indirect light is read: the surface elements' L_Ak "
+     "(default) or the photon map"},
+    {OPT_GATHER, "--gather", NULL, 1, "K",
+     "photons per estimate with --indirect photons, 1..4096 (default 64)"},
+    {OPT_NEAREST, "--photon-nearest", NULL, 1, "K",
+     "the specular photon estimate from the K nearest photons, 0..4096; "
+     "0 takes all in the ball (default); 64 gives steadier caustics"},
+    {OPT_LAMPS, "--lamps", NULL, 1, "guided|power",
+     "how shadow rays pick a lamp: guided by the particle pass (default) "
+     "or by power alone"},
+    {OPT_ELEMENTS, "--elements", NULL, 1, "EDGE|none",
+     "mesh the faces into elements of at most EDGE metres (> 0), or none: "
+     "the scene's faces as they are (default: 1/64 of the scene's "
+     "diagonal with the solver's elements, else none)"},
+    {OPT_ELEMENT_COUNT, "--element-count", NULL, 1, "N",
+     "mesh into about N elements, >= 1 (not with --elements)"},
+    {OPT_TARGET, "--target-error", NULL, 1, "E",
+     "render by passes until the estimated relative RMSE is at most E, "
+     ">= 0; 0: no target (default 0.02)"},
+    {OPT_TIME, "--time", NULL, 1, "S",
+     "stop the passes after S seconds, > 0 (default: no limit)"},
+    {OPT_PASSES, "--passes", NULL, 1, "N",
+     "most passes, 1..65536 (default 256)"},
+    {OPT_SINGLE_PASS, "--single-pass", NULL, 0, NULL,
+     "one render with a fixed randomisation, no error estimate (as "
+     "qmcgi-render-mpi)"},
+    {OPT_ADAPTIVE, "--adaptive", NULL, 1, "on|off",
+     "more samples where pixels vary most, from the third pass (default "
+     "on)"},
+    {OPT_ERROR_IMAGE, "--error-image", NULL, 1, "FILE.hdr",
+     "also write the per-pixel standard error of the passes"},
+    {OPT_EXPOSURE, "--exposure", NULL, 1, "X",
+     "PNG exposure, a linear scale > 0 (default: automatic, the "
+     "log-average luminance of the pixels that see geometry to middle "
+     "grey)"},
+    {OPT_THREADS, "--threads", NULL, 1, "T",
+     "worker threads, 0..256; 0: one per online CPU (default)"},
+    {OPT_REPORT, "--report", NULL, 1, "FILE.json",
+     "write a JSON report: every input (scene, view, size, sampler, seed, "
+     "quality options, threads, library version, counts, warnings) and "
+     "what the render did"},
+    {OPT_QUIET, "--quiet", "-q", 0, NULL,
+     "do not print the scene loader's warnings (they are still counted)"},
+    {OPT_DRY_RUN, "--dry-run", NULL, 0, NULL,
+     "check the arguments, load the scene, print the view and the scene's "
+     "counts, and stop without rendering"},
+    {OPT_HELP, "--help", "-h", 0, NULL, "print this help and exit"},
+    {OPT_VERSION, "--version", NULL, 0, NULL,
+     "print the program's and the library's version and exit"},
+};
+
+#define RENDER_SYNOPSIS "SCENE.mgf -o OUT.{hdr,png} [OPTIONS]"
+
+static const char render_about[] =
+    "Render an MGF scene with the global illumination solver of Keller "
+    "(1996) or with a path tracer. The image is rendered by passes until "
+    "its estimated error reaches --target-error, or --time or --passes "
+    "end it; a line on stderr (when it is a terminal) shows the estimate "
+    "after every pass. Loader warnings go to stderr as "
+    "file:line:column: warning: text.";
+
+static const char render_footer[] =
+    "VIEW: without -vp, -vd and -vu the view is chosen from the scene. "
+    "The up axis is the one the light sources lie towards (lamps hang "
+    "from ceilings); when they do not tell, it is +Z, the convention of "
+    "Radiance and MGF. When rays from the scene's centre meet surfaces in "
+    "most directions the scene is a room: the view stands inside it near "
+    "a wall and looks across, horizontally, or, when the room has an open "
+    "side (the Cornell box), outside that side looking in. Otherwise it is an object, "
+    "seen from outside, from above at 30 degrees, framed to fill the "
+    "image. Of the candidate views the one whose rays meet most geometry "
+    "wins. The chosen view is printed on stderr as -vp/-vd/-vu/-vh/-vv "
+    "flags, to be given back or edited.\n"
+    "Exit status: 0 success, 1 failure, 2 usage error.";
 
 static int ends_with(const char *s, const char *suffix)
 {
     size_t n = strlen(s), m = strlen(suffix);
     return n >= m && strcmp(s + n - m, suffix) == 0;
+}
+
+/* "sobol:owen" into kind and scramble. 1 on success. */
+static int parse_sampler(const char *v, qmc_seq_kind *kind,
+                         qmc_scramble *scramble)
+{
+    char name[32];
+    const char *colon = strchr(v, ':');
+    size_t n = colon ? (size_t)(colon - v) : strlen(v);
+    if (n == 0 || n >= sizeof name)
+        return 0;
+    memcpy(name, v, n);
+    name[n] = '\0';
+    *scramble = QMC_SCRAMBLE_NONE;
+    if (qmc_seq_kind_from_name(name, kind) != QMC_OK ||
+        *kind == QMC_SEQ_HAMMERSLEY)
+        return 0;
+    if (colon && qmc_scramble_from_name(colon + 1, scramble) != QMC_OK)
+        return 0;
+    /* the sequence module knows which kinds have which scrambles */
+    qmc_seq_options so;
+    qmc_seq_options_default(&so);
+    so.scramble = *scramble;
+    qmc_seq *s = NULL;
+    if (qmc_seq_create(&s, *kind, 1, &so) != QMC_OK)
+        return 0;
+    qmc_seq_destroy(s);
+    return 1;
+}
+
+static int parse_vec3(const char **v, double out[3])
+{
+    return parse_double(v[0], &out[0]) && parse_double(v[1], &out[1]) &&
+           parse_double(v[2], &out[2]);
+}
+
+/* One option's values into *a. 1 on success, else 0 after a message
+ * that names the option and its valid values. */
+static int apply_option(render_args *a, const char *prog, int id,
+                        const cli_option *o, const char **v)
+{
+    unsigned long long u = 0;
+    double d = 0;
+    const char *why = NULL;
+    switch (id) {
+    case OPT_OUT:
+        a->out = v[0];
+        break;
+    case OPT_W:
+    case OPT_H:
+        if (!parse_uint(v[0], &u) || u < 1 || u > 16384)
+            why = "must be a whole number of pixels, 1..16384";
+        else if (id == OPT_W)
+            a->w = u;
+        else
+            a->h = u;
+        break;
+    case OPT_VP:
+    case OPT_VD:
+    case OPT_VU: {
+        double t[3];
+        if (!parse_vec3(v, t)) {
+            why = "must be three finite numbers";
+            break;
+        }
+        if (id != OPT_VP && t[0] == 0 && t[1] == 0 && t[2] == 0) {
+            why = "must not be the zero vector";
+            break;
+        }
+        memcpy(id == OPT_VP ? a->cam.vp : id == OPT_VD ? a->cam.vd
+                                                        : a->cam.vu,
+               t, sizeof t);
+        *(id == OPT_VP ? &a->have_vp : id == OPT_VD ? &a->have_vd
+                                                     : &a->have_vu) = 1;
+        break;
+    }
+    case OPT_VH:
+    case OPT_VV:
+        if (!parse_double(v[0], &d) || !(d > 0 && d < 180))
+            why = "must be an angle in degrees, in (0, 180)";
+        else if (id == OPT_VH) {
+            a->cam.vh = d;
+            a->have_vh = 1;
+        } else {
+            a->cam.vv = d;
+            a->have_vv = 1;
+        }
+        break;
+    case OPT_METHOD:
+        if (!strcmp(v[0], "solver") || !strcmp(v[0], "path"))
+            a->method = !strcmp(v[0], "path") ? QMC_GI_METHOD_PATH
+                                              : QMC_GI_METHOD_SOLVER;
+        else
+            why = "must be solver or path";
+        break;
+    case OPT_SAMPLER:
+        if (!parse_sampler(v[0], &a->sampler, &a->scramble))
+            why = "must be halton, sobol, faure, drand48 or eicg, the "
+                  "first three optionally with :none, :digit or :owen";
+        else
+            snprintf(a->sampler_name, sizeof a->sampler_name, "%s", v[0]);
+        break;
+    case OPT_SEED:
+        if (!parse_uint(v[0], &a->seed))
+            why = "must be a whole number, 0..18446744073709551615";
+        break;
+    case OPT_EPS:
+        if (!parse_double(v[0], &a->eps) || a->eps < 0)
+            why = "must be a number >= 0";
+        break;
+    case OPT_PATHS:
+        if (!parse_uint(v[0], &a->paths) || a->paths < 1)
+            why = "must be a whole number >= 1";
+        break;
+    case OPT_SPP:
+        if (!parse_uint(v[0], &a->spp) || a->spp < 1 || a->spp > 4096)
+            why = "must be a whole number, 1..4096";
+        break;
+    case OPT_DIRECT:
+        if (!parse_uint(v[0], &a->direct) || a->direct < 1 ||
+            a->direct > 1024)
+            why = "must be a whole number, 1..1024";
+        break;
+    case OPT_INDIRECT_RAYS:
+        if (!parse_uint(v[0], &a->indirect_rays) || a->indirect_rays < 1 ||
+            a->indirect_rays > 65536)
+            why = "must be a whole number, 1..65536";
+        break;
+    case OPT_INDIRECT:
+        if (!strcmp(v[0], "elements") || !strcmp(v[0], "photons"))
+            a->indirect = !strcmp(v[0], "photons") ? QMC_GI_INDIRECT_PHOTONS
+                                                   : QMC_GI_INDIRECT_ELEMENTS;
+        else
+            why = "must be elements or photons";
+        break;
+    case OPT_GATHER:
+        if (!parse_uint(v[0], &a->gather) || a->gather < 1 ||
+            a->gather > 4096)
+            why = "must be a whole number, 1..4096";
+        break;
+    case OPT_NEAREST:
+        if (!parse_uint(v[0], &a->nearest) || a->nearest > 4096)
+            why = "must be a whole number, 0..4096";
+        break;
+    case OPT_LAMPS:
+        if (!strcmp(v[0], "guided") || !strcmp(v[0], "power"))
+            a->lamps = !strcmp(v[0], "power") ? QMC_GI_LAMPS_BY_POWER
+                                              : QMC_GI_LAMPS_GUIDED;
+        else
+            why = "must be guided or power";
+        break;
+    case OPT_ELEMENTS:
+        if (a->element_count)
+            why = "cannot be given with --element-count";
+        else if (!strcmp(v[0], "none"))
+            a->edge = -1; /* the scene's elements as they are */
+        else if (!parse_double(v[0], &a->edge) || !(a->edge > 0))
+            why = "must be an edge length in metres > 0, or none";
+        break;
+    case OPT_ELEMENT_COUNT:
+        if (a->edge != 0)
+            why = "cannot be given with --elements";
+        else if (!parse_uint(v[0], &a->element_count) ||
+                 a->element_count < 1)
+            why = "must be a whole number >= 1";
+        break;
+    case OPT_TARGET:
+        if (!parse_double(v[0], &a->target_error) || a->target_error < 0)
+            why = "must be a relative error >= 0 (0: no target)";
+        break;
+    case OPT_TIME:
+        if (!parse_double(v[0], &a->time_budget) || !(a->time_budget > 0))
+            why = "must be a number of seconds > 0";
+        break;
+    case OPT_PASSES:
+        if (!parse_uint(v[0], &a->passes) || a->passes < 1 ||
+            a->passes > 65536)
+            why = "must be a whole number, 1..65536";
+        break;
+    case OPT_SINGLE_PASS:
+        a->single_pass = 1;
+        break;
+    case OPT_ADAPTIVE:
+        if (!strcmp(v[0], "on") || !strcmp(v[0], "off"))
+            a->uniform = !strcmp(v[0], "off");
+        else
+            why = "must be on or off";
+        break;
+    case OPT_ERROR_IMAGE:
+        if (!ends_with(v[0], ".hdr"))
+            why = "must name a .hdr file";
+        else
+            a->error_image = v[0];
+        break;
+    case OPT_EXPOSURE:
+        if (!parse_double(v[0], &a->exposure) || !(a->exposure > 0))
+            why = "must be a linear scale > 0";
+        break;
+    case OPT_THREADS:
+        if (!parse_uint(v[0], &a->threads) || a->threads > 256)
+            why = "must be a whole number, 0..256 (0: one per CPU)";
+        break;
+    case OPT_REPORT:
+        a->report = v[0];
+        break;
+    case OPT_QUIET:
+        a->quiet = 1;
+        break;
+    case OPT_DRY_RUN:
+        a->dry_run = 1;
+        break;
+    default:
+        why = "is not handled";
+        break;
+    }
+    if (why)
+        cli_bad_value(prog, o, v, why);
+    return why == NULL;
+}
+
+/* The file `path` can be written: it is a writable file that is not a
+ * directory, or it does not exist in a writable directory. 1 if so, else
+ * 0 after a message naming `opt`. */
+static int check_writable(const char *prog, const char *opt,
+                          const char *path)
+{
+    struct stat st;
+    if (stat(path, &st) == 0) {
+        if (S_ISDIR(st.st_mode)) {
+            fprintf(stderr, "%s: %s %s: is a directory\n", prog, opt, path);
+            return 0;
+        }
+        if (access(path, W_OK) != 0) {
+            fprintf(stderr, "%s: %s %s: cannot be written: %s\n", prog, opt,
+                    path, strerror(errno));
+            return 0;
+        }
+        return 1;
+    }
+    char dir[4096];
+    const char *slash = strrchr(path, '/');
+    if (!slash)
+        snprintf(dir, sizeof dir, ".");
+    else if (slash == path)
+        snprintf(dir, sizeof dir, "/");
+    else
+        snprintf(dir, sizeof dir, "%.*s", (int)(slash - path), path);
+    if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        fprintf(stderr, "%s: %s %s: directory %s does not exist\n", prog,
+                opt, path, dir);
+        return 0;
+    }
+    if (access(dir, W_OK | X_OK) != 0) {
+        fprintf(stderr, "%s: %s %s: directory %s is not writable\n", prog,
+                opt, path, dir);
+        return 0;
+    }
+    return 1;
+}
+
+/* The camera's frame as the renderer builds it (rpict's): 1 and the unit
+ * direction, right and up vectors, else 0 (zero vd, vu parallel to it). */
+static int view_frame(const qmc_camera *c, double d[3], double r[3],
+                      double u[3])
+{
+    double n = sqrt(c->vd[0] * c->vd[0] + c->vd[1] * c->vd[1] +
+                    c->vd[2] * c->vd[2]);
+    if (!(n > 0))
+        return 0;
+    for (int k = 0; k < 3; k++)
+        d[k] = c->vd[k] / n;
+    r[0] = d[1] * c->vu[2] - d[2] * c->vu[1];
+    r[1] = d[2] * c->vu[0] - d[0] * c->vu[2];
+    r[2] = d[0] * c->vu[1] - d[1] * c->vu[0];
+    double m = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+    double vu_len = sqrt(c->vu[0] * c->vu[0] + c->vu[1] * c->vu[1] +
+                         c->vu[2] * c->vu[2]);
+    /* parallel within about 0.06 degrees: no usable frame */
+    if (!(m > 1e-3 * vu_len))
+        return 0;
+    for (int k = 0; k < 3; k++)
+        r[k] /= m;
+    u[0] = r[1] * d[2] - r[2] * d[1];
+    u[1] = r[2] * d[0] - r[0] * d[2];
+    u[2] = r[0] * d[1] - r[1] * d[0];
+    return 1;
+}
+
+/* Parse the command line into *a and check all of it, the view and the
+ * output paths included, before anything is loaded. Returns -1 to go on,
+ * else the exit status (0 after --help or --version, 2 on a usage error,
+ * reported on stderr). */
+static int parse_args(int argc, char **argv, const char *prog, render_args *a)
+{
+    memset(a, 0, sizeof *a);
+    a->prog = prog;
+    a->w = 512;
+    a->h = 512;
+    a->eps = -1;
+    a->target_error = -1;
+    a->indirect = QMC_GI_INDIRECT_ELEMENTS;
+    a->sampler = QMC_SEQ_HALTON;
+    a->scramble = QMC_SCRAMBLE_NONE;
+    snprintf(a->sampler_name, sizeof a->sampler_name, "halton");
+    qmc_camera_default(&a->cam);
+    a->cam.vv = 0;
+    size_t nopts = sizeof render_options / sizeof render_options[0];
+    cli_parser p;
+    cli_init(&p, argc, argv, prog, render_options, nopts);
+    const char *v[3];
+    const cli_option *o;
+    int id;
+    while ((id = cli_next(&p, v, &o)) != CLI_END) {
+        if (id == CLI_ERROR)
+            return 2;
+        if (id == OPT_HELP) {
+            cli_help(stdout, prog, RENDER_SYNOPSIS, render_about,
+                     render_options, nopts, render_footer);
+            return 0;
+        }
+        if (id == OPT_VERSION) {
+            cli_version(stdout, prog);
+            return 0;
+        }
+        if (id == CLI_POSITIONAL) {
+            if (a->scene_path) {
+                fprintf(stderr, "%s: one scene only ('%s' and '%s')\n", prog,
+                        a->scene_path, v[0]);
+                return 2;
+            }
+            a->scene_path = v[0];
+        } else if (!apply_option(a, prog, id, o, v)) {
+            return 2;
+        }
+    }
+    if (!a->scene_path || !a->out) {
+        fprintf(stderr, "%s: %s\nusage: %s %s (%s --help lists the "
+                        "options)\n",
+                prog, !a->scene_path ? "no scene given" : "no -o OUT given",
+                prog, RENDER_SYNOPSIS, prog);
+        return 2;
+    }
+    a->png = ends_with(a->out, ".png");
+    if (!a->png && !ends_with(a->out, ".hdr")) {
+        fprintf(stderr, "%s: -o %s: must end in .hdr or .png\n", prog,
+                a->out);
+        return 2;
+    }
+    qmc_image_options io;
+    qmc_image_options_default(&io);
+    if (a->w * a->h > io.max_pixels) {
+        fprintf(stderr, "%s: -x %llu -y %llu: %llu pixels, at most %llu "
+                        "(e.g. -x 16384 -y %llu)\n",
+                prog, a->w, a->h, a->w * a->h,
+                (unsigned long long)io.max_pixels,
+                (unsigned long long)io.max_pixels / 16384);
+        return 2;
+    }
+    if (a->have_vp && !a->have_vh)
+        a->cam.vh = VIEW_OUTSIDE_VH; /* rpict's default */
+    /* the view's parts that are given must make a frame together */
+    if (a->have_vd || a->have_vu) {
+        qmc_camera c = a->cam;
+        double d[3], r[3], u[3];
+        if (!a->have_vu) {
+            /* the up axis is chosen later: any axis not along vd will do */
+            c.vu[0] = 0, c.vu[1] = 0, c.vu[2] = 1;
+            if (!view_frame(&c, d, r, u))
+                c.vu[1] = 1, c.vu[2] = 0;
+        }
+        if (!view_frame(&c, d, r, u)) {
+            fprintf(stderr, "%s: -vu %g %g %g is parallel to -vd %g %g %g; "
+                            "the up vector must not be along the view "
+                            "direction\n",
+                    prog, c.vu[0], c.vu[1], c.vu[2], c.vd[0], c.vd[1],
+                    c.vd[2]);
+            return 2;
+        }
+    }
+    if (!check_writable(prog, "-o", a->out) ||
+        (a->report && !check_writable(prog, "--report", a->report)) ||
+        (a->error_image &&
+         !check_writable(prog, "--error-image", a->error_image)))
+        return 2;
+#ifndef QMC_EXAMPLE_HAVE_PNG
+    if (a->png) {
+        fprintf(stderr, "%s: -o %s: built without libpng; write .hdr\n",
+                prog, a->out);
+        return 2;
+    }
+#endif
+    return -1;
+}
+
+/* ---- the default view ---------------------------------------------------- */
+
+/* The scene's geometry and its ray caster, for choosing the view and for
+ * the mask of the pixels that see geometry. */
+typedef struct view_scene {
+    qmc_bsp *bsp;
+    double lo[3], hi[3], c[3], ext[3], diag;
+} view_scene;
+
+static qmc_status view_scene_init(view_scene *vs, const qmc_scene *s)
+{
+    memset(vs, 0, sizeof *vs);
+    qmc_scene_info info;
+    memset(&info, 0, sizeof info);
+    info.struct_size = sizeof info;
+    qmc_status st = qmc_scene_get_info(s, &info);
+    if (st != QMC_OK)
+        return st;
+    double d2 = 0;
+    for (int k = 0; k < 3; k++) {
+        vs->lo[k] = info.bounds_min[k];
+        vs->hi[k] = info.bounds_max[k];
+        vs->c[k] = 0.5 * (vs->lo[k] + vs->hi[k]);
+        vs->ext[k] = vs->hi[k] - vs->lo[k];
+        d2 += vs->ext[k] * vs->ext[k];
+    }
+    vs->diag = sqrt(d2);
+    size_t nv = 0, nt = 0;
+    const float *xyz = qmc_scene_vertices(s, &nv);
+    const uint32_t *tri = qmc_scene_triangles(s, &nt);
+    return qmc_bsp_create(&vs->bsp, xyz, nv, tri, nt, NULL);
+}
+
+/* Of w x h rays through the pixel centres of cam (the renderer's rays),
+ * the fraction that meets geometry; *close gets the fraction that meets
+ * it nearer than `near` (the eye inside something), *depth the mean
+ * distance of the hits. mask (w*h, may be NULL) gets 1 per pixel that
+ * sees geometry. close, depth may be NULL. */
+static double view_coverage(const view_scene *vs, const qmc_camera *cam,
+                            unsigned w, unsigned h, double near,
+                            double *close, double *depth, unsigned char *mask)
+{
+    double d[3], r[3], u[3];
+    if (close)
+        *close = 0;
+    if (!view_frame(cam, d, r, u))
+        return 0;
+    double hx = 2.0 * tan(cam->vh * 3.14159265358979323846 / 360.0);
+    double vy = cam->vv > 0 ? 2.0 * tan(cam->vv * 3.14159265358979323846 /
+                                        360.0)
+                            : hx * h / w;
+    size_t hits = 0, near_hits = 0;
+    double tsum = 0;
+    for (unsigned y = 0; y < h; y++)
+        for (unsigned x = 0; x < w; x++) {
+            double sx = (x + 0.5) / w - 0.5, sy = 0.5 - (y + 0.5) / h;
+            double dir[3], n = 0;
+            for (int k = 0; k < 3; k++) {
+                dir[k] = d[k] + sx * hx * r[k] + sy * vy * u[k];
+                n += dir[k] * dir[k];
+            }
+            n = sqrt(n);
+            qmc_ray ray;
+            for (int k = 0; k < 3; k++) {
+                ray.org[k] = (float)cam->vp[k];
+                ray.dir[k] = (float)(dir[k] / n);
+            }
+            ray.tnear = 0;
+            ray.tfar = INFINITY;
+            qmc_hit hit;
+            int seen = qmc_bsp_intersect(vs->bsp, &ray, &hit);
+            if (mask)
+                mask[(size_t)y * w + x] = (unsigned char)seen;
+            hits += (size_t)seen;
+            near_hits += (size_t)(seen && hit.t < near);
+            tsum += seen ? hit.t : 0;
+        }
+    if (close)
+        *close = (double)near_hits / ((double)w * h);
+    if (depth)
+        *depth = hits ? tsum / (double)hits : 0;
+    return (double)hits / ((double)w * h);
+}
+
+/* The up axis the light sources imply: the axis (and its sign) along
+ * which their flux-weighted centre lies farthest from the centre of the
+ * bounds, in half extents, when that is at least 0.3; else +Z, the
+ * convention of Radiance and MGF. Returns the axis, sets *sign and a
+ * phrase saying why. */
+static int view_up_axis(const qmc_scene *s, const view_scene *vs, int *sign,
+                        const char **why)
+{
+    size_t ne = qmc_scene_emitter_count(s), nv = 0, nt = 0;
+    const float *xyz = qmc_scene_vertices(s, &nv);
+    const uint32_t *tri = qmc_scene_triangles(s, &nt);
+    double sum[3] = {0, 0, 0}, wsum = 0;
+    for (size_t i = 0; i < ne; i++) {
+        const qmc_scene_emitter *e = qmc_scene_emitter_get(s, i);
+        const qmc_scene_element *el = e ? qmc_scene_element_get(s, e->element)
+                                        : NULL;
+        if (!el || el->triangle_count == 0)
+            continue;
+        double c[3] = {0, 0, 0};
+        for (uint32_t t = el->first_triangle;
+             t < el->first_triangle + el->triangle_count; t++)
+            for (int j = 0; j < 3; j++)
+                for (int k = 0; k < 3; k++)
+                    c[k] += xyz[3 * tri[3 * t + j] + k];
+        double wt = e->flux_per_side * e->sides;
+        for (int k = 0; k < 3; k++)
+            sum[k] += wt * c[k] / (3.0 * el->triangle_count);
+        wsum += wt;
+    }
+    int best = -1;
+    double best_off = 0.3;
+    for (int k = 0; wsum > 0 && k < 3; k++) {
+        if (!(vs->ext[k] > 1e-9 * vs->diag))
+            continue;
+        double off = (sum[k] / wsum - vs->c[k]) / (0.5 * vs->ext[k]);
+        if (fabs(off) >= best_off) {
+            best_off = fabs(off);
+            best = k;
+            *sign = off > 0 ? 1 : -1;
+        }
+    }
+    if (best >= 0) {
+        *why = "the light sources lie towards it";
+        return best;
+    }
+    *sign = 1;
+    *why = ne ? "the light sources do not tell; the convention of Radiance "
+                "and MGF"
+              : "no light sources; the convention of Radiance and MGF";
+    return 2;
+}
+
+/* Of 256 rays from p spread over the sphere, the fraction that meets
+ * geometry, and of those the fraction that meets a surface from its back
+ * (the inside of a closed object, or of a solid wall). */
+static double view_enclosure(const view_scene *vs, const double p[3],
+                             double *backfacing)
+{
+    const int n = 256;
+    int hits = 0, back = 0;
+    for (int i = 0; i < n; i++) {
+        /* Fibonacci sphere */
+        double z = 1.0 - (2.0 * i + 1.0) / n, rho = sqrt(1.0 - z * z);
+        double phi = 2.39996322972865332 * i;
+        qmc_ray ray;
+        for (int k = 0; k < 3; k++)
+            ray.org[k] = (float)p[k];
+        ray.dir[0] = (float)(rho * cos(phi));
+        ray.dir[1] = (float)(rho * sin(phi));
+        ray.dir[2] = (float)z;
+        ray.tnear = 0;
+        ray.tfar = INFINITY;
+        qmc_hit h;
+        if (qmc_bsp_intersect(vs->bsp, &ray, &h)) {
+            hits++;
+            back += h.ng[0] * ray.dir[0] + h.ng[1] * ray.dir[1] +
+                        h.ng[2] * ray.dir[2] > 0;
+        }
+    }
+    *backfacing = hits ? (double)back / hits : 0;
+    return (double)hits / n;
+}
+
+static const char *axis_name(int axis, int sign)
+{
+    static const char *names[] = {"-X", "-Y", "-Z", "+X", "+Y", "+Z"};
+    return names[axis + (sign > 0 ? 3 : 0)];
+}
+
+/* The best view so far. */
+typedef struct view_best {
+    qmc_camera cam;
+    double score, coverage;
+    char dir[8];
+} view_best;
+
+static void view_try(view_best *b, const qmc_camera *c, double score,
+                     double coverage, int axis, int sign)
+{
+    if (score > b->score) {
+        b->score = score;
+        b->coverage = coverage;
+        b->cam = *c;
+        snprintf(b->dir, sizeof b->dir, "%s", axis_name(axis, sign));
+    }
+}
+
+/* Choose the parts of the view that were not given (see render_footer)
+ * and say how into a->view_how. */
+static void view_choose(render_args *a, const qmc_scene *s,
+                        const view_scene *vs)
+{
+    const double pi = 3.14159265358979323846;
+    qmc_camera *cam = &a->cam;
+    int sign = 1;
+    const char *up_why = "";
+    int up = view_up_axis(s, vs, &sign, &up_why);
+    if (a->have_vu) {
+        /* the given up vector's main axis */
+        up = 0;
+        for (int k = 1; k < 3; k++)
+            if (fabs(cam->vu[k]) > fabs(cam->vu[up]))
+                up = k;
+        sign = cam->vu[up] > 0 ? 1 : -1;
+        up_why = "as -vu gives it";
+    }
+    if (!a->have_vu && !a->have_vp) {
+        cam->vu[0] = cam->vu[1] = cam->vu[2] = 0;
+        cam->vu[up] = sign;
+        double d[3], r[3], u[3];
+        if (a->have_vd && !view_frame(cam, d, r, u)) {
+            /* -vd along the implied up axis: the next axis will do */
+            cam->vu[up] = 0;
+            cam->vu[(up + 1) % 3] = 1;
+        }
+    }
+    if (a->have_vp) {
+        snprintf(a->view_how, sizeof a->view_how, "as given");
+        return;
+    }
+    if (a->have_vd) {
+        /* inside the bounds, a tenth of the way from the wall behind,
+         * looking along vd */
+        double len = sqrt(cam->vd[0] * cam->vd[0] + cam->vd[1] * cam->vd[1] +
+                          cam->vd[2] * cam->vd[2]);
+        for (int k = 0; k < 3; k++)
+            cam->vp[k] = vs->c[k] - cam->vd[k] / len * 0.4 * vs->ext[k];
+        if (!a->have_vh)
+            cam->vh = VIEW_OUTSIDE_VH;
+        snprintf(a->view_how, sizeof a->view_how,
+                 "placed along the given -vd");
+        return;
+    }
+    /* A room: from some point of a 3 x 3 x 3 grid in the bounds (or the
+     * centre) nearly every ray meets a surface, and meets its front. */
+    double inner[28][3];
+    int n_inner = 0;
+    for (int g = 0; g < 28; g++) {
+        double p[3];
+        for (int k = 0; k < 3; k++) {
+            static const double f[] = {0.2, 0.5, 0.8};
+            int digit = g == 27 ? 1 : (g / (k == 0 ? 1 : k == 1 ? 3 : 9)) % 3;
+            p[k] = vs->lo[k] + f[digit] * vs->ext[k];
+        }
+        double back = 0, enclosed = view_enclosure(vs, p, &back);
+        if (enclosed >= 0.8 && back < 0.25)
+            memcpy(inner[n_inner++], p, sizeof p);
+    }
+    int room = n_inner > 0;
+    const unsigned gw = 48;
+    unsigned gh = (unsigned)(gw * (double)a->h / (double)a->w + 0.5);
+    gh = gh < 8 ? 8 : gh > 96 ? 96 : gh;
+    view_best best;
+    memset(&best, 0, sizeof best);
+    best.cam = *cam;
+    best.score = -1e300;
+    int h1 = (up + 1) % 3, h2 = (up + 2) % 3;
+    for (int cand = 0; cand < 4; cand++) {
+        int ax = cand < 2 ? h1 : h2, sg = cand % 2 ? -1 : 1;
+        qmc_camera c = *cam;
+        c.vh = a->have_vh ? cam->vh : room ? VIEW_INSIDE_VH : VIEW_OUTSIDE_VH;
+        double hdir[3] = {0, 0, 0};
+        hdir[ax] = sg;
+        if (room) {
+            /* inside: near the wall behind at eye height (at most 1.6 m
+             * above the lowest point), or at a grid point inside, looking
+             * horizontally across; the view that sees most, and deepest,
+             * without the eye inside something, and with the room's
+             * opening, if it has one (the Cornell box), behind it */
+            qmc_camera rear = c;
+            memcpy(rear.vp, vs->c, sizeof rear.vp);
+            for (int k = 0; k < 3; k++)
+                rear.vd[k] = -hdir[k];
+            rear.vh = rear.vv = 90;
+            double open_behind =
+                1.0 - view_coverage(vs, &rear, 16, 16, 0, NULL, NULL, NULL);
+            for (int e = 0; e < 3 + n_inner; e++) {
+                if (e == 0 && open_behind >= 0.1) {
+                    /* an open side behind: stand outside it, the room's
+                     * cross-section framed, looking in (the Cornell box's
+                     * published view) */
+                    qmc_camera o = c;
+                    for (int k = 0; k < 3; k++)
+                        o.vd[k] = hdir[k];
+                    int other = ax == h1 ? h2 : h1;
+                    double th = tan(o.vh * pi / 360.0);
+                    double tv = o.vv > 0 ? tan(o.vv * pi / 360.0)
+                                         : th * (double)a->h / (double)a->w;
+                    double dist = fmax(0.5 * vs->ext[other] / th,
+                                       0.5 * vs->ext[up] / tv);
+                    memcpy(o.vp, vs->c, sizeof o.vp);
+                    o.vp[ax] = (sg > 0 ? vs->lo[ax] : vs->hi[ax]) - sg * dist;
+                    double cov = view_coverage(vs, &o, gw, gh, 0, NULL,
+                                               NULL, NULL);
+                    /* preferred to the views inside when it sees as
+                     * much */
+                    double score = cov + 0.3 + 0.05 * open_behind;
+                    view_try(&best, &o, score, cov, ax, sg);
+                }
+                static const double back_off[] = {0.4, 0.25, 0.0};
+                for (int k = 0; k < 3; k++) {
+                    c.vd[k] = hdir[k];
+                    c.vp[k] = e < 3 ? vs->c[k] -
+                                          hdir[k] * back_off[e] * vs->ext[k]
+                                    : inner[e - 3][k];
+                }
+                if (e < 3) {
+                    double eye = 0.5 * vs->ext[up];
+                    eye = eye > 1.6 ? 1.6 : eye;
+                    c.vp[up] = sign > 0 ? vs->lo[up] + eye
+                                        : vs->hi[up] - eye;
+                }
+                double close = 0, depth = 0;
+                double cov = view_coverage(vs, &c, gw, gh, 0.02 * vs->diag,
+                                           &close, &depth, NULL);
+                double score = cov - 2.0 * close +
+                               0.2 * fmin(depth / (0.5 * vs->diag), 1.0) +
+                               0.05 * open_behind + (e < 3 ? 0.01 : 0.0);
+                view_try(&best, &c, score, cov, ax, sg);
+            }
+        } else {
+            /* outside: from above at 30 or 60 degrees, the bounds framed
+             * to fill the image, then closer while the object fills less
+             * than 90 % of it */
+            for (int elev = 30; elev <= 60; elev += 30) {
+                double el = elev * pi / 180.0;
+                for (int k = 0; k < 3; k++)
+                    c.vd[k] = cos(el) * hdir[k];
+                c.vd[up] -= sin(el) * sign;
+                double d[3], r[3], u[3];
+                if (!view_frame(&c, d, r, u))
+                    continue;
+                double th = tan(c.vh * pi / 360.0);
+                double tv = c.vv > 0 ? tan(c.vv * pi / 360.0)
+                                     : th * (double)a->h / (double)a->w;
+                double dist = 0;
+                for (int corner = 0; corner < 8; corner++) {
+                    double qd = 0, qr = 0, qu = 0;
+                    for (int k = 0; k < 3; k++) {
+                        double q = (corner >> k & 1 ? vs->hi[k] : vs->lo[k]) -
+                                   vs->c[k];
+                        qd += q * d[k];
+                        qr += q * r[k];
+                        qu += q * u[k];
+                    }
+                    double need = fmax(fabs(qr) / th, fabs(qu) / tv) - qd;
+                    dist = need > dist ? need : dist;
+                }
+                for (double zoom = 1.0; zoom > 0.08; zoom *= 0.85) {
+                    for (int k = 0; k < 3; k++)
+                        c.vp[k] = vs->c[k] - d[k] * dist * zoom;
+                    double cov = view_coverage(vs, &c, gw, gh, 0, NULL, NULL,
+                                               NULL);
+                    /* the farthest view that the object fills, which
+                     * shows most of it; 30 degrees before 60 */
+                    double score = cov >= 0.9 ? 1.0 + zoom - elev / 1000.0
+                                              : cov;
+                    view_try(&best, &c, score, cov, ax, sg);
+                    if (cov >= 0.9)
+                        break;
+                }
+            }
+        }
+    }
+    if (best.score > -1e300)
+        *cam = best.cam;
+    int outside = 0;
+    for (int k = 0; k < 3; k++)
+        outside |= cam->vp[k] < vs->lo[k] || cam->vp[k] > vs->hi[k];
+    snprintf(a->view_how, sizeof a->view_how,
+             "chosen: %s, looking along %s%s; up %s: %s; %.0f %% of the "
+             "rays meet geometry",
+             !room     ? "an object seen from outside"
+             : outside ? "a room seen through its open side"
+                       : "inside a room",
+             best.dir, room ? "" : " from above", axis_name(up, sign),
+             up_why, 100.0 * best.coverage);
+}
+
+/* The view as flags that give it back. */
+static void print_view(FILE *f, const char *prog, const render_args *a)
+{
+    const qmc_camera *c = &a->cam;
+    double vv = c->vv > 0 ? c->vv
+                          : 360.0 / 3.14159265358979323846 *
+                                atan(tan(c->vh * 3.14159265358979323846 /
+                                         360.0) *
+                                     (double)a->h / (double)a->w);
+    fprintf(f, "%s: view -vp %.9g %.9g %.9g -vd %.9g %.9g %.9g "
+               "-vu %.9g %.9g %.9g -vh %.9g -vv %.9g\n%s: view %s\n",
+            prog, c->vp[0], c->vp[1], c->vp[2], c->vd[0], c->vd[1], c->vd[2],
+            c->vu[0], c->vu[1], c->vu[2], c->vh, vv, prog, a->view_how);
+}
+
+/* ---- loading -------------------------------------------------------------- */
+
+typedef struct warn_state {
+    int print;
+    const char *prog;
+} warn_state;
+
+/* A loader warning as compilers print theirs. */
+static void print_warning(void *user, const qmc_error_info *w)
+{
+    const warn_state *ws = user;
+    if (!ws->print)
+        return;
+    if (w->file[0] && w->line && w->column)
+        fprintf(stderr, "%s:%lu:%lu: warning: %s\n", w->file, w->line,
+                w->column, w->message);
+    else if (w->file[0] && w->line)
+        fprintf(stderr, "%s:%lu: warning: %s\n", w->file, w->line,
+                w->message);
+    else
+        fprintf(stderr, "%s: warning: %s\n", w->file[0] ? w->file : ws->prog,
+                w->message);
+}
+
+/* Load the scene, its warnings on stderr unless --quiet (or `verbose` is
+ * 0), choose the view's missing parts and print the view. vs gets the
+ * scene's ray caster. NULL on failure, reported on stderr. */
+static qmc_scene *load_scene(render_args *a, const char *prog, int verbose,
+                             view_scene *vs)
+{
+    qmc_error_info err;
+    qmc_scene *scene = NULL;
+    warn_state ws = {verbose && !a->quiet, prog};
+    qmc_scene_options so;
+    qmc_scene_options_default(&so);
+    so.warning = print_warning;
+    so.warning_user = &ws;
+    if (qmc_scene_load_mgf_opt(&scene, a->scene_path, &so, &err) != QMC_OK) {
+        char msg[600];
+        qmc_error_format(&err, msg, sizeof msg);
+        if (verbose)
+            fprintf(stderr, "%s: %s\n", prog, msg);
+        return NULL;
+    }
+    qmc_scene_info info;
+    memset(&info, 0, sizeof info);
+    info.struct_size = sizeof info;
+    qmc_scene_get_info(scene, &info);
+    a->warnings = info.warning_count;
+    a->triangles = info.triangle_count;
+    a->scene_elements = info.element_count;
+    a->emitters = info.emitter_count;
+    qmc_status st = view_scene_init(vs, scene);
+    if (st != QMC_OK) {
+        if (verbose)
+            fprintf(stderr, "%s: %s: %s\n", prog, a->scene_path,
+                    qmc_status_string(st));
+        qmc_scene_destroy(scene);
+        return NULL;
+    }
+    view_choose(a, scene, vs);
+    if (verbose) {
+        if (a->warnings && a->quiet)
+            fprintf(stderr, "%s: %s: %zu warnings (not shown: --quiet)\n",
+                    prog, a->scene_path, a->warnings);
+        print_view(stderr, prog, a);
+    }
+    return scene;
+}
+
+/* The PNG exposure: Reinhard's key 0.18 over the log-average luminance of
+ * the pixels that see geometry (mask), so that a wide view with much
+ * black background is not washed out. All pixels when none does. */
+static double auto_exposure(const qmc_image *img, const unsigned char *mask)
+{
+    uint32_t w = qmc_image_width(img), h = qmc_image_height(img);
+    const float *p = qmc_image_data_const(img);
+    double sum = 0;
+    size_t n = 0;
+    for (int pass = 0; pass < 2 && n == 0; pass++)
+        for (size_t i = 0; i < (size_t)w * h; i++) {
+            if (pass == 0 && mask && !mask[i])
+                continue;
+            double L = 0.2126 * p[3 * i] + 0.7152 * p[3 * i + 1] +
+                       0.0722 * p[3 * i + 2];
+            if (!(L >= 0) || !isfinite(L))
+                L = 0;
+            sum += log(1e-6 + L);
+            n++;
+        }
+    return n ? 0.18 / exp(sum / (double)n) : 1.0;
+}
+
+/* The mask of the pixels that see geometry (the pixel centres' rays),
+ * a->coverage and the PNG exposure. 1 on success. */
+static int measure_image(render_args *a, const view_scene *vs,
+                         const qmc_image *img)
+{
+    uint32_t w = (uint32_t)a->w, h = (uint32_t)a->h;
+    unsigned char *mask = malloc((size_t)w * h);
+    if (!mask)
+        return 0;
+    a->coverage = view_coverage(vs, &a->cam, w, h, 0, NULL, NULL, mask);
+    a->exposure_used = a->exposure > 0 ? a->exposure
+                                       : auto_exposure(img, mask);
+    free(mask);
+    return 1;
 }
 
 /* What the progress line needs: the solver (for the estimate of the
@@ -121,10 +1160,7 @@ static int write_png(const char *path, const qmc_image *img, double exposure)
     qmc_tonemap_options t;
     qmc_tonemap_options_default(&t);
     t.op = QMC_TONEMAP_REINHARD;
-    if (exposure > 0)
-        t.exposure = exposure;
-    else
-        t.key = 0.18; /* automatic: the image's log-average to middle grey */
+    t.exposure = exposure; /* given, or measure_image's */
     if (qmc_image_tonemap(img, &t, rgb, 0) != QMC_OK) {
         free(rgb);
         return 0;
@@ -161,179 +1197,16 @@ static int write_png(const char *path, const qmc_image *img, double exposure)
 #endif
 }
 
-/* Parse the command line into *a. Returns -1 to go on, else the exit
- * status (0 after --help, 2 on a usage error, reported on stderr). */
-static int parse_args(int argc, char **argv, const char *prog, render_args *a)
-{
-    memset(a, 0, sizeof *a);
-    a->w = 512;
-    a->h = 512;
-    a->eps = -1;
-    a->target_error = -1;
-    a->indirect = QMC_GI_INDIRECT_ELEMENTS;
-    a->sampler = QMC_SEQ_HALTON;
-    qmc_camera_default(&a->cam);
-    a->cam.vv = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *o = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        int ok = 1, used = 1;
-        if (!strcmp(o, "-h") || !strcmp(o, "--help")) {
-            usage(stdout, prog);
-            return 0;
-        } else if (!strcmp(o, "-o"))
-            ok = (a->out = v) != NULL;
-        else if (!strcmp(o, "-x"))
-            ok = parse_uint(v, &a->w) && a->w > 0 && a->w <= 16384;
-        else if (!strcmp(o, "-y"))
-            ok = parse_uint(v, &a->h) && a->h > 0 && a->h <= 16384;
-        else if (!strcmp(o, "-vh"))
-            ok = parse_double(v, &a->cam.vh);
-        else if (!strcmp(o, "-vv"))
-            ok = parse_double(v, &a->cam.vv);
-        else if (!strcmp(o, "-vp") || !strcmp(o, "-vd") || !strcmp(o, "-vu")) {
-            double *t = o[2] == 'p' ? a->cam.vp : o[2] == 'd' ? a->cam.vd : a->cam.vu;
-            ok = i + 3 < argc && parse_double(argv[i + 1], &t[0]) &&
-                 parse_double(argv[i + 2], &t[1]) &&
-                 parse_double(argv[i + 3], &t[2]);
-            used = 3;
-            a->have_vp |= o[2] == 'p';
-        } else if (!strcmp(o, "--sampler"))
-            ok = v && qmc_seq_kind_from_name(v, &a->sampler) == QMC_OK &&
-                 a->sampler != QMC_SEQ_HAMMERSLEY;
-        else if (!strcmp(o, "--eps"))
-            ok = parse_double(v, &a->eps) && a->eps >= 0;
-        else if (!strcmp(o, "--paths"))
-            ok = parse_uint(v, &a->paths) && a->paths > 0;
-        else if (!strcmp(o, "--spp"))
-            ok = parse_uint(v, &a->spp) && a->spp > 0 && a->spp <= 4096;
-        else if (!strcmp(o, "--threads"))
-            ok = parse_uint(v, &a->threads) && a->threads <= 256;
-        else if (!strcmp(o, "--report"))
-            ok = (a->report = v) != NULL;
-        else if (!strcmp(o, "--exposure"))
-            ok = parse_double(v, &a->exposure) && a->exposure > 0;
-        else if (!strcmp(o, "--elements") && v && !strcmp(v, "none"))
-            a->edge = -1; /* the scene's elements as they are */
-        else if (!strcmp(o, "--elements"))
-            ok = parse_double(v, &a->edge) && a->edge > 0 && !a->element_count;
-        else if (!strcmp(o, "--element-count"))
-            ok = parse_uint(v, &a->element_count) && a->element_count > 0 &&
-                 a->edge == 0;
-        else if (!strcmp(o, "--indirect")) {
-            ok = v && (!strcmp(v, "elements") || !strcmp(v, "photons"));
-            if (ok)
-                a->indirect = !strcmp(v, "photons") ? QMC_GI_INDIRECT_PHOTONS
-                                                 : QMC_GI_INDIRECT_ELEMENTS;
-        } else if (!strcmp(o, "--direct"))
-            ok = parse_uint(v, &a->direct) && a->direct > 0 && a->direct <= 1024;
-        else if (!strcmp(o, "--lamps")) {
-            ok = v && (!strcmp(v, "guided") || !strcmp(v, "power"));
-            if (ok)
-                a->lamps = !strcmp(v, "power") ? QMC_GI_LAMPS_BY_POWER
-                                               : QMC_GI_LAMPS_GUIDED;
-        } else if (!strcmp(o, "--method")) {
-            ok = v && (!strcmp(v, "solver") || !strcmp(v, "path"));
-            if (ok)
-                a->method = !strcmp(v, "path") ? QMC_GI_METHOD_PATH
-                                               : QMC_GI_METHOD_SOLVER;
-        } else if (!strcmp(o, "--target-error"))
-            ok = parse_double(v, &a->target_error) && a->target_error >= 0;
-        else if (!strcmp(o, "--time"))
-            ok = parse_double(v, &a->time_budget) && a->time_budget > 0;
-        else if (!strcmp(o, "--passes"))
-            ok = parse_uint(v, &a->passes) && a->passes > 0 &&
-                 a->passes <= 65536;
-        else if (!strcmp(o, "--single-pass")) {
-            a->single_pass = 1;
-            used = 0;
-        } else if (!strcmp(o, "--error-image"))
-            ok = (a->error_image = v) != NULL && ends_with(v, ".hdr");
-        else if (!strcmp(o, "--indirect-rays"))
-            ok = parse_uint(v, &a->indirect_rays) && a->indirect_rays > 0 &&
-                 a->indirect_rays <= 65536;
-        else if (!strcmp(o, "--adaptive")) {
-            ok = v && (!strcmp(v, "on") || !strcmp(v, "off"));
-            a->uniform = ok && !strcmp(v, "off");
-        } else if (!strcmp(o, "--seed"))
-            ok = parse_uint(v, &a->seed);
-        else if (!strcmp(o, "--photon-nearest"))
-            ok = parse_uint(v, &a->nearest) && a->nearest <= 4096;
-        else if (!strcmp(o, "--gather"))
-            ok = parse_uint(v, &a->gather) && a->gather > 0 && a->gather <= 4096;
-        else if (o[0] == '-') {
-            fprintf(stderr, "%s: unknown option '%s'\n", prog, o);
-            usage(stderr, prog);
-            return 2;
-        } else if (!a->scene_path) {
-            a->scene_path = o;
-            used = 0;
-        } else {
-            fprintf(stderr, "%s: one scene only ('%s')\n", prog, o);
-            return 2;
-        }
-        if (!ok) {
-            fprintf(stderr, "%s: option %s needs a valid value\n", prog, o);
-            return 2;
-        }
-        i += used;
-    }
-    if (!a->scene_path || !a->out) {
-        usage(stderr, prog);
-        return 2;
-    }
-    a->png = ends_with(a->out, ".png");
-    if (!a->png && !ends_with(a->out, ".hdr")) {
-        fprintf(stderr, "%s: -o must end in .png or .hdr\n", prog);
-        return 2;
-    }
-    return -1;
-}
-
-/* Without -vp: inside the scene's bounds, a tenth of the way from the
- * wall behind the viewer, looking along vd across the scene (an interior
- * view, as most global illumination scenes are rooms). */
-static void auto_view(const qmc_scene *s, qmc_camera *cam)
-{
-    qmc_scene_info info;
-    memset(&info, 0, sizeof info);
-    info.struct_size = sizeof info;
-    qmc_scene_get_info(s, &info);
-    double len = sqrt(cam->vd[0] * cam->vd[0] + cam->vd[1] * cam->vd[1] +
-                      cam->vd[2] * cam->vd[2]);
-    for (int k = 0; k < 3; k++) {
-        double lo = info.bounds_min[k], hi = info.bounds_max[k];
-        double c = 0.5 * (lo + hi), d = len > 0 ? cam->vd[k] / len : 0;
-        cam->vp[k] = c - d * 0.4 * (hi - lo);
-    }
-}
-
-/* Load the scene (the view placed when -vp is absent). NULL on failure,
- * reported on stderr. */
-static qmc_scene *load_scene(render_args *a, const char *prog)
-{
-    qmc_error_info err;
-    qmc_scene *scene = NULL;
-    if (qmc_scene_load_mgf(&scene, a->scene_path, &err) != QMC_OK) {
-        char msg[600];
-        qmc_error_format(&err, msg, sizeof msg);
-        fprintf(stderr, "%s: %s\n", prog, msg);
-        return NULL;
-    }
-    if (!a->have_vp)
-        auto_view(scene, &a->cam);
-    return scene;
-}
-
 /* The solver the arguments ask for. NULL on failure, reported. */
 static progress_state the_progress;
 
-static qmc_gi *create_solver(const render_args *a, const qmc_scene *scene,
+static qmc_gi *create_solver(render_args *a, const qmc_scene *scene,
                              int show_progress, const char *prog)
 {
     qmc_gi_options o;
     qmc_gi_options_default(&o);
     o.sampler = a->sampler;
+    o.scramble = a->scramble;
     o.threads = (unsigned)a->threads;
     if (a->eps >= 0)
         o.eps = a->eps;
@@ -378,6 +1251,10 @@ static qmc_gi *create_solver(const render_args *a, const qmc_scene *scene,
         mo.relative_edge = DEFAULT_RELATIVE_EDGE;
         o.mesh = &mo;
     }
+    a->gi = o;
+    a->gi.mesh = NULL;
+    a->gi.progress = NULL;
+    a->gi.progress_user = NULL;
     qmc_gi *g = NULL;
     qmc_status st = qmc_gi_create(&g, scene, &o);
     the_progress.g = g;
@@ -415,7 +1292,7 @@ static uint64_t solution_hash(const qmc_gi *g)
 static int write_image(const render_args *a, qmc_image *img, const char *prog)
 {
     if (a->png) {
-        if (write_png(a->out, img, a->exposure))
+        if (write_png(a->out, img, a->exposure_used))
             return 1;
         fprintf(stderr, "%s: cannot write %s\n", prog, a->out);
         return 0;
@@ -430,21 +1307,107 @@ static int write_image(const render_args *a, qmc_image *img, const char *prog)
     return 0;
 }
 
+/* A string as JSON. */
+static void json_string(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (; *s; s++) {
+        unsigned char ch = (unsigned char)*s;
+        if (ch == '"' || ch == '\\')
+            fprintf(f, "\\%c", ch);
+        else if (ch < 0x20)
+            fprintf(f, "\\u%04x", ch);
+        else
+            fputc(ch, f);
+    }
+    fputc('"', f);
+}
+
+/* The report's first part: every input of the render, as the solver was
+ * given it (defaults filled in). */
+static void write_inputs(FILE *f, const render_args *a)
+{
+    const qmc_gi_options *o = &a->gi;
+    const qmc_camera *c = &a->cam;
+    long cpus = sysconf(_SC_NPROCESSORS_ONLN);
+    fprintf(f, "{\n  \"program\": ");
+    json_string(f, a->prog);
+    fprintf(f, ",\n  \"library_version\": ");
+    json_string(f, qmc_version_string());
+    fprintf(f, ",\n  \"scene\": ");
+    json_string(f, a->scene_path);
+    fprintf(f, ",\n  \"output\": ");
+    json_string(f, a->out);
+    fprintf(f, ",\n  \"width\": %llu,\n  \"height\": %llu,\n", a->w, a->h);
+    double vv = c->vv > 0 ? c->vv
+                          : 360.0 / 3.14159265358979323846 *
+                                atan(tan(c->vh * 3.14159265358979323846 /
+                                         360.0) *
+                                     (double)a->h / (double)a->w);
+    fprintf(f, "  \"camera\": {\"vp\": [%.17g, %.17g, %.17g], "
+               "\"vd\": [%.17g, %.17g, %.17g], \"vu\": [%.17g, %.17g, "
+               "%.17g], \"vh\": %.17g, \"vv\": %.17g},\n",
+            c->vp[0], c->vp[1], c->vp[2], c->vd[0], c->vd[1], c->vd[2],
+            c->vu[0], c->vu[1], c->vu[2], c->vh, vv);
+    fprintf(f, "  \"view\": ");
+    json_string(f, a->view_how);
+    fprintf(f, ",\n  \"sampler\": ");
+    json_string(f, a->sampler_name);
+    fprintf(f, ",\n  \"scramble\": \"%s\",\n  \"seed\": %llu,\n",
+            qmc_scramble_name(o->scramble), (unsigned long long)o->seed);
+    fprintf(f, "  \"eps\": %.17g,\n  \"max_paths\": %llu,\n  \"dn\": %llu,\n",
+            o->eps, (unsigned long long)o->max_paths,
+            (unsigned long long)o->dn);
+    fprintf(f, "  \"spp\": %u,\n  \"direct_samples\": %u,\n"
+               "  \"indirect_rays\": %u,\n",
+            o->samples_per_pixel, o->direct_samples, o->indirect_rays);
+    fprintf(f, "  \"gather_photons\": %u,\n  \"photon_nearest\": %u,\n",
+            o->gather_photons, o->photon_nearest);
+    fprintf(f, "  \"lamps\": \"%s\",\n",
+            o->lamps == QMC_GI_LAMPS_BY_POWER ? "power" : "guided");
+    if (a->element_count)
+        fprintf(f, "  \"mesh\": {\"target_elements\": %llu},\n",
+                a->element_count);
+    else if (a->edge > 0)
+        fprintf(f, "  \"mesh\": {\"max_edge\": %.17g},\n", a->edge);
+    else if (a->edge == 0 && a->method == QMC_GI_METHOD_SOLVER &&
+             a->indirect == QMC_GI_INDIRECT_ELEMENTS)
+        fprintf(f, "  \"mesh\": {\"relative_edge\": %.17g},\n",
+                DEFAULT_RELATIVE_EDGE);
+    else
+        fprintf(f, "  \"mesh\": null,\n");
+    fprintf(f, "  \"single_pass\": %s,\n  \"target_error\": %.17g,\n"
+               "  \"time_budget\": %.17g,\n  \"max_passes\": %u,\n"
+               "  \"adaptive\": %s,\n",
+            a->single_pass ? "true" : "false", o->target_error,
+            o->time_budget, o->max_passes,
+            o->adaptive_samples ? "true" : "false");
+    fprintf(f, "  \"threads\": %u,\n  \"threads_used\": %ld,\n",
+            o->threads, o->threads ? (long)o->threads : cpus > 0 ? cpus : 1);
+    fprintf(f, "  \"scene_triangles\": %zu,\n  \"scene_elements\": %zu,\n"
+               "  \"scene_emitters\": %zu,\n  \"warnings\": %zu,\n",
+            a->triangles, a->scene_elements, a->emitters, a->warnings);
+    fprintf(f, "  \"coverage\": %.17g,\n", a->coverage);
+    if (a->png)
+        fprintf(f, "  \"png_exposure\": %.17g,\n", a->exposure_used);
+}
+
 /* The JSON report of --report: what the pass and the render did, and the
  * solution's hash; with ir (a render by passes) the passes, the estimated
  * error and why they stopped. "seconds" is the wall clock of the work,
  * "seconds_by_phase" splits the last particle pass and render. 1 on
  * success. */
-static int write_report(const char *path, const qmc_gi *g,
-                        const qmc_gi_report *r, const qmc_gi_render_stats *rs,
-                        int ranks, const qmc_gi_image_report *ir,
-                        qmc_gi_method method)
+static int write_report(const char *path, const render_args *a,
+                        const qmc_gi *g, const qmc_gi_report *r,
+                        const qmc_gi_render_stats *rs, int ranks,
+                        const qmc_gi_image_report *ir, qmc_gi_method method)
 {
     unsigned effects = qmc_gi_effects(g);
     FILE *f = fopen(path, "w");
     if (!f)
         return 0;
-    fprintf(f, "{\n  \"paths\": %llu,\n  \"converged\": %s,\n",
+    write_inputs(f, a);
+    fprintf(f, "  \"paths\": %llu,\n  \"converged\": %s,\n",
             (unsigned long long)r->paths, r->converged ? "true" : "false");
     fprintf(f, "  \"ranks\": %d,\n  \"solution_hash\": \"%016llx\",\n", ranks,
             (unsigned long long)solution_hash(g));
