@@ -913,19 +913,28 @@ static void view_choose(render_args *a, const qmc_scene *s,
                                           hdir[k] * back_off[e] * vs->ext[k]
                                     : inner[e - 3][k];
                 }
-                if (e < 3) {
-                    double eye = 0.5 * vs->ext[up];
-                    eye = eye > 1.6 ? 1.6 : eye;
-                    c.vp[up] = sign > 0 ? vs->lo[up] + eye
-                                        : vs->hi[up] - eye;
+                /* at eye height (preferred), and for a grid point also
+                 * at its own */
+                for (int at_eye = 1; at_eye >= (e < 3 ? 1 : 0); at_eye--) {
+                    if (at_eye) {
+                        double eye = 0.5 * vs->ext[up];
+                        eye = eye > 1.6 ? 1.6 : eye;
+                        c.vp[up] = sign > 0 ? vs->lo[up] + eye
+                                            : vs->hi[up] - eye;
+                    } else {
+                        c.vp[up] = inner[e - 3][up];
+                    }
+                    double close = 0, depth = 0;
+                    double cov = view_coverage(vs, &c, gw, gh,
+                                               0.02 * vs->diag, &close,
+                                               &depth, NULL);
+                    double score =
+                        cov - 2.0 * close +
+                        0.2 * fmin(depth / (0.5 * vs->diag), 1.0) +
+                        0.05 * open_behind + (e < 3 ? 0.01 : 0.0) +
+                        (at_eye ? 0.02 : 0.0);
+                    view_try(&best, &c, score, cov, ax, sg);
                 }
-                double close = 0, depth = 0;
-                double cov = view_coverage(vs, &c, gw, gh, 0.02 * vs->diag,
-                                           &close, &depth, NULL);
-                double score = cov - 2.0 * close +
-                               0.2 * fmin(depth / (0.5 * vs->diag), 1.0) +
-                               0.05 * open_behind + (e < 3 ? 0.01 : 0.0);
-                view_try(&best, &c, score, cov, ax, sg);
             }
         } else {
             /* outside: from above at 30 or 60 degrees, the bounds framed

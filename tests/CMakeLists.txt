@@ -70,6 +70,17 @@ if(TARGET qmcgi-converge)
             $<TARGET_FILE:qmcgi-converge> ${PROJECT_SOURCE_DIR})
 endif()
 
+# The default view sees geometry on every example and shared scene.
+if(TARGET qmcgi-render)
+  add_executable(view_coverage cli/view_coverage.c)
+  target_link_libraries(view_coverage PRIVATE qmcgi_static)
+  add_test(NAME cli_default_view
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_default_view.sh
+            $<TARGET_FILE:qmcgi-render> $<TARGET_FILE:view_coverage>
+            ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/../shared)
+  set_tests_properties(cli_default_view PROPERTIES TIMEOUT 900)
+endif()
+
 if(TARGET qmcgi-render AND TARGET qmcgi-hdr-diff)
   add_test(NAME cli_qmcgi_render
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_render_cli.sh
