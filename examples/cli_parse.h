@@ -196,9 +196,15 @@ static void cli_help(FILE *f, const char *prog, const char *synopsis,
     fputs("\nOptions:\n", f);
     for (size_t k = 0; k < count; k++) {
         const cli_option *o = &opts[k];
+        /* the one-letter spelling first: "  -o, --output FILE" */
+        const char *first = o->name, *second = o->alias;
+        if (second && strlen(second) == 2 && strlen(first) > 2) {
+            first = o->alias;
+            second = o->name;
+        }
         char head[96];
-        snprintf(head, sizeof head, "  %s%s%s%s%s", o->alias ? o->alias : "",
-                 o->alias ? ", " : "", o->name, o->metavar ? " " : "",
+        snprintf(head, sizeof head, "  %s%s%s%s%s", first, second ? ", " : "",
+                 second ? second : "", o->metavar ? " " : "",
                  o->metavar ? o->metavar : "");
         fputs(head, f);
         int col = (int)strlen(head);
