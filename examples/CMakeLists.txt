@@ -2,6 +2,21 @@
 # links qmcgi::qmcgi, as a user's program would. A line "Modules: a b" in
 # an example's header comment names the modules it needs; it is skipped
 # when one of them is not built (QMCGI_MODULES).
+#
+# The tools (qmcgi-render, qmcgi-render-mpi, qmcgi-seq, qmcgi-converge,
+# qmcgi-hdr-diff) are installed into bin/, with an RPATH of
+# $ORIGIN/../<libdir> so that they find the library of their own prefix
+# without LD_LIBRARY_PATH. The code samples (minimal.c, photon_embed.c)
+# are built, to keep them compiling, but not installed.
+set(_qmc_code_samples minimal photon_embed)
+if(IS_ABSOLUTE "${CMAKE_INSTALL_LIBDIR}")
+  file(RELATIVE_PATH _qmc_bin_to_lib
+       "${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}" "${CMAKE_INSTALL_LIBDIR}")
+else()
+  file(RELATIVE_PATH _qmc_bin_to_lib
+       "${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}"
+       "${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}")
+endif()
 find_package(PNG QUIET)
 file(GLOB _qmc_example_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
 foreach(_src IN LISTS _qmc_example_sources)
@@ -43,5 +58,10 @@ foreach(_src IN LISTS _qmc_example_sources)
   if(_exe STREQUAL "qmcgi-render-mpi")
     target_link_libraries(${_exe} PRIVATE MPI::MPI_C)
   endif()
+  if(_name IN_LIST _qmc_code_samples)
+    continue()
+  endif()
+  set_target_properties(${_exe} PROPERTIES
+    INSTALL_RPATH "$ORIGIN/${_qmc_bin_to_lib}")
   install(TARGETS ${_exe} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endforeach()

@@ -26,8 +26,15 @@
 
 #include <qmcgi/common.h>
 
+/* Not every program uses every helper. */
+#if defined(__GNUC__) || defined(__clang__)
+#define CLI_STATIC static __attribute__((unused))
+#else
+#define CLI_STATIC static
+#endif
+
 /* A finite double filling all of s: 1 and *out, else 0. */
-static int parse_double(const char *s, double *out)
+CLI_STATIC int parse_double(const char *s, double *out)
 {
     if (!s)
         return 0;
@@ -42,7 +49,7 @@ static int parse_double(const char *s, double *out)
 
 /* A decimal unsigned integer filling all of s (no sign, no space): 1 and
  * *out, else 0 (also when it does not fit in 64 bits). */
-static int parse_uint(const char *s, unsigned long long *out)
+CLI_STATIC int parse_uint(const char *s, unsigned long long *out)
 {
     if (!s || *s < '0' || *s > '9')
         return 0;
@@ -82,7 +89,7 @@ typedef struct cli_parser {
     char inline_value[4096]; /* the VALUE of --name=VALUE                 */
 } cli_parser;
 
-static void cli_init(cli_parser *p, int argc, char **argv, const char *prog,
+CLI_STATIC void cli_init(cli_parser *p, int argc, char **argv, const char *prog,
                      const cli_option *opts, size_t count)
 {
     memset(p, 0, sizeof *p);
@@ -98,7 +105,7 @@ static void cli_init(cli_parser *p, int argc, char **argv, const char *prog,
  * into argv, or to the parser's copy of an inline value), CLI_POSITIONAL,
  * CLI_END, or CLI_ERROR after a message naming the option. *opt_out (may
  * be NULL) gets the option's row. */
-static int cli_next(cli_parser *p, const char **vals,
+CLI_STATIC int cli_next(cli_parser *p, const char **vals,
                     const cli_option **opt_out)
 {
     if (opt_out)
@@ -153,7 +160,7 @@ static int cli_next(cli_parser *p, const char **vals,
 
 /* Print text from column `col`, wrapped at 79 columns, every line after
  * the first indented to `indent`. */
-static void cli_wrap(FILE *f, const char *text, int col, int indent)
+CLI_STATIC void cli_wrap(FILE *f, const char *text, int col, int indent)
 {
     const char *s = text;
     while (*s) {
@@ -184,7 +191,7 @@ static void cli_wrap(FILE *f, const char *text, int col, int indent)
 
 /* --help: the synopsis, a paragraph, every option of the table with its
  * meaning and default, then a closing paragraph (may be NULL). */
-static void cli_help(FILE *f, const char *prog, const char *synopsis,
+CLI_STATIC void cli_help(FILE *f, const char *prog, const char *synopsis,
                      const char *about, const cli_option *opts, size_t count,
                      const char *footer)
 {
@@ -228,14 +235,14 @@ static void cli_help(FILE *f, const char *prog, const char *synopsis,
 
 /* --version: the program's and the library's version (they are built
  * together, but the library is a shared object that may be replaced). */
-static void cli_version(FILE *f, const char *prog)
+CLI_STATIC void cli_version(FILE *f, const char *prog)
 {
     fprintf(f, "%s (libqmcgi) %s\nlibrary %s, headers %s\n", prog,
             QMC_VERSION_STRING, qmc_version_string(), QMC_VERSION_STRING);
 }
 
 /* The message of a bad value: "prog: -vh 0: must be in (0, 180)". */
-static void cli_bad_value(const char *prog, const cli_option *o,
+CLI_STATIC void cli_bad_value(const char *prog, const cli_option *o,
                           const char **vals, const char *why)
 {
     fprintf(stderr, "%s: %s", prog, o ? o->name : "?");

@@ -5,15 +5,36 @@
  * analytic irradiance, asks for the nearest photons, and saves the map and
  * loads it back.
  *
- *   photon-embed [photons] [file]      (defaults: 1000000, photons.qpm)
+ *   photon-embed [PHOTONS] [FILE]     (defaults: 1000000, a temporary file)
+ *
+ * PHOTONS is a whole number, 1..100000000. The map is saved to FILE when
+ * it is given (and kept), else to a temporary file that is removed. A code
+ * sample: built, not installed. Exit status: 0 success, 1 failure, 2
+ * usage error.
  *
  * Modules: photonmap
  */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
-#include <math.h>
+#include <unistd.h>
 
 #include <qmcgi/photonmap.h>
+
+#include "cli_parse.h"
+
+/* Enough for a dense map, and far below what memory holds (a photon is
+ * some 20 bytes). */
+#define MAX_PHOTONS 100000000ULL
+
+enum { OPT_HELP = 1, OPT_VERSION };
+
+static const cli_option embed_options[] = {
+    {OPT_HELP, "--help", "-h", 0, NULL, "print this help and exit"},
+    {OPT_VERSION, "--version", NULL, 0, NULL,
+     "print the program's and the library's version and exit"},
+};
 
 static int fail(const char *what, qmc_status st)
 {
@@ -30,11 +51,54 @@ static double uniform(unsigned long long *s)
 
 int main(int argc, char **argv)
 {
-    long emitted = argc > 1 ? atol(argv[1]) : 1000000;
-    const char *path = argc > 2 ? argv[2] : "photons.qpm";
+    const char *prog = "photon-embed", *args[2] = {NULL, NULL};
+    size_t nopts = sizeof embed_options / sizeof embed_options[0];
+    cli_parser p;
+    cli_init(&p, argc, argv, prog, embed_options, nopts);
+    const char *v[3];
+    int id, nargs = 0;
+    while ((id = cli_next(&p, v, NULL)) != CLI_END) {
+        if (id == CLI_ERROR)
+            return 2;
+        if (id == OPT_HELP) {
+            cli_help(stdout, prog, "[PHOTONS] [FILE]",
+                     "Shoot PHOTONS photons (default 1000000, at most "
+                     "100000000) from an isotropic point light 1 m above a "
+                     "floor into a photon map, compare its irradiance "
+                     "estimates with the exact values, find the nearest "
+                     "photons, and save the map to FILE (default: a "
+                     "temporary file in $TMPDIR or /tmp, removed "
+                     "afterwards) and load it back.",
+                     embed_options, nopts,
+                     "Exit status: 0 success, 1 failure, 2 usage error.");
+            return 0;
+        }
+        if (id == OPT_VERSION) {
+            cli_version(stdout, prog);
+            return 0;
+        }
+        if (nargs == 2) {
+            fprintf(stderr, "%s: unexpected argument '%s'\n", prog, v[0]);
+            return 2;
+        }
+        args[nargs++] = v[0];
+    }
+    unsigned long long count = 1000000;
+    if (args[0] && (!parse_uint(args[0], &count) || count < 1 ||
+                    count > MAX_PHOTONS)) {
+        fprintf(stderr, "%s: PHOTONS '%s' must be a whole number, "
+                        "1..%llu\n",
+                prog, args[0], MAX_PHOTONS);
+        return 2;
+    }
+    const long emitted = (long)count;
+    /* the temporary file goes to $TMPDIR, else /tmp */
+    char tmp_path[4096];
+    const char *tmpdir = getenv("TMPDIR");
+    snprintf(tmp_path, sizeof tmp_path, "%s/photon-embed-XXXXXX",
+             tmpdir && *tmpdir ? tmpdir : "/tmp");
+    const char *path = args[1];
     const double pi = 3.14159265358979323846, flux = 100.0, height = 1.0;
-    if (emitted < 1)
-        return fail("photon count", QMC_ERR_INVALID_ARG);
     qmc_photonmap *map = NULL;
     qmc_status st = qmc_photonmap_create(&map, NULL); /* compact photons */
     if (st != QMC_OK)
@@ -90,14 +154,28 @@ int main(int argc, char **argv)
     /* save, load back, compare */
     qmc_error_info err = {0};
     qmc_photonmap *copy = NULL;
+    int fd = -1;
+    if (st == QMC_OK && !path) {
+        /* no FILE: a temporary one, removed below */
+        if ((fd = mkstemp(tmp_path)) < 0) {
+            perror("photon-embed: temporary file");
+            st = QMC_ERR_IO;
+        } else {
+            close(fd);
+            path = tmp_path;
+        }
+    }
     if (st == QMC_OK && (st = qmc_photonmap_save(map, path, &err)) == QMC_OK)
         st = qmc_photonmap_load(&copy, path, NULL, &err);
     if (st == QMC_OK)
-        printf("saved %s and loaded %zu photons back (balanced: %d)\n", path,
-               qmc_photonmap_count(copy), qmc_photonmap_is_balanced(copy));
-    else
+        printf("saved %s and loaded %zu photons back (balanced: %d)\n",
+               args[1] ? path : "the map", qmc_photonmap_count(copy),
+               qmc_photonmap_is_balanced(copy));
+    else if (path)
         fprintf(stderr, "%s: %s\n", path, err.message);
     qmc_photonmap_destroy(copy);
     qmc_photonmap_destroy(map);
+    if (fd >= 0)
+        remove(tmp_path);
     return st == QMC_OK ? 0 : fail("photon-embed", st);
 }

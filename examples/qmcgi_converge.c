@@ -78,23 +78,6 @@
 
 #include "cli_parse.h"
 
-static void usage(FILE *f)
-{
-    fputs("usage: qmcgi-converge [--scene furnace|FILE.mgf] [--samplers LIST]\n"
-          "         [--eps E] [--dn DN] [--T T] [--M M|rr]\n"
-          "         [--scatter brdf|cosine] [--seeds K] [--max-paths N]\n"
-          "         [--threads T] [--n GRID] [--element-size S]\n"
-          "         [--reference FILE.csv]\n"
-          "         [--make-reference FILE.csv --paths N]\n"
-          "         [--curves FILE.csv --budget N] [--format text|csv]\n"
-          "         [--image-curves FILE.csv [--image-ref-paths N] [-x W] [-y H]\n"
-          "          [-vp X Y Z] [-vd X Y Z] [-vu X Y Z] [-vh DEG]]\n"
-          "LIST: comma-separated drand48, eicg, halton, faure, sobol,\n"
-          "      each optionally :digit or :owen (scrambled)\n",
-          f);
-}
-
-
 static double now(void)
 {
     struct timespec t;
@@ -389,8 +372,82 @@ typedef struct args {
     qmc_camera cam;
 } args;
 
+enum {
+    OPT_SCENE = 1, OPT_SAMPLERS, OPT_EPS, OPT_DN, OPT_T, OPT_M, OPT_SCATTER,
+    OPT_SEEDS, OPT_MAX_PATHS, OPT_THREADS, OPT_N, OPT_ELEMENT_SIZE,
+    OPT_REFERENCE, OPT_MAKE_REFERENCE, OPT_PATHS, OPT_CURVES, OPT_BUDGET,
+    OPT_FORMAT, OPT_IMAGE_CURVES, OPT_IMAGE_REF_PATHS, OPT_W, OPT_H, OPT_VP,
+    OPT_VD, OPT_VU, OPT_VH, OPT_HELP, OPT_VERSION
+};
+
+static const cli_option converge_options[] = {
+    {OPT_SCENE, "--scene", NULL, 1, "furnace|FILE.mgf",
+     "the unit-cube furnace of Table 1 (default) or an MGF scene"},
+    {OPT_SAMPLERS, "--samplers", NULL, 1, "LIST",
+     "comma-separated drand48, eicg, halton, faure, sobol, each optionally "
+     ":digit or :owen (default drand48,eicg,halton,faure,sobol,"
+     "halton:owen,faure:owen,sobol:owen)"},
+    {OPT_EPS, "--eps", NULL, 1, "E",
+     "Keller's termination threshold on Delta, >= 0 (default 1e-4)"},
+    {OPT_DN, "--dn", NULL, 1, "DN",
+     "paths between two Delta tests, >= 1 (default 1000)"},
+    {OPT_T, "--T", NULL, 1, "T",
+     "successive tests below eps that stop the pass, 1..999 (default 2)"},
+    {OPT_M, "--M", NULL, 1, "M|rr",
+     "hits per path, 1..64 (fixed depth, default 7), or rr: Russian "
+     "roulette (at most 32)"},
+    {OPT_SCATTER, "--scatter", NULL, 1, "brdf|cosine",
+     "how paths scatter: by the BRDF (default) or cosine-weighted"},
+    {OPT_SEEDS, "--seeds", NULL, 1, "K",
+     "seeds 1..K for the randomised samplers, 1..64 (default 1)"},
+    {OPT_MAX_PATHS, "--max-paths", NULL, 1, "N",
+     "most paths of a pass, >= 1 (default 10000000)"},
+    {OPT_THREADS, "--threads", NULL, 1, "T",
+     "threads, 0..256; 0 = one per CPU (default 1, for timings)"},
+    {OPT_N, "--n", NULL, 1, "GRID",
+     "furnace elements along each face edge, 1..1024 (default 1)"},
+    {OPT_ELEMENT_SIZE, "--element-size", NULL, 1, "S",
+     "mesh an MGF scene into elements of at most S metres, >= 0 "
+     "(default 0: its faces)"},
+    {OPT_REFERENCE, "--reference", NULL, 1, "FILE.csv",
+     "the reference solution of an MGF scene; without it the Delta "
+     "columns of a scene other than the furnace are nan"},
+    {OPT_MAKE_REFERENCE, "--make-reference", NULL, 1, "FILE.csv",
+     "write the reference solution: --paths paths of sobol:owen, seed 1, "
+     "under Russian roulette"},
+    {OPT_PATHS, "--paths", NULL, 1, "N", "paths of --make-reference, >= 1"},
+    {OPT_CURVES, "--curves", NULL, 1, "FILE.csv",
+     "error after every dn paths of --budget paths, per sampler and seed"},
+    {OPT_BUDGET, "--budget", NULL, 1, "N",
+     "paths of --curves, at least 2 dn"},
+    {OPT_FORMAT, "--format", NULL, 1, "text|csv",
+     "the table as text (default) or CSV"},
+    {OPT_IMAGE_CURVES, "--image-curves", NULL, 1, "FILE.csv",
+     "with --curves: the error of the rendered image against a reference "
+     "render"},
+    {OPT_IMAGE_REF_PATHS, "--image-ref-paths", NULL, 1, "N",
+     "paths of the reference render (default 16 budget)"},
+    {OPT_W, "-x", NULL, 1, "W",
+     "width of the --image-curves image, 1..4096 (default 48)"},
+    {OPT_H, "-y", NULL, 1, "H",
+     "height of the --image-curves image, 1..4096 (default 48)"},
+    {OPT_VP, "-vp", NULL, 3, "X Y Z",
+     "view point of --image-curves, as qmcgi-render's (default: inside "
+     "the furnace, or Radiance's 0 0 0)"},
+    {OPT_VD, "-vd", NULL, 3, "X Y Z", "view direction (default 0 1 0)"},
+    {OPT_VU, "-vu", NULL, 3, "X Y Z", "view up vector (default 0 0 1)"},
+    {OPT_VH, "-vh", NULL, 1, "DEG",
+     "horizontal view angle in (0, 180) (default 45; 90 in the furnace)"},
+    {OPT_HELP, "--help", "-h", 0, NULL, "print this help and exit"},
+    {OPT_VERSION, "--version", NULL, 0, NULL,
+     "print the program's and the library's version and exit"},
+};
+
+/* Parse the command line into *a: 1 to go on, 0 after a usage error
+ * (reported), -1 after --help or --version. */
 static int parse_args(int argc, char **argv, args *a)
 {
+    const char *prog = "qmcgi-converge";
     memset(a, 0, sizeof *a);
     a->scene = "furnace";
     a->samplers = "drand48,eicg,halton,faure,sobol,halton:owen,faure:owen,"
@@ -408,97 +465,151 @@ static int parse_args(int argc, char **argv, args *a)
     a->height = 48;
     qmc_camera_default(&a->cam);
     a->cam.vv = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *o = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        int ok = 1;
-        if (!strcmp(o, "-h") || !strcmp(o, "--help")) {
-            usage(stdout);
-            exit(0);
-        }
-        if (!v) {
-            fprintf(stderr, "qmcgi-converge: %s needs a value\n", o);
+    size_t nopts = sizeof converge_options / sizeof converge_options[0];
+    cli_parser p;
+    cli_init(&p, argc, argv, prog, converge_options, nopts);
+    const char *v[3];
+    const cli_option *o;
+    int id;
+    while ((id = cli_next(&p, v, &o)) != CLI_END) {
+        const char *why = NULL;
+        switch (id) {
+        case CLI_ERROR:
             return 0;
-        }
-        if (!strcmp(o, "--scene"))
-            a->scene = v;
-        else if (!strcmp(o, "--samplers"))
-            a->samplers = v;
-        else if (!strcmp(o, "--eps"))
-            ok = parse_double(v, &a->eps) && a->eps >= 0;
-        else if (!strcmp(o, "--dn"))
-            ok = parse_uint(v, &a->dn) && a->dn > 0;
-        else if (!strcmp(o, "--T"))
-            ok = parse_uint(v, &a->T) && a->T > 0 && a->T < 1000;
-        else if (!strcmp(o, "--M")) {
-            a->rr = !strcmp(v, "rr");
-            ok = a->rr || (parse_uint(v, &a->M) && a->M >= 1 && a->M <= 64);
+        case CLI_POSITIONAL:
+            fprintf(stderr, "%s: unexpected argument '%s' (the scene is "
+                            "--scene FILE.mgf)\n",
+                    prog, v[0]);
+            return 0;
+        case OPT_HELP:
+            cli_help(stdout, prog, "[OPTIONS]",
+                     "What accuracy costs in paths and seconds, per sampler "
+                     "(Keller 1996, Tables 1 and 2): for each sampler the "
+                     "particle pass with Keller's adaptive termination, then "
+                     "the columns N, Delta_u(N), Delta_w(N) and seconds. "
+                     "The deviation is from the exact solution of the "
+                     "furnace, or from a reference solution (--reference) "
+                     "of an MGF scene.",
+                     converge_options, nopts,
+                     "Exit status: 0 success, 1 failure, 2 usage error.");
+            return -1;
+        case OPT_VERSION:
+            cli_version(stdout, prog);
+            return -1;
+        case OPT_SCENE:
+            a->scene = v[0];
+            break;
+        case OPT_SAMPLERS:
+            a->samplers = v[0];
+            break;
+        case OPT_EPS:
+            if (!parse_double(v[0], &a->eps) || a->eps < 0)
+                why = "must be a number >= 0";
+            break;
+        case OPT_DN:
+            if (!parse_uint(v[0], &a->dn) || a->dn == 0)
+                why = "must be a whole number >= 1";
+            break;
+        case OPT_T:
+            if (!parse_uint(v[0], &a->T) || a->T == 0 || a->T >= 1000)
+                why = "must be a whole number, 1..999";
+            break;
+        case OPT_M:
+            a->rr = !strcmp(v[0], "rr");
             if (a->rr)
                 a->M = 32;
-        } else if (!strcmp(o, "--scatter")) {
-            if (!strcmp(v, "brdf"))
+            else if (!parse_uint(v[0], &a->M) || a->M < 1 || a->M > 64)
+                why = "must be a whole number, 1..64, or rr";
+            break;
+        case OPT_SCATTER:
+            if (!strcmp(v[0], "brdf"))
                 a->scatter = QMC_GI_SCATTER_BRDF;
-            else if (!strcmp(v, "cosine"))
+            else if (!strcmp(v[0], "cosine"))
                 a->scatter = QMC_GI_SCATTER_COSINE;
             else
-                ok = 0;
-        } else if (!strcmp(o, "--seeds"))
-            ok = parse_uint(v, &a->seeds) && a->seeds >= 1 &&
-                 a->seeds <= MAX_SEEDS;
-        else if (!strcmp(o, "--max-paths"))
-            ok = parse_uint(v, &a->max_paths) && a->max_paths > 0;
-        else if (!strcmp(o, "--threads"))
-            ok = parse_uint(v, &a->threads) && a->threads <= 256;
-        else if (!strcmp(o, "--n"))
-            ok = parse_uint(v, &a->grid) && a->grid >= 1 && a->grid <= 1024;
-        else if (!strcmp(o, "--element-size"))
-            ok = parse_double(v, &a->element_size) && a->element_size >= 0;
-        else if (!strcmp(o, "--reference"))
-            a->reference = v;
-        else if (!strcmp(o, "--make-reference"))
-            a->make_reference = v;
-        else if (!strcmp(o, "--paths"))
-            ok = parse_uint(v, &a->paths) && a->paths > 0;
-        else if (!strcmp(o, "--curves"))
-            a->curves = v;
-        else if (!strcmp(o, "--budget"))
-            ok = parse_uint(v, &a->budget) && a->budget > 0;
-        else if (!strcmp(o, "--image-curves"))
-            a->image_curves = v;
-        else if (!strcmp(o, "--image-ref-paths"))
-            ok = parse_uint(v, &a->image_ref_paths) && a->image_ref_paths > 0;
-        else if (!strcmp(o, "-x"))
-            ok = parse_uint(v, &a->width) && a->width > 0 && a->width <= 4096;
-        else if (!strcmp(o, "-y"))
-            ok = parse_uint(v, &a->height) && a->height > 0 &&
-                 a->height <= 4096;
-        else if (!strcmp(o, "-vh"))
-            ok = parse_double(v, &a->cam.vh);
-        else if (!strcmp(o, "-vp") || !strcmp(o, "-vd") ||
-                 !strcmp(o, "-vu")) {
-            double *t = o[2] == 'p' ? a->cam.vp
-                        : o[2] == 'd' ? a->cam.vd
-                                      : a->cam.vu;
-            ok = i + 3 < argc && parse_double(argv[i + 1], &t[0]) &&
-                 parse_double(argv[i + 2], &t[1]) &&
-                 parse_double(argv[i + 3], &t[2]);
-            if (o[2] == 'p')
+                why = "must be brdf or cosine";
+            break;
+        case OPT_SEEDS:
+            if (!parse_uint(v[0], &a->seeds) || a->seeds < 1 ||
+                a->seeds > MAX_SEEDS)
+                why = "must be a whole number, 1..64";
+            break;
+        case OPT_MAX_PATHS:
+            if (!parse_uint(v[0], &a->max_paths) || a->max_paths == 0)
+                why = "must be a whole number >= 1";
+            break;
+        case OPT_THREADS:
+            if (!parse_uint(v[0], &a->threads) || a->threads > 256)
+                why = "must be a whole number, 0..256";
+            break;
+        case OPT_N:
+            if (!parse_uint(v[0], &a->grid) || a->grid < 1 || a->grid > 1024)
+                why = "must be a whole number, 1..1024";
+            break;
+        case OPT_ELEMENT_SIZE:
+            if (!parse_double(v[0], &a->element_size) || a->element_size < 0)
+                why = "must be a length in metres >= 0";
+            break;
+        case OPT_REFERENCE:
+            a->reference = v[0];
+            break;
+        case OPT_MAKE_REFERENCE:
+            a->make_reference = v[0];
+            break;
+        case OPT_PATHS:
+            if (!parse_uint(v[0], &a->paths) || a->paths == 0)
+                why = "must be a whole number >= 1";
+            break;
+        case OPT_CURVES:
+            a->curves = v[0];
+            break;
+        case OPT_BUDGET:
+            if (!parse_uint(v[0], &a->budget) || a->budget == 0)
+                why = "must be a whole number >= 1";
+            break;
+        case OPT_IMAGE_CURVES:
+            a->image_curves = v[0];
+            break;
+        case OPT_IMAGE_REF_PATHS:
+            if (!parse_uint(v[0], &a->image_ref_paths) ||
+                a->image_ref_paths == 0)
+                why = "must be a whole number >= 1";
+            break;
+        case OPT_W:
+        case OPT_H: {
+            unsigned long long *d = id == OPT_W ? &a->width : &a->height;
+            if (!parse_uint(v[0], d) || *d < 1 || *d > 4096)
+                why = "must be a whole number of pixels, 1..4096";
+            break;
+        }
+        case OPT_VH:
+            if (!parse_double(v[0], &a->cam.vh) ||
+                !(a->cam.vh > 0 && a->cam.vh < 180))
+                why = "must be an angle in degrees, in (0, 180)";
+            break;
+        case OPT_VP:
+        case OPT_VD:
+        case OPT_VU: {
+            double *t = id == OPT_VP ? a->cam.vp : id == OPT_VD ? a->cam.vd
+                                                                 : a->cam.vu;
+            if (!parse_double(v[0], &t[0]) || !parse_double(v[1], &t[1]) ||
+                !parse_double(v[2], &t[2]))
+                why = "must be three finite numbers";
+            if (id == OPT_VP)
                 a->have_vp = 1;
-            i += 2;
+            break;
         }
-        else if (!strcmp(o, "--format")) {
-            if (!strcmp(v, "csv"))
+        case OPT_FORMAT:
+            if (!strcmp(v[0], "csv"))
                 a->csv = 1;
-            else if (strcmp(v, "text"))
-                ok = 0;
-        } else {
-            fprintf(stderr, "qmcgi-converge: unknown option %s\n", o);
+            else if (strcmp(v[0], "text"))
+                why = "must be text or csv";
+            break;
+        }
+        if (why) {
+            cli_bad_value(prog, o, v, why);
             return 0;
         }
-        if (!ok) {
-            fprintf(stderr, "qmcgi-converge: bad value for %s: %s\n", o, v);
-            return 0;
-        }
-        i++;
     }
     if (a->make_reference && !a->paths) {
         fprintf(stderr, "qmcgi-converge: --make-reference needs --paths\n");
@@ -841,15 +952,17 @@ static int image_curves(const args *a, const qmc_scene *scene,
 int main(int argc, char **argv)
 {
     args a;
-    if (!parse_args(argc, argv, &a)) {
-        usage(stderr);
-        return 2;
-    }
+    int parsed = parse_args(argc, argv, &a);
+    if (parsed <= 0)
+        return parsed < 0 ? 0 : 2;
     sampler smp[MAX_SAMPLERS];
     size_t ns = parse_samplers(a.samplers, smp);
     if (ns == 0) {
-        fprintf(stderr, "qmcgi-converge: bad sampler list: %s\n", a.samplers);
-        usage(stderr);
+        fprintf(stderr, "qmcgi-converge: --samplers %s: must be a "
+                        "comma-separated list of drand48, eicg, halton, "
+                        "faure, sobol, each optionally :digit or :owen "
+                        "(not hammersley, which needs a fixed N)\n",
+                a.samplers);
         return 2;
     }
     int furnace = !strcmp(a.scene, "furnace");
@@ -969,9 +1082,19 @@ int main(int argc, char **argv)
                a.scatter == QMC_GI_SCATTER_COSINE ? "cosine" : "brdf",
                a.threads);
         if (!a.rr)
-            printf("# M = %llu hits per path (2M+2 = %llu)\n", a.M,
-                   2 * a.M + 2);
+            printf("# M = %llu hits per path (5 + 3M = %llu coordinates of "
+                   "the sequence per path)\n",
+                   a.M, 5 + 3 * a.M);
+        if (!furnace && !a.reference)
+            printf("# no --reference: Delta_u and Delta_w are nan (make "
+                   "one with --make-reference FILE.csv --paths N)\n");
     }
+    if (!furnace && !a.reference)
+        fprintf(stderr, "qmcgi-converge: %s: no --reference, so the Delta "
+                        "columns are nan; make one with --make-reference "
+                        "FILE.csv --paths N, then pass --reference "
+                        "FILE.csv\n",
+                a.scene);
     if (a.curves ? !curves(&a, scene, &t, smp, ns)
                  : !table(&a, scene, &t, smp, ns))
         rc = 1;

@@ -4,6 +4,7 @@
  *
  *   qmcgi-seq --kind K --dims D --count N [--start I] [--scramble S]
  *             [--seed X] [--points N] [--discrepancy l2star|star]
+ *   qmcgi-seq --help | --version
  *
  * K: halton, hammersley, faure, sobol, drand48, eicg.  S: none, digit, owen.
  * Prints N lines of D comma-separated coordinates (%.17g) of the points
@@ -13,7 +14,6 @@
  *
  * Modules: seq
  */
-#include <errno.h>
 #include <inttypes.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,18 +21,39 @@
 
 #include <qmcgi/seq.h>
 
-static void usage(FILE *f)
-{
-    fputs("usage: qmcgi-seq --kind K --dims D --count N [--start I]\n"
-          "                 [--scramble none|digit|owen] [--seed X]\n"
-          "                 [--points N] [--discrepancy l2star|star]\n"
-          "  K: halton hammersley faure sobol drand48 eicg\n",
-          f);
-}
+#include "cli_parse.h"
 
+enum {
+    OPT_KIND = 1, OPT_DIMS, OPT_COUNT, OPT_START, OPT_SCRAMBLE, OPT_SEED,
+    OPT_POINTS, OPT_DISCREPANCY, OPT_HELP, OPT_VERSION
+};
+
+static const cli_option seq_options[] = {
+    {OPT_KIND, "--kind", NULL, 1, "K",
+     "the sequence: halton, hammersley, faure, sobol, drand48 or eicg. "
+     "Required"},
+    {OPT_DIMS, "--dims", NULL, 1, "D",
+     "dimensions, 1 up to the kind's maximum (sobol 21201). Required"},
+    {OPT_COUNT, "--count", NULL, 1, "N", "points to print, >= 1. Required"},
+    {OPT_START, "--start", NULL, 1, "I",
+     "index of the first point (default 0)"},
+    {OPT_SCRAMBLE, "--scramble", NULL, 1, "none|digit|owen",
+     "randomisation of the digits (default none); not for drand48, eicg"},
+    {OPT_SEED, "--seed", NULL, 1, "X",
+     "seed of the scrambling and of the Monte Carlo kinds (default 0)"},
+    {OPT_POINTS, "--points", NULL, 1, "N",
+     "Hammersley's N, the i/N of its first coordinate (default I+N)"},
+    {OPT_DISCREPANCY, "--discrepancy", NULL, 1, "l2star|star",
+     "print the points' L2-star or star discrepancy instead of the points"},
+    {OPT_HELP, "--help", "-h", 0, NULL, "print this help and exit"},
+    {OPT_VERSION, "--version", NULL, 0, NULL,
+     "print the program's and the library's version and exit"},
+};
+
+/* An unsigned integer, decimal or 0x hexadecimal, filling all of s. */
 static int parse_u64(const char *s, uint64_t *out)
 {
-    if (!s || !*s || *s == '-')
+    if (!s || *s < '0' || *s > '9')
         return 0;
     char *end;
     errno = 0;
@@ -51,41 +72,67 @@ static int fail(const char *what, qmc_status st)
 
 int main(int argc, char **argv)
 {
+    const char *prog = "qmcgi-seq";
     const char *kind_name = NULL, *scramble_name = "none", *disc = NULL;
     uint64_t dims = 0, count = 0, start = 0, seed = 0, points = 0;
     int have_count = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+    size_t nopts = sizeof seq_options / sizeof seq_options[0];
+    cli_parser p;
+    cli_init(&p, argc, argv, prog, seq_options, nopts);
+    const char *v[3];
+    const cli_option *o;
+    int id;
+    while ((id = cli_next(&p, v, &o)) != CLI_END) {
         int ok = 1;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 0;
-        } else if (!strcmp(a, "--kind"))
-            ok = (kind_name = v) != NULL;
-        else if (!strcmp(a, "--scramble"))
-            ok = (scramble_name = v) != NULL;
-        else if (!strcmp(a, "--discrepancy"))
-            ok = (disc = v) != NULL;
-        else if (!strcmp(a, "--dims"))
-            ok = parse_u64(v, &dims);
-        else if (!strcmp(a, "--count"))
-            ok = have_count = parse_u64(v, &count);
-        else if (!strcmp(a, "--start"))
-            ok = parse_u64(v, &start);
-        else if (!strcmp(a, "--seed"))
-            ok = parse_u64(v, &seed);
-        else if (!strcmp(a, "--points"))
-            ok = parse_u64(v, &points);
-        else {
-            fprintf(stderr, "qmcgi-seq: unknown option '%s'\n", a);
-            usage(stderr);
+        switch (id) {
+        case CLI_ERROR:
             return 2;
+        case CLI_POSITIONAL:
+            fprintf(stderr, "qmcgi-seq: unexpected argument '%s' (qmcgi-seq "
+                            "--help lists the options)\n",
+                    v[0]);
+            return 2;
+        case OPT_HELP:
+            cli_help(stdout, prog, "--kind K --dims D --count N [OPTIONS]",
+                     "Print points of a low-discrepancy sequence, one a line, "
+                     "their coordinates separated by commas (%.17g), or "
+                     "their discrepancy.",
+                     seq_options, nopts,
+                     "Exit status: 0 success, 1 library error, 2 usage "
+                     "error.");
+            return 0;
+        case OPT_VERSION:
+            cli_version(stdout, prog);
+            return 0;
+        case OPT_KIND:
+            kind_name = v[0];
+            break;
+        case OPT_SCRAMBLE:
+            scramble_name = v[0];
+            break;
+        case OPT_DISCREPANCY:
+            disc = v[0];
+            break;
+        case OPT_DIMS:
+            ok = parse_u64(v[0], &dims);
+            break;
+        case OPT_COUNT:
+            ok = have_count = parse_u64(v[0], &count);
+            break;
+        case OPT_START:
+            ok = parse_u64(v[0], &start);
+            break;
+        case OPT_SEED:
+            ok = parse_u64(v[0], &seed);
+            break;
+        case OPT_POINTS:
+            ok = parse_u64(v[0], &points);
+            break;
         }
         if (!ok) {
-            fprintf(stderr, "qmcgi-seq: option %s needs a valid value\n", a);
+            cli_bad_value(prog, o, v, "must be a whole number >= 0");
             return 2;
         }
-        i++;
     }
     qmc_seq_kind kind;
     qmc_scramble scramble;

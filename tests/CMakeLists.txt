@@ -70,6 +70,20 @@ if(TARGET qmcgi-converge)
             $<TARGET_FILE:qmcgi-converge> ${PROJECT_SOURCE_DIR})
 endif()
 
+if(TARGET photon-embed)
+  add_test(NAME cli_photon_embed
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_photon_embed.sh
+            $<TARGET_FILE:photon-embed>)
+endif()
+if(TARGET qmcgi-hdr-diff)
+  add_test(NAME cli_common_options
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_common_options.sh
+            ${PROJECT_SOURCE_DIR} $<TARGET_FILE:qmcgi-hdr-diff>
+            $<$<TARGET_EXISTS:qmcgi-seq>:$<TARGET_FILE:qmcgi-seq>>
+            $<$<TARGET_EXISTS:qmcgi-converge>:$<TARGET_FILE:qmcgi-converge>>
+            $<$<TARGET_EXISTS:qmcgi-render>:$<TARGET_FILE:qmcgi-render>>)
+endif()
+
 # The default view sees geometry on every example and shared scene.
 if(TARGET qmcgi-render)
   add_executable(view_coverage cli/view_coverage.c)

@@ -45,6 +45,22 @@ expect_status "image curves without curves" 2 --image-curves "$tmp/i.csv"
 # failures: 1
 expect_status "missing scene" 1 --scene "$tmp/none.mgf"
 expect_status "help" 0 --help
+# an unknown option says so (it used to say "needs a value")
+"$bin" --bogus > /dev/null 2> "$tmp/err"
+grep -q "unknown option '--bogus'" "$tmp/err" || fail "--bogus: $(cat "$tmp/err")"
+"$bin" --eps > /dev/null 2> "$tmp/err"
+grep -q "option --eps needs a value E" "$tmp/err" || fail "--eps: $(cat "$tmp/err")"
+# an MGF scene without --reference: the nan columns are explained, on
+# stderr and in the table's header
+"$bin" --scene "$src/examples/scenes/cbox.mgf" --samplers sobol --eps 0 \
+    --max-paths 2000 > "$tmp/nan.txt" 2> "$tmp/err" || fail "cbox without a reference"
+grep -q "no --reference, so the Delta columns are nan; make one with --make-reference" \
+    "$tmp/err" || fail "nan not explained on stderr: $(cat "$tmp/err")"
+grep -q "^# no --reference: Delta_u and Delta_w are nan" "$tmp/nan.txt" ||
+    fail "nan not explained in the table"
+grep -q "^sobol .* nan .* nan " "$tmp/nan.txt" || fail "the columns: $(cat "$tmp/nan.txt")"
+grep -q "^# M = 7 hits per path (5 + 3M = 26 coordinates of the sequence per path)$" \
+    "$tmp/nan.txt" || fail "dimensions per path: $(grep '^# M' "$tmp/nan.txt")"
 
 # Fixed depth M = 1: every element's expectation is 1 - 1/4, so the
 # deviation from L = 1 is the truncation bias 0.25 and the deviation from
