@@ -64,4 +64,38 @@ foreach(_src IN LISTS _qmc_example_sources)
   set_target_properties(${_exe} PROPERTIES
     INSTALL_RPATH "$ORIGIN/${_qmc_bin_to_lib}")
   install(TARGETS ${_exe} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  list(APPEND _qmc_tools ${_exe})
+  set(_qmc_tool_source_${_exe} ${_src})
 endforeach()
+
+# Man pages, made at build time by help2man from the one source of the
+# options: each tool's --help and --version; the NAME line is the first
+# line of its header comment (" * qmcgi-render: what it does").
+find_program(QMCGI_HELP2MAN help2man)
+if(QMCGI_HELP2MAN)
+  set(_qmc_pages)
+  foreach(_exe IN LISTS _qmc_tools)
+    file(STRINGS ${_qmc_tool_source_${_exe}} _what REGEX "^ \\* ${_exe}: "
+         LIMIT_COUNT 1)
+    string(REGEX REPLACE "^ \\* ${_exe}: " "" _what "${_what}")
+    string(REGEX REPLACE "[.]$" "" _what "${_what}")
+    set(_page ${CMAKE_CURRENT_BINARY_DIR}/man/${_exe}.1)
+    # MPI programs start MPI even for --help: let it run as root, and do
+    # not count MPI's own allocations as leaks
+    add_custom_command(OUTPUT ${_page}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/man
+      COMMAND ${CMAKE_COMMAND} -E env OMPI_ALLOW_RUN_AS_ROOT=1
+              OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 ASAN_OPTIONS=detect_leaks=0
+              ${QMCGI_HELP2MAN} --no-info --section=1 --name=${_what}
+              --output=${_page} $<TARGET_FILE:${_exe}>
+      DEPENDS ${_exe}
+      COMMENT "man page ${_exe}.1"
+      VERBATIM)
+    list(APPEND _qmc_pages ${_page})
+  endforeach()
+  add_custom_target(qmcgi_man ALL DEPENDS ${_qmc_pages})
+  install(FILES ${_qmc_pages} DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+  set(QMCGI_MAN_PAGES ON PARENT_SCOPE)
+else()
+  message(STATUS "man pages skipped: no help2man (scripts/install-deps.sh)")
+endif()

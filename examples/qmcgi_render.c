@@ -1,6 +1,5 @@
 /*
- * qmcgi-render: render an MGF scene with the paper's solver or the path
- * tracer.
+ * qmcgi-render: render an MGF scene with the paper's solver or a path tracer.
  *
  *   qmcgi-render SCENE.mgf -o OUT.{hdr,png} [OPTIONS]
  *

@@ -1,6 +1,5 @@
 /*
- * qmcgi-seq: print points of a low-discrepancy sequence, or their
- * discrepancy.
+ * qmcgi-seq: print points of a low-discrepancy sequence or their discrepancy.
  *
  *   qmcgi-seq --kind K --dims D --count N [--start I] [--scramble S]
  *             [--seed X] [--points N] [--discrepancy l2star|star]

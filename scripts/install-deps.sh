@@ -4,7 +4,8 @@
 set -eu
 packages="cmake make gcc g++ pkg-config binutils libcmocka-dev libgsl-dev
 libembree-dev libnanoflann-dev clang libclang-rt-dev libpng-dev libstb-dev gnuplot-nox
-openmpi-bin libopenmpi-dev python3 python3-numpy python3-pytest python3-scipy"
+openmpi-bin libopenmpi-dev python3 python3-numpy python3-pytest python3-scipy
+help2man"
 missing=
 for p in $packages; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' ||

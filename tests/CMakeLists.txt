@@ -53,6 +53,9 @@ add_test(NAME install_and_link
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_C_COMPILER}
           "${CMAKE_C_FLAGS}" ${_qmc_san_link})
 set_tests_properties(install_and_link PROPERTIES TIMEOUT 600)
+if(QMCGI_MAN_PAGES)
+  set_tests_properties(install_and_link PROPERTIES ENVIRONMENT QMCGI_EXPECT_MAN=1)
+endif()
 endif()
 
 # The command-line contracts of the examples (DESIGN.md section 5).

@@ -57,6 +57,14 @@ if [ -d "$bin" ]; then
       readelf -d "$p" | grep -q 'R.*PATH.*\[\$ORIGIN/\.\./'"$libname"'\]' ||
         { echo "$name: no \$ORIGIN/../$libname RPATH"; readelf -d "$p" | grep PATH; exit 1; }
     fi
+    # its man page, made from the same --help
+    if [ "${QMCGI_EXPECT_MAN:-0}" = 1 ]; then
+      page="$tmp/prefix/share/man/man1/$name.1"
+      test -s "$page" || { echo "no man page $name.1"; exit 1; }
+      grep -q "^\.TH $(echo "$name" | tr a-z A-Z) " "$page" ||
+        { echo "$name.1: no .TH line"; exit 1; }
+      grep -qF -- '\-\-help' "$page" || { echo "$name.1: no --help entry"; exit 1; }
+    fi
     # it starts, and loads the library of the prefix
     if [ "$name" = qmcgi-render-mpi ]; then
       continue # needs an MPI launcher; checked by tests/mpi
