@@ -101,8 +101,34 @@ if(QMCGI_BUILD_PYTHON AND TARGET qmcgi_shared)
 endif()
 
 # ---- install: headers, pkg-config, CMake package --------------------------
-install(DIRECTORY include/qmcgi DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
-        FILES_MATCHING PATTERN "*.h")
+# The headers of the modules built, and no others: a program that
+# includes a module this build left out fails at compile time, not at
+# link time. A partial build installs an umbrella qmcgi.h of its own
+# modules; the .pc file's `modules` variable and the CMake package's
+# components (find_package(qmcgi COMPONENTS gi)) name them too.
+set(_qmc_all_modules ON)
+foreach(_m IN LISTS _qmc_module_dirs)
+  if(IS_DIRECTORY ${PROJECT_SOURCE_DIR}/lib/${_m} AND NOT _m IN_LIST QMCGI_BUILT_MODULES)
+    set(_qmc_all_modules OFF)
+  endif()
+endforeach()
+set(_qmc_headers)
+set(_qmc_umbrella_includes)
+foreach(_m IN LISTS QMCGI_BUILT_MODULES)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/include/qmcgi/${_m}.h)
+    list(APPEND _qmc_headers ${PROJECT_SOURCE_DIR}/include/qmcgi/${_m}.h)
+    string(APPEND _qmc_umbrella_includes "#include \"qmcgi/${_m}.h\"\n")
+  endif()
+endforeach()
+if(_qmc_all_modules)
+  list(APPEND _qmc_headers ${PROJECT_SOURCE_DIR}/include/qmcgi/qmcgi.h)
+else()
+  string(REPLACE ";" " " QMCGI_MODULE_LIST "${QMCGI_BUILT_MODULES}")
+  set(QMCGI_UMBRELLA_INCLUDES "${_qmc_umbrella_includes}")
+  configure_file(cmake/qmcgi_partial.h.in ${PROJECT_BINARY_DIR}/include/qmcgi/qmcgi.h @ONLY)
+  list(APPEND _qmc_headers ${PROJECT_BINARY_DIR}/include/qmcgi/qmcgi.h)
+endif()
+install(FILES ${_qmc_headers} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/qmcgi)
 install(FILES LICENSE THIRD-PARTY-NOTICES.md
         DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/qmcgi)
 

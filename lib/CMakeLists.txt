@@ -75,6 +75,9 @@ install(TARGETS ${_qmc_targets} EXPORT qmcgiTargets
 # moved (or made with cmake --install --prefix) stays usable.
 file(RELATIVE_PATH QMCGI_PC_TO_PREFIX
      /qmc_root/${CMAKE_INSTALL_LIBDIR}/pkgconfig /qmc_root)
+# the modules this build holds (QMCGI_MODULES), for pkg-config
+# --variable=modules qmcgi
+string(REPLACE ";" " " QMCGI_MODULE_LIST_PC "${QMCGI_BUILT_MODULES}")
 configure_file(qmcgi.pc.in ${PROJECT_BINARY_DIR}/qmcgi.pc @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/qmcgi.pc
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

@@ -53,6 +53,11 @@ add_test(NAME install_and_link
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_C_COMPILER}
           "${CMAKE_C_FLAGS}" ${_qmc_san_link})
 set_tests_properties(install_and_link PROPERTIES TIMEOUT 600)
+# A partial build installs its modules' headers only, and says which.
+add_test(NAME install_partial
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install/check_partial_install.sh
+          ${PROJECT_SOURCE_DIR} ${CMAKE_C_COMPILER})
+set_tests_properties(install_partial PROPERTIES TIMEOUT 900)
 if(QMCGI_MAN_PAGES)
   set_tests_properties(install_and_link PROPERTIES ENVIRONMENT QMCGI_EXPECT_MAN=1)
 endif()
