@@ -1,7 +1,7 @@
 #!/bin/sh
 # qmcgi-render-mpi on 1, 2 and 3 ranks gives bit for bit the image and the
-# solution (L_Ak, by the report's hash) of qmcgi-render, on the furnace
-# and the Cornell box. Runs on loopback with oversubscription.
+# solution (L_Ak, by the report's hash) of qmcgi-render, on the furnace,
+# the Cornell box and, with the default view, the gallery. Runs on loopback with oversubscription.
 # Usage: check_render_mpi.sh MPIEXEC qmcgi-render qmcgi-render-mpi SOURCE_DIR
 set -u
 mpiexec=$1
@@ -63,6 +63,9 @@ run cbox cbox.mgf -x 48 -y 48 -vp 0.278 0.273 -0.8 -vd 0 0 1 -vu 0 1 0 \
     -vh 39.3 --eps 0.0002 --paths 200000
 run cbox-photons cbox.mgf -x 24 -y 24 -vp 0.278 0.273 -0.8 -vd 0 0 1 \
     -vu 0 1 0 -vh 39.3 --indirect photons --eps 0 --paths 30000
+# no view flags: both choose the same view (render_cli.h), so the images
+# are still equal
+run gallery-default gallery.mgf -x 24 -y 24 --eps 0 --paths 20000 --quiet
 
 [ "$failures" -eq 0 ] || { echo "$failures failure(s)" >&2; exit 1; }
 echo "qmcgi-render-mpi: 1, 2 and 3 ranks equal qmcgi-render"
