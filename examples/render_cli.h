@@ -569,22 +569,27 @@ static int parse_args(int argc, char **argv, const char *prog, render_args *a)
     }
     if (a->have_vp && !a->have_vh)
         a->cam.vh = VIEW_OUTSIDE_VH; /* rpict's default */
-    /* the view's parts that are given must make a frame together */
-    if (a->have_vd || a->have_vu) {
+    /* the view's parts that are given must make a frame together (with
+     * -vu alone the direction is chosen across it) */
+    if (a->have_vd || (a->have_vu && a->have_vp)) {
         qmc_camera c = a->cam;
         double d[3], r[3], u[3];
-        if (!a->have_vu) {
+        if (!a->have_vu && !a->have_vp) {
             /* the up axis is chosen later: any axis not along vd will do */
-            c.vu[0] = 0, c.vu[1] = 0, c.vu[2] = 1;
-            if (!view_frame(&c, d, r, u))
-                c.vu[1] = 1, c.vu[2] = 0;
+            c.vu[0] = 0;
+            c.vu[1] = 0;
+            c.vu[2] = 1;
+            if (!view_frame(&c, d, r, u)) {
+                c.vu[1] = 1;
+                c.vu[2] = 0;
+            }
         }
         if (!view_frame(&c, d, r, u)) {
-            fprintf(stderr, "%s: -vu %g %g %g is parallel to -vd %g %g %g; "
+            fprintf(stderr, "%s: -vu %g %g %g is parallel to -vd %g %g %g%s; "
                             "the up vector must not be along the view "
                             "direction\n",
                     prog, c.vu[0], c.vu[1], c.vu[2], c.vd[0], c.vd[1],
-                    c.vd[2]);
+                    c.vd[2], a->have_vd ? "" : " (its default)");
             return 2;
         }
     }
