@@ -608,7 +608,7 @@ static int parse_args(int argc, char **argv, const char *prog, render_args *a)
     return -1;
 }
 
-/* ---- the default view ---------------------------------------------------- */
+/* ---- the default view -------------------------------------------------- */
 
 /* The scene's geometry and its ray caster, for choosing the view and for
  * the mask of the pixels that see geometry. */
@@ -1015,7 +1015,7 @@ static void print_view(FILE *f, const char *prog, const render_args *a)
             c->vu[0], c->vu[1], c->vu[2], c->vh, vv, prog, a->view_how);
 }
 
-/* ---- loading -------------------------------------------------------------- */
+/* ---- loading ------------------------------------------------------------ */
 
 typedef struct warn_state {
     int print;
