@@ -557,6 +557,14 @@ static int parse_args(int argc, char **argv, const char *prog, render_args *a)
                 a->out);
         return 2;
     }
+    if (a->single_pass && (a->target_error >= 0 || a->time_budget > 0 ||
+                           a->passes || a->error_image)) {
+        fprintf(stderr, "%s: --single-pass renders one pass: --target-error, "
+                        "--time, --passes and --error-image go with the "
+                        "passes\n",
+                prog);
+        return 2;
+    }
     qmc_image_options io;
     qmc_image_options_default(&io);
     if (a->w * a->h > io.max_pixels) {

@@ -133,9 +133,11 @@ def load_scene(path):
 
 class Camera:
     """A pinhole camera with Radiance's view parameters (-vp -vd -vu -vh
-    -vv). vp None: placed as qmcgi-render does without -vp (inside the
-    scene's bounds, a tenth of the way from the wall behind, looking along
-    vd). vv 0: derived from vh and the image's aspect ratio."""
+    -vv). vp None: placed as qmcgi-render places a view given by -vd alone
+    (inside the scene's bounds, a tenth of the way from the wall behind,
+    looking along vd; qmcgi-render without any view flag chooses the whole
+    view from the scene instead). vv 0: derived from vh and the image's
+    aspect ratio."""
 
     def __init__(self, vp=None, vd=(0.0, 1.0, 0.0), vu=(0.0, 0.0, 1.0),
                  vh=45.0, vv=0.0):
@@ -158,7 +160,7 @@ class Camera:
         if self.vp is not None:
             c.vp[:] = self.vp
         else:
-            # qmcgi-render's auto view (examples/render_cli.h).
+            # qmcgi-render's placement along -vd (examples/render_cli.h).
             info = scene.info
             d = self.vd / (np.linalg.norm(self.vd) or 1.0)
             for k in range(3):

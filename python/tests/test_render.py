@@ -18,13 +18,16 @@ CASES = [
                  "0", "1", "-vh", "100", "--elements", "0.5"],
      dict(camera=dict(vp=(0.5, 0.05, 0.5), vd=(0, 1, 0), vu=(0, 0, 1), vh=100),
           elements=0.5)),
-    # no -vp: the automatic view inside the bounds
+    # no -vp: placed inside the bounds along -vd
     ("cbox", ["-vd", "0", "0", "1", "-vu", "0", "1", "0", "-vh", "39.31",
               "--sampler", "sobol", "--spp", "2", "--direct", "2"],
      dict(camera=qmcgi.Camera(vd=(0, 0, 1), vu=(0, 1, 0), vh=39.31),
           sampler="sobol", spp=2, direct=2)),
-    # every term: specular, caustics, transmission, photon gathering
-    ("gallery", ["--indirect", "photons", "--gather", "16",
+    # every term: specular, caustics, transmission, photon gathering; the
+    # Camera's default direction given to qmcgi-render, which without view
+    # flags chooses a view of its own
+    ("gallery", ["-vd", "0", "1", "0", "-vu", "0", "0", "1",
+                 "--indirect", "photons", "--gather", "16",
                  "--photon-nearest", "8", "--lamps", "power"],
      dict(indirect="photons", gather=16, photon_nearest=8, lamps="power")),
 ]

@@ -88,6 +88,9 @@ expect_message "-o a directory" "-o $tmp/d.png: is a directory" -o "$tmp/d.png"
 expect_message "--report in a missing directory" \
     "--report $tmp/no/r.json: directory $tmp/no does not exist" \
     -o "$tmp/x.hdr" --report "$tmp/no/r.json"
+expect_message "--single-pass with --passes" \
+    "--single-pass renders one pass: --target-error, --time, --passes and --error-image go with the passes" \
+    -o "$tmp/x.hdr" --single-pass --passes 4
 expect_message "--spp 0" "--spp 0: must be a whole number, 1..4096" \
     -o "$tmp/x.hdr" --spp 0
 expect_message "--eps=-1" "--eps -1: must be a number >= 0" -o "$tmp/x.hdr" --eps=-1

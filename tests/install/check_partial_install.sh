@@ -14,7 +14,7 @@ cmake -S "$src" -B "$tmp/build" -DCMAKE_C_COMPILER="$cc" \
   -DQMCGI_BUILD_TESTS=OFF -DQMCGI_BUILD_EXAMPLES=OFF \
   -DQMCGI_BUILD_BENCHMARKS=OFF -DQMCGI_BUILD_PYTHON=OFF \
   -DQMCGI_BUILD_STATIC=OFF >/dev/null
-cmake --build "$tmp/build" -j 2 >/dev/null
+cmake --build "$tmp/build" -j 1 >/dev/null
 cmake --install "$tmp/build" --prefix "$tmp/prefix" >/dev/null
 got=$(cd "$tmp/prefix/include/qmcgi" && ls | tr '\n' ' ')
 [ "$got" = "common.h photonmap.h qmcgi.h seq.h " ] ||
