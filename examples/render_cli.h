@@ -701,10 +701,10 @@ static double view_coverage(const view_scene *vs, const qmc_camera *cam,
 }
 
 /* The up axis the light sources imply: the axis (and its sign) along
- * which their flux-weighted centre lies farthest from the centre of the
- * bounds, in half extents, when that is at least 0.3; else +Z, the
- * convention of Radiance and MGF. Returns the axis, sets *sign and a
- * phrase saying why. */
+ * which their flux-weighted centre lies farthest from the area-weighted
+ * centre of all surfaces, in half extents of the bounds, when that is at
+ * least 0.3; else +Z, the convention of Radiance and MGF. Returns the
+ * axis, sets *sign and a phrase saying why. */
 static int view_up_axis(const qmc_scene *s, const view_scene *vs, int *sign,
                         const char **why)
 {
@@ -729,12 +729,33 @@ static int view_up_axis(const qmc_scene *s, const view_scene *vs, int *sign,
             sum[k] += wt * c[k] / (3.0 * el->triangle_count);
         wsum += wt;
     }
+    /* against the centre of the surfaces (area-weighted), so that a scene
+     * that is all lamp, or lamps spread like the rest, tells nothing */
+    double g[3] = {0, 0, 0}, area = 0;
+    for (size_t t = 0; t < nt; t++) {
+        const float *p0 = xyz + 3 * tri[3 * t], *p1 = xyz + 3 * tri[3 * t + 1],
+                    *p2 = xyz + 3 * tri[3 * t + 2];
+        double e1[3], e2[3];
+        for (int k = 0; k < 3; k++) {
+            e1[k] = (double)p1[k] - p0[k];
+            e2[k] = (double)p2[k] - p0[k];
+        }
+        double cx = e1[1] * e2[2] - e1[2] * e2[1],
+               cy = e1[2] * e2[0] - e1[0] * e2[2],
+               cz = e1[0] * e2[1] - e1[1] * e2[0];
+        double at = 0.5 * sqrt(cx * cx + cy * cy + cz * cz);
+        for (int k = 0; k < 3; k++)
+            g[k] += at * ((double)p0[k] + p1[k] + p2[k]) / 3.0;
+        area += at;
+    }
+    for (int k = 0; k < 3; k++)
+        g[k] = area > 0 ? g[k] / area : vs->c[k];
     int best = -1;
     double best_off = 0.3;
     for (int k = 0; wsum > 0 && k < 3; k++) {
         if (!(vs->ext[k] > 1e-9 * vs->diag))
             continue;
-        double off = (sum[k] / wsum - vs->c[k]) / (0.5 * vs->ext[k]);
+        double off = (sum[k] / wsum - g[k]) / (0.5 * vs->ext[k]);
         if (fabs(off) >= best_off) {
             best_off = fabs(off);
             best = k;
