@@ -19,15 +19,15 @@ table="$out/views.md"
     echo "Rendered by \`scripts/default-views.sh\` at commit $(git rev-parse --short HEAD)" \
         "($(git log -1 --format=%cs)), $size x $size, no view flags."
     echo
-    echo "| scene | the view qmcgi-render chose | pixels that see geometry | warnings | seconds |"
-    echo "|---|---|---|---|---|"
+    echo "| scene | the view qmcgi-render chose | pixels that see geometry | loader warnings |"
+    echo "|---|---|---|---|"
 } > "$table.tmp"
 
 one() { # name file
     name=$1 file=$2
     [ -f "$file" ] || { echo "skip $name: $file not found"; return 0; }
     echo "== $name"
-    if ! "$render" "$file" -o "$out/$name.png" -x $size -y $size --threads 2 \
+    if ! "$render" "$file" -o "$out/$name.png" -x $size -y $size --threads 1 \
         --single-pass --elements none --quiet \
         --report "$out/$name.json" 2> "$out/$name.log"; then
         cat "$out/$name.log"
@@ -42,13 +42,15 @@ log = open(sys.argv[3]).read().splitlines()
 flags = [l.split(" view ", 1)[1] for l in log if " view -vp " in l][0]
 if os.path.exists(sys.argv[1]):
     r = json.load(open(sys.argv[1]))
-    print("| %s | `%s` | %.1f %% | %d | %.1f |" % (
-        sys.argv[2], flags, 100 * r["coverage"], r["warnings"], r["seconds"]))
+    print("| %s | `%s` | %.1f %% | %d |" % (
+        sys.argv[2], flags, 100 * r["coverage"], r["warnings"]))
 else:
     how = [l for l in log if "% of the rays" in l][0]
     pct = how.split(" % of the rays")[0].rsplit(" ", 1)[1]
-    print("| %s | `%s` | %s %% (48 x 48 rays; no light source, not rendered) | | |"
-          % (sys.argv[2], flags, pct))
+    warn = [l for l in log if " warnings (not shown" in l]
+    n = warn[0].split(": ")[2].split(" ")[0] if warn else "0"
+    print("| %s | `%s` | %s %% (48 x 48 rays; no light source, not rendered) | %s |"
+          % (sys.argv[2], flags, pct, n))
 PY
     rm -f "$out/$name.json" "$out/$name.log"
 }
