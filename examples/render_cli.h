@@ -1410,6 +1410,15 @@ static void write_inputs(FILE *f, const render_args *a)
             o->gather_photons, o->photon_nearest);
     fprintf(f, "  \"lamps\": \"%s\",\n",
             o->lamps == QMC_GI_LAMPS_BY_POWER ? "power" : "guided");
+    /* the solver's options the command line leaves at their defaults */
+    fprintf(f, "  \"termination\": \"%s\",\n  \"max_depth\": %u,\n"
+               "  \"T\": %u,\n  \"buffer_size\": %u,\n"
+               "  \"specular_depth\": %u,\n  \"photon_radius\": %.17g,\n"
+               "  \"gather_radius\": %.17g,\n  \"min_passes\": %u,\n",
+            o->termination == QMC_GI_FIXED_DEPTH ? "fixed-depth"
+                                                 : "russian-roulette",
+            o->max_depth, o->T, o->buffer_size, o->specular_depth,
+            o->photon_radius, o->gather_radius, o->min_passes);
     if (a->element_count)
         fprintf(f, "  \"mesh\": {\"target_elements\": %llu},\n",
                 a->element_count);

@@ -211,6 +211,9 @@ expect_field "$tmp/i.json" spp 2
 expect_field "$tmp/i.json" direct_samples 3
 expect_field "$tmp/i.json" indirect_rays 81
 expect_field "$tmp/i.json" mesh '{"max_edge": 0.5}'
+expect_field "$tmp/i.json" termination '"russian-roulette"'
+expect_field "$tmp/i.json" max_depth 32
+expect_field "$tmp/i.json" buffer_size 3
 expect_field "$tmp/i.json" threads 2
 expect_field "$tmp/i.json" threads_used 2
 expect_field "$tmp/i.json" scene_triangles 12
@@ -252,6 +255,11 @@ for c in python3 /usr/bin/python3; do
     if "$c" -c "import numpy" 2>/dev/null; then py=$c; break; fi
 done
 [ -n "$py" ] || fail "no python3 with NumPy (scripts/install-deps.sh)"
+# the reports are JSON
+for j in "$tmp/i.json" "$tmp/t.json" "$tmp/wide.json"; do
+    "${py:-python3}" -c 'import json, sys; json.load(open(sys.argv[1]))' "$j" ||
+        fail "$j is not JSON"
+done
 PYTHONPATH="$src/scripts" "${py:-python3}" - "$tmp/wide.hdr" "$(field "$tmp/wide.json" png_exposure)" \
     "$(field "$tmp/wide.json" coverage)" <<'PY' || fail "wide view exposure"
 import sys
