@@ -61,6 +61,14 @@ add_test(NAME install_and_link
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${CMAKE_C_COMPILER}
           "${CMAKE_C_FLAGS}" ${_qmc_san_link})
 set_tests_properties(install_and_link PROPERTIES TIMEOUT 600)
+# A partial build installs its modules' headers only, and says which.
+add_test(NAME install_partial
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install/check_partial_install.sh
+          ${PROJECT_SOURCE_DIR} ${CMAKE_C_COMPILER})
+set_tests_properties(install_partial PROPERTIES TIMEOUT 900)
+if(QMCGI_MAN_PAGES)
+  set_tests_properties(install_and_link PROPERTIES ENVIRONMENT QMCGI_EXPECT_MAN=1)
+endif()
 endif()
 
 # The command-line contracts of the examples (DESIGN.md section 5).
@@ -76,6 +84,31 @@ if(TARGET qmcgi-converge)
   add_test(NAME accuracy_table1_row
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_accuracy_row.sh
             $<TARGET_FILE:qmcgi-converge> ${PROJECT_SOURCE_DIR})
+endif()
+
+if(TARGET photon-embed)
+  add_test(NAME cli_photon_embed
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_photon_embed.sh
+            $<TARGET_FILE:photon-embed>)
+endif()
+if(TARGET qmcgi-hdr-diff)
+  add_test(NAME cli_common_options
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_common_options.sh
+            ${PROJECT_SOURCE_DIR} $<TARGET_FILE:qmcgi-hdr-diff>
+            $<$<TARGET_EXISTS:qmcgi-seq>:$<TARGET_FILE:qmcgi-seq>>
+            $<$<TARGET_EXISTS:qmcgi-converge>:$<TARGET_FILE:qmcgi-converge>>
+            $<$<TARGET_EXISTS:qmcgi-render>:$<TARGET_FILE:qmcgi-render>>)
+endif()
+
+# The default view sees geometry on every example and shared scene.
+if(TARGET qmcgi-render)
+  add_executable(view_coverage cli/view_coverage.c)
+  target_link_libraries(view_coverage PRIVATE qmcgi_static)
+  add_test(NAME cli_default_view
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_default_view.sh
+            $<TARGET_FILE:qmcgi-render> $<TARGET_FILE:view_coverage>
+            ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/../shared)
+  set_tests_properties(cli_default_view PROPERTIES TIMEOUT 900)
 endif()
 
 if(TARGET qmcgi-render AND TARGET qmcgi-hdr-diff)
