@@ -185,12 +185,14 @@ static const cli_option render_options[] = {
      "print the program's and the library's version and exit"},
 };
 
-#define RENDER_SYNOPSIS "SCENE.{mgf,obj,ply} -o OUT.{png,hdr,pfm,exr} [OPTIONS]"
+#define RENDER_SYNOPSIS                                                       \
+    "SCENE.{mgf,obj,ply} -o OUT.{png,hdr,pfm,exr} [OPTIONS]"
 
 static const char render_about[] =
-    "Render a scene (MGF, OBJ+MTL or PLY) with the global illumination solver of Keller "
-    "(1996) or with a path tracer. The image is rendered by passes until "
-    "its estimated error reaches --target-error, or --time or --passes "
+    "Render a scene (MGF, OBJ+MTL or PLY) with the global illumination "
+    "solver of Keller (1996) or with a path tracer. The image is rendered "
+    "by passes until its estimated error reaches --target-error, or "
+    "--time or --passes "
     "end it; a line on stderr (when it is a terminal) shows the estimate "
     "after every pass. Loader warnings go to stderr as "
     "file:line:column: warning: text.";
