@@ -1422,8 +1422,9 @@ static void write_inputs(FILE *f, const render_args *a)
             o->eps, (unsigned long long)o->max_paths,
             (unsigned long long)o->dn);
     fprintf(f, "  \"spp\": %u,\n  \"direct_samples\": %u,\n"
-               "  \"indirect_rays\": %u,\n",
-            o->samples_per_pixel, o->direct_samples, o->indirect_rays);
+               "  \"indirect_rays\": %u,\n  \"max_indirect_rays\": %u,\n",
+            o->samples_per_pixel, o->direct_samples, o->indirect_rays,
+            o->max_indirect_rays);
     fprintf(f, "  \"gather_photons\": %u,\n  \"photon_nearest\": %u,\n",
             o->gather_photons, o->photon_nearest);
     fprintf(f, "  \"lamps\": \"%s\",\n",
