@@ -8,6 +8,7 @@
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#include <xmmintrin.h>
 #endif
 
 #define PM_MAX_COUNT ((size_t)UINT32_MAX)
@@ -1311,6 +1312,36 @@ static inline void pm_cand(uint64_t *buf, size_t *cnt, uint32_t lim,
     *cnt += u < lim;
 }
 
+#if defined(__SSE2__)
+/* pm_cand for the four nodes nd[j .. j+3]: their distances four at a
+ * time, in the same operations as dist2_of (so the same bits). */
+static inline size_t pm_cand4(uint64_t *buf, size_t cnt, __m128i lim,
+                              __m128 qx, __m128 qy, __m128 qz,
+                              const qmc__pm_node *nd, size_t j)
+{
+    /* each node is 16 bytes: x, y, z and the meta word (ignored) */
+    const float *f = (const float *)(const void *)&nd[j];
+    __m128 r0 = _mm_loadu_ps(f), r1 = _mm_loadu_ps(f + 4);
+    __m128 r2 = _mm_loadu_ps(f + 8), r3 = _mm_loadu_ps(f + 12);
+    _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+    __m128 dx = _mm_sub_ps(qx, r0), dy = _mm_sub_ps(qy, r1);
+    __m128 dz = _mm_sub_ps(qz, r2);
+    __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)),
+                           _mm_mul_ps(dz, dz));
+    __m128i u = _mm_castps_si128(d2);
+    int mask = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmplt_epi32(u, lim)));
+    if (!mask)
+        return cnt;
+    uint32_t b[4];
+    _mm_storeu_si128((__m128i *)(void *)b, u);
+    for (int l = 0; l < 4; l++) {
+        buf[cnt] = (uint64_t)b[l] << 32 | (uint32_t)(j + (size_t)l);
+        cnt += (size_t)(mask >> l & 1);
+    }
+    return cnt;
+}
+#endif
+
 /* Keep the k nearest of the cnt >= k candidates; returns the new bound. */
 static inline uint32_t pm_keep_k(uint64_t *buf, size_t *cnt, size_t k)
 {
@@ -1346,9 +1377,21 @@ static size_t knn_buffered(const qmc_photonmap *m, const float c[3],
         if (i >= sweep_from) {
             pm_prefetch_subtree(nd, n, i, NULL);
             size_t first, w;
+#if defined(__SSE2__)
+            /* the bound's bits as a signed int: every distance's bits and
+             * the bound (at most INFINITY's + 1) are below 2^31 */
+            const __m128i lim4 = _mm_set1_epi32((int32_t)lim);
+            const __m128 qx = _mm_set1_ps(q[0]), qy = _mm_set1_ps(q[1]);
+            const __m128 qz = _mm_set1_ps(q[2]);
+#endif
             for (first = i, w = 1; first < n; first = 2 * first + 1, w *= 2) {
                 size_t last = first + w < n ? first + w : n;
-                for (size_t j = first; j < last; j++)
+                size_t j = first;
+#if defined(__SSE2__)
+                for (; j + 4 <= last; j += 4)
+                    cnt = pm_cand4(buf, cnt, lim4, qx, qy, qz, nd, j);
+#endif
+                for (; j < last; j++)
                     pm_cand(buf, &cnt, lim, q, nd, j);
                 if (first > (SIZE_MAX - 1) / 2)
                     break;
