@@ -185,8 +185,9 @@ QMC_API qmc_status qmc_photonmap_range(const qmc_photonmap *m,
 /* k nearest photons to c among those with dist2 <= max_r*max_r, written to
  * out[0..found) and dist2[0..found) in increasing distance (ties in any
  * order); found = min(k, photons in the ball). out and dist2 must hold k
- * entries (both are used as the search's bounded max-heap: nothing else is
- * allocated). k = 0 finds nothing. max_r = INFINITY is an unbounded
+ * entries. Nothing is allocated: for k <= 256 the search's candidates
+ * live on the stack (5 KB), above it out and dist2 serve as its bounded
+ * max-heap. k = 0 finds nothing. max_r = INFINITY is an unbounded
  * search, as qmc_ray.tfar = INFINITY is an unbounded ray (FLT_MAX, whose
  * square overflows to INFINITY, is one as well).
  * Errors: QMC_ERR_INVALID_ARG (NULL pointer with k > 0, c NaN/Inf, max_r
