@@ -764,8 +764,8 @@ static inline void far_cell(pm_pending *e, size_t far, const float off[3],
  * consecutive nodes (heap order), with no decision per node but the
  * branch-free test. Near the bottom of the tree, where most nodes are,
  * testing a few more photons is cheaper than deciding which to skip. The
- * sweep first prefetches all the lines of the subtree (and of the
- * photons' payloads), so their misses overlap. */
+ * sweep first prefetches all the lines of the subtree, so their misses
+ * overlap. */
 #define PM_SWEEP_LEVELS 6
 #if PM_SWEEP_LEVELS < 2
 #error "the traversals need two children above the swept subtrees"
@@ -924,34 +924,14 @@ static inline void pm_prefetch_bytes(const void *p, size_t bytes)
     PM_PREFETCH(c + bytes - 1);
 }
 
-/* The payload bytes of photons [first, last) when they are to be decoded
- * (NULL when only counted). */
-static inline const void *pm_payload(const pm_found *f, size_t first,
-                                     size_t last, size_t *bytes)
-{
-    if (!f->visit) {
-        *bytes = 0;
-        return NULL;
-    }
-    if (f->m->rgbe) {
-        *bytes = (last - first) * sizeof *f->m->rgbe;
-        return &f->m->rgbe[first];
-    }
-    *bytes = (last - first) * sizeof *f->m->full;
-    return &f->m->full[first];
-}
-
-/* Prefetch the lines of the subtree at s (at most PM_SWEEP_LEVELS deep)
- * and, with f, of the payloads of its photons that f decodes. */
-static void pm_prefetch_subtree(const qmc__pm_node *nd, size_t n, size_t s,
-                                const pm_found *f)
+/* Prefetch the lines of the subtree at s (at most PM_SWEEP_LEVELS deep).
+ * Its photons' payloads are not: most of its photons are not found, and
+ * pm_flush prefetches those of the ones that are (measured faster). */
+static void pm_prefetch_subtree(const qmc__pm_node *nd, size_t n, size_t s)
 {
     for (size_t first = s, w = 1; first < n; first = 2 * first + 1, w *= 2) {
-        size_t last = first + w < n ? first + w : n, bytes;
+        size_t last = first + w < n ? first + w : n;
         pm_prefetch_bytes(&nd[first], (last - first) * sizeof *nd);
-        const void *pay = f ? pm_payload(f, first, last, &bytes) : NULL;
-        if (pay)
-            pm_prefetch_bytes(pay, bytes);
         if (first > (SIZE_MAX - 1) / 2)
             break;
     }
@@ -960,7 +940,7 @@ static void pm_prefetch_subtree(const qmc__pm_node *nd, size_t n, size_t s,
 /* Every node of the subtree at s (at most PM_SWEEP_LEVELS deep). */
 static void pm_sweep(pm_found *f, const qmc__pm_node *nd, size_t n, size_t s)
 {
-    pm_prefetch_subtree(nd, n, s, NULL);
+    pm_prefetch_subtree(nd, n, s);
     size_t first, w;
     for (first = s, w = 1; first < n; first = 2 * first + 1, w *= 2) {
         size_t last = first + w < n ? first + w : n;
@@ -1142,7 +1122,7 @@ static size_t knn_heap(const qmc_photonmap *m, const float c[3], size_t k,
     float off[3] = {0.0f, 0.0f, 0.0f}; /* offsets of the current cell */
     for (;;) {
         if (i >= sweep_from) {
-            pm_prefetch_subtree(nd, n, i, NULL);
+            pm_prefetch_subtree(nd, n, i);
             size_t first, w;
             for (first = i, w = 1; first < n; first = 2 * first + 1, w *= 2) {
                 size_t last = first + w < n ? first + w : n;
@@ -1375,7 +1355,7 @@ static size_t knn_buffered(const qmc_photonmap *m, const float c[3],
             full = 1;
         }
         if (i >= sweep_from) {
-            pm_prefetch_subtree(nd, n, i, NULL);
+            pm_prefetch_subtree(nd, n, i);
             size_t first, w;
 #if defined(__SSE2__)
             /* the bound's bits as a signed int: every distance's bits and
