@@ -8,6 +8,7 @@
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#include <xmmintrin.h>
 #endif
 
 #define PM_MAX_COUNT ((size_t)UINT32_MAX)
@@ -763,8 +764,8 @@ static inline void far_cell(pm_pending *e, size_t far, const float off[3],
  * consecutive nodes (heap order), with no decision per node but the
  * branch-free test. Near the bottom of the tree, where most nodes are,
  * testing a few more photons is cheaper than deciding which to skip. The
- * sweep first prefetches all the lines of the subtree (and of the
- * photons' payloads), so their misses overlap. */
+ * sweep first prefetches all the lines of the subtree, so their misses
+ * overlap. */
 #define PM_SWEEP_LEVELS 6
 #if PM_SWEEP_LEVELS < 2
 #error "the traversals need two children above the swept subtrees"
@@ -923,34 +924,14 @@ static inline void pm_prefetch_bytes(const void *p, size_t bytes)
     PM_PREFETCH(c + bytes - 1);
 }
 
-/* The payload bytes of photons [first, last) when they are to be decoded
- * (NULL when only counted). */
-static inline const void *pm_payload(const pm_found *f, size_t first,
-                                     size_t last, size_t *bytes)
-{
-    if (!f->visit) {
-        *bytes = 0;
-        return NULL;
-    }
-    if (f->m->rgbe) {
-        *bytes = (last - first) * sizeof *f->m->rgbe;
-        return &f->m->rgbe[first];
-    }
-    *bytes = (last - first) * sizeof *f->m->full;
-    return &f->m->full[first];
-}
-
-/* Prefetch the lines of the subtree at s (at most PM_SWEEP_LEVELS deep)
- * and, with f, of the payloads of its photons that f decodes. */
-static void pm_prefetch_subtree(const qmc__pm_node *nd, size_t n, size_t s,
-                                const pm_found *f)
+/* Prefetch the lines of the subtree at s (at most PM_SWEEP_LEVELS deep).
+ * Its photons' payloads are not: most of its photons are not found, and
+ * pm_flush prefetches those of the ones that are (measured faster). */
+static void pm_prefetch_subtree(const qmc__pm_node *nd, size_t n, size_t s)
 {
     for (size_t first = s, w = 1; first < n; first = 2 * first + 1, w *= 2) {
-        size_t last = first + w < n ? first + w : n, bytes;
+        size_t last = first + w < n ? first + w : n;
         pm_prefetch_bytes(&nd[first], (last - first) * sizeof *nd);
-        const void *pay = f ? pm_payload(f, first, last, &bytes) : NULL;
-        if (pay)
-            pm_prefetch_bytes(pay, bytes);
         if (first > (SIZE_MAX - 1) / 2)
             break;
     }
@@ -959,7 +940,7 @@ static void pm_prefetch_subtree(const qmc__pm_node *nd, size_t n, size_t s,
 /* Every node of the subtree at s (at most PM_SWEEP_LEVELS deep). */
 static void pm_sweep(pm_found *f, const qmc__pm_node *nd, size_t n, size_t s)
 {
-    pm_prefetch_subtree(nd, n, s, NULL);
+    pm_prefetch_subtree(nd, n, s);
     size_t first, w;
     for (first = s, w = 1; first < n; first = 2 * first + 1, w *= 2) {
         size_t last = first + w < n ? first + w : n;
@@ -1141,7 +1122,7 @@ static size_t knn_heap(const qmc_photonmap *m, const float c[3], size_t k,
     float off[3] = {0.0f, 0.0f, 0.0f}; /* offsets of the current cell */
     for (;;) {
         if (i >= sweep_from) {
-            pm_prefetch_subtree(nd, n, i, NULL);
+            pm_prefetch_subtree(nd, n, i);
             size_t first, w;
             for (first = i, w = 1; first < n; first = 2 * first + 1, w *= 2) {
                 size_t last = first + w < n ? first + w : n;
@@ -1311,6 +1292,36 @@ static inline void pm_cand(uint64_t *buf, size_t *cnt, uint32_t lim,
     *cnt += u < lim;
 }
 
+#if defined(__SSE2__)
+/* pm_cand for the four nodes nd[j .. j+3]: their distances four at a
+ * time, in the same operations as dist2_of (so the same bits). */
+static inline size_t pm_cand4(uint64_t *buf, size_t cnt, __m128i lim,
+                              __m128 qx, __m128 qy, __m128 qz,
+                              const qmc__pm_node *nd, size_t j)
+{
+    /* each node is 16 bytes: x, y, z and the meta word (ignored) */
+    const float *f = (const float *)(const void *)&nd[j];
+    __m128 r0 = _mm_loadu_ps(f), r1 = _mm_loadu_ps(f + 4);
+    __m128 r2 = _mm_loadu_ps(f + 8), r3 = _mm_loadu_ps(f + 12);
+    _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+    __m128 dx = _mm_sub_ps(qx, r0), dy = _mm_sub_ps(qy, r1);
+    __m128 dz = _mm_sub_ps(qz, r2);
+    __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)),
+                           _mm_mul_ps(dz, dz));
+    __m128i u = _mm_castps_si128(d2);
+    int mask = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmplt_epi32(u, lim)));
+    if (!mask)
+        return cnt;
+    uint32_t b[4];
+    _mm_storeu_si128((__m128i *)(void *)b, u);
+    for (int l = 0; l < 4; l++) {
+        buf[cnt] = (uint64_t)b[l] << 32 | (uint32_t)(j + (size_t)l);
+        cnt += (size_t)(mask >> l & 1);
+    }
+    return cnt;
+}
+#endif
+
 /* Keep the k nearest of the cnt >= k candidates; returns the new bound. */
 static inline uint32_t pm_keep_k(uint64_t *buf, size_t *cnt, size_t k)
 {
@@ -1344,11 +1355,23 @@ static size_t knn_buffered(const qmc_photonmap *m, const float c[3],
             full = 1;
         }
         if (i >= sweep_from) {
-            pm_prefetch_subtree(nd, n, i, NULL);
+            pm_prefetch_subtree(nd, n, i);
             size_t first, w;
+#if defined(__SSE2__)
+            /* the bound's bits as a signed int: every distance's bits and
+             * the bound (at most INFINITY's + 1) are below 2^31 */
+            const __m128i lim4 = _mm_set1_epi32((int32_t)lim);
+            const __m128 qx = _mm_set1_ps(q[0]), qy = _mm_set1_ps(q[1]);
+            const __m128 qz = _mm_set1_ps(q[2]);
+#endif
             for (first = i, w = 1; first < n; first = 2 * first + 1, w *= 2) {
                 size_t last = first + w < n ? first + w : n;
-                for (size_t j = first; j < last; j++)
+                size_t j = first;
+#if defined(__SSE2__)
+                for (; j + 4 <= last; j += 4)
+                    cnt = pm_cand4(buf, cnt, lim4, qx, qy, qz, nd, j);
+#endif
+                for (; j < last; j++)
                     pm_cand(buf, &cnt, lim, q, nd, j);
                 if (first > (SIZE_MAX - 1) / 2)
                     break;
