@@ -492,9 +492,10 @@ static int write_report(const char *path, const qmc_gi *g,
     fprintf(f, "  \"method\": \"%s\",\n",
             method == QMC_GI_METHOD_PATH ? "path" : "solver");
     if (ir) {
-        static const char *why[] = {"running", "target", "time", "passes"};
+        static const char *why[] = {"running", "target", "time", "passes",
+                                    "bias"};
         fprintf(f, "  \"passes\": %u,\n  \"stop\": \"%s\",\n",
-                ir->passes, why[ir->stop < 4 ? ir->stop : 0]);
+                ir->passes, why[ir->stop < 5 ? ir->stop : 0]);
         json_number(f, "estimated_rmse", ir->estimated_rmse);
         json_number(f, "estimated_noise", ir->estimated_noise);
         json_number(f, "estimated_bias", ir->estimated_bias);

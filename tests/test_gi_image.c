@@ -532,6 +532,40 @@ static void element_bias_is_estimated(void **state)
                         rc.estimated_bias * rc.estimated_bias);
     assert_true(fabs(rc.estimated_rmse - total) <= 1e-12 * total);
 
+    /* a target below the bias: the passes stop once more of them could
+     * not reach it (the noise under a third of the bias) */
+    {
+        qmc_gi_options o;
+        qmc_gi_options_default(&o);
+        qmc_scene_mesh_options mo;
+        qmc_scene_mesh_options_default(&mo);
+        mo.max_edge = 0.4;
+        o.mesh = &mo;
+        o.threads = 2;
+        o.eps = 0;
+        o.max_paths = 20000;
+        o.samples_per_pixel = 16;
+        o.target_error = 0.001;
+        o.max_passes = 400;
+        qmc_camera cam = cbox_camera(); /* the back wall's middle alone */
+        cam.vh = 8;
+        qmc_gi *g;
+        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+        static float img[8 * 8 * 3];
+        qmc_gi_image_report r;
+        memset(&r, 0, sizeof r);
+        r.struct_size = sizeof r;
+        assert_int_equal(
+            qmc_gi_render_progressive(g, &cam, 8, 8, img, NULL, &r), QMC_OK);
+        printf("target 0.001 under a bias of %.4f: stopped after %u passes, "
+               "noise %.4f\n",
+               r.estimated_bias, r.passes, r.estimated_noise);
+        assert_int_equal(r.stop, QMC_GI_STOP_BIAS);
+        assert_true(r.estimated_noise < r.estimated_bias / 3 &&
+                    r.estimated_bias > o.target_error);
+        qmc_gi_destroy(g);
+    }
+
     /* one element a face: nothing coarser, no estimate */
     cbox_by_passes(s, 0, 3, 1, coarse, &rc);
     assert_true(isnan(rc.estimated_bias));

@@ -206,7 +206,9 @@ typedef struct qmc_gi_options {
     /* qmc_gi_render_progressive: independent passes until the estimated
      * relative RMSE of the image is at most target_error (0: no target),
      * or time_budget seconds of wall clock have passed (0: none), or
-     * max_passes passes have run; the first reached wins. The estimate
+     * max_passes passes have run, or the estimated element bias alone is
+     * above the target with the noise under a third of it
+     * (QMC_GI_STOP_BIAS); the first reached wins. The estimate
      * needs min_passes passes (2..65536) before a target can stop. */
     double target_error;      /* default 0.02                               */
     double time_budget;       /* default 0                                  */
@@ -537,6 +539,10 @@ QMC_API qmc_status qmc_gi_render_stats_get(const qmc_gi *g,
 #define QMC_GI_STOP_TARGET 1u /* the estimate reached target_error         */
 #define QMC_GI_STOP_TIME 2u   /* the next pass would pass time_budget      */
 #define QMC_GI_STOP_PASSES 3u /* max_passes passes                         */
+/* The estimated element bias alone is above target_error and the noise
+ * is under a third of it: more passes would not reach the target (finer
+ * elements would). */
+#define QMC_GI_STOP_BIAS 4u
 
 /* What qmc_gi_render_progressive did, or has done so far. */
 typedef struct qmc_gi_image_report {

@@ -320,6 +320,13 @@ static unsigned stop_reason(const qmc_gi_options *o,
     if (o->target_error > 0 && r->passes >= o->min_passes &&
         r->estimated_rmse <= o->target_error)
         return QMC_GI_STOP_TARGET;
+    /* a bias above the target that more passes cannot lower: stop once
+     * the noise is under a third of it (the total then within 6 % of
+     * what any number of passes would give) */
+    if (o->target_error > 0 && r->passes >= o->min_passes &&
+        r->estimated_bias > o->target_error &&
+        r->estimated_noise < r->estimated_bias / 3)
+        return QMC_GI_STOP_BIAS;
     if (r->passes >= o->max_passes)
         return QMC_GI_STOP_PASSES;
     /* the next pass, at the mean cost of those so far, would overrun */

@@ -218,7 +218,7 @@ def _report(g, rep, rs):
     }
 
 
-_STOPS = {0: "running", 1: "target", 2: "time", 3: "passes"}
+_STOPS = {0: "running", 1: "target", 2: "time", 3: "passes", 4: "bias"}
 
 
 def render(scene_or_path, width, height, camera=None, progressive=False,
