@@ -25,9 +25,11 @@ def main(path, summary, medians):
                 continue
             if line.startswith("label,"):
                 continue
-            label, seed, p, sec, est, meas, corr = line.strip().split(",")[:7]
+            cols = line.strip().split(",")
+            label, seed, p, sec, est, meas, corr = cols[:7]
+            bias = float(cols[8]) if len(cols) > 8 else float("nan")
             rows.setdefault(label, {}).setdefault(seed, []).append(
-                (float(sec), int(p), float(est), float(corr)))
+                (float(sec), int(p), float(est), float(corr), bias))
     out = []
     for label, runs in rows.items():
         for b in BUDGETS:
@@ -41,12 +43,15 @@ def main(path, summary, medians):
                 continue
             out.append((label, b, statistics.median(r[3] for r in at),
                         statistics.median(r[2] for r in at),
-                        statistics.median(r[1] for r in at)))
+                        statistics.median(r[1] for r in at),
+                        statistics.median(r[4] for r in at)))
     with open(medians, "w") as f:
         w = csv.writer(f)
-        w.writerow(["method", "budget", "measured", "estimated", "passes"])
+        w.writerow(["method", "budget", "measured", "estimated", "passes",
+                    "bias"])
         for r in out:
-            w.writerow([r[0], r[1], "%.5g" % r[2], "%.5g" % r[3], r[4]])
+            w.writerow([r[0], r[1], "%.5g" % r[2], "%.5g" % r[3], r[4],
+                        "%.5g" % r[5]])
     methods = list(rows)
     with open(summary, "w") as f:
         f.write("<!-- %s -->\n" % "; ".join(header))
@@ -56,9 +61,14 @@ def main(path, summary, medians):
             cells = []
             for m in methods:
                 hit = [r for r in out if r[0] == m and r[1] == b]
-                cells.append("%.2f %% (est. %.2f %%, %d passes)" %
-                             (100 * hit[0][2], 100 * hit[0][3], hit[0][4])
-                             if hit else "")
+                if not hit:
+                    cells.append("")
+                    continue
+                r = hit[0]
+                bias = ("" if r[5] != r[5] or r[5] == 0
+                        else ", bias %.2f %%" % (100 * r[5]))
+                cells.append("%.2f %% (est. %.2f %%%s, %d passes)" %
+                             (100 * r[2], 100 * r[3], bias, r[4]))
             if any(cells):
                 f.write("| %g | %s |\n" % (b, " | ".join(cells)))
 
