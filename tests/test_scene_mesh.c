@@ -18,6 +18,16 @@
 
 /* ---- helpers ------------------------------------------------------------- */
 
+
+/* The shared scenes (../shared next to the source tree) are not part of
+ * the project: the tests that read them skip when they are absent. */
+static int shared_dir_present(void)
+{
+    char p[1024];
+    snprintf(p, sizeof p, "%s/scenes/README.md", QMC_SHARED_DIR);
+    return access(p, R_OK) == 0;
+}
+
 static qmc_scene_info info_of(const qmc_scene *s)
 {
     qmc_scene_info in;
@@ -345,6 +355,8 @@ static void obj_material_warnings(void **state)
 static void obj_cornell_box(void **state)
 {
     (void)state;
+    if (!shared_dir_present())
+        skip();
     char p[1024];
     snprintf(p, sizeof p, "%s/scenes/meshes/CornellBox-Original.obj",
              QMC_SHARED_DIR);
@@ -382,6 +394,8 @@ static void obj_cornell_box(void **state)
 static void obj_shared_meshes(void **state)
 {
     (void)state;
+    if (!shared_dir_present())
+        skip();
     static const struct {
         const char *file;
         size_t tris, warnings;
@@ -902,6 +916,8 @@ static void ply_empty_elements(void **state)
 static void ply_conference(void **state)
 {
     (void)state;
+    if (!shared_dir_present())
+        skip();
     char p[1024];
     snprintf(p, sizeof p, "%s/scenes/meshes/conference.ply", QMC_SHARED_DIR);
     qmc_scene *s = NULL;

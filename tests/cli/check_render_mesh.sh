@@ -21,6 +21,8 @@ fail() {
 printf '#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 32 +X 32\n' >"$tmp/black.hdr"
 head -c 4096 /dev/zero >>"$tmp/black.hdr"
 
+# (the shared scenes are not part of the project: without them, skipped)
+if [ -f "$shared/scenes/meshes/CornellBox-Original.obj" ]; then
 "$render" "$shared/scenes/meshes/CornellBox-Original.obj" -o "$tmp/cb.hdr" \
     -x 32 -y 32 -vp 0 1 3.4 -vd 0 0 -1 -vu 0 1 0 -vh 45 --paths 5000 \
     --elements 0.2 --passes 1 --threads 2 2>"$tmp/err" ||
@@ -32,6 +34,9 @@ awk -v m="$max" 'BEGIN { exit !(m > 12.485 * 0.98 && m < 12.485 * 1.02) }' ||
     fail "Cornell box OBJ: brightest pixel $max, the light is 12.485"
 awk -v m="$mean" 'BEGIN { exit !(m > 0.05 && m < 1) }' ||
     fail "Cornell box OBJ: mean luminance $mean (walls unlit?)"
+else
+    echo "not present: $shared/scenes/meshes/CornellBox-Original.obj"
+fi
 
 # a PLY square loads (PLY has no materials, so no light: the solver then
 # refuses the scene, which it can only say once the file has loaded)
