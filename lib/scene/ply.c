@@ -633,21 +633,10 @@ static qmc_status load(qmc_scene **out, const char *path,
                        const unsigned char *data, size_t len,
                        const qmc_scene_options *opt, qmc_error_info *err)
 {
-    if (err) {
-        memset(err, 0, sizeof *err);
-        err->status = QMC_OK;
-    }
-    if (!out)
-        return qmc__error_set(err, QMC_ERR_INVALID_ARG, NULL, 0, 0,
-                              "out is NULL");
-    *out = NULL;
     qmc_scene *s = NULL;
-    qmc_status st = qmc_scene_create(&s, opt);
+    qmc_status st = qmc__load_begin(out, path, opt, err, &s);
     if (st != QMC_OK)
-        return qmc__error_set(err, st, path, 0, 0, "%s",
-                              st == QMC_ERR_INVALID_ARG
-                                  ? "invalid options"
-                                  : qmc_status_string(st));
+        return st;
     ply P;
     memset(&P, 0, sizeof P);
     P.s = s;
@@ -684,20 +673,7 @@ static qmc_status load(qmc_scene **out, const char *path,
     qmc__free(P.a, P.fcount);
     qmc__free(P.a, P.fidx);
     s->loc_file = NULL;
-    if (st == QMC_OK) {
-        st = qmc_scene_finish(s);
-        if (st != QMC_OK)
-            qmc__error_set(err, st, path, 0, 0, "%s",
-                           st == QMC_ERR_RANGE
-                               ? "meshing makes too many elements"
-                               : qmc_status_string(st));
-    }
-    if (st != QMC_OK) {
-        qmc_scene_destroy(s);
-        return st;
-    }
-    *out = s;
-    return QMC_OK;
+    return qmc__load_end(s, st, path, err, out);
 }
 
 qmc_status qmc_scene_load_ply(qmc_scene **out, const char *path,

@@ -179,5 +179,15 @@ double qmc__c_strtod(const char *s, int *ok);
  * read), QMC_ERR_RANGE (max bytes or more), QMC_ERR_OUT_OF_MEMORY. */
 qmc_status qmc__read_file(const qmc__alloc *a, const char *path, size_t max,
                           char **buf, size_t *len);
+/* The start and the end every loader shares. begin: clears *err, sets
+ * *out = NULL and creates the scene *s (errors: QMC_ERR_INVALID_ARG for a
+ * NULL out or bad options, reported). end: with st == QMC_OK finishes s
+ * and hands it to *out; otherwise, or when finishing fails (reported at
+ * path), destroys it; returns the status. */
+qmc_status qmc__load_begin(qmc_scene **out, const char *path,
+                           const qmc_scene_options *opt, qmc_error_info *err,
+                           qmc_scene **s);
+qmc_status qmc__load_end(qmc_scene *s, qmc_status st, const char *path,
+                         qmc_error_info *err, qmc_scene **out);
 
 #endif

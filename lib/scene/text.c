@@ -96,3 +96,43 @@ qmc_status qmc__read_file(const qmc__alloc *a, const char *path, size_t max,
     *len = n;
     return QMC_OK;
 }
+
+qmc_status qmc__load_begin(qmc_scene **out, const char *path,
+                           const qmc_scene_options *opt, qmc_error_info *err,
+                           qmc_scene **s)
+{
+    if (err) {
+        memset(err, 0, sizeof *err);
+        err->status = QMC_OK;
+    }
+    if (!out)
+        return qmc__error_set(err, QMC_ERR_INVALID_ARG, NULL, 0, 0,
+                              "out is NULL");
+    *out = NULL;
+    qmc_status st = qmc_scene_create(s, opt);
+    if (st != QMC_OK)
+        return qmc__error_set(err, st, path, 0, 0, "%s",
+                              st == QMC_ERR_INVALID_ARG
+                                  ? "invalid options"
+                                  : qmc_status_string(st));
+    return QMC_OK;
+}
+
+qmc_status qmc__load_end(qmc_scene *s, qmc_status st, const char *path,
+                         qmc_error_info *err, qmc_scene **out)
+{
+    if (st == QMC_OK) {
+        st = qmc_scene_finish(s);
+        if (st != QMC_OK)
+            qmc__error_set(err, st, path, 0, 0, "%s",
+                           st == QMC_ERR_RANGE
+                               ? "meshing makes too many elements"
+                               : qmc_status_string(st));
+    }
+    if (st != QMC_OK) {
+        qmc_scene_destroy(s);
+        return st;
+    }
+    *out = s;
+    return QMC_OK;
+}
