@@ -11,7 +11,9 @@
 # --campaign: RUNS executions per harness (default 1000000) with no time
 # bound, growing build/fuzz/corpus-NAME across campaigns.
 # FUZZERS="mgf hdr" picks harnesses; JOBS sets the build's parallelism
-# (default 2).
+# (default 2); TIMEOUT the seconds after which one input counts as a hang
+# (default 20; a campaign that shares the cores with other work needs
+# more, or a slow input that merely waited for a core is reported).
 # Builds build/fuzz with clang, the library instrumented for coverage and
 # ASan/UBSan; new inputs go to build/fuzz (the checked-in corpora are only
 # read). Any crash leaves a crash-* file in build/fuzz and fails. Each
@@ -65,7 +67,7 @@ for f in $fuzzers; do
   log=fuzz_$f.log
   before=$(ls | grep -cE '^(crash|leak|timeout|oom)-' || true)
   # shellcheck disable=SC2086
-  if ./tests/fuzz/fuzz_$f $extra -max_len=8192 -timeout=20 \
+  if ./tests/fuzz/fuzz_$f $extra -max_len=8192 -timeout="${TIMEOUT:-20}" \
     -rss_limit_mb=2048 -print_final_stats=1 "$corpus" $seeds >"$log" 2>&1
   then :; else status=1; tail -40 "$log"; fi
   # what libFuzzer kept as a finding (an interrupted run keeps none)
