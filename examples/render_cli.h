@@ -49,6 +49,7 @@ typedef struct render_args {
     double target_error, time_budget;
     int single_pass; /* one qmc_gi_render, no passes (as the MPI driver) */
     int uniform;     /* --adaptive off                                    */
+    int whole_area;  /* --reachable off                                   */
     unsigned long long element_count, gather, direct, nearest;
     double eps, exposure, edge;
     qmc_gi_indirect indirect;
@@ -79,7 +80,7 @@ enum {
     OPT_DIRECT, OPT_INDIRECT_RAYS, OPT_MAX_INDIRECT_RAYS, OPT_INDIRECT,
     OPT_GATHER, OPT_NEAREST,
     OPT_LAMPS, OPT_ELEMENTS, OPT_ELEMENT_COUNT, OPT_TARGET, OPT_TIME,
-    OPT_PASSES, OPT_SINGLE_PASS, OPT_ADAPTIVE, OPT_ERROR_IMAGE,
+    OPT_PASSES, OPT_SINGLE_PASS, OPT_ADAPTIVE, OPT_REACHABLE, OPT_ERROR_IMAGE,
     OPT_EXPOSURE, OPT_THREADS, OPT_REPORT, OPT_QUIET, OPT_DRY_RUN,
     OPT_HELP, OPT_VERSION
 };
@@ -163,6 +164,11 @@ static const cli_option render_options[] = {
     {OPT_ADAPTIVE, "--adaptive", NULL, 1, "on|off",
      "more samples where pixels vary most, from the third pass (default "
      "on)"},
+    {OPT_REACHABLE, "--reachable", NULL, 1, "on|off",
+     "on: an element's light is the mean over the part of it that light "
+     "can reach, leaving out what lies under a block or in a thin gap "
+     "behind a lamp (no light leaks there); off: over its whole area, as "
+     "in the paper (default on)"},
     {OPT_ERROR_IMAGE, "--error-image", NULL, 1, "FILE.hdr",
      "also write the per-pixel standard error of the passes"},
     {OPT_EXPOSURE, "--exposure", NULL, 1, "X",
@@ -407,6 +413,12 @@ static int apply_option(render_args *a, const char *prog, int id,
     case OPT_ADAPTIVE:
         if (!strcmp(v[0], "on") || !strcmp(v[0], "off"))
             a->uniform = !strcmp(v[0], "off");
+        else
+            why = "must be on or off";
+        break;
+    case OPT_REACHABLE:
+        if (!strcmp(v[0], "on") || !strcmp(v[0], "off"))
+            a->whole_area = !strcmp(v[0], "off");
         else
             why = "must be on or off";
         break;
@@ -1287,6 +1299,7 @@ static qmc_gi *create_solver(render_args *a, const qmc_scene *scene,
     o.method = a->method;
     o.seed = a->seed;
     o.adaptive_samples = !a->uniform;
+    o.reachable_area = !a->whole_area;
     if (a->target_error >= 0)
         o.target_error = a->target_error;
     o.time_budget = a->time_budget;
@@ -1451,10 +1464,11 @@ static void write_inputs(FILE *f, const render_args *a)
         fprintf(f, "  \"mesh\": null,\n");
     fprintf(f, "  \"single_pass\": %s,\n  \"target_error\": %.17g,\n"
                "  \"time_budget\": %.17g,\n  \"max_passes\": %u,\n"
-               "  \"adaptive\": %s,\n",
+               "  \"adaptive\": %s,\n  \"reachable_area\": %s,\n",
             a->single_pass ? "true" : "false", o->target_error,
             o->time_budget, o->max_passes,
-            o->adaptive_samples ? "true" : "false");
+            o->adaptive_samples ? "true" : "false",
+            o->reachable_area ? "true" : "false");
     fprintf(f, "  \"threads\": %u,\n  \"threads_used\": %ld,\n",
             o->threads, o->threads ? (long)o->threads : cpus > 0 ? cpus : 1);
     fprintf(f, "  \"scene_triangles\": %zu,\n  \"scene_elements\": %zu,\n"

@@ -1202,13 +1202,16 @@ static void cosine_scatter_sharp_lobes_stay_finite(void **state)
     qmc_scene_destroy(s);
 }
 
-/* Add the axis box lo..hi as six one-element faces whose normals point
- * outwards (sign = +1) or inwards (sign = -1). */
-static void add_box(qmc_scene *s, uint32_t mat, const float lo[3],
-                    const float hi[3], float sign)
+/* Add the faces of the axis box lo..hi as one-element faces whose
+ * normals point outwards (sign = +1) or inwards (sign = -1), but for face
+ * 2 * axis + side where bit (2 * axis + side) of `skip` is set. */
+static void add_box_faces(qmc_scene *s, uint32_t mat, const float lo[3],
+                          const float hi[3], float sign, unsigned skip)
 {
     for (int axis = 0; axis < 3; axis++) {
         for (int side = 0; side < 2; side++) {
+            if ((skip >> (2 * axis + side)) & 1u)
+                continue;
             int u = (axis + 1) % 3, v = (axis + 2) % 3;
             float q[12];
             const float cu[4] = {lo[u], hi[u], hi[u], lo[u]};
@@ -1231,6 +1234,12 @@ static void add_box(qmc_scene *s, uint32_t mat, const float lo[3],
                              QMC_OK);
         }
     }
+}
+
+static void add_box(qmc_scene *s, uint32_t mat, const float lo[3],
+                    const float hi[3], float sign)
+{
+    add_box_faces(s, mat, lo, hi, sign, 0);
 }
 
 /* The furnace's solution does not depend on the geometry: the unit cube
@@ -1294,6 +1303,61 @@ static void furnace_with_blocks(void **state)
     assert_true(fabs(e.mean - 1.0) < 5 * sqrt(2.0 / 40000) / 2 + 1e-3);
     assert_true(e.max < 0.08);
     qmc_gi_destroy(g);
+    qmc_scene_destroy(s);
+}
+
+/* A block standing on the floor of the furnace: the floor under it gets
+ * no light, and around it L = 1 as everywhere. The floor is one element
+ * whose mean over its whole area is therefore 1 - 1/4 (1 - 1/2) = 0.875
+ * (the block's footprint is a quarter of it; emission 1/2 everywhere);
+ * the mean over the part light reaches, which reachable_area gives, is
+ * 1. The footprint [1/4, 3/4]^2 follows the cell lines of the floor's
+ * triangles exactly, so nothing but noise is left. */
+static void furnace_block_on_the_floor(void **state)
+{
+    (void)state;
+    qmc_scene *s;
+    assert_int_equal(qmc_scene_create(&s, NULL), QMC_OK);
+    qmc_material m;
+    qmc_material_default(&m);
+    for (int c = 0; c < 3; c++) {
+        m.rho_d[c] = 0.5;
+        m.emission[c] = 0.5;
+    }
+    m.sides = 1;
+    uint32_t id;
+    assert_int_equal(qmc_scene_add_material(s, &m, &id), QMC_OK);
+    const float room_lo[3] = {0, 0, 0}, room_hi[3] = {1, 1, 1};
+    const float lo[3] = {0.25f, 0, 0.25f}, hi[3] = {0.75f, 0.5f, 0.75f};
+    add_box(s, id, room_lo, room_hi, -1);
+    add_box_faces(s, id, lo, hi, 1, 1u << 2); /* no bottom (-y) */
+    assert_int_equal(qmc_scene_finish(s), QMC_OK);
+    const size_t floor = 2; /* face 2 * axis y + side 0 */
+    const qmc_scene_element *fe = qmc_scene_element_get(s, floor);
+    assert_non_null(fe);
+    assert_true(fabs(fe->area - 1.0) < 1e-6);
+    double got[2];
+    for (int reach = 0; reach < 2; reach++) {
+        qmc_gi_options o;
+        qmc_gi_options_default(&o);
+        o.eps = 0;
+        o.max_paths = 200000;
+        o.threads = 2;
+        o.reachable_area = reach;
+        qmc_gi *g = simulated(s, &o, NULL);
+        double rgb[3];
+        assert_int_equal(qmc_gi_element_radiance(g, floor, rgb), QMC_OK);
+        got[reach] = (rgb[0] + rgb[1] + rgb[2]) / 3;
+        /* a wall, which nothing covers, is the same either way */
+        double wall[3];
+        assert_int_equal(qmc_gi_element_radiance(g, 0, wall), QMC_OK);
+        assert_true(fabs((wall[0] + wall[1] + wall[2]) / 3 - 1.0) < 0.03);
+        qmc_gi_destroy(g);
+    }
+    printf("block on the furnace's floor: floor %.4f over its area, "
+           "%.4f over the part light reaches\n", got[0], got[1]);
+    assert_true(fabs(got[0] - 0.875) < 0.03);
+    assert_true(fabs(got[1] - 1.0) < 0.03);
     qmc_scene_destroy(s);
 }
 
@@ -1475,6 +1539,7 @@ int main(void)
         cmocka_unit_test(estimate_inside_progress),
         cmocka_unit_test(cosine_scatter_sharp_lobes_stay_finite),
         cmocka_unit_test(furnace_with_blocks),
+        cmocka_unit_test(furnace_block_on_the_floor),
         cmocka_unit_test(furnace_with_a_pane),
         cmocka_unit_test(shared_scenes_render_finite),
     };

@@ -230,6 +230,18 @@ typedef struct qmc_gi_options {
      * times the default indirect_rays; at most indirect_rays: no growth;
      * at most 2^20). */
     unsigned max_indirect_rays;
+    /* 1 (default): an element's L_Ak is the mean over the part of it that
+     * light can reach. Each triangle is cut into 64 cells; a cell that
+     * lies under something in contact with it (the floor under a block)
+     * or in a gap thinner than 1/5000 of the scene's diagonal (a ceiling
+     * behind a lamp hung just below it) is left out, with the hits there.
+     * Without this, the elements that straddle such a contact mix its
+     * darkness, or the light trapped in the gap, into what is seen next to
+     * it: a light leak (docs/gi.md, "Light leaks"). A side covered all
+     * over keeps its whole area. Costs a few rays a triangle and up to 128
+     * a triangle across a contact, once, in qmc_gi_create. 0: the mean
+     * over the whole area, as in the paper. */
+    int reachable_area;
 } qmc_gi_options;
 
 /* Fill *opt with the defaults above. NULL is a no-op. Thread-safe. */

@@ -119,13 +119,15 @@ qmc_status qmc__gi_coarse_build(qmc_gi *g)
         group_elements(g, cen, g->mesh_max_edge * (double)(2 << j), keys,
                        c->of, &c->n); /* cells of 2h, 4h, ... */
         c->L = qmc__calloc(&g->alloc, 6 * c->n, sizeof *c->L);
-        c->area = qmc__calloc(&g->alloc, c->n, sizeof *c->area);
+        c->area = qmc__calloc(&g->alloc, 2 * c->n, sizeof *c->area);
         if (!c->L || !c->area) {
             st = QMC_ERR_OUT_OF_MEMORY;
             break;
         }
         for (size_t k = 0; k < g->nelements; k++)
-            c->area[c->of[k]] += g->elem_area[k];
+            for (int side = 0; side < 2; side++)
+                c->area[2 * (size_t)c->of[k] + side] +=
+                    g->side_open[2 * k + side];
         /* a level no coarser than the one below tells nothing */
         if (c->n >= before)
             st = QMC_ERR_UNSUPPORTED;
@@ -147,11 +149,12 @@ void qmc__gi_coarse_update(qmc_gi *g)
             double *to = c->L + 6 * (size_t)c->of[k];
             const double *from = g->L + 6 * k;
             for (int i = 0; i < 6; i++)
-                to[i] += g->elem_area[k] * from[i];
+                to[i] += g->side_open[2 * k + i / 3] * from[i];
         }
         for (size_t m = 0; m < c->n; m++)
             for (int i = 0; i < 6; i++)
-                c->L[6 * m + i] /= c->area[m];
+                if (c->area[2 * m + i / 3] > 0)
+                    c->L[6 * m + i] /= c->area[2 * m + i / 3];
     }
 }
 

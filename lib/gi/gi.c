@@ -38,6 +38,7 @@ void qmc_gi_options_default(qmc_gi_options *opt)
     opt->min_passes = 4;
     opt->adaptive_samples = 1;
     opt->max_indirect_rays = 1296;
+    opt->reachable_area = 1;
 }
 
 void qmc_camera_default(qmc_camera *c)
@@ -101,6 +102,8 @@ static int options_valid(const qmc_gi_options *o)
     if (o->adaptive_samples != 0 && o->adaptive_samples != 1)
         return 0;
     if (o->max_indirect_rays > (1u << 20))
+        return 0;
+    if (o->reachable_area != 0 && o->reachable_area != 1)
         return 0;
     return 1;
 }
@@ -410,6 +413,8 @@ qmc_status qmc_gi_create(qmc_gi **out, const qmc_scene *scene,
         bo.allocator = o.allocator;
         st = qmc_bsp_create(&g->bsp, g->xyz, nv, g->tri, g->ntris, &bo);
     }
+    if (st == QMC_OK)
+        st = qmc__gi_cover_build(g);
     if (st == QMC_OK) {
         g->dims = 5 + 3 * o.max_depth;
         qmc_seq_options so;
@@ -464,6 +469,9 @@ void qmc_gi_destroy(qmc_gi *g)
     qmc_seq_destroy(g->path_seq);
     qmc__free(&a, g->elem_material);
     qmc__free(&a, g->elem_area);
+    qmc__free(&a, g->side_area);
+    qmc__free(&a, g->side_open);
+    qmc__free(&a, g->tri_cover);
     qmc__free(&a, g->lamp_entry);
     qmc__free(&a, g->lamp_power);
     qmc__free(&a, g->lamp_hits);

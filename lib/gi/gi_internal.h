@@ -69,6 +69,30 @@ typedef struct qmc__gi_record {
 
 #define QMC__GI_STORE_PHOTON 0x80000000u
 #define QMC__GI_BACK_SIDE 0x40000000u  /* the hit was on the back side     */
+#define QMC__GI_COVERED 0x20000000u    /* in a covered cell (cover.c)      */
+
+/* The cells of a triangle (cover.c): QMC__GI_CELLS^2 in barycentric
+ * coordinates, row j (along v) after row j - 1, in a row the cells
+ * (i, lower) and (i, upper) at 2i and 2i + 1: numbers 0..63. */
+#define QMC__GI_CELLS 8u
+static inline unsigned qmc__gi_cell_of(float u, float v)
+{
+    const unsigned n = QMC__GI_CELLS;
+    float a = u * (float)n, b = v * (float)n;
+    unsigned i = a > 0 ? (unsigned)a : 0, j = b > 0 ? (unsigned)b : 0;
+    if (i > n - 1)
+        i = n - 1;
+    if (j > n - 1)
+        j = n - 1;
+    if (i + j > n - 1) { /* past the hypotenuse by rounding */
+        if (i > j)
+            i = n - 1 - j;
+        else
+            j = n - 1 - i;
+    }
+    unsigned upper = i + j < n - 1 && (a - (float)i) + (b - (float)j) > 1.0f;
+    return 2 * n * j - j * j + 2 * i + upper;
+}
 
 /* L_Ak is kept per side: entry 2k + side (0 front, 1 back), 3 doubles. */
 static inline size_t qmc__gi_side_index(uint32_t element, int back)
@@ -83,7 +107,7 @@ typedef struct qmc__gi_coarse {
     uint32_t *of;              /* per element: its coarse element          */
     size_t n;
     double *L;                 /* 6 per coarse element, as qmc_gi.L        */
-    double *area;
+    double *area;              /* 2 per coarse element: open area a side */
 } qmc__gi_coarse;
 
 struct qmc_gi {
@@ -99,6 +123,12 @@ struct qmc_gi {
     size_t ntris, nelements, nmaterials;
     uint32_t *elem_material;   /* per element                             */
     double *elem_area;
+    double *side_area;         /* 2 per element: the area light reaches
+                                  (all of it on a side covered all over) */
+    double *side_open;         /* the same, 0 on a side covered all over:
+                                  the weights of the coarse elements     */
+    uint64_t *tri_cover;       /* 2 per triangle: the covered cells of a
+                                  side (cover.c)                          */
     qmc__gi_material *mat;
     qmc__gi_emitter *emit;
     size_t nemit;
@@ -222,6 +252,23 @@ static inline double qmc__gi_element_area(const qmc_gi *g, uint32_t element)
     return g->elem_area[element];
 }
 
+/* The area of an element side that light can reach (cover.c): what its
+ * L_Ak is the mean over. */
+static inline double qmc__gi_side_area(const qmc_gi *g, uint32_t element,
+                                       int back)
+{
+    return g->side_area[2 * (size_t)element + (back ? 1 : 0)];
+}
+
+/* Whether a hit on the given side lies in a covered cell (cover.c). */
+static inline int qmc__gi_hit_covered(const qmc_gi *g, const qmc_hit *h,
+                                      int back)
+{
+    return g->tri_cover &&
+           ((g->tri_cover[2 * (size_t)h->prim + (back ? 1 : 0)] >>
+             qmc__gi_cell_of(h->u, h->v)) & 1u);
+}
+
 /* Point on the emitter chosen by u[0] with (u[1], u[2]): position, unit
  * normal of the emitting side; returns the entry. */
 const qmc__gi_emitter *qmc__gi_sample_emitter(const qmc_gi *g,
@@ -327,6 +374,11 @@ qmc_status qmc__gi_solver_render(qmc_gi *g, const qmc_camera *cam,
 qmc_status qmc__gi_particle_seed(qmc_gi *g, uint64_t pass);
 /* (Re)create path_seq for the current pass_key. */
 qmc_status qmc__gi_path_seq(qmc_gi *g);
+
+/* Find the covered cells of every triangle and the open area of every
+ * element side (both sides' areas whole when opt.reachable_area is 0).
+ * Needs the tree. Errors: QMC_ERR_OUT_OF_MEMORY. */
+qmc_status qmc__gi_cover_build(qmc_gi *g);
 
 /* Form the coarse elements of the bias estimate once (none when the mesh
  * has no bound or a level would not be coarser). Errors:

@@ -136,6 +136,8 @@ static void trace_path(qmc_gi *g, block_buf *b, uint64_t i, double *u)
         r.emitter = j == 0 ? (uint32_t)(e - g->emit) : UINT32_MAX;
         r.reserved = 0;
         r.flags = front ? 0 : QMC__GI_BACK_SIDE;
+        if (qmc__gi_hit_covered(g, &h, !front))
+            r.flags |= QMC__GI_COVERED;
         if (photons) {
             r.flags |= QMC__GI_STORE_PHOTON;
             if (after_specular && m->diffuse)
@@ -314,10 +316,10 @@ static qmc_status replay_record(qmc_gi *g, const qmc__gi_record *r)
     if (g->lamp_entry && r->emitter != UINT32_MAX)
         note_lamp(g, r);
     const qmc__gi_material *m = &g->mat[qmc__gi_material_of(g, r->element)];
-    if (m->diffuse) {
-        double w = 1.0 / (QMC__GI_PI * qmc__gi_element_area(g, r->element));
-        double *s = g->sum + qmc__gi_side_index(
-                                 r->element, (r->flags & QMC__GI_BACK_SIDE) != 0);
+    if (m->diffuse && !(r->flags & QMC__GI_COVERED)) {
+        int back = (r->flags & QMC__GI_BACK_SIDE) != 0;
+        double w = 1.0 / (QMC__GI_PI * qmc__gi_side_area(g, r->element, back));
+        double *s = g->sum + qmc__gi_side_index(r->element, back);
         for (int c = 0; c < 3; c++)
             s[c] += m->rho_d[c] * r->power[c] * w;
         g->report.hits++;
@@ -543,7 +545,7 @@ static int finite3f(const float v[3])
 static int record_valid(const qmc_gi *g, const qmc__gi_record *r)
 {
     const uint32_t known = QMC__GI_STORE_PHOTON | QMC__GI_BACK_SIDE |
-                           QMC_PHOTON_CAUSTIC;
+                           QMC__GI_COVERED | QMC_PHOTON_CAUSTIC;
     const int photons = (g->effects & QMC_GI_PHOTONS) != 0;
     if (r->element >= g->nelements || (r->flags & ~known) || r->reserved ||
         (r->emitter != UINT32_MAX && r->emitter >= g->nemit))

@@ -184,6 +184,7 @@ class GiOptions(ctypes.Structure):
         ("min_passes", c_uint),
         ("adaptive_samples", c_int),
         ("max_indirect_rays", c_uint),
+        ("reachable_area", c_int),
     ]
 
 

@@ -69,6 +69,7 @@ GI_OPTIONS = {
     "passes": ("max_passes", _u32(1, 65536)),
     "min_passes": ("min_passes", _u32(2, 65536)),
     "adaptive": ("adaptive_samples", lambda v, name: int(bool(v))),
+    "reachable": ("reachable_area", lambda v, name: int(bool(v))),
 }
 
 # The surface elements (qmc_scene_mesh_options), as qmcgi-render's

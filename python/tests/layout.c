@@ -122,6 +122,7 @@ int main(void)
     FIELD("GiOptions", qmc_gi_options, min_passes);
     FIELD("GiOptions", qmc_gi_options, adaptive_samples);
     FIELD("GiOptions", qmc_gi_options, max_indirect_rays);
+    FIELD("GiOptions", qmc_gi_options, reachable_area);
 
     SIZE("ImageReport", qmc_gi_image_report);
     FIELD("ImageReport", qmc_gi_image_report, struct_size);

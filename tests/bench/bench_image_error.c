@@ -6,6 +6,7 @@
  *       [--method solver|path] [--elements EDGE] [--indirect photons]
  *       [--direct D] [--spp S] [--adaptive on|off] [--time S]
  *       [--indirect-rays R] [--buffer N] [--passes P] [--lamps guided|power]
+ *       [--reachable on|off]
  *       [--max-indirect-rays R]
  *       [--target-error E] [--seed X] [--threads T] [--label NAME]
  *
@@ -166,7 +167,7 @@ static int usage(void)
             "  [--method solver|path] [--elements EDGE] [--indirect photons]\n"
             "  [--direct D] [--spp S] [--adaptive on|off] [--time S]\n"
             "  [--indirect-rays R] [--buffer N] [--passes P]\n"
-            "  [--lamps guided|power] [--max-indirect-rays R]\n"
+            "  [--lamps guided|power] [--max-indirect-rays R] [--reachable on|off]\n"
             "  [--target-error E] [--seed X] [--threads T] [--label NAME]\n");
     return 2;
 }
@@ -229,6 +230,8 @@ int main(int argc, char **argv)
                                           : QMC_GI_LAMPS_GUIDED;
         else if (!strcmp(a, "--max-indirect-rays"))
             o.max_indirect_rays = (unsigned)atoi(v);
+        else if (!strcmp(a, "--reachable"))
+            o.reachable_area = strcmp(v, "off") != 0;
         else if (!strcmp(a, "--buffer"))
             o.buffer_size = (unsigned)atoi(v);
         else if (!strcmp(a, "--passes"))

@@ -114,7 +114,7 @@ fi
 for o in -o -x -y -vp -vd -vu -vh -vv --method --sampler --seed --eps \
     --paths --spp --direct --indirect-rays --indirect --gather \
     --photon-nearest --lamps --elements --element-count --target-error \
-    --time --passes --single-pass --adaptive --error-image --exposure \
+    --time --passes --single-pass --adaptive --reachable --error-image --exposure \
     --threads --report --quiet --dry-run --help --version; do
     grep -qE -- "^  (-[a-z], )?$o(,| |\$)" "$tmp/help" || fail "--help lacks $o"
 done
