@@ -239,8 +239,10 @@ typedef struct qmc_gi_options {
      * darkness, or the light trapped in the gap, into what is seen next to
      * it: a light leak (docs/gi.md, "Light leaks"). A side covered all
      * over keeps its whole area. Costs a few rays a triangle and up to 128
-     * a triangle across a contact, once, in qmc_gi_create. 0: the mean
-     * over the whole area, as in the paper. */
+     * a triangle across a contact, once, in qmc_gi_create. It applies to
+     * the solver's render through the elements (QMC_GI_METHOD_SOLVER with
+     * QMC_GI_INDIRECT_ELEMENTS), the only one that reads L_Ak. 0: the
+     * mean over the whole area, as in the paper. */
     int reachable_area;
 } qmc_gi_options;
 
@@ -404,7 +406,8 @@ QMC_API qmc_status qmc_gi_pass_end(qmc_gi *g, qmc_gi_report *rep);
 
 /* Mean outgoing diffuse radiance of element k after the particle pass:
  * emission + L_Ak, RGB, of its front side (the side its normal points
- * to). Errors: QMC_ERR_INVALID_ARG (NULL), QMC_ERR_RANGE (k >= element
+ * to); the mean over the part of the element that light reaches when
+ * opt.reachable_area applies (see there). Errors: QMC_ERR_INVALID_ARG (NULL), QMC_ERR_RANGE (k >= element
  * count), QMC_ERR_STATE (no pass has run). Thread-safe. */
 QMC_API qmc_status qmc_gi_element_radiance(const qmc_gi *g, size_t k,
                                            double rgb[3]);

@@ -268,7 +268,11 @@ qmc_status qmc__gi_cover_build(qmc_gi *g)
     qmc_status st = c.near && c.any && g->side_area && g->side_open
                         ? QMC_OK
                         : QMC_ERR_OUT_OF_MEMORY;
-    if (st == QMC_OK && g->opt.reachable_area)
+    /* only the solver's render through the elements reads L_Ak */
+    int wanted = g->opt.reachable_area &&
+                 g->opt.method == QMC_GI_METHOD_SOLVER &&
+                 g->opt.indirect == QMC_GI_INDIRECT_ELEMENTS;
+    if (st == QMC_OK && wanted)
         st = qmc__gi_parallel(g->threads, g->ntris, cover_triangle, &c);
     else if (st == QMC_OK) {
         memset(c.near, 0, nt * sizeof *c.near);
