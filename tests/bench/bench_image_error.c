@@ -6,7 +6,7 @@
  *       [--method solver|path] [--elements EDGE] [--indirect photons]
  *       [--direct D] [--spp S] [--adaptive on|off] [--time S]
  *       [--indirect-rays R] [--buffer N] [--passes P] [--lamps guided|power]
- *       [--reachable on|off]
+ *       [--reachable on|off] [--eps E] [--paths N]
  *       [--max-indirect-rays R]
  *       [--target-error E] [--seed X] [--threads T] [--label NAME]
  *
@@ -168,6 +168,7 @@ static int usage(void)
             "  [--direct D] [--spp S] [--adaptive on|off] [--time S]\n"
             "  [--indirect-rays R] [--buffer N] [--passes P]\n"
             "  [--lamps guided|power] [--max-indirect-rays R] [--reachable on|off]\n"
+            "  [--eps E] [--paths N]\n"
             "  [--target-error E] [--seed X] [--threads T] [--label NAME]\n");
     return 2;
 }
@@ -230,6 +231,10 @@ int main(int argc, char **argv)
                                           : QMC_GI_LAMPS_GUIDED;
         else if (!strcmp(a, "--max-indirect-rays"))
             o.max_indirect_rays = (unsigned)atoi(v);
+        else if (!strcmp(a, "--eps"))
+            o.eps = atof(v);
+        else if (!strcmp(a, "--paths"))
+            o.max_paths = strtoull(v, NULL, 10);
         else if (!strcmp(a, "--reachable"))
             o.reachable_area = strcmp(v, "off") != 0;
         else if (!strcmp(a, "--buffer"))
