@@ -153,7 +153,7 @@ static const cli_option render_options[] = {
      "mesh into about N elements, >= 1 (not with --elements)"},
     {OPT_TARGET, "--target-error", NULL, 1, "E",
      "render by passes until the estimated relative RMSE is at most E, "
-     ">= 0; 0: no target (default 0.02)"},
+     ">= 0; 0: no target (default 0.015)"},
     {OPT_TIME, "--time", NULL, 1, "S",
      "stop the passes after S seconds, > 0 (default: no limit)"},
     {OPT_PASSES, "--passes", NULL, 1, "N",

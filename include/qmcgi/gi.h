@@ -210,7 +210,7 @@ typedef struct qmc_gi_options {
      * above the target with the noise under a third of it
      * (QMC_GI_STOP_BIAS); the first reached wins. The estimate
      * needs min_passes passes (2..65536) before a target can stop. */
-    double target_error;      /* default 0.02                               */
+    double target_error;      /* default 0.015                              */
     double time_budget;       /* default 0                                  */
     unsigned max_passes;      /* default 256 (1..65536)                     */
     unsigned min_passes;      /* default 4                                  */

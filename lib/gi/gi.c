@@ -33,7 +33,7 @@ void qmc_gi_options_default(qmc_gi_options *opt)
     opt->indirect = QMC_GI_INDIRECT_ELEMENTS;
     opt->gather_photons = 64;
     opt->method = QMC_GI_METHOD_SOLVER;
-    opt->target_error = 0.02;
+    opt->target_error = 0.015;
     opt->max_passes = 256;
     opt->min_passes = 4;
     opt->adaptive_samples = 1;
