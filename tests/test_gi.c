@@ -1242,6 +1242,23 @@ static void add_box(qmc_scene *s, uint32_t mat, const float lo[3],
     add_box_faces(s, mat, lo, hi, sign, 0);
 }
 
+/* A new scene with the furnace's material: one-sided, emitting 1/2 and
+ * reflecting 1/2 (the default is two-sided: the outside would emit too). */
+static uint32_t furnace_material(qmc_scene **s)
+{
+    assert_int_equal(qmc_scene_create(s, NULL), QMC_OK);
+    qmc_material m;
+    qmc_material_default(&m);
+    for (int c = 0; c < 3; c++) {
+        m.rho_d[c] = 0.5;
+        m.emission[c] = 0.5;
+    }
+    m.sides = 1;
+    uint32_t id;
+    assert_int_equal(qmc_scene_add_material(*s, &m, &id), QMC_OK);
+    return id;
+}
+
 /* The furnace's solution does not depend on the geometry: the unit cube
  * with two floating blocks inside, every face emitting 1/2 and reflecting
  * 1/2, still has L = 1 everywhere (and L0 (1 - rho^(M+1)) / (1 - rho)
@@ -1250,16 +1267,7 @@ static void furnace_with_blocks(void **state)
 {
     (void)state;
     qmc_scene *s;
-    assert_int_equal(qmc_scene_create(&s, NULL), QMC_OK);
-    qmc_material m;
-    qmc_material_default(&m);
-    for (int c = 0; c < 3; c++) {
-        m.rho_d[c] = 0.5;
-        m.emission[c] = 0.5;
-    }
-    m.sides = 1; /* the default is two-sided: the outside would emit too */
-    uint32_t id;
-    assert_int_equal(qmc_scene_add_material(s, &m, &id), QMC_OK);
+    uint32_t id = furnace_material(&s);
     const float room_lo[3] = {0, 0, 0}, room_hi[3] = {1, 1, 1};
     const float a_lo[3] = {0.15f, 0.2f, 0.1f}, a_hi[3] = {0.45f, 0.5f, 0.7f};
     const float b_lo[3] = {0.55f, 0.5f, 0.1f}, b_hi[3] = {0.85f, 0.8f, 0.4f};
@@ -1317,16 +1325,7 @@ static void furnace_block_on_the_floor(void **state)
 {
     (void)state;
     qmc_scene *s;
-    assert_int_equal(qmc_scene_create(&s, NULL), QMC_OK);
-    qmc_material m;
-    qmc_material_default(&m);
-    for (int c = 0; c < 3; c++) {
-        m.rho_d[c] = 0.5;
-        m.emission[c] = 0.5;
-    }
-    m.sides = 1;
-    uint32_t id;
-    assert_int_equal(qmc_scene_add_material(s, &m, &id), QMC_OK);
+    uint32_t id = furnace_material(&s);
     const float room_lo[3] = {0, 0, 0}, room_hi[3] = {1, 1, 1};
     const float lo[3] = {0.25f, 0, 0.25f}, hi[3] = {0.75f, 0.5f, 0.75f};
     add_box(s, id, room_lo, room_hi, -1);

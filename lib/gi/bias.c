@@ -60,13 +60,7 @@ static double *element_centroids(const qmc_gi *g)
         const float *a = g->xyz + 3 * g->tri[3 * t];
         const float *b = g->xyz + 3 * g->tri[3 * t + 1];
         const float *c = g->xyz + 3 * g->tri[3 * t + 2];
-        double e1[3], e2[3], n[3];
-        for (int i = 0; i < 3; i++) {
-            e1[i] = (double)b[i] - a[i];
-            e2[i] = (double)c[i] - a[i];
-        }
-        qmc__cross3(e1, e2, n);
-        double area = 0.5 * sqrt(qmc__dot3(n, n));
+        double area = qmc__gi_triangle_area(g, t);
         double *ce = cen + 3 * (size_t)g->tri_element[t];
         for (int i = 0; i < 3; i++)
             ce[i] += area * ((double)a[i] + b[i] + c[i]) / 3.0;

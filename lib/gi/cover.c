@@ -201,20 +201,6 @@ static void cover_triangle(void *vctx, unsigned worker, size_t t)
     }
 }
 
-static double triangle_area(const qmc_gi *g, size_t t)
-{
-    const float *a = g->xyz + 3 * g->tri[3 * t];
-    const float *b = g->xyz + 3 * g->tri[3 * t + 1];
-    const float *e = g->xyz + 3 * g->tri[3 * t + 2];
-    double e1[3], e2[3], n[3];
-    for (int i = 0; i < 3; i++) {
-        e1[i] = (double)b[i] - a[i];
-        e2[i] = (double)e[i] - a[i];
-    }
-    qmc__cross3(e1, e2, n);
-    return 0.5 * sqrt(qmc__dot3(n, n));
-}
-
 static unsigned count_bits(uint64_t x)
 {
     unsigned n = 0;
@@ -231,7 +217,7 @@ static void open_area(qmc_gi *g, const uint64_t *mask, double *open)
     for (size_t t = 0; t < g->ntris; t++) {
         uint32_t k = qmc__gi_element_of(g, (uint32_t)t);
         int sides = g->mat[qmc__gi_material_of(g, k)].sides;
-        double A = triangle_area(g, t);
+        double A = qmc__gi_triangle_area(g, t);
         for (int side = 0; side < sides; side++) {
             unsigned shut = count_bits(mask[2 * t + side]);
             open[2 * k + side] += A - A * shut / CELL_COUNT;

@@ -240,6 +240,21 @@ static inline uint32_t qmc__gi_element_of(const qmc_gi *g, uint32_t t)
     return g->tri_element[t];
 }
 
+/* The area of triangle t. */
+static inline double qmc__gi_triangle_area(const qmc_gi *g, size_t t)
+{
+    const float *a = g->xyz + 3 * g->tri[3 * t];
+    const float *b = g->xyz + 3 * g->tri[3 * t + 1];
+    const float *c = g->xyz + 3 * g->tri[3 * t + 2];
+    double e1[3], e2[3], n[3];
+    for (int i = 0; i < 3; i++) {
+        e1[i] = (double)b[i] - a[i];
+        e2[i] = (double)c[i] - a[i];
+    }
+    qmc__cross3(e1, e2, n);
+    return 0.5 * sqrt(qmc__dot3(n, n));
+}
+
 /* The material and area of an element (the solver's copies, read on
  * every hit). */
 static inline uint32_t qmc__gi_material_of(const qmc_gi *g, uint32_t element)
