@@ -10,7 +10,9 @@
  * (8 x 8 in barycentric coordinates), and a cell side counts as covered
  * when every probe ray from its centre is blocked at once: it meets a
  * surface within 1/5000 of the scene's diagonal, or the back of a
- * surface (the inside of a closed solid). The particle pass then leaves
+ * surface (the inside of a closed solid). Four points of each triangle
+ * side are probed first; only the triangles across a contact, where they
+ * disagree, have their cells probed one by one. The particle pass then leaves
  * out the hits in covered cells, and L_Ak is the mean over the rest: the
  * part of the element that the render can see.
  *
@@ -65,8 +67,9 @@ static void probe_dir(const double n[3], unsigned d, double out[3])
 typedef struct cover_ctx {
     qmc_gi *g;
     double gap;
-    uint64_t *near;   /* per triangle: cells blocked by distance alone */
-    uint64_t *any;    /* per triangle: blocked by distance or back face */
+    uint64_t *near;   /* 2 per triangle (a side each): the cells blocked
+                         by distance alone                             */
+    uint64_t *any;    /* the same, by distance or back face             */
 } cover_ctx;
 
 /* Probe one cell side: which of the two tests block every probe. */
