@@ -9,18 +9,29 @@ n) gives random access without moving the cursor.
 """
 
 import ctypes
+import os
 import threading
 
 import numpy as np
 
-from . import _args
-from ._lib import SeqOptions, byref, check, lib, new_struct
+from . import _alloc, _args
+from ._lib import OK, SeqOptions, byref, check, lib, new_struct
 
 # qmc_seq_kind and qmc_scramble (seq.h): pinned values.
 _KINDS = {"halton": 0, "hammersley": 1, "faure": 2, "sobol": 3,
           "drand48": 4, "eicg": 5}
 _SCRAMBLES = {None: 0, "none": 0, "digit": 1, "owen": 2}
 _MC_KINDS = ("drand48", "eicg")
+# Fewer points than this per thread cost more in starting the thread
+# (about 0.1 ms) than they save.
+_MIN_POINTS_PER_THREAD = 1 << 15
+
+
+def _cpu_count():
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
 
 
 def _scramble_value(scramble):
@@ -95,25 +106,70 @@ class _Sequence:
         if n and n > (2**62) // (8 * self.d):
             raise ValueError(f"n = {n} points of {self.d} doubles do not fit "
                              "in memory")
-        return np.empty((n, self.d), dtype=np.float64)
+        return _alloc.empty((n, self.d), np.float64)
 
-    def random(self, n=1, *, out=None):
+    def _parts(self, n, workers):
+        """How many threads fill n points: workers (SciPy's name: 1, or
+        -1 for every CPU this process may run on), fewer when the blocks
+        would be too small to pay for a thread."""
+        workers = _args.integer(workers, "workers", -1, 2**16)
+        if workers == 0:
+            raise ValueError("workers must be -1 or at least 1, not 0")
+        if workers == -1:
+            workers = _cpu_count()
+        return max(1, min(workers, n // _MIN_POINTS_PER_THREAD))
+
+    def _fill(self, first, x, parts):
+        """Points first .. first + len(x) - 1 into x by random access
+        (qmc_seq_points, const on the handle), in `parts` blocks of
+        consecutive points, one thread each; the status of the first
+        block that failed, else QMC_OK."""
+        n, row = x.shape[0], x.strides[0]
+        cut = [n * k // parts for k in range(parts + 1)]
+        status = [OK] * parts
+
+        def block(k):
+            status[k] = lib.qmc_seq_points(self._h, first + cut[k],
+                                           cut[k + 1] - cut[k],
+                                           x.ctypes.data + cut[k] * row)
+
+        threads = [threading.Thread(target=block, args=(k,))
+                   for k in range(1, parts)]
+        for t in threads:
+            t.start()
+        block(0)  # this thread takes the first block
+        for t in threads:
+            t.join()
+        return next((st for st in status if st != OK), OK)
+
+    def random(self, n=1, *, out=None, workers=1):
         """The next n points at the cursor, as an (n, d) float64 array
         (out, when given, is filled and returned); the cursor moves past
-        them."""
+        them. workers > 1 (or -1: every CPU) fills blocks of the points
+        from that many threads, with the same values."""
         x = self._array(n, out)
+        n = x.shape[0]
+        parts = self._parts(n, workers)
         with self._lock:
-            st = lib.qmc_seq_next_n(self._h, x.shape[0], x.ctypes.data)
-        check(st, f"random({x.shape[0]})")
+            i = lib.qmc_seq_tell(self._h)
+            # threads only where the cursor then seeks to i + n: short of
+            # the last point, which exhausts the cursor (seq.h)
+            if parts > 1 and n <= self.max_index - i:
+                st = self._fill(i, x, parts)
+                if st == OK:
+                    st = lib.qmc_seq_seek(self._h, i + n)
+            else:
+                st = lib.qmc_seq_next_n(self._h, n, x.ctypes.data)
+        check(st, f"random({n})")
         return x
 
-    def points(self, first, n, *, out=None):
+    def points(self, first, n, *, out=None, workers=1):
         """Points first .. first + n - 1 (random access, bit for bit the
-        points random() gives there); the cursor does not move. out as in
-        random()."""
+        points random() gives there); the cursor does not move. out and
+        workers as in random()."""
         first = _args.integer(first, "first")
         x = self._array(n, out)
-        check(lib.qmc_seq_points(self._h, first, x.shape[0], x.ctypes.data),
+        check(self._fill(first, x, self._parts(x.shape[0], workers)),
               f"points({first}, {x.shape[0]})")
         return x
 

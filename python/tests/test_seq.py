@@ -3,6 +3,7 @@ API's own printing), drand48 against glibc's, the discrepancy against
 Warnock's formula in NumPy."""
 
 import ctypes
+import os
 
 import numpy as np
 import pytest
@@ -216,3 +217,62 @@ def test_one_cursor_many_threads():
     assert got.shape == ref.shape
     order = np.lexsort(got.T), np.lexsort(ref.T)
     assert same_bits(got[order[0]], ref[order[1]])
+
+
+def test_workers_same_points(seq_tool):
+    # blocks of points filled from several threads: the same bits as one
+    # cursor, and as qmcgi-seq at the first block boundary
+    n = 100000
+    for cls, kw in [(qmcgi.Sobol, {}), (qmcgi.Sobol, {"scramble": "owen",
+                                                      "seed": 9}),
+                    (qmcgi.Halton, {"scramble": "digit", "seed": 9}),
+                    (qmcgi.Drand48, {"seed": 9})]:
+        ref = cls(3, **kw).random(n)
+        s = cls(3, **kw)
+        got = np.vstack([s.random(7, workers=2), s.random(n - 7, workers=3)])
+        assert s.num_generated == n
+        assert same_bits(got, ref)
+        assert same_bits(cls(3, **kw).points(0, n, workers=-1), ref)
+        assert same_bits(cls(3, **kw).random(n, workers=4, out=np.empty((n, 3))), ref)
+    cut = n // 3  # where workers=3 starts its second block
+    tool = seq_tool_points(seq_tool, "sobol", 3, 4, start=cut - 2)
+    assert same_bits(qmcgi.Sobol(3).random(n, workers=3)[cut - 2:cut + 2], tool)
+    # up to the last point of a finite set: the cursor is exhausted, as
+    # with one thread
+    h = qmcgi.Hammersley(2, n)
+    assert same_bits(h.random(n, workers=2), qmcgi.Hammersley(2, n).random(n))
+    with pytest.raises(qmcgi.QmcValueError):
+        h.random(1)
+    h = qmcgi.Hammersley(2, n + 1)
+    h.random(n, workers=2)
+    assert same_bits(h.random(1), qmcgi.Hammersley(2, n + 1).points(n, 1))
+    s = qmcgi.Sobol(2)
+    with pytest.raises(ValueError):
+        s.random(10, workers=0)
+    with pytest.raises(ValueError):
+        s.random(10, workers=-2)
+    with pytest.raises(TypeError):
+        s.points(0, 10, workers=1.5)
+
+
+def test_large_array_memory():
+    # a large new array (on huge pages where the system has them) is a
+    # plain writeable float64 array, and its memory goes when it does
+    from qmcgi import _alloc
+    n, d = 1 << 17, 16  # 16 MiB
+    x = qmcgi.Sobol(d).random(n)
+    assert x.dtype == np.float64 and x.shape == (n, d)
+    assert x.flags.c_contiguous and x.flags.writeable
+    if _alloc._HUGE:
+        assert x.ctypes.data % _alloc._HUGE == 0
+    assert same_bits(x[:1000], qmcgi.Sobol(d).points(0, 1000))
+    del x
+
+    def resident():
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+    before = resident()
+    for _ in range(40):  # 640 MiB if each array stayed
+        qmcgi.Sobol(d).random(n)
+    assert resident() - before < 100 << 20
