@@ -4,12 +4,15 @@
     PYTHONPATH=build/release/python python3 tests/bench/bench_python_seq.py [--repeat R]
 
 For each engine: R timed runs (after one untimed warm-up) of a fresh
-engine's random(2^20) in d = 16, one thread; prints the median, the
-minimum and the maximum seconds, the median rate in points per second and
-the speed-up of the medians, for qmcgi both into a new array per call
-(as SciPy) and into one reused array (random(n, out=...)). Checks first
-that both sides give the same points where the sequences are the same
-(unscrambled Sobol' and Halton).
+engine's random(2^20) in d = 16; prints the median, the minimum and the
+maximum seconds, the median rate in points per second and the speed-up of
+the medians. SciPy's call makes a new array on one thread (its Sobol'
+and Halton do not split the work). qmcgi's: into a new array per call on
+one thread (the default, workers=1, as SciPy's), into a new array with
+workers=-1 (every CPU of the process), and into one reused array
+(random(n, out=...)) on one thread. Checks first that both sides give the
+same points where the sequences are the same (unscrambled Sobol' and
+Halton).
 """
 
 import argparse
@@ -36,18 +39,29 @@ def cpu_name():
     return platform.processor() or "unknown"
 
 
-def timed(make, repeat, out=None):
-    """Seconds of random(N) of a fresh engine, repeat times. out: an
-    array filled by each call instead of a new one (qmcgi only)."""
-    kw = {} if out is None else {"out": out}
-    make().random(N, **kw)  # warm-up: caches, lazy imports
-    t = []
-    for _ in range(repeat):
-        e = make()
-        t0 = time.perf_counter()
-        e.random(N, **kw)
-        t.append(time.perf_counter() - t0)
+def timed(calls, repeat):
+    """Seconds of each call(), repeat times, the calls taking turns so
+    that a change in the machine's load falls on all of them alike; one
+    untimed round first (caches, lazy imports). calls: name -> a function
+    that makes a fresh engine and returns its timed call."""
+    t = {name: [] for name in calls}
+    for r in range(repeat + 1):
+        for name, make in calls.items():
+            call = make()
+            t0 = time.perf_counter()
+            call()
+            if r:
+                t[name].append(time.perf_counter() - t0)
     return t
+
+
+def fresh(make, **kw):
+    """A function that makes a fresh engine and returns its random(N,
+    **kw) call, to be timed."""
+    def prepare():
+        e = make()
+        return lambda: e.random(N, **kw)
+    return prepare
 
 
 CASES = [
@@ -86,17 +100,23 @@ def main():
     # of fresh pages on both sides; the "out=" rows fill one array again
     # and again, as a caller that reuses its buffer does.
     buf = np.zeros((N, D))
+    cpus = len(os.sched_getaffinity(0))
+    hows = (("new array", {}), (f"new, {cpus} thr", {"workers": -1}),
+            ("out=", {"out": buf}))
     for name, ours, theirs in CASES:
-        t2 = timed(theirs, args.repeat)
+        calls = {"scipy": fresh(theirs)}
+        for how, kw in hows:
+            calls[how] = fresh(ours, **kw)
+        t = timed(calls, args.repeat)
+        t2 = t["scipy"]
         m2 = statistics.median(t2)
-        for how, out in (("new array", None), ("out=", buf)):
-            t1 = timed(ours, args.repeat, out)
+        for how, _ in hows:
+            t1 = t[how]
             m1 = statistics.median(t1)
-            print(f"{name:22s} {how:9s} qmcgi {m1:.4f} [{min(t1):.4f}, "
+            print(f"{name:22s} {how:11s} qmcgi {m1:.4f} [{min(t1):.4f}, "
                   f"{max(t1):.4f}]  scipy {m2:.4f} [{min(t2):.4f}, "
                   f"{max(t2):.4f}]  qmcgi {N / m1 / 1e6:.1f} Mpts/s  "
                   f"speed-up {m2 / m1:.1f}x")
-
 
 if __name__ == "__main__":
     main()
