@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Throughput of qmcgi's sequences against scipy.stats.qmc (docs/python.md).
 
-    PYTHONPATH=build/release/python python3 tests/bench/bench_python_seq.py [--repeat R]
+    PYTHONPATH=build/release/python python3 tests/bench/bench_python_seq.py [--repeat R] [--split]
 
 For each engine: R timed runs (after one untimed warm-up) of a fresh
 engine's random(2^20) in d = 16; prints the median, the minimum and the
@@ -18,11 +18,13 @@ Halton).
 import argparse
 import os
 import platform
+import resource
 import statistics
 import time
 
 import numpy as np
 import qmcgi
+from qmcgi import _alloc
 from scipy.stats import qmc
 
 D, N = 16, 2**20
@@ -83,6 +85,8 @@ CASES = [
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=11)
+    ap.add_argument("--split", action="store_true",
+                    help="where a new array's time goes, instead")
     args = ap.parse_args()
     # the same points, or the comparison would be of different work
     a, b = qmcgi.Sobol(D).random(4096), qmc.Sobol(D, scramble=False).random(4096)
@@ -96,6 +100,8 @@ def main():
           f"load average {os.getloadavg()[0]:.2f}")
     print(f"random({N}) in d = {D}, {args.repeat} runs each, seconds "
           "median [min, max]")
+    if args.split:
+        return split(args.repeat)
     # A new (N, D) array per call costs the kernel's zeroing of 128 MiB
     # of fresh pages on both sides; the "out=" rows fill one array again
     # and again, as a caller that reuses its buffer does.
@@ -117,6 +123,48 @@ def main():
                   f"{max(t1):.4f}]  scipy {m2:.4f} [{min(t2):.4f}, "
                   f"{max(t2):.4f}]  qmcgi {N / m1 / 1e6:.1f} Mpts/s  "
                   f"speed-up {m2 / m1:.1f}x")
+
+
+def minor_faults():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+
+
+def split(repeat):
+    """Where the time of a new array goes (unscrambled Sobol', one
+    thread): the kernel's part (one write per 4 KiB page of a new array,
+    as NumPy allocates it and as qmcgi does), the library's fill alone
+    (cache-resident, into one small array again and again; into a reused
+    large one) and the whole calls."""
+    page = os.sysconf("SC_PAGE_SIZE") // 8
+    small = np.empty((8192, D))  # 1 MiB
+    big = np.zeros((N, D))
+
+    def touch(alloc):
+        return lambda: lambda: alloc((N, D))[:, 0][::page // D].fill(0.0)
+
+    def cached():
+        s = qmcgi.Sobol(D)
+        return lambda: [s.random(8192, out=small) for _ in range(N // 8192)]
+
+    calls = {
+        "np.empty, a write per page": touch(np.empty),
+        "qmcgi's array, a write per page": touch(_alloc.empty),
+        "fill, 1 MiB at a time in cache": cached,
+        "fill, reused array (out=)": fresh(lambda: qmcgi.Sobol(D), out=big),
+        "np.empty + fill": lambda: (lambda s=qmcgi.Sobol(D): s.random(
+            N, out=np.empty((N, D)))),
+        "random(N), new array": fresh(lambda: qmcgi.Sobol(D)),
+        "scipy random(N)": fresh(lambda: qmc.Sobol(D, scramble=False)),
+    }
+    t = timed(calls, repeat)
+    for name, call in calls.items():
+        f0 = minor_faults()
+        call()()
+        faults = minor_faults() - f0
+        print(f"{name:34s} {statistics.median(t[name]):.4f} "
+              f"[{min(t[name]):.4f}, {max(t[name]):.4f}]  "
+              f"{faults} page faults")
+
 
 if __name__ == "__main__":
     main()
