@@ -134,7 +134,7 @@ def split(repeat):
     thread): the kernel's part (one write per 4 KiB page of a new array,
     as NumPy allocates it and as qmcgi does), the library's fill alone
     (cache-resident, into one small array again and again; into a reused
-    large one) and the whole calls."""
+    large one) and the whole calls, with the page faults of one call."""
     page = os.sysconf("SC_PAGE_SIZE") // 8
     small = np.empty((8192, D))  # 1 MiB
     big = np.zeros((N, D))
@@ -155,11 +155,16 @@ def split(repeat):
             N, out=np.empty((N, D)))),
         "random(N), new array": fresh(lambda: qmcgi.Sobol(D)),
         "scipy random(N)": fresh(lambda: qmc.Sobol(D, scramble=False)),
+        # SciPy's first call draws n - 1 points and puts the origin in
+        # front (np.concatenate: a second array); later calls do not
+        "scipy random(N), not the first": fresh(
+            lambda: qmc.Sobol(D, scramble=False).fast_forward(1)),
     }
     t = timed(calls, repeat)
     for name, call in calls.items():
+        timed_call = call()
         f0 = minor_faults()
-        call()()
+        timed_call()
         faults = minor_faults() - f0
         print(f"{name:34s} {statistics.median(t[name]):.4f} "
               f"[{min(t[name]):.4f}, {max(t[name]):.4f}]  "
