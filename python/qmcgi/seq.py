@@ -137,9 +137,11 @@ class _Sequence:
                    for k in range(1, parts)]
         for t in threads:
             t.start()
-        block(0)  # this thread takes the first block
-        for t in threads:
-            t.join()
+        try:
+            block(0)  # this thread takes the first block
+        finally:  # no thread left writing into x, even on an interrupt
+            for t in threads:
+                t.join()
         return next((st for st in status if st != OK), OK)
 
     def random(self, n=1, *, out=None, workers=1):
