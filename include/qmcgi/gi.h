@@ -320,27 +320,51 @@ QMC_API qmc_status qmc_gi_report_get(const qmc_gi *g, qmc_gi_report *rep);
 
 /* ------------------------------------------------------------------------
  * The particle pass in steps, for drivers that spread it over processes
- * (examples/qmcgi_render_mpi.c). qmc_gi_simulate is exactly this loop on
- * one process:
+ * (examples/qmcgi_render_mpi.c). qmc_gi_simulate is this loop on one
+ * process:
  *
  *   qmc_gi_pass_begin(g);
  *   while (qmc_gi_pass_next(g, &first, &count)) {      // a step of dn paths
- *       // each process traces a part of [first, first + count):
- *       qmc_gi_trace(g, part_first, part_count, &buf, &size);
- *       // the buffers are exchanged, and every process replays all the
- *       // parts of the step in path order:
- *       qmc_gi_replay(g, buf_0, size_0); qmc_gi_replay(g, buf_1, size_1); ...
+ *       // each process traces a part of [first, first + count) into its
+ *       // own sums:
+ *       qmc_gi_trace_sums(g, part_first, part_count);
+ *       // the step's sums of all processes are added up (an allreduce
+ *       // with qmc_gi_sums_add as its operation), in place:
+ *       qmc_gi_sums(g, QMC_GI_SUMS_STEP, &items, &n);   allreduce(items, n)
  *       qmc_gi_step_end(g, &done);                     // the estimate, Delta
  *       if (done) break;
  *   }
+ *   qmc_gi_sums(g, QMC_GI_SUMS_PASS, &items, &n);       allreduce(items, n)
+ *   qmc_gi_photons_local(g, &buf, &size);              allgather(buf, size)
+ *   qmc_gi_photons_assemble(g, all, all_size);         // in path order
  *   qmc_gi_pass_end(g, &rep);                          // the photon map
  *
- * Path i's hits depend on i alone, and the replay adds them in path order
- * whatever the split, so every process ends with the same L_Ak, Delta
- * history, termination and photon map, bit for bit equal to
- * qmc_gi_simulate's (same options, same scene). The buffers are in the
- * native byte order and layout of this build: exchange them between
- * processes of the same build only.
+ * The sums are exact (integers in fixed point, below), so their total
+ * does not depend on how the paths were split or in which order the
+ * parts were added: every process ends with the same L_Ak, Delta
+ * history, termination, lamps and (assembled in path order) photon map,
+ * bit for bit equal to qmc_gi_simulate's (same options, same scene). On
+ * one process the allreduce, the allgather and the assembly are left
+ * out. What a step sends is the step's sums, 16 bytes per element side
+ * and channel, whatever the paths of the step; the photons travel once,
+ * at the end.
+ *
+ * The L_Ak sums. A hit adds the power of its path (per channel) to its
+ * element side; L_Ak = rho_d / (pi |A_k|) times that sum over N. The
+ * sums are 128-bit unsigned integers in units of 2^(s - 50), where 2^s
+ * is the first power of two above the largest power a path starts with
+ * (every path starts with about the emitted power P, the emission being
+ * sampled by power): each hit's power is rounded once to the nearest
+ * unit (resolution 2^-50 P, about 9e-16 P; a hit below half a unit adds
+ * nothing), then added exactly. Range: a sum (of one step, of the pass)
+ * below 2^78 P, about 3e23 P. A sum that would pass it saturates, and
+ * qmc_gi_step_end then fails with QMC_ERR_RANGE.
+ *
+ * The older exchange, qmc_gi_trace / qmc_gi_replay, still works: every
+ * process replays every hit of the step in path order (O(N) traffic and
+ * replay per process); its sums are the same exact ones.
+ * The buffers are in the native byte order and layout of this build:
+ * exchange them between processes of the same build only.
  * ---------------------------------------------------------------------- */
 
 /* Start a pass (discarding the last one). Errors: QMC_ERR_INVALID_ARG.
@@ -378,17 +402,87 @@ QMC_API void qmc_gi_trace_free(qmc_gi *g, void *buf);
  * Not thread-safe on one solver. */
 QMC_API qmc_status qmc_gi_replay(qmc_gi *g, const void *buf, size_t size);
 
-/* End the step once all of its paths are replayed: update the estimate,
- * compute Delta and the termination test. *done = 1 when the pass is
- * over. Errors: QMC_ERR_INVALID_ARG, QMC_ERR_STATE (the step is not
- * complete), QMC_ERR_OUT_OF_MEMORY. Not thread-safe on one solver. */
+/* End the step once all of its paths are in its sums (replayed, or
+ * traced and their sums added up over the processes): add them to the
+ * estimate, compute Delta and the termination test. *done = 1 when the
+ * pass is over. Errors: QMC_ERR_INVALID_ARG, QMC_ERR_STATE (the step's
+ * sums do not hold its paths exactly once), QMC_ERR_RANGE (a sum out of
+ * range, above; the pass then ends), QMC_ERR_OUT_OF_MEMORY. Not
+ * thread-safe on one solver. */
 QMC_API qmc_status qmc_gi_step_end(qmc_gi *g, int *done);
 
-/* End the pass: balance the photon map, fill *rep (may be NULL) as
- * qmc_gi_simulate does; the solver can then render. Errors:
- * QMC_ERR_INVALID_ARG, QMC_ERR_STATE (no pass begun),
+/* End the pass: the lamps of the elements from the pass's sums, the
+ * photon map (the assembled photons, else this process's in path
+ * order) balanced; fill *rep (may be NULL) as qmc_gi_simulate does; the
+ * solver can then render. Errors: QMC_ERR_INVALID_ARG, QMC_ERR_STATE (no
+ * pass begun), QMC_ERR_PARSE (pass sums no pass makes),
  * QMC_ERR_OUT_OF_MEMORY. Not thread-safe on one solver. */
 QMC_API qmc_status qmc_gi_pass_end(qmc_gi *g, qmc_gi_report *rep);
+
+/* What qmc_gi_sums hands out: QMC_GI_SUMS_STEP, the sums of the current
+ * step (3 per element side of a diffuse element, then 5 counters: paths,
+ * rays, hits, photons, caustic photons), 128-bit fixed point; and
+ * QMC_GI_SUMS_PASS, per element the lamps whose paths reached it first
+ * (for QMC_GI_LAMPS_GUIDED; none otherwise). */
+typedef enum qmc_gi_sums_kind {
+    QMC_GI_SUMS_STEP = 0,
+    QMC_GI_SUMS_PASS = 1
+} qmc_gi_sums_kind;
+
+/* Trace paths [first, first + count) of the current step on the
+ * solver's threads into this process's sums of the step (qmc_gi_sums)
+ * and its lamps; their photons are kept apart (qmc_gi_photons_local)
+ * until qmc_gi_pass_end. A process may trace several disjoint ranges of
+ * a step. Do not mix with qmc_gi_replay in one pass. Errors:
+ * QMC_ERR_INVALID_ARG (NULL), QMC_ERR_STATE (no pass, or the range not
+ * inside the current step), QMC_ERR_OUT_OF_MEMORY (the pass then ends).
+ * Not thread-safe on one solver. */
+QMC_API qmc_status qmc_gi_trace_sums(qmc_gi *g, uint64_t first,
+                                     uint64_t count);
+
+/* The size of one item of kind (16 for QMC_GI_SUMS_STEP, 72 for
+ * QMC_GI_SUMS_PASS); 0 for an unknown kind. Thread-safe. */
+QMC_API size_t qmc_gi_sums_item_size(qmc_gi_sums_kind kind);
+
+/* The sums of this process of that kind: *count items of
+ * qmc_gi_sums_item_size(kind) bytes at *items, owned by the solver,
+ * valid until the next call on g. A driver replaces them, in place, by
+ * their sum over all processes (qmc_gi_sums_add) before
+ * qmc_gi_step_end (QMC_GI_SUMS_STEP, every step) or qmc_gi_pass_end
+ * (QMC_GI_SUMS_PASS, once, after the last step). Errors:
+ * QMC_ERR_INVALID_ARG (NULL, unknown kind), QMC_ERR_STATE (no pass).
+ * Not thread-safe on one solver. */
+QMC_API qmc_status qmc_gi_sums(qmc_gi *g, qmc_gi_sums_kind kind,
+                               void **items, size_t *count);
+
+/* inout[i] += in[i] for count items of that kind: the operation of the
+ * allreduce. Exact, associative and commutative (for QMC_GI_SUMS_STEP a
+ * saturating 128-bit sum, for QMC_GI_SUMS_PASS a union of lamp sets);
+ * items need no alignment. Errors: QMC_ERR_INVALID_ARG (unknown kind,
+ * NULL with count > 0). Thread-safe (distinct inout). */
+QMC_API qmc_status qmc_gi_sums_add(qmc_gi_sums_kind kind, void *inout,
+                                   const void *in, size_t count);
+
+/* The photons this process traced with qmc_gi_trace_sums in the pass so
+ * far, as one buffer (*buf, *size bytes, a multiple of 8; owned by the
+ * solver, valid until the next call on g): a header, the segments of
+ * paths it traced and their photons (40 bytes each). Errors:
+ * QMC_ERR_INVALID_ARG (NULL), QMC_ERR_STATE (no pass). Not thread-safe on
+ * one solver. */
+QMC_API qmc_status qmc_gi_photons_local(qmc_gi *g, const void **buf,
+                                        size_t *size);
+
+/* After the last qmc_gi_step_end: make the pass's photons those of the
+ * buffers of qmc_gi_photons_local of all processes, given one after the
+ * other in buf (size bytes, in any order of the processes). Their
+ * segments must cover paths [0, N) exactly once; their photons go to the
+ * map in path order. Errors: QMC_ERR_INVALID_ARG (NULL g, NULL buf with
+ * size > 0), QMC_ERR_STATE (no pass, a step not ended, paths missing or
+ * twice, photon counts not those of the sums), QMC_ERR_PARSE (not such
+ * buffers, or a photon no pass makes), QMC_ERR_OUT_OF_MEMORY. The pass
+ * ends on failure. Not thread-safe on one solver. */
+QMC_API qmc_status qmc_gi_photons_assemble(qmc_gi *g, const void *buf,
+                                           size_t size);
 
 /* Mean outgoing diffuse radiance of element k after the particle pass:
  * emission + L_Ak, RGB, of its front side (the side its normal points

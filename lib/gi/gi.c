@@ -422,10 +422,9 @@ qmc_status qmc_gi_create(qmc_gi **out, const qmc_scene *scene,
     }
     if (st == QMC_OK) {
         size_t n = g->nelements ? g->nelements : 1;
-        g->sum = qmc__calloc(&g->alloc, 6 * n, sizeof *g->sum);
         g->L = qmc__calloc(&g->alloc, 6 * n, sizeof *g->L);
         g->prev = qmc__calloc(&g->alloc, 6 * n, sizeof *g->prev);
-        if (!g->sum || !g->L || !g->prev)
+        if (!g->L || !g->prev)
             st = QMC_ERR_OUT_OF_MEMORY;
     }
     if (st == QMC_OK && o.lamps == QMC_GI_LAMPS_GUIDED && g->nemit > 1 &&
@@ -438,6 +437,8 @@ qmc_status qmc_gi_create(qmc_gi **out, const qmc_scene *scene,
         if (!g->lamp_entry || !g->lamp_power || !g->lamp_hits)
             st = QMC_ERR_OUT_OF_MEMORY;
     }
+    if (st == QMC_OK)
+        st = qmc__gi_sums_create(g);
     if (st != QMC_OK) {
         qmc_gi_destroy(g);
         return st;
@@ -467,7 +468,8 @@ void qmc_gi_destroy(qmc_gi *g)
     qmc__free(&a, g->lamp_entry);
     qmc__free(&a, g->lamp_power);
     qmc__free(&a, g->lamp_hits);
-    qmc__free(&a, g->sum);
+    qmc__gi_sums_free(g);
+    qmc__gi_local_free(g);
     qmc__free(&a, g->L);
     qmc__free(&a, g->prev);
     qmc__free(&a, g->delta);

@@ -76,6 +76,49 @@ static inline size_t qmc__gi_side_index(uint32_t element, int back)
     return 3 * (2 * (size_t)element + (back ? 1 : 0));
 }
 
+/* An exact sum (sums.c): a 128-bit unsigned integer in units of
+ * 2^(scale - QMC__GI_FIXED_FRAC), scale the solver's sum_scale (the
+ * largest power a path starts with is below 2^scale). A deposit is
+ * rounded to the nearest unit once, then added exactly; a sum that would
+ * reach 2^128 units stays at the saturated value (all bits set), which
+ * the pass reports as QMC_ERR_RANGE. */
+#define QMC__GI_FIXED_FRAC 50
+typedef struct qmc__gi_fixed {
+    uint64_t lo, hi;
+} qmc__gi_fixed;
+qmc__gi_fixed qmc__gi_fixed_of(double v, int scale);
+void qmc__gi_fixed_add(qmc__gi_fixed *a, const qmc__gi_fixed *b);
+double qmc__gi_fixed_value(const qmc__gi_fixed *a, int scale);
+int qmc__gi_fixed_saturated(const qmc__gi_fixed *a);
+/* The scale of sums whose typical term is at most `largest`. */
+int qmc__gi_sum_scale(double largest);
+
+/* The lamps (keys 2 element + side) whose paths reached an element
+ * directly: up to QMC__GI_LAMPS - 1 keys in ascending order with their
+ * first hits, or n = QMC__GI_LAMPS once that many were seen (then no key
+ * is kept: the render does not guide such an element). Union with
+ * saturating counts: associative and commutative. */
+typedef struct qmc__gi_lamp_set {
+    uint32_t key[QMC__GI_LAMPS];
+    uint32_t hits[QMC__GI_LAMPS];
+    uint32_t first_hits;
+    uint32_t n;
+} qmc__gi_lamp_set;
+void qmc__gi_lamp_set_clear(qmc__gi_lamp_set *s);
+void qmc__gi_lamp_set_note(qmc__gi_lamp_set *s, uint32_t key);
+void qmc__gi_lamp_set_merge(qmc__gi_lamp_set *a, const qmc__gi_lamp_set *b);
+
+/* The counters after the 3 sums per slot in a step's and the pass's
+ * sums: paths, rays, hits, photons, caustic photons. */
+enum {
+    QMC__GI_C_PATHS = 0,
+    QMC__GI_C_RAYS,
+    QMC__GI_C_HITS,
+    QMC__GI_C_PHOTONS,
+    QMC__GI_C_CAUSTIC,
+    QMC__GI_COUNTERS
+};
+
 /* Coarse elements of the bias estimate (bias.c): they unite the elements
  * of a face within a cell of twice the mesh bound. */
 #define QMC__GI_COARSE_LEVELS 1
@@ -112,7 +155,6 @@ struct qmc_gi {
     /* particle pass */
     qmc_seq *seq;
     unsigned dims;
-    double *sum;               /* 6 per element (3 a side): the deposits */
     double *L;                 /* 6 per element: L_Ak after the pass     */
     double *prev;              /* 6 per element: L_Ak at the last step   */
     uint64_t paths;            /* N of the estimate (steps ended)         */
@@ -131,6 +173,27 @@ struct qmc_gi {
     qmc_photonmap *caustics;   /* the caustic photons again, on their own
                                   (k-nearest among them alone)           */
     qmc_gi_report report;
+
+    /* Exact sums (sums.c). slot[k]: the first of element k's sides in
+     * the sums (3 each), UINT32_MAX for a non-diffuse element. total: of
+     * the steps ended; step: of the current step; wsum: per worker, of
+     * its paths of the current trace; nsums items each (3 per slot, then
+     * the counters). lamps and wlamps (per worker): the lamp sets of the
+     * pass, per element, NULL without guided lamps. */
+    uint32_t *slot;
+    size_t nsums;
+    unsigned nworkers;
+    int sum_scale;
+    qmc__gi_fixed *total, *step, *wsum;
+    qmc__gi_lamp_set *lamps, *wlamps;
+    unsigned char *wused;      /* per worker: 1 its sums, 2 its lamps hold
+                                  something not yet gathered            */
+    /* The photons of qmc_gi_trace_sums (not yet in a map): decoded, in
+     * segments of paths, until qmc_gi_pass_end or
+     * qmc_gi_photons_assemble. */
+    unsigned char *local;      /* header, segments, photons (photons.c)  */
+    size_t local_size, local_cap;
+    int assembled;             /* the map came from qmc_gi_photons_assemble */
 
     /* qmc_gi_trace: its blocks and one returned buffer kept for reuse
      * (each call would otherwise fault in fresh pages) */
@@ -335,6 +398,33 @@ qmc_status qmc__gi_coarse_build(qmc_gi *g);
 /* The coarse elements' L from L, after a particle pass. */
 void qmc__gi_coarse_update(qmc_gi *g);
 void qmc__gi_coarse_free(qmc_gi *g);
+/* The sums of a solver (sums.c): allocate, free, zero; the workers'
+ * sums into the step's and their lamp sets into the pass's; the lamp
+ * sets into lamp_entry / lamp_power / lamp_hits (QMC_ERR_PARSE for a set
+ * no pass can make). */
+qmc_status qmc__gi_sums_create(qmc_gi *g);
+void qmc__gi_sums_free(qmc_gi *g);
+void qmc__gi_sums_reset(qmc_gi *g);
+void qmc__gi_sums_gather_workers(qmc_gi *g);
+void qmc__gi_lamps_gather_workers(qmc_gi *g);
+/* Where worker w adds its hits: the step's sums and the pass's lamps for
+ * worker 0, its own for the others (lamps NULL without guided lamps). */
+qmc__gi_fixed *qmc__gi_worker_sums(qmc_gi *g, unsigned w);
+qmc__gi_lamp_set *qmc__gi_worker_lamps(qmc_gi *g, unsigned w);
+qmc_status qmc__gi_lamps_publish(qmc_gi *g);
+/* This process's photons of qmc_gi_trace_sums (photons.c): forget them
+ * (the next pass), free them; room for a segment of paths
+ * [first, first + count) with `photons` photons (*out: where they go);
+ * into the maps in path order when no assembly made them. */
+void qmc__gi_local_reset(qmc_gi *g);
+void qmc__gi_local_free(qmc_gi *g);
+qmc_status qmc__gi_local_segment(qmc_gi *g, uint64_t first, uint64_t count,
+                                 uint64_t photons, qmc_photon **out);
+qmc_status qmc__gi_local_store(qmc_gi *g);
+/* A photon into the map, and into the caustic map when it is caustic
+ * (particle.c); new maps reserving room for exactly so many photons. */
+qmc_status qmc__gi_store_photon(qmc_gi *g, const qmc_photon *ph);
+qmc_status qmc__gi_photon_maps(qmc_gi *g, uint64_t photons, uint64_t caustic);
 /* Free what qmc_gi_trace keeps between calls. */
 void qmc__gi_trace_cache_free(qmc_gi *g);
 

@@ -2,10 +2,13 @@
  * The particle pass: light paths from the emitters, L_Ak, photons, and
  * Keller's adaptive termination.
  *
- * Paths are traced in blocks of BLOCK consecutive indices; a block's hits
- * go to its own record buffer, and the buffers are replayed in block order
- * on the calling thread. The sums therefore happen in path order whatever
- * the number of threads, and the result is bit-identical.
+ * Paths are traced in blocks of BLOCK consecutive indices on the solver's
+ * threads. Each thread adds the hits of its paths to its own exact sums
+ * (sums.c: integers, so the total is the same in any order) and lamp
+ * sets; a block's photons go to its own buffer, and the buffers go to the
+ * photon map in block order on the calling thread, so the map is in path
+ * order. The result is bit-identical for any number of threads, and for
+ * any split of the paths over processes (qmc_gi_trace_sums).
  *
  * SPDX-License-Identifier: MIT
  */
@@ -16,7 +19,7 @@ enum { BLOCK = 256 };
 typedef struct block_buf {
     qmc__gi_record *rec;
     size_t count, cap;
-    uint64_t rays;
+    uint64_t rays, hits;
     int failed;
 } block_buf;
 
@@ -27,6 +30,9 @@ typedef struct pass_ctx {
     block_buf *blocks;
     size_t nblocks;   /* allocated                */
     double *u;        /* dims doubles per worker  */
+    int sums;         /* 1: hits into the workers' sums, photons alone
+                         into the blocks; 0: every hit into the blocks
+                         (qmc_gi_trace) */
 } pass_ctx;
 
 static int push_record(qmc_gi *g, block_buf *b, const qmc__gi_record *r)
@@ -93,9 +99,69 @@ static int fetch(const qmc_gi *g, uint64_t i, double *u, unsigned *have,
     return 1;
 }
 
-/* Trace path i; u holds room for its coordinates. */
-static void trace_path(qmc_gi *g, block_buf *b, uint64_t i, double *u)
+/* A lamp's key: its emitting element, twice, plus the side. */
+static uint32_t lamp_key(const qmc_gi *g, const qmc__gi_emitter *e)
 {
+    return 2 * qmc__gi_element_of(g, e->triangle) + (e->sign < 0);
+}
+
+/* A hit of power p on a side of a diffuse element into the sums. */
+static void add_hit(const qmc_gi *g, qmc__gi_fixed *sum, uint32_t element,
+                    int back, const double p[3])
+{
+    qmc__gi_fixed *at = sum + 3 * ((size_t)g->slot[element] + (back != 0));
+    for (int c = 0; c < 3; c++) {
+        qmc__gi_fixed f = qmc__gi_fixed_of(p[c], g->sum_scale);
+        qmc__gi_fixed_add(&at[c], &f);
+    }
+}
+
+/* Counter `which` of sums (after the 3 sums per slot). */
+static qmc__gi_fixed *counter(const qmc_gi *g, qmc__gi_fixed *sums, int which)
+{
+    return sums + (g->nsums - QMC__GI_COUNTERS) + which;
+}
+
+static void counter_add(const qmc_gi *g, qmc__gi_fixed *sums, int which,
+                        uint64_t n)
+{
+    qmc__gi_fixed f = {n, 0};
+    qmc__gi_fixed_add(counter(g, sums, which), &f);
+}
+
+/* Where a worker's hits go: its block, and in sums mode its sums and
+ * lamp sets. */
+typedef struct sink {
+    block_buf *b;
+    qmc__gi_fixed *sum;
+    qmc__gi_lamp_set *lamps;
+    int sums;
+} sink;
+
+/* A recorded hit: into the block (every one for qmc_gi_trace, the
+ * photons alone in sums mode), the sums and the lamps. */
+static int take_hit(const qmc_gi *g, sink *o, const qmc__gi_record *r,
+                    const qmc__gi_material *m)
+{
+    if (!o->sums)
+        return push_record((qmc_gi *)g, o->b, r);
+    if (m->diffuse) {
+        add_hit(g, o->sum, r->element, (r->flags & QMC__GI_BACK_SIDE) != 0,
+                r->power);
+        o->b->hits++;
+    }
+    if (o->lamps && r->emitter != UINT32_MAX)
+        qmc__gi_lamp_set_note(&o->lamps[r->element],
+                              lamp_key(g, &g->emit[r->emitter]));
+    if (r->flags & QMC__GI_STORE_PHOTON)
+        return push_record((qmc_gi *)g, o->b, r);
+    return 1;
+}
+
+/* Trace path i; u holds room for its coordinates. */
+static void trace_path(qmc_gi *g, sink *o, uint64_t i, double *u)
+{
+    block_buf *b = o->b;
     unsigned have = 0;
     if (!fetch(g, i, u, &have, 8)) {
         b->failed = 1;
@@ -146,7 +212,7 @@ static void trace_path(qmc_gi *g, block_buf *b, uint64_t i, double *u)
             r.dir[c] = (float)dir[c];
             r.power[c] = power[c];
         }
-        if ((m->diffuse || photons) && !push_record(g, b, &r)) {
+        if ((m->diffuse || photons) && !take_hit(g, o, &r, m)) {
             b->failed = 1;
             return;
         }
@@ -203,31 +269,47 @@ static void trace_block(void *arg, unsigned worker, size_t item)
     double *u = ctx->u + (size_t)worker * g->dims;
     b->count = 0;
     b->rays = 0;
+    b->hits = 0;
     b->failed = 0;
+    unsigned w = worker < g->nworkers ? worker : 0;
+    sink o = {b, qmc__gi_worker_sums(g, w), qmc__gi_worker_lamps(g, w),
+              ctx->sums};
+    if (ctx->sums)
+        g->wused[w] = 3; /* its own worker's flag: no race */
     uint64_t first = ctx->first + (uint64_t)item * BLOCK;
     uint64_t last = first + BLOCK;
     if (last > ctx->first + ctx->count)
         last = ctx->first + ctx->count;
     for (uint64_t i = first; i < last && !b->failed; i++) {
-        trace_path(g, b, i, u);
+        trace_path(g, &o, i, u);
     }
 }
 
 /* Photons go straight into the map with the power of their path; the
  * renderer divides its estimates by the number of paths (the estimates
  * are linear in the power), so no second copy of the photons is made. */
+static void photon_of(const qmc__gi_record *r, qmc_photon *ph)
+{
+    memcpy(ph->pos, r->pos, sizeof ph->pos);
+    memcpy(ph->dir, r->dir, sizeof ph->dir);
+    for (int c = 0; c < 3; c++)
+        ph->power[c] = (float)r->power[c];
+    ph->flags = r->flags & QMC_PHOTON_CAUSTIC;
+}
+
+qmc_status qmc__gi_store_photon(qmc_gi *g, const qmc_photon *ph)
+{
+    qmc_status st = qmc_photonmap_store_photon(g->photons, ph);
+    if (st == QMC_OK && g->caustics && (ph->flags & QMC_PHOTON_CAUSTIC))
+        st = qmc_photonmap_store_photon(g->caustics, ph);
+    return st;
+}
+
 static qmc_status store_photon(qmc_gi *g, const qmc__gi_record *r)
 {
     qmc_photon ph;
-    memcpy(ph.pos, r->pos, sizeof ph.pos);
-    memcpy(ph.dir, r->dir, sizeof ph.dir);
-    for (int c = 0; c < 3; c++)
-        ph.power[c] = (float)r->power[c];
-    ph.flags = r->flags & QMC_PHOTON_CAUSTIC;
-    qmc_status st = qmc_photonmap_store_photon(g->photons, &ph);
-    if (st == QMC_OK && g->caustics && (ph.flags & QMC_PHOTON_CAUSTIC))
-        st = qmc_photonmap_store_photon(g->caustics, &ph);
-    return st;
+    photon_of(r, &ph);
+    return qmc__gi_store_photon(g, &ph);
 }
 
 /* A map reserving room for `n` photons of the first `paths` paths scaled
@@ -278,68 +360,75 @@ static qmc_status create_photon_maps(qmc_gi *g, uint64_t photons,
     return st;
 }
 
-/* A first hit: the lamp r->emitter reached element r->element directly.
- * The element's list keeps the lamps by the power they brought; when it
- * is full, a newcomer takes the place of the weakest once it brings more
- * than that one has gathered (the list is only an importance function:
- * the rendering's mixture keeps every lamp reachable). */
-static void note_lamp(qmc_gi *g, const qmc__gi_record *r)
+qmc_status qmc__gi_photon_maps(qmc_gi *g, uint64_t photons, uint64_t caustic)
 {
-    uint32_t *entry = g->lamp_entry + (size_t)QMC__GI_LAMPS * r->element;
-    float *power = g->lamp_power + (size_t)QMC__GI_LAMPS * r->element;
-    float p = (float)((r->power[0] + r->power[1] + r->power[2]) / 3.0);
-    const qmc__gi_emitter *e = &g->emit[r->emitter];
-    uint32_t key = 2 * qmc__gi_element_of(g, e->triangle) + (e->sign < 0);
-    int weakest = 0;
-    if (g->lamp_hits[r->element] < UINT32_MAX)
-        g->lamp_hits[r->element]++;
-    for (int i = 0; i < QMC__GI_LAMPS; i++) {
-        if (entry[i] == key || entry[i] == UINT32_MAX) {
-            entry[i] = key;
-            power[i] += p;
-            return;
-        }
-        if (power[i] < power[weakest])
-            weakest = i;
+    qmc_photonmap_options po;
+    qmc_photonmap_options_default(&po);
+    po.allocator = g->opt.allocator;
+    if (photons > qmc_photonmap_max_count())
+        return QMC_ERR_RANGE;
+    po.initial_capacity = (size_t)photons;
+    qmc_status st = qmc_photonmap_create(&g->photons, &po);
+    if (st == QMC_OK && (g->effects & QMC_GI_CAUSTICS)) {
+        po.initial_capacity = (size_t)caustic;
+        st = qmc_photonmap_create(&g->caustics, &po);
     }
-    if (p > power[weakest]) {
-        entry[weakest] = key;
-        power[weakest] = p;
-    }
+    return st;
 }
 
-/* One hit into the sums of its element side, and into the photon map. */
+/* One hit of a replayed buffer into the step's sums and the pass's lamp
+ * sets, and into the photon map. */
 static qmc_status replay_record(qmc_gi *g, const qmc__gi_record *r)
 {
-    if (g->lamp_entry && r->emitter != UINT32_MAX)
-        note_lamp(g, r);
+    if (g->lamps && r->emitter != UINT32_MAX)
+        qmc__gi_lamp_set_note(&g->lamps[r->element],
+                              lamp_key(g, &g->emit[r->emitter]));
     const qmc__gi_material *m = &g->mat[qmc__gi_material_of(g, r->element)];
     if (m->diffuse) {
-        double w = 1.0 / (QMC__GI_PI * qmc__gi_element_area(g, r->element));
-        double *s = g->sum + qmc__gi_side_index(
-                                 r->element, (r->flags & QMC__GI_BACK_SIDE) != 0);
-        for (int c = 0; c < 3; c++)
-            s[c] += m->rho_d[c] * r->power[c] * w;
-        g->report.hits++;
+        add_hit(g, g->step, r->element, (r->flags & QMC__GI_BACK_SIDE) != 0,
+                r->power);
+        counter_add(g, g->step, QMC__GI_C_HITS, 1);
     }
     if (r->flags & QMC__GI_STORE_PHOTON) {
         qmc_status st = store_photon(g, r);
         if (st != QMC_OK)
             return st;
-        g->report.photons++;
+        counter_add(g, g->step, QMC__GI_C_PHOTONS, 1);
         if (r->flags & QMC_PHOTON_CAUSTIC)
-            g->report.caustic_photons++;
+            counter_add(g, g->step, QMC__GI_C_CAUSTIC, 1);
     }
     return QMC_OK;
 }
 
-/* Replay the records of the blocks in order: deposits and photons. */
-static qmc_status replay_blocks(qmc_gi *g, pass_ctx *ctx, size_t nblocks)
+/* After a trace in sums mode: the workers' sums into the step's, the
+ * blocks' counts into its counters. */
+static qmc_status gather_blocks(qmc_gi *g, pass_ctx *ctx, size_t nblocks)
 {
     for (size_t bi = 0; bi < nblocks; bi++)
         if (ctx->blocks[bi].failed)
             return QMC_ERR_OUT_OF_MEMORY;
-    if ((g->effects & QMC_GI_PHOTONS) && !g->photons) {
+    qmc__gi_sums_gather_workers(g);
+    uint64_t rays = 0, hits = 0, photons = 0, caustic = 0;
+    for (size_t bi = 0; bi < nblocks; bi++) {
+        rays += ctx->blocks[bi].rays;
+        hits += ctx->blocks[bi].hits;
+        count_photons(ctx->blocks[bi].rec, ctx->blocks[bi].count, &photons,
+                      &caustic);
+    }
+    counter_add(g, g->step, QMC__GI_C_PATHS, ctx->count);
+    counter_add(g, g->step, QMC__GI_C_RAYS, rays);
+    counter_add(g, g->step, QMC__GI_C_HITS, hits);
+    counter_add(g, g->step, QMC__GI_C_PHOTONS, photons);
+    counter_add(g, g->step, QMC__GI_C_CAUSTIC, caustic);
+    return QMC_OK;
+}
+
+/* qmc_gi_simulate's step: the blocks' photons into the map, in order. */
+static qmc_status store_blocks(qmc_gi *g, pass_ctx *ctx, size_t nblocks)
+{
+    if (!(g->effects & QMC_GI_PHOTONS))
+        return QMC_OK;
+    if (!g->photons) {
         uint64_t n = 0, c = 0;
         for (size_t bi = 0; bi < nblocks; bi++)
             count_photons(ctx->blocks[bi].rec, ctx->blocks[bi].count, &n, &c);
@@ -349,15 +438,32 @@ static qmc_status replay_blocks(qmc_gi *g, pass_ctx *ctx, size_t nblocks)
     }
     for (size_t bi = 0; bi < nblocks; bi++) {
         block_buf *b = &ctx->blocks[bi];
-        g->report.rays += b->rays;
         for (size_t i = 0; i < b->count; i++) {
-            qmc_status st = replay_record(g, &b->rec[i]);
+            qmc_status st = store_photon(g, &b->rec[i]);
             if (st != QMC_OK)
                 return st;
         }
     }
-    g->next_path = ctx->first + ctx->count;
     return QMC_OK;
+}
+
+/* qmc_gi_trace_sums's step: the blocks' photons into this process's
+ * own photons, as one segment of paths. */
+static qmc_status keep_blocks(qmc_gi *g, pass_ctx *ctx, size_t nblocks)
+{
+    uint64_t n = 0, c = 0;
+    for (size_t bi = 0; bi < nblocks; bi++)
+        count_photons(ctx->blocks[bi].rec, ctx->blocks[bi].count, &n, &c);
+    if (!(g->effects & QMC_GI_PHOTONS))
+        return QMC_OK;
+    qmc_photon *out = NULL;
+    qmc_status st = qmc__gi_local_segment(g, ctx->first, ctx->count, n, &out);
+    for (size_t bi = 0; st == QMC_OK && bi < nblocks; bi++) {
+        block_buf *b = &ctx->blocks[bi];
+        for (size_t i = 0; i < b->count; i++)
+            photon_of(&b->rec[i], out++);
+    }
+    return st;
 }
 
 /* Keller's Delta between the estimate at the last step (prev) and now. */
@@ -398,18 +504,61 @@ static qmc_status push_delta(qmc_gi *g, double d)
     return QMC_OK;
 }
 
+/* L_Ak from the pass's sums: rho_d / (pi |A_k|) times the power over N. */
 static void update_estimate(qmc_gi *g)
 {
     size_t n = 6 * g->nelements;
     memcpy(g->prev, g->L, n * sizeof *g->L);
-    for (size_t i = 0; i < n; i++)
-        g->L[i] = g->sum[i] / (double)g->paths;
+    for (size_t k = 0; k < g->nelements; k++) {
+        if (g->slot[k] == UINT32_MAX)
+            continue; /* not diffuse: L stays 0 */
+        const qmc__gi_material *m =
+            &g->mat[qmc__gi_material_of(g, (uint32_t)k)];
+        double w = 1.0 / (QMC__GI_PI * qmc__gi_element_area(g, (uint32_t)k));
+        for (int side = 0; side < m->sides; side++) {
+            const qmc__gi_fixed *s = g->total + 3 * ((size_t)g->slot[k] + side);
+            double *L = g->L + qmc__gi_side_index((uint32_t)k, side);
+            for (int c = 0; c < 3; c++)
+                L[c] = qmc__gi_fixed_value(&s[c], g->sum_scale) *
+                       (m->rho_d[c] * w) / (double)g->paths;
+        }
+    }
+}
+
+/* A counter of the pass's sums as a number (saturated: UINT64_MAX). */
+static uint64_t counter_value(const qmc_gi *g, int which)
+{
+    const qmc__gi_fixed *f = counter(g, g->total, which);
+    return f->hi ? UINT64_MAX : f->lo;
+}
+
+/* The step's sums into the pass's: QMC_ERR_STATE unless they hold the
+ * step's paths exactly once, QMC_ERR_RANGE for a sum out of range. */
+static qmc_status add_step(qmc_gi *g, uint64_t count)
+{
+    const qmc__gi_fixed *paths = counter(g, g->step, QMC__GI_C_PATHS);
+    if (paths->hi || paths->lo != count)
+        return QMC_ERR_STATE;
+    int over = 0;
+    for (size_t i = 0; i < g->nsums; i++) {
+        qmc__gi_fixed_add(&g->total[i], &g->step[i]);
+        over |= qmc__gi_fixed_saturated(&g->total[i]);
+    }
+    memset(g->step, 0, g->nsums * sizeof *g->step);
+    if (over)
+        return QMC_ERR_RANGE;
+    g->report.rays = counter_value(g, QMC__GI_C_RAYS);
+    g->report.hits = counter_value(g, QMC__GI_C_HITS);
+    g->report.photons = counter_value(g, QMC__GI_C_PHOTONS);
+    g->report.caustic_photons = counter_value(g, QMC__GI_C_CAUSTIC);
+    return QMC_OK;
 }
 
 static void reset(qmc_gi *g)
 {
     size_t n = 6 * g->nelements;
-    memset(g->sum, 0, n * sizeof *g->sum);
+    qmc__gi_sums_reset(g);
+    qmc__gi_local_reset(g);
     memset(g->L, 0, n * sizeof *g->L);
     memset(g->prev, 0, n * sizeof *g->prev);
     g->paths = 0;
@@ -566,21 +715,13 @@ static int record_valid(const qmc_gi *g, const qmc__gi_record *r)
     return 1;
 }
 
-qmc_status qmc_gi_trace(qmc_gi *g, uint64_t first, uint64_t count,
-                        void **buf, size_t *size)
+/* The blocks of qmc_gi_trace and qmc_gi_trace_sums, kept between calls
+ * (each call would otherwise fault in fresh pages); they grow only. */
+static qmc_status cached_ctx(qmc_gi *g, uint64_t count, pass_ctx **out)
 {
-    if (buf)
-        *buf = NULL;
-    if (size)
-        *size = 0;
-    if (!g || !buf || !size)
-        return QMC_ERR_INVALID_ARG;
-    if (first > g->opt.max_paths || count > g->opt.max_paths - first)
-        return QMC_ERR_RANGE;
-    double t0 = qmc__gi_now();
     pass_ctx *ctx = g->trace_ctx;
     qmc_status st = QMC_OK;
-    if (ctx && ctx->nblocks < blocks_of(count)) { /* grows only */
+    if (ctx && ctx->nblocks < blocks_of(count)) {
         ctx_close(g, ctx);
         qmc__free(&g->alloc, ctx);
         g->trace_ctx = ctx = NULL;
@@ -595,6 +736,56 @@ qmc_status qmc_gi_trace(qmc_gi *g, uint64_t first, uint64_t count,
         }
         g->trace_ctx = ctx;
     }
+    *out = ctx;
+    return st;
+}
+
+qmc_status qmc_gi_trace_sums(qmc_gi *g, uint64_t first, uint64_t count)
+{
+    if (!g)
+        return QMC_ERR_INVALID_ARG;
+    uint64_t step_first, step_count;
+    if (!qmc_gi_pass_next(g, &step_first, &step_count) || first < step_first ||
+        count > step_first + step_count - first)
+        return QMC_ERR_STATE;
+    if (count == 0)
+        return QMC_OK;
+    double t0 = qmc__gi_now();
+    pass_ctx *ctx = NULL;
+    qmc_status st = cached_ctx(g, count, &ctx);
+    if (st == QMC_OK) {
+        ctx->sums = 1;
+        trace_range(g, ctx, first, count);
+        ctx->sums = 0;
+    }
+    double t1 = qmc__gi_now();
+    if (st == QMC_OK)
+        st = gather_blocks(g, ctx, blocks_of(count));
+    if (st == QMC_OK)
+        st = keep_blocks(g, ctx, blocks_of(count));
+    if (st != QMC_OK) { /* the sums are partial: the pass cannot go on */
+        g->pass_done = 1;
+        g->pass_error = st;
+    }
+    g->report.seconds_paths += t1 - t0;
+    g->report.seconds_reduce += qmc__gi_now() - t1;
+    return st;
+}
+
+qmc_status qmc_gi_trace(qmc_gi *g, uint64_t first, uint64_t count,
+                        void **buf, size_t *size)
+{
+    if (buf)
+        *buf = NULL;
+    if (size)
+        *size = 0;
+    if (!g || !buf || !size)
+        return QMC_ERR_INVALID_ARG;
+    if (first > g->opt.max_paths || count > g->opt.max_paths - first)
+        return QMC_ERR_RANGE;
+    double t0 = qmc__gi_now();
+    pass_ctx *ctx = NULL;
+    qmc_status st = cached_ctx(g, count, &ctx);
     if (st == QMC_OK)
         st = trace_range(g, ctx, first, count);
     size_t records = 0, nb = blocks_of(count);
@@ -710,7 +901,8 @@ qmc_status qmc_gi_replay(qmc_gi *g, const void *buf, size_t size)
     for (uint64_t i = 0; st == QMC_OK && i < h->records; i++)
         st = replay_record(g, &rec[i]);
     if (st == QMC_OK) {
-        g->report.rays += h->rays;
+        counter_add(g, g->step, QMC__GI_C_RAYS, h->rays);
+        counter_add(g, g->step, QMC__GI_C_PATHS, h->count);
         g->next_path = h->first + h->count;
     } else {
         /* the sums are partial: the pass cannot go on */
@@ -728,13 +920,15 @@ qmc_status qmc_gi_step_end(qmc_gi *g, int *done)
     if (!g || !done)
         return QMC_ERR_INVALID_ARG;
     uint64_t first, count;
-    if (!qmc_gi_pass_next(g, &first, &count) || g->next_path != first + count)
+    if (!qmc_gi_pass_next(g, &first, &count))
         return QMC_ERR_STATE;
     double t0 = qmc__gi_now();
-    g->paths = g->next_path;
+    qmc_status st = add_step(g, count);
+    if (st == QMC_ERR_STATE)
+        return st; /* the step is not complete: nothing changed */
+    g->next_path = g->paths = first + count;
     update_estimate(g);
-    qmc_status st = QMC_OK;
-    if (g->paths > count) { /* a Delta needs two estimates */
+    if (st == QMC_OK && g->paths > count) { /* a Delta needs two estimates */
         double d = delta_of(g);
         st = push_delta(g, d);
         if (g->opt.eps > 0 && d < g->opt.eps) {
@@ -763,8 +957,13 @@ qmc_status qmc_gi_pass_end(qmc_gi *g, qmc_gi_report *rep)
         return QMC_ERR_STATE;
     g->pass_open = 0;
     qmc_status st = g->pass_error;
-    if (st == QMC_OK && g->next_path != g->paths)
-        st = QMC_ERR_STATE; /* a step replayed in part, not ended */
+    const qmc__gi_fixed *partial = counter(g, g->step, QMC__GI_C_PATHS);
+    if (st == QMC_OK && (partial->lo || partial->hi))
+        st = QMC_ERR_STATE; /* a step traced in part, not ended */
+    if (st == QMC_OK)
+        st = qmc__gi_lamps_publish(g);
+    if (st == QMC_OK && !g->assembled && g->paths > 0)
+        st = qmc__gi_local_store(g); /* qmc_gi_trace_sums's photons */
     if (st != QMC_OK) { /* a failed pass is not rendered from */
         fill_report(g, rep);
         return st;
@@ -791,12 +990,15 @@ qmc_status qmc_gi_simulate(qmc_gi *g, qmc_gi_report *rep)
     pass_ctx ctx;
     qmc_status st =
         ctx_open(g, &ctx, o->dn < o->max_paths ? o->dn : o->max_paths);
+    ctx.sums = 1;
     uint64_t first, count;
     while (st == QMC_OK && qmc_gi_pass_next(g, &first, &count)) {
         double t0 = qmc__gi_now();
         trace_range(g, &ctx, first, count);
         double t1 = qmc__gi_now();
-        st = replay_blocks(g, &ctx, blocks_of(count));
+        st = gather_blocks(g, &ctx, blocks_of(count));
+        if (st == QMC_OK)
+            st = store_blocks(g, &ctx, blocks_of(count));
         g->report.seconds_paths += t1 - t0;
         g->report.seconds_reduce += qmc__gi_now() - t1;
         int done = 1;

@@ -1,0 +1,434 @@
+/*
+ * Exact, order-independent sums of the particle pass: the 128-bit
+ * fixed-point numbers that L_Ak is summed in, the sets of lamps an
+ * element saw, and the public calls that let a driver add up the sums of
+ * several processes (qmc_gi_sums, qmc_gi_sums_add).
+ *
+ * Why fixed point: floating-point addition is not associative, so a sum
+ * of the same deposits in another order (other threads, other ranks)
+ * rounds differently. Integers add exactly in any order. Each deposit is
+ * rounded once, to the nearest multiple of the unit, before it is added;
+ * that rounding depends on the deposit alone.
+ *
+ * SPDX-License-Identifier: MIT
+ */
+#include "gi/gi_internal.h"
+
+/* ---- 128-bit saturating fixed point ------------------------------------ */
+
+static const qmc__gi_fixed saturated = {UINT64_MAX, UINT64_MAX};
+
+int qmc__gi_fixed_saturated(const qmc__gi_fixed *a)
+{
+    return a->lo == UINT64_MAX && a->hi == UINT64_MAX;
+}
+
+void qmc__gi_fixed_add(qmc__gi_fixed *a, const qmc__gi_fixed *b)
+{
+    uint64_t lo = a->lo + b->lo;
+    uint64_t carry = lo < a->lo;
+    uint64_t hi = a->hi + b->hi;
+    int over = hi < a->hi;
+    uint64_t hi2 = hi + carry;
+    over |= hi2 < hi;
+    if (over) {
+        *a = saturated; /* min(a + b, MAX): associative for a, b >= 0 */
+        return;
+    }
+    a->lo = lo;
+    a->hi = hi2;
+}
+
+/* m * 2^sh rounded to the nearest integer (ties to even), m < 2^53. */
+static qmc__gi_fixed scaled(uint64_t m, int sh)
+{
+    qmc__gi_fixed r = {0, 0};
+    if (sh >= 0) {
+        if (sh > 128 - 53)
+            return saturated; /* out of range */
+        if (sh >= 64)
+            r.hi = m << (sh - 64);
+        else {
+            r.lo = m << sh;
+            r.hi = sh ? m >> (64 - sh) : 0;
+        }
+        return r;
+    }
+    int s = -sh;
+    if (s > 63)
+        return r; /* below half a unit */
+    uint64_t q = m >> s, rem = m & ((UINT64_C(1) << s) - 1);
+    uint64_t half = UINT64_C(1) << (s - 1);
+    if (rem > half || (rem == half && (q & 1)))
+        q++;
+    r.lo = q;
+    return r;
+}
+
+qmc__gi_fixed qmc__gi_fixed_of(double v, int scale)
+{
+    qmc__gi_fixed zero = {0, 0};
+    if (!(v >= 0) || v == INFINITY)
+        return v == 0 ? zero : saturated; /* NaN, < 0, Inf: out of range */
+    /* v = m 2^ex from its bits (frexp and ldexp cost a call each, and
+     * this runs three times a hit) */
+    uint64_t u;
+    memcpy(&u, &v, sizeof u);
+    int biased = (int)(u >> 52 & 0x7ff);
+    uint64_t m = u & ((UINT64_C(1) << 52) - 1);
+    int ex = -1074; /* subnormal */
+    if (biased) {
+        m |= UINT64_C(1) << 52;
+        ex = biased - 1075;
+    }
+    if (!m)
+        return zero;
+    /* v / unit = m 2^(ex - (scale - FRAC)) */
+    long sh = (long)ex - (long)scale + QMC__GI_FIXED_FRAC;
+    if (sh > 200)
+        return saturated;
+    if (sh < -200)
+        return zero;
+    return scaled(m, (int)sh);
+}
+
+/* The bits of x (x > 0). */
+static int bit_length(uint64_t x)
+{
+#if defined(__GNUC__) || defined(__clang__)
+    return 64 - __builtin_clzll(x);
+#else
+    int n = 0;
+    while (x) {
+        x >>= 1;
+        n++;
+    }
+    return n;
+#endif
+}
+
+double qmc__gi_fixed_value(const qmc__gi_fixed *a, int scale)
+{
+    double unit_exp = (double)scale - QMC__GI_FIXED_FRAC;
+    if (a->hi == 0)
+        return ldexp((double)a->lo, (int)unit_exp);
+    /* the top 64 bits, with the bits below them as a sticky bit: one
+     * correct rounding to double */
+    int n = bit_length(a->hi);
+    uint64_t t, rest;
+    if (n == 64) {
+        t = a->hi;
+        rest = a->lo;
+    } else {
+        t = a->hi << (64 - n) | a->lo >> n;
+        rest = a->lo << (64 - n);
+    }
+    t |= rest != 0;
+    return ldexp((double)t, n + (int)unit_exp);
+}
+
+int qmc__gi_sum_scale(double largest)
+{
+    int e = 0;
+    if (largest > 0 && isfinite(largest))
+        frexp(largest, &e); /* largest < 2^e */
+    return e;
+}
+
+/* ---- the lamps an element saw ------------------------------------------ */
+
+/* The canonical full set: QMC__GI_LAMPS keys or more were seen, which
+ * are then of no use (the render does not guide such an element), so
+ * none is kept and every full set is the same. */
+static void lamp_set_fill(qmc__gi_lamp_set *s)
+{
+    uint32_t hits = s->first_hits;
+    memset(s, 0, sizeof *s);
+    s->first_hits = hits;
+    s->n = QMC__GI_LAMPS;
+}
+
+static uint32_t sat_add32(uint32_t a, uint32_t b)
+{
+    return a > UINT32_MAX - b ? UINT32_MAX : a + b;
+}
+
+void qmc__gi_lamp_set_clear(qmc__gi_lamp_set *s)
+{
+    memset(s, 0, sizeof *s);
+    for (int i = 0; i < QMC__GI_LAMPS; i++)
+        s->key[i] = UINT32_MAX;
+}
+
+void qmc__gi_lamp_set_note(qmc__gi_lamp_set *s, uint32_t key)
+{
+    s->first_hits = sat_add32(s->first_hits, 1);
+    if (s->n >= QMC__GI_LAMPS)
+        return;
+    uint32_t i = 0;
+    while (i < s->n && s->key[i] < key)
+        i++;
+    if (i < s->n && s->key[i] == key) {
+        s->hits[i] = sat_add32(s->hits[i], 1);
+        return;
+    }
+    if (s->n + 1 >= QMC__GI_LAMPS) {
+        lamp_set_fill(s);
+        return;
+    }
+    memmove(s->key + i + 1, s->key + i, (s->n - i) * sizeof *s->key);
+    memmove(s->hits + i + 1, s->hits + i, (s->n - i) * sizeof *s->hits);
+    s->key[i] = key;
+    s->hits[i] = 1;
+    s->n++;
+}
+
+void qmc__gi_lamp_set_merge(qmc__gi_lamp_set *a, const qmc__gi_lamp_set *b)
+{
+    uint32_t hits = sat_add32(a->first_hits, b->first_hits);
+    if (a->n >= QMC__GI_LAMPS || b->n >= QMC__GI_LAMPS) {
+        a->first_hits = hits;
+        lamp_set_fill(a);
+        return;
+    }
+    qmc__gi_lamp_set m;
+    qmc__gi_lamp_set_clear(&m);
+    m.first_hits = hits;
+    uint32_t i = 0, j = 0;
+    while (i < a->n || j < b->n) { /* the union of two ascending lists */
+        uint32_t key;
+        uint32_t h = 0;
+        if (j >= b->n || (i < a->n && a->key[i] < b->key[j])) {
+            key = a->key[i];
+            h = a->hits[i++];
+        } else if (i >= a->n || b->key[j] < a->key[i]) {
+            key = b->key[j];
+            h = b->hits[j++];
+        } else {
+            key = a->key[i];
+            h = sat_add32(a->hits[i++], b->hits[j++]);
+        }
+        if (m.n + 1 >= QMC__GI_LAMPS) {
+            lamp_set_fill(&m);
+            break;
+        }
+        m.key[m.n] = key;
+        m.hits[m.n++] = h;
+    }
+    *a = m;
+}
+
+/* ---- the solver's sums --------------------------------------------------- */
+
+qmc_status qmc__gi_sums_create(qmc_gi *g)
+{
+    uint32_t slots = 0;
+    size_t ne1 = g->nelements ? g->nelements : 1;
+    g->slot = qmc__malloc(&g->alloc, ne1 * sizeof *g->slot);
+    if (!g->slot)
+        return QMC_ERR_OUT_OF_MEMORY;
+    for (size_t k = 0; k < g->nelements; k++) {
+        const qmc__gi_material *m = &g->mat[qmc__gi_material_of(g, (uint32_t)k)];
+        g->slot[k] = m->diffuse ? slots : UINT32_MAX;
+        if (m->diffuse)
+            slots += (uint32_t)m->sides;
+    }
+    g->nsums = 3 * (size_t)slots + QMC__GI_COUNTERS;
+    /* worker 0 adds into the step's sums and the pass's lamps directly,
+     * the others into their own */
+    g->nworkers = g->threads < 256 ? g->threads : 256;
+    if (g->nworkers < 1)
+        g->nworkers = 1;
+    size_t n = g->nsums * (1 + (size_t)g->nworkers);
+    g->total = qmc__calloc(&g->alloc, n, sizeof *g->total);
+    g->wused = qmc__calloc(&g->alloc, g->nworkers, sizeof *g->wused);
+    if (!g->total || !g->wused)
+        return QMC_ERR_OUT_OF_MEMORY;
+    g->step = g->total + g->nsums;
+    g->wsum = g->step + g->nsums;
+    if (g->lamp_entry) {
+        size_t nl = g->nelements * (size_t)g->nworkers;
+        g->lamps = qmc__malloc(&g->alloc, nl * sizeof *g->lamps);
+        if (!g->lamps)
+            return QMC_ERR_OUT_OF_MEMORY;
+        g->wlamps = g->lamps + g->nelements;
+    }
+    /* the unit: the largest power a path starts with (every path starts
+     * with about the emitted power, the emission CDF being by power) */
+    double largest = 0;
+    for (size_t i = 0; i < g->nemit; i++)
+        for (int c = 0; c < 3; c++) {
+            const qmc__gi_emitter *e = &g->emit[i];
+            double p = QMC__GI_PI * e->area * e->radiance[c] / e->prob;
+            if (p > largest && isfinite(p))
+                largest = p;
+        }
+    g->sum_scale = qmc__gi_sum_scale(largest);
+    return QMC_OK;
+}
+
+void qmc__gi_sums_free(qmc_gi *g)
+{
+    qmc__free(&g->alloc, g->slot);
+    qmc__free(&g->alloc, g->total);
+    qmc__free(&g->alloc, g->lamps);
+    qmc__free(&g->alloc, g->wused);
+    g->wused = NULL;
+    g->slot = NULL;
+    g->total = g->step = g->wsum = NULL;
+    g->lamps = g->wlamps = NULL;
+}
+
+void qmc__gi_sums_reset(qmc_gi *g)
+{
+    memset(g->total, 0, g->nsums * (1 + (size_t)g->nworkers) * sizeof *g->total);
+    memset(g->wused, 0, g->nworkers * sizeof *g->wused);
+    for (size_t i = 0; g->lamps && i < g->nelements * (size_t)g->nworkers; i++)
+        qmc__gi_lamp_set_clear(&g->lamps[i]);
+}
+
+void qmc__gi_sums_gather_workers(qmc_gi *g)
+{
+    for (unsigned w = 1; w < g->nworkers; w++) {
+        if (!(g->wused[w] & 1))
+            continue; /* it traced nothing since */
+        qmc__gi_fixed *s = qmc__gi_worker_sums(g, w);
+        for (size_t i = 0; i < g->nsums; i++) {
+            if (s[i].lo | s[i].hi)
+                qmc__gi_fixed_add(&g->step[i], &s[i]);
+        }
+        memset(s, 0, g->nsums * sizeof *s);
+        g->wused[w] &= (unsigned char)~1u;
+    }
+}
+
+qmc__gi_fixed *qmc__gi_worker_sums(qmc_gi *g, unsigned w)
+{
+    return w ? g->wsum + (size_t)(w - 1) * g->nsums : g->step;
+}
+
+qmc__gi_lamp_set *qmc__gi_worker_lamps(qmc_gi *g, unsigned w)
+{
+    if (!g->lamps)
+        return NULL;
+    return w ? g->wlamps + (size_t)(w - 1) * g->nelements : g->lamps;
+}
+
+void qmc__gi_lamps_gather_workers(qmc_gi *g)
+{
+    if (!g->lamps)
+        return;
+    for (unsigned w = 1; w < g->nworkers; w++) {
+        if (!(g->wused[w] & 2))
+            continue;
+        g->wused[w] &= (unsigned char)~2u;
+        qmc__gi_lamp_set *s = qmc__gi_worker_lamps(g, w);
+        for (size_t k = 0; k < g->nelements; k++)
+            if (s[k].first_hits) {
+                qmc__gi_lamp_set_merge(&g->lamps[k], &s[k]);
+                qmc__gi_lamp_set_clear(&s[k]);
+            }
+    }
+}
+
+/* A lamp set as a merge can make it from sets the pass made: keys
+ * ascending, of emitting element sides. */
+static int lamp_set_valid(const qmc_gi *g, const qmc__gi_lamp_set *s)
+{
+    if (s->n > QMC__GI_LAMPS)
+        return 0;
+    if (s->n == QMC__GI_LAMPS)
+        return 1;
+    for (uint32_t i = 0; i < s->n; i++)
+        if (s->key[i] >= 2 * g->nelements || (i && s->key[i] <= s->key[i - 1]))
+            return 0;
+    return 1;
+}
+
+qmc_status qmc__gi_lamps_publish(qmc_gi *g)
+{
+    if (!g->lamps)
+        return QMC_OK;
+    qmc__gi_lamps_gather_workers(g);
+    for (size_t k = 0; k < g->nelements; k++)
+        if (!lamp_set_valid(g, &g->lamps[k]))
+            return QMC_ERR_PARSE;
+    for (size_t k = 0; k < g->nelements; k++) {
+        const qmc__gi_lamp_set *s = &g->lamps[k];
+        uint32_t *entry = g->lamp_entry + (size_t)QMC__GI_LAMPS * k;
+        float *power = g->lamp_power + (size_t)QMC__GI_LAMPS * k;
+        g->lamp_hits[k] = s->first_hits;
+        for (int i = 0; i < QMC__GI_LAMPS; i++) {
+            /* a full set: every entry taken, which the render reads as
+             * "too many lamps to guide" */
+            int full = s->n >= QMC__GI_LAMPS;
+            entry[i] = full ? 0 : (uint32_t)i < s->n ? s->key[i] : UINT32_MAX;
+            /* in units of a path's power: the first hits all carry it */
+            power[i] = full || (uint32_t)i >= s->n ? 0.0f : (float)s->hits[i];
+        }
+    }
+    return QMC_OK;
+}
+
+/* ---- the public calls ----------------------------------------------------- */
+
+size_t qmc_gi_sums_item_size(qmc_gi_sums_kind kind)
+{
+    return kind == QMC_GI_SUMS_STEP   ? sizeof(qmc__gi_fixed)
+           : kind == QMC_GI_SUMS_PASS ? sizeof(qmc__gi_lamp_set)
+                                      : 0;
+}
+
+qmc_status qmc_gi_sums(qmc_gi *g, qmc_gi_sums_kind kind, void **items,
+                       size_t *count)
+{
+    if (items)
+        *items = NULL;
+    if (count)
+        *count = 0;
+    if (!g || !items || !count || !qmc_gi_sums_item_size(kind))
+        return QMC_ERR_INVALID_ARG;
+    if (!g->pass_open)
+        return QMC_ERR_STATE;
+    if (kind == QMC_GI_SUMS_STEP) {
+        qmc__gi_sums_gather_workers(g);
+        *items = g->step;
+        *count = g->nsums;
+        return QMC_OK;
+    }
+    qmc__gi_lamps_gather_workers(g);
+    *items = g->lamps ? (void *)g->lamps : (void *)g->step;
+    *count = g->lamps ? g->nelements : 0;
+    return QMC_OK;
+}
+
+qmc_status qmc_gi_sums_add(qmc_gi_sums_kind kind, void *inout, const void *in,
+                           size_t count)
+{
+    size_t size = qmc_gi_sums_item_size(kind);
+    if (!size || (count && (!inout || !in)))
+        return QMC_ERR_INVALID_ARG;
+    unsigned char *a = inout;
+    const unsigned char *b = in;
+    /* items may come unaligned from a message library's buffers */
+    for (size_t i = 0; i < count; i++, a += size, b += size) {
+        if (kind == QMC_GI_SUMS_STEP) {
+            qmc__gi_fixed x, y;
+            memcpy(&x, a, sizeof x);
+            memcpy(&y, b, sizeof y);
+            qmc__gi_fixed_add(&x, &y);
+            memcpy(a, &x, sizeof x);
+        } else {
+            qmc__gi_lamp_set x, y;
+            memcpy(&x, a, sizeof x);
+            memcpy(&y, b, sizeof y);
+            if (x.n > QMC__GI_LAMPS)
+                x.n = QMC__GI_LAMPS; /* not from a pass: made full */
+            if (y.n > QMC__GI_LAMPS)
+                y.n = QMC__GI_LAMPS;
+            qmc__gi_lamp_set_merge(&x, &y);
+            memcpy(a, &x, sizeof x);
+        }
+    }
+    return QMC_OK;
+}
