@@ -111,7 +111,7 @@ int main(int argc, char **argv)
     rs.struct_size = sizeof rs;
     qmc_gi_render_stats_get(g, &rs);
     if (rc == 0 && a.report &&
-        !write_report(a.report, &a, g, &rep, &rs, 1, a.single_pass ? NULL : &ir,
+        !write_report(a.report, &a, g, &rep, &rs, NULL, a.single_pass ? NULL : &ir,
                       a.method)) {
         fprintf(stderr, "%s: cannot write %s\n", prog, a.report);
         rc = 1;

@@ -5,10 +5,13 @@
  *
  * The same command line as qmcgi-render (see there). Every rank loads the
  * scene and builds the same solver. Each step of dn paths is cut into P
- * contiguous parts, rank r traces part r, the parts' hits are exchanged
- * (MPI_Allgatherv) and every rank replays all of them in path order, so
- * that all ranks hold the same L_Ak, take the same termination decision
- * and build the same photon map. The image rows are then cut into P bands,
+ * contiguous parts, rank r traces part r into its own exact sums (the
+ * library's fixed point, qmcgi/gi.h), and one MPI_Allreduce adds them up
+ * (the library's addition as the operation), so that all ranks hold the
+ * same L_Ak and take the same termination decision; no hit is sent.
+ * After the pass the lamps the elements saw are added up once, and the
+ * photons, which each rank kept, are gathered once and assembled in path
+ * order into the same map on every rank. The image rows are then cut into P bands,
  * each rank renders its band, and rank 0 gathers them and writes the
  * outputs. The image and the solution are bit for bit those of
  * qmcgi-render with the same arguments, for any P (the report's
@@ -22,13 +25,41 @@
 
 #include "render_cli.h"
 
+/* What this rank sent and received through the collectives, and the
+ * wall clock it spent in them (waiting for the others included), for
+ * the particle pass and for the render. The bytes are those of the data
+ * each collective moves at least, per rank (the bandwidth term): an
+ * allreduce of B bytes 2 B (P - 1) / P each way (reduce-scatter then
+ * allgather, what the ring and Rabenseifner's algorithms send), an
+ * allgather of parts s_r the others' parts each way (what a ring moves),
+ * a gather to rank 0 its part sent, the others' received at rank 0. */
+typedef struct comm_phase {
+    double sent, received, seconds;
+} comm_phase;
+static comm_phase comm_pass, comm_render, *comm_now = &comm_pass;
+static int comm_P = 1;
+
+static void note_allreduce(double bytes)
+{
+    double b = 2.0 * bytes * (comm_P - 1) / comm_P;
+    comm_now->sent += b;
+    comm_now->received += b;
+}
+
+static double comm_t0;
+static void comm_begin(void) { comm_t0 = MPI_Wtime(); }
+static void comm_end(void) { comm_now->seconds += MPI_Wtime() - comm_t0; }
+
 /* st on this rank if every rank succeeded; else this rank's error, or
  * QMC_ERR_STATE where another rank failed. Every rank takes the same
  * branch after it, so none is left waiting in a collective. */
 static qmc_status agree(qmc_status st)
 {
     int ok = st == QMC_OK, all_ok = 0;
+    comm_begin();
     MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    comm_end();
+    note_allreduce(sizeof ok);
     if (all_ok)
         return QMC_OK;
     return st != QMC_OK ? st : QMC_ERR_STATE;
@@ -44,79 +75,131 @@ static void part_of(uint64_t first, uint64_t count, int r, int P,
     *part_count = b - a;
 }
 
-/* The receive buffer of the exchange, kept from step to step. */
-typedef struct exchange {
-    unsigned char *all;
-    size_t cap;
-    int *sizes, *displs;
-} exchange;
-
-/* All ranks' traces of this step, replayed in rank (= path) order. */
-static qmc_status exchange_and_replay(qmc_gi *g, exchange *x, void *mine,
-                                      size_t size, int P)
+/* The operations of the allreduces: the library's exact additions. */
+static void add_step_sums(void *in, void *inout, int *len, MPI_Datatype *t)
 {
-    qmc_status big = agree(size <= INT_MAX ? QMC_OK : QMC_ERR_RANGE);
-    if (big != QMC_OK)
-        return big; /* a part over 2 GB: use more ranks or a smaller dn */
-    int n = (int)size;
-    if (!x->sizes) {
-        x->sizes = malloc((size_t)P * sizeof *x->sizes);
-        x->displs = malloc((size_t)P * sizeof *x->displs);
-        if (!x->sizes || !x->displs)
-            MPI_Abort(MPI_COMM_WORLD, 1);
-    }
-    MPI_Allgather(&n, 1, MPI_INT, x->sizes, 1, MPI_INT, MPI_COMM_WORLD);
+    (void)t;
+    qmc_gi_sums_add(QMC_GI_SUMS_STEP, inout, in, (size_t)*len);
+}
+
+static void add_pass_sums(void *in, void *inout, int *len, MPI_Datatype *t)
+{
+    (void)t;
+    qmc_gi_sums_add(QMC_GI_SUMS_PASS, inout, in, (size_t)*len);
+}
+
+/* This rank's sums of that kind replaced by their sum over the ranks. */
+static qmc_status reduce_sums(qmc_gi *g, qmc_gi_sums_kind kind)
+{
+    void *items = NULL;
+    size_t n = 0;
+    qmc_status st = agree(qmc_gi_sums(g, kind, &items, &n));
+    if (st != QMC_OK)
+        return st;
+    if (n > INT_MAX)
+        return QMC_ERR_RANGE; /* the same on every rank */
+    size_t size = qmc_gi_sums_item_size(kind);
+    MPI_Datatype item;
+    MPI_Op op;
+    MPI_Type_contiguous((int)size, MPI_BYTE, &item);
+    MPI_Type_commit(&item);
+    /* associative and commutative: any order of the ranks gives the same
+     * bits */
+    MPI_Op_create(kind == QMC_GI_SUMS_STEP ? add_step_sums : add_pass_sums, 1,
+                  &op);
+    comm_begin();
+    if (n)
+        MPI_Allreduce(MPI_IN_PLACE, items, (int)n, item, op, MPI_COMM_WORLD);
+    comm_end();
+    note_allreduce((double)n * (double)size);
+    MPI_Op_free(&op);
+    MPI_Type_free(&item);
+    return QMC_OK;
+}
+
+/* Every rank's photons to every rank, and the map made from them in path
+ * order. Counted in 8-byte words (the buffers are multiples of 8), so
+ * that 16 GB fit the int counts. */
+static qmc_status gather_photons(qmc_gi *g, int P)
+{
+    const void *mine = NULL;
+    size_t size = 0;
+    qmc_status st = agree(qmc_gi_photons_local(g, &mine, &size));
+    if (st != QMC_OK)
+        return st;
+    st = agree(size / 8 <= INT_MAX ? QMC_OK : QMC_ERR_RANGE);
+    if (st != QMC_OK)
+        return st;
+    int words = (int)(size / 8);
+    int *counts = malloc((size_t)P * sizeof *counts);
+    int *displs = malloc((size_t)P * sizeof *displs);
+    if (!counts || !displs)
+        MPI_Abort(MPI_COMM_WORLD, 1); /* no rank can go on alone */
+    comm_begin();
+    MPI_Allgather(&words, 1, MPI_INT, counts, 1, MPI_INT, MPI_COMM_WORLD);
+    comm_end();
+    comm_now->sent += sizeof(int) * (double)(P - 1);
+    comm_now->received += sizeof(int) * (double)(P - 1);
     size_t total = 0;
     for (int r = 0; r < P; r++) {
-        x->displs[r] = (int)total; /* sizes are multiples of 8: aligned */
-        total += (size_t)x->sizes[r];
+        displs[r] = (int)total;
+        total += (size_t)counts[r];
     }
-    if (total > INT_MAX)
+    if (total > INT_MAX) {
+        free(counts);
+        free(displs);
         return QMC_ERR_RANGE; /* the same on every rank */
-    if (total > x->cap) {
-        free(x->all);
-        x->all = malloc(total);
-        x->cap = total;
-        if (!x->all)
-            MPI_Abort(MPI_COMM_WORLD, 1); /* no rank can go on alone */
     }
-    MPI_Allgatherv(mine, n, MPI_BYTE, x->all, x->sizes, x->displs, MPI_BYTE,
+    unsigned char *all = malloc(total ? total * 8 : 8);
+    if (!all)
+        MPI_Abort(MPI_COMM_WORLD, 1);
+    MPI_Datatype word;
+    MPI_Type_contiguous(8, MPI_BYTE, &word);
+    MPI_Type_commit(&word);
+    comm_begin();
+    MPI_Allgatherv(mine, words, word, all, counts, displs, word,
                    MPI_COMM_WORLD);
-    qmc_status st = QMC_OK;
-    for (int r = 0; r < P && st == QMC_OK; r++)
-        st = qmc_gi_replay(g, x->all + x->displs[r], (size_t)x->sizes[r]);
+    comm_end();
+    MPI_Type_free(&word);
+    double others = 8.0 * (double)(total - (size_t)words);
+    comm_now->sent += others;
+    comm_now->received += others;
+    st = qmc_gi_photons_assemble(g, all, total * 8);
+    free(all);
+    free(counts);
+    free(displs);
     return st;
 }
 
-/* The particle pass over all ranks; *rep as qmc_gi_simulate's. */
+/* The particle pass over all ranks; *rep as qmc_gi_simulate's. Each
+ * step: rank r traces its part of the step's paths into its own exact
+ * sums, one allreduce adds them up, and every rank ends the step with
+ * the same sums (the same Delta, the same stop). After the last step the
+ * lamp sets are added up and the photons gathered, once. */
 static qmc_status distributed_pass(qmc_gi *g, int rank, int P,
-                                   qmc_gi_report *rep)
+                                   qmc_gi_report *rep, unsigned *steps)
 {
     qmc_status st = qmc_gi_pass_begin(g);
-    exchange x = {NULL, 0, NULL, NULL};
     uint64_t first, count;
+    *steps = 0;
     while (st == QMC_OK && qmc_gi_pass_next(g, &first, &count)) {
         uint64_t pf, pc;
         part_of(first, count, rank, P, &pf, &pc);
-        void *buf = NULL;
-        size_t size = 0;
-        st = agree(qmc_gi_trace(g, pf, pc, &buf, &size));
-        if (st != QMC_OK) {
-            qmc_gi_trace_free(g, buf);
-            break;
-        }
-        st = exchange_and_replay(g, &x, buf, size, P);
-        qmc_gi_trace_free(g, buf);
+        st = agree(qmc_gi_trace_sums(g, pf, pc));
+        if (st == QMC_OK)
+            st = reduce_sums(g, QMC_GI_SUMS_STEP);
         int done = 1;
         if (st == QMC_OK)
             st = qmc_gi_step_end(g, &done);
         st = agree(st); /* done is then the same on every rank */
+        ++*steps;
         if (st != QMC_OK || done)
             break;
     }
-    free(x.all);
-    free(x.sizes);
-    free(x.displs);
+    if (st == QMC_OK)
+        st = reduce_sums(g, QMC_GI_SUMS_PASS);
+    if (st == QMC_OK)
+        st = gather_photons(g, P);
     qmc_status se = qmc_gi_pass_end(g, rep);
     return agree(st != QMC_OK ? st : se);
 }
@@ -136,6 +219,7 @@ static qmc_status distributed_render(qmc_gi *g, const render_args *a,
     st = agree(st);
     if (st == QMC_OK) {
         int *counts = NULL, *displs = NULL;
+        double others = (double)(a->h - c) * (double)row * sizeof(float);
         if (rank == 0) {
             counts = malloc((size_t)P * sizeof *counts);
             displs = malloc((size_t)P * sizeof *displs);
@@ -148,9 +232,15 @@ static qmc_status distributed_render(qmc_gi *g, const render_args *a,
                 displs[r] = (int)(rf * row);
             }
         }
+        comm_begin();
         MPI_Gatherv(band, (int)(c * row), MPI_FLOAT,
                     rank == 0 ? qmc_image_data(img) : NULL, counts, displs,
                     MPI_FLOAT, 0, MPI_COMM_WORLD);
+        comm_end();
+        if (rank == 0)
+            comm_now->received += others;
+        else
+            comm_now->sent += (double)(c * row) * sizeof(float);
         free(counts);
         free(displs);
     }
@@ -165,6 +255,7 @@ int main(int argc, char **argv)
     int rank = 0, P = 1;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
     MPI_Comm_size(MPI_COMM_WORLD, &P);
+    comm_P = P;
     render_args a;
     int rc = parse_args(argc, argv, prog, &a);
     if (rc < 0 && (a.target_error >= 0 || a.time_budget > 0 || a.passes ||
@@ -210,8 +301,10 @@ int main(int argc, char **argv)
     qmc_gi_report rep;
     memset(&rep, 0, sizeof rep);
     rep.struct_size = sizeof rep;
-    qmc_status st = distributed_pass(g, rank, P, &rep);
+    unsigned steps = 0;
+    qmc_status st = distributed_pass(g, rank, P, &rep, &steps);
     double t1 = MPI_Wtime();
+    comm_now = &comm_render;
     qmc_image *img = NULL;
     if (st == QMC_OK && rank == 0)
         st = qmc_image_create(&img, (uint32_t)a.w, (uint32_t)a.h, NULL);
@@ -231,6 +324,14 @@ int main(int argc, char **argv)
     double secs_all[5] = {0, 0, 0, 0, 0};
     MPI_Reduce(rays, rays_all, 2, MPI_UINT64_T, MPI_SUM, 0, MPI_COMM_WORLD);
     MPI_Reduce(secs, secs_all, 5, MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);
+    /* the largest traffic and communication time of any rank */
+    double comm[6] = {comm_pass.sent, comm_pass.received, comm_pass.seconds,
+                      comm_render.sent, comm_render.received,
+                      comm_render.seconds};
+    double comm_max[6] = {0, 0, 0, 0, 0, 0};
+    MPI_Reduce(comm, comm_max, 6, MPI_DOUBLE, MPI_MAX, 0, MPI_COMM_WORLD);
+    report_mpi mpi = {P, steps, {comm_max[0], comm_max[3]},
+                      {comm_max[1], comm_max[4]}, {comm_max[2], comm_max[5]}};
     rc = 0;
     if (st != QMC_OK) {
         if (rank == 0)
@@ -251,7 +352,8 @@ int main(int argc, char **argv)
         } else if (!write_image(&a, img, prog))
             rc = 1;
         else if (a.report &&
-                 !write_report(a.report, &a, g, &rep, &rs, P, NULL, a.method)) {
+                 !write_report(a.report, &a, g, &rep, &rs, &mpi, NULL,
+                              a.method)) {
             fprintf(stderr, "%s: cannot write %s\n", prog, a.report);
             rc = 1;
         }

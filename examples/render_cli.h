@@ -1475,16 +1475,40 @@ static void json_number(FILE *f, const char *key, double v)
         fprintf(f, "  \"%s\": null,\n", key);
 }
 
+/* What a distributed run (qmcgi-render-mpi) adds to the report: the
+ * ranks, the steps of the particle pass, and per phase (0 the particle
+ * pass, 1 the render) the most bytes any rank sent and received through
+ * the collectives and the most seconds any rank spent in them. */
+typedef struct report_mpi {
+    int ranks;
+    unsigned steps;
+    double sent_max[2], received_max[2], seconds_max[2];
+} report_mpi;
+
+static void write_report_mpi(FILE *f, const report_mpi *m)
+{
+    static const char *phase[2] = {"particle_pass", "render"};
+    fprintf(f, "  \"mpi\": {\"ranks\": %d, \"steps\": %u", m->ranks, m->steps);
+    for (int i = 0; i < 2; i++)
+        fprintf(f, ", \"%s\": {\"bytes_sent_max\": %.0f, "
+                   "\"bytes_received_max\": %.0f, "
+                   "\"seconds_communication_max\": %.6g}",
+                phase[i], m->sent_max[i], m->received_max[i],
+                m->seconds_max[i]);
+    fprintf(f, "},\n");
+}
+
 /* The JSON report of --report: what the pass and the render did, and the
  * solution's hash; with ir (a render by passes) the passes, the estimated
  * error and why they stopped. "seconds" is the wall clock of the work,
- * "seconds_by_phase" splits the last particle pass and render. 1 on
- * success. */
+ * "seconds_by_phase" splits the last particle pass and render; mpi (NULL
+ * on one process) adds the "mpi" object. 1 on success. */
 static int write_report(const char *path, const render_args *a,
                         const qmc_gi *g, const qmc_gi_report *r,
-                        const qmc_gi_render_stats *rs, int ranks,
+                        const qmc_gi_render_stats *rs, const report_mpi *mpi,
                         const qmc_gi_image_report *ir, qmc_gi_method method)
 {
+    int ranks = mpi ? mpi->ranks : 1;
     unsigned effects = qmc_gi_effects(g);
     FILE *f = fopen(path, "w");
     if (!f)
@@ -1494,6 +1518,8 @@ static int write_report(const char *path, const render_args *a,
             (unsigned long long)r->paths, r->converged ? "true" : "false");
     fprintf(f, "  \"ranks\": %d,\n  \"solution_hash\": \"%016llx\",\n", ranks,
             (unsigned long long)solution_hash(g));
+    if (mpi)
+        write_report_mpi(f, mpi);
     fprintf(f, "  \"effects\": {\"emission\": %s, \"direct\": %s, "
                "\"indirect\": %s, \"specular\": %s, \"caustics\": %s, "
                "\"photons\": %s, \"transmission\": %s},\n",

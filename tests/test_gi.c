@@ -734,6 +734,211 @@ static void parts_equal_the_whole(void **state)
     qmc_scene_destroy(s);
 }
 
+/* How ranks_pass ends: the photons of all ranks assembled, or one
+ * rank's buffer left out, given twice, or damaged. */
+enum { ALL_PHOTONS, PHOTONS_MISSING, PHOTONS_TWICE, PHOTONS_DAMAGED };
+
+/* The distributed pass of qmcgi-render-mpi in one process: P solvers
+ * (threads 1, 2, 3, ...) trace uneven parts of each step into their own
+ * sums, the sums are added up in a shuffled order of the ranks and
+ * handed back to every one of them, and each assembles the photons of
+ * all (buffers in another order). Returns the status of the assembly of
+ * rank 0 (the others get all photons). */
+static qmc_status ranks_pass(const qmc_scene *s, const qmc_gi_options *o,
+                             int P, int mode, qmc_gi **g)
+{
+    for (int r = 0; r < P; r++) {
+        qmc_gi_options ro = *o;
+        ro.threads = (unsigned)r + 1;
+        assert_int_equal(qmc_gi_create(&g[r], s, &ro), QMC_OK);
+        assert_int_equal(qmc_gi_pass_begin(g[r]), QMC_OK);
+    }
+    uint64_t first, count;
+    int done = 0;
+    while (!done && qmc_gi_pass_next(g[0], &first, &count)) {
+        uint64_t at = first;
+        for (int r = 0; r < P; r++) { /* rank r: about (r + 1) parts */
+            uint64_t n = r + 1 == P ? first + count - at
+                                    : count * (uint64_t)(r + 1) /
+                                          (uint64_t)(P * (P + 1) / 2);
+            assert_int_equal(qmc_gi_trace_sums(g[r], at, n), QMC_OK);
+            at += n;
+        }
+        void *items[8];
+        size_t n[8];
+        for (int r = 0; r < P; r++)
+            assert_int_equal(qmc_gi_sums(g[r], QMC_GI_SUMS_STEP, &items[r],
+                                         &n[r]),
+                             QMC_OK);
+        size_t bytes = n[0] * qmc_gi_sums_item_size(QMC_GI_SUMS_STEP);
+        unsigned char *sum = malloc(bytes);
+        memcpy(sum, items[P - 1], bytes);
+        for (int r = P - 2; r >= 0; r--)
+            assert_int_equal(qmc_gi_sums_add(QMC_GI_SUMS_STEP, sum,
+                                             items[(r + 1) % (P - 1)], n[0]),
+                             QMC_OK);
+        int d[8];
+        for (int r = 0; r < P; r++) {
+            memcpy(items[r], sum, bytes);
+            assert_int_equal(qmc_gi_step_end(g[r], &d[r]), QMC_OK);
+            assert_int_equal(d[r], d[0]);
+        }
+        free(sum);
+        done = d[0];
+    }
+    /* the lamps: added up once */
+    void *items[8];
+    size_t n[8];
+    for (int r = 0; r < P; r++)
+        assert_int_equal(qmc_gi_sums(g[r], QMC_GI_SUMS_PASS, &items[r], &n[r]),
+                         QMC_OK);
+    size_t bytes = n[0] * qmc_gi_sums_item_size(QMC_GI_SUMS_PASS);
+    unsigned char *sum = malloc(bytes ? bytes : 1);
+    memcpy(sum, items[0], bytes);
+    for (int r = P - 1; r >= 1; r--)
+        assert_int_equal(qmc_gi_sums_add(QMC_GI_SUMS_PASS, sum, items[r], n[0]),
+                         QMC_OK);
+    for (int r = 0; r < P; r++)
+        memcpy(items[r], sum, bytes);
+    free(sum);
+    /* the photons: every rank's buffer, in the order P-1 .. 0 */
+    size_t total = 0, size[8];
+    const void *buf[8];
+    for (int r = 0; r < P; r++) {
+        assert_int_equal(qmc_gi_photons_local(g[r], &buf[r], &size[r]), QMC_OK);
+        total += size[r];
+    }
+    unsigned char *all = malloc(2 * total), *at = all;
+    for (int r = P - 1; r >= 0; r--) {
+        memcpy(at, buf[r], size[r]);
+        at += size[r];
+    }
+    unsigned char *bad = malloc(2 * total);
+    size_t bad_size = total;
+    memcpy(bad, all, total);
+    if (mode == PHOTONS_MISSING)
+        bad_size = total - size[0]; /* rank 0's own, the last, left out */
+    if (mode == PHOTONS_TWICE) {
+        memcpy(bad + total, buf[1], size[1]);
+        bad_size = total + size[1];
+    }
+    if (mode == PHOTONS_DAMAGED)
+        bad[total - 1] ^= 0x80; /* the sign of the last photon's flags */
+    qmc_status st = QMC_OK;
+    for (int r = P - 1; r >= 0; r--) { /* rank 0's buffer last: it moves */
+        if (r == 0 && mode != ALL_PHOTONS)
+            st = qmc_gi_photons_assemble(g[r], bad, bad_size);
+        else
+            assert_int_equal(qmc_gi_photons_assemble(g[r], all, total),
+                             QMC_OK);
+    }
+    if (mode == ALL_PHOTONS)
+        st = QMC_OK;
+    free(bad);
+    free(all);
+    return st;
+}
+
+/* Ranks that trace parts of every step into exact sums and add them up
+ * end with the estimate, Delta history, lamps, photon map and image of
+ * qmc_gi_simulate, bit for bit, whatever their threads; the assembly
+ * refuses photons missing, twice or damaged; a sum out of range or a
+ * step whose sums miss paths is refused. */
+static void ranks_equal_the_whole(void **state)
+{
+    (void)state;
+    qmc_scene *s = lit_box(0.3, 0.1); /* glossy: photons and caustics */
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    o.eps = 0.02;
+    o.dn = 3000;
+    o.max_paths = 60000;
+    o.threads = 2;
+    qmc_gi_report whole;
+    qmc_gi *a = simulated(s, &o, &whole);
+    enum { P = 3 };
+    qmc_gi *g[P];
+    assert_int_equal(ranks_pass(s, &o, P, ALL_PHOTONS, g), QMC_OK);
+    qmc_scene_info info;
+    memset(&info, 0, sizeof info);
+    info.struct_size = sizeof info;
+    assert_int_equal(qmc_scene_get_info(s, &info), QMC_OK);
+    enum { W = 20, H = 14 };
+    float img[W * H * 3], other[W * H * 3];
+    qmc_camera cam = camera_at(0.5, 0.02, 0.5, 90);
+    assert_int_equal(qmc_gi_render(a, &cam, W, H, img), QMC_OK);
+    for (int r = 0; r < P; r++) {
+        qmc_gi_report rep;
+        memset(&rep, 0, sizeof rep);
+        rep.struct_size = sizeof rep;
+        assert_int_equal(qmc_gi_pass_end(g[r], &rep), QMC_OK);
+        assert_true(whole.converged && rep.converged);
+        assert_int_equal(rep.paths, whole.paths);
+        assert_int_equal(rep.rays, whole.rays);
+        assert_int_equal(rep.hits, whole.hits);
+        assert_int_equal(rep.photons, whole.photons);
+        assert_int_equal(rep.caustic_photons, whole.caustic_photons);
+        assert_int_equal(rep.delta_count, whole.delta_count);
+        assert_memory_equal(rep.delta, whole.delta,
+                            whole.delta_count * sizeof *whole.delta);
+        for (size_t k = 0; k < info.element_count; k++)
+            for (int side = 0; side < 2; side++) {
+                double la[3], lb[3];
+                assert_int_equal(
+                    qmc_gi_element_side_radiance(a, k, side, la), QMC_OK);
+                assert_int_equal(
+                    qmc_gi_element_side_radiance(g[r], k, side, lb), QMC_OK);
+                assert_memory_equal(la, lb, sizeof la);
+            }
+        assert_int_equal(qmc_gi_render(g[r], &cam, W, H, other), QMC_OK);
+        assert_memory_equal(img, other, sizeof img);
+        qmc_gi_destroy(g[r]);
+    }
+    printf("ranks: %llu paths, %llu photons, %zu steps\n",
+           (unsigned long long)whole.paths, (unsigned long long)whole.photons,
+           whole.delta_count + 1);
+    /* photons left out, twice, damaged: refused, and the pass ends */
+    const int bad[] = {PHOTONS_MISSING, PHOTONS_TWICE, PHOTONS_DAMAGED};
+    const qmc_status want[] = {QMC_ERR_STATE, QMC_ERR_STATE, QMC_ERR_PARSE};
+    for (int i = 0; i < 3; i++) {
+        assert_int_equal(ranks_pass(s, &o, P, bad[i], g), want[i]);
+        assert_int_equal(qmc_gi_pass_end(g[0], NULL), want[i]);
+        for (int r = 0; r < P; r++)
+            qmc_gi_destroy(g[r]);
+    }
+    /* a step whose sums miss the other ranks' paths, and a sum out of
+     * range (as another rank's could arrive) */
+    qmc_gi *b = NULL;
+    assert_int_equal(qmc_gi_create(&b, s, &o), QMC_OK);
+    assert_int_equal(qmc_gi_pass_begin(b), QMC_OK);
+    uint64_t first, count;
+    int done = 0;
+    assert_true(qmc_gi_pass_next(b, &first, &count));
+    assert_int_equal(qmc_gi_trace_sums(b, first + count, 1), QMC_ERR_STATE);
+    assert_int_equal(qmc_gi_trace_sums(b, first, count / 2), QMC_OK);
+    assert_int_equal(qmc_gi_step_end(b, &done), QMC_ERR_STATE);
+    assert_int_equal(qmc_gi_trace_sums(b, first + count / 2,
+                                       count - count / 2),
+                     QMC_OK);
+    void *items;
+    size_t n;
+    assert_int_equal(qmc_gi_sums(b, QMC_GI_SUMS_STEP, &items, &n), QMC_OK);
+    memset(items, 0xff, 16); /* the first sum saturated */
+    assert_int_equal(qmc_gi_step_end(b, &done), QMC_ERR_RANGE);
+    assert_true(done);
+    assert_int_equal(qmc_gi_pass_end(b, NULL), QMC_ERR_RANGE);
+    assert_int_equal(qmc_gi_sums(b, QMC_GI_SUMS_STEP, &items, &n),
+                     QMC_ERR_STATE);
+    assert_int_equal(qmc_gi_trace_sums(NULL, 0, 1), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_sums(b, QMC_GI_SUMS_STEP, NULL, &n),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_photons_assemble(NULL, NULL, 0),
+                     QMC_ERR_INVALID_ARG);
+    qmc_gi_destroy(b);
+    qmc_gi_destroy(a);
+    qmc_scene_destroy(s);
+}
+
 /* The k-nearest photon estimates (photon_nearest: the last specular
  * level, and the caustics from their own map) estimate what the fixed
  * ball does: a glossy box renders to the same mean within a few per cent,
@@ -1464,6 +1669,7 @@ int main(void)
         cmocka_unit_test(furnace_render_is_one_without_elements),
         cmocka_unit_test(effects_follow_the_materials),
         cmocka_unit_test(parts_equal_the_whole),
+        cmocka_unit_test(ranks_equal_the_whole),
         cmocka_unit_test(guided_lamps_are_unbiased_and_quieter),
         cmocka_unit_test(clear_pane_changes_nothing),
         cmocka_unit_test(nearest_photons_match_the_ball),

@@ -86,10 +86,91 @@ static inline size_t qmc__gi_side_index(uint32_t element, int back)
 typedef struct qmc__gi_fixed {
     uint64_t lo, hi;
 } qmc__gi_fixed;
-qmc__gi_fixed qmc__gi_fixed_of(double v, int scale);
-void qmc__gi_fixed_add(qmc__gi_fixed *a, const qmc__gi_fixed *b);
-double qmc__gi_fixed_value(const qmc__gi_fixed *a, int scale);
-int qmc__gi_fixed_saturated(const qmc__gi_fixed *a);
+/* (Inline: they run three times a hit.) */
+static inline qmc__gi_fixed qmc__gi_fixed_max(void)
+{
+    qmc__gi_fixed m = {UINT64_MAX, UINT64_MAX};
+    return m;
+}
+
+static inline int qmc__gi_fixed_saturated(const qmc__gi_fixed *a)
+{
+    return a->lo == UINT64_MAX && a->hi == UINT64_MAX;
+}
+
+/* a += b, or the saturated value: min(a + b, MAX), associative for
+ * a, b >= 0. */
+static inline void qmc__gi_fixed_add(qmc__gi_fixed *a, const qmc__gi_fixed *b)
+{
+    uint64_t lo = a->lo + b->lo;
+    uint64_t carry = lo < a->lo;
+    uint64_t hi = a->hi + b->hi;
+    int over = hi < a->hi;
+    uint64_t hi2 = hi + carry;
+    over |= hi2 < hi;
+    if (over) {
+        *a = qmc__gi_fixed_max();
+        return;
+    }
+    a->lo = lo;
+    a->hi = hi2;
+}
+
+/* m 2^sh rounded to the nearest integer (ties to even), m < 2^53. */
+static inline qmc__gi_fixed qmc__gi_fixed_scaled(uint64_t m, int sh)
+{
+    qmc__gi_fixed r = {0, 0};
+    if (sh >= 0) {
+        if (sh > 128 - 53)
+            return qmc__gi_fixed_max(); /* out of range */
+        if (sh >= 64)
+            r.hi = m << (sh - 64);
+        else {
+            r.lo = m << sh;
+            r.hi = sh ? m >> (64 - sh) : 0;
+        }
+        return r;
+    }
+    int s = -sh;
+    if (s > 63)
+        return r; /* below half a unit */
+    uint64_t q = m >> s, rem = m & ((UINT64_C(1) << s) - 1);
+    uint64_t half = UINT64_C(1) << (s - 1);
+    if (rem > half || (rem == half && (q & 1)))
+        q++;
+    r.lo = q;
+    return r;
+}
+
+/* v in units of 2^(scale - QMC__GI_FIXED_FRAC), rounded to nearest;
+ * NaN, negative, infinite or too large: saturated. */
+static inline qmc__gi_fixed qmc__gi_fixed_of(double v, int scale)
+{
+    qmc__gi_fixed zero = {0, 0};
+    if (!(v >= 0) || v == INFINITY)
+        return qmc__gi_fixed_max();
+    /* v = m 2^ex from its bits (frexp would cost a call) */
+    uint64_t u;
+    memcpy(&u, &v, sizeof u);
+    int biased = (int)(u >> 52 & 0x7ff);
+    uint64_t m = u & ((UINT64_C(1) << 52) - 1);
+    int ex = -1074; /* subnormal */
+    if (biased) {
+        m |= UINT64_C(1) << 52;
+        ex = biased - 1075;
+    }
+    if (!m)
+        return zero;
+    long sh = (long)ex - (long)scale + QMC__GI_FIXED_FRAC;
+    if (sh > 200)
+        return qmc__gi_fixed_max();
+    if (sh < -200)
+        return zero;
+    return qmc__gi_fixed_scaled(m, (int)sh);
+}
+
+/* The sum as a double, correctly rounded; unit = 2^(scale - FRAC). */
+double qmc__gi_fixed_value(const qmc__gi_fixed *a, double unit);
 /* The scale of sums whose typical term is at most `largest`. */
 int qmc__gi_sum_scale(double largest);
 
@@ -184,6 +265,7 @@ struct qmc_gi {
     size_t nsums;
     unsigned nworkers;
     int sum_scale;
+    double sum_unit;           /* 2^(sum_scale - QMC__GI_FIXED_FRAC)     */
     qmc__gi_fixed *total, *step, *wsum;
     qmc__gi_lamp_set *lamps, *wlamps;
     unsigned char *wused;      /* per worker: 1 its sums, 2 its lamps hold

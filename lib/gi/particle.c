@@ -519,7 +519,7 @@ static void update_estimate(qmc_gi *g)
             const qmc__gi_fixed *s = g->total + 3 * ((size_t)g->slot[k] + side);
             double *L = g->L + qmc__gi_side_index((uint32_t)k, side);
             for (int c = 0; c < 3; c++)
-                L[c] = qmc__gi_fixed_value(&s[c], g->sum_scale) *
+                L[c] = qmc__gi_fixed_value(&s[c], g->sum_unit) *
                        (m->rho_d[c] * w) / (double)g->paths;
         }
     }

@@ -14,83 +14,7 @@
  */
 #include "gi/gi_internal.h"
 
-/* ---- 128-bit saturating fixed point ------------------------------------ */
-
-static const qmc__gi_fixed saturated = {UINT64_MAX, UINT64_MAX};
-
-int qmc__gi_fixed_saturated(const qmc__gi_fixed *a)
-{
-    return a->lo == UINT64_MAX && a->hi == UINT64_MAX;
-}
-
-void qmc__gi_fixed_add(qmc__gi_fixed *a, const qmc__gi_fixed *b)
-{
-    uint64_t lo = a->lo + b->lo;
-    uint64_t carry = lo < a->lo;
-    uint64_t hi = a->hi + b->hi;
-    int over = hi < a->hi;
-    uint64_t hi2 = hi + carry;
-    over |= hi2 < hi;
-    if (over) {
-        *a = saturated; /* min(a + b, MAX): associative for a, b >= 0 */
-        return;
-    }
-    a->lo = lo;
-    a->hi = hi2;
-}
-
-/* m * 2^sh rounded to the nearest integer (ties to even), m < 2^53. */
-static qmc__gi_fixed scaled(uint64_t m, int sh)
-{
-    qmc__gi_fixed r = {0, 0};
-    if (sh >= 0) {
-        if (sh > 128 - 53)
-            return saturated; /* out of range */
-        if (sh >= 64)
-            r.hi = m << (sh - 64);
-        else {
-            r.lo = m << sh;
-            r.hi = sh ? m >> (64 - sh) : 0;
-        }
-        return r;
-    }
-    int s = -sh;
-    if (s > 63)
-        return r; /* below half a unit */
-    uint64_t q = m >> s, rem = m & ((UINT64_C(1) << s) - 1);
-    uint64_t half = UINT64_C(1) << (s - 1);
-    if (rem > half || (rem == half && (q & 1)))
-        q++;
-    r.lo = q;
-    return r;
-}
-
-qmc__gi_fixed qmc__gi_fixed_of(double v, int scale)
-{
-    qmc__gi_fixed zero = {0, 0};
-    if (!(v >= 0) || v == INFINITY)
-        return v == 0 ? zero : saturated; /* NaN, < 0, Inf: out of range */
-    /* v = m 2^ex from its bits (frexp and ldexp cost a call each, and
-     * this runs three times a hit) */
-    uint64_t u;
-    memcpy(&u, &v, sizeof u);
-    int biased = (int)(u >> 52 & 0x7ff);
-    uint64_t m = u & ((UINT64_C(1) << 52) - 1);
-    int ex = -1074; /* subnormal */
-    if (biased) {
-        m |= UINT64_C(1) << 52;
-        ex = biased - 1075;
-    }
-    if (!m)
-        return zero;
-    /* v / unit = m 2^(ex - (scale - FRAC)) */
-    long sh = (long)ex - (long)scale + QMC__GI_FIXED_FRAC;
-    if (sh > 200)
-        return saturated;
-    if (sh < -200)
-        return zero;
-    return scaled(m, (int)sh);
-}
+/* ---- 128-bit saturating fixed point (the additions: gi_internal.h) ---- */
 
 /* The bits of x (x > 0). */
 static int bit_length(uint64_t x)
@@ -107,11 +31,11 @@ static int bit_length(uint64_t x)
 #endif
 }
 
-double qmc__gi_fixed_value(const qmc__gi_fixed *a, int scale)
+double qmc__gi_fixed_value(const qmc__gi_fixed *a, double unit)
 {
-    double unit_exp = (double)scale - QMC__GI_FIXED_FRAC;
+    /* scaling by a power of two is exact: one rounding, of the integer */
     if (a->hi == 0)
-        return ldexp((double)a->lo, (int)unit_exp);
+        return (double)a->lo * unit;
     /* the top 64 bits, with the bits below them as a sticky bit: one
      * correct rounding to double */
     int n = bit_length(a->hi);
@@ -124,7 +48,7 @@ double qmc__gi_fixed_value(const qmc__gi_fixed *a, int scale)
         rest = a->lo << (64 - n);
     }
     t |= rest != 0;
-    return ldexp((double)t, n + (int)unit_exp);
+    return (double)t * ((double)(UINT64_C(1) << (n - 1)) * 2.0) * unit;
 }
 
 int qmc__gi_sum_scale(double largest)
@@ -176,8 +100,10 @@ void qmc__gi_lamp_set_note(qmc__gi_lamp_set *s, uint32_t key)
         lamp_set_fill(s);
         return;
     }
-    memmove(s->key + i + 1, s->key + i, (s->n - i) * sizeof *s->key);
-    memmove(s->hits + i + 1, s->hits + i, (s->n - i) * sizeof *s->hits);
+    for (uint32_t j = s->n; j > i; j--) { /* at most 7: no call */
+        s->key[j] = s->key[j - 1];
+        s->hits[j] = s->hits[j - 1];
+    }
     s->key[i] = key;
     s->hits[i] = 1;
     s->n++;
@@ -264,6 +190,7 @@ qmc_status qmc__gi_sums_create(qmc_gi *g)
                 largest = p;
         }
     g->sum_scale = qmc__gi_sum_scale(largest);
+    g->sum_unit = ldexp(1.0, g->sum_scale - QMC__GI_FIXED_FRAC);
     return QMC_OK;
 }
 
