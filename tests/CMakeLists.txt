@@ -141,7 +141,8 @@ if(TARGET qmcgi-render-mpi AND TARGET qmcgi-render)
   add_test(NAME mpi_qmcgi_render
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/mpi/check_render_mpi.sh
             ${MPIEXEC_EXECUTABLE} $<TARGET_FILE:qmcgi-render>
-            $<TARGET_FILE:qmcgi-render-mpi> ${PROJECT_SOURCE_DIR})
+            $<TARGET_FILE:qmcgi-render-mpi> ${PROJECT_SOURCE_DIR}
+            ${PROJECT_SOURCE_DIR}/../shared)
   set_tests_properties(mpi_qmcgi_render PROPERTIES TIMEOUT 900)
 endif()
 

@@ -736,7 +736,13 @@ static void parts_equal_the_whole(void **state)
 
 /* How ranks_pass ends: the photons of all ranks assembled, or one
  * rank's buffer left out, given twice, or damaged. */
-enum { ALL_PHOTONS, PHOTONS_MISSING, PHOTONS_TWICE, PHOTONS_DAMAGED };
+enum {
+    ALL_PHOTONS,
+    PHOTONS_MISSING,
+    PHOTONS_TWICE,
+    PHOTONS_DAMAGED,
+    LAMPS_NOT_ADDED /* all photons, but each rank keeps its own lamps */
+};
 
 /* The distributed pass of qmcgi-render-mpi in one process: P solvers
  * (threads 1, 2, 3, ...) trace uneven parts of each step into their own
@@ -798,7 +804,7 @@ static qmc_status ranks_pass(const qmc_scene *s, const qmc_gi_options *o,
     for (int r = P - 1; r >= 1; r--)
         assert_int_equal(qmc_gi_sums_add(QMC_GI_SUMS_PASS, sum, items[r], n[0]),
                          QMC_OK);
-    for (int r = 0; r < P; r++)
+    for (int r = 0; mode != LAMPS_NOT_ADDED && r < P; r++)
         memcpy(items[r], sum, bytes);
     free(sum);
     /* the photons: every rank's buffer, in the order P-1 .. 0 */
@@ -826,13 +832,13 @@ static qmc_status ranks_pass(const qmc_scene *s, const qmc_gi_options *o,
         bad[total - 1] ^= 0x80; /* the sign of the last photon's flags */
     qmc_status st = QMC_OK;
     for (int r = P - 1; r >= 0; r--) { /* rank 0's buffer last: it moves */
-        if (r == 0 && mode != ALL_PHOTONS)
+        if (r == 0 && mode != ALL_PHOTONS && mode != LAMPS_NOT_ADDED)
             st = qmc_gi_photons_assemble(g[r], bad, bad_size);
         else
             assert_int_equal(qmc_gi_photons_assemble(g[r], all, total),
                              QMC_OK);
     }
-    if (mode == ALL_PHOTONS)
+    if (mode == ALL_PHOTONS || mode == LAMPS_NOT_ADDED)
         st = QMC_OK;
     free(bad);
     free(all);
@@ -844,35 +850,30 @@ static qmc_status ranks_pass(const qmc_scene *s, const qmc_gi_options *o,
  * qmc_gi_simulate, bit for bit, whatever their threads; the assembly
  * refuses photons missing, twice or damaged; a sum out of range or a
  * step whose sums miss paths is refused. */
-static void ranks_equal_the_whole(void **state)
+/* P ranks of ranks_pass against qmc_gi_simulate on s: equal reports,
+ * L_Ak and images; with lamps_matter, ranks that do not add up their
+ * lamps render another image (the test can see the lamps). */
+static void check_ranks(const qmc_scene *s, const qmc_gi_options *o,
+                        const qmc_camera *cam, int lamps_matter)
 {
-    (void)state;
-    qmc_scene *s = lit_box(0.3, 0.1); /* glossy: photons and caustics */
-    qmc_gi_options o;
-    qmc_gi_options_default(&o);
-    o.eps = 0.02;
-    o.dn = 3000;
-    o.max_paths = 60000;
-    o.threads = 2;
     qmc_gi_report whole;
-    qmc_gi *a = simulated(s, &o, &whole);
+    qmc_gi *a = simulated(s, o, &whole);
     enum { P = 3 };
     qmc_gi *g[P];
-    assert_int_equal(ranks_pass(s, &o, P, ALL_PHOTONS, g), QMC_OK);
+    assert_int_equal(ranks_pass(s, o, P, ALL_PHOTONS, g), QMC_OK);
     qmc_scene_info info;
     memset(&info, 0, sizeof info);
     info.struct_size = sizeof info;
     assert_int_equal(qmc_scene_get_info(s, &info), QMC_OK);
     enum { W = 20, H = 14 };
     float img[W * H * 3], other[W * H * 3];
-    qmc_camera cam = camera_at(0.5, 0.02, 0.5, 90);
-    assert_int_equal(qmc_gi_render(a, &cam, W, H, img), QMC_OK);
+    assert_int_equal(qmc_gi_render(a, cam, W, H, img), QMC_OK);
     for (int r = 0; r < P; r++) {
         qmc_gi_report rep;
         memset(&rep, 0, sizeof rep);
         rep.struct_size = sizeof rep;
         assert_int_equal(qmc_gi_pass_end(g[r], &rep), QMC_OK);
-        assert_true(whole.converged && rep.converged);
+        assert_int_equal(rep.converged, whole.converged);
         assert_int_equal(rep.paths, whole.paths);
         assert_int_equal(rep.rays, whole.rays);
         assert_int_equal(rep.hits, whole.hits);
@@ -890,13 +891,49 @@ static void ranks_equal_the_whole(void **state)
                     qmc_gi_element_side_radiance(g[r], k, side, lb), QMC_OK);
                 assert_memory_equal(la, lb, sizeof la);
             }
-        assert_int_equal(qmc_gi_render(g[r], &cam, W, H, other), QMC_OK);
+        assert_int_equal(qmc_gi_render(g[r], cam, W, H, other), QMC_OK);
         assert_memory_equal(img, other, sizeof img);
         qmc_gi_destroy(g[r]);
     }
     printf("ranks: %llu paths, %llu photons, %zu steps\n",
            (unsigned long long)whole.paths, (unsigned long long)whole.photons,
            whole.delta_count + 1);
+    if (lamps_matter) {
+        assert_int_equal(ranks_pass(s, o, P, LAMPS_NOT_ADDED, g), QMC_OK);
+        assert_int_equal(qmc_gi_pass_end(g[0], NULL), QMC_OK);
+        assert_int_equal(qmc_gi_render(g[0], cam, W, H, other), QMC_OK);
+        assert_true(memcmp(img, other, sizeof img) != 0);
+        for (int r = 0; r < P; r++)
+            qmc_gi_destroy(g[r]);
+    }
+    qmc_gi_destroy(a);
+}
+
+static void ranks_equal_the_whole(void **state)
+{
+    (void)state;
+    qmc_scene *s = lit_box(0.3, 0.1); /* glossy: photons and caustics */
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    o.eps = 0.02;
+    o.dn = 3000;
+    o.max_paths = 60000;
+    o.threads = 2;
+    qmc_camera cam = camera_at(0.5, 0.02, 0.5, 90);
+    check_ranks(s, &o, &cam, 0);
+    /* three rooms, a lamp each: elements guided by the lamps they saw */
+    qmc_scene *rooms = three_rooms();
+    qmc_gi_options ro;
+    qmc_gi_options_default(&ro);
+    ro.eps = 0;
+    ro.dn = 5000;
+    ro.max_paths = 60000;
+    ro.samples_per_pixel = 1;
+    qmc_camera rcam = camera_at(1.5 + 0.5, 0.05, 0.5, 90);
+    check_ranks(rooms, &ro, &rcam, 1);
+    qmc_scene_destroy(rooms);
+    enum { P = 3 };
+    qmc_gi *g[P];
     /* photons left out, twice, damaged: refused, and the pass ends */
     const int bad[] = {PHOTONS_MISSING, PHOTONS_TWICE, PHOTONS_DAMAGED};
     const qmc_status want[] = {QMC_ERR_STATE, QMC_ERR_STATE, QMC_ERR_PARSE};
@@ -935,7 +972,6 @@ static void ranks_equal_the_whole(void **state)
     assert_int_equal(qmc_gi_photons_assemble(NULL, NULL, 0),
                      QMC_ERR_INVALID_ARG);
     qmc_gi_destroy(b);
-    qmc_gi_destroy(a);
     qmc_scene_destroy(s);
 }
 

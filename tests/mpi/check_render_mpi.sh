@@ -1,13 +1,17 @@
 #!/bin/sh
-# qmcgi-render-mpi on 1, 2 and 3 ranks gives bit for bit the image and the
-# solution (L_Ak, by the report's hash) of qmcgi-render, on the furnace,
-# the Cornell box and, with the default view, the gallery. Runs on loopback with oversubscription.
-# Usage: check_render_mpi.sh MPIEXEC qmcgi-render qmcgi-render-mpi SOURCE_DIR
+# qmcgi-render-mpi on 1, 2, 3 and 4 ranks gives bit for bit the image and
+# the solution (L_Ak, by the report's hash) of qmcgi-render, on the
+# furnace, the Cornell box (with and without photons), the gallery with
+# the default view and, when the shared scenes are there, the office with
+# its photons and caustics; its report has the mpi object. Runs on
+# loopback with oversubscription.
+# Usage: check_render_mpi.sh MPIEXEC qmcgi-render qmcgi-render-mpi SOURCE_DIR [SHARED_DIR]
 set -u
 mpiexec=$1
 render=$2
 render_mpi=$3
 src=$4
+shared=${5:-$src/../shared}
 failures=0
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -32,17 +36,18 @@ hash_of() {
 run() { # name scene options...
     name=$1 scene=$2
     shift 2
-    "$render" "$src/examples/scenes/$scene" -o "$tmp/$name.hdr" --threads 1 --single-pass \
+    case $scene in /*) ;; *) scene=$src/examples/scenes/$scene ;; esac
+    "$render" "$scene" -o "$tmp/$name.hdr" --threads 1 --single-pass \
         --report "$tmp/$name.json" "$@" 2>/dev/null || {
         fail "$name: qmcgi-render failed"
         return
     }
     # no single-copy (CMA) transfers: containers often forbid the ptrace
     # they need; the copies then go through shared memory
-    for np in 1 2 3; do
+    for np in 1 2 3 4; do
         "$mpiexec" --oversubscribe --mca btl_vader_single_copy_mechanism none \
             -np $np "$render_mpi" \
-            "$src/examples/scenes/$scene" -o "$tmp/$name-$np.hdr" --threads 1 \
+            "$scene" -o "$tmp/$name-$np.hdr" --threads 1 \
             --report "$tmp/$name-$np.json" "$@" 2>"$tmp/err" || {
             fail "$name: $np ranks failed: $(cat "$tmp/err")"
             continue
@@ -53,6 +58,8 @@ run() { # name scene options...
             fail "$name: L_Ak on $np ranks differ"
         grep -q "\"ranks\": $np," "$tmp/$name-$np.json" ||
             fail "$name: report does not say $np ranks"
+        grep -q "\"mpi\": {\"ranks\": $np, \"steps\": [0-9]*, \"particle_pass\": {\"bytes_sent_max\"" \
+            "$tmp/$name-$np.json" || fail "$name: no mpi object in the report"
     done
     [ -n "$(hash_of "$tmp/$name.json")" ] || fail "$name: no solution hash"
 }
@@ -67,5 +74,15 @@ run cbox-photons cbox.mgf -x 24 -y 24 -vp 0.278 0.273 -0.8 -vd 0 0 1 \
 # are still equal
 run gallery-default gallery.mgf -x 24 -y 24 --eps 0 --paths 20000 --quiet
 
+# photons (every hit), caustics, transmission, many lamps: the photon map
+# assembled from the ranks' photons, the lamp sets added up
+office=$shared/scenes/renderpark/office3/office.mgf
+if [ -f "$office" ]; then
+    run office "$office" -x 24 -y 24 -vd 1 0 0 -vu 0 1 0 -vh 70 --eps 0 \
+        --paths 20000
+else
+    echo "office skipped: $office not found"
+fi
+
 [ "$failures" -eq 0 ] || { echo "$failures failure(s)" >&2; exit 1; }
-echo "qmcgi-render-mpi: 1, 2 and 3 ranks equal qmcgi-render"
+echo "qmcgi-render-mpi: 1, 2, 3 and 4 ranks equal qmcgi-render"
