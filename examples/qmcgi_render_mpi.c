@@ -6,8 +6,9 @@
  * The same command line as qmcgi-render (see there). Every rank loads the
  * scene and builds the same solver. Each step of dn paths is cut into P
  * contiguous parts, rank r traces part r into its own exact sums (the
- * library's fixed point, qmcgi/gi.h), and one MPI_Allreduce adds them up
- * (the library's addition as the operation), so that all ranks hold the
+ * library's fixed point, qmcgi/gi.h), and MPI_Allreduce adds them up (a
+ * bitwise or of the masks of the element sides reached, then the sums of
+ * those sides with the library's addition as the operation), so that all ranks hold the
  * same L_Ak and take the same termination decision; no hit is sent.
  * After the pass the lamps the elements saw are added up once, and the
  * photons, which each rank kept, are gathered once and assembled in path
@@ -88,14 +89,9 @@ static void add_pass_sums(void *in, void *inout, int *len, MPI_Datatype *t)
     qmc_gi_sums_add(QMC_GI_SUMS_PASS, inout, in, (size_t)*len);
 }
 
-/* This rank's sums of that kind replaced by their sum over the ranks. */
-static qmc_status reduce_sums(qmc_gi *g, qmc_gi_sums_kind kind)
+/* items (n of that kind) replaced by their sum over the ranks. */
+static qmc_status allreduce_items(qmc_gi_sums_kind kind, void *items, size_t n)
 {
-    void *items = NULL;
-    size_t n = 0;
-    qmc_status st = agree(qmc_gi_sums(g, kind, &items, &n));
-    if (st != QMC_OK)
-        return st;
     if (n > INT_MAX)
         return QMC_ERR_RANGE; /* the same on every rank */
     size_t size = qmc_gi_sums_item_size(kind);
@@ -115,6 +111,42 @@ static qmc_status reduce_sums(qmc_gi *g, qmc_gi_sums_kind kind)
     MPI_Op_free(&op);
     MPI_Type_free(&item);
     return QMC_OK;
+}
+
+/* This rank's lamp sets replaced by their union over the ranks. */
+static qmc_status reduce_pass_sums(qmc_gi *g)
+{
+    void *items = NULL;
+    size_t n = 0;
+    qmc_status st = agree(qmc_gi_sums(g, QMC_GI_SUMS_PASS, &items, &n));
+    return st != QMC_OK ? st : allreduce_items(QMC_GI_SUMS_PASS, items, n);
+}
+
+/* The step's sums over the ranks, packed: the union of the element
+ * sides the ranks' paths reached (a bit each, one allreduce), then the
+ * sums of those sides alone (another). */
+static qmc_status reduce_step_sums(qmc_gi *g)
+{
+    uint64_t *mask = NULL;
+    size_t words = 0;
+    qmc_status st = agree(qmc_gi_sums_mask(g, &mask, &words));
+    if (st != QMC_OK)
+        return st;
+    if (words > INT_MAX)
+        return QMC_ERR_RANGE;
+    comm_begin();
+    MPI_Allreduce(MPI_IN_PLACE, mask, (int)words, MPI_UINT64_T, MPI_BOR,
+                  MPI_COMM_WORLD);
+    comm_end();
+    note_allreduce((double)words * sizeof *mask);
+    void *items = NULL;
+    size_t n = 0;
+    st = agree(qmc_gi_sums_pack(g, mask, words, &items, &n));
+    if (st == QMC_OK)
+        st = allreduce_items(QMC_GI_SUMS_STEP, items, n);
+    if (st == QMC_OK)
+        st = qmc_gi_sums_unpack(g, mask, words, items, n);
+    return st;
 }
 
 /* Every rank's photons to every rank, and the map made from them in path
@@ -187,7 +219,7 @@ static qmc_status distributed_pass(qmc_gi *g, int rank, int P,
         part_of(first, count, rank, P, &pf, &pc);
         st = agree(qmc_gi_trace_sums(g, pf, pc));
         if (st == QMC_OK)
-            st = reduce_sums(g, QMC_GI_SUMS_STEP);
+            st = reduce_step_sums(g);
         int done = 1;
         if (st == QMC_OK)
             st = qmc_gi_step_end(g, &done);
@@ -197,7 +229,7 @@ static qmc_status distributed_pass(qmc_gi *g, int rank, int P,
             break;
     }
     if (st == QMC_OK)
-        st = reduce_sums(g, QMC_GI_SUMS_PASS);
+        st = reduce_pass_sums(g);
     if (st == QMC_OK)
         st = gather_photons(g, P);
     qmc_status se = qmc_gi_pass_end(g, rep);

@@ -49,4 +49,13 @@ static inline qmc_allocator qmc_test_allocator(qmc_test_alloc *t)
     return a;
 }
 
+/* xorshift64*: reproducible test data from *state (not 0). */
+static inline uint64_t qmc_test_rng(uint64_t *state)
+{
+    *state ^= *state >> 12;
+    *state ^= *state << 25;
+    *state ^= *state >> 27;
+    return *state * 0x2545f4914f6cdd1dULL;
+}
+
 #endif

@@ -611,6 +611,49 @@ static void guided_lamps_are_unbiased_and_quieter(void **state)
     qmc_scene_destroy(s);
 }
 
+/* The options of the glossy box's passes in steps: converged after a
+ * few steps of 3000 paths. */
+static qmc_gi_options steps_options(void)
+{
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    o.eps = 0.02;
+    o.dn = 3000;
+    o.max_paths = 60000;
+    o.threads = 2;
+    return o;
+}
+
+/* b's pass (report rb) is a's (report ra), bit for bit: counts, Delta
+ * history and every element's L_Ak, both sides. */
+static void assert_same_pass(const qmc_gi *a, const qmc_gi_report *ra,
+                             const qmc_gi *b, const qmc_gi_report *rb)
+{
+    assert_int_equal(rb->converged, ra->converged);
+    assert_int_equal(rb->paths, ra->paths);
+    assert_int_equal(rb->rays, ra->rays);
+    assert_int_equal(rb->hits, ra->hits);
+    assert_int_equal(rb->photons, ra->photons);
+    assert_int_equal(rb->caustic_photons, ra->caustic_photons);
+    assert_int_equal(rb->delta_count, ra->delta_count);
+    assert_memory_equal(rb->delta, ra->delta,
+                        ra->delta_count * sizeof *ra->delta);
+    qmc_scene_info info;
+    memset(&info, 0, sizeof info);
+    info.struct_size = sizeof info;
+    assert_int_equal(qmc_scene_get_info(qmc_gi_scene(a), &info), QMC_OK);
+    size_t K = info.element_count;
+    for (size_t k = 0; k < K; k++)
+        for (int side = 0; side < 2; side++) {
+            double la[3], lb[3];
+            assert_int_equal(qmc_gi_element_side_radiance(a, k, side, la),
+                             QMC_OK);
+            assert_int_equal(qmc_gi_element_side_radiance(b, k, side, lb),
+                             QMC_OK);
+            assert_memory_equal(la, lb, sizeof la);
+        }
+}
+
 /* The pass in steps, split into uneven parts traced apart and replayed in
  * order (what a distributed driver does), ends with the same estimate,
  * Delta history, photon map and image as qmc_gi_simulate, bit for bit;
@@ -619,12 +662,7 @@ static void parts_equal_the_whole(void **state)
 {
     (void)state;
     qmc_scene *s = lit_box(0.3, 0.1); /* glossy: photons and caustics */
-    qmc_gi_options o;
-    qmc_gi_options_default(&o);
-    o.eps = 0.02;
-    o.dn = 3000;
-    o.max_paths = 60000;
-    o.threads = 2;
+    qmc_gi_options o = steps_options();
     qmc_gi_report whole, parts;
     qmc_gi *a = simulated(s, &o, &whole);
     qmc_gi *b = NULL;
@@ -687,27 +725,7 @@ static void parts_equal_the_whole(void **state)
            steps, (unsigned long long)parts.paths, parts.converged,
            (unsigned long long)parts.photons);
     assert_true(whole.converged && parts.converged);
-    assert_int_equal(parts.paths, whole.paths);
-    assert_int_equal(parts.rays, whole.rays);
-    assert_int_equal(parts.hits, whole.hits);
-    assert_int_equal(parts.photons, whole.photons);
-    assert_int_equal(parts.delta_count, whole.delta_count);
-    assert_memory_equal(parts.delta, whole.delta,
-                        whole.delta_count * sizeof *whole.delta);
-    qmc_scene_info info;
-    memset(&info, 0, sizeof info);
-    info.struct_size = sizeof info;
-    assert_int_equal(qmc_scene_get_info(s, &info), QMC_OK);
-    size_t K = info.element_count;
-    for (size_t k = 0; k < K; k++)
-        for (int side = 0; side < 2; side++) {
-            double la[3], lb[3];
-            assert_int_equal(qmc_gi_element_side_radiance(a, k, side, la),
-                             QMC_OK);
-            assert_int_equal(qmc_gi_element_side_radiance(b, k, side, lb),
-                             QMC_OK);
-            assert_memory_equal(la, lb, sizeof la);
-        }
+    assert_same_pass(a, &whole, b, &parts);
     enum { W = 20, H = 14 };
     float img[W * H * 3], band[W * H * 3];
     qmc_camera cam = camera_at(0.5, 0.02, 0.5, 90);
@@ -760,7 +778,7 @@ static qmc_status ranks_pass(const qmc_scene *s, const qmc_gi_options *o,
         assert_int_equal(qmc_gi_pass_begin(g[r]), QMC_OK);
     }
     uint64_t first, count;
-    int done = 0;
+    int done = 0, packed = 0;
     while (!done && qmc_gi_pass_next(g[0], &first, &count)) {
         uint64_t at = first;
         for (int r = 0; r < P; r++) { /* rank r: about (r + 1) parts */
@@ -772,9 +790,21 @@ static qmc_status ranks_pass(const qmc_scene *s, const qmc_gi_options *o,
         }
         void *items[8];
         size_t n[8];
+        /* every other step packed: the sides the ranks reached alone */
+        uint64_t *mask[8], *all = NULL;
+        size_t words = 0;
+        for (int r = 0; packed && r < P; r++) {
+            assert_int_equal(qmc_gi_sums_mask(g[r], &mask[r], &words), QMC_OK);
+            if (!all)
+                all = calloc(words ? words : 1, sizeof *all);
+            for (size_t i = 0; i < words; i++)
+                all[i] |= mask[r][i];
+        }
         for (int r = 0; r < P; r++)
-            assert_int_equal(qmc_gi_sums(g[r], QMC_GI_SUMS_STEP, &items[r],
-                                         &n[r]),
+            assert_int_equal(packed ? qmc_gi_sums_pack(g[r], all, words,
+                                                       &items[r], &n[r])
+                                    : qmc_gi_sums(g[r], QMC_GI_SUMS_STEP,
+                                                  &items[r], &n[r]),
                              QMC_OK);
         size_t bytes = n[0] * qmc_gi_sums_item_size(QMC_GI_SUMS_STEP);
         unsigned char *sum = malloc(bytes);
@@ -785,12 +815,23 @@ static qmc_status ranks_pass(const qmc_scene *s, const qmc_gi_options *o,
                              QMC_OK);
         int d[8];
         for (int r = 0; r < P; r++) {
-            memcpy(items[r], sum, bytes);
+            if (packed) {
+                assert_int_equal(qmc_gi_sums_unpack(g[r], all, words, sum,
+                                                    n[0] + 1),
+                                 QMC_ERR_INVALID_ARG);
+                assert_int_equal(qmc_gi_sums_unpack(g[r], all, words, sum,
+                                                    n[0]),
+                                 QMC_OK);
+            } else {
+                memcpy(items[r], sum, bytes);
+            }
             assert_int_equal(qmc_gi_step_end(g[r], &d[r]), QMC_OK);
             assert_int_equal(d[r], d[0]);
         }
         free(sum);
+        free(all);
         done = d[0];
+        packed = !packed;
     }
     /* the lamps: added up once */
     void *items[8];
@@ -861,10 +902,6 @@ static void check_ranks(const qmc_scene *s, const qmc_gi_options *o,
     enum { P = 3 };
     qmc_gi *g[P];
     assert_int_equal(ranks_pass(s, o, P, ALL_PHOTONS, g), QMC_OK);
-    qmc_scene_info info;
-    memset(&info, 0, sizeof info);
-    info.struct_size = sizeof info;
-    assert_int_equal(qmc_scene_get_info(s, &info), QMC_OK);
     enum { W = 20, H = 14 };
     float img[W * H * 3], other[W * H * 3];
     assert_int_equal(qmc_gi_render(a, cam, W, H, img), QMC_OK);
@@ -873,24 +910,7 @@ static void check_ranks(const qmc_scene *s, const qmc_gi_options *o,
         memset(&rep, 0, sizeof rep);
         rep.struct_size = sizeof rep;
         assert_int_equal(qmc_gi_pass_end(g[r], &rep), QMC_OK);
-        assert_int_equal(rep.converged, whole.converged);
-        assert_int_equal(rep.paths, whole.paths);
-        assert_int_equal(rep.rays, whole.rays);
-        assert_int_equal(rep.hits, whole.hits);
-        assert_int_equal(rep.photons, whole.photons);
-        assert_int_equal(rep.caustic_photons, whole.caustic_photons);
-        assert_int_equal(rep.delta_count, whole.delta_count);
-        assert_memory_equal(rep.delta, whole.delta,
-                            whole.delta_count * sizeof *whole.delta);
-        for (size_t k = 0; k < info.element_count; k++)
-            for (int side = 0; side < 2; side++) {
-                double la[3], lb[3];
-                assert_int_equal(
-                    qmc_gi_element_side_radiance(a, k, side, la), QMC_OK);
-                assert_int_equal(
-                    qmc_gi_element_side_radiance(g[r], k, side, lb), QMC_OK);
-                assert_memory_equal(la, lb, sizeof la);
-            }
+        assert_same_pass(a, &whole, g[r], &rep);
         assert_int_equal(qmc_gi_render(g[r], cam, W, H, other), QMC_OK);
         assert_memory_equal(img, other, sizeof img);
         qmc_gi_destroy(g[r]);
@@ -913,12 +933,7 @@ static void ranks_equal_the_whole(void **state)
 {
     (void)state;
     qmc_scene *s = lit_box(0.3, 0.1); /* glossy: photons and caustics */
-    qmc_gi_options o;
-    qmc_gi_options_default(&o);
-    o.eps = 0.02;
-    o.dn = 3000;
-    o.max_paths = 60000;
-    o.threads = 2;
+    qmc_gi_options o = steps_options();
     qmc_camera cam = camera_at(0.5, 0.02, 0.5, 90);
     check_ranks(s, &o, &cam, 0);
     /* three rooms, a lamp each: elements guided by the lamps they saw */
@@ -958,7 +973,13 @@ static void ranks_equal_the_whole(void **state)
                                        count - count / 2),
                      QMC_OK);
     void *items;
-    size_t n;
+    size_t n, words;
+    uint64_t *mask;
+    assert_int_equal(qmc_gi_sums_mask(b, &mask, &words), QMC_OK);
+    assert_int_equal(qmc_gi_sums_pack(b, mask, words + 1, &items, &n),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_sums_pack(b, NULL, words, &items, &n),
+                     QMC_ERR_INVALID_ARG);
     assert_int_equal(qmc_gi_sums(b, QMC_GI_SUMS_STEP, &items, &n), QMC_OK);
     memset(items, 0xff, 16); /* the first sum saturated */
     assert_int_equal(qmc_gi_step_end(b, &done), QMC_ERR_RANGE);

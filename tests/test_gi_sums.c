@@ -27,15 +27,9 @@ static u128 as_u128(const qmc__gi_fixed *f)
     return (u128)f->hi << 64 | f->lo;
 }
 
-/* A reproducible stream of doubles in [0, 1) (xorshift64*). */
+/* A reproducible stream (qmc_test.h), and doubles in [0, 1). */
 static uint64_t rng_state = 0x9e3779b97f4a7c15ULL;
-static uint64_t rng_next(void)
-{
-    rng_state ^= rng_state >> 12;
-    rng_state ^= rng_state << 25;
-    rng_state ^= rng_state >> 27;
-    return rng_state * 0x2545f4914f6cdd1dULL;
-}
+static uint64_t rng_next(void) { return qmc_test_rng(&rng_state); }
 static double rng_unit(void) { return (double)(rng_next() >> 11) * 0x1p-53; }
 
 /* A value of v's scale: mantissa random, exponent in [lo, hi] relative to

@@ -21,13 +21,7 @@
 
 /* xorshift64*: reproducible test data */
 static uint64_t rng_state = 0x9e3779b97f4a7c15ULL;
-static uint64_t rnd(void)
-{
-    rng_state ^= rng_state >> 12;
-    rng_state ^= rng_state << 25;
-    rng_state ^= rng_state >> 27;
-    return rng_state * 0x2545f4914f6cdd1dULL;
-}
+static uint64_t rnd(void) { return qmc_test_rng(&rng_state); }
 static double rnd01(void) { return (double)(rnd() >> 11) * 0x1p-53; }
 
 static qmc_image *make_image(uint32_t w, uint32_t h)

@@ -329,7 +329,8 @@ QMC_API qmc_status qmc_gi_report_get(const qmc_gi *g, qmc_gi_report *rep);
  *       // own sums:
  *       qmc_gi_trace_sums(g, part_first, part_count);
  *       // the step's sums of all processes are added up (an allreduce
- *       // with qmc_gi_sums_add as its operation), in place:
+ *       // with qmc_gi_sums_add as its operation), in place (or packed:
+ *       // qmc_gi_sums_mask, _pack, _unpack):
  *       qmc_gi_sums(g, QMC_GI_SUMS_STEP, &items, &n);   allreduce(items, n)
  *       qmc_gi_step_end(g, &done);                     // the estimate, Delta
  *       if (done) break;
@@ -346,8 +347,9 @@ QMC_API qmc_status qmc_gi_report_get(const qmc_gi *g, qmc_gi_report *rep);
  * bit for bit equal to qmc_gi_simulate's (same options, same scene). On
  * one process the allreduce, the allgather and the assembly are left
  * out. What a step sends is the step's sums, 16 bytes per element side
- * and channel, whatever the paths of the step; the photons travel once,
- * at the end.
+ * and channel (packed: of the sides the step reached, and a bit per
+ * side), whatever the number of paths or processes; the photons travel
+ * once, at the end.
  *
  * The L_Ak sums. A hit adds the power of its path (per channel) to its
  * element side; L_Ak = rho_d / (pi |A_k|) times that sum over N. The
@@ -462,6 +464,30 @@ QMC_API qmc_status qmc_gi_sums(qmc_gi *g, qmc_gi_sums_kind kind,
  * NULL with count > 0). Thread-safe (distinct inout). */
 QMC_API qmc_status qmc_gi_sums_add(qmc_gi_sums_kind kind, void *inout,
                                    const void *in, size_t count);
+
+/* The step's sums in compact form, for steps that reach few of the
+ * elements: a step of dn paths adds to at most dn * max_depth element
+ * sides, often far fewer than all. qmc_gi_sums_mask gives a mask of the
+ * element sides whose sums are not zero on this process (*words 64-bit
+ * words, owned by the solver, valid until the next call on g); the
+ * driver ORs the masks of all processes (an allreduce with bitwise or),
+ * and with that union, the same on every process, qmc_gi_sums_pack
+ * gives the step's sums of those sides (3 items each) and the 5
+ * counters, packed in order (*count items of qmc_gi_sums_item_size
+ * (QMC_GI_SUMS_STEP), owned by the solver, valid until the next call);
+ * the driver adds them up over the processes as the dense ones
+ * (qmc_gi_sums_add) and gives the sum back with qmc_gi_sums_unpack,
+ * which makes it the step's sums: then qmc_gi_step_end. The result is
+ * that of the dense reduction, bit for bit. Errors: QMC_ERR_INVALID_ARG
+ * (NULL, a mask of another length or with bits past the sides, count
+ * not that of the mask), QMC_ERR_STATE (no pass), QMC_ERR_OUT_OF_MEMORY.
+ * Not thread-safe on one solver. */
+QMC_API qmc_status qmc_gi_sums_mask(qmc_gi *g, uint64_t **mask, size_t *words);
+QMC_API qmc_status qmc_gi_sums_pack(qmc_gi *g, const uint64_t *mask,
+                                    size_t words, void **items, size_t *count);
+QMC_API qmc_status qmc_gi_sums_unpack(qmc_gi *g, const uint64_t *mask,
+                                      size_t words, const void *items,
+                                      size_t count);
 
 /* The photons this process traced with qmc_gi_trace_sums in the pass so
  * far, as one buffer (*buf, *size bytes, a multiple of 8; owned by the

@@ -268,6 +268,8 @@ struct qmc_gi {
     double sum_unit;           /* 2^(sum_scale - QMC__GI_FIXED_FRAC)     */
     qmc__gi_fixed *total, *step, *wsum;
     qmc__gi_lamp_set *lamps, *wlamps;
+    uint64_t *mask;            /* qmc_gi_sums_mask's, or NULL            */
+    qmc__gi_fixed *packed;     /* qmc_gi_sums_pack's, or NULL            */
     unsigned char *wused;      /* per worker: 1 its sums, 2 its lamps hold
                                   something not yet gathered            */
     /* The photons of qmc_gi_trace_sums (not yet in a map): decoded, in
@@ -486,6 +488,7 @@ void qmc__gi_coarse_free(qmc_gi *g);
  * no pass can make). */
 qmc_status qmc__gi_sums_create(qmc_gi *g);
 void qmc__gi_sums_free(qmc_gi *g);
+void qmc__gi_compact_free(qmc_gi *g);
 void qmc__gi_sums_reset(qmc_gi *g);
 void qmc__gi_sums_gather_workers(qmc_gi *g);
 void qmc__gi_lamps_gather_workers(qmc_gi *g);

@@ -201,6 +201,7 @@ void qmc__gi_sums_free(qmc_gi *g)
     qmc__free(&g->alloc, g->lamps);
     qmc__free(&g->alloc, g->wused);
     g->wused = NULL;
+    qmc__gi_compact_free(g);
     g->slot = NULL;
     g->total = g->step = g->wsum = NULL;
     g->lamps = g->wlamps = NULL;
@@ -357,5 +358,136 @@ qmc_status qmc_gi_sums_add(qmc_gi_sums_kind kind, void *inout, const void *in,
             memcpy(a, &x, sizeof x);
         }
     }
+    return QMC_OK;
+}
+
+/* ---- the step's sums in compact form -------------------------------------- */
+
+/* Slots (element sides) of the sums, and words of a mask of them. */
+static size_t slots_of(const qmc_gi *g) { return (g->nsums - QMC__GI_COUNTERS) / 3; }
+static size_t mask_words(const qmc_gi *g) { return (slots_of(g) + 63) / 64; }
+
+/* Room for the mask and the packed sums, kept between steps. */
+static qmc_status compact_room(qmc_gi *g)
+{
+    if (g->mask)
+        return QMC_OK;
+    size_t w = mask_words(g);
+    g->mask = qmc__calloc(&g->alloc, w ? w : 1, sizeof *g->mask);
+    g->packed = qmc__malloc(&g->alloc, g->nsums * sizeof *g->packed);
+    if (g->mask && g->packed)
+        return QMC_OK;
+    qmc__gi_compact_free(g);
+    return QMC_ERR_OUT_OF_MEMORY;
+}
+
+void qmc__gi_compact_free(qmc_gi *g)
+{
+    qmc__free(&g->alloc, g->mask);
+    qmc__free(&g->alloc, g->packed);
+    g->mask = NULL;
+    g->packed = NULL;
+}
+
+static int slot_used(const qmc__gi_fixed *s)
+{
+    return (s[0].lo | s[0].hi | s[1].lo | s[1].hi | s[2].lo | s[2].hi) != 0;
+}
+
+qmc_status qmc_gi_sums_mask(qmc_gi *g, uint64_t **mask, size_t *words)
+{
+    if (mask)
+        *mask = NULL;
+    if (words)
+        *words = 0;
+    if (!g || !mask || !words)
+        return QMC_ERR_INVALID_ARG;
+    if (!g->pass_open)
+        return QMC_ERR_STATE;
+    qmc_status st = compact_room(g);
+    if (st != QMC_OK)
+        return st;
+    size_t n = slots_of(g), w = mask_words(g);
+    memset(g->mask, 0, (w ? w : 1) * sizeof *g->mask);
+    for (size_t i = 0; i < n; i++)
+        if (slot_used(g->step + 3 * i))
+            g->mask[i / 64] |= UINT64_C(1) << (i % 64);
+    *mask = g->mask;
+    *words = w;
+    return QMC_OK;
+}
+
+/* Slots set in mask (its bits past the slots must be clear). */
+static int mask_count(const qmc_gi *g, const uint64_t *mask, size_t words,
+                      size_t *slots)
+{
+    if (words != mask_words(g))
+        return 0;
+    size_t n = 0, total = slots_of(g);
+    for (size_t i = 0; i < words; i++) {
+        uint64_t m = mask[i];
+        if (i + 1 == words && total % 64)
+            if (m >> (total % 64))
+                return 0;
+        while (m) {
+            m &= m - 1;
+            n++;
+        }
+    }
+    *slots = n;
+    return 1;
+}
+
+qmc_status qmc_gi_sums_pack(qmc_gi *g, const uint64_t *mask, size_t words,
+                            void **items, size_t *count)
+{
+    if (items)
+        *items = NULL;
+    if (count)
+        *count = 0;
+    size_t used;
+    if (!g || !items || !count || (!mask && words))
+        return QMC_ERR_INVALID_ARG;
+    if (!g->pass_open)
+        return QMC_ERR_STATE;
+    if (!mask_count(g, mask, words, &used))
+        return QMC_ERR_INVALID_ARG;
+    qmc_status st = compact_room(g);
+    if (st != QMC_OK)
+        return st;
+    size_t at = 0, n = slots_of(g);
+    for (size_t i = 0; i < n; i++)
+        if (mask[i / 64] >> (i % 64) & 1) {
+            memcpy(g->packed + at, g->step + 3 * i, 3 * sizeof *g->packed);
+            at += 3;
+        }
+    memcpy(g->packed + at, g->step + 3 * n,
+           QMC__GI_COUNTERS * sizeof *g->packed);
+    *items = g->packed;
+    *count = at + QMC__GI_COUNTERS;
+    return QMC_OK;
+}
+
+qmc_status qmc_gi_sums_unpack(qmc_gi *g, const uint64_t *mask, size_t words,
+                              const void *items, size_t count)
+{
+    size_t used;
+    if (!g || !items || (!mask && words))
+        return QMC_ERR_INVALID_ARG;
+    if (!g->pass_open)
+        return QMC_ERR_STATE;
+    if (!mask_count(g, mask, words, &used) ||
+        count != 3 * used + QMC__GI_COUNTERS)
+        return QMC_ERR_INVALID_ARG;
+    const unsigned char *p = items;
+    size_t n = slots_of(g);
+    /* a slot outside the mask keeps its sums: the mask is the union over
+     * the processes, so they are 0 on every one */
+    for (size_t i = 0; i < n; i++)
+        if (mask[i / 64] >> (i % 64) & 1) {
+            memcpy(g->step + 3 * i, p, 3 * sizeof *g->step);
+            p += 3 * sizeof *g->step;
+        }
+    memcpy(g->step + 3 * n, p, QMC__GI_COUNTERS * sizeof *g->step);
     return QMC_OK;
 }
