@@ -38,6 +38,7 @@ typedef struct comm_phase {
     double sent, received, seconds;
 } comm_phase;
 static comm_phase comm_pass, comm_render, *comm_now = &comm_pass;
+static double comm_steps_received; /* of the pass's steps alone */
 static int comm_P = 1;
 
 static void note_allreduce(double bytes)
@@ -228,6 +229,7 @@ static qmc_status distributed_pass(qmc_gi *g, int rank, int P,
         if (st != QMC_OK || done)
             break;
     }
+    comm_steps_received = comm_pass.received;
     if (st == QMC_OK)
         st = reduce_pass_sums(g);
     if (st == QMC_OK)
@@ -357,13 +359,18 @@ int main(int argc, char **argv)
     MPI_Reduce(rays, rays_all, 2, MPI_UINT64_T, MPI_SUM, 0, MPI_COMM_WORLD);
     MPI_Reduce(secs, secs_all, 5, MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);
     /* the largest traffic and communication time of any rank */
-    double comm[6] = {comm_pass.sent, comm_pass.received, comm_pass.seconds,
-                      comm_render.sent, comm_render.received,
-                      comm_render.seconds};
-    double comm_max[6] = {0, 0, 0, 0, 0, 0};
-    MPI_Reduce(comm, comm_max, 6, MPI_DOUBLE, MPI_MAX, 0, MPI_COMM_WORLD);
-    report_mpi mpi = {P, steps, {comm_max[0], comm_max[3]},
-                      {comm_max[1], comm_max[4]}, {comm_max[2], comm_max[5]}};
+    double comm[7] = {comm_pass.sent,   comm_pass.received,
+                      comm_pass.seconds, comm_render.sent,
+                      comm_render.received, comm_render.seconds,
+                      steps ? comm_steps_received / steps : 0};
+    double comm_max[7] = {0, 0, 0, 0, 0, 0, 0};
+    MPI_Reduce(comm, comm_max, 7, MPI_DOUBLE, MPI_MAX, 0, MPI_COMM_WORLD);
+    report_mpi mpi = {P,
+                      steps,
+                      {comm_max[0], comm_max[3]},
+                      {comm_max[1], comm_max[4]},
+                      {comm_max[2], comm_max[5]},
+                      comm_max[6]};
     rc = 0;
     if (st != QMC_OK) {
         if (rank == 0)

@@ -1476,19 +1476,24 @@ static void json_number(FILE *f, const char *key, double v)
 }
 
 /* What a distributed run (qmcgi-render-mpi) adds to the report: the
- * ranks, the steps of the particle pass, and per phase (0 the particle
- * pass, 1 the render) the most bytes any rank sent and received through
- * the collectives and the most seconds any rank spent in them. */
+ * ranks, the steps of the particle pass, per phase (0 the particle pass,
+ * 1 the render) the most bytes any rank sent and received through the
+ * collectives and the most seconds any rank spent in them, and the most
+ * bytes a rank received per step in the steps' reductions alone (the
+ * pass less what travels once at its end: lamps and photons). */
 typedef struct report_mpi {
     int ranks;
     unsigned steps;
     double sent_max[2], received_max[2], seconds_max[2];
+    double step_received_max;
 } report_mpi;
 
 static void write_report_mpi(FILE *f, const report_mpi *m)
 {
     static const char *phase[2] = {"particle_pass", "render"};
-    fprintf(f, "  \"mpi\": {\"ranks\": %d, \"steps\": %u", m->ranks, m->steps);
+    fprintf(f, "  \"mpi\": {\"ranks\": %d, \"steps\": %u, "
+               "\"step_bytes_received_max\": %.0f",
+            m->ranks, m->steps, m->step_received_max);
     for (int i = 0; i < 2; i++)
         fprintf(f, ", \"%s\": {\"bytes_sent_max\": %.0f, "
                    "\"bytes_received_max\": %.0f, "

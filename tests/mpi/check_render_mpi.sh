@@ -58,7 +58,7 @@ run() { # name scene options...
             fail "$name: L_Ak on $np ranks differ"
         grep -q "\"ranks\": $np," "$tmp/$name-$np.json" ||
             fail "$name: report does not say $np ranks"
-        grep -q "\"mpi\": {\"ranks\": $np, \"steps\": [0-9]*, \"particle_pass\": {\"bytes_sent_max\"" \
+        grep -q "\"mpi\": {\"ranks\": $np, \"steps\": [0-9]*, \"step_bytes_received_max\": [0-9]*, \"particle_pass\": {\"bytes_sent_max\"" \
             "$tmp/$name-$np.json" || fail "$name: no mpi object in the report"
     done
     [ -n "$(hash_of "$tmp/$name.json")" ] || fail "$name: no solution hash"
