@@ -15,7 +15,7 @@ exe="$b/examples/qmcgi-render-mpi"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-field() { sed -n "s/.*\"$1\": \\([0-9.e+-]*\\).*/\\1/p" "$2" | head -1; }
+field() { sed -n "s/.*\"$1\": \\([0-9][0-9.e+-]*\\).*/\\1/p" "$2" | head -1; }
 pass_received() {
     sed -n 's/.*"particle_pass": {"bytes_sent_max": [0-9]*, "bytes_received_max": \([0-9]*\).*/\1/p' "$1"
 }

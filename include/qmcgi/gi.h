@@ -354,13 +354,14 @@ QMC_API qmc_status qmc_gi_report_get(const qmc_gi *g, qmc_gi_report *rep);
  * The L_Ak sums. A hit adds the power of its path (per channel) to its
  * element side; L_Ak = rho_d / (pi |A_k|) times that sum over N. The
  * sums are 128-bit unsigned integers in units of 2^(s - 50), where 2^s
- * is the first power of two above the largest power a path starts with
- * (every path starts with about the emitted power P, the emission being
- * sampled by power): each hit's power is rounded once to the nearest
- * unit (resolution 2^-50 P, about 9e-16 P; a hit below half a unit adds
- * nothing), then added exactly. Range: a sum (of one step, of the pass)
- * below 2^78 P, about 3e23 P. A sum that would pass it saturates, and
- * qmc_gi_step_end then fails with QMC_ERR_RANGE.
+ * is the first power of two above the largest power Pmax a path starts
+ * with (every path starts with about the emitted power, the emission
+ * being sampled by power): each hit's power is rounded once to the
+ * nearest unit (2^-50 to 2^-49 of Pmax, at most 1.8e-15 Pmax; a hit
+ * below half a unit adds nothing), then added exactly. Range: a sum (of
+ * one step, of the pass) below 2^128 units, at least 2^78 Pmax (about
+ * 3e23 Pmax). A sum that would pass it saturates, and qmc_gi_step_end
+ * then fails with QMC_ERR_RANGE.
  *
  * The older exchange, qmc_gi_trace / qmc_gi_replay, still works: every
  * process replays every hit of the step in path order (O(N) traffic and
@@ -468,7 +469,7 @@ QMC_API qmc_status qmc_gi_sums_add(qmc_gi_sums_kind kind, void *inout,
 /* The step's sums in compact form, for steps that reach few of the
  * elements: a step of dn paths adds to at most dn * max_depth element
  * sides, often far fewer than all. qmc_gi_sums_mask gives a mask of the
- * element sides whose sums are not zero on this process (*words 64-bit
+ * element sides this process's paths of the step reached (*words 64-bit
  * words, owned by the solver, valid until the next call on g); the
  * driver ORs the masks of all processes (an allreduce with bitwise or),
  * and with that union, the same on every process, qmc_gi_sums_pack

@@ -269,6 +269,14 @@ struct qmc_gi {
     qmc__gi_fixed *total, *step, *wsum;
     qmc__gi_lamp_set *lamps, *wlamps;
     uint64_t *mask;            /* qmc_gi_sums_mask's, or NULL            */
+    /* The element sides each worker's hits reached since its sums were
+     * last gathered (worker 0: the step's), nwords 64-bit words each, so
+     * that the end of a step touches those alone; step_dense: the step's
+     * sums may hold more (a driver wrote them through qmc_gi_sums). */
+    uint64_t *reached;
+    size_t nwords;
+    int step_dense;
+    double *total_d;           /* the pass's sums as doubles (L_Ak's)     */
     qmc__gi_fixed *packed;     /* qmc_gi_sums_pack's, or NULL            */
     unsigned char *wused;      /* per worker: 1 its sums, 2 its lamps hold
                                   something not yet gathered            */
@@ -496,6 +504,11 @@ void qmc__gi_lamps_gather_workers(qmc_gi *g);
  * worker 0, its own for the others (lamps NULL without guided lamps). */
 qmc__gi_fixed *qmc__gi_worker_sums(qmc_gi *g, unsigned w);
 qmc__gi_lamp_set *qmc__gi_worker_lamps(qmc_gi *g, unsigned w);
+uint64_t *qmc__gi_worker_reached(qmc_gi *g, unsigned w);
+/* Call fn(g, slot, arg) for each element side set in bits (nwords). */
+void qmc__gi_each_slot(qmc_gi *g, const uint64_t *bits,
+                       void (*fn)(qmc_gi *g, size_t slot, void *arg),
+                       void *arg);
 qmc_status qmc__gi_lamps_publish(qmc_gi *g);
 /* This process's photons of qmc_gi_trace_sums (photons.c): forget them
  * (the next pass), free them; room for a segment of paths

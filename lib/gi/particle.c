@@ -106,10 +106,12 @@ static uint32_t lamp_key(const qmc_gi *g, const qmc__gi_emitter *e)
 }
 
 /* A hit of power p on a side of a diffuse element into the sums. */
-static void add_hit(const qmc_gi *g, qmc__gi_fixed *sum, uint32_t element,
-                    int back, const double p[3])
+static void add_hit(const qmc_gi *g, qmc__gi_fixed *sum, uint64_t *reached,
+                    uint32_t element, int back, const double p[3])
 {
-    qmc__gi_fixed *at = sum + 3 * ((size_t)g->slot[element] + (back != 0));
+    size_t slot = (size_t)g->slot[element] + (back != 0);
+    reached[slot / 64] |= UINT64_C(1) << (slot % 64);
+    qmc__gi_fixed *at = sum + 3 * slot;
     for (int c = 0; c < 3; c++) {
         qmc__gi_fixed f = qmc__gi_fixed_of(p[c], g->sum_scale);
         qmc__gi_fixed_add(&at[c], &f);
@@ -134,6 +136,7 @@ static void counter_add(const qmc_gi *g, qmc__gi_fixed *sums, int which,
 typedef struct sink {
     block_buf *b;
     qmc__gi_fixed *sum;
+    uint64_t *reached;
     qmc__gi_lamp_set *lamps;
     int sums;
 } sink;
@@ -146,8 +149,8 @@ static int take_hit(const qmc_gi *g, sink *o, const qmc__gi_record *r,
     if (!o->sums)
         return push_record((qmc_gi *)g, o->b, r);
     if (m->diffuse) {
-        add_hit(g, o->sum, r->element, (r->flags & QMC__GI_BACK_SIDE) != 0,
-                r->power);
+        add_hit(g, o->sum, o->reached, r->element,
+                (r->flags & QMC__GI_BACK_SIDE) != 0, r->power);
         o->b->hits++;
     }
     if (o->lamps && r->emitter != UINT32_MAX)
@@ -272,8 +275,8 @@ static void trace_block(void *arg, unsigned worker, size_t item)
     b->hits = 0;
     b->failed = 0;
     unsigned w = worker < g->nworkers ? worker : 0;
-    sink o = {b, qmc__gi_worker_sums(g, w), qmc__gi_worker_lamps(g, w),
-              ctx->sums};
+    sink o = {b, qmc__gi_worker_sums(g, w), qmc__gi_worker_reached(g, w),
+              qmc__gi_worker_lamps(g, w), ctx->sums};
     if (ctx->sums)
         g->wused[w] = 3; /* its own worker's flag: no race */
     uint64_t first = ctx->first + (uint64_t)item * BLOCK;
@@ -385,8 +388,8 @@ static qmc_status replay_record(qmc_gi *g, const qmc__gi_record *r)
                               lamp_key(g, &g->emit[r->emitter]));
     const qmc__gi_material *m = &g->mat[qmc__gi_material_of(g, r->element)];
     if (m->diffuse) {
-        add_hit(g, g->step, r->element, (r->flags & QMC__GI_BACK_SIDE) != 0,
-                r->power);
+        add_hit(g, g->step, g->reached, r->element,
+                (r->flags & QMC__GI_BACK_SIDE) != 0, r->power);
         counter_add(g, g->step, QMC__GI_C_HITS, 1);
     }
     if (r->flags & QMC__GI_STORE_PHOTON) {
@@ -516,11 +519,10 @@ static void update_estimate(qmc_gi *g)
             &g->mat[qmc__gi_material_of(g, (uint32_t)k)];
         double w = 1.0 / (QMC__GI_PI * qmc__gi_element_area(g, (uint32_t)k));
         for (int side = 0; side < m->sides; side++) {
-            const qmc__gi_fixed *s = g->total + 3 * ((size_t)g->slot[k] + side);
+            const double *s = g->total_d + 3 * ((size_t)g->slot[k] + side);
             double *L = g->L + qmc__gi_side_index((uint32_t)k, side);
             for (int c = 0; c < 3; c++)
-                L[c] = qmc__gi_fixed_value(&s[c], g->sum_unit) *
-                       (m->rho_d[c] * w) / (double)g->paths;
+                L[c] = s[c] * (m->rho_d[c] * w) / (double)g->paths;
         }
     }
 }
@@ -532,6 +534,20 @@ static uint64_t counter_value(const qmc_gi *g, int which)
     return f->hi ? UINT64_MAX : f->lo;
 }
 
+/* The step's sums of one element side into the pass's (and their
+ * doubles), then zeroed; *over set when one saturates. */
+static void add_slot(qmc_gi *g, size_t slot, void *over)
+{
+    for (size_t i = 3 * slot; i < 3 * slot + 3; i++) {
+        if (!(g->step[i].lo | g->step[i].hi))
+            continue;
+        qmc__gi_fixed_add(&g->total[i], &g->step[i]);
+        *(int *)over |= qmc__gi_fixed_saturated(&g->total[i]);
+        g->total_d[i] = qmc__gi_fixed_value(&g->total[i], g->sum_unit);
+        memset(&g->step[i], 0, sizeof g->step[i]);
+    }
+}
+
 /* The step's sums into the pass's: QMC_ERR_STATE unless they hold the
  * step's paths exactly once, QMC_ERR_RANGE for a sum out of range. */
 static qmc_status add_step(qmc_gi *g, uint64_t count)
@@ -540,11 +556,20 @@ static qmc_status add_step(qmc_gi *g, uint64_t count)
     if (paths->hi || paths->lo != count)
         return QMC_ERR_STATE;
     int over = 0;
-    for (size_t i = 0; i < g->nsums; i++) {
+    if (g->step_dense) { /* written by a driver: every side */
+        size_t slots = (g->nsums - QMC__GI_COUNTERS) / 3;
+        for (size_t i = 0; i < slots; i++)
+            add_slot(g, i, &over);
+    } else { /* the sides the step reached */
+        qmc__gi_each_slot(g, g->reached, add_slot, &over);
+    }
+    for (size_t i = g->nsums - QMC__GI_COUNTERS; i < g->nsums; i++) {
         qmc__gi_fixed_add(&g->total[i], &g->step[i]);
         over |= qmc__gi_fixed_saturated(&g->total[i]);
+        memset(&g->step[i], 0, sizeof g->step[i]);
     }
-    memset(g->step, 0, g->nsums * sizeof *g->step);
+    memset(g->reached, 0, g->nwords * sizeof *g->reached);
+    g->step_dense = 0;
     if (over)
         return QMC_ERR_RANGE;
     g->report.rays = counter_value(g, QMC__GI_C_RAYS);

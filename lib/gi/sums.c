@@ -172,6 +172,13 @@ qmc_status qmc__gi_sums_create(qmc_gi *g)
         return QMC_ERR_OUT_OF_MEMORY;
     g->step = g->total + g->nsums;
     g->wsum = g->step + g->nsums;
+    g->nwords = (slots + 63) / 64;
+    g->reached = qmc__calloc(&g->alloc, (g->nwords ? g->nwords : 1) *
+                                            (size_t)g->nworkers,
+                             sizeof *g->reached);
+    g->total_d = qmc__calloc(&g->alloc, g->nsums, sizeof *g->total_d);
+    if (!g->reached || !g->total_d)
+        return QMC_ERR_OUT_OF_MEMORY;
     if (g->lamp_entry) {
         size_t nl = g->nelements * (size_t)g->nworkers;
         g->lamps = qmc__malloc(&g->alloc, nl * sizeof *g->lamps);
@@ -200,7 +207,11 @@ void qmc__gi_sums_free(qmc_gi *g)
     qmc__free(&g->alloc, g->total);
     qmc__free(&g->alloc, g->lamps);
     qmc__free(&g->alloc, g->wused);
+    qmc__free(&g->alloc, g->reached);
+    qmc__free(&g->alloc, g->total_d);
     g->wused = NULL;
+    g->reached = NULL;
+    g->total_d = NULL;
     qmc__gi_compact_free(g);
     g->slot = NULL;
     g->total = g->step = g->wsum = NULL;
@@ -211,8 +222,44 @@ void qmc__gi_sums_reset(qmc_gi *g)
 {
     memset(g->total, 0, g->nsums * (1 + (size_t)g->nworkers) * sizeof *g->total);
     memset(g->wused, 0, g->nworkers * sizeof *g->wused);
+    memset(g->reached, 0, g->nwords * g->nworkers * sizeof *g->reached);
+    memset(g->total_d, 0, g->nsums * sizeof *g->total_d);
+    g->step_dense = 0;
     for (size_t i = 0; g->lamps && i < g->nelements * (size_t)g->nworkers; i++)
         qmc__gi_lamp_set_clear(&g->lamps[i]);
+}
+
+/* The lowest set bit of x (x > 0). */
+static int lowest_bit(uint64_t x)
+{
+#if defined(__GNUC__) || defined(__clang__)
+    return __builtin_ctzll(x);
+#else
+    int n = 0;
+    while (!(x & 1)) {
+        x >>= 1;
+        n++;
+    }
+    return n;
+#endif
+}
+
+void qmc__gi_each_slot(qmc_gi *g, const uint64_t *bits,
+                       void (*fn)(qmc_gi *g, size_t slot, void *arg), void *arg)
+{
+    for (size_t i = 0; i < g->nwords; i++)
+        for (uint64_t m = bits[i]; m; m &= m - 1)
+            fn(g, 64 * i + (size_t)lowest_bit(m), arg);
+}
+
+/* A worker's sums of one side into the step's, and zeroed. */
+static void gather_slot(qmc_gi *g, size_t slot, void *arg)
+{
+    qmc__gi_fixed *s = (qmc__gi_fixed *)arg + 3 * slot;
+    for (int c = 0; c < 3; c++)
+        qmc__gi_fixed_add(&g->step[3 * slot + c], &s[c]);
+    memset(s, 0, 3 * sizeof *s);
+    g->reached[slot / 64] |= UINT64_C(1) << (slot % 64);
 }
 
 void qmc__gi_sums_gather_workers(qmc_gi *g)
@@ -220,14 +267,16 @@ void qmc__gi_sums_gather_workers(qmc_gi *g)
     for (unsigned w = 1; w < g->nworkers; w++) {
         if (!(g->wused[w] & 1))
             continue; /* it traced nothing since */
-        qmc__gi_fixed *s = qmc__gi_worker_sums(g, w);
-        for (size_t i = 0; i < g->nsums; i++) {
-            if (s[i].lo | s[i].hi)
-                qmc__gi_fixed_add(&g->step[i], &s[i]);
-        }
-        memset(s, 0, g->nsums * sizeof *s);
+        uint64_t *bits = qmc__gi_worker_reached(g, w);
+        qmc__gi_each_slot(g, bits, gather_slot, qmc__gi_worker_sums(g, w));
+        memset(bits, 0, g->nwords * sizeof *bits);
         g->wused[w] &= (unsigned char)~1u;
     }
+}
+
+uint64_t *qmc__gi_worker_reached(qmc_gi *g, unsigned w)
+{
+    return g->reached + (size_t)w * g->nwords;
 }
 
 qmc__gi_fixed *qmc__gi_worker_sums(qmc_gi *g, unsigned w)
@@ -320,6 +369,7 @@ qmc_status qmc_gi_sums(qmc_gi *g, qmc_gi_sums_kind kind, void **items,
         return QMC_ERR_STATE;
     if (kind == QMC_GI_SUMS_STEP) {
         qmc__gi_sums_gather_workers(g);
+        g->step_dense = 1; /* the caller may write any of them */
         *items = g->step;
         *count = g->nsums;
         return QMC_OK;
@@ -408,8 +458,8 @@ qmc_status qmc_gi_sums_mask(qmc_gi *g, uint64_t **mask, size_t *words)
     if (st != QMC_OK)
         return st;
     size_t n = slots_of(g), w = mask_words(g);
-    memset(g->mask, 0, (w ? w : 1) * sizeof *g->mask);
-    for (size_t i = 0; i < n; i++)
+    memcpy(g->mask, g->reached, w * sizeof *g->mask);
+    for (size_t i = 0; g->step_dense && i < n; i++)
         if (slot_used(g->step + 3 * i))
             g->mask[i / 64] |= UINT64_C(1) << (i % 64);
     *mask = g->mask;
@@ -489,5 +539,7 @@ qmc_status qmc_gi_sums_unpack(qmc_gi *g, const uint64_t *mask, size_t words,
             p += 3 * sizeof *g->step;
         }
     memcpy(g->step + 3 * n, p, QMC__GI_COUNTERS * sizeof *g->step);
+    for (size_t i = 0; i < words; i++)
+        g->reached[i] |= mask[i]; /* where the step's sums are now */
     return QMC_OK;
 }
