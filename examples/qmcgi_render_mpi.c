@@ -8,13 +8,13 @@
  * contiguous parts, rank r traces part r into its own exact sums (the
  * library's fixed point, qmcgi/gi.h), and MPI_Allreduce adds them up (a
  * bitwise or of the masks of the element sides reached, then the sums of
- * those sides with the library's addition as the operation), so that all ranks hold the
- * same L_Ak and take the same termination decision; no hit is sent.
- * After the pass the lamps the elements saw are added up once, and the
- * photons, which each rank kept, are gathered once and assembled in path
- * order into the same map on every rank. The image rows are then cut into P bands,
- * each rank renders its band, and rank 0 gathers them and writes the
- * outputs. The image and the solution are bit for bit those of
+ * those sides with the library's addition as the operation), so that
+ * all ranks hold the same L_Ak and take the same termination decision;
+ * no hit is sent. After the pass the lamps the elements saw are added up
+ * once, and the photons, which each rank kept, are gathered once and
+ * assembled in path order into the same map on every rank. The image is
+ * then rendered in tiles of rows that a counter at rank 0 hands out one
+ * at a time; rank 0 gathers them and writes the outputs. The image and the solution are bit for bit those of
  * qmcgi-render with the same arguments, for any P (the report's
  * solution_hash shows it). Exit status as qmcgi-render's, from rank 0.
  *
@@ -238,47 +238,127 @@ static qmc_status distributed_pass(qmc_gi *g, int rank, int P,
     return agree(st != QMC_OK ? st : se);
 }
 
-/* Rank r renders its band of rows; rank 0 gathers the image into img. */
+/* The render in tiles of rows handed out one at a time: a counter at rank
+ * 0 (MPI_Fetch_and_op on a window) gives each rank the next tile when it
+ * is done with its last, so that a rank whose rows are expensive (a lamp,
+ * a mirror) takes fewer of them. A tile is exactly those rows of the
+ * whole image (qmc_gi_render_rows), so the image does not depend on who
+ * rendered which; rank 0 gathers the tiles into img. */
+static uint32_t tile_rows(uint32_t h, int P)
+{
+    /* about four tiles a rank, and at least 8 rows: a tile also shades
+     * the rows next to it that the discontinuity buffer reads */
+    uint32_t t = (h + 4u * (uint32_t)P - 1) / (4u * (uint32_t)P);
+    return t < 8 ? 8 : t;
+}
+
+/* Rank 0's counter of the tiles handed out. */
+static int64_t next_tile(MPI_Win win)
+{
+    int64_t one = 1, t = 0;
+    comm_begin();
+    MPI_Fetch_and_op(&one, &t, MPI_INT64_T, 0, 0, MPI_SUM, win);
+    MPI_Win_flush(0, win);
+    comm_end();
+    comm_now->sent += sizeof one;
+    comm_now->received += sizeof t;
+    return t;
+}
+
 static qmc_status distributed_render(qmc_gi *g, const render_args *a,
                                      int rank, int P, qmc_image *img)
 {
-    uint64_t f, c;
-    part_of(0, a->h, rank, P, &f, &c);
-    size_t row = (size_t)a->w * 3;
-    float *band = malloc((c ? c : 1) * row * sizeof *band);
-    qmc_status st = band ? QMC_OK : QMC_ERR_OUT_OF_MEMORY;
-    if (st == QMC_OK && c)
-        st = qmc_gi_render_rows(g, &a->cam, (uint32_t)a->w, (uint32_t)a->h,
-                                (uint32_t)f, (uint32_t)c, band);
+    uint32_t W = (uint32_t)a->w, H = (uint32_t)a->h, R = tile_rows(H, P);
+    int ntiles = (int)((H + R - 1) / R);
+    size_t row = (size_t)W * 3;
+    int *mine = malloc((size_t)ntiles * sizeof *mine);
+    float *px = malloc((size_t)H * row * sizeof *px);
+    if (!mine || !px)
+        MPI_Abort(MPI_COMM_WORLD, 1); /* no rank can go on alone */
+    int64_t *counter = NULL;
+    MPI_Win win;
+    MPI_Win_allocate(rank == 0 ? sizeof *counter : 0, sizeof *counter,
+                     MPI_INFO_NULL, MPI_COMM_WORLD, &counter, &win);
+    if (rank == 0)
+        *counter = 0;
+    MPI_Win_fence(0, win); /* the 0 is there before any rank asks */
+    MPI_Win_fence(MPI_MODE_NOSUCCEED, win);
+    MPI_Win_lock_all(0, win);
+    qmc_status st = QMC_OK;
+    int k = 0;
+    size_t at = 0; /* floats of px used */
+    for (;;) {
+        int64_t t = next_tile(win);
+        if (t >= ntiles)
+            break;
+        uint32_t y0 = (uint32_t)t * R, n = H - y0 < R ? H - y0 : R;
+        if (st == QMC_OK) /* after a failure, take the tiles but skip them */
+            st = qmc_gi_render_rows(g, &a->cam, W, H, y0, n, px + at);
+        mine[k++] = (int)t;
+        at += (size_t)n * row;
+    }
+    MPI_Win_unlock_all(win);
+    MPI_Win_free(&win);
     st = agree(st);
     if (st == QMC_OK) {
-        int *counts = NULL, *displs = NULL;
-        double others = (double)(a->h - c) * (double)row * sizeof(float);
+        int *tiles = NULL, *tc = NULL, *td = NULL, *pc = NULL, *pd = NULL;
+        float *all = NULL;
         if (rank == 0) {
-            counts = malloc((size_t)P * sizeof *counts);
-            displs = malloc((size_t)P * sizeof *displs);
-            if (!counts || !displs)
+            tiles = malloc((size_t)ntiles * sizeof *tiles);
+            tc = malloc((size_t)P * sizeof *tc);
+            td = malloc((size_t)P * sizeof *td);
+            pc = malloc((size_t)P * sizeof *pc);
+            pd = malloc((size_t)P * sizeof *pd);
+            all = malloc((size_t)H * row * sizeof *all);
+            if (!tiles || !tc || !td || !pc || !pd || !all)
                 MPI_Abort(MPI_COMM_WORLD, 1);
-            for (int r = 0; r < P; r++) {
-                uint64_t rf, rc;
-                part_of(0, a->h, r, P, &rf, &rc);
-                counts[r] = (int)(rc * row);
-                displs[r] = (int)(rf * row);
-            }
         }
         comm_begin();
-        MPI_Gatherv(band, (int)(c * row), MPI_FLOAT,
-                    rank == 0 ? qmc_image_data(img) : NULL, counts, displs,
-                    MPI_FLOAT, 0, MPI_COMM_WORLD);
-        comm_end();
+        MPI_Gather(&k, 1, MPI_INT, tc, 1, MPI_INT, 0, MPI_COMM_WORLD);
         if (rank == 0)
-            comm_now->received += others;
-        else
-            comm_now->sent += (double)(c * row) * sizeof(float);
-        free(counts);
-        free(displs);
+            for (int r = 0, sum = 0; r < P; r++) {
+                td[r] = sum;
+                sum += tc[r];
+            }
+        MPI_Gatherv(mine, k, MPI_INT, tiles, tc, td, MPI_INT, 0,
+                    MPI_COMM_WORLD);
+        if (rank == 0) /* each rank's pixels: the rows of its tiles */
+            for (int r = 0, sum = 0; r < P; r++) {
+                pd[r] = sum;
+                pc[r] = 0;
+                for (int i = td[r]; i < td[r] + tc[r]; i++) {
+                    uint32_t y0 = (uint32_t)tiles[i] * R;
+                    pc[r] += (int)((H - y0 < R ? H - y0 : R) * row);
+                }
+                sum += pc[r];
+            }
+        MPI_Gatherv(px, (int)at, MPI_FLOAT, all, pc, pd, MPI_FLOAT, 0,
+                    MPI_COMM_WORLD);
+        comm_end();
+        if (rank == 0) {
+            float *out = qmc_image_data(img);
+            size_t from = 0;
+            for (int i = 0; i < ntiles; i++) { /* in the order received */
+                uint32_t y0 = (uint32_t)tiles[i] * R;
+                size_t n = (size_t)(H - y0 < R ? H - y0 : R) * row;
+                memcpy(out + (size_t)y0 * row, all + from, n * sizeof *all);
+                from += n;
+            }
+            comm_now->received += (double)((size_t)H * row - at) * sizeof(float) +
+                                  sizeof(int) * (double)(ntiles - k + P - 1);
+        } else {
+            comm_now->sent += (double)at * sizeof(float) +
+                              sizeof(int) * (double)(k + 1);
+        }
+        free(tiles);
+        free(tc);
+        free(td);
+        free(pc);
+        free(pd);
+        free(all);
     }
-    free(band);
+    free(mine);
+    free(px);
     return st;
 }
 
