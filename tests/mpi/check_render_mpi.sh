@@ -66,6 +66,10 @@ run() { # name scene options...
 
 run furnace furnace.mgf -x 32 -y 32 -vp 0.5 0.05 0.5 -vd 0 1 0 -vu 0 0 1 \
     -vh 100 --elements 0.25 --eps 0.004
+# the faces as elements: each sees the five other lamps, so the shadow
+# rays are guided by lamp sets that must be added up over the ranks
+run furnace-lamps furnace.mgf -x 32 -y 32 -vp 0.5 0.05 0.5 -vd 0 1 0 \
+    -vu 0 0 1 -vh 100 --elements none --eps 0 --paths 20000
 run cbox cbox.mgf -x 48 -y 48 -vp 0.278 0.273 -0.8 -vd 0 0 1 -vu 0 1 0 \
     -vh 39.3 --eps 0.0002 --paths 200000
 run cbox-photons cbox.mgf -x 24 -y 24 -vp 0.278 0.273 -0.8 -vd 0 0 1 \
