@@ -281,8 +281,16 @@ qmc_status qmc__gi_cover_build(qmc_gi *g)
                     mask[2 * t + side] = 0;
         }
         open_area(g, mask, g->side_area);
-        g->tri_cover = mask;
         qmc__free(&g->alloc, mask == c.any ? c.near : c.any);
+        /* nothing covered: the particle pass need not look */
+        size_t shut = 0;
+        for (size_t i = 0; i < 2 * g->ntris; i++)
+            shut += mask[i] != 0;
+        if (shut == 0) {
+            qmc__free(&g->alloc, mask);
+            mask = NULL;
+        }
+        g->tri_cover = mask;
     } else {
         qmc__free(&g->alloc, c.near);
         qmc__free(&g->alloc, c.any);

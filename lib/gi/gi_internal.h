@@ -252,7 +252,7 @@ struct qmc_gi {
     double *side_open;         /* the same, 0 on a side covered all over:
                                   the weights of the coarse elements     */
     uint64_t *tri_cover;       /* 2 per triangle: the covered cells of a
-                                  side (cover.c)                          */
+                                  side (cover.c); NULL when none is    */
     qmc__gi_material *mat;
     qmc__gi_emitter *emit;
     size_t nemit;
