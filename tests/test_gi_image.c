@@ -677,6 +677,88 @@ static void progressive_errors(void **state)
     qmc_scene_destroy(s);
 }
 
+/* A two-sided lamp of radiance L hung a gap g below a ceiling of albedo
+ * rho lights, with its back, the ceiling beside it: at a distance x past
+ * its edge the irradiance from a half-plane at depth g is
+ * E = pi L / 2 (1 - x / sqrt(x^2 + g^2)), and the ceiling's radiance
+ * rho E / pi (nothing else lights it: the lamp's front faces an empty
+ * half-space, the lamp reflects nothing). Light that arrives at grazing
+ * angles from a few millimetres away: a shadow ray to a point drawn on
+ * the lamp rarely finds it, so its passes agree with one another and
+ * miss it; both renderers must converge to it, and the solver's estimate
+ * must cover its error. */
+static void lamp_lights_the_ceiling_beside_it(void **state)
+{
+    (void)state;
+    const double g = 0.76e-3, rho = 0.8, L = 1000;
+    qmc_scene *s;
+    assert_int_equal(qmc_scene_create(&s, NULL), QMC_OK);
+    qmc_material wall, lamp;
+    qmc_material_default(&wall);
+    qmc_material_default(&lamp);
+    for (int c = 0; c < 3; c++) {
+        wall.rho_d[c] = rho;
+        lamp.rho_d[c] = 0;
+        lamp.emission[c] = L;
+    }
+    lamp.sides = 2;
+    uint32_t mw, ml;
+    assert_int_equal(qmc_scene_add_material(s, &wall, &mw), QMC_OK);
+    assert_int_equal(qmc_scene_add_material(s, &lamp, &ml), QMC_OK);
+    /* the ceiling near y = 0, where the rays' origins move off surfaces
+     * by 1 um (qmc_ray_offset: 256 ulps of the coordinate; at y = 1 that
+     * would narrow the gap by 4 %) */
+    const float top = 0.05f, y = (float)(top - g);
+    const float ceiling[12] = {-2, top, -2, 2, top, -2,
+                               2,  top, 2,  -2, top, 2};
+    const float light[12] = {-0.25f, y, -0.25f, 0.25f, y, -0.25f,
+                             0.25f,  y, 0.25f,  -0.25f, y, 0.25f};
+    assert_int_equal(qmc_scene_add_polygon(s, mw, ceiling, NULL, 4, NULL, 0),
+                     QMC_OK);
+    assert_int_equal(qmc_scene_add_polygon(s, ml, light, NULL, 4, NULL, 0),
+                     QMC_OK);
+    assert_int_equal(qmc_scene_finish(s), QMC_OK);
+    for (int method = 0; method < 2; method++) {
+        /* at x = g and x = 3 g past the lamp's edge, seen from below
+         * through a pixel of a few micrometres */
+        for (int k = 0; k < 2; k++) {
+            double x = (k ? 3 : 1) * g;
+            double exact = rho * L / 2 * (1 - x / sqrt(x * x + g * g));
+            qmc_gi_options o;
+            qmc_gi_options_default(&o);
+            o.method = method ? QMC_GI_METHOD_PATH : QMC_GI_METHOD_SOLVER;
+            o.threads = 2;
+            o.target_error = 0;
+            o.max_passes = 32;
+            o.samples_per_pixel = 64;
+            o.seed = 3;
+            qmc_gi *gi;
+            assert_int_equal(qmc_gi_create(&gi, s, &o), QMC_OK);
+            qmc_camera cam = camera_at(0.25 + x, top - 0.1, 0, 0.002);
+            float img[4 * 3], err[4 * 3];
+            qmc_gi_image_report r;
+            memset(&r, 0, sizeof r);
+            r.struct_size = sizeof r;
+            assert_int_equal(
+                qmc_gi_render_progressive(gi, &cam, 2, 2, img, err, &r),
+                QMC_OK);
+            double got = 0, e = 0;
+            for (int i = 0; i < 4; i++) {
+                got += luminance(img + 3 * i) / 4;
+                e += luminance(err + 3 * i) * luminance(err + 3 * i) / 16;
+            }
+            e = sqrt(e); /* of the mean of the four pixels */
+            printf("%s, %.0f gaps past the lamp's edge: %.2f (exact %.2f, "
+                   "estimated error %.2f)\n",
+                   method ? "path tracer" : "solver", x / g, got, exact, e);
+            assert_true(e < 0.07 * exact);
+            assert_true(fabs(got - exact) < 4 * e + 0.005 * exact);
+            qmc_gi_destroy(gi);
+        }
+    }
+    qmc_scene_destroy(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -687,6 +769,7 @@ int main(void)
         cmocka_unit_test(element_bias_is_estimated),
         cmocka_unit_test(scr_rays_grow),
         cmocka_unit_test(progressive_errors),
+        cmocka_unit_test(lamp_lights_the_ceiling_beside_it),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -203,9 +203,19 @@ static const qmc__gi_emitter *pick_lamp(const qmc_gi *g, uint32_t k,
     return e;
 }
 
+/* The power heuristic's weight of the strategy with density a against
+ * the one with density b (densities already multiplied by their sample
+ * counts). */
+static double power_weight(double a, double b)
+{
+    return a * a / (a * a + b * b);
+}
+
 /* Direct light at s through the diffuse and glossy lobes (the mirror, a
  * delta, only through the specular recursion): one emitter point per
- * sample, u[0..2]. */
+ * sample, u[0..2]. The diffuse part is weighed by the power heuristic
+ * against the cosine ray of diffuse_emission, the glossy part against
+ * the specular recursion. */
 static void direct_light(const qmc_gi *g, const surface *s, const double *u,
                          unsigned samples, double out[3], uint64_t *rays)
 {
@@ -243,19 +253,20 @@ static void direct_light(const qmc_gi *g, const surface *s, const double *u,
         double geo = cx * cy / d2 * e->area / pe;
         double wi[3] = {d[0] * inv, d[1] * inv, d[2] * inv}, li[3];
         qmc_ward_frame_to_local(&fr, wi, li);
-        double f[3], fs[3] = {0, 0, 0}, w = 1;
+        double f[3], fs[3] = {0, 0, 0}, w = 1, wd = 1;
         qmc_ward_eval(m->full, li, wo, f);
+        double pl = pe / e->area * d2 / cy; /* solid angle */
         if (m->lobe) {
             /* the glossy part is also reached by the specular recursion:
              * weigh the two by the power heuristic */
             qmc_ward_eval(m->lobe, li, wo, fs);
-            double pl = pe / e->area * d2 / cy;
-            double pb = qmc_ward_pdf(m->lobe, wo, li);
-            w = pl * pl / (pl * pl + pb * pb);
+            w = power_weight(pl, qmc_ward_pdf(m->lobe, wo, li));
         }
+        if (m->diffuse)
+            wd = power_weight(samples * pl, cx / QMC__GI_PI);
         for (int c = 0; c < 3; c++)
-            sum[c] += ((f[c] - fs[c]) + w * fs[c]) * e->radiance[c] * geo *
-                      tr[c];
+            sum[c] += (wd * (f[c] - fs[c]) + w * fs[c]) * e->radiance[c] *
+                      geo * tr[c];
     }
     add_scaled(out, sum, 1.0 / samples);
 }
@@ -423,15 +434,14 @@ static void indirect_mean(const render_ctx *ctx, const surface *s,
     *count = n;
 }
 
-/* The power-heuristic weight of a glossy-sampled direction (solid-angle
- * density pb) that reached the emitting surface s from `from`: the other
- * way there was the shadow ray of direct_light. */
-static double glossy_emission_weight(const qmc_gi *g, const surface *from,
-                                     const surface *s, double pb)
+/* The solid-angle density with which the shadow rays of direct_light
+ * from `from` reach the point s on an emitter: 0 where none could. */
+static double shadow_ray_density(const qmc_gi *g, const surface *from,
+                                 const surface *s)
 {
     uint32_t k = g->emit_of_triangle[s->triangle];
     if (k == UINT32_MAX || g->opt.direct_samples == 0)
-        return 1.0; /* no shadow ray could have found it */
+        return 0;
     const qmc__gi_emitter *e = &g->emit[k];
     if (!s->front && k + 1 < g->nemit && g->emit[k + 1].triangle == s->triangle)
         e = &g->emit[k + 1]; /* the back side's entry */
@@ -441,9 +451,57 @@ static double glossy_emission_weight(const qmc_gi *g, const surface *from,
     double d2 = qmc__dot3(d, d);
     double cy = qmc__dot3(s->wo, s->n);
     if (!(d2 > 0) || !(cy > 0))
-        return 1.0;
-    double pl = pe / e->area * d2 / cy;
-    return pb * pb / (pb * pb + pl * pl);
+        return 0;
+    return pe / e->area * d2 / cy;
+}
+
+/* The power-heuristic weight of a glossy-sampled direction (solid-angle
+ * density pb) that reached the emitting surface s from `from`: the other
+ * way there was the shadow ray of direct_light. */
+static double glossy_emission_weight(const qmc_gi *g, const surface *from,
+                                     const surface *s, double pb)
+{
+    double pl = shadow_ray_density(g, from, s);
+    return pl > 0 ? power_weight(pb, pl) : 1.0;
+}
+
+/* The diffuse reflection at s of the emitters that one cosine ray finds
+ * (directions from u[0..1]; through thin panes, as the shadow rays go),
+ * weighed by the power heuristic against the `samples` shadow rays of
+ * direct_light. A shadow ray rarely finds light that arrives at grazing
+ * angles from close by, such as the back of a lamp hung just below a
+ * ceiling lights the ceiling beside it; the cosine ray finds it often,
+ * and its passes then agree with one another and with the path tracer. */
+static void diffuse_emission(const qmc_gi *g, const surface *s,
+                             const double *u, unsigned samples, double out[3],
+                             uint64_t *rays)
+{
+    const qmc__gi_material *m = &g->mat[s->material];
+    if (!m->diffuse || samples == 0)
+        return;
+    double dir[3];
+    qmc__gi_cosine_dir(s->n, u[0], u[1], dir);
+    double pc = qmc__dot3(dir, s->n) / QMC__GI_PI;
+    double through[3] = {1, 1, 1};
+    surface from = *s, y;
+    for (int layer = 0; layer < 16; layer++) {
+        if (!next_surface(g, &from, dir, &y, rays) || !visible_side(g, &y))
+            return;
+        const qmc__gi_material *my = &g->mat[y.material];
+        if (my->emits) {
+            double w = power_weight(pc, samples * shadow_ray_density(g, s, &y));
+            for (int c = 0; c < 3; c++)
+                out[c] += w * m->rho_d[c] * my->emission[c] * through[c];
+            return;
+        }
+        if (!my->transmits || !(qmc__gi_mean3(my->tau_s) > 0))
+            return;
+        for (int c = 0; c < 3; c++)
+            through[c] *= my->tau_s[c];
+        from = y;
+        for (int c = 0; c < 3; c++) /* leave on the far side */
+            from.n[c] = -y.n[c];
+    }
 }
 
 /* How the emission of the surface a path reaches is weighed: NULL for 1
@@ -490,6 +548,7 @@ static void shade(const render_ctx *ctx, const surface *s, const double *u,
     const int timed = level == 0 && ws->panes == 0; /* the first surface */
     double t0 = timed ? qmc__gi_now() : 0;
     direct_light(g, s, u + 2, g->opt.direct_samples, out, &ws->rays);
+    diffuse_emission(g, s, u + 3, g->opt.direct_samples, out, &ws->rays);
     if (timed) {
         double t1 = qmc__gi_now();
         ws->seconds[PH_DIRECT] += t1 - t0;
