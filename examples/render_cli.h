@@ -162,7 +162,7 @@ static const cli_option render_options[] = {
      "one render with a fixed randomisation, no error estimate (as "
      "qmcgi-render-mpi)"},
     {OPT_ADAPTIVE, "--adaptive", NULL, 1, "on|off",
-     "more samples where pixels vary most, from the third pass (default "
+     "more samples where pixels vary most, from the second pass (default "
      "on)"},
     {OPT_REACHABLE, "--reachable", NULL, 1, "on|off",
      "on: an element's light is the mean over the part of it that light "

@@ -214,10 +214,11 @@ typedef struct qmc_gi_options {
     double time_budget;       /* default 0                                  */
     unsigned max_passes;      /* default 256 (1..65536)                     */
     unsigned min_passes;      /* default 4                                  */
-    /* qmc_gi_render_progressive: from the third pass on, a pixel gets
+    /* qmc_gi_render_progressive: from the second pass on, a pixel gets
      * samples_per_pixel times 2^s samples (s = 0..8), about in proportion
-     * to how much its pass values varied so far (the allocation of least
-     * MSE for the cost), and at least as many as its 3 x 3 neighbours:
+     * to how much its pass values varied so far (after the first pass,
+     * its own samples in it; the allocation of least MSE for the cost),
+     * and at least as many as its 3 x 3 neighbours:
      * the edges of lamps and of bright reflections, which hold most of an
      * image's error, get up to 256 times the samples. On the Cornell box
      * at 128 x 128 a pass then casts 1.4 (solver) to 1.8 (path tracer)

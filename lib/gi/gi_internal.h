@@ -341,6 +341,10 @@ struct qmc_gi {
      * progressive driver's allocation of them. */
     const uint8_t *scr_shift;
     float *indirect_out;
+    /* NULL, or per pixel: where the render writes the variance of the
+     * pass's pixel luminance from the spread of its own samples, so that
+     * the first pass can already say where samples are needed. */
+    double *spread_out;
     qmc_seq *path_seq;         /* QMC_GI_METHOD_PATH's camera paths       */
     uint64_t path_seed;
     qmc_gi_image_report irep;  /* of qmc_gi_render_progressive            */
@@ -360,6 +364,22 @@ struct qmc_gi {
 static inline double qmc__gi_mean3(const double v[3])
 {
     return (v[0] + v[1] + v[2]) / 3.0;
+}
+
+/* Rec. 709 luminance, as the error estimates and the docs measure it. */
+static inline double qmc__gi_luminance(const double rgb[3])
+{
+    return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
+}
+
+/* The variance of the mean of n samples whose sum is `sum` and whose
+ * squares sum to `sq` (0 for fewer than two). */
+static inline double qmc__gi_sample_spread(double sum, double sq, unsigned n)
+{
+    if (n < 2)
+        return 0;
+    double v = (sq - sum * sum / n) / (n - 1.0) / n;
+    return v > 0 ? v : 0.0;
 }
 
 static inline double qmc__dot3(const double a[3], const double b[3])

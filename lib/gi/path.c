@@ -233,7 +233,7 @@ static void path_row(void *arg, unsigned worker, size_t item)
     cs.seq = g->path_seq;
     cs.u = ctx->u + (size_t)worker * PATH_DIMS(g);
     for (uint32_t x = 0; x < w; x++) {
-        double sum[3] = {0, 0, 0};
+        double sum[3] = {0, 0, 0}, ysq = 0;
         cs.key = qmc__mix64(((uint64_t)row << 32 | x) ^ g->pass_key);
         const unsigned spp =
             g->spp_shift ? spp0 << g->spp_shift[(size_t)row * w + x] : spp0;
@@ -253,10 +253,14 @@ static void path_row(void *arg, unsigned worker, size_t item)
             }
             for (int c = 0; c < 3; c++)
                 sum[c] += L[c];
+            ysq += qmc__gi_luminance(L) * qmc__gi_luminance(L);
         }
         float *out = ctx->rgb + 3 * ((size_t)item * w + x);
         for (int c = 0; c < 3; c++)
             out[c] = (float)(sum[c] / spp);
+        if (g->spread_out)
+            g->spread_out[(size_t)row * w + x] =
+                qmc__gi_sample_spread(qmc__gi_luminance(sum), ysq, spp);
     }
 }
 

@@ -53,6 +53,9 @@ typedef struct accum {
     double *imean, *im2;
     uint8_t *scr;
     unsigned scr_most;  /* the largest shift max_indirect_rays allows     */
+    /* The first pass's per-pixel variance from its own samples, which
+     * allocates the second pass's samples (adaptive_samples). */
+    double *spread;
 } accum;
 
 /* 2^p - 1 for the order p = 1 of the element error (bias.c). */
@@ -70,8 +73,10 @@ static qmc_status accum_init(qmc_gi *g, accum *a, uint32_t width, size_t n)
     a->ymean = qmc__calloc(&g->alloc, n, sizeof *a->ymean);
     a->ym2 = qmc__calloc(&g->alloc, n, sizeof *a->ym2);
     a->shift = qmc__calloc(&g->alloc, n, sizeof *a->shift);
+    if (g->opt.adaptive_samples)
+        a->spread = qmc__calloc(&g->alloc, n, sizeof *a->spread);
     if (!(a->w && a->mean && a->m2 && a->ymean && a->ym2 && a->shift &&
-          a->own))
+          a->own) || (g->opt.adaptive_samples && !a->spread))
         return QMC_ERR_OUT_OF_MEMORY;
     if (g->opt.method != QMC_GI_METHOD_SOLVER)
         return QMC_OK;
@@ -116,6 +121,7 @@ static void accum_free(qmc_gi *g, accum *a)
     qmc__free(&g->alloc, a->imean);
     qmc__free(&g->alloc, a->im2);
     qmc__free(&g->alloc, a->scr);
+    qmc__free(&g->alloc, a->spread);
 }
 
 static void welford(double *mean, double *m2, double x, double w, double W)
@@ -221,12 +227,13 @@ static void shifts_by_spread(const double *m2, size_t n, unsigned passes,
 
 static void accum_allocate(accum *a, unsigned passes, unsigned spp)
 {
-    if (passes < 2)
-        return;
     unsigned most = 8;
     while (most > 0 && ((size_t)spp << most) > 65536)
         most--;
-    shifts_by_spread(a->ym2, a->n, passes, most, a->own);
+    if (passes >= 2)
+        shifts_by_spread(a->ym2, a->n, passes, most, a->own);
+    else /* the first pass's own samples: its variance is m2 / (2 - 1) */
+        shifts_by_spread(a->spread, a->n, 2, most, a->own);
     const size_t w = a->width, h = a->n / w;
     for (size_t y = 0; y < h; y++)
         for (size_t x = 0; x < w; x++) {
@@ -289,8 +296,12 @@ static qmc_status run_pass(qmc_gi *g, const qmc_camera *cam,
                            float *img, uint64_t *paths)
 {
     g->pass_key = pass;
-    if (g->opt.method == QMC_GI_METHOD_PATH)
-        return qmc__gi_path_render(g, view, 0, view->h, img);
+    if (g->opt.method == QMC_GI_METHOD_PATH) {
+        g->spread_out = pass == 1 ? g->acc->spread : NULL;
+        qmc_status sp = qmc__gi_path_render(g, view, 0, view->h, img);
+        g->spread_out = NULL;
+        return sp;
+    }
     qmc_status st = qmc__gi_particle_seed(g, pass);
     qmc_gi_report rep;
     memset(&rep, 0, sizeof rep);
@@ -306,10 +317,12 @@ static qmc_status run_pass(qmc_gi *g, const qmc_camera *cam,
     if (g->acc->ind)
         memset(g->acc->ind, 0, g->acc->n * sizeof *g->acc->ind);
     g->indirect_out = g->acc->ind;
+    g->spread_out = pass == 1 ? g->acc->spread : NULL;
     if (st == QMC_OK)
         st = qmc__gi_solver_render(g, cam, view->w, view->h, 0, view->h, img);
     g->bias_probe = NULL;
     g->indirect_out = NULL;
+    g->spread_out = NULL;
     return st;
 }
 

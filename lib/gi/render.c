@@ -652,7 +652,7 @@ static void render_row(void *arg, unsigned worker, size_t item)
     for (uint32_t x = 0; x < ctx->w; x++) {
         size_t pix = (row - ctx->row0) * ctx->w + x; /* in the band */
         uint64_t key = (uint64_t)row * ctx->w + x;    /* in the image */
-        double sum[3] = {0, 0, 0};
+        double sum[3] = {0, 0, 0}, ysq = 0;
         pixel_info *pi = &ctx->info[pix];
         pi->material = UINT32_MAX;
         pi->has_indirect = 0;
@@ -672,6 +672,7 @@ static void render_row(void *arg, unsigned worker, size_t item)
             double L[3] = {0, 0, 0};
             shade(ctx, &s, u, 0, 1, NULL, L, ws);
             add_scaled(sum, L, 1.0);
+            ysq += qmc__gi_luminance(L) * qmc__gi_luminance(L);
             if (k == 0 && visible_side(g, &s)) {
                 const qmc__gi_material *m = &g->mat[s.material];
                 pi->material = s.material;
@@ -702,6 +703,9 @@ static void render_row(void *arg, unsigned worker, size_t item)
         }
         for (int c = 0; c < 3; c++)
             ctx->rgb[3 * pix + c] = (float)(sum[c] / spp);
+        if (g->spread_out)
+            g->spread_out[key] = qmc__gi_sample_spread(qmc__gi_luminance(sum),
+                                                       ysq, spp);
     }
     ws->seconds[PH_ROWS] += qmc__gi_now() - t_row;
 }
@@ -760,7 +764,7 @@ static void filter_row(void *arg, unsigned worker, size_t item)
         }
         if (g->indirect_out)
             g->indirect_out[row * ctx->w + x] =
-                (float)(0.2126 * ind[0] + 0.7152 * ind[1] + 0.0722 * ind[2]);
+                (float)qmc__gi_luminance(ind);
         /* the change of the term from each level to the next coarser */
         const double *below = sum;
         for (int j = 0; ctx->probe && j < QMC__GI_COARSE_LEVELS; j++) {
@@ -769,7 +773,7 @@ static void filter_row(void *arg, unsigned worker, size_t item)
                 d[c] = m->rho_d[c] * (csum[j][c] - below[c]) / count;
             below = csum[j];
             g->bias_probe[(size_t)j * ctx->w * ctx->h + row * ctx->w + x] =
-                (float)(0.2126 * d[0] + 0.7152 * d[1] + 0.0722 * d[2]);
+                (float)qmc__gi_luminance(d);
         }
     }
 }
