@@ -9,7 +9,7 @@
 #   BUILD_DIR   a Release build (build/release)
 #   SCENES_DIR  the shared scenes (cornell/, renderpark/)
 #   SECONDS     time per reference (default 1200)
-#   WHICH       cbox, office, cube or all (default all)
+#   WHICH       cbox, office, cube, soda or all (default all)
 # Writes docs/accuracy/ref/<scene>-<W>.hdr and .json (small: committed).
 set -eu
 build=$1
@@ -21,7 +21,7 @@ render="$build/examples/qmcgi-render"
 out="$here/docs/accuracy/ref"
 . "$here/scripts/image-views.sh"
 mkdir -p "$out"
-for s in cbox office cube; do
+for s in cbox office cube soda; do
     [ "$which" = all ] || [ "$which" = "$s" ] || continue
     eval "scene=\$${s}_scene view=\$${s}_view size=\$${s}_size"
     # shellcheck disable=SC2086
