@@ -7,7 +7,10 @@
 # the runs at fixed budgets, a table and a log-log plot per scene.
 #
 # Usage: scripts/image-curves.sh BUILD_DIR SCENES_DIR [SECONDS] [RUNS] [WHICH]
-#   WHICH: cbox, office, cube or all (default all)
+#   WHICH: cbox, office, cube, soda or all (default all)
+#   METHODS (environment): the methods to run, in order, each NAME or
+#   NAME:SECONDS to give it a budget of its own (default "solver
+#   solver-own element-free path")
 # Writes docs/accuracy/images-<scene>.csv (every pass of every run),
 # images-<scene>-summary.md and images-<scene>.png.
 set -eu
@@ -35,22 +38,31 @@ methods() { # scene diagonal
     echo "path|--method path"
 }
 
-for s in cbox office cube; do
+chosen=${METHODS:-solver solver-own element-free path}
+for s in cbox office cube soda; do
     [ "$which" = all ] || [ "$which" = "$s" ] || continue
     eval "scene=\$${s}_scene view=\$${s}_view size=\$${s}_size diag=\$${s}_diag"
     ref="$out/ref/$s-$size.hdr"
     ref_error=$($py -c "import json,sys; print(json.load(open(sys.argv[1]))['estimated_rmse'])" \
         "$out/ref/$s-$size.json")
     csv="$out/images-$s.csv"
-    echo "# $s, ${size}x$size, $runs runs of $seconds s, reference error $ref_error" > "$csv"
+    echo "# $s, ${size}x$size, $runs runs of $seconds s ($chosen), reference error $ref_error" > "$csv"
     echo "label,seed,pass,seconds,estimated,measured,corrected,noise,bias" >> "$csv"
     methods "$diag" | while IFS='|' read -r name opts; do
+        secs=
+        for m in $chosen; do
+            case $m in
+            "$name") secs=$seconds ;;
+            "$name":*) secs=${m#*:} ;;
+            esac
+        done
+        [ -n "$secs" ] || continue
         run=1
         while [ "$run" -le "$runs" ]; do
             echo "== $s $name run $run" >&2
             # shellcheck disable=SC2086
             "$bench" "$scene" "$ref" "$ref_error" -x "$size" -y "$size" $view \
-                $opts --time "$seconds" --seed "$run" --threads 2 \
+                $opts --time "$secs" --seed "$run" --threads 2 \
                 --label "$name" > "$out/images-$s-$name-$run.tmp"
             grep -v '^#' "$out/images-$s-$name-$run.tmp" >> "$csv"
             { echo "# $name run $run surfaces:"; grep '^#' "$out/images-$s-$name-$run.tmp"; } \
