@@ -377,6 +377,23 @@ static void gathered_radiance(const render_ctx *ctx, const surface *y,
         L[c] += m->rho_d[c] / QMC__GI_PI * E[c] * ctx->photon_scale;
 }
 
+/* A ray that met y goes on through it when y is a thin pane that lets
+ * light straight through: *through takes its tau_s and the ray leaves
+ * from y's far side (*from). 0 where the ray ends at y. */
+static int cross_pane(const qmc_gi *g, const surface *y, double through[3],
+                      surface *from)
+{
+    const qmc__gi_material *my = &g->mat[y->material];
+    if (!my->transmits || !(qmc__gi_mean3(my->tau_s) > 0))
+        return 0;
+    for (int c = 0; c < 3; c++)
+        through[c] *= my->tau_s[c];
+    *from = *y;
+    for (int c = 0; c < 3; c++) /* leave on the far side */
+        from->n[c] = -y->n[c];
+    return 1;
+}
+
 static void indirect_mean(const render_ctx *ctx, const surface *s,
                           unsigned first,
                           unsigned stride, unsigned total, double s0,
@@ -415,14 +432,8 @@ static void indirect_mean(const render_ctx *ctx, const surface *s,
                 for (int c = 0; c < 3; c++)
                     csum[j][c] += through[c] * lc[c];
             }
-            const qmc__gi_material *my = &g->mat[y.material];
-            if (!my->transmits || !(qmc__gi_mean3(my->tau_s) > 0))
+            if (!cross_pane(g, &y, through, &from))
                 break;
-            for (int c = 0; c < 3; c++)
-                through[c] *= my->tau_s[c];
-            from = y;
-            for (int c = 0; c < 3; c++) /* leave on the far side */
-                from.n[c] = -y.n[c];
         }
     }
     if (n)
@@ -494,13 +505,8 @@ static void diffuse_emission(const qmc_gi *g, const surface *s,
                 out[c] += w * m->rho_d[c] * my->emission[c] * through[c];
             return;
         }
-        if (!my->transmits || !(qmc__gi_mean3(my->tau_s) > 0))
+        if (!cross_pane(g, &y, through, &from))
             return;
-        for (int c = 0; c < 3; c++)
-            through[c] *= my->tau_s[c];
-        from = y;
-        for (int c = 0; c < 3; c++) /* leave on the far side */
-            from.n[c] = -y.n[c];
     }
 }
 
