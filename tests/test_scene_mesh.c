@@ -6,6 +6,7 @@
 #define _DEFAULT_SOURCE /* mkdtemp */
 #include <float.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -911,6 +912,281 @@ static void ply_empty_elements(void **state)
     qmc_scene_destroy(s);
 }
 
+/* ---- options.scale: the file's unit ------------------------------------- */
+
+/* A slanted, off-origin mesh in file units: a triangle and a concave
+ * quad, with shading normals on the triangle. */
+static const double scale_v[7][3] = {{0.3, -1.7, 2.25}, {4.1, 0.2, 2.0},
+                                     {1.0, 3.3, -0.6},  {-2.0, -2.0, 0.0},
+                                     {2.0, -2.0, 0.5},  {0.0, -1.0, 0.25},
+                                     {-2.0, 2.0, 1.5}};
+
+static void scale_obj_text(char *t, size_t size)
+{
+    int n = 0;
+    for (int i = 0; i < 7; i++)
+        n += snprintf(t + n, size - (size_t)n, "v %.17g %.17g %.17g\n",
+                      scale_v[i][0], scale_v[i][1], scale_v[i][2]);
+    snprintf(t + n, size - (size_t)n,
+             "vn 0 0 2\nvn 0 1 1\nvn 1 0 0\n"
+             "f 1//1 2//2 3//3\nf 4 5 6 7\n");
+}
+
+static qmc_scene *obj_scaled(const char *text, double scale)
+{
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    o.scale = scale;
+    return obj_ok(text, NULL, &o);
+}
+
+/* Loaded at scale s, every vertex is (float)(file coordinate * s), the
+ * bounds are s times those at scale 1, every area s^2 times, and the
+ * shading normals and element normals are unchanged. */
+static void scale_obj(void **state)
+{
+    (void)state;
+    char t[1024];
+    scale_obj_text(t, sizeof t);
+    qmc_scene *ref = obj_scaled(t, 1.0);
+    qmc_scene_info r = info_of(ref);
+    assert_int_equal(r.element_count, 2);
+    static const double scales[] = {0.01, 0.001, 0.0254, 0.3048, 3.5, 1e3};
+    for (size_t k = 0; k < sizeof scales / sizeof scales[0]; k++) {
+        double sc = scales[k];
+        qmc_scene *s = obj_scaled(t, sc);
+        qmc_scene_info in = info_of(s);
+        size_t nv, nr;
+        const float *v = qmc_scene_vertices(s, &nv);
+        qmc_scene_vertices(ref, &nr);
+        assert_int_equal(nv, nr);
+        /* the loader keeps the file's vertices in order here (no
+         * meshing): each is the file's coordinate times the scale */
+        assert_int_equal(nv, 7);
+        for (size_t i = 0; i < nv; i++)
+            for (int c = 0; c < 3; c++)
+                assert_true(v[3 * i + c] == (float)(scale_v[i][c] * sc));
+        for (int c = 0; c < 3; c++) {
+            assert_true(fabs(in.bounds_min[c] - sc * r.bounds_min[c]) <=
+                        1e-6 * sc * fabs(r.bounds_min[c]));
+            assert_true(fabs(in.bounds_max[c] - sc * r.bounds_max[c]) <=
+                        1e-6 * sc * fabs(r.bounds_max[c]));
+        }
+        assert_true(fabs(in.total_area - sc * sc * r.total_area) <=
+                    1e-6 * sc * sc * r.total_area);
+        for (size_t e = 0; e < in.element_count; e++) {
+            const qmc_scene_element *a = qmc_scene_element_get(s, e);
+            const qmc_scene_element *b = qmc_scene_element_get(ref, e);
+            assert_true(fabs(a->area - sc * sc * b->area) <=
+                        1e-6 * sc * sc * b->area);
+            for (int c = 0; c < 3; c++)
+                assert_true(fabs(a->normal[c] - b->normal[c]) < 1e-5);
+        }
+        size_t nn, rn;
+        const float *n = qmc_scene_normals(s, &nn);
+        const float *rnm = qmc_scene_normals(ref, &rn);
+        assert_int_equal(nn, rn);
+        assert_memory_equal(n, rnm, nn * 3 * sizeof(float));
+        qmc_scene_destroy(s);
+    }
+    qmc_scene_destroy(ref);
+    /* the file's area of the triangle, by hand: |(b - a) x (c - a)| / 2 */
+    double e1[3], e2[3];
+    for (int c = 0; c < 3; c++) {
+        e1[c] = scale_v[1][c] - scale_v[0][c];
+        e2[c] = scale_v[2][c] - scale_v[0][c];
+    }
+    double cx = e1[1] * e2[2] - e1[2] * e2[1], cy = e1[2] * e2[0] - e1[0] * e2[2],
+           cz = e1[0] * e2[1] - e1[1] * e2[0];
+    double tri = 0.5 * sqrt(cx * cx + cy * cy + cz * cz);
+    qmc_scene *s = obj_scaled(t, 0.01);
+    assert_true(fabs(qmc_scene_element_get(s, 0)->area - 1e-4 * tri) <=
+                1e-6 * 1e-4 * tri);
+    qmc_scene_destroy(s);
+}
+
+/* element_size is in metres of the scaled scene: a 100 x 50 square in
+ * centimetres meshes as the 1 x 0.5 m square does; a coordinate that
+ * fits a float but not once scaled is an error at its line. */
+static void scale_obj_meshing_and_range(void **state)
+{
+    (void)state;
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    o.element_size = 0.125;
+    qmc_scene *m = obj_ok("v 0 0 0\nv 1 0 0\nv 1 0.5 0\nv 0 0.5 0\n"
+                          "f 1 2 3 4\n",
+                          NULL, &o);
+    o.scale = 0.01;
+    qmc_scene *cm = obj_ok("v 0 0 0\nv 100 0 0\nv 100 50 0\nv 0 50 0\n"
+                           "f 1 2 3 4\n",
+                           NULL, &o);
+    qmc_scene_info a = info_of(m), b = info_of(cm);
+    assert_int_equal(a.element_count, 32); /* 8 x 4 squares of 0.125 m */
+    assert_int_equal(b.element_count, a.element_count);
+    assert_int_equal(b.triangle_count, a.triangle_count);
+    assert_true(fabs(b.total_area - 0.5) < 1e-6);
+    assert_true(b.mesh_max_edge == 0.125);
+    qmc_scene_destroy(m);
+    qmc_scene_destroy(cm);
+    o.element_size = 0;
+    o.scale = 1e10;
+    qmc_scene *s = (qmc_scene *)&s;
+    qmc_error_info e;
+    const char *t = "v 0 0 0\nv 1e30 0 0\nv 0 1 0\nf 1 2 3\n";
+    qmc_status st = qmc_scene_load_obj_mem(&s, t, strlen(t), NULL, 0, "t.obj",
+                                           &o, &e);
+    check_error(st, s, &e, QMC_ERR_PARSE, "t.obj", 2, 1, "float range");
+}
+
+/* PLY: the cube of ply_cube_every_encoding at scale s spans [0, s]^3 with
+ * area 6 s^2; its nx, ny, nz stay as read. */
+static void scale_ply(void **state)
+{
+    (void)state;
+    const char *t = "ply\nformat ascii 1.0\nelement vertex 3\n"
+                    "property float x\nproperty float y\nproperty float z\n"
+                    "property float nx\nproperty float ny\nproperty float nz\n"
+                    "element face 1\nproperty list uchar int vertex_indices\n"
+                    "end_header\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n"
+                    "3 0 1 2\n";
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    o.scale = 0.0254;
+    qmc_scene *s = NULL;
+    qmc_error_info e;
+    qmc_status st = qmc_scene_load_ply_mem(&s, t, strlen(t), "t.ply", &o, &e);
+    report(st, &e);
+    assert_int_equal(st, QMC_OK);
+    qmc_scene_info in = info_of(s);
+    assert_true(fabs(in.total_area - 0.5 * 0.0254 * 0.0254) <=
+                1e-6 * 0.5 * 0.0254 * 0.0254);
+    assert_true(in.bounds_max[0] == (float)0.0254 &&
+                in.bounds_max[1] == (float)0.0254);
+    size_t nn;
+    const float *n = qmc_scene_normals(s, &nn);
+    for (size_t k = 0; k < nn; k++)
+        assert_true(n[3 * k + 2] == 1.0f);
+    qmc_scene_destroy(s);
+
+    char text[2048];
+    int len = snprintf(text, sizeof text,
+                       "ply\nformat ascii 1.0\nelement vertex 8\n"
+                       "property float x\nproperty float y\n"
+                       "property float z\nelement face 6\n"
+                       "property list uchar int vertex_index\nend_header\n");
+    for (int i = 0; i < 8; i++)
+        len += snprintf(text + len, sizeof text - (size_t)len, "%g %g %g\n",
+                        cube_v[i][0], cube_v[i][1], cube_v[i][2]);
+    for (int f = 0; f < 6; f++)
+        len += snprintf(text + len, sizeof text - (size_t)len,
+                        "4 %d %d %d %d\n", cube_f[f][0], cube_f[f][1],
+                        cube_f[f][2], cube_f[f][3]);
+    static const double scales[] = {0.001, 0.01, 2.0};
+    for (size_t k = 0; k < 3; k++) {
+        double sc = scales[k];
+        o.scale = sc;
+        /* the binary cube too (x double, y float, z short) */
+        buf B;
+        binary_cube(&B, (int)(k & 1), 0);
+        for (int which = 0; which < 2; which++) {
+            s = NULL;
+            st = which ? qmc_scene_load_ply_mem(&s, B.b, B.n, "t.ply", &o, &e)
+                       : qmc_scene_load_ply_mem(&s, text, (size_t)len, "t.ply",
+                                                &o, &e);
+            report(st, &e);
+            assert_int_equal(st, QMC_OK);
+            in = info_of(s);
+            assert_int_equal(in.element_count, 6);
+            assert_int_equal(in.closed, 1);
+            assert_true(fabs(in.total_area - 6 * sc * sc) <= 1e-6 * sc * sc);
+            for (int c = 0; c < 3; c++) {
+                assert_true(in.bounds_min[c] == 0.0f);
+                assert_true(in.bounds_max[c] == (float)sc);
+            }
+            qmc_scene_destroy(s);
+        }
+    }
+}
+
+/* A scale that is not finite and > 0 is QMC_ERR_INVALID_ARG from every
+ * entry that takes the options, the loaders' message naming it; the MGF
+ * loaders refuse any scale but 1; a caller whose struct ends before
+ * `scale` gets 1. */
+static void scale_invalid(void **state)
+{
+    (void)state;
+    const char *obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    const char *ply = "ply\nformat ascii 1.0\nelement vertex 3\n"
+                      "property float x\nproperty float y\nproperty float z\n"
+                      "element face 1\nproperty list uchar int vertex_indices\n"
+                      "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+    const char *mgf = "v a =\np 0 0 0\nv b =\np 1 0 0\nv c =\np 0 1 0\n"
+                      "f a b c\n";
+    const double bad[] = {0.0, -0.01, -0.0, NAN, INFINITY, -INFINITY};
+    qmc_scene_options o;
+    qmc_scene_options_default(&o);
+    assert_true(o.scale == 1.0);
+    for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        o.scale = bad[k];
+        qmc_scene *s = (qmc_scene *)&s;
+        qmc_error_info e;
+        qmc_status st = qmc_scene_load_obj_mem(&s, obj, strlen(obj), NULL, 0,
+                                               "t.obj", &o, &e);
+        check_error(st, s, &e, QMC_ERR_INVALID_ARG, "t.obj", 0, 0,
+                    "options.scale must be a finite number > 0");
+        s = (qmc_scene *)&s;
+        st = qmc_scene_load_ply_mem(&s, ply, strlen(ply), "t.ply", &o, &e);
+        check_error(st, s, &e, QMC_ERR_INVALID_ARG, "t.ply", 0, 0,
+                    "options.scale must be a finite number > 0");
+        s = (qmc_scene *)&s;
+        st = qmc_scene_load_mgf_mem(&s, mgf, strlen(mgf), "t.mgf", &o, &e);
+        check_error(st, s, &e, QMC_ERR_INVALID_ARG, "t.mgf", 0, 0,
+                    "options.scale must be a finite number > 0");
+        s = (qmc_scene *)&s;
+        assert_int_equal(qmc_scene_create(&s, &o), QMC_ERR_INVALID_ARG);
+        assert_null(s);
+        s = (qmc_scene *)&s;
+        assert_int_equal(qmc_scene_make_furnace(&s, 1, 0.5, 0.5, &o),
+                         QMC_ERR_INVALID_ARG);
+        assert_null(s);
+    }
+    /* MGF is in metres: any other scale is refused, 1 is fine */
+    o.scale = 0.01;
+    qmc_scene *s = (qmc_scene *)&s;
+    qmc_error_info e;
+    qmc_status st =
+        qmc_scene_load_mgf_mem(&s, mgf, strlen(mgf), "t.mgf", &o, &e);
+    check_error(st, s, &e, QMC_ERR_INVALID_ARG, "t.mgf", 0, 0,
+                "applies to OBJ and PLY only");
+    /* the programmatic scene and the furnace take metres: scale ignored */
+    assert_int_equal(qmc_scene_make_furnace(&s, 1, 0.5, 0.5, &o), QMC_OK);
+    assert_true(info_of(s).bounds_max[0] == 1.0f);
+    qmc_scene_destroy(s);
+    o.scale = 1.0;
+    s = NULL;
+    st = qmc_scene_load_mgf_mem(&s, mgf, strlen(mgf), "t.mgf", &o, &e);
+    report(st, &e);
+    assert_int_equal(st, QMC_OK);
+    qmc_scene_destroy(s);
+    /* an options struct of the size before `scale` existed: metres,
+     * whatever lies beyond it */
+    struct {
+        qmc_scene_options o;
+        double pad;
+    } old;
+    qmc_scene_options_default(&old.o);
+    old.o.struct_size = offsetof(qmc_scene_options, scale);
+    old.o.scale = -5;
+    s = NULL;
+    st = qmc_scene_load_obj_mem(&s, obj, strlen(obj), NULL, 0, "t.obj",
+                                &old.o, &e);
+    report(st, &e);
+    assert_int_equal(st, QMC_OK);
+    assert_true(info_of(s).bounds_max[0] == 1.0f);
+    qmc_scene_destroy(s);
+}
+
 /* The shared conference room (README: 331 179 triangles, 53 627 of them
  * of zero area). */
 static void ply_conference(void **state)
@@ -956,6 +1232,10 @@ int main(void)
         cmocka_unit_test(ply_errors),
         cmocka_unit_test(ply_empty_elements),
         cmocka_unit_test(ply_conference),
+        cmocka_unit_test(scale_obj),
+        cmocka_unit_test(scale_obj_meshing_and_range),
+        cmocka_unit_test(scale_ply),
+        cmocka_unit_test(scale_invalid),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

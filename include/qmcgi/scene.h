@@ -46,8 +46,8 @@ typedef struct qmc_scene qmc_scene;
  * builds the scene. The record is only valid during the call. */
 typedef void (*qmc_scene_warning_fn)(void *user, const qmc_error_info *w);
 
-/* Options of qmc_scene_create and the MGF loaders. Fill with
- * qmc_scene_options_default(). */
+/* Options of qmc_scene_create and the scene loaders (MGF, OBJ, PLY).
+ * Fill with qmc_scene_options_default(). */
 typedef struct qmc_scene_options {
     size_t struct_size;
     const qmc_allocator *allocator; /* NULL = malloc/free                   */
@@ -91,6 +91,21 @@ typedef struct qmc_scene_options {
      * given. A face that would need more than 65536 segments along its
      * bounding box diagonal is refused by the add (QMC_ERR_RANGE). */
     double element_size;
+    /* OBJ, PLY: the length of one unit of the file's coordinates, in
+     * metres (default 1: the file is in metres; 0.01 for centimetres,
+     * 0.001 for millimetres, 0.0254 for inches). Every vertex position
+     * is multiplied by it as it is read (normals are not), so the
+     * scene's bounds are the file's times `scale` and its areas times
+     * scale^2; element_size stays in metres of the scaled scene. It must
+     * be finite and > 0, else every function that takes these options
+     * fails with QMC_ERR_INVALID_ARG (the loaders' err message names
+     * options.scale). The MGF loaders refuse any value but 1
+     * (QMC_ERR_INVALID_ARG): MGF's unit is the metre by its
+     * specification, and a file scales itself with xf -s.
+     * qmc_scene_create and qmc_scene_make_furnace take their coordinates
+     * in metres and ignore it. A caller built against a header without
+     * this member (a smaller struct_size) gets 1. */
+    double scale;
 } qmc_scene_options;
 
 /* Fill *opt with the defaults. NULL is a no-op. Thread-safe. */
@@ -370,7 +385,8 @@ QMC_API qmc_status qmc_scene_remesh(const qmc_scene *src,
  * On success *out is a finished scene the caller owns. On failure *out is
  * NULL, nothing is leaked, and err (may be NULL) names file, line and
  * column (1-based) and says what was expected. Errors: QMC_ERR_INVALID_ARG
- * (NULL out/path, bad options), QMC_ERR_IO (a file, or an include, cannot
+ * (NULL out/path, bad options, options.scale other than 1; err names the
+ * option), QMC_ERR_IO (a file, or an include, cannot
  * be read), QMC_ERR_PARSE (malformed content, undefined name, include
  * cycle, too deep nesting, line over 4096 bytes, unbalanced xf/o),
  * QMC_ERR_OUT_OF_MEMORY. Thread-safe (no global state).
@@ -394,7 +410,8 @@ QMC_API qmc_status qmc_scene_load_mgf_mem(qmc_scene **out, const char *text,
  * has the support tables. Both give a finished scene the caller owns
  * (*out; NULL on failure, nothing leaked), one element per polygon
  * (meshed when opt->element_size > 0, and re-meshable), lengths taken as
- * metres. opt may be NULL (defaults); strict makes unknown statements
+ * metres, or as units of opt->scale metres (e.g. 0.01 for a file in
+ * centimetres). opt may be NULL (defaults); strict makes unknown statements
  * errors, no_includes refuses OBJ's mtllib. Warnings (ignored statements,
  * clamped values, degenerate faces) carry file:line:column like the MGF
  * loader's. Thread-safe (no global state).
@@ -411,7 +428,8 @@ QMC_API qmc_status qmc_scene_load_mgf_mem(qmc_scene **out, const char *text,
  *   Ni -> ior_n. Ka and illum are ignored; textures, dissolve (d, Tr),
  *   Tf and the PBR extension are ignored with a warning. Faces before any
  *   usemtl get a two-sided grey of rho_d = 0.8.
- * Errors: QMC_ERR_INVALID_ARG (NULL out/path, bad options), QMC_ERR_IO
+ * Errors: QMC_ERR_INVALID_ARG (NULL out/path, bad options, among them a
+ * scale that is not finite and > 0; err names the option), QMC_ERR_IO
  * (the file or a material library cannot be read; for a library the
  * location is the mtllib line), QMC_ERR_PARSE (a malformed number, an
  * index 0 or out of range, a face of fewer than 3 corners, an undefined
@@ -495,8 +513,8 @@ QMC_API qmc_status qmc_xy_to_rgb(double x, double y, double Y,
  * one-sided material with rho_d = rho (grey) and emission L0 (grey
  * radiance). With rho = L0 = 1/2 the exact radiance is L0 / (1 - rho) = 1
  * everywhere. The surface is closed (info.closed = 1); total power
- * 6 pi L0. opt: NULL or options (allocator, warnings; element_size is
- * ignored). *out = NULL on failure. Errors: QMC_ERR_INVALID_ARG (out NULL,
+ * 6 pi L0. opt: NULL or options (allocator, warnings; element_size and
+ * scale are ignored). *out = NULL on failure. Errors: QMC_ERR_INVALID_ARG (out NULL,
  * n = 0 or n > 1024, rho outside [0,1), L0 < 0 or not finite, bad
  * options), QMC_ERR_OUT_OF_MEMORY. Returns a finished scene the caller
  * owns. Thread-safe.

@@ -182,25 +182,41 @@ int qmc__rgb_matrix(const double prim[8], double m[3][3])
     return inv3(M, m);
 }
 
-qmc_status qmc__scene_options_get(qmc_scene_options *o,
-                                  const qmc_scene_options *opt)
+/* What is wrong with the options *o, naming the member, or NULL. */
+static const char *options_problem(const qmc_scene_options *o)
 {
-    qmc_scene_options_default(o);
-    qmc_status st = qmc__options_copy(o, sizeof *o, opt);
-    if (st != QMC_OK)
-        return st;
     double m[3][3];
     if (qmc__rgb_matrix(o->primaries, m))
-        return QMC_ERR_INVALID_ARG;
+        return "options.primaries are not chromaticities of independent "
+               "primaries";
     if (o->quarter_divisions < 1 || o->quarter_divisions > 1024)
-        return QMC_ERR_INVALID_ARG;
+        return "options.quarter_divisions must be 1..1024";
     if (!(o->tolerance >= 0.0) || !isfinite(o->tolerance))
-        return QMC_ERR_INVALID_ARG;
+        return "options.tolerance must be a finite number >= 0";
     if (o->max_include_depth < 1)
-        return QMC_ERR_INVALID_ARG;
+        return "options.max_include_depth must be >= 1";
     if (!(o->element_size >= 0.0) || !isfinite(o->element_size))
-        return QMC_ERR_INVALID_ARG;
-    return QMC_OK;
+        return "options.element_size must be a finite number >= 0";
+    if (!(o->scale > 0.0) || !isfinite(o->scale))
+        return "options.scale must be a finite number > 0 (metres per unit "
+               "of the file)";
+    return NULL;
+}
+
+qmc_status qmc__scene_options_get(qmc_scene_options *o,
+                                  const qmc_scene_options *opt,
+                                  const char **why)
+{
+    qmc_scene_options_default(o);
+    const char *problem = NULL;
+    if (qmc__options_copy(o, sizeof *o, opt) != QMC_OK)
+        problem = "options.struct_size is not the size of a version of "
+                  "qmc_scene_options";
+    else
+        problem = options_problem(o);
+    if (why)
+        *why = problem;
+    return problem ? QMC_ERR_INVALID_ARG : QMC_OK;
 }
 
 qmc_status qmc_xy_to_rgb(double x, double y, double Y,
@@ -210,7 +226,7 @@ qmc_status qmc_xy_to_rgb(double x, double y, double Y,
         x < 0.0 || x + y > 1.0)
         return QMC_ERR_INVALID_ARG;
     qmc_scene_options o;
-    qmc_status st = qmc__scene_options_get(&o, opt);
+    qmc_status st = qmc__scene_options_get(&o, opt, NULL);
     if (st != QMC_OK)
         return st;
     double m[3][3];

@@ -2028,6 +2028,13 @@ static qmc_status load(qmc_scene **out, const char *path, const char *text,
     qmc_status st = qmc__load_begin(out, path, opt, err, &s);
     if (st != QMC_OK)
         return st;
+    if (s->opt.scale != 1.0) {
+        /* MGF's unit is the metre (its specification); xf -s scales */
+        qmc_scene_destroy(s);
+        return qmc__error_set(err, QMC_ERR_INVALID_ARG, path, 0, 0,
+                              "options.scale applies to OBJ and PLY only: "
+                              "MGF lengths are metres");
+    }
     mgf *P = qmc__calloc(&s->alloc, 1, sizeof *P);
     if (!P) {
         qmc_scene_destroy(s);

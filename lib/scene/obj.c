@@ -615,6 +615,9 @@ static qmc_status e_vertex(obj *P, obj_cur *C, const obj_tok *kw, int normal)
                               normal ? "normal" : "coordinate", x, &n);
     if (st != QMC_OK)
         return st;
+    /* positions into metres (options.scale); normals keep their length */
+    for (int k = 0; k < 3 && !normal; k++)
+        x[k] *= P->s->opt.scale;
     for (int k = 0; k < 3; k++)
         if (fabs(x[k]) > FLT_MAX)
             return fail_tok(P, C, kw, "%s %g is outside the float range",

@@ -497,6 +497,9 @@ static qmc_status read_element(ply *P, const ply_elem *el)
                     return st;
                 for (int k = 0; k < 6; k++)
                     if (ix[k] == (int)i) {
+                        /* x, y, z into metres (options.scale) */
+                        if (k < 3)
+                            v *= P->s->opt.scale;
                         if (!isfinite(v) || fabs(v) > FLT_MAX)
                             return fail_data(P, line, col, at,
                                              "a coordinate or normal is not "

@@ -26,6 +26,7 @@ void qmc_scene_options_default(qmc_scene_options *opt)
     opt->tolerance = 0.0;
     opt->strict = 0;
     opt->max_include_depth = 64;
+    opt->scale = 1.0;
 }
 
 void qmc_material_default(qmc_material *m)
@@ -69,7 +70,7 @@ qmc_status qmc_scene_create(qmc_scene **out, const qmc_scene_options *opt)
         return QMC_ERR_INVALID_ARG;
     *out = NULL;
     qmc_scene_options o;
-    qmc_status st = qmc__scene_options_get(&o, opt);
+    qmc_status st = qmc__scene_options_get(&o, opt, NULL);
     if (st != QMC_OK)
         return st;
     qmc__alloc a;

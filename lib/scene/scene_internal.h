@@ -158,9 +158,11 @@ qmc_status qmc__triangulate(qmc_scene *s, const double *pts, size_t n,
 int qmc__rgb_to_xyz(const double prim[8], double M[3][3]);
 int qmc__rgb_matrix(const double prim[8], double m[3][3]);
 /* Defaults, overlaid by the caller's options (NULL: defaults), validated.
- * Errors: QMC_ERR_INVALID_ARG. */
+ * Errors: QMC_ERR_INVALID_ARG, and then *why (why may be NULL) is a
+ * message naming the member at fault, else NULL. */
 qmc_status qmc__scene_options_get(qmc_scene_options *o,
-                                  const qmc_scene_options *opt);
+                                  const qmc_scene_options *opt,
+                                  const char **why);
 /* Unnormalised CIE XYZ of a spectrum (as qmc_spectrum_to_xy, no checks:
  * v finite, n >= 2, lo < hi). */
 void qmc__spectrum_xyz(const double *v, size_t n, double lo, double hi,

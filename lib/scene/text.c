@@ -109,12 +109,17 @@ qmc_status qmc__load_begin(qmc_scene **out, const char *path,
         return qmc__error_set(err, QMC_ERR_INVALID_ARG, NULL, 0, 0,
                               "out is NULL");
     *out = NULL;
+    /* the member at fault, for the message (qmc_scene_create checks the
+     * same and says only QMC_ERR_INVALID_ARG) */
+    qmc_scene_options o;
+    const char *why = NULL;
+    if (qmc__scene_options_get(&o, opt, &why) != QMC_OK)
+        return qmc__error_set(err, QMC_ERR_INVALID_ARG, path, 0, 0, "%s",
+                              why);
     qmc_status st = qmc_scene_create(s, opt);
     if (st != QMC_OK)
         return qmc__error_set(err, st, path, 0, 0, "%s",
-                              st == QMC_ERR_INVALID_ARG
-                                  ? "invalid options"
-                                  : qmc_status_string(st));
+                              qmc_status_string(st));
     return QMC_OK;
 }
 
