@@ -251,4 +251,87 @@ CLI_STATIC void cli_bad_value(const char *prog, const cli_option *o,
     fprintf(stderr, ": %s\n", why);
 }
 
+/* ---- the unit of a scene file (--unit, --scale) ------------------------- */
+
+/* OBJ and PLY have no unit; qmc_scene_options.scale is the metres per
+ * unit of the file. The programs that read scenes take it as a unit name
+ * or as a number, with the same words. */
+#define CLI_UNIT_METAVAR "m|cm|mm|in|ft"
+#define CLI_UNIT_HELP                                                         \
+    "the unit of an OBJ or PLY scene's coordinates: metres (default), "      \
+    "centimetres, millimetres, inches or feet; the scene is scaled to "      \
+    "metres as it is read (not with --scale; MGF scenes are in metres)"
+#define CLI_SCALE_HELP                                                        \
+    "metres per unit of an OBJ or PLY scene's coordinates, a finite "        \
+    "number > 0 (default 1; not with --unit). Every length on the command " \
+    "line (-vp, --elements) and the printed view are in metres of the "      \
+    "scaled scene"
+
+/* s ends in ext, in any letter case (as qmc_scene_load reads names). */
+CLI_STATIC int cli_ends_with_ci(const char *s, const char *ext)
+{
+    size_t n = strlen(s), m = strlen(ext);
+    if (n < m)
+        return 0;
+    for (size_t i = 0; i < m; i++) {
+        char c = s[n - m + i];
+        if (c >= 'A' && c <= 'Z')
+            c = (char)(c - 'A' + 'a');
+        if (c != ext[i])
+            return 0;
+    }
+    return 1;
+}
+
+/* The scale of a scene file as the command line gave it. */
+typedef struct cli_scale {
+    double scale;            /* metres per unit of the file (default 1)  */
+    const cli_option *given; /* --unit or --scale, or NULL: neither      */
+    char text[32];           /* its value as given, for messages         */
+} cli_scale;
+
+/* The value v of --unit (is_unit) or --scale (option o) into *sc. NULL
+ * on success, else why not, for cli_bad_value. */
+CLI_STATIC const char *cli_scene_scale(int is_unit, const char *v,
+                                       const cli_option *o, cli_scale *sc)
+{
+    static const struct {
+        const char *name;
+        double metres;
+    } units[] = {{"m", 1.0},     {"cm", 0.01},    {"mm", 0.001},
+                 {"in", 0.0254}, {"ft", 0.3048}};
+    if (sc->given && sc->given != o)
+        return is_unit ? "cannot be given with --scale"
+                       : "cannot be given with --unit";
+    sc->given = o;
+    snprintf(sc->text, sizeof sc->text, "%s", v);
+    if (!is_unit) {
+        double d;
+        if (!parse_double(v, &d) || !(d > 0))
+            return "must be metres per unit of the file, a finite number > 0";
+        sc->scale = d;
+        return NULL;
+    }
+    for (size_t k = 0; k < sizeof units / sizeof units[0]; k++)
+        if (!strcmp(v, units[k].name)) {
+            sc->scale = units[k].metres;
+            return NULL;
+        }
+    return "must be m, cm, mm, in or ft";
+}
+
+/* A scale other than 1 goes with OBJ and PLY scenes only. 1 if *sc may
+ * go with `scene`, else 0 after a message naming the option. */
+CLI_STATIC int cli_check_scene_scale(const char *prog, const cli_scale *sc,
+                                     const char *scene)
+{
+    if (!sc->given || sc->scale == 1.0 || cli_ends_with_ci(scene, ".obj") ||
+        cli_ends_with_ci(scene, ".ply"))
+        return 1;
+    fprintf(stderr, "%s: %s %s: only an OBJ or PLY scene has a unit to set; "
+                    "%s is in metres\n",
+            prog, sc->given->name, sc->text, scene);
+    return 0;
+}
+
 #endif

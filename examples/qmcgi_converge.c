@@ -2,10 +2,11 @@
  * qmcgi-converge: what accuracy costs in paths and seconds, per sampler
  * (Keller 1996, Tables 1 and 2, and error-versus-N-versus-time curves).
  *
- *   qmcgi-converge [--scene furnace|FILE.mgf] [--samplers LIST] [--eps E]
- *                  [--dn DN] [--T T] [--M M|rr] [--scatter brdf|cosine]
- *                  [--seeds K] [--max-paths N] [--threads T] [--n GRID]
- *                  [--element-size S] [--reference FILE.csv]
+ *   qmcgi-converge [--scene furnace|FILE.{mgf,obj,ply}] [--samplers LIST]
+ *                  [--eps E] [--dn DN] [--T T] [--M M|rr]
+ *                  [--scatter brdf|cosine] [--seeds K] [--max-paths N]
+ *                  [--threads T] [--n GRID] [--element-size S]
+ *                  [--unit m|cm|mm|in|ft | --scale S] [--reference FILE.csv]
  *                  [--make-reference FILE.csv --paths N]
  *                  [--curves FILE.csv --budget N] [--format text|csv]
  *
@@ -16,7 +17,9 @@
  * solution of the furnace (L = 1; in the fixed-depth furnace also from the
  * truncated expectation 1 - 2^-(M+1), which separates the truncation bias
  * from the sampling error), or from a reference solution (--reference) of
- * an MGF scene.
+ * scene file: MGF, OBJ+MTL or PLY, read by its extension as qmcgi-render
+ * reads it (qmc_scene_load; --unit or --scale give an OBJ or PLY file's
+ * unit).
  *
  * LIST is comma-separated: drand48, eicg, halton, faure, sobol, hammersley
  * is not allowed (it needs a fixed N); a scrambled variant is written
@@ -365,6 +368,7 @@ typedef struct args {
     const char *scene, *samplers, *reference, *make_reference, *curves,
         *image_curves;
     double eps, element_size;
+    cli_scale unit;  /* an OBJ/PLY scene's unit (--unit, --scale) */
     unsigned long long dn, T, M, seeds, max_paths, threads, grid, paths,
         budget, width, height, image_ref_paths;
     int rr, csv, have_vp;
@@ -374,15 +378,17 @@ typedef struct args {
 
 enum {
     OPT_SCENE = 1, OPT_SAMPLERS, OPT_EPS, OPT_DN, OPT_T, OPT_M, OPT_SCATTER,
-    OPT_SEEDS, OPT_MAX_PATHS, OPT_THREADS, OPT_N, OPT_ELEMENT_SIZE,
+    OPT_SEEDS, OPT_MAX_PATHS, OPT_THREADS, OPT_N, OPT_ELEMENT_SIZE, OPT_UNIT,
+    OPT_SCALE,
     OPT_REFERENCE, OPT_MAKE_REFERENCE, OPT_PATHS, OPT_CURVES, OPT_BUDGET,
     OPT_FORMAT, OPT_IMAGE_CURVES, OPT_IMAGE_REF_PATHS, OPT_W, OPT_H, OPT_VP,
     OPT_VD, OPT_VU, OPT_VH, OPT_HELP, OPT_VERSION
 };
 
 static const cli_option converge_options[] = {
-    {OPT_SCENE, "--scene", NULL, 1, "furnace|FILE.mgf",
-     "the unit-cube furnace of Table 1 (default) or an MGF scene"},
+    {OPT_SCENE, "--scene", NULL, 1, "furnace|FILE.{mgf,obj,ply}",
+     "the unit-cube furnace of Table 1 (default) or a scene file, MGF, "
+     "OBJ+MTL or PLY by its extension (as qmcgi-render reads it)"},
     {OPT_SAMPLERS, "--samplers", NULL, 1, "LIST",
      "comma-separated drand48, eicg, halton, faure, sobol, each optionally "
      ":digit or :owen (default drand48,eicg,halton,faure,sobol,"
@@ -407,10 +413,12 @@ static const cli_option converge_options[] = {
     {OPT_N, "--n", NULL, 1, "GRID",
      "furnace elements along each face edge, 1..1024 (default 1)"},
     {OPT_ELEMENT_SIZE, "--element-size", NULL, 1, "S",
-     "mesh an MGF scene into elements of at most S metres, >= 0 "
+     "mesh a scene file into elements of at most S metres, >= 0 "
      "(default 0: its faces)"},
+    {OPT_UNIT, "--unit", NULL, 1, CLI_UNIT_METAVAR, CLI_UNIT_HELP},
+    {OPT_SCALE, "--scale", NULL, 1, "S", CLI_SCALE_HELP},
     {OPT_REFERENCE, "--reference", NULL, 1, "FILE.csv",
-     "the reference solution of an MGF scene; without it the Delta "
+     "the reference solution of a scene file; without it the Delta "
      "columns of a scene other than the furnace are nan"},
     {OPT_MAKE_REFERENCE, "--make-reference", NULL, 1, "FILE.csv",
      "write the reference solution: --paths paths of sobol:owen, seed 1, "
@@ -460,6 +468,7 @@ static int parse_args(int argc, char **argv, args *a)
     a->max_paths = 10000000;
     a->threads = 1;
     a->grid = 1;
+    a->unit.scale = 1.0;
     a->scatter = QMC_GI_SCATTER_BRDF;
     a->width = 48;
     a->height = 48;
@@ -478,7 +487,7 @@ static int parse_args(int argc, char **argv, args *a)
             return 0;
         case CLI_POSITIONAL:
             fprintf(stderr, "%s: unexpected argument '%s' (the scene is "
-                            "--scene FILE.mgf)\n",
+                            "--scene FILE)\n",
                     prog, v[0]);
             return 0;
         case OPT_HELP:
@@ -489,7 +498,7 @@ static int parse_args(int argc, char **argv, args *a)
                      "the columns N, Delta_u(N), Delta_w(N) and seconds. "
                      "The deviation is from the exact solution of the "
                      "furnace, or from a reference solution (--reference) "
-                     "of an MGF scene.",
+                     "of a scene file (MGF, OBJ+MTL or PLY).",
                      converge_options, nopts,
                      "Exit status: 0 success, 1 failure, 2 usage error.");
             return -1;
@@ -549,6 +558,10 @@ static int parse_args(int argc, char **argv, args *a)
         case OPT_ELEMENT_SIZE:
             if (!parse_double(v[0], &a->element_size) || a->element_size < 0)
                 why = "must be a length in metres >= 0";
+            break;
+        case OPT_UNIT:
+        case OPT_SCALE:
+            why = cli_scene_scale(id == OPT_UNIT, v[0], o, &a->unit);
             break;
         case OPT_REFERENCE:
             a->reference = v[0];
@@ -611,6 +624,8 @@ static int parse_args(int argc, char **argv, args *a)
             return 0;
         }
     }
+    if (!cli_check_scene_scale(prog, &a->unit, a->scene))
+        return 0;
     if (a->make_reference && !a->paths) {
         fprintf(stderr, "qmcgi-converge: --make-reference needs --paths\n");
         return 0;
@@ -974,13 +989,15 @@ int main(int argc, char **argv)
         qmc_scene_options so;
         qmc_scene_options_default(&so);
         so.element_size = a.element_size;
+        so.scale = a.unit.scale;
         qmc_error_info err;
         memset(&err, 0, sizeof err);
-        st = qmc_scene_load_mgf_opt(&scene, a.scene, &so, &err);
+        /* by the extension, as qmcgi-render reads scenes */
+        st = qmc_scene_load(&scene, a.scene, &so, &err);
         if (st != QMC_OK) {
-            fprintf(stderr, "qmcgi-converge: %s:%u:%u: %s\n",
-                    err.file[0] ? err.file : a.scene, (unsigned)err.line,
-                    (unsigned)err.column, err.message);
+            char msg[600];
+            qmc_error_format(&err, msg, sizeof msg);
+            fprintf(stderr, "qmcgi-converge: %s\n", msg);
             return 1;
         }
     }
@@ -992,6 +1009,14 @@ int main(int argc, char **argv)
     memset(&info, 0, sizeof info);
     info.struct_size = sizeof info;
     qmc_scene_get_info(scene, &info);
+    if (info.emitter_count == 0) {
+        /* as qmcgi-render says it (a PLY file has no materials, so no
+         * light) */
+        fprintf(stderr, "qmcgi-converge: %s: the scene has no light source\n",
+                a.scene);
+        qmc_scene_destroy(scene);
+        return 1;
+    }
     size_t K = info.element_count;
     double *ref = malloc(3 * K * sizeof *ref);
     double *area = malloc(K * sizeof *area);

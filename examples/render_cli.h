@@ -61,6 +61,7 @@ typedef struct render_args {
     int png; /* -o ends in .png (else .hdr) */
     qmc_gi_lamps lamps;
     qmc_gi_method method;
+    cli_scale unit;  /* an OBJ/PLY scene's unit (--unit, --scale)        */
     int quiet;   /* --quiet: no loader warnings                          */
     int dry_run; /* --dry-run: check, load, print the view, stop         */
     /* filled on the way */
@@ -75,7 +76,7 @@ typedef struct render_args {
 /* The options, in the order --help lists them. A new option is a row
  * here and a case in apply_option. */
 enum {
-    OPT_OUT = 1, OPT_W, OPT_H, OPT_VP, OPT_VD, OPT_VU, OPT_VH, OPT_VV,
+    OPT_OUT = 1, OPT_W, OPT_H, OPT_UNIT, OPT_SCALE, OPT_VP, OPT_VD, OPT_VU, OPT_VH, OPT_VV,
     OPT_METHOD, OPT_SAMPLER, OPT_SEED, OPT_EPS, OPT_PATHS, OPT_SPP,
     OPT_DIRECT, OPT_INDIRECT_RAYS, OPT_MAX_INDIRECT_RAYS, OPT_INDIRECT,
     OPT_GATHER, OPT_NEAREST,
@@ -95,6 +96,8 @@ static const cli_option render_options[] = {
      "(default 512); W x H at most 134217728 pixels"},
     {OPT_H, "-y", NULL, 1, "H", "image height in pixels, 1..16384 "
      "(default 512)"},
+    {OPT_UNIT, "--unit", NULL, 1, CLI_UNIT_METAVAR, CLI_UNIT_HELP},
+    {OPT_SCALE, "--scale", NULL, 1, "S", CLI_SCALE_HELP},
     {OPT_VP, "-vp", NULL, 3, "X Y Z",
      "view point, metres, as Radiance's rpict. Without -vp, -vd and -vu "
      "the view is chosen from the scene (see VIEW below) and printed"},
@@ -270,6 +273,10 @@ static int apply_option(render_args *a, const char *prog, int id,
     switch (id) {
     case OPT_OUT:
         a->out = v[0];
+        break;
+    case OPT_UNIT:
+    case OPT_SCALE:
+        why = cli_scene_scale(id == OPT_UNIT, v[0], o, &a->unit);
         break;
     case OPT_W:
     case OPT_H:
@@ -537,6 +544,7 @@ static int parse_args(int argc, char **argv, const char *prog, render_args *a)
     a->indirect = QMC_GI_INDIRECT_ELEMENTS;
     a->sampler = QMC_SEQ_HALTON;
     a->scramble = QMC_SCRAMBLE_NONE;
+    a->unit.scale = 1.0;
     snprintf(a->sampler_name, sizeof a->sampler_name, "halton");
     qmc_camera_default(&a->cam);
     a->cam.vv = 0;
@@ -576,6 +584,8 @@ static int parse_args(int argc, char **argv, const char *prog, render_args *a)
                 prog, RENDER_SYNOPSIS, prog);
         return 2;
     }
+    if (!cli_check_scene_scale(prog, &a->unit, a->scene_path))
+        return 2;
     a->png = ends_with(a->out, ".png");
     if (!a->png && !ends_with(a->out, ".hdr") && !ends_with(a->out, ".pfm") &&
         !ends_with(a->out, ".exr")) {
@@ -1107,6 +1117,7 @@ static qmc_scene *load_scene(render_args *a, const char *prog, int verbose,
     qmc_scene_options_default(&so);
     so.warning = print_warning;
     so.warning_user = &ws;
+    so.scale = a->unit.scale;
     if (qmc_scene_load(&scene, a->scene_path, &so, &err) != QMC_OK) {
         char msg[600];
         qmc_error_format(&err, msg, sizeof msg);
@@ -1412,6 +1423,7 @@ static void write_inputs(FILE *f, const render_args *a)
     json_string(f, qmc_version_string());
     fprintf(f, ",\n  \"scene\": ");
     json_string(f, a->scene_path);
+    fprintf(f, ",\n  \"scene_scale\": %.17g", a->unit.scale);
     fprintf(f, ",\n  \"output\": ");
     json_string(f, a->out);
     fprintf(f, ",\n  \"width\": %llu,\n  \"height\": %llu,\n", a->w, a->h);

@@ -80,6 +80,10 @@ if(TARGET qmcgi-converge)
   add_test(NAME cli_qmcgi_converge
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_converge_cli.sh
             $<TARGET_FILE:qmcgi-converge> ${PROJECT_SOURCE_DIR})
+  # OBJ and PLY scenes with --unit/--scale: an OBJ furnace against L = 1
+  add_test(NAME cli_converge_mesh
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_converge_mesh.sh
+            $<TARGET_FILE:qmcgi-converge>)
   # two rows of docs/accuracy.md's Table 1 against their documented figures
   add_test(NAME accuracy_table1_row
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_accuracy_row.sh

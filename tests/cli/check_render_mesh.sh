@@ -71,6 +71,58 @@ cp "$tmp/sq.ply" "$tmp/sq.stl"
 grep -q "must end in .mgf, .obj or .ply" "$tmp/err" ||
     fail "unknown format message: $(cat "$tmp/err")"
 
+# --unit / --scale: the square as 1000 mm is the 1 m square, so the view
+# chosen from it is the same, to the digit; the report records the
+# scale; bad values and a unit for an MGF scene are usage errors that
+# name the option, before anything is read.
+sed 's/^1 /1000 /; s/ 1 0$/ 1000 0/' "$tmp/sq.ply" >"$tmp/mm.ply"
+"$render" "$tmp/sq.ply" -o "$tmp/sq.hdr" --dry-run 2>"$tmp/m.err" ||
+    fail "dry run in m: $(cat "$tmp/m.err")"
+"$render" "$tmp/mm.ply" -o "$tmp/sq.hdr" --dry-run --unit mm 2>"$tmp/mm.err" ||
+    fail "dry run in mm: $(cat "$tmp/mm.err")"
+"$render" "$tmp/mm.ply" -o "$tmp/sq.hdr" --dry-run --scale 0.001 \
+    2>"$tmp/s.err" || fail "dry run with --scale: $(cat "$tmp/s.err")"
+"$render" "$tmp/mm.ply" -o "$tmp/sq.hdr" --dry-run 2>"$tmp/big.err" ||
+    fail "dry run in m of the big square: $(cat "$tmp/big.err")"
+view_m=$(grep ': view -vp' "$tmp/m.err")
+[ -n "$view_m" ] || fail "no view printed: $(cat "$tmp/m.err")"
+[ "$(grep ': view -vp' "$tmp/mm.err")" = "$view_m" ] ||
+    fail "--unit mm: $(grep ': view -vp' "$tmp/mm.err"), in m: $view_m"
+[ "$(grep ': view -vp' "$tmp/s.err")" = "$view_m" ] ||
+    fail "--scale 0.001: $(grep ': view -vp' "$tmp/s.err"), in m: $view_m"
+[ "$(grep ': view -vp' "$tmp/big.err")" != "$view_m" ] ||
+    fail "the 1000 m square is seen as the 1 m one"
+# a lit OBJ in centimetres: its report names the scale
+printf 'newmtl glow\nKd 0.5\nKe 1 1 1\n' >"$tmp/lamp.mtl"
+printf 'mtllib lamp.mtl\nv 0 0 0\nv 100 0 0\nv 100 100 0\nv 0 100 0\nusemtl glow\nf 1 2 3 4\n' \
+    >"$tmp/lamp.obj"
+"$render" "$tmp/lamp.obj" --unit cm -o "$tmp/lamp.hdr" -x 8 -y 8 \
+    --single-pass --paths 200 --report "$tmp/lamp.json" 2>"$tmp/err" ||
+    fail "lamp OBJ in cm: $(cat "$tmp/err")"
+grep -q '"scene_scale": 0.01,' "$tmp/lamp.json" ||
+    fail "report: $(grep scene_scale "$tmp/lamp.json")"
+for bad in "--scale 0|--scale 0: must be metres per unit of the file" \
+           "--scale -2|--scale -2: must be" "--scale inf|--scale inf: must be" \
+           "--unit km|--unit km: must be m, cm, mm, in or ft"; do
+    args=${bad%%|*} text=${bad#*|}
+    # shellcheck disable=SC2086
+    "$render" "$tmp/sq.ply" -o "$tmp/x.hdr" $args 2>"$tmp/err"
+    status=$?
+    [ "$status" -eq 2 ] && grep -qF -- "$text" "$tmp/err" ||
+        fail "$args: exit status $status, '$(cat "$tmp/err")'"
+done
+"$render" "$tmp/sq.ply" -o "$tmp/x.hdr" --unit cm --scale 0.01 2>"$tmp/err"
+[ $? -eq 2 ] && grep -qF -- "--scale 0.01: cannot be given with --unit" "$tmp/err" ||
+    fail "--unit with --scale: '$(cat "$tmp/err")'"
+"$render" "$tmp/none.mgf" -o "$tmp/x.hdr" --unit cm 2>"$tmp/err"
+[ $? -eq 2 ] && grep -qF -- "--unit cm: only an OBJ or PLY scene has a unit to set" \
+    "$tmp/err" || fail "--unit on MGF: '$(cat "$tmp/err")'"
+
+# --help (and so the man page, made from it) names both options
+"$render" --help >"$tmp/help" 2>&1
+grep -qF -- "--unit m|cm|mm|in|ft" "$tmp/help" && grep -qF -- "--scale S" "$tmp/help" ||
+    fail "--help does not list --unit and --scale"
+
 if [ "$failures" -ne 0 ]; then
     echo "$failures check(s) failed" >&2
     exit 1
