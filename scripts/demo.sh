@@ -37,5 +37,5 @@ if [ -x "$b/tests/bench/bench_seq" ]; then
     echo "== Throughput against GSL's gsl_qrng (one thread)"
     "$b/tests/bench/bench_seq" --repeat 5
 else
-    echo "(bench_seq was not built: GSL not found)"
+    echo "(bench_seq was not built: GSL not found; sh scripts/install-deps.sh bench installs the benchmarks' peers)"
 fi
