@@ -78,7 +78,10 @@ def whiteout(rel):
         return
     p = os.path.join(upper, os.path.relpath(real, "/usr"),
                      os.path.basename(rel))
-    os.makedirs(os.path.dirname(p), exist_ok=True)
+    try:
+        os.makedirs(os.path.dirname(p), exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        return  # below a whiteout already: hidden with it
     if not os.path.lexists(p):
         os.mknod(p, stat.S_IFCHR | 0o000, os.makedev(0, 0))
 for line in open(sys.argv[1]):
