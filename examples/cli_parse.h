@@ -18,6 +18,7 @@
 #ifndef QMCGI_EXAMPLES_CLI_PARSE_H
 #define QMCGI_EXAMPLES_CLI_PARSE_H
 
+#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -267,19 +268,16 @@ CLI_STATIC void cli_bad_value(const char *prog, const cli_option *o,
     "line (-vp, --elements) and the printed view are in metres of the "      \
     "scaled scene"
 
-/* s ends in ext, in any letter case (as qmc_scene_load reads names). */
+/* s ends in ext (lower case), in any letter case, as qmc_scene_load
+ * reads names (the library's own test is private). */
 CLI_STATIC int cli_ends_with_ci(const char *s, const char *ext)
 {
     size_t n = strlen(s), m = strlen(ext);
     if (n < m)
         return 0;
-    for (size_t i = 0; i < m; i++) {
-        char c = s[n - m + i];
-        if (c >= 'A' && c <= 'Z')
-            c = (char)(c - 'A' + 'a');
-        if (c != ext[i])
+    for (s += n - m; *ext; s++, ext++)
+        if (tolower((unsigned char)*s) != *ext)
             return 0;
-    }
     return 1;
 }
 

@@ -734,23 +734,32 @@ static void binary_cube(buf *B, int be, int faces_first)
     }
 }
 
-static void ply_cube_every_encoding(void **state)
+/* The cube in ASCII PLY (with an ignored colour) into text[2048]; its
+ * length. */
+static size_t ascii_cube(char *text)
 {
-    (void)state;
-    char text[2048];
-    int n = snprintf(text, sizeof text,
+    const size_t size = 2048;
+    int n = snprintf(text, size,
                      "ply\nformat ascii 1.0\ncomment cube\n"
                      "element vertex 8\nproperty float x\nproperty float y\n"
                      "property float z\nproperty uchar red\n"
                      "element face 6\nproperty list uchar int vertex_index\n"
                      "end_header\n");
     for (int i = 0; i < 8; i++)
-        n += snprintf(text + n, sizeof text - (size_t)n, "%g %g %g 7\n",
+        n += snprintf(text + n, size - (size_t)n, "%g %g %g 7\n",
                       cube_v[i][0], cube_v[i][1], cube_v[i][2]);
     for (int f = 0; f < 6; f++)
-        n += snprintf(text + n, sizeof text - (size_t)n, "4 %d %d %d %d\n",
+        n += snprintf(text + n, size - (size_t)n, "4 %d %d %d %d\n",
                       cube_f[f][0], cube_f[f][1], cube_f[f][2], cube_f[f][3]);
-    qmc_scene *ref = ply_ok(text, (size_t)n);
+    assert_true(n > 0 && (size_t)n < size);
+    return (size_t)n;
+}
+
+static void ply_cube_every_encoding(void **state)
+{
+    (void)state;
+    char text[2048];
+    qmc_scene *ref = ply_ok(text, ascii_cube(text));
     check_cube(ref);
     size_t nv;
     const float *rv = qmc_scene_vertices(ref, &nv);
@@ -779,16 +788,20 @@ static void ply_cube_every_encoding(void **state)
     qmc_scene_destroy(ref);
 }
 
+/* A right triangle of legs 1 with normals nx, ny, nz = 0 0 1. */
+static const char ply_triangle_normals[] =
+    "ply\nformat ascii 1.0\nelement vertex 3\n"
+    "property float x\nproperty float y\nproperty float z\n"
+    "property float nx\nproperty float ny\nproperty float nz\n"
+    "element face 1\nproperty list uchar int vertex_indices\n"
+    "end_header\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n"
+    "3 0 1 2\n";
+
 /* Normals nx, ny, nz become shading normals. */
 static void ply_normals(void **state)
 {
     (void)state;
-    const char *t = "ply\nformat ascii 1.0\nelement vertex 3\n"
-                    "property float x\nproperty float y\nproperty float z\n"
-                    "property float nx\nproperty float ny\nproperty float nz\n"
-                    "element face 1\nproperty list uchar int vertex_indices\n"
-                    "end_header\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n"
-                    "3 0 1 2\n";
+    const char *t = ply_triangle_normals;
     qmc_scene *s = ply_ok(t, strlen(t));
     qmc_scene_info in = info_of(s);
     assert_int_equal(in.has_shading_normals, 1);
@@ -1044,12 +1057,7 @@ static void scale_obj_meshing_and_range(void **state)
 static void scale_ply(void **state)
 {
     (void)state;
-    const char *t = "ply\nformat ascii 1.0\nelement vertex 3\n"
-                    "property float x\nproperty float y\nproperty float z\n"
-                    "property float nx\nproperty float ny\nproperty float nz\n"
-                    "element face 1\nproperty list uchar int vertex_indices\n"
-                    "end_header\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n"
-                    "3 0 1 2\n";
+    const char *t = ply_triangle_normals;
     qmc_scene_options o;
     qmc_scene_options_default(&o);
     o.scale = 0.0254;
@@ -1070,18 +1078,7 @@ static void scale_ply(void **state)
     qmc_scene_destroy(s);
 
     char text[2048];
-    int len = snprintf(text, sizeof text,
-                       "ply\nformat ascii 1.0\nelement vertex 8\n"
-                       "property float x\nproperty float y\n"
-                       "property float z\nelement face 6\n"
-                       "property list uchar int vertex_index\nend_header\n");
-    for (int i = 0; i < 8; i++)
-        len += snprintf(text + len, sizeof text - (size_t)len, "%g %g %g\n",
-                        cube_v[i][0], cube_v[i][1], cube_v[i][2]);
-    for (int f = 0; f < 6; f++)
-        len += snprintf(text + len, sizeof text - (size_t)len,
-                        "4 %d %d %d %d\n", cube_f[f][0], cube_f[f][1],
-                        cube_f[f][2], cube_f[f][3]);
+    size_t len = ascii_cube(text);
     static const double scales[] = {0.001, 0.01, 2.0};
     for (size_t k = 0; k < 3; k++) {
         double sc = scales[k];
@@ -1092,8 +1089,8 @@ static void scale_ply(void **state)
         for (int which = 0; which < 2; which++) {
             s = NULL;
             st = which ? qmc_scene_load_ply_mem(&s, B.b, B.n, "t.ply", &o, &e)
-                       : qmc_scene_load_ply_mem(&s, text, (size_t)len, "t.ply",
-                                                &o, &e);
+                       : qmc_scene_load_ply_mem(&s, text, len, "t.ply", &o,
+                                                &e);
             report(st, &e);
             assert_int_equal(st, QMC_OK);
             in = info_of(s);

@@ -90,26 +90,13 @@ sed -i 's/furnace.mtl/m1.mtl/' "$tmp/m1.obj"
 
 # A PLY loads (it has no materials, hence no light: said after loading),
 # and a broken one is reported at its line and column.
-cat >"$tmp/sq.ply" <<'PLY'
-ply
-format ascii 1.0
-element vertex 4
-property float x
-property float y
-property float z
-element face 1
-property list uchar int vertex_indices
-end_header
-0 0 0
-1000 0 0
-1000 1000 0
-0 1000 0
-4 0 1 2 3
-PLY
+# (the unit square, as millimetres)
+sed 's/^1 /1000 /; s/ 1 0$/ 1000 0/' "$(dirname "$0")/square.ply" >"$tmp/sq.ply"
 expect_fail "PLY" 1 "sq.ply: the scene has no light source" \
     --scene "$tmp/sq.ply" --unit mm
 sed 's/^4 0 1 2 3$/4 0 1 2 9/' "$tmp/sq.ply" >"$tmp/bad.ply"
-expect_fail "broken PLY" 1 "bad.ply:14:" --scene "$tmp/bad.ply"
+expect_fail "broken PLY" 1 "bad.ply:15:9: element 'face' 0: a vertex index past the last vertex" \
+    --scene "$tmp/bad.ply"
 printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n' >"$tmp/bad.obj"
 expect_fail "broken OBJ" 1 "bad.obj:4:7: vertex index 4 out of range" \
     --scene "$tmp/bad.obj"

@@ -40,22 +40,7 @@ fi
 
 # a PLY square loads (PLY has no materials, so no light: the solver then
 # refuses the scene, which it can only say once the file has loaded)
-cat >"$tmp/sq.ply" <<'PLY'
-ply
-format ascii 1.0
-element vertex 4
-property float x
-property float y
-property float z
-element face 1
-property list uchar int vertex_indices
-end_header
-0 0 0
-1 0 0
-1 1 0
-0 1 0
-4 0 1 2 3
-PLY
+cp "$(dirname "$0")/square.ply" "$tmp/sq.ply"
 "$render" "$tmp/sq.ply" -o "$tmp/sq.hdr" -x 8 -y 8 -vp 0.5 0.5 2 \
     -vd 0 0 -1 -vu 0 1 0 --passes 1 --paths 100 2>"$tmp/err"
 grep -q "sq.ply: the scene has no light source" "$tmp/err" ||
