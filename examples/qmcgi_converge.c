@@ -17,9 +17,9 @@
  * solution of the furnace (L = 1; in the fixed-depth furnace also from the
  * truncated expectation 1 - 2^-(M+1), which separates the truncation bias
  * from the sampling error), or from a reference solution (--reference) of
- * scene file: MGF, OBJ+MTL or PLY, read by its extension as qmcgi-render
- * reads it (qmc_scene_load; --unit or --scale give an OBJ or PLY file's
- * unit).
+ * a scene file: MGF, OBJ+MTL or PLY, read by its extension as
+ * qmcgi-render reads it (qmc_scene_load; --unit or --scale give an OBJ or
+ * PLY file's unit).
  *
  * LIST is comma-separated: drand48, eicg, halton, faure, sobol, hammersley
  * is not allowed (it needs a fixed N); a scrambled variant is written

@@ -76,7 +76,8 @@ typedef struct render_args {
 /* The options, in the order --help lists them. A new option is a row
  * here and a case in apply_option. */
 enum {
-    OPT_OUT = 1, OPT_W, OPT_H, OPT_UNIT, OPT_SCALE, OPT_VP, OPT_VD, OPT_VU, OPT_VH, OPT_VV,
+    OPT_OUT = 1, OPT_W, OPT_H, OPT_UNIT, OPT_SCALE, OPT_VP, OPT_VD, OPT_VU,
+    OPT_VH, OPT_VV,
     OPT_METHOD, OPT_SAMPLER, OPT_SEED, OPT_EPS, OPT_PATHS, OPT_SPP,
     OPT_DIRECT, OPT_INDIRECT_RAYS, OPT_MAX_INDIRECT_RAYS, OPT_INDIRECT,
     OPT_GATHER, OPT_NEAREST,

@@ -1009,8 +1009,9 @@ static void scale_obj(void **state)
         e1[c] = scale_v[1][c] - scale_v[0][c];
         e2[c] = scale_v[2][c] - scale_v[0][c];
     }
-    double cx = e1[1] * e2[2] - e1[2] * e2[1], cy = e1[2] * e2[0] - e1[0] * e2[2],
-           cz = e1[0] * e2[1] - e1[1] * e2[0];
+    double cx = e1[1] * e2[2] - e1[2] * e2[1];
+    double cy = e1[2] * e2[0] - e1[0] * e2[2];
+    double cz = e1[0] * e2[1] - e1[1] * e2[0];
     double tri = 0.5 * sqrt(cx * cx + cy * cy + cz * cz);
     qmc_scene *s = obj_scaled(t, 0.01);
     assert_true(fabs(qmc_scene_element_get(s, 0)->area - 1e-4 * tri) <=

@@ -514,8 +514,8 @@ QMC_API qmc_status qmc_xy_to_rgb(double x, double y, double Y,
  * radiance). With rho = L0 = 1/2 the exact radiance is L0 / (1 - rho) = 1
  * everywhere. The surface is closed (info.closed = 1); total power
  * 6 pi L0. opt: NULL or options (allocator, warnings; element_size and
- * scale are ignored). *out = NULL on failure. Errors: QMC_ERR_INVALID_ARG (out NULL,
- * n = 0 or n > 1024, rho outside [0,1), L0 < 0 or not finite, bad
+ * scale are ignored). *out = NULL on failure. Errors: QMC_ERR_INVALID_ARG
+ * (out NULL, n = 0 or n > 1024, rho outside [0,1), L0 < 0 or not finite, bad
  * options), QMC_ERR_OUT_OF_MEMORY. Returns a finished scene the caller
  * owns. Thread-safe.
  * ---------------------------------------------------------------------- */
