@@ -708,13 +708,107 @@ typedef struct qmc_gi_image_report {
  * stops before a pass that the passes so far say would overrun it (at
  * least one pass runs). Errors: as qmc_gi_render; QMC_ERR_STATE when
  * cancelled by the progress callback (rgb then holds the mean of the
- * passes done, if any). Not thread-safe on one solver; runs the solver's
- * particle pass again (qmc_gi_element_radiance then gives the last
- * pass's). */
+ * passes done, if any). Not thread-safe on one solver; QMC_ERR_STATE
+ * too while a render by passes (qmc_gi_passes_begin) is open. Runs the
+ * solver's particle pass again (qmc_gi_element_radiance then gives the
+ * last pass's). */
 QMC_API qmc_status qmc_gi_render_progressive(qmc_gi *g, const qmc_camera *cam,
                                              uint32_t width, uint32_t height,
                                              float *rgb, float *error,
                                              qmc_gi_image_report *rep);
+
+/* ------------------------------------------------------------------------
+ * The render by passes in parts, for drivers that spread each pass over
+ * processes (examples/qmcgi_render_mpi.c). qmc_gi_render_progressive is
+ * this loop on one process:
+ *
+ *   qmc_gi_passes_begin(g, cam, w, h, &row_floats);
+ *   do {
+ *       qmc_gi_passes_next(g);              // the pass's randomisation
+ *       qmc_gi_simulate(g, NULL);           // the solver's particle pass
+ *                                           // (or qmc_gi_pass_begin ...)
+ *       qmc_gi_passes_render_rows(g, 0, h, pass); // any bands, anywhere
+ *       qmc_gi_passes_add(g, pass, h * row_floats, &stop);
+ *   } while (!stop);
+ *   qmc_gi_passes_end(g, stop, rgb, error, &rep);
+ *
+ * A pass's buffer holds row_floats floats a row, h rows: the pass's image
+ * and the per-pixel data (the bias probe, the indirect term) that the
+ * estimate and the samples of the next passes are made from. Rows
+ * rendered by different processes (each with its own solver made with
+ * the same scene and options, and the same pass) are the rows of one
+ * process's buffer bit for bit; gathered into one buffer and added on
+ * every process, they give every process the same sums, the same
+ * allocation of samples for the next pass and the same estimate, and
+ * qmc_gi_passes_end gives the image, the errors and the report of
+ * qmc_gi_render_progressive with that number of passes. Between
+ * qmc_gi_passes_begin and qmc_gi_passes_end, qmc_gi_render and
+ * qmc_gi_render_rows render with the open pass's randomisation: call
+ * them after qmc_gi_passes_end. None of these is thread-safe on one
+ * solver.
+ * ---------------------------------------------------------------------- */
+
+/* Open a render by passes of a width x height image seen by cam (copied):
+ * the sums of the passes (allocated, owned by the solver until
+ * qmc_gi_passes_end or qmc_gi_destroy), the image report reset (passes 0,
+ * the time from now). *row_floats (may be NULL) gets the floats a row of
+ * a pass's buffer holds (3 width to 5 width, the same on every process
+ * with the same options). Errors: QMC_ERR_INVALID_ARG (NULL g or cam, a
+ * zero size, a degenerate camera), QMC_ERR_RANGE (width*height above
+ * 2^28), QMC_ERR_STATE (a render by passes is open already),
+ * QMC_ERR_OUT_OF_MEMORY. */
+QMC_API qmc_status qmc_gi_passes_begin(qmc_gi *g, const qmc_camera *cam,
+                                       uint32_t width, uint32_t height,
+                                       size_t *row_floats);
+
+/* Begin the next pass (pass number passes + 1): seed the render's samples
+ * with it and, for the solver, the particle pass's sequence. The solver
+ * then needs that pass run (qmc_gi_simulate, or qmc_gi_pass_begin ...
+ * qmc_gi_pass_end over the processes) before its rows are rendered; the
+ * path tracer needs none. Calling it again before qmc_gi_passes_add
+ * begins the same pass again. Errors: QMC_ERR_INVALID_ARG (NULL),
+ * QMC_ERR_STATE (no render by passes open), QMC_ERR_RANGE (UINT_MAX
+ * passes added), QMC_ERR_OUT_OF_MEMORY. */
+QMC_API qmc_status qmc_gi_passes_next(qmc_gi *g);
+
+/* Rows y0 .. y0 + rows - 1 of the pass begun by qmc_gi_passes_next into
+ * out (rows * row_floats floats, written as those rows of the pass's
+ * buffer), with opt.threads threads; the rows do not depend on the
+ * thread count nor on the bands the image is cut into (the rows next to
+ * the band that the discontinuity buffer reads are shaded too, not
+ * returned). Errors: QMC_ERR_INVALID_ARG (NULL, an empty band or one
+ * past the image), QMC_ERR_STATE (no pass begun, or the solver's
+ * particle pass not run since a failed one; cancelled by the progress
+ * callback), QMC_ERR_OUT_OF_MEMORY. */
+QMC_API qmc_status qmc_gi_passes_render_rows(qmc_gi *g, uint32_t y0,
+                                             uint32_t rows, float *out);
+
+/* Add the whole pass (pass: height * row_floats floats, every row as
+ * qmc_gi_passes_render_rows gives it, read only) to the sums: the mean,
+ * the spread, the estimate (qmc_gi_image_report_get), and the samples
+ * of the next pass where adaptive_samples asks for them. *stop (may be
+ * NULL) gets the QMC_GI_STOP_* reason the options give to stop now, 0
+ * to go on, by this process's clock for the time budget. The pass's
+ * paths (the last particle pass's N) and the rays of the rows this
+ * process rendered go to the report. Errors: QMC_ERR_INVALID_ARG (NULL g
+ * or pass, count not height * row_floats), QMC_ERR_STATE (no pass begun,
+ * or this one added already). */
+QMC_API qmc_status qmc_gi_passes_add(qmc_gi *g, const float *pass,
+                                     size_t count, unsigned *stop);
+
+/* Close the render by passes: the mean of the passes added into rgb and,
+ * when error is not NULL, the per-pixel standard errors into error (as
+ * qmc_gi_render_progressive; width * height * 3 floats each; rgb NULL
+ * writes neither, nor does a render of no pass), stop (0 to 4: the
+ * reason the driver stopped for, 0 when it was not one of
+ * QMC_GI_STOP_*) into the report, the report into *rep (may be NULL; set
+ * rep->struct_size), the sums freed, and the solver left as
+ * qmc_gi_render knows it. Errors: QMC_ERR_INVALID_ARG (NULL g, stop
+ * above QMC_GI_STOP_BIAS; nothing is closed), QMC_ERR_STATE (none open),
+ * QMC_ERR_OUT_OF_MEMORY (re-seeding the particle pass; the render is
+ * closed and the outputs written all the same). */
+QMC_API qmc_status qmc_gi_passes_end(qmc_gi *g, unsigned stop, float *rgb,
+                                     float *error, qmc_gi_image_report *rep);
 
 /* The report of the running or last qmc_gi_render_progressive (all zero
  * before one): callable from its progress callback (phase 2). Errors:

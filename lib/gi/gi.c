@@ -484,6 +484,7 @@ void qmc_gi_destroy(qmc_gi *g)
     qmc_photonmap_destroy(g->photons);
     qmc_photonmap_destroy(g->caustics);
     qmc__gi_trace_cache_free(g);
+    qmc__gi_passes_free(g); /* a render by passes left open */
     qmc__gi_coarse_free(g);
     qmc_scene_destroy(g->owned_scene);
     qmc__free(&a, g);

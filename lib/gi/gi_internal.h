@@ -544,6 +544,9 @@ qmc_status qmc__gi_solver_render(qmc_gi *g, const qmc_camera *cam,
 qmc_status qmc__gi_particle_seed(qmc_gi *g, uint64_t pass);
 /* (Re)create path_seq for the current pass_key. */
 qmc_status qmc__gi_path_seq(qmc_gi *g);
+/* Free a render by passes left open (qmc_gi_passes_begin without
+ * qmc_gi_passes_end); nothing when none is. */
+void qmc__gi_passes_free(qmc_gi *g);
 
 /* Find the covered cells of every triangle and the open area of every
  * element side (both sides' areas whole when opt.reachable_area is 0).

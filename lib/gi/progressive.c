@@ -14,6 +14,8 @@
  *
  * SPDX-License-Identifier: MIT
  */
+#include <limits.h>
+
 #include "gi/gi_internal.h"
 
 /* Rec. 709 luminance, as qmcgi-hdr-diff and the docs measure it. */
@@ -282,37 +284,6 @@ static void accum_write(const accum *a, unsigned passes, float *rgb,
     }
 }
 
-/* One pass of the method into img; adds the particle paths it ran to
- * *paths. */
-static qmc_status run_pass(qmc_gi *g, const qmc_camera *cam,
-                           const qmc__gi_view *view, unsigned pass,
-                           float *img, uint64_t *paths)
-{
-    g->pass_key = pass;
-    if (g->opt.method == QMC_GI_METHOD_PATH)
-        return qmc__gi_path_render(g, view, 0, view->h, img);
-    qmc_status st = qmc__gi_particle_seed(g, pass);
-    qmc_gi_report rep;
-    memset(&rep, 0, sizeof rep);
-    rep.struct_size = sizeof rep;
-    if (st == QMC_OK)
-        st = qmc_gi_simulate(g, &rep);
-    *paths += rep.paths;
-    if (st == QMC_OK && g->acc->probe) {
-        qmc__gi_coarse_update(g);
-        memset(g->acc->probe, 0, LEVELS * g->acc->n * sizeof *g->acc->probe);
-        g->bias_probe = g->acc->probe;
-    }
-    if (g->acc->ind)
-        memset(g->acc->ind, 0, g->acc->n * sizeof *g->acc->ind);
-    g->indirect_out = g->acc->ind;
-    if (st == QMC_OK)
-        st = qmc__gi_solver_render(g, cam, view->w, view->h, 0, view->h, img);
-    g->bias_probe = NULL;
-    g->indirect_out = NULL;
-    return st;
-}
-
 /* Why to stop after the passes so far, or 0 to go on. */
 static unsigned stop_reason(const qmc_gi_options *o,
                             const qmc_gi_image_report *r)
@@ -347,72 +318,302 @@ static void copy_report(const qmc_gi_image_report *from,
     memcpy(to, &r, n);
 }
 
+/* A render by passes between qmc_gi_passes_begin and qmc_gi_passes_end:
+ * the sums, the view, and the pass being made. g->acc points to its
+ * first member, so that qmc_gi_image_current and the render see the sums
+ * as they did when the loop lived in one function. */
+typedef struct passes {
+    accum a;            /* first: g->acc == &p->a == (accum *)p          */
+    qmc_camera cam;
+    qmc__gi_view view;
+    float *img;         /* 3 n: the pass's image in image order          */
+    double t0;          /* when qmc_gi_passes_begin was called           */
+    uint64_t rays;      /* of the pass's rows rendered so far            */
+    int open;           /* qmc_gi_passes_next called, _add not yet       */
+    int coarse;         /* the coarse elements follow this pass's L      */
+} passes;
+
+static passes *passes_of(const qmc_gi *g) { return (passes *)g->acc; }
+
+/* Floats a row of a pass's buffer holds: the image's 3 a row, then
+ * those of the side data that the next passes' estimate and allocation
+ * read (the bias probe of each level, the indirect term), a row each. */
+static size_t pass_row_floats(const accum *a)
+{
+    size_t per_pixel = 3;
+    if (a->probe)
+        per_pixel += LEVELS;
+    if (a->ind)
+        per_pixel++;
+    return per_pixel * a->width;
+}
+
+static void passes_free(qmc_gi *g, passes *p)
+{
+    if (!p)
+        return;
+    accum_free(g, &p->a);
+    qmc__free(&g->alloc, p->img);
+    qmc__free(&g->alloc, p);
+}
+
+void qmc__gi_passes_free(qmc_gi *g)
+{
+    if (g && g->acc) {
+        passes_free(g, passes_of(g));
+        g->acc = NULL;
+    }
+}
+
+qmc_status qmc_gi_passes_begin(qmc_gi *g, const qmc_camera *cam,
+                               uint32_t width, uint32_t height,
+                               size_t *row_floats)
+{
+    if (!g || !cam || width == 0 || height == 0)
+        return QMC_ERR_INVALID_ARG;
+    if ((uint64_t)width * height > (UINT64_C(1) << 28))
+        return QMC_ERR_RANGE;
+    if (g->acc)
+        return QMC_ERR_STATE;
+    const size_t n = (size_t)width * height;
+    passes *p = qmc__calloc(&g->alloc, 1, sizeof *p);
+    if (!p)
+        return QMC_ERR_OUT_OF_MEMORY;
+    if (!qmc__gi_view_init(&p->view, cam, width, height)) {
+        passes_free(g, p);
+        return QMC_ERR_INVALID_ARG;
+    }
+    p->cam = *cam;
+    p->img = qmc__malloc(&g->alloc, 3 * n * sizeof *p->img);
+    qmc_status st = p->img ? accum_init(g, &p->a, width, n)
+                           : QMC_ERR_OUT_OF_MEMORY;
+    if (st != QMC_OK) {
+        passes_free(g, p);
+        return st;
+    }
+    qmc_gi_image_report *r = &g->irep;
+    memset(r, 0, sizeof *r);
+    r->struct_size = sizeof *r;
+    r->estimated_rmse = r->estimated_noise = INFINITY;
+    r->estimated_bias = g->opt.method == QMC_GI_METHOD_PATH ? 0 : NAN;
+    p->t0 = qmc__gi_now();
+    g->acc = &p->a;
+    if (row_floats)
+        *row_floats = pass_row_floats(&p->a);
+    return QMC_OK;
+}
+
+qmc_status qmc_gi_passes_next(qmc_gi *g)
+{
+    if (!g)
+        return QMC_ERR_INVALID_ARG;
+    passes *p = passes_of(g);
+    if (!p)
+        return QMC_ERR_STATE;
+    if (g->irep.passes == UINT_MAX)
+        return QMC_ERR_RANGE;
+    p->open = 0;
+    g->pass_key = g->irep.passes + 1u;
+    if (g->opt.method == QMC_GI_METHOD_SOLVER) {
+        qmc_status st = qmc__gi_particle_seed(g, g->pass_key);
+        if (st != QMC_OK)
+            return st;
+    }
+    p->rays = 0;
+    p->coarse = 0;
+    p->open = 1;
+    return QMC_OK;
+}
+
+/* The band's rows of the side data planes, zeroed: the render writes
+ * the pixels that have the term and leaves the others. */
+static void clear_side_rows(accum *a, uint32_t y0, uint32_t rows)
+{
+    const size_t n = a->n, from = (size_t)y0 * a->width,
+                 count = (size_t)rows * a->width;
+    for (size_t j = 0; a->probe && j < LEVELS; j++)
+        memset(a->probe + j * n + from, 0, count * sizeof *a->probe);
+    if (a->ind)
+        memset(a->ind + from, 0, count * sizeof *a->ind);
+}
+
+/* The parts of row y of the pass, in the order of a buffer's row (the
+ * image, the probe of each level, the indirect term): *k of them, at
+ * part[i], size[i] floats each. */
+static size_t row_parts(passes *p, size_t y, float **part, size_t *size)
+{
+    accum *a = &p->a;
+    const size_t w = a->width;
+    size_t k = 0;
+    part[k] = p->img + 3 * w * y;
+    size[k++] = 3 * w;
+    for (size_t j = 0; a->probe && j < LEVELS; j++) {
+        part[k] = a->probe + j * a->n + w * y;
+        size[k++] = w;
+    }
+    if (a->ind) {
+        part[k] = a->ind + w * y;
+        size[k++] = w;
+    }
+    return k;
+}
+
+/* Rows y0 .. y0 + rows - 1 of the pass into buf, pass_row_floats a row. */
+static void rows_out(passes *p, uint32_t y0, uint32_t rows, float *buf)
+{
+    for (size_t y = y0; y < (size_t)y0 + rows; y++) {
+        float *part[2 + LEVELS];
+        size_t size[2 + LEVELS], k = row_parts(p, y, part, size);
+        for (size_t i = 0; i < k; i++) {
+            memcpy(buf, part[i], size[i] * sizeof *buf);
+            buf += size[i];
+        }
+    }
+}
+
+/* The whole pass from buf (as rows_out lays it out). */
+static void rows_in(passes *p, const float *buf)
+{
+    for (size_t y = 0; y < p->view.h; y++) {
+        float *part[2 + LEVELS];
+        size_t size[2 + LEVELS], k = row_parts(p, y, part, size);
+        for (size_t i = 0; i < k; i++) {
+            memcpy(part[i], buf, size[i] * sizeof *buf);
+            buf += size[i];
+        }
+    }
+}
+
+qmc_status qmc_gi_passes_render_rows(qmc_gi *g, uint32_t y0, uint32_t rows,
+                                     float *out)
+{
+    if (!g || !out)
+        return QMC_ERR_INVALID_ARG;
+    passes *p = passes_of(g);
+    if (!p || !p->open)
+        return QMC_ERR_STATE;
+    accum *a = &p->a;
+    const uint32_t w = p->view.w, h = p->view.h;
+    if (rows == 0 || y0 >= h || rows > h - y0)
+        return QMC_ERR_INVALID_ARG;
+    float *img = p->img + (size_t)3 * w * y0;
+    qmc_status st;
+    if (g->opt.method == QMC_GI_METHOD_PATH) {
+        st = qmc__gi_path_render(g, &p->view, y0, rows, img);
+    } else {
+        if (!g->simulated)
+            return QMC_ERR_STATE;
+        if (a->probe && !p->coarse) {
+            qmc__gi_coarse_update(g);
+            p->coarse = 1;
+        }
+        clear_side_rows(a, y0, rows);
+        g->bias_probe = a->probe;
+        g->indirect_out = a->ind;
+        st = qmc__gi_solver_render(g, &p->cam, w, h, y0, rows, img);
+        g->bias_probe = NULL;
+        g->indirect_out = NULL;
+    }
+    p->rays += g->rstats.rays;
+    if (st == QMC_OK)
+        rows_out(p, y0, rows, out);
+    return st;
+}
+
+qmc_status qmc_gi_passes_add(qmc_gi *g, const float *pass, size_t count,
+                             unsigned *stop)
+{
+    if (!g || !pass)
+        return QMC_ERR_INVALID_ARG;
+    passes *p = passes_of(g);
+    if (!p || !p->open)
+        return QMC_ERR_STATE;
+    accum *a = &p->a;
+    const uint32_t h = p->view.h;
+    if (count != (size_t)h * pass_row_floats(a))
+        return QMC_ERR_INVALID_ARG;
+    rows_in(p, pass);
+    p->open = 0;
+    qmc_gi_image_report *r = &g->irep;
+    r->passes++;
+    if (g->opt.method == QMC_GI_METHOD_SOLVER)
+        r->paths += g->paths;
+    r->rays += p->rays;
+    accum_add(a, p->img);
+    accum_add_probe(a, r->passes);
+    if (g->opt.adaptive_samples) {
+        accum_allocate(a, r->passes, g->opt.samples_per_pixel);
+        g->spp_shift = a->shift;
+        accum_add_indirect(a, r->passes);
+        g->scr_shift = a->scr;
+    }
+    accum_estimate(a, r->passes, g->opt.method == QMC_GI_METHOD_PATH, r);
+    r->seconds = qmc__gi_now() - p->t0;
+    if (stop)
+        *stop = stop_reason(&g->opt, r);
+    return QMC_OK;
+}
+
+qmc_status qmc_gi_passes_end(qmc_gi *g, unsigned stop, float *rgb,
+                             float *error, qmc_gi_image_report *rep)
+{
+    if (!g || stop > QMC_GI_STOP_BIAS)
+        return QMC_ERR_INVALID_ARG;
+    passes *p = passes_of(g);
+    if (!p)
+        return QMC_ERR_STATE;
+    qmc_gi_image_report *r = &g->irep;
+    r->stop = stop;
+    if (r->passes && rgb)
+        accum_write(&p->a, r->passes, rgb, error);
+    /* leave the solver as qmc_gi_render knows it */
+    g->pass_key = 0;
+    g->spp_shift = NULL;
+    g->scr_shift = NULL;
+    qmc_status st = QMC_OK;
+    if (g->opt.method == QMC_GI_METHOD_SOLVER && r->passes)
+        st = qmc__gi_particle_seed(g, 0);
+    r->seconds = qmc__gi_now() - p->t0;
+    qmc__gi_passes_free(g);
+    copy_report(r, rep);
+    return st;
+}
+
 qmc_status qmc_gi_render_progressive(qmc_gi *g, const qmc_camera *cam,
                                      uint32_t width, uint32_t height,
                                      float *rgb, float *error,
                                      qmc_gi_image_report *rep)
 {
     qmc_status st = qmc__gi_check_image(g, cam, width, height, rgb);
+    size_t rf = 0;
+    if (st == QMC_OK)
+        st = qmc_gi_passes_begin(g, cam, width, height, &rf);
     if (st != QMC_OK)
         return st;
-    qmc__gi_view view;
-    if (!qmc__gi_view_init(&view, cam, width, height))
-        return QMC_ERR_INVALID_ARG;
-    const double t0 = qmc__gi_now();
-    qmc_gi_image_report *r = &g->irep;
-    memset(r, 0, sizeof *r);
-    r->struct_size = sizeof *r;
-    r->estimated_rmse = r->estimated_noise = INFINITY;
-    r->estimated_bias = g->opt.method == QMC_GI_METHOD_PATH ? 0 : NAN;
-    const size_t n = (size_t)width * height;
-    accum a;
-    memset(&a, 0, sizeof a);
-    float *img = qmc__malloc(&g->alloc, 3 * n * sizeof *img);
-    st = img ? accum_init(g, &a, width, n) : QMC_ERR_OUT_OF_MEMORY;
-    g->acc = &a;
+    float *pass = qmc__malloc(&g->alloc, (size_t)height * rf * sizeof *pass);
+    if (!pass)
+        st = QMC_ERR_OUT_OF_MEMORY;
+    unsigned why = 0;
     while (st == QMC_OK) {
-        st = run_pass(g, cam, &view, r->passes + 1, img, &r->paths);
+        st = qmc_gi_passes_next(g);
+        if (st == QMC_OK && g->opt.method == QMC_GI_METHOD_SOLVER)
+            st = qmc_gi_simulate(g, NULL);
+        if (st == QMC_OK)
+            st = qmc_gi_passes_render_rows(g, 0, height, pass);
+        if (st == QMC_OK)
+            st = qmc_gi_passes_add(g, pass, (size_t)height * rf, &why);
         if (st != QMC_OK)
             break;
-        r->passes++;
-        r->rays += g->rstats.rays;
-        accum_add(&a, img);
-        accum_add_probe(&a, r->passes);
-        if (g->opt.adaptive_samples) {
-            accum_allocate(&a, r->passes, g->opt.samples_per_pixel);
-            g->spp_shift = a.shift;
-            accum_add_indirect(&a, r->passes);
-            g->scr_shift = a.scr;
-        }
-        accum_estimate(&a, r->passes, g->opt.method == QMC_GI_METHOD_PATH, r);
-        r->seconds = qmc__gi_now() - t0;
-        unsigned why = stop_reason(&g->opt, r);
         if (g->opt.progress &&
-            g->opt.progress(g->opt.progress_user, 2, r->passes,
+            g->opt.progress(g->opt.progress_user, 2, g->irep.passes,
                             g->opt.max_passes))
             st = QMC_ERR_STATE;
-        if (why) {
-            r->stop = why;
+        if (why)
             break;
-        }
     }
-    if (r->passes)
-        accum_write(&a, r->passes, rgb, error);
-    /* leave the solver as qmc_gi_render knows it */
-    g->pass_key = 0;
-    g->spp_shift = NULL;
-    g->scr_shift = NULL;
-    g->acc = NULL;
-    if (g->opt.method == QMC_GI_METHOD_SOLVER && r->passes) {
-        qmc_status sr = qmc__gi_particle_seed(g, 0);
-        if (st == QMC_OK)
-            st = sr;
-    }
-    r->seconds = qmc__gi_now() - t0;
-    accum_free(g, &a);
-    qmc__free(&g->alloc, img);
-    copy_report(r, rep);
-    return st;
+    qmc__free(&g->alloc, pass);
+    qmc_status se = qmc_gi_passes_end(g, why, rgb, error, rep);
+    return st != QMC_OK ? st : se;
 }
 
 qmc_status qmc_gi_image_report_get(const qmc_gi *g, qmc_gi_image_report *rep)
