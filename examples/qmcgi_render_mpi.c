@@ -38,7 +38,7 @@ typedef struct comm_phase {
     double sent, received, seconds;
 } comm_phase;
 static comm_phase comm_pass, comm_render, *comm_now = &comm_pass;
-static double comm_steps_received; /* of the pass's steps alone */
+static double comm_steps_received; /* of the passes' steps alone */
 static int comm_P = 1;
 
 static void note_allreduce(double bytes)
@@ -214,7 +214,7 @@ static qmc_status distributed_pass(qmc_gi *g, int rank, int P,
 {
     qmc_status st = qmc_gi_pass_begin(g);
     uint64_t first, count;
-    *steps = 0;
+    double received = comm_pass.received;
     while (st == QMC_OK && qmc_gi_pass_next(g, &first, &count)) {
         uint64_t pf, pc;
         part_of(first, count, rank, P, &pf, &pc);
@@ -229,7 +229,7 @@ static qmc_status distributed_pass(qmc_gi *g, int rank, int P,
         if (st != QMC_OK || done)
             break;
     }
-    comm_steps_received = comm_pass.received;
+    comm_steps_received += comm_pass.received - received;
     if (st == QMC_OK)
         st = reduce_pass_sums(g);
     if (st == QMC_OK)
@@ -265,14 +265,114 @@ static int64_t next_tile(MPI_Win win)
     return t;
 }
 
-static qmc_status distributed_render(qmc_gi *g, const render_args *a,
-                                     int rank, int P, qmc_image *img)
+/* Add the last render's counts and thread seconds to *sum. */
+static void add_render_stats(const qmc_gi *g, qmc_gi_render_stats *sum)
+{
+    qmc_gi_render_stats rs;
+    memset(&rs, 0, sizeof rs);
+    rs.struct_size = sizeof rs;
+    qmc_gi_render_stats_get(g, &rs);
+    sum->rays += rs.rays;
+    sum->indirect_rays += rs.indirect_rays;
+    sum->seconds_indirect_filter += rs.seconds_indirect_filter;
+    sum->thread_seconds_camera += rs.thread_seconds_camera;
+    sum->thread_seconds_direct += rs.thread_seconds_direct;
+    sum->thread_seconds_indirect += rs.thread_seconds_indirect;
+    sum->thread_seconds_specular += rs.thread_seconds_specular;
+    sum->thread_seconds_caustics += rs.thread_seconds_caustics;
+}
+
+/* A gatherv to rank 0, or to every rank (all). */
+static void gatherv(int all, const void *send, int n, MPI_Datatype t,
+                    void *recv, const int *counts, const int *displs)
+{
+    if (all)
+        MPI_Allgatherv(send, n, t, recv, counts, displs, t, MPI_COMM_WORLD);
+    else
+        MPI_Gatherv(send, n, t, recv, counts, displs, t, 0, MPI_COMM_WORLD);
+}
+
+/* Rows of tile t of an image of H rows in tiles of R. */
+static uint32_t rows_of_tile(int t, uint32_t H, uint32_t R)
+{
+    uint32_t y0 = (uint32_t)t * R;
+    return H - y0 < R ? H - y0 : R;
+}
+
+/* The tiles this rank rendered (k of them, mine[], their rf-float rows in
+ * px, at floats) gathered in place into out, on rank 0 or, with all, on
+ * every rank. */
+static void gather_tiles(int all, int rank, int P, uint32_t H, uint32_t R,
+                         size_t rf, const int *mine, int k, const float *px,
+                         size_t at, float *out)
+{
+    const int ntiles = (int)((H + R - 1) / R);
+    const int here = all || rank == 0;
+    int *tiles = NULL, *tc = NULL, *td = NULL, *pc = NULL, *pd = NULL;
+    float *got = NULL;
+    if (here) {
+        tiles = malloc((size_t)ntiles * sizeof *tiles);
+        tc = malloc((size_t)P * sizeof *tc);
+        td = malloc((size_t)P * sizeof *td);
+        pc = malloc((size_t)P * sizeof *pc);
+        pd = malloc((size_t)P * sizeof *pd);
+        got = malloc((size_t)H * rf * sizeof *got);
+        if (!tiles || !tc || !td || !pc || !pd || !got)
+            MPI_Abort(MPI_COMM_WORLD, 1); /* no rank can go on alone */
+    }
+    comm_begin();
+    if (all)
+        MPI_Allgather(&k, 1, MPI_INT, tc, 1, MPI_INT, MPI_COMM_WORLD);
+    else
+        MPI_Gather(&k, 1, MPI_INT, tc, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    for (int r = 0, sum = 0; here && r < P; r++) {
+        td[r] = sum;
+        sum += tc[r];
+    }
+    gatherv(all, mine, k, MPI_INT, tiles, tc, td);
+    for (int r = 0, sum = 0; here && r < P; r++) { /* each rank's rows */
+        pd[r] = sum;
+        pc[r] = 0;
+        for (int i = td[r]; i < td[r] + tc[r]; i++)
+            pc[r] += (int)(rows_of_tile(tiles[i], H, R) * rf);
+        sum += pc[r];
+    }
+    gatherv(all, px, (int)at, MPI_FLOAT, got, pc, pd);
+    comm_end();
+    size_t from = 0;
+    for (int i = 0; here && i < ntiles; i++) { /* in the order received */
+        size_t n = (size_t)rows_of_tile(tiles[i], H, R) * rf;
+        memcpy(out + (size_t)tiles[i] * R * rf, got + from, n * sizeof *got);
+        from += n;
+    }
+    /* the others' tiles and counts in, this rank's out */
+    double others = (double)((size_t)H * rf - at) * sizeof(float) +
+                    sizeof(int) * (double)(ntiles - k + P - 1);
+    double own = (double)at * sizeof(float) + sizeof(int) * (double)(k + 1);
+    if (here)
+        comm_now->received += others;
+    if (all || rank != 0)
+        comm_now->sent += all ? others : own;
+    free(tiles);
+    free(tc);
+    free(td);
+    free(pc);
+    free(pd);
+    free(got);
+}
+
+/* The image (passes 0: qmc_gi_render_rows, to rank 0's out) or the open
+ * pass (passes 1: qmc_gi_passes_render_rows, rf floats a row, to every
+ * rank's out) in tiles handed out by rank 0's counter. The render's
+ * counts of this rank's tiles are added to *rs. */
+static qmc_status render_tiles(qmc_gi *g, const render_args *a, int rank,
+                               int P, size_t rf, int passes, float *out,
+                               qmc_gi_render_stats *rs)
 {
     uint32_t W = (uint32_t)a->w, H = (uint32_t)a->h, R = tile_rows(H, P);
     int ntiles = (int)((H + R - 1) / R);
-    size_t row = (size_t)W * 3;
     int *mine = malloc((size_t)ntiles * sizeof *mine);
-    float *px = malloc((size_t)H * row * sizeof *px);
+    float *px = malloc((size_t)H * rf * sizeof *px);
     if (!mine || !px)
         MPI_Abort(MPI_COMM_WORLD, 1); /* no rank can go on alone */
     int64_t *counter = NULL;
@@ -291,75 +391,78 @@ static qmc_status distributed_render(qmc_gi *g, const render_args *a,
         int64_t t = next_tile(win);
         if (t >= ntiles)
             break;
-        uint32_t y0 = (uint32_t)t * R, n = H - y0 < R ? H - y0 : R;
-        if (st == QMC_OK) /* after a failure, take the tiles but skip them */
-            st = qmc_gi_render_rows(g, &a->cam, W, H, y0, n, px + at);
+        uint32_t y0 = (uint32_t)t * R, n = rows_of_tile((int)t, H, R);
+        if (st == QMC_OK) { /* after a failure, take the tiles but skip them */
+            st = passes ? qmc_gi_passes_render_rows(g, y0, n, px + at)
+                        : qmc_gi_render_rows(g, &a->cam, W, H, y0, n, px + at);
+            add_render_stats(g, rs);
+        }
         mine[k++] = (int)t;
-        at += (size_t)n * row;
+        at += (size_t)n * rf;
     }
     MPI_Win_unlock_all(win);
     MPI_Win_free(&win);
     st = agree(st);
-    if (st == QMC_OK) {
-        int *tiles = NULL, *tc = NULL, *td = NULL, *pc = NULL, *pd = NULL;
-        float *all = NULL;
-        if (rank == 0) {
-            tiles = malloc((size_t)ntiles * sizeof *tiles);
-            tc = malloc((size_t)P * sizeof *tc);
-            td = malloc((size_t)P * sizeof *td);
-            pc = malloc((size_t)P * sizeof *pc);
-            pd = malloc((size_t)P * sizeof *pd);
-            all = malloc((size_t)H * row * sizeof *all);
-            if (!tiles || !tc || !td || !pc || !pd || !all)
-                MPI_Abort(MPI_COMM_WORLD, 1);
-        }
-        comm_begin();
-        MPI_Gather(&k, 1, MPI_INT, tc, 1, MPI_INT, 0, MPI_COMM_WORLD);
-        if (rank == 0)
-            for (int r = 0, sum = 0; r < P; r++) {
-                td[r] = sum;
-                sum += tc[r];
-            }
-        MPI_Gatherv(mine, k, MPI_INT, tiles, tc, td, MPI_INT, 0,
-                    MPI_COMM_WORLD);
-        if (rank == 0) /* each rank's pixels: the rows of its tiles */
-            for (int r = 0, sum = 0; r < P; r++) {
-                pd[r] = sum;
-                pc[r] = 0;
-                for (int i = td[r]; i < td[r] + tc[r]; i++) {
-                    uint32_t y0 = (uint32_t)tiles[i] * R;
-                    pc[r] += (int)((H - y0 < R ? H - y0 : R) * row);
-                }
-                sum += pc[r];
-            }
-        MPI_Gatherv(px, (int)at, MPI_FLOAT, all, pc, pd, MPI_FLOAT, 0,
-                    MPI_COMM_WORLD);
-        comm_end();
-        if (rank == 0) {
-            float *out = qmc_image_data(img);
-            size_t from = 0;
-            for (int i = 0; i < ntiles; i++) { /* in the order received */
-                uint32_t y0 = (uint32_t)tiles[i] * R;
-                size_t n = (size_t)(H - y0 < R ? H - y0 : R) * row;
-                memcpy(out + (size_t)y0 * row, all + from, n * sizeof *all);
-                from += n;
-            }
-            comm_now->received += (double)((size_t)H * row - at) * sizeof(float) +
-                                  sizeof(int) * (double)(ntiles - k + P - 1);
-        } else {
-            comm_now->sent += (double)at * sizeof(float) +
-                              sizeof(int) * (double)(k + 1);
-        }
-        free(tiles);
-        free(tc);
-        free(td);
-        free(pc);
-        free(pd);
-        free(all);
-    }
+    if (st == QMC_OK)
+        gather_tiles(passes, rank, P, H, R, rf, mine, k, px, at, out);
     free(mine);
     free(px);
     return st;
+}
+
+/* The render by passes (qmcgi-render's default, qmc_gi_render_progressive
+ * on one process), each pass a distributed particle pass and a
+ * distributed render of its tiles, which every rank receives and adds:
+ * every rank then holds the same sums, estimate and allocation of the
+ * next pass's samples. Whether to stop is rank 0's decision (its clock
+ * for --time), sent to all, so that all stop after the same pass. Rank 0
+ * gets the image into rgb, the errors into err (may be NULL); *rs the
+ * render counts of the last pass's tiles of this rank. */
+static qmc_status distributed_passes(qmc_gi *g, const render_args *a,
+                                     int rank, int P, float *rgb, float *err,
+                                     qmc_gi_report *rep, qmc_gi_image_report *ir,
+                                     qmc_gi_render_stats *rs, unsigned *steps)
+{
+    uint32_t W = (uint32_t)a->w, H = (uint32_t)a->h;
+    size_t rf = 0;
+    qmc_status st = agree(qmc_gi_passes_begin(g, &a->cam, W, H, &rf));
+    if (st != QMC_OK)
+        return st;
+    float *pass = malloc((size_t)H * rf * sizeof *pass);
+    if (!pass)
+        MPI_Abort(MPI_COMM_WORLD, 1); /* no rank can go on alone */
+    unsigned why = 0;
+    while (st == QMC_OK) {
+        st = agree(qmc_gi_passes_next(g));
+        comm_now = &comm_pass;
+        if (st == QMC_OK && a->method == QMC_GI_METHOD_SOLVER)
+            st = distributed_pass(g, rank, P, rep, steps);
+        comm_now = &comm_render;
+        memset(rs, 0, sizeof *rs);
+        rs->struct_size = sizeof *rs;
+        double t0 = MPI_Wtime();
+        if (st == QMC_OK)
+            st = render_tiles(g, a, rank, P, rf, 1, pass, rs);
+        rs->seconds_total = MPI_Wtime() - t0;
+        if (st == QMC_OK)
+            st = agree(qmc_gi_passes_add(g, pass, (size_t)H * rf, &why));
+        if (st != QMC_OK)
+            break;
+        comm_begin();
+        MPI_Bcast(&why, 1, MPI_UNSIGNED, 0, MPI_COMM_WORLD);
+        comm_end();
+        if (rank == 0)
+            comm_now->sent += sizeof why * (double)(P - 1);
+        else
+            comm_now->received += sizeof why;
+        if (why)
+            break;
+    }
+    free(pass);
+    qmc_status se = qmc_gi_passes_end(g, why, rank == 0 ? rgb : NULL,
+                                      rank == 0 ? err : NULL, ir);
+    qmc_gi_report_get(g, rep); /* the last particle pass's, as qmcgi-render */
+    return agree(st != QMC_OK ? st : se);
 }
 
 int main(int argc, char **argv)
@@ -372,20 +475,20 @@ int main(int argc, char **argv)
     comm_P = P;
     render_args a;
     int rc = parse_args(argc, argv, prog, &a);
-    if (rc < 0 && (a.target_error >= 0 || a.time_budget > 0 || a.passes ||
-                   a.error_image)) {
-        /* one pass, with qmc_gi_render's randomisation: what
-         * qmcgi-render --single-pass gives */
-        fprintf(stderr, "%s: renders one pass; --target-error, --time, "
-                        "--passes and --error-image are qmcgi-render's\n",
-                prog);
-        rc = 2;
-    }
-    if (rc < 0 && (long long)a.w * (long long)a.h * 3 > INT_MAX) {
+    /* by passes when any of their options is given; else the one pass of
+     * qmc_gi_render's fixed randomisation (qmcgi-render --single-pass) */
+    const int by_passes = rc < 0 && (a.target_error >= 0 ||
+                                     a.time_budget > 0 || a.passes ||
+                                     a.error_image);
+    /* the floats a pixel of what is gathered: the image's 3, and with
+     * passes up to 2 of the data the next passes are made from */
+    const int per_pixel = by_passes ? 5 : 3;
+    if (rc < 0 && (long long)a.w * (long long)a.h * per_pixel > INT_MAX) {
         if (rank == 0)
             fprintf(stderr, "%s: -x %llu -y %llu: at most %d pixels in a "
-                            "distributed render (MPI counts are int)\n",
-                    prog, a.w, a.h, INT_MAX / 3);
+                            "distributed render%s (MPI counts are int)\n",
+                    prog, a.w, a.h, INT_MAX / per_pixel,
+                    by_passes ? " by passes" : "");
         rc = 2;
     }
     if (rc >= 0) {
@@ -411,32 +514,48 @@ int main(int argc, char **argv)
         MPI_Finalize();
         return 1;
     }
-    double t0 = MPI_Wtime();
+    double t0 = MPI_Wtime(), t1 = t0;
     qmc_gi_report rep;
     memset(&rep, 0, sizeof rep);
     rep.struct_size = sizeof rep;
-    unsigned steps = 0;
-    qmc_status st = distributed_pass(g, rank, P, &rep, &steps);
-    double t1 = MPI_Wtime();
-    comm_now = &comm_render;
-    qmc_image *img = NULL;
-    if (st == QMC_OK && rank == 0)
-        st = qmc_image_create(&img, (uint32_t)a.w, (uint32_t)a.h, NULL);
-    st = agree(st);
-    if (st == QMC_OK)
-        st = distributed_render(g, &a, rank, P, img);
-    double t2 = MPI_Wtime();
-    /* the render's counts and thread seconds, summed over the ranks */
+    qmc_gi_image_report ir;
+    memset(&ir, 0, sizeof ir);
+    ir.struct_size = sizeof ir;
     qmc_gi_render_stats rs;
     memset(&rs, 0, sizeof rs);
     rs.struct_size = sizeof rs;
-    qmc_gi_render_stats_get(g, &rs);
-    uint64_t rays[2] = {rs.rays, rs.indirect_rays}, rays_all[2] = {0, 0};
+    unsigned steps = 0;
+    qmc_image *img = NULL;
+    float *err = NULL;
+    qmc_status st = QMC_OK;
+    if (rank == 0) {
+        st = qmc_image_create(&img, (uint32_t)a.w, (uint32_t)a.h, NULL);
+        if (st == QMC_OK && a.error_image &&
+            !(err = malloc((size_t)a.w * a.h * 3 * sizeof *err)))
+            st = QMC_ERR_OUT_OF_MEMORY;
+    }
+    st = agree(st);
+    if (st == QMC_OK && by_passes) {
+        st = distributed_passes(g, &a, rank, P, img ? qmc_image_data(img) : NULL,
+                                err, &rep, &ir, &rs, &steps);
+    } else if (st == QMC_OK) {
+        st = distributed_pass(g, rank, P, &rep, &steps);
+        t1 = MPI_Wtime();
+        comm_now = &comm_render;
+        if (st == QMC_OK)
+            st = render_tiles(g, &a, rank, P, (size_t)a.w * 3, 0,
+                              img ? qmc_image_data(img) : NULL, &rs);
+    }
+    double t2 = MPI_Wtime();
+    /* the render's counts and thread seconds (of the last pass), and the
+     * rays of all passes, summed over the ranks */
+    uint64_t rays[3] = {rs.rays, rs.indirect_rays, ir.rays},
+             rays_all[3] = {0, 0, 0};
     double secs[5] = {rs.thread_seconds_camera, rs.thread_seconds_direct,
                       rs.thread_seconds_indirect, rs.thread_seconds_specular,
                       rs.thread_seconds_caustics};
     double secs_all[5] = {0, 0, 0, 0, 0};
-    MPI_Reduce(rays, rays_all, 2, MPI_UINT64_T, MPI_SUM, 0, MPI_COMM_WORLD);
+    MPI_Reduce(rays, rays_all, 3, MPI_UINT64_T, MPI_SUM, 0, MPI_COMM_WORLD);
     MPI_Reduce(secs, secs_all, 5, MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);
     /* the largest traffic and communication time of any rank */
     double comm[7] = {comm_pass.sent,   comm_pass.received,
@@ -457,8 +576,10 @@ int main(int argc, char **argv)
             fprintf(stderr, "%s: %s\n", prog, qmc_status_string(st));
         rc = 1;
     } else if (rank == 0) {
-        rs.seconds_total = t2 - t1; /* the whole image, all ranks */
+        if (!by_passes)
+            rs.seconds_total = t2 - t1; /* the whole image, all ranks */
         rs.rays = rays_all[0];
+        ir.rays = rays_all[2];
         rs.indirect_rays = rays_all[1];
         rs.thread_seconds_camera = secs_all[0];
         rs.thread_seconds_direct = secs_all[1];
@@ -468,15 +589,25 @@ int main(int argc, char **argv)
         if (!measure_image(&a, &vs, img)) {
             fprintf(stderr, "%s: out of memory\n", prog);
             rc = 1;
-        } else if (!write_image(&a, img, prog))
+        } else if (!write_image(&a, img, prog) ||
+                   (err && !write_error_image(a.error_image, (uint32_t)a.w,
+                                              (uint32_t)a.h, err, prog)))
             rc = 1;
         else if (a.report &&
-                 !write_report(a.report, &a, g, &rep, &rs, &mpi, NULL,
-                              a.method)) {
+                 !write_report(a.report, &a, g, &rep, &rs, &mpi,
+                               by_passes ? &ir : NULL, a.method)) {
             fprintf(stderr, "%s: cannot write %s\n", prog, a.report);
             rc = 1;
         }
-        if (rc == 0)
+        if (rc == 0 && by_passes)
+            fprintf(stderr,
+                    "%s: %d ranks, %s, %zu elements, %u passes, estimated "
+                    "error %.2f %%, %.2f s -> %s\n",
+                    prog, P,
+                    a.method == QMC_GI_METHOD_PATH ? "path tracer" : "solver",
+                    rep.elements, ir.passes, 100.0 * ir.estimated_rmse,
+                    ir.seconds, a.out);
+        else if (rc == 0)
             fprintf(stderr,
                     "%s: %d ranks, %zu elements, %llu paths (%s), %.2f s "
                     "particles (%.0f paths/s), %.2f s render -> %s\n",
@@ -485,6 +616,7 @@ int main(int argc, char **argv)
                     (double)rep.paths / (t1 - t0), t2 - t1, a.out);
     }
     MPI_Bcast(&rc, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    free(err);
     qmc_image_destroy(img);
     qmc_gi_destroy(g);
     qmc_bsp_destroy(vs.bsp);

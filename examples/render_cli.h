@@ -1383,6 +1383,30 @@ static int write_image(const render_args *a, qmc_image *img, const char *prog)
     return 0;
 }
 
+/* The per-pixel standard error as an .hdr. 1 on success, else 0,
+ * reported. */
+static int write_error_image(const char *path, uint32_t w, uint32_t h,
+                             const float *err, const char *prog)
+{
+    qmc_image *img = NULL;
+    if (qmc_image_create(&img, w, h, NULL) != QMC_OK) {
+        fprintf(stderr, "%s: out of memory\n", prog);
+        return 0;
+    }
+    float *d = qmc_image_data(img);
+    for (size_t i = 0; i < (size_t)w * h * 3; i++)
+        d[i] = isfinite(err[i]) ? err[i] : 0.0f;
+    qmc_error_info e;
+    int ok = qmc_image_write_hdr(img, path, &e) == QMC_OK;
+    if (!ok) {
+        char msg[600];
+        qmc_error_format(&e, msg, sizeof msg);
+        fprintf(stderr, "%s: %s\n", prog, msg);
+    }
+    qmc_image_destroy(img);
+    return ok;
+}
+
 /* A string as JSON. */
 static void json_string(FILE *f, const char *s)
 {
