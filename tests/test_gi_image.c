@@ -2,7 +2,8 @@
  * Tests of the images: the path tracer (QMC_GI_METHOD_PATH) against the
  * analytic furnaces and against the solver, and the progressive driver
  * (qmc_gi_render_progressive): its error estimate against the exact
- * answer, its stops (target, time, passes), its determinism, its errors.
+ * answer, its stops (target, time, passes), its determinism, its errors;
+ * and the same in parts over solvers (qmc_gi_passes_*).
  *
  * A closed box whose walls emit L0 and reflect an albedo rho that does
  * not depend on the direction (Lambertian, a mirror, a thin pane that
@@ -677,6 +678,221 @@ static void progressive_errors(void **state)
     qmc_scene_destroy(s);
 }
 
+/* The render by passes in parts (qmc_gi_passes_*), as a driver over
+ * processes runs it: two solvers (1 and 2 threads) each render some
+ * bands of every pass, the bands are exchanged so that both hold the
+ * whole pass, and both add it. Both must then stop after the same pass,
+ * with the image, the errors and the estimate of qmc_gi_render_progressive
+ * on a third solver. Solver (elements with a bound: the bias probe; SCR
+ * rays that grow: the indirect term) and path tracer. Exchanging the
+ * image alone, without the data the next passes are made from, must
+ * give another image (the test can see it). */
+enum { PW = 24, PH = 20, PN = PW * PH * 3 };
+
+static qmc_gi *passes_solver(const qmc_scene *s, int path, unsigned threads)
+{
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    o.method = path ? QMC_GI_METHOD_PATH : QMC_GI_METHOD_SOLVER;
+    o.threads = threads;
+    o.max_paths = 20000;
+    o.eps = 0;
+    o.target_error = 0;
+    o.max_passes = 4;
+    qmc_scene_mesh_options mo;
+    qmc_scene_mesh_options_default(&mo);
+    mo.max_edge = 0.1;
+    o.mesh = path ? NULL : &mo;
+    qmc_gi *g;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+    return g;
+}
+
+/* Passes on two solvers until they stop; side 0 sends only the image
+ * of each row (its first 3 PW floats). Rank 0's outputs. */
+static void passes_on_two(const qmc_scene *s, int path, int side,
+                          float *img, float *err, qmc_gi_image_report *r)
+{
+    qmc_camera cam = cbox_camera();
+    qmc_gi *g[2] = {passes_solver(s, path, 1), passes_solver(s, path, 2)};
+    size_t rf[2];
+    for (int k = 0; k < 2; k++)
+        assert_int_equal(qmc_gi_passes_begin(g[k], &cam, PW, PH, &rf[k]),
+                         QMC_OK);
+    assert_true(rf[0] == rf[1] && rf[0] >= 3 * PW && rf[0] <= 5 * PW);
+    if (!path)
+        assert_true(rf[0] > 3 * PW); /* the probe and the indirect term */
+    float *buf[2];
+    for (int k = 0; k < 2; k++)
+        assert_non_null(buf[k] = malloc(PH * rf[0] * sizeof *buf[k]));
+    /* rows 7..12 on solver 1, the others on solver 0 */
+    const uint32_t band[3][3] = {{0, 7, 0}, {7, 6, 1}, {13, PH - 13, 0}};
+    unsigned stop[2] = {0, 0};
+    while (!stop[0]) {
+        for (int k = 0; k < 2; k++) {
+            assert_int_equal(qmc_gi_passes_next(g[k]), QMC_OK);
+            if (!path)
+                assert_int_equal(qmc_gi_simulate(g[k], NULL), QMC_OK);
+        }
+        for (int b = 0; b < 3; b++) {
+            uint32_t y0 = band[b][0], n = band[b][1], by = band[b][2];
+            float *mine = buf[by] + y0 * rf[0], *theirs = buf[!by] + y0 * rf[0];
+            assert_int_equal(qmc_gi_passes_render_rows(g[by], y0, n, mine),
+                             QMC_OK);
+            for (uint32_t y = 0; y < n; y++) {
+                size_t keep = side ? rf[0] : 3 * PW;
+                memcpy(theirs + y * rf[0], mine + y * rf[0],
+                       keep * sizeof *mine);
+                memset(theirs + y * rf[0] + keep, 0,
+                       (rf[0] - keep) * sizeof *mine);
+            }
+        }
+        for (int k = 0; k < 2; k++)
+            assert_int_equal(
+                qmc_gi_passes_add(g[k], buf[k], PH * rf[0], &stop[k]),
+                QMC_OK);
+        assert_int_equal(stop[0], stop[1]);
+    }
+    memset(r, 0, sizeof *r);
+    r->struct_size = sizeof *r;
+    assert_int_equal(qmc_gi_passes_end(g[0], stop[0], img, err, r), QMC_OK);
+    assert_int_equal(qmc_gi_passes_end(g[1], stop[1], NULL, NULL, NULL),
+                     QMC_OK);
+    for (int k = 0; k < 2; k++) {
+        free(buf[k]);
+        qmc_gi_destroy(g[k]);
+    }
+}
+
+static void passes_in_parts_equal_the_whole(void **state)
+{
+    (void)state;
+    qmc_scene *s;
+    qmc_error_info e;
+    assert_int_equal(qmc_scene_load_mgf(&s, cbox_path, &e), QMC_OK);
+    qmc_camera cam = cbox_camera();
+    static float img[3][PN], err[3][PN];
+    for (int path = 0; path < 2; path++) {
+        qmc_gi *g = passes_solver(s, path, 1);
+        qmc_gi_image_report r[3];
+        for (int k = 0; k < 3; k++) {
+            memset(&r[k], 0, sizeof r[k]);
+            r[k].struct_size = sizeof r[k];
+        }
+        assert_int_equal(qmc_gi_render_progressive(g, &cam, PW, PH, img[0],
+                                                   err[0], &r[0]),
+                         QMC_OK);
+        qmc_gi_destroy(g);
+        passes_on_two(s, path, 1, img[1], err[1], &r[1]);
+        assert_memory_equal(img[0], img[1], sizeof img[0]);
+        assert_memory_equal(err[0], err[1], sizeof err[0]);
+        assert_int_equal(r[1].passes, 4);
+        assert_int_equal(r[1].stop, QMC_GI_STOP_PASSES);
+        assert_int_equal(r[0].passes, r[1].passes);
+        assert_int_equal(r[0].stop, r[1].stop);
+        assert_memory_equal(&r[0].estimated_rmse, &r[1].estimated_rmse,
+                            sizeof(double));
+        assert_memory_equal(&r[0].estimated_bias, &r[1].estimated_bias,
+                            sizeof(double));
+        assert_memory_equal(&r[0].mean_luminance, &r[1].mean_luminance,
+                            sizeof(double));
+        assert_true(r[0].paths == r[1].paths && r[0].rays > 0);
+        if (!path) { /* the solver's next passes read the side data */
+            passes_on_two(s, path, 0, img[2], err[2], &r[2]);
+            assert_memory_not_equal(img[0], img[2], sizeof img[0]);
+        }
+    }
+    qmc_scene_destroy(s);
+}
+
+/* The calls of the render by passes in parts refuse what is out of
+ * order or out of range, and a solver destroyed with one open frees it
+ * (the sanitizer's leak check). */
+static void passes_errors(void **state)
+{
+    (void)state;
+    qmc_scene *s;
+    qmc_error_info e;
+    assert_int_equal(qmc_scene_load_mgf(&s, cbox_path, &e), QMC_OK);
+    qmc_camera cam = cbox_camera(), bad = cam;
+    bad.vh = 0;
+    qmc_gi *g = passes_solver(s, 0, 1);
+    static float buf[PH * 5 * PW], img[PN];
+    size_t rf = 0;
+    assert_int_equal(qmc_gi_passes_begin(NULL, &cam, PW, PH, &rf),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_passes_begin(g, NULL, PW, PH, &rf),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_passes_begin(g, &cam, PW, 0, &rf),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_passes_begin(g, &bad, PW, PH, &rf),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_passes_begin(g, &cam, 1u << 15, 1u << 15, &rf),
+                     QMC_ERR_RANGE);
+    assert_int_equal(qmc_gi_passes_next(NULL), QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_passes_next(g), QMC_ERR_STATE);
+    assert_int_equal(qmc_gi_passes_render_rows(g, 0, 1, buf), QMC_ERR_STATE);
+    assert_int_equal(qmc_gi_passes_add(g, buf, 0, NULL), QMC_ERR_STATE);
+    assert_int_equal(qmc_gi_passes_end(g, 0, img, NULL, NULL), QMC_ERR_STATE);
+    assert_int_equal(qmc_gi_passes_begin(g, &cam, PW, PH, &rf), QMC_OK);
+    assert_int_equal(qmc_gi_passes_begin(g, &cam, PW, PH, NULL), QMC_ERR_STATE);
+    assert_int_equal(qmc_gi_render_progressive(g, &cam, PW, PH, img, NULL,
+                                               NULL),
+                     QMC_ERR_STATE);
+    assert_int_equal(qmc_gi_passes_render_rows(g, 0, 1, buf), QMC_ERR_STATE);
+    assert_int_equal(qmc_gi_passes_next(g), QMC_OK);
+    /* the solver's particle pass has not run */
+    assert_int_equal(qmc_gi_passes_render_rows(g, 0, 1, buf), QMC_ERR_STATE);
+    assert_int_equal(qmc_gi_simulate(g, NULL), QMC_OK);
+    assert_int_equal(qmc_gi_passes_render_rows(g, 0, 0, buf),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_passes_render_rows(g, PH - 1, 2, buf),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_passes_render_rows(g, PH, 1, buf),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_passes_render_rows(NULL, 0, 1, buf),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_passes_render_rows(g, 0, 1, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_passes_render_rows(g, 0, PH, buf), QMC_OK);
+    assert_int_equal(qmc_gi_image_current(g, img, NULL, PN), QMC_ERR_STATE);
+    assert_int_equal(qmc_gi_passes_add(g, buf, PH * rf - 1, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_passes_add(g, NULL, PH * rf, NULL),
+                     QMC_ERR_INVALID_ARG);
+    unsigned stop = 9;
+    assert_int_equal(qmc_gi_passes_add(g, buf, PH * rf, &stop), QMC_OK);
+    assert_int_equal(stop, 0); /* 1 of 4 passes, no target */
+    assert_int_equal(qmc_gi_passes_add(g, buf, PH * rf, NULL), QMC_ERR_STATE);
+    /* the mean of one pass is that pass's image; its error unknown */
+    static float err[PN];
+    assert_int_equal(qmc_gi_image_current(g, img, err, PN), QMC_OK);
+    for (size_t y = 0; y < PH; y++)
+        assert_memory_equal(img + 3 * PW * y, buf + rf * y,
+                            3 * PW * sizeof *img);
+    assert_true(isinf(err[0]));
+    qmc_gi_image_report r;
+    memset(&r, 0, sizeof r);
+    r.struct_size = sizeof r;
+    assert_int_equal(qmc_gi_image_report_get(g, &r), QMC_OK);
+    assert_int_equal(r.passes, 1);
+    assert_int_equal(r.paths, 20000);
+    assert_int_equal(qmc_gi_passes_end(g, QMC_GI_STOP_BIAS + 1, img, NULL,
+                                       NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_passes_end(NULL, 0, img, NULL, NULL),
+                     QMC_ERR_INVALID_ARG);
+    assert_int_equal(qmc_gi_passes_end(g, QMC_GI_STOP_TIME, NULL, NULL, &r),
+                     QMC_OK);
+    assert_int_equal(r.stop, QMC_GI_STOP_TIME);
+    assert_int_equal(qmc_gi_passes_end(g, 0, img, NULL, NULL), QMC_ERR_STATE);
+    /* left open: qmc_gi_destroy frees it */
+    assert_int_equal(qmc_gi_passes_begin(g, &cam, PW, PH, &rf), QMC_OK);
+    assert_int_equal(qmc_gi_passes_next(g), QMC_OK);
+    qmc_gi_destroy(g);
+    qmc_scene_destroy(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -687,6 +903,8 @@ int main(void)
         cmocka_unit_test(element_bias_is_estimated),
         cmocka_unit_test(scr_rays_grow),
         cmocka_unit_test(progressive_errors),
+        cmocka_unit_test(passes_in_parts_equal_the_whole),
+        cmocka_unit_test(passes_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
