@@ -14,9 +14,18 @@
  * once, and the photons, which each rank kept, are gathered once and
  * assembled in path order into the same map on every rank. The image is
  * then rendered in tiles of rows that a counter at rank 0 hands out one
- * at a time; rank 0 gathers them and writes the outputs. The image and the solution are bit for bit those of
- * qmcgi-render with the same arguments, for any P (the report's
- * solution_hash shows it). Exit status as qmcgi-render's, from rank 0.
+ * at a time; rank 0 gathers them and writes the outputs. With any of
+ * --passes, --target-error, --time or --error-image it renders by
+ * passes (qmcgi-render's default): each pass such a particle pass and
+ * such a render, whose tiles every rank receives and adds
+ * (qmc_gi_passes_add), so that all hold the same sums, estimate and
+ * samples for the next pass; rank 0 decides when to stop and tells the
+ * others. Without them it renders the one pass of qmcgi-render
+ * --single-pass. The image, the error image and the solution are bit
+ * for bit those of qmcgi-render with the same arguments (and
+ * --single-pass without those options), for any P (the report's
+ * solution_hash shows it); a time budget may end after another number
+ * of passes. Exit status as qmcgi-render's, from rank 0.
  *
  * Modules: gi image scene bsp seq
  */
@@ -204,7 +213,8 @@ static qmc_status gather_photons(qmc_gi *g, int P)
     return st;
 }
 
-/* The particle pass over all ranks; *rep as qmc_gi_simulate's. Each
+/* The particle pass over all ranks; *rep as qmc_gi_simulate's, its
+ * steps added to *steps. Each
  * step: rank r traces its part of the step's paths into its own exact
  * sums, one allreduce adds them up, and every rank ends the step with
  * the same sums (the same Delta, the same stop). After the last step the
