@@ -458,46 +458,46 @@ static size_t row_parts(passes *p, size_t y, float **part, size_t *size)
     return k;
 }
 
-/* Rows y0 .. y0 + rows - 1 of the pass into buf, pass_row_floats a row. */
-static void rows_out(passes *p, uint32_t y0, uint32_t rows, float *buf)
+/* Rows y0 .. y0 + rows - 1 of the pass into out or, when out is NULL,
+ * from in (pass_row_floats a row, in row_parts' order). */
+static void rows_copy(passes *p, uint32_t y0, uint32_t rows, float *out,
+                      const float *in)
 {
+    size_t at = 0;
     for (size_t y = y0; y < (size_t)y0 + rows; y++) {
         float *part[2 + LEVELS];
         size_t size[2 + LEVELS], k = row_parts(p, y, part, size);
-        for (size_t i = 0; i < k; i++) {
-            memcpy(buf, part[i], size[i] * sizeof *buf);
-            buf += size[i];
+        for (size_t i = 0; i < k; at += size[i], i++) {
+            if (out)
+                memcpy(out + at, part[i], size[i] * sizeof *out);
+            else
+                memcpy(part[i], in + at, size[i] * sizeof *in);
         }
     }
 }
 
-/* The whole pass from buf (as rows_out lays it out). */
-static void rows_in(passes *p, const float *buf)
+/* The pass begun on g into *out; QMC_ERR_INVALID_ARG for a NULL g or
+ * buffer, QMC_ERR_STATE when no pass is begun. */
+static qmc_status begun_pass(const qmc_gi *g, const float *buf, passes **out)
 {
-    for (size_t y = 0; y < p->view.h; y++) {
-        float *part[2 + LEVELS];
-        size_t size[2 + LEVELS], k = row_parts(p, y, part, size);
-        for (size_t i = 0; i < k; i++) {
-            memcpy(part[i], buf, size[i] * sizeof *buf);
-            buf += size[i];
-        }
-    }
+    if (!g || !buf)
+        return QMC_ERR_INVALID_ARG;
+    *out = passes_of(g);
+    return *out && (*out)->open ? QMC_OK : QMC_ERR_STATE;
 }
 
 qmc_status qmc_gi_passes_render_rows(qmc_gi *g, uint32_t y0, uint32_t rows,
                                      float *out)
 {
-    if (!g || !out)
-        return QMC_ERR_INVALID_ARG;
-    passes *p = passes_of(g);
-    if (!p || !p->open)
-        return QMC_ERR_STATE;
+    passes *p = NULL;
+    qmc_status st = begun_pass(g, out, &p);
+    if (st != QMC_OK)
+        return st;
     accum *a = &p->a;
     const uint32_t w = p->view.w, h = p->view.h;
     if (rows == 0 || y0 >= h || rows > h - y0)
         return QMC_ERR_INVALID_ARG;
     float *img = p->img + (size_t)3 * w * y0;
-    qmc_status st;
     if (g->opt.method == QMC_GI_METHOD_PATH) {
         st = qmc__gi_path_render(g, &p->view, y0, rows, img);
     } else {
@@ -516,23 +516,22 @@ qmc_status qmc_gi_passes_render_rows(qmc_gi *g, uint32_t y0, uint32_t rows,
     }
     p->rays += g->rstats.rays;
     if (st == QMC_OK)
-        rows_out(p, y0, rows, out);
+        rows_copy(p, y0, rows, out, NULL);
     return st;
 }
 
 qmc_status qmc_gi_passes_add(qmc_gi *g, const float *pass, size_t count,
                              unsigned *stop)
 {
-    if (!g || !pass)
-        return QMC_ERR_INVALID_ARG;
-    passes *p = passes_of(g);
-    if (!p || !p->open)
-        return QMC_ERR_STATE;
+    passes *p = NULL;
+    qmc_status st = begun_pass(g, pass, &p);
+    if (st != QMC_OK)
+        return st;
     accum *a = &p->a;
     const uint32_t h = p->view.h;
     if (count != (size_t)h * pass_row_floats(a))
         return QMC_ERR_INVALID_ARG;
-    rows_in(p, pass);
+    rows_copy(p, 0, h, NULL, pass);
     p->open = 0;
     qmc_gi_image_report *r = &g->irep;
     r->passes++;
