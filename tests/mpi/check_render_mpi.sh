@@ -128,6 +128,9 @@ office=$shared/scenes/renderpark/office3/office.mgf
 if [ -f "$office" ]; then
     run office "$office" -x 24 -y 24 -vd 1 0 0 -vu 0 1 0 -vh 70 --eps 0 \
         --paths 20000
+    # by passes: a photon map assembled in every pass
+    run_passes office-passes "$office" -x 16 -y 16 -vd 1 0 0 -vu 0 1 0 \
+        -vh 70 --eps 0 --paths 10000 --passes 3 --target-error 0
 else
     echo "office skipped: $office not found"
 fi
