@@ -877,6 +877,9 @@ static void passes_errors(void **state)
     assert_int_equal(qmc_gi_image_report_get(g, &r), QMC_OK);
     assert_int_equal(r.passes, 1);
     assert_int_equal(r.paths, 20000);
+    /* a plain render in between, of a larger image than the passes' */
+    static float big[32 * 32 * 3];
+    assert_int_equal(qmc_gi_render(g, &cam, 32, 32, big), QMC_OK);
     assert_int_equal(qmc_gi_passes_end(g, QMC_GI_STOP_BIAS + 1, img, NULL,
                                        NULL),
                      QMC_ERR_INVALID_ARG);

@@ -741,11 +741,11 @@ QMC_API qmc_status qmc_gi_render_progressive(qmc_gi *g, const qmc_camera *cam,
  * every process, they give every process the same sums, the same
  * allocation of samples for the next pass and the same estimate, and
  * qmc_gi_passes_end gives the image, the errors and the report of
- * qmc_gi_render_progressive with that number of passes. Between
- * qmc_gi_passes_begin and qmc_gi_passes_end, qmc_gi_render and
- * qmc_gi_render_rows render with the open pass's randomisation: call
- * them after qmc_gi_passes_end. None of these is thread-safe on one
- * solver.
+ * qmc_gi_render_progressive with that number of passes. After
+ * qmc_gi_passes_next, the solver's particle pass draws from that pass's
+ * sequence until the next qmc_gi_passes_next or qmc_gi_passes_end;
+ * qmc_gi_render and qmc_gi_render_rows keep their own randomisation.
+ * None of these is thread-safe on one solver.
  * ---------------------------------------------------------------------- */
 
 /* Open a render by passes of a width x height image seen by cam (copied):

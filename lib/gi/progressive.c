@@ -329,6 +329,7 @@ typedef struct passes {
     float *img;         /* 3 n: the pass's image in image order          */
     double t0;          /* when qmc_gi_passes_begin was called           */
     uint64_t rays;      /* of the pass's rows rendered so far            */
+    unsigned pass;      /* the pass begun (1, 2, ...)                     */
     int open;           /* qmc_gi_passes_next called, _add not yet       */
     int coarse;         /* the coarse elements follow this pass's L      */
 } passes;
@@ -413,9 +414,9 @@ qmc_status qmc_gi_passes_next(qmc_gi *g)
     if (g->irep.passes == UINT_MAX)
         return QMC_ERR_RANGE;
     p->open = 0;
-    g->pass_key = g->irep.passes + 1u;
+    p->pass = g->irep.passes + 1u;
     if (g->opt.method == QMC_GI_METHOD_SOLVER) {
-        qmc_status st = qmc__gi_particle_seed(g, g->pass_key);
+        qmc_status st = qmc__gi_particle_seed(g, p->pass);
         if (st != QMC_OK)
             return st;
     }
@@ -497,12 +498,20 @@ qmc_status qmc_gi_passes_render_rows(qmc_gi *g, uint32_t y0, uint32_t rows,
     const uint32_t w = p->view.w, h = p->view.h;
     if (rows == 0 || y0 >= h || rows > h - y0)
         return QMC_ERR_INVALID_ARG;
+    if (g->opt.method == QMC_GI_METHOD_SOLVER && !g->simulated)
+        return QMC_ERR_STATE;
     float *img = p->img + (size_t)3 * w * y0;
+    /* the pass's randomisation and samples for this render only, so that
+     * qmc_gi_render between two calls is the plain one (and reads no
+     * allocation of another image's size) */
+    g->pass_key = p->pass;
+    if (g->opt.adaptive_samples && g->irep.passes) {
+        g->spp_shift = a->shift;
+        g->scr_shift = a->scr;
+    }
     if (g->opt.method == QMC_GI_METHOD_PATH) {
         st = qmc__gi_path_render(g, &p->view, y0, rows, img);
     } else {
-        if (!g->simulated)
-            return QMC_ERR_STATE;
         if (a->probe && !p->coarse) {
             qmc__gi_coarse_update(g);
             p->coarse = 1;
@@ -514,6 +523,9 @@ qmc_status qmc_gi_passes_render_rows(qmc_gi *g, uint32_t y0, uint32_t rows,
         g->bias_probe = NULL;
         g->indirect_out = NULL;
     }
+    g->pass_key = 0;
+    g->spp_shift = NULL;
+    g->scr_shift = NULL;
     p->rays += g->rstats.rays;
     if (st == QMC_OK)
         rows_copy(p, y0, rows, out, NULL);
@@ -542,9 +554,7 @@ qmc_status qmc_gi_passes_add(qmc_gi *g, const float *pass, size_t count,
     accum_add_probe(a, r->passes);
     if (g->opt.adaptive_samples) {
         accum_allocate(a, r->passes, g->opt.samples_per_pixel);
-        g->spp_shift = a->shift;
         accum_add_indirect(a, r->passes);
-        g->scr_shift = a->scr;
     }
     accum_estimate(a, r->passes, g->opt.method == QMC_GI_METHOD_PATH, r);
     r->seconds = qmc__gi_now() - p->t0;
@@ -566,9 +576,6 @@ qmc_status qmc_gi_passes_end(qmc_gi *g, unsigned stop, float *rgb,
     if (r->passes && rgb)
         accum_write(&p->a, r->passes, rgb, error);
     /* leave the solver as qmc_gi_render knows it */
-    g->pass_key = 0;
-    g->spp_shift = NULL;
-    g->scr_shift = NULL;
     qmc_status st = QMC_OK;
     if (g->opt.method == QMC_GI_METHOD_SOLVER && r->passes)
         st = qmc__gi_particle_seed(g, 0);
