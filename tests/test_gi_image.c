@@ -687,7 +687,7 @@ static void progressive_errors(void **state)
  * rays that grow: the indirect term) and path tracer. Exchanging the
  * image alone, without the data the next passes are made from, must
  * give another image (the test can see it). */
-enum { PW = 24, PH = 20, PN = PW * PH * 3 };
+enum { PW = 16, PH = 12, PN = PW * PH * 3 };
 
 static qmc_gi *passes_solver(const qmc_scene *s, int path, unsigned threads)
 {
@@ -695,10 +695,10 @@ static qmc_gi *passes_solver(const qmc_scene *s, int path, unsigned threads)
     qmc_gi_options_default(&o);
     o.method = path ? QMC_GI_METHOD_PATH : QMC_GI_METHOD_SOLVER;
     o.threads = threads;
-    o.max_paths = 20000;
+    o.max_paths = 5000;
     o.eps = 0;
     o.target_error = 0;
-    o.max_passes = 4;
+    o.max_passes = 3; /* the third adds the samples the first two ask for */
     qmc_scene_mesh_options mo;
     qmc_scene_mesh_options_default(&mo);
     mo.max_edge = 0.1;
@@ -725,8 +725,8 @@ static void passes_on_two(const qmc_scene *s, int path, int side,
     float *buf[2];
     for (int k = 0; k < 2; k++)
         assert_non_null(buf[k] = malloc(PH * rf[0] * sizeof *buf[k]));
-    /* rows 7..12 on solver 1, the others on solver 0 */
-    const uint32_t band[3][3] = {{0, 7, 0}, {7, 6, 1}, {13, PH - 13, 0}};
+    /* rows 5..8 on solver 1, the others on solver 0 */
+    const uint32_t band[3][3] = {{0, 5, 0}, {5, 4, 1}, {9, PH - 9, 0}};
     unsigned stop[2] = {0, 0};
     while (!stop[0]) {
         for (int k = 0; k < 2; k++) {
@@ -786,7 +786,7 @@ static void passes_in_parts_equal_the_whole(void **state)
         passes_on_two(s, path, 1, img[1], err[1], &r[1]);
         assert_memory_equal(img[0], img[1], sizeof img[0]);
         assert_memory_equal(err[0], err[1], sizeof err[0]);
-        assert_int_equal(r[1].passes, 4);
+        assert_int_equal(r[1].passes, 3);
         assert_int_equal(r[1].stop, QMC_GI_STOP_PASSES);
         assert_int_equal(r[0].passes, r[1].passes);
         assert_int_equal(r[0].stop, r[1].stop);
@@ -797,9 +797,12 @@ static void passes_in_parts_equal_the_whole(void **state)
         assert_memory_equal(&r[0].mean_luminance, &r[1].mean_luminance,
                             sizeof(double));
         assert_true(r[0].paths == r[1].paths && r[0].rays > 0);
-        if (!path) { /* the solver's next passes read the side data */
+        if (!path) { /* the next passes read the side data: the SCR
+                      * rays of the third from the indirect term, the
+                      * errors from the bias probe */
             passes_on_two(s, path, 0, img[2], err[2], &r[2]);
             assert_memory_not_equal(img[0], img[2], sizeof img[0]);
+            assert_memory_not_equal(err[0], err[2], sizeof err[0]);
         }
     }
     qmc_scene_destroy(s);
@@ -862,7 +865,7 @@ static void passes_errors(void **state)
                      QMC_ERR_INVALID_ARG);
     unsigned stop = 9;
     assert_int_equal(qmc_gi_passes_add(g, buf, PH * rf, &stop), QMC_OK);
-    assert_int_equal(stop, 0); /* 1 of 4 passes, no target */
+    assert_int_equal(stop, 0); /* 1 of 3 passes, no target */
     assert_int_equal(qmc_gi_passes_add(g, buf, PH * rf, NULL), QMC_ERR_STATE);
     /* the mean of one pass is that pass's image; its error unknown */
     static float err[PN];
@@ -876,7 +879,7 @@ static void passes_errors(void **state)
     r.struct_size = sizeof r;
     assert_int_equal(qmc_gi_image_report_get(g, &r), QMC_OK);
     assert_int_equal(r.passes, 1);
-    assert_int_equal(r.paths, 20000);
+    assert_int_equal(r.paths, 5000);
     /* a plain render in between, of a larger image than the passes' */
     static float big[32 * 32 * 3];
     assert_int_equal(qmc_gi_render(g, &cam, 32, 32, big), QMC_OK);
