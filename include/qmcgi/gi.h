@@ -776,10 +776,12 @@ QMC_API qmc_status qmc_gi_passes_next(qmc_gi *g);
  * buffer), with opt.threads threads; the rows do not depend on the
  * thread count nor on the bands the image is cut into (the rows next to
  * the band that the discontinuity buffer reads are shaded too, not
- * returned). Errors: QMC_ERR_INVALID_ARG (NULL, an empty band or one
- * past the image), QMC_ERR_STATE (no pass begun, or the solver's
- * particle pass not run since a failed one; cancelled by the progress
- * callback), QMC_ERR_OUT_OF_MEMORY. */
+ * returned). The solver renders from its last particle pass that
+ * ended: run the pass's own first (qmc_gi_passes_next). Errors:
+ * QMC_ERR_INVALID_ARG (NULL, an empty band or one past the image),
+ * QMC_ERR_STATE (no pass begun; for the solver, no particle pass ended
+ * or the last one failed; cancelled by the progress callback),
+ * QMC_ERR_OUT_OF_MEMORY. */
 QMC_API qmc_status qmc_gi_passes_render_rows(qmc_gi *g, uint32_t y0,
                                              uint32_t rows, float *out);
 
