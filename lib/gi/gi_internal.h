@@ -344,7 +344,7 @@ struct qmc_gi {
     /* NULL, or per pixel: where the render writes the variance of the
      * pass's pixel luminance from the spread of its own samples, so that
      * the first pass can already say where samples are needed. */
-    double *spread_out;
+    float *spread_out;
     qmc_seq *path_seq;         /* QMC_GI_METHOD_PATH's camera paths       */
     uint64_t path_seed;
     qmc_gi_image_report irep;  /* of qmc_gi_render_progressive            */
@@ -564,6 +564,9 @@ qmc_status qmc__gi_solver_render(qmc_gi *g, const qmc_camera *cam,
 qmc_status qmc__gi_particle_seed(qmc_gi *g, uint64_t pass);
 /* (Re)create path_seq for the current pass_key. */
 qmc_status qmc__gi_path_seq(qmc_gi *g);
+/* Free a render by passes left open (qmc_gi_passes_begin without
+ * qmc_gi_passes_end); nothing when none is. */
+void qmc__gi_passes_free(qmc_gi *g);
 
 /* Find the covered cells of every triangle and the open area of every
  * element side (both sides' areas whole when opt.reachable_area is 0).

@@ -260,7 +260,8 @@ static void path_row(void *arg, unsigned worker, size_t item)
             out[c] = (float)(sum[c] / spp);
         if (g->spread_out)
             g->spread_out[(size_t)row * w + x] =
-                qmc__gi_sample_spread(qmc__gi_luminance(sum), ysq, spp);
+                (float)qmc__gi_sample_spread(qmc__gi_luminance(sum), ysq,
+                                             spp);
     }
 }
 

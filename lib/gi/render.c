@@ -710,8 +710,8 @@ static void render_row(void *arg, unsigned worker, size_t item)
         for (int c = 0; c < 3; c++)
             ctx->rgb[3 * pix + c] = (float)(sum[c] / spp);
         if (g->spread_out)
-            g->spread_out[key] = qmc__gi_sample_spread(qmc__gi_luminance(sum),
-                                                       ysq, spp);
+            g->spread_out[key] = (float)qmc__gi_sample_spread(
+                qmc__gi_luminance(sum), ysq, spp);
     }
     ws->seconds[PH_ROWS] += qmc__gi_now() - t_row;
 }
