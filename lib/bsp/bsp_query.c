@@ -348,7 +348,7 @@ typedef struct bvh_ray {
     float org[3], inv[3];
     /* inv times 1 - SLACK and 1 + SLACK, for rays with tnear >= 0 */
     float inv_lo[3], inv_hi[3];
-    unsigned nearo[3], faro[3]; /* float offsets of the near/far planes */
+    unsigned nearo[3], faro[3]; /* byte offsets of the near/far planes */
 } bvh_ray;
 
 static void bvh_ray_setup(const rayx *x, bvh_ray *b)
@@ -358,7 +358,8 @@ static void bvh_ray_setup(const rayx *x, bvh_ray *b)
         b->inv[k] = x->inv[k];
         b->inv_lo[k] = x->inv[k] * (1.0f - SLACK);
         b->inv_hi[k] = x->inv[k] * (1.0f + SLACK);
-        /* lo[k] is at float offset 8 k, hi[k] at 24 + 8 k */
+        /* the lower planes of axis k are at byte 8 k, the upper ones at
+         * 24 + 8 k */
         b->nearo[k] = x->neg[k] ? 24u + 8u * (unsigned)k : 8u * (unsigned)k;
         b->faro[k] = x->neg[k] ? 8u * (unsigned)k : 24u + 8u * (unsigned)k;
     }
@@ -376,40 +377,54 @@ static inline float min_keep(float v, float acc)
 
 /* The lanes of nd the ray enters in [tmin, tmax], as a bit mask, and
  * their widened entry distances in dist. */
-static inline unsigned bvh_test_portable(const qmc__bvh_node *nd,
+static inline unsigned bvh_test_portable(const qmc__bvh_qnode *nd,
                                          const bvh_ray *r, float tmin,
                                          float tmax, float *dist)
 {
-    const float *f = (const float *)(const void *)nd;
+    const uint8_t *q = &nd->q[0][0];
     unsigned mask = 0;
     for (int i = 0; i < 8; i++) {
         float lo = tmin, hi = tmax;
         for (int k = 2; k >= 0; k--) {
-            lo = max_keep((f[r->nearo[k] + i] - r->org[k]) * r->inv[k], lo);
-            hi = min_keep((f[r->faro[k] + i] - r->org[k]) * r->inv[k], hi);
+            const float o = nd->origin[k], s = nd->scale[k];
+            const float pn = qmc__bvh_plane(o, s, q[r->nearo[k] + i]);
+            const float pf = qmc__bvh_plane(o, s, q[r->faro[k] + i]);
+            lo = max_keep((pn - r->org[k]) * r->inv[k], lo);
+            hi = min_keep((pf - r->org[k]) * r->inv[k], hi);
         }
         lo -= SLACK * fabsf(lo);
         hi += SLACK * fabsf(hi);
         dist[i] = lo;
         mask |= (unsigned)(lo <= hi) << i;
     }
-    return mask;
+    return mask & nd->valid;
 }
 
 #if QMC__BSP_X86
+/* The eight planes of nd at byte offset off (axis k), decoded as
+ * qmc__bvh_plane does: the same product and sum, not fused. */
+__attribute__((target("avx2"))) static inline __m256
+bvh_planes_avx2(const qmc__bvh_qnode *nd, unsigned off, int k)
+{
+    const __m128i b =
+        _mm_loadl_epi64((const __m128i *)(const void *)(&nd->q[0][0] + off));
+    const __m256 q = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(b));
+    return _mm256_add_ps(_mm256_set1_ps(nd->origin[k]),
+                         _mm256_mul_ps(q, _mm256_set1_ps(nd->scale[k])));
+}
+
 __attribute__((target("avx2"))) static inline unsigned
-bvh_test_avx2(const qmc__bvh_node *nd, const bvh_ray *r, float tmin,
+bvh_test_avx2(const qmc__bvh_qnode *nd, const bvh_ray *r, float tmin,
               float tmax, float *dist)
 {
-    const float *f = (const float *)(const void *)nd;
     __m256 lo = _mm256_set1_ps(tmin), hi = _mm256_set1_ps(tmax);
     for (int k = 2; k >= 0; k--) {
         const __m256 o = _mm256_set1_ps(r->org[k]);
         const __m256 iv = _mm256_set1_ps(r->inv[k]);
         const __m256 a = _mm256_mul_ps(
-            _mm256_sub_ps(_mm256_load_ps(f + r->nearo[k]), o), iv);
+            _mm256_sub_ps(bvh_planes_avx2(nd, r->nearo[k], k), o), iv);
         const __m256 b = _mm256_mul_ps(
-            _mm256_sub_ps(_mm256_load_ps(f + r->faro[k]), o), iv);
+            _mm256_sub_ps(bvh_planes_avx2(nd, r->faro[k], k), o), iv);
         /* max_ps / min_ps return their second operand when one is NaN */
         lo = _mm256_max_ps(a, lo);
         hi = _mm256_min_ps(b, hi);
@@ -419,7 +434,8 @@ bvh_test_avx2(const qmc__bvh_node *nd, const bvh_ray *r, float tmin,
     lo = _mm256_sub_ps(lo, _mm256_mul_ps(slack, _mm256_and_ps(lo, absmask)));
     hi = _mm256_add_ps(hi, _mm256_mul_ps(slack, _mm256_and_ps(hi, absmask)));
     _mm256_storeu_ps(dist, lo);
-    return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(lo, hi, _CMP_LE_OQ));
+    return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(lo, hi, _CMP_LE_OQ)) &
+           nd->valid;
 }
 #endif
 
@@ -433,25 +449,25 @@ bvh_test_avx2(const qmc__bvh_node *nd, const bvh_ray *r, float tmin,
  * way. The rounding of the folded products (half an ulp each) leaves
  * the slack about 7 ulps. */
 __attribute__((target("avx2"))) static inline unsigned
-bvh_test_avx2_pos(const qmc__bvh_node *nd, const bvh_ray *r, float tmin,
+bvh_test_avx2_pos(const qmc__bvh_qnode *nd, const bvh_ray *r, float tmin,
                   float tmax, float *dist)
 {
-    const float *f = (const float *)(const void *)nd;
     __m256 lo = _mm256_set1_ps(tmin * (1.0f - SLACK)),
            hi = _mm256_set1_ps(tmax * (1.0f + SLACK));
     for (int k = 2; k >= 0; k--) {
         const __m256 o = _mm256_set1_ps(r->org[k]);
         const __m256 a = _mm256_mul_ps(
-            _mm256_sub_ps(_mm256_load_ps(f + r->nearo[k]), o),
+            _mm256_sub_ps(bvh_planes_avx2(nd, r->nearo[k], k), o),
             _mm256_set1_ps(r->inv_lo[k]));
         const __m256 b = _mm256_mul_ps(
-            _mm256_sub_ps(_mm256_load_ps(f + r->faro[k]), o),
+            _mm256_sub_ps(bvh_planes_avx2(nd, r->faro[k], k), o),
             _mm256_set1_ps(r->inv_hi[k]));
         lo = _mm256_max_ps(a, lo);
         hi = _mm256_min_ps(b, hi);
     }
     _mm256_storeu_ps(dist, lo);
-    return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(lo, hi, _CMP_LE_OQ));
+    return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(lo, hi, _CMP_LE_OQ)) &
+           nd->valid;
 }
 #endif
 
@@ -534,7 +550,7 @@ bvh_traverse(const qmc_bsp *t, const rayx *x, float tnear, float tfar,
     uint32_t best = QMC_NO_HIT;
     for (;;) {
         if (count == 0) {
-            const qmc__bvh_node *nd = t->bvh + node;
+            const qmc__bvh_qnode *nd = t->bvh + node;
             float dist[8];
             unsigned mask;
 #if QMC__BSP_X86

@@ -681,6 +681,93 @@ static uint32_t collapse(bvh_builder *b, uint32_t id, unsigned depth)
     return w;
 }
 
+/* The decoded plane of byte q for a lower (up = 0) or upper (up = 1)
+ * bound x: the byte nearest to x on the safe side, so that the plane
+ * lies at or below x (lower) or at or above it (upper), judged on the
+ * float the traversal computes. 0 when no byte reaches an upper bound
+ * (the scale is too fine); a lower bound is always reached, at byte 0
+ * (the origin, at most x). */
+static int quantize_plane(float origin, float scale, float x, int up,
+                          uint8_t *q)
+{
+    /* the estimate, in double, then stepped until the float plane is
+     * on the safe side */
+    double e = ((double)x - origin) / scale;
+    e = up ? ceil(e) : floor(e);
+    int v = e < 0.0 ? 0 : e > 255.0 ? 255 : (int)e;
+    if (up) {
+        while (v < 255 && qmc__bvh_plane(origin, scale, (unsigned)v) < x)
+            v++;
+        if (qmc__bvh_plane(origin, scale, (unsigned)v) < x)
+            return 0;
+    } else {
+        while (v > 0 && qmc__bvh_plane(origin, scale, (unsigned)v) > x)
+            v--;
+    }
+    *q = (uint8_t)v;
+    return 1;
+}
+
+/* One axis k of a node: its origin (the lanes' least lower bound), the
+ * power-of-two scale, the smallest with 255 scale >= the extent where
+ * rounding allows, and every used lane's two bytes. The scale is at
+ * least 2^-126, so q scale never underflows; at most 2^127, and
+ * q scale overflows (to +inf, which holds any upper bound) only for a
+ * node wider than 255 x 2^120, about 3.4e38. */
+static void quantize_axis(const qmc__bvh_node *in, unsigned used, int k,
+                          qmc__bvh_qnode *out)
+{
+    float lo = INFINITY, hi = -INFINITY;
+    for (unsigned i = 0; i < 8; i++)
+        if (used >> i & 1u) {
+            lo = in->lo[k][i] < lo ? in->lo[k][i] : lo;
+            hi = in->hi[k][i] > hi ? in->hi[k][i] : hi;
+        }
+    if (!used) {
+        lo = 0.0f;
+        hi = 0.0f;
+    }
+    int ex = -126;
+    double ext = (double)hi - lo;
+    if (ext > 0.0) {
+        frexp(ext / 255.0, &ex); /* ext / 255 < 2^ex */
+        ex = ex < -126 ? -126 : ex;
+    }
+    for (;; ex++) {
+        const float scale = ldexpf(1.0f, ex);
+        int ok = 1;
+        for (unsigned i = 0; i < 8 && ok; i++) {
+            if (!(used >> i & 1u)) {
+                out->q[k][i] = 255; /* unused: never read (valid) */
+                out->q[3 + k][i] = 0;
+                continue;
+            }
+            quantize_plane(lo, scale, in->lo[k][i], 0, &out->q[k][i]);
+            ok = quantize_plane(lo, scale, in->hi[k][i], 1, &out->q[3 + k][i]);
+        }
+        if (ok || ex >= 127) {
+            out->origin[k] = lo;
+            out->scale[k] = scale;
+            return;
+        }
+    }
+}
+
+void qmc__bvh_quantize(const qmc__bvh_node *in, qmc__bvh_qnode *out)
+{
+    memset(out, 0, sizeof *out);
+    unsigned used = 0;
+    for (unsigned i = 0; i < 8; i++) {
+        if (in->lo[0][i] <= in->hi[0][i])
+            used |= 1u << i;
+        out->child[i] = in->child[i];
+        out->count[i] = (uint8_t)in->count[i];
+    }
+    out->valid = (uint8_t)used;
+    for (int k = 0; k < 3; k++)
+        quantize_axis(in, used, k, out);
+}
+
 /* A root node of empty lanes but lane 0, which gets the box lo, hi and
  * the leaf of n items from 0 (n = 0: no lane is used). */
 static void root_of_one_leaf(qmc__bvh_node *nd, const float *lo,
@@ -752,22 +839,25 @@ qmc_status qmc__bvh_build(qmc_bsp *t, const qmc_bsp_options *o,
     if (b.status != QMC_OK)
         goto done;
 
-    /* the wide nodes, aligned to cache lines */
+    /* the wide nodes, quantised, aligned to pairs of cache lines */
     size_t nwide = b.nwide ? b.nwide : 1;
-    t->bvh_mem = qmc__malloc(b.a, nwide * sizeof(qmc__bvh_node) + 63);
+    t->bvh_mem = qmc__malloc(b.a, nwide * sizeof(qmc__bvh_qnode) + 127);
     t->tris = (qmc__bsp_tri *)qmc__malloc(
         b.a, (b.nout ? b.nout : 1) * sizeof(qmc__bsp_tri));
     if (!t->bvh_mem || !t->tris) {
         b.status = QMC_ERR_OUT_OF_MEMORY;
         goto done;
     }
-    t->bvh = (qmc__bvh_node *)(void *)(((uintptr_t)t->bvh_mem + 63) &
-                                       ~(uintptr_t)63);
+    t->bvh = (qmc__bvh_qnode *)(void *)(((uintptr_t)t->bvh_mem + 127) &
+                                        ~(uintptr_t)127);
     if (b.nwide) {
-        memcpy(t->bvh, b.wide, b.nwide * sizeof *b.wide);
+        for (size_t i = 0; i < b.nwide; i++)
+            qmc__bvh_quantize(&b.wide[i], &t->bvh[i]);
     } else { /* no triangle, or all in one leaf */
-        root_of_one_leaf(t->bvh, b.nodes[0].lo, b.nodes[0].hi,
+        qmc__bvh_node root;
+        root_of_one_leaf(&root, b.nodes[0].lo, b.nodes[0].hi,
                          nvalid ? b.nodes[0].n : 0);
+        qmc__bvh_quantize(&root, t->bvh);
         if (nvalid) {
             b.leaves = 1;
             b.max_leaf = b.nodes[0].n;
@@ -790,7 +880,7 @@ qmc_status qmc__bvh_build(qmc_bsp *t, const qmc_bsp_options *o,
     sp->depth = nvalid ? b.depth + 1 : 0;
     sp->max_leaf = b.max_leaf;
     sp->sah_cost = b.sah;
-    sp->bytes = sizeof *t + nwide * sizeof(qmc__bvh_node) + 63 +
+    sp->bytes = sizeof *t + nwide * sizeof(qmc__bvh_qnode) + 127 +
                 (b.nout ? b.nout : 1) * sizeof(qmc__bsp_tri);
 done:
     qmc__free(b.a, b.items);
