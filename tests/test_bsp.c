@@ -497,7 +497,8 @@ static size_t check_bvh(const qmc_bsp *t, const ref_scene *rs,
             float lo[3], hi[3];
             bvh_lane_box(nd, l, lo, hi);
             for (int k = 0; k < 3; k++) {
-                assert_true(lo[k] <= hi[k]);
+                /* NaN: an axis too wide for floats, not limited */
+                assert_true(lo[k] <= hi[k] || (isnan(lo[k]) && isinf(nd->scale[k])));
                 lo[k] = fmaxf(lo[k], env[i][k]);
                 hi[k] = fminf(hi[k], env[i][3 + k]);
             }
@@ -553,7 +554,8 @@ static size_t check_bvh(const qmc_bsp *t, const ref_scene *rs,
 }
 
 /* A float node of n lanes with the boxes lo[3 i + k], hi[3 i + k], quantised:
- * every decoded box must hold its exact box, unused lanes must be
+ * every decoded box must hold its exact box, the exact planes with the
+ * builder's room, unused lanes must be
  * marked unused, and the decoded boxes may not be much larger than the
  * exact ones where the node is well-scaled (at most 2/255 of the node's
  * extent beyond them, plus the rounding of the sum: 2 ulps of the
@@ -582,8 +584,19 @@ static double quantize_and_check(int n, const float *lo, const float *hi)
         for (int i = 0; i < n; i++) {
             float dlo[3], dhi[3];
             bvh_lane_box(&out, i, dlo, dhi);
+            if (isinf(out.scale[k])) { /* too wide: the axis is unlimited */
+                assert_true(isnan(dlo[k]) && out.q[3 + k][i] == 255);
+                continue;
+            }
             assert_true(dlo[k] <= lo[3 * i + k]);
             assert_true(dhi[k] >= hi[3 * i + k]);
+            /* the exact planes keep the builder's room (for the AVX2
+             * traversal's node-local distances) */
+            const double room = QMC__BVH_QROOM * out.scale[k];
+            assert_true((double)out.origin[k] + out.q[k][i] * (double)out.scale[k] <=
+                        lo[3 * i + k] - room);
+            assert_true((double)out.origin[k] + out.q[3 + k][i] * (double)out.scale[k] >=
+                        hi[3 * i + k] + room);
             assert_true(out.child[i] == 100u + (uint32_t)i);
             assert_true(out.count[i] == (uint32_t)i % 9u);
             if (ext > 0.0 && isfinite(dhi[k])) {

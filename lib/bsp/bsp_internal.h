@@ -47,11 +47,12 @@ typedef struct qmc__bvh_node {
 /* The stored node, 128 bytes (two cache lines where the float node takes
  * four), after Ylitie, Karras & Laine (2017): per axis an origin and a
  * power-of-two scale, and each child's planes as bytes, plane = origin +
- * q * scale (qmc__bvh_plane). q[k] holds the lower planes of axis k,
- * q[3 + k] the upper ones, so lower planes lie at byte 8 k and upper ones
- * at 24 + 8 k. The builder rounds the bytes outwards, checked on the very
- * float values the traversal computes: every decoded box holds the exact
- * box. Lanes not in `valid` (a bit per lane) are unused. */
+ * q * scale. q[k] holds the lower planes of axis k, q[3 + k] the upper
+ * ones, so lower planes lie at byte 8 k and upper ones at 24 + 8 k. The
+ * builder rounds the bytes outwards: every exact plane origin + q scale
+ * lies QMC__BVH_QROOM scale beyond the exact box, and every float one
+ * (qmc__bvh_plane) at or beyond it. Lanes not in `valid` (a bit per
+ * lane) are unused. */
 typedef struct qmc__bvh_qnode {
     uint8_t q[6][8];
     float origin[3];
@@ -73,6 +74,12 @@ static inline float qmc__bvh_plane(float origin, float scale, unsigned q)
     const float d = (float)q * scale;
     return origin + d;
 }
+
+/* The room the builder leaves between a quantised plane and the exact
+ * one, in units of the axis's scale: it covers the rounding of the
+ * AVX2 traversal's node-local distances (bsp_query.c), whose error is
+ * not relative to the distance alone. */
+#define QMC__BVH_QROOM 0x1p-12
 
 /* The quantised form of a node (boxes rounded outwards, children and
  * counts copied). */

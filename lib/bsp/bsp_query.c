@@ -401,30 +401,46 @@ static inline unsigned bvh_test_portable(const qmc__bvh_qnode *nd,
 }
 
 #if QMC__BSP_X86
-/* The eight planes of nd at byte offset off (axis k), decoded as
- * qmc__bvh_plane does: the same product and sum, not fused. */
-__attribute__((target("avx2"))) static inline __m256
-bvh_planes_avx2(const qmc__bvh_qnode *nd, unsigned off, int k)
+/* The AVX2 node tests work in the node's frame, as Embree's quantised
+ * nodes do: the distance to plane origin + q scale is q (scale inv) +
+ * (origin - org) inv, one multiply-add a plane. Its error is not only
+ * relative: with e the float epsilon, at most 3 e of the distance
+ * plus 4 e x 255 scale |inv|, which is below the builder's room
+ * (QMC__BVH_QROOM scale |inv|, four times that) between the exact
+ * plane and the exact box, and the relative part below the slack. A
+ * zero direction component gives infinite products and NaN where they
+ * meet (0 x inf, inf - inf), and NaN leaves the slab unlimited, as in
+ * the portable test. */
+
+/* The eight bytes of nd at offset off, as floats. */
+__attribute__((target("avx2,fma"))) static inline __m256
+bvh_bytes_avx2(const qmc__bvh_qnode *nd, unsigned off)
 {
     const __m128i b =
         _mm_loadl_epi64((const __m128i *)(const void *)(&nd->q[0][0] + off));
-    const __m256 q = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(b));
-    return _mm256_add_ps(_mm256_set1_ps(nd->origin[k]),
-                         _mm256_mul_ps(q, _mm256_set1_ps(nd->scale[k])));
+    return _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(b));
 }
 
-__attribute__((target("avx2"))) static inline unsigned
+/* The distances to the eight planes at byte offset off of axis k, with
+ * the inverse direction iv. */
+__attribute__((target("avx2,fma"))) static inline __m256
+bvh_dist_avx2(const qmc__bvh_qnode *nd, const bvh_ray *r, unsigned off,
+              int k, float iv)
+{
+    const float d = nd->origin[k] - r->org[k];
+    return _mm256_fmadd_ps(bvh_bytes_avx2(nd, off),
+                           _mm256_set1_ps(nd->scale[k] * iv),
+                           _mm256_set1_ps(d * iv));
+}
+
+__attribute__((target("avx2,fma"))) static inline unsigned
 bvh_test_avx2(const qmc__bvh_qnode *nd, const bvh_ray *r, float tmin,
               float tmax, float *dist)
 {
     __m256 lo = _mm256_set1_ps(tmin), hi = _mm256_set1_ps(tmax);
     for (int k = 2; k >= 0; k--) {
-        const __m256 o = _mm256_set1_ps(r->org[k]);
-        const __m256 iv = _mm256_set1_ps(r->inv[k]);
-        const __m256 a = _mm256_mul_ps(
-            _mm256_sub_ps(bvh_planes_avx2(nd, r->nearo[k], k), o), iv);
-        const __m256 b = _mm256_mul_ps(
-            _mm256_sub_ps(bvh_planes_avx2(nd, r->faro[k], k), o), iv);
+        const __m256 a = bvh_dist_avx2(nd, r, r->nearo[k], k, r->inv[k]);
+        const __m256 b = bvh_dist_avx2(nd, r, r->faro[k], k, r->inv[k]);
         /* max_ps / min_ps return their second operand when one is NaN */
         lo = _mm256_max_ps(a, lo);
         hi = _mm256_min_ps(b, hi);
@@ -437,31 +453,24 @@ bvh_test_avx2(const qmc__bvh_qnode *nd, const bvh_ray *r, float tmin,
     return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(lo, hi, _CMP_LE_OQ)) &
            nd->valid;
 }
-#endif
 
-#if QMC__BSP_X86
 /* bvh_test_avx2 for a ray with tmin >= 0, which gives the same mask
  * with fewer steps: every entry distance that counts is then >= 0, so
  * widening by SLACK is a product by 1 - SLACK (entry) or 1 + SLACK
  * (exit), and is folded into the inverse direction (inv_lo, inv_hi) and
  * into the two ends. An entry distance below 0 only loses to tmin in the
  * max; an exit below 0 stays below 0 and the box is not entered either
- * way. The rounding of the folded products (half an ulp each) leaves
- * the slack about 7 ulps. */
-__attribute__((target("avx2"))) static inline unsigned
+ * way. The rounding of the folded products (half an ulp each) and of
+ * the node-local form above leave the slack about 5 ulps. */
+__attribute__((target("avx2,fma"))) static inline unsigned
 bvh_test_avx2_pos(const qmc__bvh_qnode *nd, const bvh_ray *r, float tmin,
                   float tmax, float *dist)
 {
     __m256 lo = _mm256_set1_ps(tmin * (1.0f - SLACK)),
            hi = _mm256_set1_ps(tmax * (1.0f + SLACK));
     for (int k = 2; k >= 0; k--) {
-        const __m256 o = _mm256_set1_ps(r->org[k]);
-        const __m256 a = _mm256_mul_ps(
-            _mm256_sub_ps(bvh_planes_avx2(nd, r->nearo[k], k), o),
-            _mm256_set1_ps(r->inv_lo[k]));
-        const __m256 b = _mm256_mul_ps(
-            _mm256_sub_ps(bvh_planes_avx2(nd, r->faro[k], k), o),
-            _mm256_set1_ps(r->inv_hi[k]));
+        const __m256 a = bvh_dist_avx2(nd, r, r->nearo[k], k, r->inv_lo[k]);
+        const __m256 b = bvh_dist_avx2(nd, r, r->faro[k], k, r->inv_hi[k]);
         lo = _mm256_max_ps(a, lo);
         hi = _mm256_min_ps(b, hi);
     }
@@ -667,7 +676,7 @@ static uint32_t bvh_traverse_portable(const qmc_bsp *t, const rayx *x,
 }
 
 #if QMC__BSP_X86
-__attribute__((target("avx2"))) static uint32_t
+__attribute__((target("avx2,fma"))) static uint32_t
 bvh_traverse_avx2(const qmc_bsp *t, const rayx *x, float tnear, float tfar,
                   int any, float *out_t, float *out_u, float *out_v,
                   const float **out_tri)

@@ -681,39 +681,50 @@ static uint32_t collapse(bvh_builder *b, uint32_t id, unsigned depth)
     return w;
 }
 
-/* The decoded plane of byte q for a lower (up = 0) or upper (up = 1)
- * bound x: the byte nearest to x on the safe side, so that the plane
- * lies at or below x (lower) or at or above it (upper), judged on the
- * float the traversal computes. 0 when no byte reaches an upper bound
- * (the scale is too fine); a lower bound is always reached, at byte 0
- * (the origin, at most x). */
-static int quantize_plane(float origin, float scale, float x, int up,
-                          uint8_t *q)
+/* Whether byte q puts the plane of a lower (up = 0) or upper (up = 1)
+ * bound x on the safe side, with room m: the exact plane origin +
+ * q scale at least m below x (above for an upper bound), and the float
+ * plane qmc__bvh_plane at or below x (above). The exact plane is a sum
+ * of a float and a byte times a power of two near the float's ulps,
+ * exact in double or within 2^-53 of it, far less than m. */
+static int plane_safe(float origin, float scale, double m, float x, int up,
+                      unsigned q)
 {
-    /* the estimate, in double, then stepped until the float plane is
-     * on the safe side */
+    const double p = (double)origin + (double)q * scale;
+    const float f = qmc__bvh_plane(origin, scale, q);
+    return up ? p >= x + m && f >= x : p <= x - m && f <= x;
+}
+
+/* The byte nearest to bound x on the safe side (plane_safe); 0 when
+ * no byte is (the scale is too fine for the node). */
+static int quantize_plane(float origin, float scale, double m, float x,
+                          int up, uint8_t *q)
+{
+    /* the estimate, in double, then stepped to the safe side */
     double e = ((double)x - origin) / scale;
     e = up ? ceil(e) : floor(e);
     int v = e < 0.0 ? 0 : e > 255.0 ? 255 : (int)e;
     if (up) {
-        while (v < 255 && qmc__bvh_plane(origin, scale, (unsigned)v) < x)
+        while (v < 255 && !plane_safe(origin, scale, m, x, 1, (unsigned)v))
             v++;
-        if (qmc__bvh_plane(origin, scale, (unsigned)v) < x)
-            return 0;
     } else {
-        while (v > 0 && qmc__bvh_plane(origin, scale, (unsigned)v) > x)
+        while (v > 0 && !plane_safe(origin, scale, m, x, 0, (unsigned)v))
             v--;
     }
+    if (!plane_safe(origin, scale, m, x, up, (unsigned)v))
+        return 0;
     *q = (uint8_t)v;
     return 1;
 }
 
-/* One axis k of a node: its origin (the lanes' least lower bound), the
- * power-of-two scale, the smallest with 255 scale >= the extent where
- * rounding allows, and every used lane's two bytes. The scale is at
- * least 2^-126, so q scale never underflows; at most 2^127, and
- * q scale overflows (to +inf, which holds any upper bound) only for a
- * node wider than 255 x 2^120, about 3.4e38. */
+/* One axis k of a node: the power-of-two scale, the smallest with
+ * which every used lane gets safe bytes; the room QMC__BVH_QROOM x
+ * scale; the origin that room below the lanes' least lower bound,
+ * rounded down to float; and every used lane's two bytes. The scale is
+ * at least 2^-126, so q scale never underflows; it overflows (to +inf,
+ * which holds any upper bound) only in a node wider than about 3.4e38,
+ * and one that fits no power of two up to 2^127 gets an unlimited
+ * axis. */
 static void quantize_axis(const qmc__bvh_node *in, unsigned used, int k,
                           qmc__bvh_qnode *out)
 {
@@ -735,19 +746,35 @@ static void quantize_axis(const qmc__bvh_node *in, unsigned used, int k,
     }
     for (;; ex++) {
         const float scale = ldexpf(1.0f, ex);
-        int ok = 1;
+        const double m = QMC__BVH_QROOM * (double)scale;
+        float origin = (float)((double)lo - m);
+        if ((double)origin > (double)lo - m)
+            origin = nextafterf(origin, -INFINITY);
+        int ok = isfinite(origin);
         for (unsigned i = 0; i < 8 && ok; i++) {
             if (!(used >> i & 1u)) {
                 out->q[k][i] = 255; /* unused: never read (valid) */
                 out->q[3 + k][i] = 0;
                 continue;
             }
-            quantize_plane(lo, scale, in->lo[k][i], 0, &out->q[k][i]);
-            ok = quantize_plane(lo, scale, in->hi[k][i], 1, &out->q[3 + k][i]);
+            ok = quantize_plane(origin, scale, m, in->lo[k][i], 0, &out->q[k][i]) &&
+                 quantize_plane(origin, scale, m, in->hi[k][i], 1, &out->q[3 + k][i]);
         }
-        if (ok || ex >= 127) {
-            out->origin[k] = lo;
+        if (ok) {
+            out->origin[k] = origin;
             out->scale[k] = scale;
+            return;
+        }
+        if (ex >= 127) {
+            /* a node too wide for the float range: an infinite scale
+             * makes every plane of the axis NaN or infinite (0 x inf,
+             * q x inf), and the traversals leave a NaN slab unlimited */
+            out->origin[k] = 0.0f;
+            out->scale[k] = INFINITY;
+            for (unsigned i = 0; i < 8; i++) {
+                out->q[k][i] = 0;
+                out->q[3 + k][i] = 255;
+            }
             return;
         }
     }
