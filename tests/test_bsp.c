@@ -5,7 +5,6 @@
  * small distance of an edge or of the ends of the ray's interval). Closed
  * meshes hit at their edges and vertices from inside check watertightness;
  * hand-worked single triangles check t, u, v and the normal. */
-#include <float.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdio.h>
@@ -454,53 +453,27 @@ static qmc_bsp *build(const scene *s, const qmc_bsp_options *o)
     return t;
 }
 
-/* The box of lane l of a stored BVH node, decoded as the traversal does
- * (lo[3], hi[3]). */
-static void bvh_lane_box(const qmc__bvh_qnode *nd, int l, float lo[3],
-                         float hi[3])
-{
-    for (int k = 0; k < 3; k++) {
-        lo[k] = qmc__bvh_plane(nd->origin[k], nd->scale[k], nd->q[k][l]);
-        hi[k] = qmc__bvh_plane(nd->origin[k], nd->scale[k], nd->q[3 + k][l]);
-    }
-}
-
-/* The BVH's structure: what lies below a lane (its leaves' parts of
- * triangles) lies in the decoded boxes of the lane and of all lanes
- * above it, every node is reached once, leaves hold at most
- * QMC__BVH_MAX_LEAF valid triangles, each leaf's copy is its triangle.
- * Marks the triangles seen; returns the references. */
+/* The BVH's structure: every lane's box holds what lies below it (the
+ * boxes of its node's lanes, or its leaves' parts of triangles), every
+ * node is reached once, leaves hold at most QMC__BVH_MAX_LEAF valid
+ * triangles, each leaf's copy is its triangle. Marks the triangles seen;
+ * returns the references. */
 static size_t check_bvh(const qmc_bsp *t, const ref_scene *rs,
                         unsigned char *seen)
 {
     size_t refs = 0, reached = 1;
     unsigned char *visited = calloc(t->nbvh + 1, 1);
     unsigned char *covered = calloc(rs->n + 1, 1);
-    /* per node the intersection of the decoded boxes above it */
-    float(*env)[6] = malloc((t->nbvh + 1) * sizeof *env);
     assert_non_null(visited);
     assert_non_null(covered);
-    assert_non_null(env);
     visited[0] = 1;
-    for (int k = 0; k < 3; k++) {
-        env[0][k] = -INFINITY;
-        env[0][3 + k] = INFINITY;
-    }
     for (size_t i = 0; i < t->nbvh; i++) {
-        const qmc__bvh_qnode *nd = &t->bvh[i];
-        assert_true(visited[i]);
+        const qmc__bvh_node *nd = &t->bvh[i];
         for (int l = 0; l < 8; l++) {
-            if (!(nd->valid >> l & 1u)) {
+            int empty = !(nd->lo[0][l] <= nd->hi[0][l]);
+            if (empty) {
                 assert_int_equal(nd->count[l], 0);
                 continue;
-            }
-            float lo[3], hi[3];
-            bvh_lane_box(nd, l, lo, hi);
-            for (int k = 0; k < 3; k++) {
-                /* NaN: an axis too wide for floats, not limited */
-                assert_true(lo[k] <= hi[k] || (isnan(lo[k]) && isinf(nd->scale[k])));
-                lo[k] = fmaxf(lo[k], env[i][k]);
-                hi[k] = fminf(hi[k], env[i][3 + k]);
             }
             if (nd->count[l] == 0) {
                 uint32_t c = nd->child[l];
@@ -508,10 +481,13 @@ static size_t check_bvh(const qmc_bsp *t, const ref_scene *rs,
                 assert_int_equal(visited[c], 0);
                 visited[c] = 1;
                 reached++;
-                for (int k = 0; k < 3; k++) {
-                    env[c][k] = lo[k];
-                    env[c][3 + k] = hi[k];
-                }
+                const qmc__bvh_node *cn = &t->bvh[c];
+                for (int m = 0; m < 8; m++)
+                    for (int k = 0; k < 3; k++)
+                        if (cn->lo[0][m] <= cn->hi[0][m]) {
+                            assert_true(cn->lo[k][m] >= nd->lo[k][l]);
+                            assert_true(cn->hi[k][m] <= nd->hi[k][l]);
+                        }
                 continue;
             }
             assert_true(nd->count[l] <= QMC__BVH_MAX_LEAF);
@@ -533,7 +509,7 @@ static size_t check_bvh(const qmc_bsp *t, const ref_scene *rs,
                     for (int k = 0; k < 3; k++) {
                         float x = (float)(w[q][0] * pt->v[k] + w[q][1] * pt->v[3 + k] +
                                           w[q][2] * pt->v[6 + k]);
-                        in &= x >= lo[k] && x <= hi[k];
+                        in &= x >= nd->lo[k][l] && x <= nd->hi[k][l];
                     }
                     if (in)
                         covered[p] |= (unsigned char)(1u << q);
@@ -549,134 +525,7 @@ static size_t check_bvh(const qmc_bsp *t, const ref_scene *rs,
             assert_int_equal(covered[i], 0x7f);
     free(visited);
     free(covered);
-    free(env);
     return refs;
-}
-
-/* A float node of n lanes with the boxes lo[3 i + k], hi[3 i + k], quantised:
- * every decoded box must hold its exact box, the exact planes with the
- * builder's room, unused lanes must be
- * marked unused, and the decoded boxes may not be much larger than the
- * exact ones where the node is well-scaled (at most 2/255 of the node's
- * extent beyond them, plus the rounding of the sum: 2 ulps of the
- * plane). Returns the largest excess, in units of the node's extent. */
-static double quantize_and_check(int n, const float *lo, const float *hi)
-{
-    qmc__bvh_node in;
-    for (int i = 0; i < 8; i++)
-        for (int k = 0; k < 3; k++) {
-            in.lo[k][i] = i < n ? lo[3 * i + k] : INFINITY;
-            in.hi[k][i] = i < n ? hi[3 * i + k] : -INFINITY;
-            in.child[i] = 100u + (uint32_t)i;
-            in.count[i] = (uint32_t)i % 9u;
-        }
-    qmc__bvh_qnode out;
-    qmc__bvh_quantize(&in, &out);
-    assert_int_equal(out.valid, (1u << n) - 1u);
-    double worst = 0.0;
-    for (int k = 0; k < 3; k++) {
-        double nlo = INFINITY, nhi = -INFINITY;
-        for (int i = 0; i < n; i++) {
-            nlo = fmin(nlo, lo[3 * i + k]);
-            nhi = fmax(nhi, hi[3 * i + k]);
-        }
-        const double ext = nhi - nlo;
-        for (int i = 0; i < n; i++) {
-            float dlo[3], dhi[3];
-            bvh_lane_box(&out, i, dlo, dhi);
-            if (isinf(out.scale[k])) { /* too wide: the axis is unlimited */
-                assert_true(isnan(dlo[k]) && out.q[3 + k][i] == 255);
-                continue;
-            }
-            assert_true(dlo[k] <= lo[3 * i + k]);
-            assert_true(dhi[k] >= hi[3 * i + k]);
-            /* the exact planes keep the builder's room (for the AVX2
-             * traversal's node-local distances) */
-            const double room = QMC__BVH_QROOM * out.scale[k];
-            assert_true((double)out.origin[k] + out.q[k][i] * (double)out.scale[k] <=
-                        lo[3 * i + k] - room);
-            assert_true((double)out.origin[k] + out.q[3 + k][i] * (double)out.scale[k] >=
-                        hi[3 * i + k] + room);
-            assert_true(out.child[i] == 100u + (uint32_t)i);
-            assert_true(out.count[i] == (uint32_t)i % 9u);
-            if (ext > 0.0 && isfinite(dhi[k])) {
-                double ex = fmax((double)lo[3 * i + k] - dlo[k], (double)dhi[k] - hi[3 * i + k]);
-                double ulp2 = 2.0 * fmax(ldexp(fabs((double)dlo[k]), -23),
-                                         ldexp(fabs((double)dhi[k]), -23));
-                worst = fmax(worst, (ex - ulp2) / ext);
-            }
-        }
-    }
-    return worst;
-}
-
-/* The quantised BVH boxes (8 bits a plane relative to the node's box)
- * hold the exact boxes in hard cases: huge and tiny boxes, flat and
- * point boxes, boxes far from the origin with a small extent (where the
- * sum of origin and offset rounds), lanes across the float range, and
- * random ones; and they are tight where the scale allows. */
-static void quantised_boxes_hold_the_exact_ones(void **state)
-{
-    (void)state;
-    const float big = 3.0e38f, far = 1.0e7f, tiny = 1e-30f;
-    /* two lanes each: {lo of lane 0}, {lo of lane 1} / hi likewise */
-    const float cases[][2][2][3] = {
-        /* unit box and a sub-box */
-        {{{0, 0, 0}, {0.25f, 0.5f, 0.75f}}, {{1, 1, 1}, {0.3f, 0.6f, 0.8f}}},
-        /* huge: across nearly the whole float range */
-        {{{-big, -big, -big}, {big, 0, -1}}, {{big, big, big}, {big, 1, 1}}},
-        {{{-FLT_MAX, -FLT_MAX, 0}, {FLT_MAX, 0, FLT_MAX}},
-         {{FLT_MAX, FLT_MAX, 0}, {FLT_MAX, FLT_MAX, FLT_MAX}}},
-        /* tiny, and subnormal */
-        {{{tiny, -tiny, 0}, {2 * tiny, 0, 1e-40f}}, {{3 * tiny, tiny, 1e-40f}, {3 * tiny, tiny, 2e-40f}}},
-        /* flat in x, a point, negative zero */
-        {{{1, 2, 3}, {1, 2, 3}}, {{1, 5, 6}, {1, 2, 3}}},
-        {{{-0.0f, -0.0f, 0.0f}, {0.0f, -0.0f, -0.0f}}, {{0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, 0.0f}}},
-        /* far from the origin, small: origin + offset rounds */
-        {{{far, -far, far}, {far + 1, -far + 0.5f, far + 2}},
-         {{far + 3, -far + 1, far + 2}, {far + 3, -far + 1, far + 3}}},
-        {{{1e30f, 0, 0}, {nextafterf(1e30f, INFINITY), 0, 0}},
-         {{nextafterf(1e30f, INFINITY), 1, 1}, {nextafterf(nextafterf(1e30f, INFINITY), INFINITY), 1, 1}}},
-    };
-    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
-        const float lo[2][3] = {{cases[c][0][0][0], cases[c][0][0][1], cases[c][0][0][2]},
-                                {cases[c][0][1][0], cases[c][0][1][1], cases[c][0][1][2]}};
-        const float hi[2][3] = {{cases[c][1][0][0], cases[c][1][0][1], cases[c][1][0][2]},
-                                {cases[c][1][1][0], cases[c][1][1][1], cases[c][1][1][2]}};
-        quantize_and_check(2, &lo[0][0], &hi[0][0]);
-        quantize_and_check(1, &lo[0][0], &hi[0][0]);
-    }
-    /* random lanes, at scales 2^-100 to 2^100 and offsets up to 2^24
-     * extents from the origin: tight within 2/255 of the extent */
-    rng g = {17};
-    double worst = 0.0;
-    for (int it = 0; it < 20000; it++) {
-        const int n = 1 + (int)(8 * rnd(&g));
-        const double scale = ldexp(1.0, (int)(201 * rnd(&g)) - 100);
-        const double off = (rnd(&g) - 0.5) * ldexp(1.0, (int)(25 * rnd(&g)));
-        float lo[8][3], hi[8][3];
-        for (int i = 0; i < n; i++)
-            for (int k = 0; k < 3; k++) {
-                double a = off + rnd(&g), b = off + rnd(&g);
-                lo[i][k] = (float)(scale * fmin(a, b));
-                hi[i][k] = (float)(scale * fmax(a, b));
-                if (it % 7 == 0)
-                    hi[i][k] = lo[i][k]; /* flat */
-            }
-        worst = fmax(worst, quantize_and_check(n, &lo[0][0], &hi[0][0]));
-    }
-    assert_true(worst <= 2.0 / 255.0);
-    /* no lane used: nothing valid */
-    qmc__bvh_node none;
-    for (int i = 0; i < 8; i++)
-        for (int k = 0; k < 3; k++) {
-            none.lo[k][i] = INFINITY;
-            none.hi[k][i] = -INFINITY;
-            none.child[i] = none.count[i] = 0;
-        }
-    qmc__bvh_qnode qn;
-    qmc__bvh_quantize(&none, &qn);
-    assert_int_equal(qn.valid, 0);
 }
 
 /* Structural checks of a built tree that the reference cannot see. */
@@ -2188,7 +2037,6 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(one_triangle_by_hand),
-        cmocka_unit_test(quantised_boxes_hold_the_exact_ones),
         cmocka_unit_test(default_structure_is_the_bvh),
         cmocka_unit_test(negative_tnear_matches_brute_force),
         cmocka_unit_test(grazing_rays_hit_the_floor),

@@ -907,7 +907,7 @@ finish:
                 t->bigsoa[r][i] = g->v[r];
         }
 #if QMC__BSP_X86
-        t->avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+        t->avx2 = __builtin_cpu_supports("avx2") != 0;
 #endif
     }
     qmc_bsp_stats *sp = &t->stats;

@@ -31,59 +31,18 @@ typedef struct qmc__bsp_tri {
     uint32_t prim;
 } qmc__bsp_tri;
 
-/* One node of the eight-wide BVH as the builder makes it, 256 bytes:
- * the boxes of its children by axis (lo[k][i], hi[k][i] of child i), and
- * for each child either a node (count = 0: child is its index) or a leaf
- * (count > 0 triangles from child in qmc_bsp.tris). Unused lanes have an
- * empty box (lo = +inf, hi = -inf). The tree stores it quantised
- * (qmc__bvh_qnode). */
+/* One node of the eight-wide BVH (QMC_BSP_BVH8), 256 bytes, aligned to
+ * cache lines: the boxes of its children by axis (lo[k][i], hi[k][i] of
+ * child i), and for each child either a node (count = 0: child is its
+ * index) or a leaf (count > 0 triangles from child in qmc_bsp.tris).
+ * Unused lanes have an empty box (lo = +inf, hi = -inf), which no ray
+ * enters. */
 typedef struct qmc__bvh_node {
     float lo[3][8];
     float hi[3][8];
     uint32_t child[8];
     uint32_t count[8];
 } qmc__bvh_node;
-
-/* The stored node, 128 bytes (two cache lines where the float node takes
- * four), after Ylitie, Karras & Laine (2017): per axis an origin and a
- * power-of-two scale, and each child's planes as bytes, plane = origin +
- * q * scale. q[k] holds the lower planes of axis k, q[3 + k] the upper
- * ones, so lower planes lie at byte 8 k and upper ones at 24 + 8 k. The
- * builder rounds the bytes outwards: every exact plane origin + q scale
- * lies QMC__BVH_QROOM scale beyond the exact box, and every float one
- * (qmc__bvh_plane) at or beyond it. Lanes not in `valid` (a bit per
- * lane) are unused. */
-typedef struct qmc__bvh_qnode {
-    uint8_t q[6][8];
-    float origin[3];
-    float scale[3];
-    uint32_t child[8];
-    uint8_t count[8];
-    uint8_t valid;
-    uint8_t pad_[15];
-} qmc__bvh_qnode;
-
-/* A decoded plane. q * scale is exact (8 bits times a power of two of
- * at least 2^-126), so the one rounding is the sum's: the builder and
- * every traversal get the same float. The product overflows only in
- * nodes wider than about 3.4e38, to +inf; two statements, so that no
- * compiler fuses them into a multiply-add there (GCC does not in ISO C
- * mode, Clang only within one expression). */
-static inline float qmc__bvh_plane(float origin, float scale, unsigned q)
-{
-    const float d = (float)q * scale;
-    return origin + d;
-}
-
-/* The room the builder leaves between a quantised plane and the exact
- * one, in units of the axis's scale: it covers the rounding of the
- * AVX2 traversal's node-local distances (bsp_query.c), whose error is
- * not relative to the distance alone. */
-#define QMC__BVH_QROOM 0x1p-12
-
-/* The quantised form of a node (boxes rounded outwards, children and
- * counts copied). */
-void qmc__bvh_quantize(const qmc__bvh_node *in, qmc__bvh_qnode *out);
 
 /* Most triangles in one BVH leaf, and a bound on the BVH's depth (the
  * build's median splits keep it below). */
@@ -110,7 +69,7 @@ void qmc__bvh_quantize(const qmc__bvh_node *in, qmc__bvh_qnode *out);
 struct qmc_bsp {
     qmc__alloc alloc;
     qmc__bsp_node *nodes; /* the kd-tree, or NULL */
-    qmc__bvh_qnode *bvh;  /* the BVH (nbvh nodes, root 0), or NULL   */
+    qmc__bvh_node *bvh;   /* the BVH (nbvh nodes, root 0), or NULL   */
     size_t nbvh;
     void *bvh_mem;        /* the block bvh is aligned in             */
     qmc__bsp_tri *tris;

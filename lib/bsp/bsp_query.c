@@ -348,7 +348,7 @@ typedef struct bvh_ray {
     float org[3], inv[3];
     /* inv times 1 - SLACK and 1 + SLACK, for rays with tnear >= 0 */
     float inv_lo[3], inv_hi[3];
-    unsigned nearo[3], faro[3]; /* byte offsets of the near/far planes */
+    unsigned nearo[3], faro[3]; /* float offsets of the near/far planes */
 } bvh_ray;
 
 static void bvh_ray_setup(const rayx *x, bvh_ray *b)
@@ -358,8 +358,7 @@ static void bvh_ray_setup(const rayx *x, bvh_ray *b)
         b->inv[k] = x->inv[k];
         b->inv_lo[k] = x->inv[k] * (1.0f - SLACK);
         b->inv_hi[k] = x->inv[k] * (1.0f + SLACK);
-        /* the lower planes of axis k are at byte 8 k, the upper ones at
-         * 24 + 8 k */
+        /* lo[k] is at float offset 8 k, hi[k] at 24 + 8 k */
         b->nearo[k] = x->neg[k] ? 24u + 8u * (unsigned)k : 8u * (unsigned)k;
         b->faro[k] = x->neg[k] ? 8u * (unsigned)k : 24u + 8u * (unsigned)k;
     }
@@ -377,70 +376,40 @@ static inline float min_keep(float v, float acc)
 
 /* The lanes of nd the ray enters in [tmin, tmax], as a bit mask, and
  * their widened entry distances in dist. */
-static inline unsigned bvh_test_portable(const qmc__bvh_qnode *nd,
+static inline unsigned bvh_test_portable(const qmc__bvh_node *nd,
                                          const bvh_ray *r, float tmin,
                                          float tmax, float *dist)
 {
-    const uint8_t *q = &nd->q[0][0];
+    const float *f = (const float *)(const void *)nd;
     unsigned mask = 0;
     for (int i = 0; i < 8; i++) {
         float lo = tmin, hi = tmax;
         for (int k = 2; k >= 0; k--) {
-            const float o = nd->origin[k], s = nd->scale[k];
-            const float pn = qmc__bvh_plane(o, s, q[r->nearo[k] + i]);
-            const float pf = qmc__bvh_plane(o, s, q[r->faro[k] + i]);
-            lo = max_keep((pn - r->org[k]) * r->inv[k], lo);
-            hi = min_keep((pf - r->org[k]) * r->inv[k], hi);
+            lo = max_keep((f[r->nearo[k] + i] - r->org[k]) * r->inv[k], lo);
+            hi = min_keep((f[r->faro[k] + i] - r->org[k]) * r->inv[k], hi);
         }
         lo -= SLACK * fabsf(lo);
         hi += SLACK * fabsf(hi);
         dist[i] = lo;
         mask |= (unsigned)(lo <= hi) << i;
     }
-    return mask & nd->valid;
+    return mask;
 }
 
 #if QMC__BSP_X86
-/* The AVX2 node tests work in the node's frame, as Embree's quantised
- * nodes do: the distance to plane origin + q scale is q (scale inv) +
- * (origin - org) inv, one multiply-add a plane. Its error is not only
- * relative: with e the float epsilon, at most 3 e of the distance
- * plus 4 e x 255 scale |inv|, which is below the builder's room
- * (QMC__BVH_QROOM scale |inv|, four times that) between the exact
- * plane and the exact box, and the relative part below the slack. A
- * zero direction component gives infinite products and NaN where they
- * meet (0 x inf, inf - inf), and NaN leaves the slab unlimited, as in
- * the portable test. */
-
-/* The eight bytes of nd at offset off, as floats. */
-__attribute__((target("avx2,fma"))) static inline __m256
-bvh_bytes_avx2(const qmc__bvh_qnode *nd, unsigned off)
-{
-    const __m128i b =
-        _mm_loadl_epi64((const __m128i *)(const void *)(&nd->q[0][0] + off));
-    return _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(b));
-}
-
-/* The distances to the eight planes at byte offset off of axis k, with
- * the inverse direction iv. */
-__attribute__((target("avx2,fma"))) static inline __m256
-bvh_dist_avx2(const qmc__bvh_qnode *nd, const bvh_ray *r, unsigned off,
-              int k, float iv)
-{
-    const float d = nd->origin[k] - r->org[k];
-    return _mm256_fmadd_ps(bvh_bytes_avx2(nd, off),
-                           _mm256_set1_ps(nd->scale[k] * iv),
-                           _mm256_set1_ps(d * iv));
-}
-
-__attribute__((target("avx2,fma"))) static inline unsigned
-bvh_test_avx2(const qmc__bvh_qnode *nd, const bvh_ray *r, float tmin,
+__attribute__((target("avx2"))) static inline unsigned
+bvh_test_avx2(const qmc__bvh_node *nd, const bvh_ray *r, float tmin,
               float tmax, float *dist)
 {
+    const float *f = (const float *)(const void *)nd;
     __m256 lo = _mm256_set1_ps(tmin), hi = _mm256_set1_ps(tmax);
     for (int k = 2; k >= 0; k--) {
-        const __m256 a = bvh_dist_avx2(nd, r, r->nearo[k], k, r->inv[k]);
-        const __m256 b = bvh_dist_avx2(nd, r, r->faro[k], k, r->inv[k]);
+        const __m256 o = _mm256_set1_ps(r->org[k]);
+        const __m256 iv = _mm256_set1_ps(r->inv[k]);
+        const __m256 a = _mm256_mul_ps(
+            _mm256_sub_ps(_mm256_load_ps(f + r->nearo[k]), o), iv);
+        const __m256 b = _mm256_mul_ps(
+            _mm256_sub_ps(_mm256_load_ps(f + r->faro[k]), o), iv);
         /* max_ps / min_ps return their second operand when one is NaN */
         lo = _mm256_max_ps(a, lo);
         hi = _mm256_min_ps(b, hi);
@@ -450,33 +419,39 @@ bvh_test_avx2(const qmc__bvh_qnode *nd, const bvh_ray *r, float tmin,
     lo = _mm256_sub_ps(lo, _mm256_mul_ps(slack, _mm256_and_ps(lo, absmask)));
     hi = _mm256_add_ps(hi, _mm256_mul_ps(slack, _mm256_and_ps(hi, absmask)));
     _mm256_storeu_ps(dist, lo);
-    return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(lo, hi, _CMP_LE_OQ)) &
-           nd->valid;
+    return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(lo, hi, _CMP_LE_OQ));
 }
+#endif
 
+#if QMC__BSP_X86
 /* bvh_test_avx2 for a ray with tmin >= 0, which gives the same mask
  * with fewer steps: every entry distance that counts is then >= 0, so
  * widening by SLACK is a product by 1 - SLACK (entry) or 1 + SLACK
  * (exit), and is folded into the inverse direction (inv_lo, inv_hi) and
  * into the two ends. An entry distance below 0 only loses to tmin in the
  * max; an exit below 0 stays below 0 and the box is not entered either
- * way. The rounding of the folded products (half an ulp each) and of
- * the node-local form above leave the slack about 5 ulps. */
-__attribute__((target("avx2,fma"))) static inline unsigned
-bvh_test_avx2_pos(const qmc__bvh_qnode *nd, const bvh_ray *r, float tmin,
+ * way. The rounding of the folded products (half an ulp each) leaves
+ * the slack about 7 ulps. */
+__attribute__((target("avx2"))) static inline unsigned
+bvh_test_avx2_pos(const qmc__bvh_node *nd, const bvh_ray *r, float tmin,
                   float tmax, float *dist)
 {
+    const float *f = (const float *)(const void *)nd;
     __m256 lo = _mm256_set1_ps(tmin * (1.0f - SLACK)),
            hi = _mm256_set1_ps(tmax * (1.0f + SLACK));
     for (int k = 2; k >= 0; k--) {
-        const __m256 a = bvh_dist_avx2(nd, r, r->nearo[k], k, r->inv_lo[k]);
-        const __m256 b = bvh_dist_avx2(nd, r, r->faro[k], k, r->inv_hi[k]);
+        const __m256 o = _mm256_set1_ps(r->org[k]);
+        const __m256 a = _mm256_mul_ps(
+            _mm256_sub_ps(_mm256_load_ps(f + r->nearo[k]), o),
+            _mm256_set1_ps(r->inv_lo[k]));
+        const __m256 b = _mm256_mul_ps(
+            _mm256_sub_ps(_mm256_load_ps(f + r->faro[k]), o),
+            _mm256_set1_ps(r->inv_hi[k]));
         lo = _mm256_max_ps(a, lo);
         hi = _mm256_min_ps(b, hi);
     }
     _mm256_storeu_ps(dist, lo);
-    return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(lo, hi, _CMP_LE_OQ)) &
-           nd->valid;
+    return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(lo, hi, _CMP_LE_OQ));
 }
 #endif
 
@@ -559,7 +534,7 @@ bvh_traverse(const qmc_bsp *t, const rayx *x, float tnear, float tfar,
     uint32_t best = QMC_NO_HIT;
     for (;;) {
         if (count == 0) {
-            const qmc__bvh_qnode *nd = t->bvh + node;
+            const qmc__bvh_node *nd = t->bvh + node;
             float dist[8];
             unsigned mask;
 #if QMC__BSP_X86
@@ -676,7 +651,7 @@ static uint32_t bvh_traverse_portable(const qmc_bsp *t, const rayx *x,
 }
 
 #if QMC__BSP_X86
-__attribute__((target("avx2,fma"))) static uint32_t
+__attribute__((target("avx2"))) static uint32_t
 bvh_traverse_avx2(const qmc_bsp *t, const rayx *x, float tnear, float tfar,
                   int any, float *out_t, float *out_u, float *out_v,
                   const float **out_tri)

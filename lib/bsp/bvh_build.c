@@ -681,120 +681,6 @@ static uint32_t collapse(bvh_builder *b, uint32_t id, unsigned depth)
     return w;
 }
 
-/* Whether byte q puts the plane of a lower (up = 0) or upper (up = 1)
- * bound x on the safe side, with room m: the exact plane origin +
- * q scale at least m below x (above for an upper bound), and the float
- * plane qmc__bvh_plane at or below x (above). The exact plane is a sum
- * of a float and a byte times a power of two near the float's ulps,
- * exact in double or within 2^-53 of it, far less than m. */
-static int plane_safe(float origin, float scale, double m, float x, int up,
-                      unsigned q)
-{
-    const double p = (double)origin + (double)q * scale;
-    const float f = qmc__bvh_plane(origin, scale, q);
-    return up ? p >= x + m && f >= x : p <= x - m && f <= x;
-}
-
-/* The byte nearest to bound x on the safe side (plane_safe); 0 when
- * no byte is (the scale is too fine for the node). */
-static int quantize_plane(float origin, float scale, double m, float x,
-                          int up, uint8_t *q)
-{
-    /* the estimate, in double, then stepped to the safe side */
-    double e = ((double)x - origin) / scale;
-    e = up ? ceil(e) : floor(e);
-    int v = e < 0.0 ? 0 : e > 255.0 ? 255 : (int)e;
-    if (up) {
-        while (v < 255 && !plane_safe(origin, scale, m, x, 1, (unsigned)v))
-            v++;
-    } else {
-        while (v > 0 && !plane_safe(origin, scale, m, x, 0, (unsigned)v))
-            v--;
-    }
-    if (!plane_safe(origin, scale, m, x, up, (unsigned)v))
-        return 0;
-    *q = (uint8_t)v;
-    return 1;
-}
-
-/* One axis k of a node: the power-of-two scale, the smallest with
- * which every used lane gets safe bytes; the room QMC__BVH_QROOM x
- * scale; the origin that room below the lanes' least lower bound,
- * rounded down to float; and every used lane's two bytes. The scale is
- * at least 2^-126, so q scale never underflows; it overflows (to +inf,
- * which holds any upper bound) only in a node wider than about 3.4e38,
- * and one that fits no power of two up to 2^127 gets an unlimited
- * axis. */
-static void quantize_axis(const qmc__bvh_node *in, unsigned used, int k,
-                          qmc__bvh_qnode *out)
-{
-    float lo = INFINITY, hi = -INFINITY;
-    for (unsigned i = 0; i < 8; i++)
-        if (used >> i & 1u) {
-            lo = in->lo[k][i] < lo ? in->lo[k][i] : lo;
-            hi = in->hi[k][i] > hi ? in->hi[k][i] : hi;
-        }
-    if (!used) {
-        lo = 0.0f;
-        hi = 0.0f;
-    }
-    int ex = -126;
-    double ext = (double)hi - lo;
-    if (ext > 0.0) {
-        frexp(ext / 255.0, &ex); /* ext / 255 < 2^ex */
-        ex = ex < -126 ? -126 : ex;
-    }
-    for (;; ex++) {
-        const float scale = ldexpf(1.0f, ex);
-        const double m = QMC__BVH_QROOM * (double)scale;
-        float origin = (float)((double)lo - m);
-        if ((double)origin > (double)lo - m)
-            origin = nextafterf(origin, -INFINITY);
-        int ok = isfinite(origin);
-        for (unsigned i = 0; i < 8 && ok; i++) {
-            if (!(used >> i & 1u)) {
-                out->q[k][i] = 255; /* unused: never read (valid) */
-                out->q[3 + k][i] = 0;
-                continue;
-            }
-            ok = quantize_plane(origin, scale, m, in->lo[k][i], 0, &out->q[k][i]) &&
-                 quantize_plane(origin, scale, m, in->hi[k][i], 1, &out->q[3 + k][i]);
-        }
-        if (ok) {
-            out->origin[k] = origin;
-            out->scale[k] = scale;
-            return;
-        }
-        if (ex >= 127) {
-            /* a node too wide for the float range: an infinite scale
-             * makes every plane of the axis NaN or infinite (0 x inf,
-             * q x inf), and the traversals leave a NaN slab unlimited */
-            out->origin[k] = 0.0f;
-            out->scale[k] = INFINITY;
-            for (unsigned i = 0; i < 8; i++) {
-                out->q[k][i] = 0;
-                out->q[3 + k][i] = 255;
-            }
-            return;
-        }
-    }
-}
-
-void qmc__bvh_quantize(const qmc__bvh_node *in, qmc__bvh_qnode *out)
-{
-    memset(out, 0, sizeof *out);
-    unsigned used = 0;
-    for (unsigned i = 0; i < 8; i++) {
-        if (in->lo[0][i] <= in->hi[0][i])
-            used |= 1u << i;
-        out->child[i] = in->child[i];
-        out->count[i] = (uint8_t)in->count[i];
-    }
-    out->valid = (uint8_t)used;
-    for (int k = 0; k < 3; k++)
-        quantize_axis(in, used, k, out);
-}
-
 /* A root node of empty lanes but lane 0, which gets the box lo, hi and
  * the leaf of n items from 0 (n = 0: no lane is used). */
 static void root_of_one_leaf(qmc__bvh_node *nd, const float *lo,
@@ -866,25 +752,22 @@ qmc_status qmc__bvh_build(qmc_bsp *t, const qmc_bsp_options *o,
     if (b.status != QMC_OK)
         goto done;
 
-    /* the wide nodes, quantised, aligned to pairs of cache lines */
+    /* the wide nodes, aligned to cache lines */
     size_t nwide = b.nwide ? b.nwide : 1;
-    t->bvh_mem = qmc__malloc(b.a, nwide * sizeof(qmc__bvh_qnode) + 127);
+    t->bvh_mem = qmc__malloc(b.a, nwide * sizeof(qmc__bvh_node) + 63);
     t->tris = (qmc__bsp_tri *)qmc__malloc(
         b.a, (b.nout ? b.nout : 1) * sizeof(qmc__bsp_tri));
     if (!t->bvh_mem || !t->tris) {
         b.status = QMC_ERR_OUT_OF_MEMORY;
         goto done;
     }
-    t->bvh = (qmc__bvh_qnode *)(void *)(((uintptr_t)t->bvh_mem + 127) &
-                                        ~(uintptr_t)127);
+    t->bvh = (qmc__bvh_node *)(void *)(((uintptr_t)t->bvh_mem + 63) &
+                                       ~(uintptr_t)63);
     if (b.nwide) {
-        for (size_t i = 0; i < b.nwide; i++)
-            qmc__bvh_quantize(&b.wide[i], &t->bvh[i]);
+        memcpy(t->bvh, b.wide, b.nwide * sizeof *b.wide);
     } else { /* no triangle, or all in one leaf */
-        qmc__bvh_node root;
-        root_of_one_leaf(&root, b.nodes[0].lo, b.nodes[0].hi,
+        root_of_one_leaf(t->bvh, b.nodes[0].lo, b.nodes[0].hi,
                          nvalid ? b.nodes[0].n : 0);
-        qmc__bvh_quantize(&root, t->bvh);
         if (nvalid) {
             b.leaves = 1;
             b.max_leaf = b.nodes[0].n;
@@ -907,7 +790,7 @@ qmc_status qmc__bvh_build(qmc_bsp *t, const qmc_bsp_options *o,
     sp->depth = nvalid ? b.depth + 1 : 0;
     sp->max_leaf = b.max_leaf;
     sp->sah_cost = b.sah;
-    sp->bytes = sizeof *t + nwide * sizeof(qmc__bvh_qnode) + 127 +
+    sp->bytes = sizeof *t + nwide * sizeof(qmc__bvh_node) + 63 +
                 (b.nout ? b.nout : 1) * sizeof(qmc__bsp_tri);
 done:
     qmc__free(b.a, b.items);
