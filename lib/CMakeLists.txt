@@ -14,6 +14,14 @@ set_target_properties(qmcgi_objects PROPERTIES
   C_VISIBILITY_PRESET hidden
   VISIBILITY_INLINES_HIDDEN ON)
 target_compile_definitions(qmcgi_objects PRIVATE QMC_BUILDING_SHARED)
+# The ray caster's watertight triangle test and its conservative box
+# tests count on every float product and sum being rounded on its own;
+# GNU C modes would contract them into multiply-adds where the target
+# has FMA (the AVX-512 traversal's has).
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang" AND "bsp" IN_LIST QMCGI_BUILT_MODULES)
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/bsp/bsp_query.c
+    PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+endif()
 target_include_directories(qmcgi_objects
   PUBLIC  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

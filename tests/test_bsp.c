@@ -1477,15 +1477,18 @@ static void room_with_big_occluders(void **state)
     qmc_bsp_destroy(t);
     check_scene(&s, NULL, 72, env_count("QMC_BSP_RAYS", QMC_RAYS(100000)),
                 0.9);
-    /* with the list as built (AVX2 filter where the machine has it),
-     * with the portable paths (the list's filter, and the BVH's node
-     * and leaf tests), and without the list */
+    /* with the list as built (AVX2 filter where the machine has it, the
+     * BVH's AVX-512 traversal where it has that), with the AVX2
+     * traversal, with the portable paths (the list's filter, and the
+     * BVH's node and leaf tests), and without the list */
     t = build(&s, structure_options());
     const uint32_t nbig = t->nbig;
-    for (int mode = 0; mode < 3; mode++) {
+    for (int mode = 0; mode < 4; mode++) {
         if (mode > 0)
+            t->avx512 = 0;
+        if (mode > 1)
             t->avx2 = 0;
-        t->nbig = mode == 2 ? 0 : nbig;
+        t->nbig = mode == 3 ? 0 : nbig;
         room_rays(t, &s, inner.ntris, 73 + 2 * (uint64_t)mode);
     }
     t->nbig = nbig;

@@ -908,6 +908,8 @@ finish:
         }
 #if QMC__BSP_X86
         t->avx2 = __builtin_cpu_supports("avx2") != 0;
+        t->avx512 = t->avx2 && __builtin_cpu_supports("avx512f") &&
+                    __builtin_cpu_supports("avx512vl");
 #endif
     }
     qmc_bsp_stats *sp = &t->stats;

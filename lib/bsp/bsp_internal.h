@@ -90,6 +90,8 @@ struct qmc_bsp {
     qmc__bsp_tri big[QMC__BSP_BIG];
     uint32_t nbig;
     int avx2; /* AVX2 may be used: the filter below, the BVH's tests */
+    int avx512; /* AVX-512F and VL too: the BVH's traversal compiled for
+                 * them (same instructions, 32 vector registers) */
     /* the same vertices laid out by coordinate (row 3 j + k: coordinate
      * k of vertex j), lanes past nbig zero, for a filter that rules out
      * eight of them at once */

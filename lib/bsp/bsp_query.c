@@ -651,16 +651,22 @@ static uint32_t bvh_traverse_portable(const qmc_bsp *t, const rayx *x,
 }
 
 #if QMC__BSP_X86
-__attribute__((target("avx2"))) static uint32_t
-bvh_traverse_avx2(const qmc_bsp *t, const rayx *x, float tnear, float tfar,
-                  int any, float *out_t, float *out_u, float *out_v,
-                  const float **out_tri)
-{
-    return any ? bvh_traverse(t, x, tnear, tfar, 1, 1, out_t, out_u, out_v,
-                              out_tri)
-               : bvh_traverse(t, x, tnear, tfar, 0, 1, out_t, out_u, out_v,
-                              out_tri);
-}
+/* The traversal for AVX2, and the same code for CPUs with AVX-512VL:
+ * the same instructions, and so the same answers and masks, but with 32
+ * vector registers the ray's broadcast planes and inverses stay in
+ * registers across the node loop instead of being spilled. */
+#define BVH_TRAVERSE_SIMD(name, isa)                                           \
+    __attribute__((target(isa))) static uint32_t name(                         \
+        const qmc_bsp *t, const rayx *x, float tnear, float tfar, int any,     \
+        float *out_t, float *out_u, float *out_v, const float **out_tri)       \
+    {                                                                          \
+        return any ? bvh_traverse(t, x, tnear, tfar, 1, 1, out_t, out_u,       \
+                                  out_v, out_tri)                              \
+                   : bvh_traverse(t, x, tnear, tfar, 0, 1, out_t, out_u,       \
+                                  out_v, out_tri);                             \
+    }
+BVH_TRAVERSE_SIMD(bvh_traverse_avx2, "avx2")
+BVH_TRAVERSE_SIMD(bvh_traverse_avx512, "avx2,avx512f,avx512vl")
 #endif
 
 /* The hit of x on a tree of either kind. */
@@ -674,6 +680,9 @@ static inline uint32_t traverse_any_kind(const qmc_bsp *t, const rayx *x,
         return traverse(t, x, tnear, tfar, t0, t1, any, out_t, out_u, out_v,
                         out_tri);
 #if QMC__BSP_X86
+    if (t->avx512)
+        return bvh_traverse_avx512(t, x, tnear, tfar, any, out_t, out_u, out_v,
+                                   out_tri);
     if (t->avx2)
         return bvh_traverse_avx2(t, x, tnear, tfar, any, out_t, out_u, out_v,
                                  out_tri);
