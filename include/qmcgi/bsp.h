@@ -66,7 +66,8 @@ typedef struct qmc_hit {
  *   incoherent rays of large meshes (docs/bsp.md gives the figures).
  * QMC_BSP_BVH8: the default. An eight-wide bounding volume hierarchy
  *   built with the binned SAH and spatial splits, whose nodes test a ray
- *   against eight boxes at once (AVX2 where the processor has it). A
+ *   against eight boxes at once (AVX2 or AVX-512 where the processor
+ *   has it, chosen at run time, with the same answers). A
  *   triangle has at most 1.25 references on average. About twice as fast
  *   as the kd-tree on incoherent rays from surfaces (bounces, shadow
  *   rays) of large meshes, and faster on their camera rays too
