@@ -1907,6 +1907,22 @@ static void many_threads_same_answers(void **state)
             assert_memory_equal(socc, pocc + (size_t)k * N, N);
         }
     }
+    /* the traversals chosen at run time (AVX-512, AVX2, portable) give
+     * the same answers bit for bit: the AVX2 one without AVX-512, then
+     * the portable one */
+    for (int mode = 0; mode < 2; mode++) {
+        t->avx512 = 0;
+        t->avx2 = t->avx2 && mode == 0;
+        memset(par, 0, N * sizeof *par);
+        assert_int_equal(qmc_bsp_intersect_stream(t, rays, N, par), nh);
+        assert_int_equal(qmc_bsp_occluded_stream(t, rays, N, pocc), no);
+        for (int i = 0; i < N; i++) {
+            assert_int_equal(serial[i].prim, par[i].prim);
+            if (serial[i].prim != QMC_NO_HIT)
+                assert_memory_equal(&serial[i], &par[i], sizeof par[i]);
+        }
+        assert_memory_equal(socc, pocc, N);
+    }
     free(rays);
     free(serial);
     free(socc);
