@@ -1477,15 +1477,18 @@ static void room_with_big_occluders(void **state)
     qmc_bsp_destroy(t);
     check_scene(&s, NULL, 72, env_count("QMC_BSP_RAYS", QMC_RAYS(100000)),
                 0.9);
-    /* with the list as built (AVX2 filter where the machine has it),
-     * with the portable paths (the list's filter, and the BVH's node
-     * and leaf tests), and without the list */
+    /* with the list as built (AVX2 filter where the machine has it, the
+     * BVH's AVX-512 traversal where it has that), with the AVX2
+     * traversal, with the portable paths (the list's filter, and the
+     * BVH's node and leaf tests), and without the list */
     t = build(&s, structure_options());
     const uint32_t nbig = t->nbig;
-    for (int mode = 0; mode < 3; mode++) {
+    for (int mode = 0; mode < 4; mode++) {
         if (mode > 0)
+            t->avx512 = 0;
+        if (mode > 1)
             t->avx2 = 0;
-        t->nbig = mode == 2 ? 0 : nbig;
+        t->nbig = mode == 3 ? 0 : nbig;
         room_rays(t, &s, inner.ntris, 73 + 2 * (uint64_t)mode);
     }
     t->nbig = nbig;
@@ -1903,6 +1906,22 @@ static void many_threads_same_answers(void **state)
             }
             assert_memory_equal(socc, pocc + (size_t)k * N, N);
         }
+    }
+    /* the traversals chosen at run time (AVX-512, AVX2, portable) give
+     * the same answers bit for bit: the AVX2 one without AVX-512, then
+     * the portable one */
+    for (int mode = 0; mode < 2; mode++) {
+        t->avx512 = 0;
+        t->avx2 = t->avx2 && mode == 0;
+        memset(par, 0, N * sizeof *par);
+        assert_int_equal(qmc_bsp_intersect_stream(t, rays, N, par), nh);
+        assert_int_equal(qmc_bsp_occluded_stream(t, rays, N, pocc), no);
+        for (int i = 0; i < N; i++) {
+            assert_int_equal(serial[i].prim, par[i].prim);
+            if (serial[i].prim != QMC_NO_HIT)
+                assert_memory_equal(&serial[i], &par[i], sizeof par[i]);
+        }
+        assert_memory_equal(socc, pocc, N);
     }
     free(rays);
     free(serial);
