@@ -170,7 +170,11 @@ typedef struct qmc_gi_options {
     /* Rendering. */
     unsigned samples_per_pixel;  /* antialiasing samples, default 4; the
                                     path tracer's camera paths a pixel     */
-    unsigned direct_samples;     /* shadow rays per pixel sample, default 1 */
+    unsigned direct_samples;     /* shadow rays per pixel sample, default 1;
+                                    with one cosine ray a sample that adds
+                                    the emission it meets, the two weighed
+                                    by the power heuristic (0: no direct
+                                    light)                                  */
     unsigned indirect_rays;      /* SCR, cosine rays per pixel, default 81  */
     unsigned buffer_size;        /* discontinuity buffer n (n x n subsets),
                                     1 = off; default 3                      */
