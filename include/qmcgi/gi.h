@@ -173,8 +173,7 @@ typedef struct qmc_gi_options {
     unsigned direct_samples;     /* shadow rays per pixel sample, default 1;
                                     with one cosine ray a sample that adds
                                     the emission it meets, the two weighed
-                                    by the power heuristic (0: no direct
-                                    light)                                  */
+                                    by the power heuristic (0: neither)     */
     unsigned indirect_rays;      /* SCR, cosine rays per pixel, default 81  */
     unsigned buffer_size;        /* discontinuity buffer n (n x n subsets),
                                     1 = off; default 3                      */
