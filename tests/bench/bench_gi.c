@@ -125,6 +125,7 @@ int main(int argc, char **argv)
     unsigned long long paths = 100000;
     unsigned size = 128;
     int repeat = 3;
+    int reachable = 1;
     int first_scene = argc;
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--paths") && i + 1 < argc)
@@ -133,6 +134,8 @@ int main(int argc, char **argv)
             size = (unsigned)atoi(argv[++i]);
         else if (!strcmp(argv[i], "--repeat") && i + 1 < argc)
             repeat = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--reachable") && i + 1 < argc)
+            reachable = strcmp(argv[++i], "off") != 0;
         else {
             first_scene = i;
             break;
@@ -141,7 +144,7 @@ int main(int argc, char **argv)
     if (first_scene >= argc || paths == 0 || size == 0 || repeat < 1 ||
         repeat > 64) {
         fprintf(stderr, "usage: bench_gi [--paths N] [--size S] [--repeat R] "
-                        "SCENE.mgf ...\n");
+                        "[--reachable on|off] SCENE.mgf ...\n");
         return 2;
     }
     printf("# one thread, medians of %d runs; %llu paths (Halton, Russian "
@@ -175,6 +178,7 @@ int main(int argc, char **argv)
         o.max_paths = paths;
         o.dn = paths < 10000 ? paths : 10000;
         o.threads = 1;
+        o.reachable_area = reachable;
         double t_pass[64], t_bsp[64], t_render[64], t_filter[64];
         double t_phase[5][64], share[64];
         double rays_per_path = 0, render_rays = 0;
