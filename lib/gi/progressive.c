@@ -24,11 +24,6 @@ static double luminance(const float *rgb)
     return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
 }
 
-static double luminance_of(const double *rgb)
-{
-    return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
-}
-
 /* Per pixel: the weighted running means and sums of squared deviations
  * (West's weighted form of Welford's update) of the pass values, each
  * pass weighed by its samples (1 << shift: a pixel that got 2^s times
@@ -281,7 +276,7 @@ static void accum_write(const accum *a, unsigned passes, float *rgb,
         double b2 = a->probe && passes >= 2
                         ? probe2(a, i, passes) / (div * div)
                         : 0;
-        double y = luminance_of(a->mean + 3 * i);
+        double y = qmc__gi_luminance(a->mean + 3 * i);
         for (int c = 0; c < 3; c++) {
             rgb[3 * i + c] = (float)a->mean[3 * i + c];
             if (!error)
