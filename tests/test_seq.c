@@ -1277,6 +1277,49 @@ static void hard_indices_give_values_or_range(void **state)
     qmc_seq_destroy(s);
 }
 
+/* The digit permutations are tabulated for the first coordinates and
+ * hashed on each call for the others (digits.c). These values were made
+ * by the hashed permutations alone, before the tables existed: the
+ * tables must give the same points, below b^K (the tabulated path),
+ * above it (the general one), and past the tables' budget (dim 299). */
+static void digit_permutation_tables_keep_the_points(void **state)
+{
+    (void)state;
+    static const struct {
+        qmc_seq_kind kind;
+        unsigned dims, j;
+        uint64_t i;
+        double x;
+    } pin[] = {
+        {QMC_SEQ_HALTON, 300, 0, 12345, 0x1.d869bbbf5558p-4},
+        {QMC_SEQ_HALTON, 300, 7, 12345, 0x1.098fe16bb23f3p-5},
+        {QMC_SEQ_HALTON, 300, 150, 12345, 0x1.0144b643bd4edp-1},
+        {QMC_SEQ_HALTON, 300, 299, 12345, 0x1.2511849f6cd8p-2},
+        {QMC_SEQ_HALTON, 300, 0, 1099511627783u, 0x1.862a6eefd756p-2},
+        {QMC_SEQ_HALTON, 300, 7, 1099511627783u, 0x1.cef4cf7bca7ebp-3},
+        {QMC_SEQ_HALTON, 300, 150, 1099511627783u, 0x1.f4789aa5e0829p-3},
+        {QMC_SEQ_HALTON, 300, 0, 18364758544493064720u, 0x1.138d63abd8117p-1},
+        {QMC_SEQ_HALTON, 300, 7, 18364758544493064720u, 0x1.01a906a6fca63p-1},
+        {QMC_SEQ_HALTON, 300, 299, 18364758544493064720u, 0x1.32a5ebb43bb9ap-3},
+        {QMC_SEQ_FAURE, 40, 0, 12345, 0x1.e840ec927b33dp-1},
+        {QMC_SEQ_FAURE, 40, 39, 12345, 0x1.736dd47a6bd4cp-2},
+        {QMC_SEQ_FAURE, 40, 0, 18364758544493064720u, 0x1.72ef263355e2bp-2},
+        {QMC_SEQ_FAURE, 40, 39, 18364758544493064720u, 0x1.22d09ca1e3b22p-5},
+    };
+    double x[300];
+    for (size_t k = 0; k < sizeof pin / sizeof pin[0]; k++) {
+        qmc_seq *s = make(pin[k].kind, pin[k].dims,
+                          QMC_SCRAMBLE_DIGIT_PERMUTATION, 5, 0);
+        assert_int_equal(qmc_seq_point(s, pin[k].i, x), QMC_OK);
+        assert_true(x[pin[k].j] == pin[k].x);
+        /* the cursor reaches the same point by its own path */
+        assert_int_equal(qmc_seq_seek(s, pin[k].i), QMC_OK);
+        assert_int_equal(qmc_seq_next(s, x), QMC_OK);
+        assert_true(x[pin[k].j] == pin[k].x);
+        qmc_seq_destroy(s);
+    }
+}
+
 static void never_one_under_scrambling(void **state)
 {
     (void)state;
@@ -1613,6 +1656,7 @@ int main(void)
         cmocka_unit_test(drand48_matches_glibc),
         cmocka_unit_test(eicg_is_the_inversive_generator),
         cmocka_unit_test(incremental_equals_random_access),
+        cmocka_unit_test(digit_permutation_tables_keep_the_points),
         cmocka_unit_test(simd_and_portable_steps_agree),
         cmocka_unit_test(simd_and_portable_agree_in_every_dimension_count),
         cmocka_unit_test(halton_long_run_simd_equals_portable),

@@ -72,11 +72,59 @@ static uint32_t permute_in_base(uint32_t digit, uint32_t base, uint32_t bits,
     return digit;
 }
 
-uint32_t qmc__permute_digit(const qmc__digit_dim *dd, uint32_t k,
-                            uint32_t digit)
+static uint32_t hashed_permute_digit(const qmc__digit_dim *dd, uint32_t k,
+                                     uint32_t digit)
 {
     return permute_in_base(digit, dd->base, dd->perm_bits,
                            qmc__hash3(dd->key, k, 0));
+}
+
+uint32_t qmc__permute_digit(const qmc__digit_dim *dd, uint32_t k,
+                            uint32_t digit)
+{
+    if (dd->perm && k < dd->nlow)
+        return dd->perm[(size_t)k * dd->base + digit];
+    return hashed_permute_digit(dd, k, digit);
+}
+
+/* The hashed permutation costs some twenty multiplications a digit, and
+ * a scrambled point reads every low digit of every coordinate: a table
+ * makes it one load. 2^18 entries (512 KiB) cover the first hundred or
+ * so coordinates (b K entries each, K = 52 / log2 b); the higher ones,
+ * whose tables would be larger and are rarely all read, stay hashed. */
+#define PERM_TABLE_BUDGET (UINT64_C(1) << 18)
+
+qmc_status qmc__digit_perm_tables(qmc_seq *s, qmc__digit_dim *dd, unsigned n)
+{
+    if (s->scramble != QMC_SCRAMBLE_DIGIT_PERMUTATION || !n)
+        return QMC_OK;
+    uint64_t total = 0;
+    unsigned m = 0;
+    for (; m < n; m++) {
+        uint64_t size = (uint64_t)dd[m].nlow * dd[m].base;
+        if (dd[m].base > 65536u || total + size > PERM_TABLE_BUDGET)
+            break;
+        total += size;
+    }
+    if (!m)
+        return QMC_OK;
+    s->perm_mem = qmc__calloc(&s->alloc, (size_t)total, sizeof *s->perm_mem);
+    if (!s->perm_mem)
+        return QMC_ERR_OUT_OF_MEMORY;
+    uint16_t *t = s->perm_mem;
+    for (unsigned j = 0; j < m; j++) {
+        for (uint32_t k = 0; k < dd[j].nlow; k++)
+            for (uint32_t d = 0; d < dd[j].base; d++)
+                *t++ = (uint16_t)hashed_permute_digit(&dd[j], k, d);
+        dd[j].perm = t - (size_t)dd[j].nlow * dd[j].base;
+        uint64_t zero = 0;
+        for (uint32_t k = dd[j].nlow; k-- > 0;) {
+            zero += dd[j].perm[(size_t)k * dd[j].base] * dd[j].weight[k];
+            dd[j].perm_zero[k] = zero;
+        }
+        dd[j].perm_zero[dd[j].nlow] = 0;
+    }
+    return QMC_OK;
 }
 
 /* Owen: the permutation of digit k depends on digits 0..k-1 through the
@@ -364,11 +412,29 @@ halton_split_avx2(const qmc_seq *s, uint64_t i, unsigned j0, unsigned n,
 }
 #endif
 
+/* A digit-permuted coordinate from its table, index i < b^K: only the
+ * index's own digits are divided out and looked up; the zeros above them
+ * come summed from perm_zero. The same R and t as the general path. */
+static double halton_coord_tabulated(const qmc__digit_dim *dd, uint64_t i)
+{
+    const uint16_t *p = dd->perm;
+    uint64_t R = 0;
+    uint32_t k = 0;
+    for (; i; k++, p += dd->base) {
+        uint64_t r;
+        i = qmc__divmod(&dd->div, i, &r);
+        R += p[r] * dd->weight[k];
+    }
+    return qmc__assemble(R + dd->perm_zero[k], dd->tail0, dd->bK);
+}
+
 static double halton_coord(const qmc_seq *s, const qmc__digit_dim *dd,
                            uint64_t i)
 {
     if (s->scramble == QMC_SCRAMBLE_NONE && i < dd->bK_int)
         return qmc__assemble(unscrambled_R(dd, i), 0.0, dd->bK);
+    if (dd->perm && i < dd->bK_int)
+        return halton_coord_tabulated(dd, i);
     uint32_t digits[QMC__MAX_DIGITS];
     qmc__digits_of(dd, i, digits);
     if (s->scramble == QMC_SCRAMBLE_OWEN)
@@ -1335,6 +1401,8 @@ qmc_status qmc__halton_init(qmc_seq *s)
 #endif
     }
     qmc_status st = n ? halton_tables(s, n) : QMC_OK;
+    if (st == QMC_OK)
+        st = qmc__digit_perm_tables(s, s->dd, n);
 #if QMC__X86_DISPATCH
     if (st == QMC_OK && s->halton_ra4_groups &&
         s->halton_split == halton_split_avx2)
@@ -1487,5 +1555,5 @@ qmc_status qmc__faure_init(qmc_seq *s)
     qmc__free(&s->alloc, tmp);
     s->max_index = UINT64_MAX;
     s->ops = &faure_ops;
-    return QMC_OK;
+    return qmc__digit_perm_tables(s, s->dd, s->dims);
 }

@@ -135,6 +135,7 @@ void qmc_seq_destroy(qmc_seq *s)
     qmc__free(&a, s->dd);
     qmc__free(&a, s->halton_mem);
     qmc__free(&a, s->faure_c);
+    qmc__free(&a, s->perm_mem);
     qmc__free(&a, s->sobol_dir);
     qmc__free(&a, s->sobol_key);
     qmc__free(&a, s->sobol_key52);

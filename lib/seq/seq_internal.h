@@ -84,6 +84,12 @@ typedef struct qmc__digit_dim {
     double bK;          /* b^K, exact                                      */
     double tail0;       /* t when all digits >= K are 0 (after scrambling) */
     uint64_t key;       /* scrambling key of this coordinate               */
+    /* random digit permutations: the permutation of digit k < nlow at
+     * perm[k * base ..], or NULL (then hashed on each call) */
+    const uint16_t *perm;
+    /* with perm: sum over k' >= k, k' < nlow of perm(k', 0) weight[k'],
+     * the part of R of the digits above an index's highest */
+    uint64_t perm_zero[QMC__MAX_DIGITS];
     qmc__divider div;
     uint32_t chunk;            /* c digits per table lookup, 0 = no table */
     qmc__divider chunk_div;    /* division by b^c                         */
@@ -109,6 +115,10 @@ void qmc__digits_of(const qmc__digit_dim *dd, uint64_t n, uint32_t *digits);
 /* Permuted digit k (digit-permutation scrambling). */
 uint32_t qmc__permute_digit(const qmc__digit_dim *dd, uint32_t k,
                             uint32_t digit);
+/* Tabulate the digit permutations of dd[0..n-1] (digit-permutation
+ * scrambling only; the first coordinates up to a fixed budget, the rest
+ * stay hashed) in s->perm_mem. */
+qmc_status qmc__digit_perm_tables(qmc_seq *s, qmc__digit_dim *dd, unsigned n);
 /* Assemble a coordinate from all its digits, applying the scramble. */
 double qmc__digits_value(const qmc__digit_dim *dd, qmc_scramble scramble,
                          const uint32_t *digits);
@@ -281,6 +291,7 @@ struct qmc_seq {
     uint64_t point_count; /* Hammersley's N */
     double inv_count;
     uint32_t *faure_c;    /* dims matrices P x P: C_j(k,l) at [j][k][l]  */
+    uint16_t *perm_mem;   /* the digit permutations of dd[] (perm)       */
 
     /* Sobol' */
     uint64_t *sobol_dir;  /* 64 x stride, [bit][dim]                     */
