@@ -46,7 +46,7 @@ typedef struct render_args {
     const char *prog, *scene_path, *out, *report, *error_image;
     unsigned long long w, h, threads, paths, spp;
     unsigned long long passes, indirect_rays, max_indirect_rays, seed;
-    double target_error, time_budget;
+    double target_error, time_budget, surface_fraction;
     int single_pass; /* one qmc_gi_render, no passes (as the MPI driver) */
     int uniform;     /* --adaptive off                                    */
     int whole_area;  /* --reachable off                                   */
@@ -81,7 +81,7 @@ enum {
     OPT_METHOD, OPT_SAMPLER, OPT_SEED, OPT_EPS, OPT_PATHS, OPT_SPP,
     OPT_DIRECT, OPT_INDIRECT_RAYS, OPT_MAX_INDIRECT_RAYS, OPT_INDIRECT,
     OPT_GATHER, OPT_NEAREST,
-    OPT_LAMPS, OPT_ELEMENTS, OPT_ELEMENT_COUNT, OPT_TARGET, OPT_TIME,
+    OPT_LAMPS, OPT_ELEMENTS, OPT_ELEMENT_COUNT, OPT_TARGET, OPT_SURFACE, OPT_TIME,
     OPT_PASSES, OPT_SINGLE_PASS, OPT_ADAPTIVE, OPT_REACHABLE, OPT_ERROR_IMAGE,
     OPT_EXPOSURE, OPT_THREADS, OPT_REPORT, OPT_QUIET, OPT_DRY_RUN,
     OPT_HELP, OPT_VERSION
@@ -158,6 +158,10 @@ static const cli_option render_options[] = {
     {OPT_TARGET, "--target-error", NULL, 1, "E",
      "render by passes until the estimated relative RMSE is at most E, "
      ">= 0; 0: no target (default 0.015)"},
+    {OPT_SURFACE, "--surface", NULL, 1, "F",
+     "with a target E, also hold the mean of every surface that fills "
+     "1/256 of the image to a standard error of at most F E, >= 0; 0: the "
+     "image's estimate alone (default 0.25)"},
     {OPT_TIME, "--time", NULL, 1, "S",
      "stop the passes after S seconds, > 0 (default: no limit)"},
     {OPT_PASSES, "--passes", NULL, 1, "N",
@@ -406,6 +410,11 @@ static int apply_option(render_args *a, const char *prog, int id,
         if (!parse_double(v[0], &a->target_error) || a->target_error < 0)
             why = "must be a relative error >= 0 (0: no target)";
         break;
+    case OPT_SURFACE:
+        if (!parse_double(v[0], &a->surface_fraction) ||
+            !(a->surface_fraction >= 0) || !isfinite(a->surface_fraction))
+            why = "must be a fraction of the target >= 0 (0: no surface test)";
+        break;
     case OPT_TIME:
         if (!parse_double(v[0], &a->time_budget) || !(a->time_budget > 0))
             why = "must be a number of seconds > 0";
@@ -542,6 +551,7 @@ static int parse_args(int argc, char **argv, const char *prog, render_args *a)
     a->h = 512;
     a->eps = -1;
     a->target_error = -1;
+    a->surface_fraction = -1;
     a->indirect = QMC_GI_INDIRECT_ELEMENTS;
     a->sampler = QMC_SEQ_HALTON;
     a->scramble = QMC_SCRAMBLE_NONE;
@@ -595,10 +605,11 @@ static int parse_args(int argc, char **argv, const char *prog, render_args *a)
         return 2;
     }
     if (a->single_pass && (a->target_error >= 0 || a->time_budget > 0 ||
-                           a->passes || a->error_image)) {
+                           a->passes || a->error_image ||
+                           a->surface_fraction >= 0)) {
         fprintf(stderr, "%s: --single-pass renders one pass: --target-error, "
-                        "--time, --passes and --error-image go with the "
-                        "passes\n",
+                        "--surface, --time, --passes and --error-image go "
+                        "with the passes\n",
                 prog);
         return 2;
     }
@@ -1314,6 +1325,8 @@ static qmc_gi *create_solver(render_args *a, const qmc_scene *scene,
     o.reachable_area = !a->whole_area;
     if (a->target_error >= 0)
         o.target_error = a->target_error;
+    if (a->surface_fraction >= 0)
+        o.surface_fraction = a->surface_fraction;
     o.time_budget = a->time_budget;
     if (a->passes)
         o.max_passes = (unsigned)a->passes;
@@ -1500,10 +1513,11 @@ static void write_inputs(FILE *f, const render_args *a)
     else
         fprintf(f, "  \"mesh\": null,\n");
     fprintf(f, "  \"single_pass\": %s,\n  \"target_error\": %.17g,\n"
+               "  \"surface_fraction\": %.17g,\n"
                "  \"time_budget\": %.17g,\n  \"max_passes\": %u,\n"
                "  \"adaptive\": %s,\n  \"reachable_area\": %s,\n",
             a->single_pass ? "true" : "false", o->target_error,
-            o->time_budget, o->max_passes,
+            o->surface_fraction, o->time_budget, o->max_passes,
             o->adaptive_samples ? "true" : "false",
             o->reachable_area ? "true" : "false");
     fprintf(f, "  \"threads\": %u,\n  \"threads_used\": %ld,\n",
@@ -1611,6 +1625,12 @@ static int write_report(const char *path, const render_args *a,
         json_number(f, "estimated_rmse", ir->estimated_rmse);
         json_number(f, "estimated_noise", ir->estimated_noise);
         json_number(f, "estimated_bias", ir->estimated_bias);
+        json_number(f, "estimated_surface_error", ir->estimated_surface_error);
+        fprintf(f, "  \"surfaces\": %u,\n", ir->surfaces);
+        if (ir->surface_face == UINT32_MAX)
+            fprintf(f, "  \"surface_face\": null,\n");
+        else
+            fprintf(f, "  \"surface_face\": %u,\n", ir->surface_face);
         fprintf(f, "  \"mean_luminance\": %.17g,\n  \"paths_all_passes\": "
                    "%llu,\n",
                 ir->mean_luminance, (unsigned long long)ir->paths);

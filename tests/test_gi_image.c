@@ -243,6 +243,7 @@ static void path_and_solver_agree_on_the_cornell_box(void **state)
     o.method = QMC_GI_METHOD_PATH;
     o.threads = 2;
     o.target_error = 0.01;
+    o.surface_fraction = 0; /* the image's target alone, as written */
     o.max_passes = 4000;
     qmc_gi *g;
     assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
@@ -490,6 +491,150 @@ static void cbox_by_passes(const qmc_scene *s, double edge, unsigned passes,
     assert_int_equal(qmc_gi_render_progressive(g, &cam, 32, 32, img, NULL, r),
                      QMC_OK);
     qmc_gi_destroy(g);
+}
+
+/* The original face at the centre of every pixel of a w x h image, as
+ * the surfaces' estimate finds it (-1: none). */
+static void centre_faces(const qmc_gi *g, const qmc_camera *cam, uint32_t w,
+                         uint32_t h, int *face)
+{
+    for (uint32_t y = 0; y < h; y++)
+        for (uint32_t x = 0; x < w; x++) {
+            uint32_t k;
+            assert_int_equal(
+                qmc_gi_pick(g, cam, w, h, x + 0.5, y + 0.5, &k, NULL), QMC_OK);
+            face[y * w + x] =
+                k == UINT32_MAX
+                    ? -1
+                    : (int)qmc_scene_element_get(qmc_gi_scene(g), k)->face;
+        }
+}
+
+/* The surfaces' estimate (estimated_surface_error) against the spread of
+ * independent renders: ten seeds of the Cornell box at 32 x 32, 4 passes
+ * each. For the face the estimate names in most of them, the standard
+ * deviation of its mean over the seeds, relative as the estimate is (to
+ * the face's mean or a tenth of the image's, the larger), is within a
+ * factor of two of the root mean square of the estimates (ten seeds
+ * give the deviation to about 25 %). */
+static void surface_error_is_the_spread_of_the_face_means(void **state)
+{
+    (void)state;
+    qmc_scene *s;
+    qmc_error_info err;
+    assert_int_equal(qmc_scene_load_mgf(&s, cbox_path, &err), QMC_OK);
+    enum { SEEDS = 10, N = 32 * 32 };
+    static float img[SEEDS][N * 3];
+    qmc_gi_image_report r[SEEDS];
+    for (int k = 0; k < SEEDS; k++)
+        cbox_by_passes(s, 0.05, 4, 100 + (uint64_t)k, img[k], &r[k]);
+    /* the face named most often */
+    uint32_t face = r[0].surface_face;
+    int most = 0;
+    for (int a = 0; a < SEEDS; a++) {
+        int n = 0;
+        for (int b = 0; b < SEEDS; b++)
+            n += r[b].surface_face == r[a].surface_face;
+        if (n > most) {
+            most = n;
+            face = r[a].surface_face;
+        }
+    }
+    assert_true(most >= 4 && face != UINT32_MAX);
+    /* the face map of the view, from a solver on the same mesh */
+    qmc_gi_options o;
+    qmc_gi_options_default(&o);
+    qmc_scene_mesh_options mo;
+    qmc_scene_mesh_options_default(&mo);
+    mo.max_edge = 0.05;
+    o.mesh = &mo;
+    qmc_gi *g;
+    assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+    static int map[N];
+    qmc_camera cam = cbox_camera();
+    centre_faces(g, &cam, 32, 32, map);
+    qmc_gi_destroy(g);
+    double m[SEEDS], mean = 0, image = 0, est2 = 0;
+    for (int k = 0; k < SEEDS; k++) {
+        double sum = 0;
+        int count = 0;
+        for (int i = 0; i < N; i++) {
+            if (map[i] == (int)face) {
+                sum += luminance(img[k] + 3 * i);
+                count++;
+            }
+            image += luminance(img[k] + 3 * i) / N / SEEDS;
+        }
+        assert_true(count >= 16);
+        m[k] = sum / count;
+        mean += m[k] / SEEDS;
+        assert_true(r[k].surfaces >= 6 && r[k].passes == 4);
+        assert_true(r[k].estimated_surface_error > 0 &&
+                    isfinite(r[k].estimated_surface_error));
+        if (r[k].surface_face == face)
+            est2 += r[k].estimated_surface_error *
+                    r[k].estimated_surface_error / most;
+    }
+    double var = 0;
+    for (int k = 0; k < SEEDS; k++)
+        var += (m[k] - mean) * (m[k] - mean) / (SEEDS - 1);
+    double scale = fmax(mean, 0.1 * image);
+    double spread = sqrt(var) / scale, estimate = sqrt(est2);
+    printf("face %u: spread of its mean over %d seeds %.4f, estimate %.4f "
+           "(named by %d)\n", face, SEEDS, spread, estimate, most);
+    assert_true(estimate > 0.5 * spread && estimate < 2.0 * spread);
+    qmc_scene_destroy(s);
+}
+
+/* A target holds the surfaces too: at 3 % on the Cornell box at 128 x 128
+ * the image's estimate is reached while a face's is not (surface test
+ * off), and with it on the render goes on until every surface is within
+ * a quarter of the target, spending more paths a pass: its error is
+ * mostly the particle pass's, shared by the face's pixels. */
+static void a_target_holds_the_surfaces(void **state)
+{
+    (void)state;
+    qmc_scene *s;
+    qmc_error_info err;
+    assert_int_equal(qmc_scene_load_mgf(&s, cbox_path, &err), QMC_OK);
+    enum { W = 128, H = 128 };
+    static float img[W * H * 3];
+    qmc_gi_image_report r[2];
+    for (int on = 0; on < 2; on++) {
+        qmc_gi_options o;
+        qmc_gi_options_default(&o);
+        qmc_scene_mesh_options mo;
+        qmc_scene_mesh_options_default(&mo);
+        mo.max_edge = 0.03;
+        o.mesh = &mo;
+        o.threads = 2;
+        o.seed = 4;
+        o.target_error = 0.03;
+        if (!on)
+            o.surface_fraction = 0;
+        qmc_camera cam = cbox_camera();
+        qmc_gi *g;
+        assert_int_equal(qmc_gi_create(&g, s, &o), QMC_OK);
+        memset(&r[on], 0, sizeof r[on]);
+        r[on].struct_size = sizeof r[on];
+        assert_int_equal(
+            qmc_gi_render_progressive(g, &cam, W, H, img, NULL, &r[on]), QMC_OK);
+        qmc_gi_destroy(g);
+        printf("surface test %s: %u passes, %llu paths, image %.4f, "
+               "surface %.4f (face %u of %u)\n", on ? "on" : "off",
+               r[on].passes, (unsigned long long)r[on].paths,
+               r[on].estimated_rmse, r[on].estimated_surface_error,
+               r[on].surface_face, r[on].surfaces);
+        assert_int_equal(r[on].stop, QMC_GI_STOP_TARGET);
+        assert_true(r[on].estimated_rmse <= o.target_error);
+        assert_true(r[on].surfaces >= 6);
+    }
+    assert_true(r[0].estimated_surface_error > 0.25 * 0.03);
+    assert_true(r[1].estimated_surface_error <= 0.25 * 0.03);
+    assert_true(r[1].passes >= r[0].passes);
+    assert_true((double)r[1].paths / r[1].passes >
+                1.5 * (double)r[0].paths / r[0].passes);
+    qmc_scene_destroy(s);
 }
 
 /* The estimate of the element bias (bias.c). Against the same render
@@ -994,6 +1139,8 @@ int main(void)
         cmocka_unit_test(passes_in_parts_equal_the_whole),
         cmocka_unit_test(passes_errors),
         cmocka_unit_test(lamp_lights_the_ceiling_beside_it),
+        cmocka_unit_test(surface_error_is_the_spread_of_the_face_means),
+        cmocka_unit_test(a_target_holds_the_surfaces),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -248,6 +248,20 @@ typedef struct qmc_gi_options {
      * QMC_GI_INDIRECT_ELEMENTS), the only one that reads L_Ak. 0: the
      * mean over the whole area, as in the paper. */
     int reachable_area;
+    /* qmc_gi_render_progressive, with a target_error: the target is met
+     * only when, besides the image's estimate, the mean luminance of
+     * every surface (original face) that fills at least 1/256 of the
+     * image has an estimated standard error of at most surface_fraction
+     * times target_error, relative to the surface's mean (or to a tenth
+     * of the image's, if that is larger); see estimated_surface_error.
+     * The image's RMSE weighs a dark face by its few pixels, while its
+     * error is seen over the whole face. The default 0.25 keeps each
+     * such surface within about two thirds of the target at 2.7 standard
+     * errors. When a surface's error is what holds the render and it
+     * comes mostly from the particle pass (its pixels' errors moving
+     * together), the solver doubles the paths of the following passes'
+     * particle passes (up to max_paths). 0: no surface test. */
+    double surface_fraction;
 } qmc_gi_options;
 
 /* Fill *opt with the defaults above. NULL is a no-op. Thread-safe. */
@@ -673,6 +687,18 @@ QMC_API qmc_status qmc_gi_render_stats_get(const qmc_gi *g,
  * is not estimated. The image is bit-identical for any thread count at
  * the same number of passes; a time budget may end after a different
  * number of passes from run to run.
+ * The image's RMSE weighs each pixel alike, so the error of a dark face,
+ * which its pixels share (the L_Ak its SCR rays read come from one
+ * particle pass, and the pixels of a face share the SCR directions), can
+ * stay above the target while the image's estimate meets it. The passes
+ * give that error too: per original face seen at the centres of at least
+ * 1/256 of the pixels, the spread of the face's mean over the passes,
+ * less the part of it that its pixels' own noise explains, plus what
+ * that noise leaves in the mean image (estimated_surface_error, the
+ * largest over the faces; see accum_surface_estimate in progressive.c).
+ * A target holds those too (surface_fraction), and when a face's error
+ * is mostly shared, the solver's next particle passes run twice the
+ * paths, until they would cast about as many rays as a pass's render.
  * ---------------------------------------------------------------------- */
 
 /* Why qmc_gi_render_progressive stopped (qmc_gi_image_report.stop). */
@@ -701,6 +727,17 @@ typedef struct qmc_gi_image_report {
      * estimated (the scene's own elements, QMC_GI_INDIRECT_PHOTONS). */
     double estimated_noise;
     double estimated_bias;
+    /* The largest estimated relative standard error of the mean
+     * luminance of a surface: over the original faces seen at the
+     * centres of at least 1/256 of the pixels (and 16), the spread of
+     * the face's mean over the passes, as a fraction of the face's mean
+     * or of a tenth of the image's, whichever is larger. +Inf before two
+     * passes, 0 when no face is that large. surfaces: how many faces
+     * count; surface_face: the one with the largest error (UINT32_MAX
+     * if none). */
+    double estimated_surface_error;
+    unsigned surfaces;
+    uint32_t surface_face;
 } qmc_gi_image_report;
 
 /* Render a width x height image by passes (above) into rgb (width *

@@ -36,6 +36,7 @@ void qmc_gi_options_default(qmc_gi_options *opt)
     opt->target_error = 0.015;
     opt->max_passes = 256;
     opt->min_passes = 4;
+    opt->surface_fraction = 0.25;
     opt->adaptive_samples = 1;
     opt->max_indirect_rays = 1296;
     opt->reachable_area = 1;
@@ -98,6 +99,8 @@ static int options_valid(const qmc_gi_options *o)
         return 0;
     if (o->max_passes < 1 || o->max_passes > 65536 || o->min_passes < 2 ||
         o->min_passes > 65536)
+        return 0;
+    if (!(o->surface_fraction >= 0) || !isfinite(o->surface_fraction))
         return 0;
     if (o->adaptive_samples != 0 && o->adaptive_samples != 1)
         return 0;

@@ -271,6 +271,8 @@ struct qmc_gi {
     uint64_t paths;            /* N of the estimate (steps ended)         */
     uint64_t next_path;        /* paths replayed so far                   */
     unsigned below;            /* successive Deltas below eps             */
+    uint64_t min_paths;        /* the eps test stops no pass before these
+                                  (the progressive driver's, else 0)     */
     int pass_open;             /* between qmc_gi_pass_begin and _end      */
     int pass_done;             /* converged, or failed                    */
     qmc_status pass_error;     /* why a replay or step_end failed, else OK */

@@ -961,7 +961,7 @@ qmc_status qmc_gi_step_end(qmc_gi *g, int *done)
         double d = delta_of(g);
         st = push_delta(g, d);
         if (g->opt.eps > 0 && d < g->opt.eps) {
-            if (++g->below >= g->opt.T) {
+            if (++g->below >= g->opt.T && g->paths >= g->min_paths) {
                 g->report.converged = 1;
                 g->pass_done = 1;
             }

@@ -54,6 +54,17 @@ typedef struct accum {
      * allocates the second pass's samples (adaptive_samples; a row of
      * each pass's buffer, zero after the first pass). */
     float *spread;
+    /* The surfaces (qmc_gi_options.surface_fraction): per pixel the slot
+     * of the original face seen at its centre, or -1; per slot the face,
+     * its pixels, the pass's sum of their luminance, the running mean and
+     * squared deviations over the passes of the face's mean luminance,
+     * and the part of the worst face's error that its pixels share. */
+    int32_t *slot;
+    double *inv_w;      /* n: the sum over the passes of 1 / w            */
+    size_t slots;
+    uint32_t *sface, *spixels;
+    double *ssum, *smean, *sm2, *sindep;
+    double worst_shared;
 } accum;
 
 /* 2^p - 1 for the order p = 1 of the element error (bias.c). */
@@ -103,8 +114,80 @@ static qmc_status accum_init(qmc_gi *g, accum *a, uint32_t width, size_t n)
     return a->probe && a->dmean && a->dm2 ? QMC_OK : QMC_ERR_OUT_OF_MEMORY;
 }
 
+/* A face counts as a surface when it fills at least 1/256 of the image
+ * (and 16 pixels): enough pixels that its mean is what the eye compares,
+ * and that the image's RMSE can hide its error. */
+static size_t surface_pixels(size_t n) { return n / 256 > 16 ? n / 256 : 16; }
+
+/* Find the surfaces of the view: the faces seen at the pixels' centres,
+ * those that fill enough of the image getting a slot. */
+static qmc_status accum_surfaces(qmc_gi *g, accum *a, const qmc_camera *cam,
+                                 uint32_t w, uint32_t h)
+{
+    const qmc_scene *scene = qmc_gi_scene(g);
+    qmc_scene_info info;
+    memset(&info, 0, sizeof info);
+    info.struct_size = sizeof info;
+    qmc_scene_get_info(scene, &info);
+    if (info.face_count == 0 || info.face_count > INT32_MAX)
+        return QMC_OK;
+    const size_t nf = info.face_count;
+    uint32_t *count = qmc__calloc(&g->alloc, nf, sizeof *count);
+    a->slot = qmc__malloc(&g->alloc, a->n * sizeof *a->slot);
+    if (!count || !a->slot) {
+        qmc__free(&g->alloc, count);
+        return QMC_ERR_OUT_OF_MEMORY;
+    }
+    for (uint32_t y = 0; y < h; y++)
+        for (uint32_t x = 0; x < w; x++) {
+            uint32_t k = UINT32_MAX;
+            int32_t f = -1;
+            if (qmc_gi_pick(g, cam, w, h, x + 0.5, y + 0.5, &k, NULL) ==
+                    QMC_OK &&
+                k != UINT32_MAX) {
+                f = (int32_t)qmc_scene_element_get(scene, k)->face;
+                count[f]++;
+            }
+            a->slot[(size_t)y * w + x] = f;
+        }
+    /* count[] becomes the slot + 1 of each face that has one */
+    const size_t least = surface_pixels(a->n);
+    for (size_t f = 0; f < nf; f++)
+        count[f] = count[f] >= least ? (uint32_t)++a->slots : 0;
+    qmc_status st = QMC_OK;
+    if (a->slots) {
+        a->sface = qmc__calloc(&g->alloc, a->slots, sizeof *a->sface);
+        a->spixels = qmc__calloc(&g->alloc, a->slots, sizeof *a->spixels);
+        a->ssum = qmc__calloc(&g->alloc, 4 * a->slots, sizeof *a->ssum);
+        a->inv_w = qmc__calloc(&g->alloc, a->n, sizeof *a->inv_w);
+        if (!a->sface || !a->spixels || !a->ssum || !a->inv_w)
+            st = QMC_ERR_OUT_OF_MEMORY;
+    }
+    if (st == QMC_OK && a->slots) {
+        a->smean = a->ssum + a->slots;
+        a->sm2 = a->smean + a->slots;
+        a->sindep = a->sm2 + a->slots;
+        for (size_t f = 0; f < nf; f++)
+            if (count[f])
+                a->sface[count[f] - 1] = (uint32_t)f;
+        for (size_t i = 0; i < a->n; i++) {
+            int32_t f = a->slot[i];
+            a->slot[i] = f >= 0 && count[f] ? (int32_t)count[f] - 1 : -1;
+            if (a->slot[i] >= 0)
+                a->spixels[a->slot[i]]++;
+        }
+    }
+    qmc__free(&g->alloc, count);
+    return st;
+}
+
 static void accum_free(qmc_gi *g, accum *a)
 {
+    qmc__free(&g->alloc, a->slot);
+    qmc__free(&g->alloc, a->inv_w);
+    qmc__free(&g->alloc, a->sface);
+    qmc__free(&g->alloc, a->spixels);
+    qmc__free(&g->alloc, a->ssum);
     qmc__free(&g->alloc, a->w);
     qmc__free(&g->alloc, a->mean);
     qmc__free(&g->alloc, a->m2);
@@ -129,18 +212,28 @@ static void welford(double *mean, double *m2, double x, double w, double W)
     *m2 += w * d * (x - *mean);
 }
 
-/* Add pass image img, whose pixels had 1 << a->shift[i] times the
- * samples, to the sums. */
-static void accum_add(accum *a, const float *img)
+/* Add pass image img (pass `passes`, 1, 2, ...), whose pixels had
+ * 1 << a->shift[i] times the samples, to the sums. */
+static void accum_add(accum *a, const float *img, unsigned passes)
 {
+    for (size_t s = 0; s < a->slots; s++)
+        a->ssum[s] = 0;
     for (size_t i = 0; i < a->n; i++) {
         double w = (double)(1u << a->shift[i]);
         double W = a->w[i] += w;
         for (int c = 0; c < 3; c++)
             welford(&a->mean[3 * i + c], &a->m2[3 * i + c], img[3 * i + c],
                     w, W);
-        welford(&a->ymean[i], &a->ym2[i], luminance(img + 3 * i), w, W);
+        double y = luminance(img + 3 * i);
+        welford(&a->ymean[i], &a->ym2[i], y, w, W);
+        if (a->slots && a->slot[i] >= 0) {
+            a->ssum[a->slot[i]] += y;
+            a->inv_w[i] += 1.0 / w;
+        }
     }
+    for (size_t s = 0; s < a->slots; s++)
+        welford(&a->smean[s], &a->sm2[s], a->ssum[s] / a->spixels[s], 1.0,
+                (double)passes);
 }
 
 /* Add the pass's bias probes: pass `passes` (1, 2, ...) counts once. */
@@ -195,6 +288,60 @@ static void accum_estimate(const accum *a, unsigned passes, int unbiased,
         r->estimated_bias = relative(b2, r->mean_luminance);
     }
     r->estimated_rmse = relative(mse + b2, r->mean_luminance);
+}
+
+/* The surfaces' estimate after `passes` (>= 2) passes into r. A face's
+ * pass value V_p, the mean of its pixels' pass values, errs by a part its
+ * pixels share (the L_Ak of the particle pass, the SCR directions) and by
+ * their own noise, which the adaptive samples make smaller from pass to
+ * pass. With s_i^2 the variance of pixel i's value of one unit of
+ * samples (m2 / (P - 1)), w_ip its units in pass p, W_i their sum and c
+ * the face's pixels:
+ *   own_p  = sum_i s_i^2 / w_ip / c^2,   (the pixels' own noise in V_p)
+ *   shared = var_p(V_p) - mean_p(own_p), (at least 0)
+ *   error^2 of the face's mean in the image
+ *          = shared / P + sum_i s_i^2 / W_i / c^2.
+ * Also the share of the worst face's error that its pixels share. */
+static void accum_surface_estimate(accum *a, unsigned passes,
+                                   qmc_gi_image_report *r)
+{
+    r->surfaces = (unsigned)a->slots;
+    r->surface_face = UINT32_MAX;
+    r->estimated_surface_error = a->slots && passes < 2 ? INFINITY : 0;
+    a->worst_shared = 0;
+    if (!a->slots || passes < 2)
+        return;
+    const double P = (double)passes;
+    /* per slot: sum_i s_i^2 sum_p 1/w_ip in ssum, sum_i s_i^2 / W_i in
+     * sindep (ssum is free between passes) */
+    for (size_t s = 0; s < a->slots; s++)
+        a->ssum[s] = a->sindep[s] = 0;
+    for (size_t i = 0; i < a->n; i++) {
+        if (a->slot[i] < 0)
+            continue;
+        double s2 = a->ym2[i] / (P - 1.0);
+        a->ssum[a->slot[i]] += s2 * a->inv_w[i];
+        a->sindep[a->slot[i]] += s2 / a->w[i];
+    }
+    const double floor = 0.1 * r->mean_luminance;
+    for (size_t s = 0; s < a->slots; s++) {
+        double c2 = (double)a->spixels[s] * a->spixels[s];
+        double own_mean = a->ssum[s] / P / c2;
+        double shared = a->sm2[s] / (P - 1.0) - own_mean;
+        if (shared < 0)
+            shared = 0;
+        double var = shared / P + a->sindep[s] / c2;
+        double scale = a->smean[s] > floor ? a->smean[s] : floor;
+        double e = scale > 0 ? sqrt(var) / scale : var > 0 ? INFINITY : 0;
+        if (!(e > r->estimated_surface_error) &&
+            r->surface_face != UINT32_MAX)
+            continue;
+        r->estimated_surface_error = e;
+        r->surface_face = a->sface[s];
+        a->worst_shared = var > 0 ? shared / P / var : 0;
+    }
+    for (size_t s = 0; s < a->slots; s++)
+        a->ssum[s] = 0;
 }
 
 /* Samples where the passes varied most: a pixel whose pass values spread
@@ -294,12 +441,52 @@ static void accum_write(const accum *a, unsigned passes, float *rgb,
     }
 }
 
+/* The surfaces' part of the target (qmc_gi_options.surface_fraction). */
+static double surface_target(const qmc_gi_options *o)
+{
+    return o->surface_fraction * o->target_error;
+}
+
+static int surfaces_met(const qmc_gi_options *o, const qmc_gi_image_report *r)
+{
+    return o->surface_fraction <= 0 ||
+           r->estimated_surface_error <= surface_target(o);
+}
+
+/* More particle paths for the next passes when a surface holds the
+ * render, its test further from met than the image's, and its error is
+ * mostly shared by its pixels: the L_Ak's noise, which a pass's paths
+ * lower and its pixel samples do not. */
+/* The growth stops where the particle pass would cast about as many
+ * rays as the pass's render (a path casts some PATH_RAYS rays): a shared
+ * error need not be the particle pass's, since a face's pixels share
+ * the SCR rays' directions too, and past that balance more passes lower
+ * both parts for the same cost. */
+#define PATH_RAYS 4u
+
+static void grow_paths(qmc_gi *g, const accum *a, const qmc_gi_image_report *r,
+                       uint64_t render_rays)
+{
+    const qmc_gi_options *o = &g->opt;
+    uint64_t most = render_rays / PATH_RAYS;
+    if (most > o->max_paths)
+        most = o->max_paths;
+    if (o->method != QMC_GI_METHOD_SOLVER || o->target_error <= 0 ||
+        r->passes < 2 || surfaces_met(o, r) || a->worst_shared <= 0.5 ||
+        g->paths >= most)
+        return;
+    if (r->estimated_surface_error / surface_target(o) <=
+        r->estimated_rmse / o->target_error)
+        return;
+    g->min_paths = g->paths <= most / 2 ? 2 * g->paths : most;
+}
+
 /* Why to stop after the passes so far, or 0 to go on. */
 static unsigned stop_reason(const qmc_gi_options *o,
                             const qmc_gi_image_report *r)
 {
     if (o->target_error > 0 && r->passes >= o->min_passes &&
-        r->estimated_rmse <= o->target_error)
+        r->estimated_rmse <= o->target_error && surfaces_met(o, r))
         return QMC_GI_STOP_TARGET;
     /* a bias above the target that more passes cannot lower: stop once
      * the noise is under a third of it (the total then within 6 % of
@@ -401,6 +588,8 @@ qmc_status qmc_gi_passes_begin(qmc_gi *g, const qmc_camera *cam,
     p->img = qmc__malloc(&g->alloc, 3 * n * sizeof *p->img);
     qmc_status st = p->img ? accum_init(g, &p->a, width, n)
                            : QMC_ERR_OUT_OF_MEMORY;
+    if (st == QMC_OK)
+        st = accum_surfaces(g, &p->a, cam, width, height);
     if (st != QMC_OK) {
         passes_free(g, p);
         return st;
@@ -410,6 +599,10 @@ qmc_status qmc_gi_passes_begin(qmc_gi *g, const qmc_camera *cam,
     r->struct_size = sizeof *r;
     r->estimated_rmse = r->estimated_noise = INFINITY;
     r->estimated_bias = g->opt.method == QMC_GI_METHOD_PATH ? 0 : NAN;
+    r->surfaces = (unsigned)p->a.slots;
+    r->surface_face = UINT32_MAX;
+    r->estimated_surface_error = p->a.slots ? INFINITY : 0;
+    g->min_paths = 0;
     p->t0 = qmc__gi_now();
     g->acc = &p->a;
     if (row_floats)
@@ -571,16 +764,20 @@ qmc_status qmc_gi_passes_add(qmc_gi *g, const float *pass, size_t count,
     if (g->opt.method == QMC_GI_METHOD_SOLVER)
         r->paths += g->paths;
     r->rays += p->rays;
-    accum_add(a, p->img);
+    accum_add(a, p->img, r->passes);
     accum_add_probe(a, r->passes);
     if (g->opt.adaptive_samples) {
         accum_allocate(a, r->passes, g->opt.samples_per_pixel);
         accum_add_indirect(a, r->passes);
     }
     accum_estimate(a, r->passes, g->opt.method == QMC_GI_METHOD_PATH, r);
+    accum_surface_estimate(a, r->passes, r);
     r->seconds = qmc__gi_now() - p->t0;
+    unsigned why = stop_reason(&g->opt, r);
+    if (!why)
+        grow_paths(g, a, r, p->rays);
     if (stop)
-        *stop = stop_reason(&g->opt, r);
+        *stop = why;
     return QMC_OK;
 }
 
@@ -594,6 +791,7 @@ qmc_status qmc_gi_passes_end(qmc_gi *g, unsigned stop, float *rgb,
         return QMC_ERR_STATE;
     qmc_gi_image_report *r = &g->irep;
     r->stop = stop;
+    g->min_paths = 0;
     if (r->passes && rgb)
         accum_write(&p->a, r->passes, rgb, error);
     /* leave the solver as qmc_gi_render knows it */

@@ -185,6 +185,7 @@ class GiOptions(ctypes.Structure):
         ("adaptive_samples", c_int),
         ("max_indirect_rays", c_uint),
         ("reachable_area", c_int),
+        ("surface_fraction", c_double),
     ]
 
 
@@ -200,6 +201,9 @@ class ImageReport(ctypes.Structure):
         ("rays", c_uint64),
         ("estimated_noise", c_double),
         ("estimated_bias", c_double),
+        ("estimated_surface_error", c_double),
+        ("surfaces", c_uint),
+        ("surface_face", c_uint32),
     ]
 
 

@@ -70,6 +70,7 @@ GI_OPTIONS = {
     "min_passes": ("min_passes", _u32(2, 65536)),
     "adaptive": ("adaptive_samples", lambda v, name: int(bool(v))),
     "reachable": ("reachable_area", lambda v, name: int(bool(v))),
+    "surface_fraction": ("surface_fraction", _real(0.0)),
 }
 
 # The surface elements (qmc_scene_mesh_options), as qmcgi-render's
@@ -236,7 +237,8 @@ def render(scene_or_path, width, height, camera=None, progressive=False,
     True: passes until target_error, time or passes stops them
     (qmc_gi_render_progressive, qmcgi-render's default), and the report
     adds passes, stop, estimated_rmse (with its parts estimated_noise and
-    estimated_bias, NaN where not estimated), seconds and
+    estimated_bias, NaN where not estimated), estimated_surface_error,
+    surfaces and surface_face (None when no face counts), seconds and
     "error", the per-pixel
     standard error as an array like the image.
     """
@@ -298,6 +300,10 @@ def render(scene_or_path, width, height, camera=None, progressive=False,
                        estimated_rmse=ir.estimated_rmse,
                        estimated_noise=ir.estimated_noise,
                        estimated_bias=ir.estimated_bias,
+                       estimated_surface_error=ir.estimated_surface_error,
+                       surfaces=ir.surfaces,
+                       surface_face=(None if ir.surface_face == 0xFFFFFFFF
+                                     else ir.surface_face),
                        seconds=ir.seconds,
                        mean_luminance=ir.mean_luminance, error=err)
         return img, out

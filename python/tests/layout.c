@@ -123,6 +123,7 @@ int main(void)
     FIELD("GiOptions", qmc_gi_options, adaptive_samples);
     FIELD("GiOptions", qmc_gi_options, max_indirect_rays);
     FIELD("GiOptions", qmc_gi_options, reachable_area);
+    FIELD("GiOptions", qmc_gi_options, surface_fraction);
 
     SIZE("ImageReport", qmc_gi_image_report);
     FIELD("ImageReport", qmc_gi_image_report, struct_size);
@@ -135,6 +136,9 @@ int main(void)
     FIELD("ImageReport", qmc_gi_image_report, rays);
     FIELD("ImageReport", qmc_gi_image_report, estimated_noise);
     FIELD("ImageReport", qmc_gi_image_report, estimated_bias);
+    FIELD("ImageReport", qmc_gi_image_report, estimated_surface_error);
+    FIELD("ImageReport", qmc_gi_image_report, surfaces);
+    FIELD("ImageReport", qmc_gi_image_report, surface_face);
 
     SIZE("GiReport", qmc_gi_report);
     FIELD("GiReport", qmc_gi_report, struct_size);

@@ -8,13 +8,18 @@
  *       [--indirect-rays R] [--buffer N] [--passes P] [--lamps guided|power]
  *       [--reachable on|off] [--eps E] [--paths N]
  *       [--max-indirect-rays R]
- *       [--target-error E] [--seed X] [--threads T] [--label NAME]
+ *       [--target-error E] [--surface F] [--seed X] [--threads T]
+ *       [--label NAME]
  *
  * Renders by passes (qmc_gi_render_progressive) and, after every pass,
  * reads the image so far (qmc_gi_image_current) and prints one CSV row:
- *   label,seed,pass,seconds,estimated,measured,corrected,noise,bias
+ *   label,seed,pass,seconds,estimated,measured,corrected,noise,bias,
+ *   surface,surface_face,paths
  * estimated: the driver's own relative RMSE (noise, bias: its two parts,
- * qmc_gi_image_report; bias nan where not estimated); measured: the relative RMSE
+ * qmc_gi_image_report; bias nan where not estimated); surface,
+ * surface_face: the report's estimated_surface_error and the face it is
+ * of (-1: none); paths: the particle paths of the passes so far;
+ * measured: the relative RMSE
  * of the luminance against the reference (over the reference's mean),
  * the image rounded to RGBE as the reference is (qmc_rgbe_encode): the
  * rounding of a bright constant, a lamp 100 times the mean, would
@@ -98,10 +103,13 @@ static int on_pass(void *user, int phase, uint64_t done, uint64_t total)
     as_rgbe(r->cur, r->n);
     double m = relative_rmse(r->cur, r->ref, r->n, r->ref_mean);
     double c2 = m * m - r->ref_error * r->ref_error;
-    printf("%s,%llu,%llu,%.4f,%.6g,%.6g,%.6g,%.6g,%.6g\n", r->label,
-           r->seed, (unsigned long long)done, rep.seconds - r->outside,
-           rep.estimated_rmse, m, c2 > 0 ? sqrt(c2) : 0.0,
-           rep.estimated_noise, rep.estimated_bias);
+    printf("%s,%llu,%llu,%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%ld,%llu\n",
+           r->label, r->seed, (unsigned long long)done,
+           rep.seconds - r->outside, rep.estimated_rmse, m,
+           c2 > 0 ? sqrt(c2) : 0.0, rep.estimated_noise, rep.estimated_bias,
+           rep.estimated_surface_error,
+           rep.surface_face == UINT32_MAX ? -1L : (long)rep.surface_face,
+           (unsigned long long)rep.paths);
     fflush(stdout);
     r->outside += now() - t0;
     return 0;
@@ -169,7 +177,8 @@ static int usage(void)
             "  [--indirect-rays R] [--buffer N] [--passes P]\n"
             "  [--lamps guided|power] [--max-indirect-rays R] [--reachable on|off]\n"
             "  [--eps E] [--paths N]\n"
-            "  [--target-error E] [--seed X] [--threads T] [--label NAME]\n");
+            "  [--target-error E] [--surface F] [--seed X] [--threads T]\n"
+            "  [--label NAME]\n");
     return 2;
 }
 
@@ -245,6 +254,8 @@ int main(int argc, char **argv)
             o.time_budget = atof(v);
         else if (!strcmp(a, "--target-error"))
             o.target_error = atof(v);
+        else if (!strcmp(a, "--surface"))
+            o.surface_fraction = atof(v);
         else if (!strcmp(a, "--seed"))
             o.seed = strtoull(v, NULL, 10);
         else if (!strcmp(a, "--threads"))

@@ -89,7 +89,7 @@ expect_message "--report in a missing directory" \
     "--report $tmp/no/r.json: directory $tmp/no does not exist" \
     -o "$tmp/x.hdr" --report "$tmp/no/r.json"
 expect_message "--single-pass with --passes" \
-    "--single-pass renders one pass: --target-error, --time, --passes and --error-image go with the passes" \
+    "--single-pass renders one pass: --target-error, --surface, --time, --passes and --error-image go with the passes" \
     -o "$tmp/x.hdr" --single-pass --passes 4
 expect_message "--spp 0" "--spp 0: must be a whole number, 1..4096" \
     -o "$tmp/x.hdr" --spp 0

@@ -143,11 +143,13 @@ run_passes cbox-passes cbox.mgf -x 24 -y 20 -vp 0.278 0.273 -0.8 -vd 0 0 1 \
 run_passes cbox-passes-path cbox.mgf -x 16 -y 16 -vp 0.278 0.273 -0.8 \
     -vd 0 0 1 -vu 0 1 0 -vh 39.3 --method path --passes 3 --target-error 0
 # an error target: the passes stop where the estimate reaches it, on
-# every rank count after the same pass as the single process
+# every rank count after the same pass as the single process (the image's
+# estimate alone: at 16 x 16 the surfaces' test would want hundreds of
+# passes)
 target=0.08
 run_passes cbox-target cbox.mgf -x 16 -y 16 -vp 0.278 0.273 -0.8 -vd 0 0 1 \
     -vu 0 1 0 -vh 39.3 --eps 0 --paths 10000 --target-error $target \
-    --passes 64
+    --surface 0 --passes 64
 for np in 1 2 3 4; do
     f=$tmp/cbox-target-$np.json
     [ -f "$f" ] || continue
