@@ -456,29 +456,46 @@ static int surfaces_met(const qmc_gi_options *o, const qmc_gi_image_report *r)
 /* More particle paths for the next passes when a surface holds the
  * render, its test further from met than the image's, and its error is
  * mostly shared by its pixels: the L_Ak's noise, which a pass's paths
- * lower and its pixel samples do not. */
-/* The growth stops where the particle pass would cast about as many
- * rays as the pass's render (a path casts some PATH_RAYS rays): a shared
- * error need not be the particle pass's, since a face's pixels share
- * the SCR rays' directions too, and past that balance more passes lower
- * both parts for the same cost. */
+ * lower and its pixel samples do not. The growth stops where the
+ * particle pass would cast about as many rays as the next pass's render
+ * (render_rays; a path casts some PATH_RAYS rays): a shared error need
+ * not be the particle pass's, since a face's pixels share the SCR rays'
+ * directions too, and past that balance more passes lower both parts for
+ * the same cost. */
 #define PATH_RAYS 4u
 
-static void grow_paths(qmc_gi *g, const accum *a, const qmc_gi_image_report *r,
-                       uint64_t render_rays)
+/* The rays the next pass's render casts, about, from its allocation
+ * alone (the same on every rank of a distributed render, unlike the rays
+ * counted): per pixel sample a camera ray, the shadow rays and a cosine
+ * ray; per pixel its share of the SCR rays (the buffer's window shares
+ * them out). */
+static uint64_t render_rays(const qmc_gi_options *o, const accum *a)
+{
+    const uint64_t per_sample = 2u + o->direct_samples;
+    const uint64_t window = (uint64_t)o->buffer_size * o->buffer_size;
+    uint64_t rays = 0;
+    for (size_t i = 0; i < a->n; i++) {
+        rays += ((uint64_t)o->samples_per_pixel << a->shift[i]) * per_sample;
+        uint64_t scr = (uint64_t)o->indirect_rays << (a->scr ? a->scr[i] : 0);
+        rays += scr / window;
+    }
+    return rays;
+}
+
+static void grow_paths(qmc_gi *g, const accum *a, const qmc_gi_image_report *r)
 {
     const qmc_gi_options *o = &g->opt;
-    uint64_t most = render_rays / PATH_RAYS;
-    if (most > o->max_paths)
-        most = o->max_paths;
     if (o->method != QMC_GI_METHOD_SOLVER || o->target_error <= 0 ||
-        r->passes < 2 || surfaces_met(o, r) || a->worst_shared <= 0.5 ||
-        g->paths >= most)
+        r->passes < 2 || surfaces_met(o, r) || a->worst_shared <= 0.5)
         return;
     if (r->estimated_surface_error / surface_target(o) <=
         r->estimated_rmse / o->target_error)
         return;
-    g->min_paths = g->paths <= most / 2 ? 2 * g->paths : most;
+    uint64_t most = render_rays(o, a) / PATH_RAYS;
+    if (most > o->max_paths)
+        most = o->max_paths;
+    if (g->paths < most)
+        g->min_paths = g->paths <= most / 2 ? 2 * g->paths : most;
 }
 
 /* Why to stop after the passes so far, or 0 to go on. */
@@ -775,7 +792,7 @@ qmc_status qmc_gi_passes_add(qmc_gi *g, const float *pass, size_t count,
     r->seconds = qmc__gi_now() - p->t0;
     unsigned why = stop_reason(&g->opt, r);
     if (!why)
-        grow_paths(g, a, r, p->rays);
+        grow_paths(g, a, r);
     if (stop)
         *stop = why;
     return QMC_OK;

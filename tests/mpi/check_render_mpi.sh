@@ -69,7 +69,7 @@ run() { # name scene options...
 # what the reports say of the passes: their number, why they stopped,
 # the estimate and its parts, the mean, the paths, the solution
 estimate_of() {
-    grep -E '^  "(passes|stop|estimated_rmse|estimated_noise|estimated_bias|mean_luminance|paths_all_passes|solution_hash)":' "$1"
+    grep -E '^  "(passes|stop|estimated_rmse|estimated_noise|estimated_bias|estimated_surface_error|surface_face|mean_luminance|paths_all_passes|solution_hash)":' "$1"
 }
 
 run_passes() { # name scene options... (by passes, with an error image)
@@ -159,6 +159,17 @@ for np in 1 2 3 4; do
         'BEGIN { exit !(e != "" && e + 0 <= t + 0) }' ||
         fail "cbox-target: $np ranks report $(field "$f" estimated_rmse) > $target"
 done
+
+# the surfaces' test: at 128 x 128 the target holds the short block's
+# faces, and the passes grow their particle paths; every rank count
+# decides alike and ends after the same pass with the same paths
+run_passes cbox-surfaces cbox.mgf -x 128 -y 128 -vp 0.278 0.273 -0.8 \
+    -vd 0 0 1 -vu 0 1 0 -vh 39.3 --elements 0.03 --seed 4 \
+    --target-error 0.03 --passes 64
+paths=$(field "$tmp/cbox-surfaces.json" paths_all_passes)
+passes=$(field "$tmp/cbox-surfaces.json" passes)
+awk -v n="$paths" -v p="$passes" 'BEGIN { exit !(n > 60000 * p) }' ||
+    fail "cbox-surfaces: $paths paths in $passes passes: the paths did not grow"
 
 [ "$failures" -eq 0 ] || { echo "$failures failure(s)" >&2; exit 1; }
 echo "qmcgi-render-mpi: 1, 2, 3 and 4 ranks equal qmcgi-render, in one pass and by passes"
