@@ -47,7 +47,7 @@ for s in cbox office cube soda; do
         "$out/ref/$s-$size.json")
     csv="$out/images-$s.csv"
     echo "# $s, ${size}x$size, $runs runs of $seconds s ($chosen), reference error $ref_error" > "$csv"
-    echo "label,seed,pass,seconds,estimated,measured,corrected,noise,bias" >> "$csv"
+    echo "label,seed,pass,seconds,estimated,measured,corrected,noise,bias,surface,surface_face,paths" >> "$csv"
     methods "$diag" | while IFS='|' read -r name opts; do
         secs=
         for m in $chosen; do
